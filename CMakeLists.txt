@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(viscell VERSION 0.1.0 LANGUAGES CXX)
+
+option(VISCELL_BUILD_TESTS "Build the test suite" ON)
+option(VISCELL_BUILD_BENCH "Build the benchmarks" ON)
+option(VISCELL_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(warnings)
+include(deps)
+
+add_subdirectory(libgeom)
+add_subdirectory(libvis)
+add_subdirectory(apps/viscell)
+
+if(VISCELL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VISCELL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

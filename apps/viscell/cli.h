@@ -1,0 +1,116 @@
+#pragma once
+// Shared machinery of every viscell subcommand: the command table, common
+// options, the JSON report, exit codes, timing, progress and memory limits.
+//
+// A subcommand is a `Command` (one file cmd_<name>.cpp each) registered in
+// commands.cpp. main.cpp parses the command line with CLI11, then calls
+// `execute()` inside one catch block (`--developer-debug` turns it off).
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "geom/status.h"
+
+namespace cli {
+
+/// Exit statuses of SPEC.md.
+enum ExitCode : int { kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitCheckFailed = 3, kExitResource = 4 };
+
+/// Maps a library Status to the exit status SPEC.md prescribes.
+int exit_code_for(const geom::Status& s);
+
+/// Options every command has.
+struct CommonOptions {
+  bool json = false;
+  bool quiet = false;
+  int threads = 0;  ///< 0 = all cores
+  uint64_t seed = 1;
+  std::string max_memory = "75%";  ///< bytes, with K/M/G suffix, or a percentage of RAM
+  bool developer_debug = false;
+};
+
+/// One run of one command: its report and the services commands share.
+class Run {
+ public:
+  Run(std::string command, const CommonOptions& common);
+
+  const CommonOptions& common() const { return common_; }
+  nlohmann::json& report() { return report_; }  ///< the command's own results go here
+
+  /// Records an input in the report (path, bytes, sha256).
+  void add_input(const std::string& path, const std::string& bytes);
+  /// Records an output file in the report.
+  void add_output(const std::string& path, const std::string& kind);
+  /// Adds `ms` to timings_ms[stage].
+  void add_timing(const std::string& stage, double ms);
+
+  /// The memory limit in bytes (from --max-memory).
+  uint64_t memory_limit() const { return memory_limit_; }
+  /// kResourceLimit with the estimate when `bytes` would exceed the limit.
+  geom::Status check_memory(uint64_t bytes, const std::string& what) const;
+
+  /// Progress on stderr, only when it is a terminal and --quiet is off.
+  void progress(double fraction, const std::string& stage);
+
+  /// Warnings go to stderr as "warning: ..." and into the report.
+  void warn(const std::string& message);
+
+  /// Fills params from the parsed options of `app`, timings_ms.total, and
+  /// returns the finished report.
+  nlohmann::json finish(const CLI::App& app);
+
+ private:
+  std::string command_;
+  CommonOptions common_;
+  nlohmann::json report_;
+  uint64_t memory_limit_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  bool progress_shown_ = false;
+};
+
+/// Times a stage into run.add_timing on destruction.
+class StageTimer {
+ public:
+  StageTimer(Run& run, std::string stage) : run_(run), stage_(std::move(stage)), t0_(std::chrono::steady_clock::now()) {}
+  ~StageTimer() {
+    run_.add_timing(stage_, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count());
+  }
+
+ private:
+  Run& run_;
+  std::string stage_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+class Command {
+ public:
+  virtual ~Command() = default;
+  virtual const char* name() const = 0;
+  virtual const char* summary() const = 0;
+  /// Declares the command's options and positionals (with defaults captured).
+  virtual void add_options(CLI::App& app) = 0;
+  /// Runs the command; returns its exit status. Errors are returned, not thrown.
+  virtual int execute(Run& run) = 0;
+};
+
+/// The command table (commands.cpp), in the order `viscell --help` lists them.
+std::vector<std::unique_ptr<Command>> make_commands();
+
+/// Prints "error: <message>" as one line on stderr.
+void print_error(const std::string& message);
+/// Reports a failed Status: prints it and returns its exit status.
+int fail(const geom::Status& s);
+
+/// Parses a memory size: "123", "64K", "512M", "8G", "75%" (of physical RAM).
+geom::Result<uint64_t> parse_memory_size(const std::string& text);
+
+/// Resolves `path` and `other` to the same file (both must exist).
+bool same_file(const std::string& a, const std::string& b);
+
+}  // namespace cli

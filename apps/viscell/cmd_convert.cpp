@@ -1,0 +1,76 @@
+// `viscell convert IN OUT`: mesh format conversion.
+#include <cstdio>
+
+#include "cli.h"
+#include "geom/io.h"
+#include "mesh_input.h"
+
+namespace cli {
+namespace {
+
+class ConvertCommand : public Command {
+ public:
+  const char* name() const override { return "convert"; }
+  const char* summary() const override { return "convert a mesh between obj ply off stl gltf glb drc"; }
+  void add_options(CLI::App& app) override {
+    app.add_option("input", in_, "input mesh (- for standard input, with --in-format)")->required();
+    app.add_option("output", out_, "output mesh; the format comes from its extension unless --out-format")->required();
+    add_in_format_option(app, in_format_);
+    app.add_option("--out-format", out_format_, "output format, overriding the extension")
+        ->check(CLI::IsMember({"obj", "ply", "off", "stl", "gltf", "glb", "drc"}));
+    app.add_flag("--ascii", ascii_, "PLY and STL: write text instead of binary");
+    app.add_option("--draco-level", wo_.draco_level, "Draco compression level, 0 (fast) to 10 (small)")
+        ->check(CLI::Range(0, 10))
+        ->capture_default_str();
+    app.add_option("--quantize-position-bits", wo_.draco_position_bits, "Draco position quantization bits, 0 = lossless")
+        ->check(CLI::Range(0, 30))
+        ->capture_default_str();
+    app.add_option("--quantize-normal-bits", wo_.draco_normal_bits, "Draco normal quantization bits, 0 = lossless")
+        ->check(CLI::Range(0, 30))
+        ->capture_default_str();
+    app.add_option("--quantize-uv-bits", wo_.draco_uv_bits, "Draco texture-coordinate quantization bits, 0 = lossless")
+        ->check(CLI::Range(0, 30))
+        ->capture_default_str();
+    app.add_option("--quantize-color-bits", wo_.draco_color_bits, "Draco colour quantization bits, 0 = lossless")
+        ->check(CLI::Range(0, 30))
+        ->capture_default_str();
+    app.add_option("--precision", wo_.precision, "significant digits in text formats (17 = exact doubles)")
+        ->check(CLI::Range(1, 17))
+        ->capture_default_str();
+  }
+  int execute(Run& run) override {
+    if (in_ != "-" && same_file(in_, out_))
+      return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + in_ + "'"));
+    wo_.format = out_format_.empty() ? geom::format_from_path(out_) : geom::parse_format_name(out_format_);
+    if (wo_.format == geom::MeshFormat::kAuto)
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               "cannot tell the output format of '" + out_ + "' (use --out-format)"));
+    wo_.binary = !ascii_;
+    auto mesh = read_input_mesh(run, in_, in_format_, /*allow_empty=*/false);
+    if (!mesh) return fail(mesh.status());
+    {
+      StageTimer t(run, "write");
+      geom::Status s = geom::write_mesh(out_, *mesh, wo_);
+      if (!s) return fail(s);
+    }
+    run.add_output(out_, geom::format_name(wo_.format));
+    auto& r = run.report();
+    r["vertices"] = mesh->num_vertices();
+    r["triangles"] = mesh->num_triangles();
+    if (!run.common().json && !run.common().quiet)
+      std::printf("%s -> %s: %zu vertices, %zu triangles\n", in_.c_str(), out_.c_str(), mesh->num_vertices(),
+                  mesh->num_triangles());
+    return kExitOk;
+  }
+
+ private:
+  std::string in_, out_, in_format_, out_format_;
+  bool ascii_ = false;
+  geom::WriteOptions wo_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> make_convert_command() { return std::make_unique<ConvertCommand>(); }
+
+}  // namespace cli

@@ -1,0 +1,16 @@
+// The command table: every subcommand is registered here, once.
+#include "cli.h"
+
+namespace cli {
+
+std::unique_ptr<Command> make_info_command();
+std::unique_ptr<Command> make_convert_command();
+
+std::vector<std::unique_ptr<Command>> make_commands() {
+  std::vector<std::unique_ptr<Command>> c;
+  c.push_back(make_info_command());
+  c.push_back(make_convert_command());
+  return c;
+}
+
+}  // namespace cli

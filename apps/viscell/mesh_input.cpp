@@ -1,0 +1,36 @@
+// Input mesh reading shared by the commands.
+#include "mesh_input.h"
+
+#include "geom/file_util.h"
+
+namespace cli {
+
+geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, const std::string& in_format,
+                                         bool allow_empty) {
+  StageTimer timer(run, "read");
+  geom::ReadOptions ro;
+  ro.allow_empty = allow_empty;
+  if (!in_format.empty()) {
+    ro.format = geom::parse_format_name(in_format);
+    if (ro.format == geom::MeshFormat::kAuto)
+      return geom::Status(geom::Error::kInvalidArgument, "--in-format '" + in_format + "' is not a mesh format");
+  } else if (path == "-") {
+    return geom::Status(geom::Error::kInvalidArgument, "reading standard input needs --in-format");
+  } else if (geom::format_from_path(path) == geom::MeshFormat::kAuto) {
+    return geom::Status(geom::Error::kBadInput,
+                        "unknown mesh format '." + geom::lower_extension(path) +
+                            "' (supported: obj ply off stl gltf glb drc; --in-format overrides)",
+                        geom::FileLoc{path});
+  }
+  auto bytes = geom::read_file(path, ro.max_file_bytes);
+  if (!bytes) return bytes.status();
+  run.add_input(path, *bytes);
+  return geom::parse_mesh(*bytes, path == "-" ? "<stdin>" : path, ro);
+}
+
+void add_in_format_option(CLI::App& app, std::string& in_format) {
+  app.add_option("--in-format", in_format, "input format, overriding the extension (obj ply off stl gltf glb drc)")
+      ->check(CLI::IsMember({"obj", "ply", "off", "stl", "gltf", "glb", "drc"}));
+}
+
+}  // namespace cli

@@ -1,0 +1,38 @@
+# Every dependency comes from Debian's packages (scripts/setup.sh installs them).
+find_package(CGAL 5.5 REQUIRED)
+# CGAL ships a FindOpenMesh module that shadows OpenMesh's own config: ask for CONFIG.
+find_package(OpenMesh CONFIG REQUIRED)
+find_package(embree 3.13 REQUIRED)
+find_package(OpenEXR 3 REQUIRED)
+find_package(Imath REQUIRED)
+find_package(draco REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Eigen3 REQUIRED)
+find_package(CLI11 QUIET)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(PNG REQUIRED)
+find_package(OpenSSL REQUIRED)
+
+# TetGen has no CMake config in Debian: find the header and libtet, define TETLIBRARY.
+find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
+find_library(TETGEN_LIBRARY tet REQUIRED)
+add_library(tetgen::tetgen UNKNOWN IMPORTED)
+set_target_properties(tetgen::tetgen PROPERTIES
+  IMPORTED_LOCATION ${TETGEN_LIBRARY}
+  INTERFACE_INCLUDE_DIRECTORIES ${TETGEN_INCLUDE_DIR}
+  INTERFACE_COMPILE_DEFINITIONS TETLIBRARY)
+
+# CLI11 2.1 in Debian is header-only and ships no config on some versions.
+if(NOT TARGET CLI11::CLI11)
+  find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+  add_library(CLI11::CLI11 INTERFACE IMPORTED)
+  set_target_properties(CLI11::CLI11 PROPERTIES INTERFACE_INCLUDE_DIRECTORIES ${CLI11_INCLUDE_DIR})
+endif()
+
+if(VISCELL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(VISCELL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,9 @@
+# libgeom: meshes, I/O, diagnostics and the exact-predicate preprocessing
+# algorithms. CGAL, TetGen, OpenMesh and Draco stay inside src/ (internal/ bridges).
+file(GLOB GEOM_SOURCES CONFIGURE_DEPENDS src/*.cpp src/internal/*.cpp)
+add_library(geom ${GEOM_SOURCES})
+target_include_directories(geom PUBLIC include PRIVATE src)
+target_link_libraries(geom
+  PUBLIC viscell_flags
+  PRIVATE CGAL::CGAL OpenMeshCore OpenMeshTools draco::draco tetgen::tetgen
+          TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json OpenSSL::Crypto TBB::tbb)

@@ -1,0 +1,63 @@
+#pragma once
+/// Mesh reading and writing.
+///
+/// Formats (chosen from the extension, or `format` to override):
+///   obj (+mtl), ply (ascii / binary little and big endian), off, stl (ascii /
+///   binary), gltf / glb (glTF 2.0, through tinygltf), drc (Draco).
+/// Reading triangulates polygons (fan when convex, ear clipping otherwise).
+/// Errors name the file and the line (text formats) or byte offset (binary)
+/// of the problem. Counts in headers are checked against the bytes actually
+/// present before anything is allocated. NaN/Inf coordinates, out-of-range
+/// indices, faces with fewer than 3 vertices and empty meshes are errors.
+/// Writing is atomic: a temporary file in the target folder, then a rename;
+/// on failure nothing is left behind. Writing never overwrites an input the
+/// caller names in `WriteOptions::protected_paths`.
+
+#include <string>
+#include <vector>
+
+#include "geom/mesh.h"
+#include "geom/status.h"
+
+namespace geom {
+
+enum class MeshFormat { kAuto, kObj, kPly, kOff, kStl, kGltf, kGlb, kDrc };
+
+/// "obj", "ply", ... ; kAuto -> "auto".
+const char* format_name(MeshFormat f);
+/// Parses a format name ("obj", "glb", ...). Returns kAuto for unknown names.
+MeshFormat parse_format_name(const std::string& name);
+/// Format from a path's extension (case-insensitive); kAuto when unknown.
+MeshFormat format_from_path(const std::string& path);
+
+struct ReadOptions {
+  MeshFormat format = MeshFormat::kAuto;  ///< kAuto: from the extension
+  bool allow_empty = false;               ///< accept a mesh with no triangle
+  /// Largest file accepted, in bytes (guards reading into memory).
+  uint64_t max_file_bytes = uint64_t(16) << 30;
+};
+
+struct WriteOptions {
+  MeshFormat format = MeshFormat::kAuto;
+  bool binary = true;          ///< PLY and STL: binary (true) or ASCII
+  int draco_level = 7;         ///< Draco compression level 0..10 (speed = 10 - level)
+  int draco_position_bits = 14;  ///< quantization bits, 0 = lossless floats
+  int draco_normal_bits = 10;
+  int draco_uv_bits = 12;
+  int draco_color_bits = 8;
+  int precision = 17;          ///< significant digits in text formats (17: exact doubles)
+};
+
+/// Reads a mesh from `path` ("-" reads standard input; then `format` is required).
+Result<Mesh> read_mesh(const std::string& path, const ReadOptions& options = {});
+
+/// Parses a mesh from bytes already in memory; `path` is used for messages
+/// and to resolve relative references (MTL files, glTF buffers).
+Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path,
+                        const ReadOptions& options);
+
+/// Writes `mesh` to `path` atomically. OBJ writes a sibling `.mtl` when the
+/// mesh has materials.
+Status write_mesh(const std::string& path, const Mesh& mesh, const WriteOptions& options = {});
+
+}  // namespace geom

@@ -1,0 +1,105 @@
+#pragma once
+/// Errors without exceptions across the library boundary.
+///
+/// Every fallible public function returns `Status` or `Result<T>`. An error
+/// carries a kind (`Error`), a human message, and where known the place in
+/// an input file (`FileLoc`: path plus line or byte offset).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <variant>
+
+namespace geom {
+
+/// Kinds of failure. The CLI maps them to exit codes (SPEC.md):
+/// kBadInput -> 2, kResourceLimit -> 4, kCheckFailed -> 3, the rest -> 2/1.
+enum class Error {
+  kOk = 0,
+  kBadInput,       ///< malformed or unsupported input data
+  kIo,             ///< the file could not be opened, read or written
+  kUnsupported,    ///< a valid request this build cannot serve
+  kInvalidArgument,///< a caller-supplied option is out of range
+  kResourceLimit,  ///< a memory or size limit would be exceeded
+  kCheckFailed,    ///< a verification found mismatches
+  kInternal,       ///< a bridged library failed unexpectedly
+};
+
+const char* error_name(Error e);
+
+/// A position in an input file. `line` is 1-based (0 = unknown); `byte` is
+/// the 0-based byte offset (-1 = unknown).
+struct FileLoc {
+  std::string path;
+  int64_t line = 0;
+  int64_t byte = -1;
+  std::string to_string() const;  ///< "path:line" or "path: byte N" or "path"
+};
+
+class [[nodiscard]] Status {
+ public:
+  Status() = default;
+  Status(Error e, std::string message, std::optional<FileLoc> loc = std::nullopt)
+      : error_(e), message_(std::move(message)), loc_(std::move(loc)) {}
+
+  static Status ok() { return {}; }
+  bool is_ok() const { return error_ == Error::kOk; }
+  explicit operator bool() const { return is_ok(); }
+  Error error() const { return error_; }
+  const std::string& message() const { return message_; }
+  const std::optional<FileLoc>& loc() const { return loc_; }
+  /// "file:line: message" — one line, suitable after "error: ".
+  std::string to_string() const;
+
+ private:
+  Error error_ = Error::kOk;
+  std::string message_;
+  std::optional<FileLoc> loc_;
+};
+
+inline Status bad_input(std::string msg, FileLoc loc) {
+  return Status(Error::kBadInput, std::move(msg), std::move(loc));
+}
+
+/// A value or the Status that explains why there is none.
+template <class T>
+class [[nodiscard]] Result {
+ public:
+  Result(T value) : v_(std::move(value)) {}
+  Result(Status s) : v_(std::move(s)) {}
+  bool is_ok() const { return v_.index() == 0; }
+  explicit operator bool() const { return is_ok(); }
+  const T& value() const& { return std::get<0>(v_); }
+  T& value() & { return std::get<0>(v_); }
+  T&& value() && { return std::get<0>(std::move(v_)); }
+  const T& operator*() const& { return value(); }
+  T& operator*() & { return value(); }
+  const T* operator->() const { return &value(); }
+  T* operator->() { return &value(); }
+  /// The error, or an ok Status. A reference, so `r.status().loc()` is safe.
+  const Status& status() const {
+    static const Status kOkStatus;
+    return is_ok() ? kOkStatus : std::get<1>(v_);
+  }
+
+ private:
+  std::variant<T, Status> v_;
+};
+
+/// Programmer errors (never input errors): always on, abort with a message.
+[[noreturn]] void check_failed(const char* expr, const char* file, int line);
+}  // namespace geom
+
+#define VISCELL_CHECK(cond) \
+  ((cond) ? (void)0 : ::geom::check_failed(#cond, __FILE__, __LINE__))
+#ifdef NDEBUG
+#define VISCELL_DCHECK(cond) ((void)0)
+#else
+#define VISCELL_DCHECK(cond) VISCELL_CHECK(cond)
+#endif
+#define VISCELL_RETURN_IF_ERROR(expr)          \
+  do {                                         \
+    ::geom::Status _st = (expr);               \
+    if (!_st.is_ok()) return _st;              \
+  } while (0)

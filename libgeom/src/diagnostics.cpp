@@ -1,0 +1,163 @@
+// Mesh diagnostics: counts, topology defects, orientation, area, volume.
+#include "geom/diagnostics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "internal/exact_predicates.h"
+
+namespace geom {
+
+namespace {
+
+struct UnionFind {
+  std::vector<uint32_t> p;
+  explicit UnionFind(size_t n) : p(n) { std::iota(p.begin(), p.end(), 0u); }
+  uint32_t find(uint32_t x) {
+    while (p[x] != x) x = p[x] = p[p[x]];
+    return x;
+  }
+  void unite(uint32_t a, uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) p[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+// One triangle side a->b, stored under its undirected key (lo, hi).
+struct Side {
+  uint32_t lo, hi, tri;
+  bool forward;  // a < b
+  bool operator<(const Side& o) const { return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : tri < o.tri; }
+};
+
+Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3d cross(const Vec3d& a, const Vec3d& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+}  // namespace
+
+MeshDiagnostics diagnose(const Mesh& mesh) {
+  MeshDiagnostics d;
+  const size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
+  d.vertices = nv;
+  d.triangles = nt;
+  d.bbox = bounding_box(mesh);
+
+  std::vector<char> used(nv, 0);
+  for (const Tri& t : mesh.triangles)
+    for (uint32_t v : t) used[v] = 1;
+  d.unreferenced_vertices = size_t(std::count(used.begin(), used.end(), 0));
+
+  // Components: triangles connected through shared vertices.
+  UnionFind vuf(nv);
+  for (const Tri& t : mesh.triangles) {
+    vuf.unite(t[0], t[1]);
+    vuf.unite(t[1], t[2]);
+  }
+  for (size_t v = 0; v < nv; ++v)
+    if (used[v] && vuf.find(uint32_t(v)) == v) ++d.components;
+
+  // Degenerate and duplicate triangles.
+  std::vector<Tri> sorted(nt);
+  for (size_t t = 0; t < nt; ++t) {
+    const Tri& tr = mesh.triangles[t];
+    sorted[t] = tr;
+    std::sort(sorted[t].begin(), sorted[t].end());
+    if (tr[0] == tr[1] || tr[1] == tr[2] || tr[0] == tr[2] ||
+        detail::collinear_exact(mesh.positions[tr[0]], mesh.positions[tr[1]], mesh.positions[tr[2]]))
+      ++d.degenerate_triangles;
+  }
+  {
+    std::vector<Tri> s = sorted;
+    std::sort(s.begin(), s.end());
+    for (size_t i = 1; i < s.size(); ++i)
+      if (s[i] == s[i - 1]) ++d.duplicate_triangles;
+  }
+
+  // Edges from triangle sides.
+  std::vector<Side> sides;
+  sides.reserve(3 * nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];
+      if (a == b) continue;
+      sides.push_back({std::min(a, b), std::max(a, b), uint32_t(t), a < b});
+    }
+  std::sort(sides.begin(), sides.end());
+
+  // Corner (t, k) union-find for fans around vertices; corners of one
+  // triangle at the same vertex (degenerate triangles) belong together.
+  UnionFind cuf(3 * nt);
+  auto corner_of = [&](uint32_t t, uint32_t v) {
+    for (uint32_t k = 0; k < 3; ++k)
+      if (mesh.triangles[t][k] == v) return 3 * t + k;
+    return 3 * t;
+  };
+  for (size_t t = 0; t < nt; ++t) {
+    const Tri& tr = mesh.triangles[t];
+    for (int k = 0; k < 3; ++k)
+      for (int l = k + 1; l < 3; ++l)
+        if (tr[k] == tr[l]) cuf.unite(uint32_t(3 * t + k), uint32_t(3 * t + l));
+  }
+  std::vector<char> nm_vertex(nv, 0);
+  UnionFind buf(nv);
+  std::vector<char> on_boundary(nv, 0);
+  for (size_t i = 0; i < sides.size();) {
+    size_t j = i;
+    while (j < sides.size() && sides[j].lo == sides[i].lo && sides[j].hi == sides[i].hi) ++j;
+    const size_t n = j - i;
+    const uint32_t a = sides[i].lo, b = sides[i].hi;
+    ++d.edges;
+    if (n == 1) {
+      ++d.boundary_edges;
+      buf.unite(a, b);
+      on_boundary[a] = on_boundary[b] = 1;
+    } else if (n == 2) {
+      if (sides[i].forward == sides[i + 1].forward) ++d.inconsistent_edges;
+      const uint32_t t1 = sides[i].tri, t2 = sides[i + 1].tri;
+      cuf.unite(corner_of(t1, a), corner_of(t2, a));
+      cuf.unite(corner_of(t1, b), corner_of(t2, b));
+    } else {
+      ++d.non_manifold_edges;
+      nm_vertex[a] = nm_vertex[b] = 1;
+    }
+    i = j;
+  }
+  for (size_t v = 0; v < nv; ++v)
+    if (on_boundary[v] && buf.find(uint32_t(v)) == v) ++d.boundary_loops;
+
+  // Fans: distinct corner roots per vertex.
+  std::vector<uint32_t> first_root(nv, UINT32_MAX);
+  for (size_t c = 0; c < 3 * nt; ++c) {
+    const uint32_t v = mesh.triangles[c / 3][c % 3];
+    const uint32_t r = cuf.find(uint32_t(c));
+    if (first_root[v] == UINT32_MAX) first_root[v] = r;
+    else if (first_root[v] != r) nm_vertex[v] = 1;
+  }
+  d.non_manifold_vertices = size_t(std::count(nm_vertex.begin(), nm_vertex.end(), 1));
+
+  d.consistently_oriented = d.inconsistent_edges == 0;
+  d.closed = nt > 0 && d.boundary_edges == 0 && d.non_manifold_edges == 0;
+
+  // Area, and the signed volume about the box centre (less cancellation far
+  // from the origin; the volume of a closed surface does not depend on it).
+  Vec3d c{0, 0, 0};
+  if (nv)
+    for (int a = 0; a < 3; ++a) c[a] = 0.5 * (d.bbox.min[a] + d.bbox.max[a]);
+  double area = 0, vol = 0;
+  for (const Tri& t : mesh.triangles) {
+    const Vec3d p0 = sub(mesh.positions[t[0]], c), p1 = sub(mesh.positions[t[1]], c),
+                p2 = sub(mesh.positions[t[2]], c);
+    const Vec3d n = cross(sub(p1, p0), sub(p2, p0));
+    area += 0.5 * std::sqrt(dot(n, n));
+    vol += dot(p0, cross(p1, p2)) / 6.0;
+  }
+  d.area = area;
+  if (d.closed) d.volume = vol;
+  return d;
+}
+
+}  // namespace geom

@@ -1,0 +1,42 @@
+#pragma once
+// One parser and one encoder per mesh format; io.cpp dispatches on the format
+// and does the file handling. Parsers get the whole file in memory, so byte
+// offsets in messages are exact and header counts can be checked against the
+// bytes present before allocating.
+
+#include <string>
+
+#include "geom/io.h"
+#include "geom/mesh.h"
+#include "geom/status.h"
+
+namespace geom::detail {
+
+Result<Mesh> parse_obj(const std::string& bytes, const std::string& path);
+Result<Mesh> parse_ply(const std::string& bytes, const std::string& path);
+Result<Mesh> parse_off(const std::string& bytes, const std::string& path);
+Result<Mesh> parse_stl(const std::string& bytes, const std::string& path);
+Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary);
+Result<Mesh> parse_drc(const std::string& bytes, const std::string& path);
+
+/// An encoded file plus, for OBJ, the sibling MTL (empty when none).
+struct Encoded {
+  std::string bytes;
+  std::string sidecar_name;   ///< file name next to the output (e.g. "x.mtl")
+  std::string sidecar_bytes;
+};
+
+/// `path` is the destination (OBJ derives its MTL name from it).
+Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const WriteOptions& o);
+Result<Encoded> encode_ply(const Mesh& mesh, const WriteOptions& o);
+Result<Encoded> encode_off(const Mesh& mesh, const WriteOptions& o);
+Result<Encoded> encode_stl(const Mesh& mesh, const WriteOptions& o);
+Result<Encoded> encode_gltf(const Mesh& mesh, bool binary, const WriteOptions& o);
+Result<Encoded> encode_drc(const Mesh& mesh, const WriteOptions& o);
+
+/// Checks what every parser must guarantee of its result: finite positions,
+/// indices in range, attribute arrays of the right sizes, material ids in
+/// range. `loc` names the file for the message.
+Status validate_mesh(const Mesh& mesh, const std::string& path);
+
+}  // namespace geom::detail

@@ -1,0 +1,79 @@
+#include "internal/text_scanner.h"
+
+namespace geom::detail {
+
+namespace {
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+}  // namespace
+
+bool TextScanner::next_line(char comment) {
+  while (pos_ < s_.size()) {
+    size_t end = s_.find('\n', pos_);
+    if (end == std::string::npos) end = s_.size();
+    std::string_view l(s_.data() + pos_, end - pos_);
+    pos_ = end < s_.size() ? end + 1 : end;
+    ++line_no_;
+    if (comment) {
+      size_t c = l.find(comment);
+      if (c != std::string_view::npos) l = l.substr(0, c);
+    }
+    while (!l.empty() && is_space(l.back())) l.remove_suffix(1);
+    size_t b = 0;
+    while (b < l.size() && is_space(l[b])) ++b;
+    l.remove_prefix(b);
+    if (l.empty()) continue;
+    line_ = l;
+    tok_pos_ = 0;
+    return true;
+  }
+  line_ = {};
+  return false;
+}
+
+bool TextScanner::next_token(std::string_view& tok) {
+  while (tok_pos_ < line_.size() && is_space(line_[tok_pos_])) ++tok_pos_;
+  if (tok_pos_ >= line_.size()) return false;
+  size_t b = tok_pos_;
+  while (tok_pos_ < line_.size() && !is_space(line_[tok_pos_])) ++tok_pos_;
+  tok = line_.substr(b, tok_pos_ - b);
+  return true;
+}
+
+bool TextScanner::at_line_end() {
+  while (tok_pos_ < line_.size() && is_space(line_[tok_pos_])) ++tok_pos_;
+  return tok_pos_ >= line_.size();
+}
+
+bool TextScanner::to_double(std::string_view tok, double& out) {
+  if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
+  auto r = std::from_chars(tok.data(), tok.data() + tok.size(), out);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+bool TextScanner::to_int64(std::string_view tok, int64_t& out) {
+  if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
+  auto r = std::from_chars(tok.data(), tok.data() + tok.size(), out);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+int64_t first_invalid_utf8(std::string_view s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  size_t n = s.size(), i = 0;
+  while (i < n) {
+    unsigned char c = p[i];
+    if (c < 0x80) {
+      if (c == 0) return int64_t(i);  // NUL never belongs in a text mesh file
+      ++i;
+      continue;
+    }
+    int len = (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    if (len == 0 || i + len > n) return int64_t(i);
+    for (int k = 1; k < len; ++k)
+      if ((p[i + k] & 0xC0) != 0x80) return int64_t(i);
+    if (len == 2 && c < 0xC2) return int64_t(i);  // overlong
+    i += len;
+  }
+  return -1;
+}
+
+}  // namespace geom::detail

@@ -1,0 +1,52 @@
+#pragma once
+// A line-oriented tokenizer over an in-memory file for the text formats (OBJ,
+// OFF, ASCII PLY and STL). It tracks the 1-based line number for messages and
+// parses numbers with std::from_chars (locale-independent, exact rounding).
+
+#include <charconv>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "geom/status.h"
+
+namespace geom::detail {
+
+class TextScanner {
+ public:
+  TextScanner(const std::string& bytes, std::string path, size_t start = 0)
+      : s_(bytes), path_(std::move(path)), pos_(start) {}
+
+  /// Moves to the next line that is not empty; `comment` starts a comment to
+  /// the end of line (0 = none). Returns false at end of file.
+  bool next_line(char comment = '#');
+  /// The current line, without the line break and without the comment.
+  std::string_view line() const { return line_; }
+  int64_t line_number() const { return line_no_; }
+  size_t offset() const { return pos_; }  ///< byte offset just past the current line
+
+  /// Tokens of the current line, consumed left to right.
+  bool next_token(std::string_view& tok);
+  bool at_line_end();  ///< true if only whitespace remains on the current line
+
+  FileLoc loc() const { return FileLoc{path_, line_no_, -1}; }
+  Status error(const std::string& msg) const { return bad_input(msg, loc()); }
+
+  /// Parses the whole token as a number; false when it is not one.
+  static bool to_double(std::string_view tok, double& out);
+  static bool to_int64(std::string_view tok, int64_t& out);
+
+ private:
+  const std::string& s_;
+  std::string path_;
+  size_t pos_ = 0;
+  int64_t line_no_ = 0;
+  std::string_view line_;
+  size_t tok_pos_ = 0;
+};
+
+/// Checks that `bytes` is valid UTF-8 up to `limit` bytes; returns the offset
+/// of the first invalid byte, or -1. Text formats reject binary garbage with it.
+int64_t first_invalid_utf8(std::string_view bytes);
+
+}  // namespace geom::detail

@@ -1,0 +1,349 @@
+// Wavefront OBJ (+MTL) reading and writing: positions, optional vertex
+// colours (the `v x y z r g b` extension), texture coordinates and normals
+// with their own indices, materials (usemtl / mtllib: Kd, d, map_Kd).
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <unordered_map>
+
+#include "geom/file_util.h"
+#include "internal/formats.h"
+#include "internal/text_scanner.h"
+#include "internal/triangulate.h"
+
+namespace geom::detail {
+
+namespace {
+
+struct Corner {
+  int64_t v, vt, vn;  // resolved 0-based, -1 = absent
+};
+
+// Parses "v", "v/vt", "v//vn", "v/vt/vn" with OBJ's 1-based and negative
+// (relative) indices; `counts` are the element counts defined so far.
+bool parse_corner(std::string_view tok, const size_t counts[3], Corner& c, std::string& why) {
+  int64_t out[3] = {-1, -1, -1};
+  size_t field = 0, b = 0;
+  for (size_t i = 0; i <= tok.size(); ++i) {
+    if (i < tok.size() && tok[i] != '/') continue;
+    if (field > 2) {
+      why = "too many '/' in face corner '" + std::string(tok) + "'";
+      return false;
+    }
+    std::string_view f = tok.substr(b, i - b);
+    if (f.empty()) {
+      if (field == 0) {
+        why = "face corner '" + std::string(tok) + "' has no vertex index";
+        return false;
+      }
+    } else {
+      int64_t k;
+      if (!TextScanner::to_int64(f, k)) {
+        why = "face corner '" + std::string(tok) + "' is not an index";
+        return false;
+      }
+      if (k == 0) {
+        why = "index 0 in face corner '" + std::string(tok) + "' (OBJ indices start at 1)";
+        return false;
+      }
+      int64_t r = k > 0 ? k - 1 : int64_t(counts[field]) + k;
+      if (r < 0) {
+        why = "relative index " + std::to_string(k) + " points before the first element";
+        return false;
+      }
+      out[field] = r;
+    }
+    ++field;
+    b = i + 1;
+  }
+  c = {out[0], out[1], out[2]};
+  return true;
+}
+
+bool read_numbers(TextScanner& sc, double* out, int min, int max, int& got) {
+  got = 0;
+  std::string_view tok;
+  while (sc.next_token(tok)) {
+    if (got == max) return false;
+    if (!TextScanner::to_double(tok, out[got])) return false;
+    ++got;
+  }
+  return got >= min;
+}
+
+// Reads Kd, d and map_Kd of the materials of an MTL file; unknown
+// statements are skipped. A missing MTL is not an error (the OBJ stays usable).
+void read_mtl(const std::string& mtl_path, std::map<std::string, Material>& out) {
+  Result<std::string> bytes = read_file(mtl_path, uint64_t(64) << 20);
+  if (!bytes) return;
+  TextScanner sc(*bytes, mtl_path);
+  Material* cur = nullptr;
+  while (sc.next_line()) {
+    std::string_view key;
+    sc.next_token(key);
+    if (key == "newmtl") {
+      std::string name(sc.line().substr(6));
+      while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+      cur = &out[name];
+      cur->name = name;
+    } else if (cur && key == "Kd") {
+      double v[3];
+      int got;
+      if (read_numbers(sc, v, 3, 3, got))
+        for (int k = 0; k < 3; ++k) cur->base_color[k] = float(v[k]);
+    } else if (cur && key == "d") {
+      double v[1];
+      int got;
+      if (read_numbers(sc, v, 1, 1, got)) cur->base_color[3] = float(v[0]);
+    } else if (cur && key == "map_Kd") {
+      // The file name is the last token (options such as -s may precede it).
+      std::string_view tok, last;
+      while (sc.next_token(tok)) last = tok;
+      cur->base_color_texture = std::string(last);
+    }
+  }
+}
+
+}  // namespace
+
+Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
+  if (int64_t bad = first_invalid_utf8(bytes); bad >= 0)
+    return bad_input("not a text file: invalid UTF-8 or NUL byte", FileLoc{path, 0, bad});
+  Mesh m;
+  std::vector<Vec2d> vts;
+  std::vector<Vec3d> vns;
+  std::vector<Vec4f> vcolors;
+  bool any_color = false;
+  std::vector<Corner> corners;  // 3 per triangle
+  std::vector<int64_t> tri_line;
+  std::map<std::string, int32_t> material_ids;
+  std::map<std::string, Material> mtl;
+  int32_t cur_mat = -1;
+  bool any_mat = false;
+
+  TextScanner sc(bytes, path);
+  std::vector<Corner> poly;
+  std::vector<Vec3d> poly_pts;
+  std::vector<std::array<uint32_t, 3>> local;
+  while (sc.next_line()) {
+    std::string_view key;
+    sc.next_token(key);
+    double v[6];
+    int got = 0;
+    if (key == "v") {
+      if (!read_numbers(sc, v, 3, 7, got) || got == 5)
+        return sc.error("'v' needs 3 coordinates (optionally w or r g b): '" + std::string(sc.line()) + "'");
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(v[k]))
+          return sc.error("vertex " + std::to_string(m.positions.size() + 1) + " has a non-finite coordinate");
+      m.positions.push_back({v[0], v[1], v[2]});
+      if (got >= 6) {
+        vcolors.push_back({float(v[3]), float(v[4]), float(v[5]), 1.f});
+        any_color = true;
+      } else {
+        vcolors.push_back({1.f, 1.f, 1.f, 1.f});
+      }
+    } else if (key == "vt") {
+      if (!read_numbers(sc, v, 1, 3, got)) return sc.error("'vt' needs 1 to 3 numbers");
+      vts.push_back({v[0], got > 1 ? v[1] : 0.0});
+    } else if (key == "vn") {
+      if (!read_numbers(sc, v, 3, 3, got)) return sc.error("'vn' needs 3 numbers");
+      vns.push_back({v[0], v[1], v[2]});
+    } else if (key == "f") {
+      poly.clear();
+      std::string_view tok;
+      const size_t counts[3] = {m.positions.size(), vts.size(), vns.size()};
+      while (sc.next_token(tok)) {
+        Corner c;
+        std::string why;
+        if (!parse_corner(tok, counts, c, why)) return sc.error(why);
+        poly.push_back(c);
+      }
+      if (poly.size() < 3) return sc.error("face with " + std::to_string(poly.size()) + " vertices");
+      // Range checks against the final counts happen after the whole file
+      // (OBJ allows forward references); remember the line for the message.
+      poly_pts.clear();
+      bool in_range = true;
+      for (const Corner& c : poly) {
+        if (c.v >= int64_t(m.positions.size())) in_range = false;
+        poly_pts.push_back(in_range ? m.positions[size_t(c.v)] : Vec3d{0, 0, 0});
+      }
+      local.clear();
+      if (in_range) triangulate_polygon(poly_pts, local);
+      else
+        for (uint32_t k = 1; k + 1 < poly.size(); ++k) local.push_back({0, k, k + 1});
+      for (const auto& t : local) {
+        for (uint32_t k : t) corners.push_back(poly[k]);
+        tri_line.push_back(sc.line_number());
+        m.triangle_materials.push_back(cur_mat);
+      }
+    } else if (key == "usemtl") {
+      std::string name(sc.line().substr(6));
+      while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+      auto [it, fresh] = material_ids.try_emplace(name, int32_t(m.materials.size()));
+      if (fresh) {
+        Material mat;
+        mat.name = name;
+        m.materials.push_back(mat);
+      }
+      cur_mat = it->second;
+      any_mat = true;
+    } else if (key == "mtllib") {
+      std::string name(sc.line().substr(6));
+      while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+      m.material_library = name;
+      std::filesystem::path p = std::filesystem::path(path).parent_path() / name;
+      read_mtl(p.string(), mtl);
+    }
+    // Everything else (groups, smoothing groups, lines, points, free-form
+    // geometry, vendor extensions) carries nothing a triangle mesh keeps.
+  }
+
+  const size_t nt = tri_line.size();
+  m.triangles.resize(nt);
+  bool has_vt = false, has_vn = false;
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Corner& c = corners[3 * t + k];
+      FileLoc loc{path, tri_line[t], -1};
+      if (c.v >= int64_t(m.positions.size()))
+        return bad_input("vertex index " + std::to_string(c.v + 1) + " out of range (" +
+                             std::to_string(m.positions.size()) + " vertices)",
+                         loc);
+      if (c.vt >= int64_t(vts.size()))
+        return bad_input("texture index " + std::to_string(c.vt + 1) + " out of range (" +
+                             std::to_string(vts.size()) + " texture coordinates)",
+                         loc);
+      if (c.vn >= int64_t(vns.size()))
+        return bad_input("normal index " + std::to_string(c.vn + 1) + " out of range (" +
+                             std::to_string(vns.size()) + " normals)",
+                         loc);
+      m.triangles[t][k] = uint32_t(c.v);
+      has_vt |= c.vt >= 0;
+      has_vn |= c.vn >= 0;
+    }
+
+  // Attributes go per vertex when each position carries one value, per
+  // corner otherwise (texture seams).
+  auto distribute = [&](auto& per_vertex, auto& per_corner, const auto& values, auto member, auto fallback) {
+    using V = std::decay_t<decltype(values[0])>;
+    std::vector<int64_t> seen(m.positions.size(), -2);
+    bool per_vertex_ok = true;
+    for (size_t i = 0; i < corners.size() && per_vertex_ok; ++i) {
+      int64_t a = corners[i].*member;
+      int64_t& s = seen[size_t(corners[i].v)];
+      if (s == -2) s = a;
+      else if (s != a && !(a >= 0 && s >= 0 && values[size_t(a)] == values[size_t(s)])) per_vertex_ok = false;
+    }
+    if (per_vertex_ok) {
+      per_vertex.assign(m.positions.size(), V(fallback));
+      for (size_t v = 0; v < seen.size(); ++v)
+        if (seen[v] >= 0) per_vertex[v] = values[size_t(seen[v])];
+    } else {
+      per_corner.resize(corners.size());
+      for (size_t i = 0; i < corners.size(); ++i) {
+        int64_t a = corners[i].*member;
+        per_corner[i] = a >= 0 ? values[size_t(a)] : V(fallback);
+      }
+    }
+  };
+  if (has_vt) distribute(m.uvs, m.corner_uvs, vts, &Corner::vt, Vec2d{0, 0});
+  if (has_vn) distribute(m.normals, m.corner_normals, vns, &Corner::vn, Vec3d{0, 0, 0});
+  if (any_color) m.colors = std::move(vcolors);
+
+  if (any_mat) {
+    for (Material& mat : m.materials) {
+      auto it = mtl.find(mat.name);
+      if (it != mtl.end()) mat = it->second;
+    }
+  } else {
+    m.triangle_materials.clear();
+  }
+  return m;
+}
+
+namespace {
+void append_number(std::string& out, double x, int precision) {
+  char buf[40];
+  auto r = precision >= 17 ? std::to_chars(buf, buf + sizeof buf, x)
+                           : std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, precision);
+  out.append(buf, r.ptr);
+}
+}  // namespace
+
+Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const WriteOptions& o) {
+  Encoded e;
+  std::string& s = e.bytes;
+  s.reserve(mesh.positions.size() * 60 + mesh.triangles.size() * 30);
+  s += "# written by viscell\n";
+  if (!mesh.materials.empty()) {
+    e.sidecar_name = std::filesystem::path(path).stem().string() + ".mtl";
+    s += "mtllib " + e.sidecar_name + "\n";
+    std::string& t = e.sidecar_bytes;
+    t += "# written by viscell\n";
+    for (const Material& mat : mesh.materials) {
+      t += "newmtl " + mat.name + "\nKd ";
+      for (int k = 0; k < 3; ++k) {
+        append_number(t, mat.base_color[k], 9);
+        t += k < 2 ? " " : "\n";
+      }
+      t += "d ";
+      append_number(t, mat.base_color[3], 9);
+      t += "\n";
+      if (!mat.base_color_texture.empty()) t += "map_Kd " + mat.base_color_texture + "\n";
+    }
+  }
+  const bool col = !mesh.colors.empty();
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    s += "v ";
+    for (int k = 0; k < 3; ++k) {
+      append_number(s, mesh.positions[i][k], o.precision);
+      s += ' ';
+    }
+    if (col)
+      for (int k = 0; k < 3; ++k) {
+        append_number(s, mesh.colors[i][k], 9);
+        s += ' ';
+      }
+    s.back() = '\n';
+  }
+  // Texture coordinates and normals: one per vertex or one per corner.
+  const bool vt = !mesh.uvs.empty() || !mesh.corner_uvs.empty();
+  const bool vn = !mesh.normals.empty() || !mesh.corner_normals.empty();
+  for (const Vec2d& t : mesh.uvs.empty() ? mesh.corner_uvs : mesh.uvs) {
+    s += "vt ";
+    append_number(s, t[0], o.precision);
+    s += ' ';
+    append_number(s, t[1], o.precision);
+    s += '\n';
+  }
+  for (const Vec3d& n : mesh.normals.empty() ? mesh.corner_normals : mesh.normals) {
+    s += "vn ";
+    for (int k = 0; k < 3; ++k) {
+      append_number(s, n[k], o.precision);
+      s += k < 2 ? ' ' : '\n';
+    }
+  }
+  int32_t cur = -1;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (!mesh.triangle_materials.empty() && mesh.triangle_materials[t] != cur) {
+      cur = mesh.triangle_materials[t];
+      if (cur >= 0) s += "usemtl " + mesh.materials[size_t(cur)].name + "\n";
+    }
+    s += 'f';
+    for (int k = 0; k < 3; ++k) {
+      s += ' ';
+      s += std::to_string(mesh.triangles[t][k] + 1);
+      if (vt || vn) {
+        s += '/';
+        if (vt) s += std::to_string((mesh.uvs.empty() ? 3 * t + k : mesh.triangles[t][k]) + 1);
+        if (vn) s += '/' + std::to_string((mesh.normals.empty() ? 3 * t + k : mesh.triangles[t][k]) + 1);
+      }
+    }
+    s += '\n';
+  }
+  return e;
+}
+
+}  // namespace geom::detail

@@ -1,0 +1,28 @@
+# One GoogleTest executable per folder; ctest sees every test (gtest_discover_tests).
+include(GoogleTest)
+
+set(VISCELL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared real meshes")
+add_library(test_support INTERFACE)
+target_include_directories(test_support INTERFACE support)
+target_compile_definitions(test_support INTERFACE
+  VISCELL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  VISCELL_SHARED_DATA="${VISCELL_SHARED_DATA}"
+  VISCELL_BINARY="$<TARGET_FILE:viscell>")
+
+function(viscell_test_exe name label glob)
+  file(GLOB srcs CONFIGURE_DEPENDS ${glob})
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(${name} ${srcs})
+  target_link_libraries(${name} PRIVATE ${ARGN} test_support GTest::gtest_main viscell_flags)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+viscell_test_exe(geom_unit_tests unit "unit/geom/*_test.cpp" geom CGAL::CGAL OpenMeshCore tetgen::tetgen)
+viscell_test_exe(vis_unit_tests unit "unit/vis/*_test.cpp" vis geom)
+viscell_test_exe(reference_tests reference "reference/*_test.cpp" vis_reference vis geom)
+viscell_test_exe(cli_tests cli "cli/*_test.cpp" geom nlohmann_json::nlohmann_json)
+if(TARGET cli_tests)
+  add_dependencies(cli_tests viscell)
+endif()

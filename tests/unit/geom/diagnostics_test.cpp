@@ -1,0 +1,195 @@
+// Diagnostics against hand-built cases, a brute-force edge count on random
+// soups, and CGAL's Polygon_mesh_processing on real closed meshes.
+#include "geom/diagnostics.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Surface_mesh.h>
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+#include <set>
+
+#include "geom/io.h"
+#include "test_paths.h"
+
+namespace {
+
+using geom::Mesh;
+
+Mesh cube() {
+  Mesh m;
+  for (int i = 0; i < 8; ++i) m.positions.push_back({double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
+  // Outward counter-clockwise faces of the unit cube.
+  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return m;
+}
+
+TEST(Diagnostics, UnitCubeIsClosedWithVolumeOne) {
+  auto d = geom::diagnose(cube());
+  EXPECT_EQ(d.vertices, 8u);
+  EXPECT_EQ(d.triangles, 12u);
+  EXPECT_EQ(d.edges, 18u);
+  EXPECT_EQ(d.components, 1u);
+  EXPECT_EQ(d.boundary_edges, 0u);
+  EXPECT_EQ(d.non_manifold_edges, 0u);
+  EXPECT_EQ(d.non_manifold_vertices, 0u);
+  EXPECT_TRUE(d.closed);
+  EXPECT_TRUE(d.consistently_oriented);
+  EXPECT_DOUBLE_EQ(d.area, 6.0);
+  ASSERT_TRUE(d.volume.has_value());
+  EXPECT_DOUBLE_EQ(*d.volume, 1.0);
+}
+
+TEST(Diagnostics, FarFromOriginVolumeKeepsPrecision) {
+  Mesh m = cube();
+  for (auto& p : m.positions)
+    for (double& c : p) c = c * 1e-3 + 1e6;
+  auto d = geom::diagnose(m);
+  ASSERT_TRUE(d.volume.has_value());
+  // The represented cube's edge is the exact difference of the two doubles.
+  const double e = (1e6 + 1e-3) - 1e6;
+  EXPECT_NEAR(*d.volume, e * e * e, 1e-12 * e * e * e);
+}
+
+TEST(Diagnostics, FlippedFaceIsInconsistent) {
+  Mesh m = cube();
+  std::swap(m.triangles[3][0], m.triangles[3][1]);
+  auto d = geom::diagnose(m);
+  EXPECT_FALSE(d.consistently_oriented);
+  EXPECT_EQ(d.inconsistent_edges, 3u);
+  EXPECT_TRUE(d.closed);
+}
+
+TEST(Diagnostics, OpenCubeHasOneBoundaryLoop) {
+  Mesh m = cube();
+  m.triangles.erase(m.triangles.begin(), m.triangles.begin() + 2);  // remove the bottom
+  auto d = geom::diagnose(m);
+  EXPECT_EQ(d.boundary_edges, 4u);
+  EXPECT_EQ(d.boundary_loops, 1u);
+  EXPECT_FALSE(d.closed);
+  EXPECT_FALSE(d.volume.has_value());
+}
+
+TEST(Diagnostics, BowtieVertexIsNonManifold) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 3, 4}};
+  auto d = geom::diagnose(m);
+  EXPECT_EQ(d.non_manifold_vertices, 1u);
+  EXPECT_EQ(d.non_manifold_edges, 0u);
+  EXPECT_EQ(d.components, 1u);
+  EXPECT_EQ(d.boundary_loops, 1u);  // the two loops touch at vertex 0
+}
+
+TEST(Diagnostics, ThreeTrianglesOnOneEdge) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  auto d = geom::diagnose(m);
+  EXPECT_EQ(d.non_manifold_edges, 1u);
+  EXPECT_EQ(d.non_manifold_vertices, 2u);
+  EXPECT_EQ(d.boundary_edges, 6u);
+}
+
+TEST(Diagnostics, DegenerateDecidedExactly) {
+  Mesh m;
+  // Exactly collinear (representable), nearly collinear (not), repeated index.
+  m.positions = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {3, 3, 3.0000000000000004}, {0.1, 0.2, 0.3}, {0.3, 0.6, 0.9}};
+  m.triangles = {{0, 1, 2}, {0, 1, 3}, {0, 0, 1}, {0, 4, 5}};
+  auto d = geom::diagnose(m);
+  // 0.1*3 != 0.3 in binary: {0, 4, 5} is not exactly collinear although it looks it.
+  const bool t3_collinear = (0.3 == 3 * 0.1) && (0.6 == 3 * 0.2) && (0.9 == 3 * 0.3);
+  EXPECT_EQ(d.degenerate_triangles, t3_collinear ? 3u : 2u);
+}
+
+TEST(Diagnostics, DuplicatesInAnyOrder) {
+  Mesh m = cube();
+  m.triangles.push_back({2, 1, 0});
+  m.triangles.push_back({1, 0, 2});
+  auto d = geom::diagnose(m);
+  EXPECT_EQ(d.duplicate_triangles, 2u);
+  EXPECT_EQ(d.non_manifold_edges, 3u);
+}
+
+// Brute force: count sides per undirected edge with a map, O(T log T) but
+// written independently of the sort-and-scan of diagnose().
+TEST(Diagnostics, EdgeCountsMatchBruteForceOnRandomSoups) {
+  for (uint64_t i = 0; i < 200; ++i) {
+    std::mt19937_64 rng(1234 + i);
+    SCOPED_TRACE("seed " + std::to_string(1234 + i));
+    Mesh m;
+    const int nv = 4 + int(rng() % 12);
+    for (int v = 0; v < nv; ++v) m.positions.push_back({double(rng() % 7), double(rng() % 7), double(rng() % 7)});
+    const int nt = 1 + int(rng() % 30);
+    for (int t = 0; t < nt; ++t)
+      m.triangles.push_back({uint32_t(rng() % nv), uint32_t(rng() % nv), uint32_t(rng() % nv)});
+    std::map<std::pair<uint32_t, uint32_t>, int> count;
+    std::set<std::array<uint32_t, 3>> seen;
+    size_t dup = 0;
+    for (const auto& t : m.triangles) {
+      for (int k = 0; k < 3; ++k) {
+        uint32_t a = t[k], b = t[(k + 1) % 3];
+        if (a != b) ++count[{std::min(a, b), std::max(a, b)}];
+      }
+      auto s = t;
+      std::sort(s.begin(), s.end());
+      if (!seen.insert(s).second) ++dup;
+    }
+    size_t bnd = 0, nm = 0;
+    for (auto& [e, c] : count) {
+      bnd += c == 1;
+      nm += c >= 3;
+    }
+    auto d = geom::diagnose(m);
+    EXPECT_EQ(d.edges, count.size());
+    EXPECT_EQ(d.boundary_edges, bnd);
+    EXPECT_EQ(d.non_manifold_edges, nm);
+    EXPECT_EQ(d.duplicate_triangles, dup);
+  }
+}
+
+// CGAL's measure functions on a Surface_mesh built from the same soup.
+void expect_matches_cgal(const std::string& rel) {
+  auto mesh = geom::read_mesh(testing_paths::shared(rel));
+  ASSERT_TRUE(mesh) << mesh.status().to_string();
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using SM = CGAL::Surface_mesh<K::Point_3>;
+  std::vector<K::Point_3> pts;
+  for (auto& p : mesh->positions) pts.emplace_back(p[0], p[1], p[2]);
+  std::vector<std::vector<std::size_t>> polys;
+  for (auto& t : mesh->triangles) polys.push_back({t[0], t[1], t[2]});
+  SM sm;
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  ASSERT_TRUE(PMP::is_polygon_soup_a_polygon_mesh(polys));
+  PMP::polygon_soup_to_polygon_mesh(pts, polys, sm);
+  auto d = geom::diagnose(*mesh);
+  EXPECT_TRUE(d.closed);
+  EXPECT_TRUE(CGAL::is_closed(sm));
+  EXPECT_NEAR(d.area, PMP::area(sm), 1e-9 * d.area);
+  ASSERT_TRUE(d.volume.has_value());
+  EXPECT_NEAR(*d.volume, PMP::volume(sm), 1e-9 * std::abs(*d.volume));
+  EXPECT_EQ(*d.volume > 0, PMP::is_outward_oriented(sm));
+}
+
+TEST(DiagnosticsReal, SpotMatchesCgal) { expect_matches_cgal("cad/spot.obj"); }
+TEST(DiagnosticsReal, FandiskMatchesCgal) { expect_matches_cgal("cad/fandisk.obj"); }
+TEST(DiagnosticsReal, ArmadilloMatchesCgal) { expect_matches_cgal("scans/armadillo.obj"); }
+
+TEST(DiagnosticsReal, StanfordBunnyCounts) {
+  auto mesh = geom::read_mesh(testing_paths::shared("scans/stanford-bunny.obj"));
+  ASSERT_TRUE(mesh) << mesh.status().to_string();
+  auto d = geom::diagnose(*mesh);
+  // Counts from ../shared/data/README.md (independent script).
+  EXPECT_EQ(d.triangles, 69451u);
+  EXPECT_EQ(d.boundary_edges, 223u);
+  EXPECT_EQ(d.non_manifold_edges, 0u);
+  EXPECT_EQ(d.components, 1u);
+  EXPECT_FALSE(d.closed);
+}
+
+}  // namespace

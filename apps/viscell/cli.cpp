@@ -20,7 +20,8 @@ int exit_code_for(const geom::Status& s) {
     case geom::Error::kBadInput:
     case geom::Error::kIo:
     case geom::Error::kUnsupported:
-    case geom::Error::kInternal: return kExitBadInput;
+    case geom::Error::kInternal:
+    case geom::Error::kCancelled: return kExitBadInput;
   }
   return kExitBadInput;
 }
@@ -107,6 +108,13 @@ void Run::progress(double fraction, const std::string& stage) {
                w - filled, "", int(fraction * 100 + 0.5));
   if (fraction >= 1.0) std::fprintf(stderr, "\n");
   progress_shown_ = fraction < 1.0;
+}
+
+const geom::Progress* Run::progress_sink() {
+  if (!progress_sink_)
+    progress_sink_ = std::make_unique<geom::Progress>(
+        [this](double f, const std::string& stage) { progress(f, stage); });
+  return progress_sink_.get();
 }
 
 void Run::warn(const std::string& message) {

@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "geom/progress.h"
 #include "geom/status.h"
 
 namespace cli {
@@ -58,6 +59,9 @@ class Run {
   /// Progress on stderr, only when it is a terminal and --quiet is off.
   void progress(double fraction, const std::string& stage);
 
+  /// A geom::Progress that forwards to progress(), for library calls.
+  const geom::Progress* progress_sink();
+
   /// Warnings go to stderr as "warning: ..." and into the report.
   void warn(const std::string& message);
 
@@ -72,6 +76,7 @@ class Run {
   uint64_t memory_limit_ = 0;
   std::chrono::steady_clock::time_point start_;
   bool progress_shown_ = false;
+  std::unique_ptr<geom::Progress> progress_sink_;
 };
 
 /// Times a stage into run.add_timing on destruction.

@@ -15,6 +15,7 @@ const char* error_name(Error e) {
     case Error::kResourceLimit: return "resource limit";
     case Error::kCheckFailed: return "check failed";
     case Error::kInternal: return "internal error";
+    case Error::kCancelled: return "cancelled";
   }
   return "unknown";
 }

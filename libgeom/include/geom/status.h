@@ -24,6 +24,7 @@ enum class Error {
   kResourceLimit,  ///< a memory or size limit would be exceeded
   kCheckFailed,    ///< a verification found mismatches
   kInternal,       ///< a bridged library failed unexpectedly
+  kCancelled,      ///< the caller cancelled through geom::Progress
 };
 
 const char* error_name(Error e);

@@ -1,0 +1,304 @@
+// STL reader and writer (ascii and binary).
+//
+// Binary or ascii: a file is binary when 84 + 50·count == its size (many
+// binary headers start with "solid", so that word decides nothing alone);
+// otherwise it is ascii when it starts with "solid" and its first 84 bytes
+// hold no NUL (a binary count below 2^24 has one), and else a binary file whose size disagrees with its count (an error
+// naming both numbers).
+//
+// STL has no indices: vertices are welded by exact position equality (-0 and
+// +0 are equal), numbered in first-seen order. Facet normals in the file are
+// ignored on read (they are often wrong or zero; the orientation is the
+// vertex order); the writer computes each facet's normal from its vertices.
+// An ascii facet with more than 3 vertices is triangulated.
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "internal/formats.h"
+#include "internal/text_scanner.h"
+#include "internal/triangulate.h"
+
+namespace geom::detail {
+
+namespace {
+
+/// Assigns one index per distinct position, in first-seen order.
+class Welder {
+ public:
+  explicit Welder(size_t expected) { ids_.reserve(expected); }
+  uint32_t add(const Vec3d& p, std::vector<Vec3d>& out) {
+    Key k;
+    for (int a = 0; a < 3; ++a) k[a] = std::bit_cast<uint64_t>(p[a] == 0 ? 0.0 : p[a]);  // -0 == +0
+    auto [it, fresh] = ids_.try_emplace(k, static_cast<uint32_t>(out.size()));
+    if (fresh) out.push_back(p);
+    return it->second;
+  }
+
+ private:
+  using Key = std::array<uint64_t, 3>;
+  struct Hash {
+    size_t operator()(const Key& k) const {
+      uint64_t h = 0x9E3779B97F4A7C15ull;
+      for (uint64_t v : k) {
+        h ^= v + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+        h *= 0xBF58476D1CE4E5B9ull;
+      }
+      return static_cast<size_t>(h ^ (h >> 31));
+    }
+  };
+  std::unordered_map<Key, uint32_t, Hash> ids_;
+};
+
+uint32_t load_u32_le(const char* p) {
+  unsigned char b[4];
+  std::memcpy(b, p, 4);
+  return uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+}
+
+float load_f32_le(const char* p) { return std::bit_cast<float>(load_u32_le(p)); }
+
+void put_u32_le(std::string& out, uint32_t v) {
+  const char b[4] = {char(v & 0xFF), char((v >> 8) & 0xFF), char((v >> 16) & 0xFF), char((v >> 24) & 0xFF)};
+  out.append(b, 4);
+}
+
+bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    char x = a[i], y = b[i];
+    if (x >= 'A' && x <= 'Z') x = char(x - 'A' + 'a');
+    if (y >= 'A' && y <= 'Z') y = char(y - 'A' + 'a');
+    if (x != y) return false;
+  }
+  return true;
+}
+
+bool starts_with_solid(const std::string& s) {
+  size_t i = 0;
+  while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r' || s[i] == '\n')) ++i;
+  return s.size() - i >= 5 && iequals(std::string_view(s).substr(i, 5), "solid") &&
+         (s.size() - i == 5 || std::string_view(" \t\r\n").find(s[i + 5]) != std::string_view::npos);
+}
+
+/// 'tok' for messages, cut to 40 characters (built by appending: GCC 12
+/// warns falsely, -Wrestrict, on "'" + std::string(...)).
+std::string quoted(std::string_view t) {
+  std::string q(1, '\'');
+  q.append(t.substr(0, 40));
+  q += '\'';
+  return q;
+}
+
+std::string describe_byte(unsigned char c) {
+  static const char* kHex = "0123456789abcdef";
+  return std::string("0x") + kHex[c >> 4] + kHex[c & 15];
+}
+
+int64_t line_of_offset(const std::string& s, size_t off) {
+  return 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(std::min(off, s.size())), '\n');
+}
+
+Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uint32_t count) {
+  Mesh m;
+  m.triangles.resize(count);
+  Welder weld(size_t(count) * 3 / 5 + 16);  // closed meshes have about half as many vertices as triangles
+  for (uint32_t t = 0; t < count; ++t) {
+    const size_t rec = 84 + size_t(50) * t;
+    for (int k = 0; k < 3; ++k) {
+      Vec3d p;
+      for (int a = 0; a < 3; ++a) {
+        const size_t off = rec + 12 + 12 * size_t(k) + 4 * size_t(a);
+        p[a] = load_f32_le(bytes.data() + off);
+        if (!std::isfinite(p[a]))
+          return bad_input("triangle " + std::to_string(t) + " vertex " + std::to_string(k) +
+                               " has a non-finite coordinate",
+                           FileLoc{path, 0, static_cast<int64_t>(off)});
+      }
+      m.triangles[t][k] = weld.add(p, m.positions);
+    }
+  }
+  return m;
+}
+
+Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
+  const int64_t bad = first_invalid_utf8(bytes);
+  if (bad >= 0) {
+    const size_t off = static_cast<size_t>(bad);
+    return bad_input("byte " + describe_byte(static_cast<unsigned char>(bytes[off])) +
+                         " is not UTF-8 text in an ascii STL file",
+                     FileLoc{path, line_of_offset(bytes, off), bad});
+  }
+  TextScanner sc(bytes, path);
+  std::string_view tok;
+  // Tokens run across lines; STL has no comments.
+  auto next = [&](std::string_view& t) {
+    while (!sc.next_token(t))
+      if (!sc.next_line(0)) return false;
+    return true;
+  };
+  auto expect = [&](const char* word) -> Status {
+    if (!next(tok)) return sc.error(std::string("unexpected end of file: expected '") + word + "'");
+    if (!iequals(tok, word))
+      return sc.error(std::string("expected '") + word + "', found '" + std::string(tok.substr(0, 40)) + "'");
+    return Status::ok();
+  };
+  auto number = [&](double& v, const char* what) -> Status {
+    if (!next(tok)) return sc.error(std::string("unexpected end of file: expected ") + what);
+    if (!TextScanner::to_double(tok, v))
+      return sc.error(quoted(tok) + " is not a number (" + what + ")");
+    return Status::ok();
+  };
+
+  Mesh m;
+  Welder weld(bytes.size() / 200 + 16);
+  std::vector<Vec3d> pts;
+  std::vector<uint32_t> ids;
+  std::vector<std::array<uint32_t, 3>> local;
+  int64_t facet = 0;
+  VISCELL_RETURN_IF_ERROR(expect("solid"));
+  sc.next_line(0);  // the rest of the "solid" line is the name
+  for (;;) {
+    // Inside a solid: facets until endsolid.
+    if (!next(tok)) return sc.error("unexpected end of file: expected 'endsolid'");
+    if (iequals(tok, "endsolid")) {
+      // Another solid may follow; anything else is an error.
+      if (!sc.next_line(0)) break;
+      (void)sc.next_token(tok);
+      if (!iequals(tok, "solid"))
+        return sc.error("expected 'solid' or the end of the file after 'endsolid', found '" +
+                        std::string(tok.substr(0, 40)) + "'");
+      sc.next_line(0);
+      continue;
+    }
+    if (!iequals(tok, "facet"))
+      return sc.error("expected 'facet' or 'endsolid', found '" + std::string(tok.substr(0, 40)) + "'");
+    VISCELL_RETURN_IF_ERROR(expect("normal"));
+    double n;
+    for (int a = 0; a < 3; ++a) VISCELL_RETURN_IF_ERROR(number(n, "a normal coordinate"));
+    VISCELL_RETURN_IF_ERROR(expect("outer"));
+    VISCELL_RETURN_IF_ERROR(expect("loop"));
+    pts.clear();
+    for (;;) {
+      if (!next(tok)) return sc.error("unexpected end of file: expected 'vertex' or 'endloop'");
+      if (iequals(tok, "endloop")) break;
+      if (!iequals(tok, "vertex"))
+        return sc.error("expected 'vertex' or 'endloop', found '" + std::string(tok.substr(0, 40)) + "'");
+      Vec3d p;
+      for (int a = 0; a < 3; ++a) VISCELL_RETURN_IF_ERROR(number(p[a], "a vertex coordinate"));
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+        return sc.error("facet " + std::to_string(facet) + " vertex " + std::to_string(pts.size()) +
+                        " has a non-finite coordinate");
+      pts.push_back(p);
+    }
+    if (pts.size() < 3)
+      return sc.error("facet with " + std::to_string(pts.size()) + " vertices (facet " + std::to_string(facet) + ")");
+    VISCELL_RETURN_IF_ERROR(expect("endfacet"));
+    ids.clear();
+    for (const Vec3d& p : pts) ids.push_back(weld.add(p, m.positions));
+    if (pts.size() == 3) {
+      m.triangles.push_back({ids[0], ids[1], ids[2]});
+    } else {
+      local.clear();
+      triangulate_polygon(pts, local);
+      for (const auto& t : local) m.triangles.push_back({ids[t[0]], ids[t[1]], ids[t[2]]});
+    }
+    ++facet;
+  }
+  return m;
+}
+
+void put_double(std::string& out, double v, int precision) {
+  char buf[64];
+  std::to_chars_result r = (precision <= 0 || precision >= 17)
+                               ? std::to_chars(buf, buf + sizeof buf, v)
+                               : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, precision);
+  out.append(buf, r.ptr);
+}
+
+Vec3d facet_normal(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+  const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  Vec3d n{uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
+  const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (!(len > 0) || !std::isfinite(len)) return {0, 0, 0};
+  return {n[0] / len, n[1] / len, n[2] / len};
+}
+
+}  // namespace
+
+Result<Mesh> parse_stl(const std::string& bytes, const std::string& path) {
+  const uint64_t size = bytes.size();
+  if (size >= 84) {
+    const uint32_t count = load_u32_le(bytes.data() + 80);
+    if (84 + 50 * uint64_t(count) == size) return parse_binary(bytes, path, count);
+    // A binary count below 2^24 has a NUL byte; ascii text has none.
+    const bool text_start = std::string_view(bytes).substr(0, 84).find('\0') == std::string_view::npos;
+    if (starts_with_solid(bytes) && text_start) return parse_ascii(bytes, path);
+    return bad_input("binary STL: the header says " + std::to_string(count) + " triangles, which need 84 + 50 x " +
+                         std::to_string(count) + " = " + std::to_string(84 + 50 * uint64_t(count)) +
+                         " bytes, but the file has " + std::to_string(size) + " bytes",
+                     FileLoc{path, 0, 80});
+  }
+  if (starts_with_solid(bytes)) return parse_ascii(bytes, path);
+  return bad_input("not an STL file: " + std::to_string(size) +
+                       " bytes, too short for a binary STL (84 bytes at least) and not starting with 'solid'",
+                   FileLoc{path, 0, 0});
+}
+
+Result<Encoded> encode_stl(const Mesh& m, const WriteOptions& o) {
+  std::string out;
+  if (o.binary) {
+    if (m.triangles.size() > 0xFFFFFFFFull)
+      return Status(Error::kInvalidArgument, "binary STL holds at most 2^32 - 1 triangles");
+    // The header must not start with "solid", or readers may take it for ascii.
+    std::string header = "binary STL written by viscell";
+    header.resize(80, ' ');
+    out.reserve(84 + 50 * m.triangles.size());
+    out += header;
+    put_u32_le(out, static_cast<uint32_t>(m.triangles.size()));
+    for (const Tri& t : m.triangles) {
+      const Vec3d& a = m.positions[t[0]];
+      const Vec3d& b = m.positions[t[1]];
+      const Vec3d& c = m.positions[t[2]];
+      const Vec3d n = facet_normal(a, b, c);
+      for (double x : n) put_u32_le(out, std::bit_cast<uint32_t>(static_cast<float>(x)));
+      for (const Vec3d* p : {&a, &b, &c})
+        for (double x : *p) put_u32_le(out, std::bit_cast<uint32_t>(static_cast<float>(x)));
+      out += '\0';
+      out += '\0';
+    }
+    return Encoded{std::move(out), {}, {}};
+  }
+  out += "solid viscell\n";
+  for (const Tri& t : m.triangles) {
+    const Vec3d& a = m.positions[t[0]];
+    const Vec3d& b = m.positions[t[1]];
+    const Vec3d& c = m.positions[t[2]];
+    const Vec3d n = facet_normal(a, b, c);
+    out += "  facet normal ";
+    for (int k = 0; k < 3; ++k) {
+      if (k) out += ' ';
+      put_double(out, n[k], 9);
+    }
+    out += "\n    outer loop\n";
+    for (const Vec3d* p : {&a, &b, &c}) {
+      out += "      vertex ";
+      for (int k = 0; k < 3; ++k) {
+        if (k) out += ' ';
+        put_double(out, (*p)[k], o.precision);
+      }
+      out += '\n';
+    }
+    out += "    endloop\n  endfacet\n";
+  }
+  out += "endsolid viscell\n";
+  return Encoded{std::move(out), {}, {}};
+}
+
+}  // namespace geom::detail

@@ -5,5 +5,8 @@ add_library(geom ${GEOM_SOURCES})
 target_include_directories(geom PUBLIC include PRIVATE src)
 target_link_libraries(geom
   PUBLIC viscell_flags
-  PRIVATE CGAL::CGAL OpenMeshCore OpenMeshTools draco::draco tetgen::tetgen
-          TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json OpenSSL::Crypto TBB::tbb)
+  # TinyGLTF must come before draco: Debian's libdraco.so exports its own,
+  # different copy of tinygltf under the same symbol names, and the first
+  # library on the link line wins (io_gltf.cpp checks it at run time).
+  PRIVATE TinyGLTF::TinyGLTF CGAL::CGAL OpenMeshCore OpenMeshTools draco::draco tetgen::tetgen
+          nlohmann_json::nlohmann_json OpenSSL::Crypto TBB::tbb)

@@ -13,7 +13,9 @@
 ///    as OBJ's separate `vt`/`vn` indices give them when one position carries
 ///    several UVs (texture seams). Writers of per-vertex formats split
 ///    vertices where corners differ (`split_corners`).
-/// At most one domain is used per attribute.
+/// At most one domain is used per attribute. Texture coordinates have their
+/// origin at the bottom left (OBJ, PLY, Draco); glTF's top-left v is flipped
+/// on read and write.
 
 #include <array>
 #include <cstdint>

@@ -86,7 +86,13 @@ void Run::add_input(const std::string& path, const std::string& bytes) {
 }
 
 void Run::add_output(const std::string& path, const std::string& kind) {
-  report_["outputs"].push_back({{"path", path}, {"kind", kind}});
+  nlohmann::json o = {{"path", path}, {"kind", kind}};
+  // Hash what actually landed on disk, so a report identifies its outputs.
+  if (auto bytes = geom::read_file(path)) {
+    o["bytes"] = bytes->size();
+    o["sha256"] = geom::sha256_hex(*bytes);
+  }
+  report_["outputs"].push_back(o);
 }
 
 void Run::add_timing(const std::string& stage, double ms) {

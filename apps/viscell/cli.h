@@ -46,7 +46,7 @@ class Run {
 
   /// Records an input in the report (path, bytes, sha256).
   void add_input(const std::string& path, const std::string& bytes);
-  /// Records an output file in the report.
+  /// Records an output file in the report (path, kind, bytes, sha256 of the written file).
   void add_output(const std::string& path, const std::string& kind);
   /// Adds `ms` to timings_ms[stage].
   void add_timing(const std::string& stage, double ms);

@@ -18,7 +18,8 @@ class ConvertCommand : public Command {
     add_in_format_option(app, in_format_);
     app.add_option("--out-format", out_format_, "output format, overriding the extension")
         ->check(CLI::IsMember({"obj", "ply", "off", "stl", "gltf", "glb", "drc"}));
-    app.add_flag("--ascii", ascii_, "PLY and STL: write text instead of binary");
+    auto* ascii = app.add_flag("--ascii", ascii_, "PLY and STL: write text");
+    app.add_flag("--binary", binary_, "PLY and STL: write binary (the default)")->excludes(ascii);
     app.add_option("--draco-level", wo_.draco_level, "Draco compression level, 0 (fast) to 10 (small)")
         ->check(CLI::Range(0, 10))
         ->capture_default_str();
@@ -66,6 +67,7 @@ class ConvertCommand : public Command {
  private:
   std::string in_, out_, in_format_, out_format_;
   bool ascii_ = false;
+  bool binary_ = false;
   geom::WriteOptions wo_;
 };
 

@@ -156,7 +156,7 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
     vol += dot(p0, cross(p1, p2)) / 6.0;
   }
   d.area = area;
-  if (d.closed) d.volume = vol;
+  if (d.closed && d.consistently_oriented) d.volume = vol;
   return d;
 }
 

@@ -18,7 +18,8 @@
 ///  - closed: no boundary edge, no non-manifold edge and at least one triangle;
 ///  - components: connected components of the triangles, two triangles being
 ///    connected when they share a vertex (unreferenced vertices do not count);
-///  - volume: signed volume (divergence theorem) when closed, else absent.
+///  - volume: signed volume (divergence theorem) when closed and consistently
+///    oriented (otherwise the sum depends on the origin), else absent.
 
 #include <cstdint>
 #include <optional>
@@ -44,7 +45,7 @@ struct MeshDiagnostics {
   bool consistently_oriented = false;
   bool closed = false;
   double area = 0;
-  std::optional<double> volume;  ///< only when closed
+  std::optional<double> volume;  ///< only when closed and consistently oriented
 };
 
 /// Computes all diagnostics. O(T log T) time, O(T) memory.

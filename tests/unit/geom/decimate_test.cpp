@@ -1,0 +1,316 @@
+// Tests of geom::decimate (OpenMesh QEM bridge): face count, closedness and
+// genus kept, a brute-force one-sided Hausdorff distance, and the refusal
+// of inputs OpenMesh's TriMesh cannot hold.
+#include "geom/decimate.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <random>
+#include <set>
+#include <string>
+
+#include "geom/io.h"
+#include "test_paths.h"
+
+namespace {
+
+using geom::Vec3d;
+
+Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3d mul(const Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3d cross(const Vec3d& a, const Vec3d& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
+
+geom::Mesh cube() {
+  geom::Mesh m;
+  for (int i = 0; i < 8; ++i) m.positions.push_back({double(i & 1), double((i >> 1) & 1), double(i >> 2)});
+  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return m;
+}
+
+geom::Mesh icosphere(int levels) {
+  geom::Mesh m;
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  for (Vec3d& p : m.positions) p = mul(p, 1 / norm(p));
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+    auto midpoint = [&](uint32_t a, uint32_t b) {
+      auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      Vec3d p = mul(add(m.positions[a], m.positions[b]), 0.5);
+      m.positions.push_back(mul(p, 1 / norm(p)));
+      return mid[key] = uint32_t(m.positions.size() - 1);
+    };
+    std::vector<geom::Tri> next;
+    for (const geom::Tri& f : m.triangles) {
+      uint32_t a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
+      next.push_back({f[0], a, c});
+      next.push_back({f[1], b, a});
+      next.push_back({f[2], c, b});
+      next.push_back({a, b, c});
+    }
+    m.triangles = std::move(next);
+  }
+  return m;
+}
+
+// Topology counted directly from the indices.
+struct Topology {
+  size_t edges = 0, boundary = 0, non_manifold = 0, same_direction = 0, used_vertices = 0;
+  bool closed() const { return boundary == 0 && non_manifold == 0 && same_direction == 0; }
+  long euler(size_t faces) const { return long(used_vertices) - long(edges) + long(faces); }
+};
+Topology topology(const geom::Mesh& m) {
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  std::map<std::pair<uint32_t, uint32_t>, int> undirected;
+  std::set<uint32_t> used;
+  for (const geom::Tri& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t a = t[k], b = t[(k + 1) % 3];
+      used.insert(a);
+      ++directed[{a, b}];
+      ++undirected[std::minmax(a, b)];
+    }
+  Topology top;
+  top.edges = undirected.size();
+  top.used_vertices = used.size();
+  for (const auto& [e, n] : undirected) {
+    top.boundary += n == 1;
+    top.non_manifold += n > 2;
+  }
+  for (const auto& [e, n] : directed) top.same_direction += n > 1;
+  return top;
+}
+
+// Distance from p to triangle abc (closest point by Voronoi regions,
+// Ericson, Real-Time Collision Detection 5.1.5).
+double point_triangle_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const Vec3d ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return norm(ap);
+  const Vec3d bp = sub(p, b);
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return norm(bp);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return norm(sub(p, add(a, mul(ab, d1 / (d1 - d3)))));
+  const Vec3d cp = sub(p, c);
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return norm(cp);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return norm(sub(p, add(a, mul(ac, d2 / (d2 - d6)))));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return norm(sub(p, add(b, mul(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))))));
+  const double denom = 1 / (va + vb + vc);
+  return norm(sub(p, add(a, add(mul(ab, vb * denom), mul(ac, vc * denom)))));
+}
+
+// One-sided Hausdorff distance from `from` (vertices plus `samples`
+// area-weighted random surface points) to the triangles of `to`, by brute force.
+double one_sided_hausdorff(const geom::Mesh& from, const geom::Mesh& to, int samples, uint64_t seed) {
+  // At most 2000 of the vertices (a fixed stride), plus the surface samples.
+  std::vector<Vec3d> points;
+  const size_t stride = std::max<size_t>(1, from.positions.size() / 2000);
+  for (size_t i = 0; i < from.positions.size(); i += stride) points.push_back(from.positions[i]);
+  std::vector<double> cumulative;
+  double total = 0;
+  for (const geom::Tri& t : from.triangles) {
+    total += norm(cross(sub(from.positions[t[1]], from.positions[t[0]]),
+                        sub(from.positions[t[2]], from.positions[t[0]])));
+    cumulative.push_back(total);
+  }
+  for (int i = 0; i < samples; ++i) {
+    std::mt19937_64 rng(seed + i);
+    std::uniform_real_distribution<double> u(0, 1);
+    size_t f = std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * total) - cumulative.begin();
+    f = std::min(f, from.triangles.size() - 1);
+    double r1 = std::sqrt(u(rng)), r2 = u(rng);
+    const geom::Tri& t = from.triangles[f];
+    points.push_back(add(add(mul(from.positions[t[0]], 1 - r1), mul(from.positions[t[1]], r1 * (1 - r2))),
+                         mul(from.positions[t[2]], r1 * r2)));
+  }
+  double worst = 0;
+  for (const Vec3d& p : points) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const geom::Tri& t : to.triangles)
+      best = std::min(best, point_triangle_distance(p, to.positions[t[0]], to.positions[t[1]], to.positions[t[2]]));
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+TEST(Decimate, PointTriangleDistanceHelper) {
+  // Hand-computed cases for the test's own reference.
+  const Vec3d a{0, 0, 0}, b{1, 0, 0}, c{0, 1, 0};
+  EXPECT_DOUBLE_EQ(point_triangle_distance({0.2, 0.2, 3}, a, b, c), 3);
+  EXPECT_DOUBLE_EQ(point_triangle_distance({-1, -1, 0}, a, b, c), std::sqrt(2.0));
+  EXPECT_DOUBLE_EQ(point_triangle_distance({0.5, -2, 0}, a, b, c), 2);
+  EXPECT_DOUBLE_EQ(point_triangle_distance({1, 1, 0}, a, b, c), std::sqrt(0.5));
+  EXPECT_DOUBLE_EQ(point_triangle_distance({3, 0, 4}, a, b, c), std::sqrt(4.0 + 16.0));
+}
+
+TEST(Decimate, RealMeshToTenPercent) {
+  geom::Result<geom::Mesh> mesh = geom::Status(geom::Error::kIo, "not read");
+  std::string used, failures;
+  for (const char* rel : {"cad/spot.obj", "scans/bunny-closed.off"}) {
+    mesh = geom::read_mesh(testing_paths::shared(rel));
+    if (mesh) {
+      used = rel;
+      break;
+    }
+    failures += std::string(" ") + rel + ": " + mesh.status().to_string() + ";";
+  }
+  if (!mesh) GTEST_SKIP() << "no real mesh could be read:" << failures;
+  SCOPED_TRACE(used);
+  const Topology in_top = topology(*mesh);
+  ASSERT_TRUE(in_top.closed()) << "the data README says this mesh is closed";
+
+  geom::DecimateOptions o;
+  o.target_triangles = mesh->triangles.size() / 10;
+  auto r = geom::decimate(*mesh, o);
+  ASSERT_TRUE(r) << r.status().to_string();
+  const geom::Mesh& out = r->mesh;
+  EXPECT_NEAR(double(out.triangles.size()), double(o.target_triangles), 2.0);
+  EXPECT_EQ(r->stats.output_triangles, out.triangles.size());
+  EXPECT_TRUE(r->stats.reached_target);
+  EXPECT_EQ(r->stats.duplicated_faces + r->stats.dropped_degenerate + r->stats.dropped_faces, 0u);
+  EXPECT_GT(r->stats.collapses, 0u);
+
+  const Topology out_top = topology(out);
+  EXPECT_TRUE(out_top.closed()) << out_top.boundary << " boundary, " << out_top.non_manifold << " non-manifold, "
+                                << out_top.same_direction << " misoriented edges";
+  EXPECT_EQ(out_top.euler(out.triangles.size()), in_top.euler(mesh->triangles.size())) << "genus changed";
+  EXPECT_EQ(out_top.used_vertices, out.positions.size()) << "unreferenced vertices in the output";
+
+  // Collapses keep one endpoint: every output position is an input position.
+  std::set<Vec3d> input_positions(mesh->positions.begin(), mesh->positions.end());
+  for (const Vec3d& p : out.positions) EXPECT_TRUE(input_positions.count(p));
+
+  geom::Box3 box = geom::bounding_box(*mesh);
+  const double diag = norm(sub(box.max, box.min));
+  const double h = one_sided_hausdorff(*mesh, out, 2000, 4242);
+  std::printf("decimate %s: %zu -> %zu triangles, one-sided Hausdorff %.3g of the bbox diagonal\n", used.c_str(),
+              mesh->triangles.size(), out.triangles.size(), h / diag);
+  EXPECT_LT(h, 0.02 * diag);
+  EXPECT_GT(h, 0) << "a 10% decimation that changes nothing is suspicious";
+}
+
+TEST(Decimate, NonManifoldInputIsRefusedByDefault) {
+  // A cube with a fin: a third triangle on the edge (0, 1).
+  geom::Mesh m = cube();
+  m.positions.push_back({0.5, -1, -1});
+  m.triangles.push_back({0, 1, 8});
+  auto r = geom::decimate(m, {.target_triangles = 6});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.status().error(), geom::Error::kBadInput);
+  EXPECT_NE(r.status().message().find("1 triangles would be cut off"), std::string::npos) << r.status().message();
+
+  geom::DecimateOptions allow{.target_triangles = 6, .allow_face_loss = true};
+  auto a = geom::decimate(m, allow);
+  ASSERT_TRUE(a) << a.status().to_string();
+  EXPECT_EQ(a->stats.duplicated_faces, 1u);
+  EXPECT_EQ(a->stats.duplicated_vertices, 3u);
+  EXPECT_EQ(a->stats.dropped_faces, 0u);
+  EXPECT_EQ(a->stats.input_triangles, 13u);
+}
+
+TEST(Decimate, MisorientedAndDegenerateFacesAreCounted) {
+  geom::Mesh m = icosphere(2);
+  // One face against its neighbours, moved last so that exactly it is refused.
+  geom::Tri flipped = m.triangles[5];
+  std::swap(flipped[1], flipped[2]);
+  m.triangles.erase(m.triangles.begin() + 5);
+  m.triangles.push_back(flipped);
+  const size_t flipped_index = m.triangles.size() - 1;
+  m.triangles.push_back({3, 3, 7});  // a repeated index
+  auto r = geom::decimate(m, {.target_triangles = 100});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.status().error(), geom::Error::kBadInput);
+  EXPECT_NE(r.status().message().find("1 triangles would be cut off on duplicated vertices (non-manifold or "
+                                      "inconsistently oriented edges or vertices), the first is triangle " +
+                                      std::to_string(flipped_index)),
+            std::string::npos)
+      << r.status().message();
+  EXPECT_NE(r.status().message().find("1 triangles repeat a vertex index"), std::string::npos)
+      << r.status().message();
+
+  geom::DecimateOptions allow{.target_triangles = 100, .allow_face_loss = true};
+  auto a = geom::decimate(m, allow);
+  ASSERT_TRUE(a) << a.status().to_string();
+  EXPECT_EQ(a->stats.dropped_degenerate, 1u);
+  EXPECT_EQ(a->stats.duplicated_faces, 1u);
+  EXPECT_EQ(a->stats.duplicated_vertices, 3u);
+}
+
+TEST(Decimate, IcosphereKeepsItsShape) {
+  geom::Mesh m = icosphere(4);  // 5120 triangles on the unit sphere
+  auto r = geom::decimate(m, {.target_triangles = 500});
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_NEAR(double(r->mesh.triangles.size()), 500.0, 2.0);
+  EXPECT_TRUE(topology(r->mesh).closed());
+  EXPECT_EQ(topology(r->mesh).euler(r->mesh.triangles.size()), 2);
+  // Every vertex stays on the sphere; the chordal error of ~500 triangles
+  // on a unit sphere is well under 0.1.
+  for (const Vec3d& p : r->mesh.positions) EXPECT_NEAR(norm(p), 1.0, 1e-12);
+  EXPECT_LT(one_sided_hausdorff(m, r->mesh, 500, 7), 0.1);
+}
+
+TEST(Decimate, ErrorBoundStopsCollapses) {
+  // On a sphere every collapse has a positive quadric error: a zero bound
+  // forbids them all.
+  geom::Mesh m = icosphere(2);
+  geom::DecimateOptions o;
+  o.target_triangles = 40;
+  o.max_quadric_error = 0;
+  auto r = geom::decimate(m, o);
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_EQ(r->mesh.triangles.size(), m.triangles.size());
+  EXPECT_EQ(r->stats.collapses, 0u);
+  EXPECT_FALSE(r->stats.reached_target);
+  // A generous bound with no face target decimates until the bound bites.
+  geom::DecimateOptions b;
+  b.max_quadric_error = 1e-3;
+  auto rb = geom::decimate(m, b);
+  ASSERT_TRUE(rb) << rb.status().to_string();
+  EXPECT_LT(rb->mesh.triangles.size(), m.triangles.size());
+  EXPECT_GT(rb->mesh.triangles.size(), 4u);
+}
+
+TEST(Decimate, InvalidOptionsAndInputs) {
+  auto r = geom::decimate(cube(), {});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
+  r = geom::decimate(cube(), {.target_triangles = 4, .max_quadric_error = -1});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
+  r = geom::decimate(cube(), {.target_triangles = 4, .max_normal_deviation = 4});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
+  geom::Mesh bad = cube();
+  bad.triangles[2][2] = 50;
+  r = geom::decimate(bad, {.target_triangles = 4});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
+  // A target at or above the current count leaves the mesh as it is.
+  auto same = geom::decimate(cube(), {.target_triangles = 100});
+  ASSERT_TRUE(same);
+  EXPECT_EQ(same->mesh.triangles.size(), 12u);
+  EXPECT_EQ(same->stats.collapses, 0u);
+}
+
+}  // namespace

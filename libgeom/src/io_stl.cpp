@@ -86,23 +86,6 @@ bool starts_with_solid(const std::string& s) {
          (s.size() - i == 5 || std::string_view(" \t\r\n").find(s[i + 5]) != std::string_view::npos);
 }
 
-/// 'tok' for messages, cut to 40 characters (built by appending: GCC 12
-/// warns falsely, -Wrestrict, on "'" + std::string(...)).
-std::string quoted(std::string_view t) {
-  std::string q(1, '\'');
-  q.append(t.substr(0, 40));
-  q += '\'';
-  return q;
-}
-
-std::string describe_byte(unsigned char c) {
-  static const char* kHex = "0123456789abcdef";
-  return std::string("0x") + kHex[c >> 4] + kHex[c & 15];
-}
-
-int64_t line_of_offset(const std::string& s, size_t off) {
-  return 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(std::min(off, s.size())), '\n');
-}
 
 Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uint32_t count) {
   Mesh m;

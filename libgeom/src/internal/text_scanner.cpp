@@ -1,5 +1,7 @@
 #include "internal/text_scanner.h"
 
+#include <algorithm>
+
 namespace geom::detail {
 
 namespace {
@@ -54,6 +56,25 @@ bool TextScanner::to_int64(std::string_view tok, int64_t& out) {
   if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
   auto r = std::from_chars(tok.data(), tok.data() + tok.size(), out);
   return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+std::string quoted(std::string_view t) {
+  std::string q(1, '\'');
+  q.append(t.substr(0, 40));
+  q += '\'';
+  return q;
+}
+
+std::string describe_byte(unsigned char c) {
+  static const char* kHex = "0123456789abcdef";
+  std::string s("0x");
+  s += kHex[c >> 4];
+  s += kHex[c & 15];
+  return s;
+}
+
+int64_t line_of_offset(const std::string& s, size_t off) {
+  return 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(std::min(off, s.size())), '\n');
 }
 
 int64_t first_invalid_utf8(std::string_view s) {

@@ -45,6 +45,14 @@ class TextScanner {
   size_t tok_pos_ = 0;
 };
 
+/// 'tok' for messages, cut to 40 characters (built by appending: GCC 12
+/// warns falsely, -Wrestrict, on "'" + std::string(...)).
+std::string quoted(std::string_view t);
+/// "0x1f" for a byte in messages.
+std::string describe_byte(unsigned char c);
+/// 1-based line number of byte offset `off` in `s`.
+int64_t line_of_offset(const std::string& s, size_t off);
+
 /// Checks that `bytes` is valid UTF-8 up to `limit` bytes; returns the offset
 /// of the first invalid byte, or -1. Text formats reject binary garbage with it.
 int64_t first_invalid_utf8(std::string_view bytes);

@@ -1,6 +1,8 @@
 // Input mesh reading shared by the commands.
 #include "mesh_input.h"
 
+#include <filesystem>
+
 #include "geom/file_util.h"
 
 namespace cli {
@@ -21,6 +23,13 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
                         "unknown mesh format '." + geom::lower_extension(path) +
                             "' (supported: obj ply off stl gltf glb drc; --in-format overrides)",
                         geom::FileLoc{path});
+  }
+  // The file is held in memory while parsed; the mesh takes about as much
+  // again for binary formats and less for text: refuse early, before reading.
+  std::error_code ec;
+  if (path != "-") {
+    const auto size = std::filesystem::file_size(path, ec);
+    if (!ec) VISCELL_RETURN_IF_ERROR(run.check_memory(3 * uint64_t(size), "reading '" + path + "'"));
   }
   auto bytes = geom::read_file(path, ro.max_file_bytes);
   if (!bytes) return bytes.status();

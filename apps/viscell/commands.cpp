@@ -5,11 +5,15 @@ namespace cli {
 
 std::unique_ptr<Command> make_info_command();
 std::unique_ptr<Command> make_convert_command();
+std::unique_ptr<Command> make_voxelize_command();
+std::unique_ptr<Command> make_check_command();
 
 std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
   c.push_back(make_info_command());
   c.push_back(make_convert_command());
+  c.push_back(make_voxelize_command());
+  c.push_back(make_check_command());
   return c;
 }
 

@@ -1,0 +1,193 @@
+// `viscell voxelize MESH`: slicemap voxelization (surface, solid,
+// conservative) to .npy, .binvox or .exr (the GPU slicemap layout).
+#include "cmd_voxelize.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "geom/file_util.h"
+#include "mesh_input.h"
+#include "vis/image_io.h"
+
+namespace cli {
+
+void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
+  app.add_option("mesh", a.mesh_path, "input mesh (obj ply off stl gltf glb drc; - for standard input)")->required();
+  add_in_format_option(app, a.in_format);
+  app.add_option("--res", a.res, "grid resolution: N, or NX NY NZ")->expected(1, 3)->capture_default_str();
+  app.add_option("--bbox", a.bbox, "grid box XMIN YMIN ZMIN XMAX YMAX ZMAX (default: the mesh's bounding box)")
+      ->expected(6);
+  app.add_option("--axis", a.axis, "column axis")->check(CLI::IsMember({"x", "y", "z"}))->capture_default_str();
+  app.add_option("--mode", a.mode, "surface | solid | conservative-surface | conservative-solid | interior")
+      ->check(CLI::IsMember({"surface", "solid", "conservative-surface", "conservative-solid", "interior"}))
+      ->capture_default_str();
+  app.add_option("--rules", a.rules, "gpu (D3D10/11 hardware rules) | exact (exact predicates)")
+      ->check(CLI::IsMember({"gpu", "exact"}))
+      ->capture_default_str();
+  app.add_option("--slicing", a.slicing, "uniform | local (per-column near/far depth range)")
+      ->check(CLI::IsMember({"uniform", "local"}))
+      ->capture_default_str();
+  app.add_option("--tile-size", a.tile_size, "tile side in columns (0 = automatic); results do not depend on it")
+      ->check(CLI::Range(0, 1 << 20))
+      ->capture_default_str();
+  app.add_option("--eye", a.eye, "perspective grid: eye position (not implemented yet)")->expected(3);
+  app.add_option("--target", a.target, "perspective grid: target (not implemented yet)")->expected(3);
+  app.add_option("--fov-deg", a.fov_deg, "perspective grid: vertical field of view in degrees (not implemented yet)");
+}
+
+geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh, vis::GridSpec& grid,
+                                   vis::VoxelizeOptions& options) {
+  if (!a.eye.empty() || !a.target.empty() || a.fov_deg != 0)
+    return geom::Status(geom::Error::kUnsupported, "perspective grids (--eye/--target/--fov-deg) are not implemented yet");
+  if (a.res.size() != 1 && a.res.size() != 3)
+    return geom::Status(geom::Error::kInvalidArgument, "--res takes N or NX NY NZ");
+  std::array<int, 3> res = a.res.size() == 1 ? std::array<int, 3>{a.res[0], a.res[0], a.res[0]}
+                                             : std::array<int, 3>{a.res[0], a.res[1], a.res[2]};
+  const int axis = vis::parse_axis(a.axis);
+  grid = vis::grid_around(mesh, res, axis);
+  if (!a.bbox.empty()) {
+    for (int c = 0; c < 3; ++c) {
+      grid.min[c] = a.bbox[c];
+      grid.max[c] = a.bbox[c + 3];
+    }
+  }
+  VISCELL_RETURN_IF_ERROR(vis::validate_grid(grid));
+  if (!vis::parse_mode(a.mode, options.mode))
+    return geom::Status(geom::Error::kInvalidArgument, "unknown --mode '" + a.mode + "'");
+  options.rules = a.rules == "exact" ? vis::RasterRules::kExact : vis::RasterRules::kGpu;
+  options.slicing = a.slicing == "local" ? vis::Slicing::kLocal : vis::Slicing::kUniform;
+  options.tile_size = a.tile_size;
+  return geom::Status::ok();
+}
+
+nlohmann::json grid_json(const vis::GridSpec& g) {
+  static const char* names[3] = {"x", "y", "z"};
+  return {{"min", g.min},
+          {"max", g.max},
+          {"res", g.res},
+          {"axis", names[g.axis]},
+          {"cell_size", {g.cell_size(0), g.cell_size(1), g.cell_size(2)}},
+          {"image", {{"width", g.width()}, {"height", g.height()}, {"slices", g.depth()}}}};
+}
+
+namespace {
+
+geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool skip_32nd_bit, Run& run) {
+  const std::string ext = geom::lower_extension(path);
+  const vis::GridSpec& g = s.grid();
+  if (ext == "npy") {
+    auto dense = s.to_dense();
+    const uint64_t shape[3] = {uint64_t(g.res[0]), uint64_t(g.res[1]), uint64_t(g.res[2])};
+    return vis::write_npy<uint8_t>(path, shape, dense);
+  }
+  if (ext == "binvox") {
+    vis::VoxelGrid vg;
+    vg.dims = g.res;
+    vg.voxels = s.to_dense();
+    vg.translate = g.min;
+    const int dim = std::max({g.res[0], g.res[1], g.res[2]});
+    vg.scale = dim * g.cell_size(0);
+    const double h0 = g.cell_size(0);
+    for (int a = 1; a < 3; ++a)
+      if (std::fabs(g.cell_size(a) - h0) > 1e-9 * std::fabs(h0))
+        run.warn("binvox assumes cubic voxels; this grid's cells are not cubic (scale uses dx)");
+    return vis::write_binvox(path, vg);
+  }
+  if (ext == "exr") {
+    vis::Image img;
+    img.width = s.width();
+    img.height = s.height();
+    auto ch = s.gpu_channels(skip_32nd_bit);
+    for (size_t c = 0; c < ch.size(); ++c) img.add_channel("S" + std::to_string(c), vis::PixelType::kUint).u = std::move(ch[c]);
+    if (s.slicing() == vis::Slicing::kLocal) {
+      // Per-column near / far depth in world units along the axis (NaN: empty column).
+      const double w0 = g.min[g.axis], dw = g.cell_size(g.axis);
+      const size_t n = size_t(s.width()) * s.height();
+      std::vector<float> nearv(n), farv(n);
+      for (size_t i = 0; i < n; ++i) {
+        nearv[i] = float(w0 + s.near_depth()[i] * dw);
+        farv[i] = float(w0 + s.far_depth()[i] * dw);
+      }
+      img.add_channel("Near", vis::PixelType::kFloat).f = std::move(nearv);
+      img.add_channel("Far", vis::PixelType::kFloat).f = std::move(farv);
+    }
+    return vis::write_exr(path, img);
+  }
+  return geom::Status(geom::Error::kInvalidArgument, "--out '" + path + "': expected a .npy, .binvox or .exr file");
+}
+
+class VoxelizeCommand : public Command {
+ public:
+  const char* name() const override { return "voxelize"; }
+  const char* summary() const override { return "slicemap voxelization (surface, solid, conservative)"; }
+  void add_options(CLI::App& app) override {
+    add_voxelize_options(app, args_);
+    app.add_option("--out", out_, "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout)");
+    app.add_flag("--skip-32nd-bit", skip32_, ".exr: 31 cells per 32-bit channel (ch. 7 §3.6 sidebox)");
+  }
+  int execute(Run& run) override {
+    if (!out_.empty()) {
+      const std::string ext = geom::lower_extension(out_);
+      if (ext != "npy" && ext != "binvox" && ext != "exr")
+        return fail(geom::Status(geom::Error::kInvalidArgument,
+                                 "--out '" + out_ + "': expected a .npy, .binvox or .exr file"));
+      if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
+        return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
+    }
+    auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
+    if (!mesh) return fail(mesh.status());
+    vis::GridSpec grid;
+    vis::VoxelizeOptions opt;
+    if (geom::Status s = resolve_voxelize_args(args_, *mesh, grid, opt); !s) return fail(s);
+    // The estimate, checked before anything is allocated (exit 4); output
+    // buffers (.npy dense bytes) are included.
+    uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());
+    if (!out_.empty() && geom::lower_extension(out_) != "exr") est += 2 * grid.voxel_count();
+    if (geom::Status s = run.check_memory(est, "voxelization"); !s) return fail(s);
+    vis::VoxelizeStats st;
+    auto sm = vis::voxelize(*mesh, grid, opt, &st);
+    if (!sm) return fail(sm.status());
+    run.add_timing("transform", st.ms_transform);
+    run.add_timing("bin", st.ms_bin);
+    run.add_timing("raster", st.ms_raster);
+    if (!out_.empty()) {
+      StageTimer t(run, "write");
+      if (geom::Status s = write_output(out_, *sm, skip32_, run); !s) return fail(s);
+      run.add_output(out_, geom::lower_extension(out_));
+    }
+    auto& r = run.report();
+    r["grid"] = grid_json(grid);
+    r["mode"] = vis::mode_name(opt.mode);
+    r["rules"] = args_.rules;
+    r["slicing"] = args_.slicing;
+    r["triangles"] = st.triangles;
+    r["triangles_rasterized"] = st.triangles_rasterized;
+    r["fragments"] = st.fragments;
+    r["conservative_fragments"] = st.conservative_fragments;
+    r["exact_fallbacks"] = st.exact_fallbacks;
+    r["occupied_columns"] = st.occupied_columns;
+    r["columns"] = uint64_t(grid.width()) * grid.height();
+    r["set_voxels"] = st.set_voxels;
+    r["voxels"] = grid.voxel_count();
+    r["tiles"] = st.tiles;
+    r["tiles_touched"] = st.tiles_touched;
+    r["estimated_bytes"] = est;
+    if (!run.common().json && !run.common().quiet)
+      std::printf("%s: %s %s voxelization %dx%dx%d (axis %s): %llu set voxels, %llu occupied columns, %llu fragments\n",
+                  args_.mesh_path.c_str(), args_.rules.c_str(), args_.mode.c_str(), grid.res[0], grid.res[1],
+                  grid.res[2], args_.axis.c_str(), (unsigned long long)st.set_voxels,
+                  (unsigned long long)st.occupied_columns, (unsigned long long)st.fragments);
+    return kExitOk;
+  }
+
+ private:
+  VoxelizeArgs args_;
+  std::string out_;
+  bool skip32_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> make_voxelize_command() { return std::make_unique<VoxelizeCommand>(); }
+
+}  // namespace cli

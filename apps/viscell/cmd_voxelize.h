@@ -1,0 +1,41 @@
+#pragma once
+// Options shared by `viscell voxelize` and `viscell check voxelize`: the
+// grid (SPEC.md "Voxel grids") and the voxelization settings.
+
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "geom/mesh.h"
+#include "vis/grid.h"
+#include "vis/slicemap.h"
+
+namespace cli {
+
+struct VoxelizeArgs {
+  std::string mesh_path;
+  std::string in_format;
+  std::vector<int> res{128};
+  std::vector<double> bbox;
+  std::string axis = "z";
+  std::string mode = "solid";
+  std::string rules = "gpu";
+  std::string slicing = "uniform";
+  int tile_size = 0;
+  // Perspective grids (SPEC.md): accepted, refused as not implemented yet.
+  std::vector<double> eye, target;
+  double fov_deg = 0;
+};
+
+/// Declares the mesh positional and the grid / voxelization options.
+void add_voxelize_options(CLI::App& app, VoxelizeArgs& a);
+
+/// Builds the grid and options for `mesh` (kInvalidArgument for bad values,
+/// kUnsupported for perspective grids).
+geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh, vis::GridSpec& grid,
+                                   vis::VoxelizeOptions& options);
+
+/// The grid as JSON (min, max, res, axis, cell size).
+nlohmann::json grid_json(const vis::GridSpec& g);
+
+}  // namespace cli

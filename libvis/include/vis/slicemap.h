@@ -1,0 +1,225 @@
+#pragma once
+/// Slicemap voxelization (thesis ch. 7 §3): one column per pixel of the
+/// grid's cross-section (vis/grid.h), one bit per cell, bit 0 nearest.
+///
+/// Encoding. Column (u, v) holds `words_per_column` 64-bit words; cell s is
+/// bit s % 64 of word s / 64 (layout of vis::PackedBits: word w of pixel
+/// (u, v) is bits[(v · width + u) · words_per_column + w]). Any depth is
+/// allowed (not only multiples of 32). The GPU layout (32-bit UINT
+/// channels, bit b of channel c = cell 32c + b, or 31 cells per channel with
+/// the "skip the 32nd bit" variant of ch. 7 §3.6) is produced by
+/// `gpu_channels`.
+///
+/// Modes (SPEC.md "Voxel grids"):
+///  - surface: the cell containing each fragment's depth (OR of one-bit
+///    masks). A fragment at depth t (slice units) sets cell floor(t), t = N
+///    sets cell N − 1; fragments outside [0, N] set nothing.
+///  - solid: voxel s is set iff the number of crossings on its column at
+///    depth ≥ its centre s + 0.5 is odd (the XOR of prefix masks, with the
+///    half-voxel shift of §3.4 removed by sampling centres). Computed by
+///    toggling bit m − 1, m = #{centres ≤ t}, per fragment and a suffix XOR
+///    per column afterwards: identical bits. Crossings before the near plane
+///    or beyond the far plane are kept (depth clamp), so a grid inside a
+///    volume is solid.
+///  - conservative-surface: every cell the conservative depth interval of a
+///    conservatively rasterized pixel meets (vis/raster.h):
+///    cells floor(lo) … floor(hi), clamped to the column.
+///  - conservative-solid: solid ∪ conservative-surface (overestimate).
+///  - interior: conservative-solid XOR conservative-surface (underestimate:
+///    solid cells no conservative fragment touches).
+///
+/// Rules: `gpu` rasterizes grid-space coordinates with the hardware rules of
+/// vis/raster.h and computes m = clamp(floor(t + 0.5), 0, N) from the
+/// canonical depth plane's t in double (surface: floor(t)). `exact` decides
+/// coverage (top-left tie break), zero area, and each comparison of a
+/// crossing with a cell centre (or boundary, for surface) with exact
+/// predicates on the world coordinates, the cell centres being the exact
+/// rationals of SPEC.md. The conservative modes are exact in coverage and
+/// compute their depth intervals in double, widened outward by 1e-9·(1 + |t|)
+/// slices. For every mode, a zero-area triangle's interval is its whole
+/// [min z, max z] (an overestimate for walls parallel to the columns).
+///
+/// Slicing: `uniform` divides every column between the grid's near and far
+/// planes. `local` (ch. 7 §3.3, gpu rules only) first finds each column's
+/// near/far depth (the min and max depth of the fragments the mode produces
+/// in it, in slice units of the uniform grid) and divides [near, far] into
+/// the N cells instead: t_local = (t − near) · (N / (far − near)); a column
+/// whose fragments share one depth gets t_local = 0 for all of them.
+/// Columns with no fragment store nothing but zeros.
+///
+/// Cost. Triangles are binned into square tiles of columns (sized so that a
+/// tile's bits stay in cache); tiles run in parallel with TBB; tiles and
+/// columns no triangle touches are never written after the allocation
+/// (zero pages from the allocator). Results are bit-identical for any number
+/// of threads.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "geom/mesh.h"
+#include "geom/status.h"
+#include "vis/grid.h"
+#include "vis/raster.h"
+
+namespace vis {
+
+enum class VoxelMode { kSurface, kSolid, kConservativeSurface, kConservativeSolid, kInterior };
+enum class Slicing { kUniform, kLocal };
+
+/// "surface", "solid", "conservative-surface", "conservative-solid", "interior".
+const char* mode_name(VoxelMode m);
+/// Parses a mode name; false when unknown.
+bool parse_mode(const std::string& name, VoxelMode& out);
+
+struct VoxelizeOptions {
+  VoxelMode mode = VoxelMode::kSolid;          ///< default solid
+  RasterRules rules = RasterRules::kGpu;       ///< default gpu
+  Slicing slicing = Slicing::kUniform;         ///< default uniform
+  /// Tile side in columns (0 = automatic: about 256 KiB of bits per tile).
+  int tile_size = 0;
+  /// Refuse (kResourceLimit, before allocating) when the estimate exceeds
+  /// this many bytes; 0 = no limit.
+  uint64_t max_memory = 0;
+};
+
+/// Counts and timings of one voxelization.
+struct VoxelizeStats {
+  uint64_t triangles = 0;               ///< input triangles
+  uint64_t triangles_rasterized = 0;    ///< triangles that reached at least one tile
+  uint64_t fragments = 0;               ///< covered samples (per triangle and column)
+  uint64_t conservative_fragments = 0;  ///< conservatively rasterized pixels
+  uint64_t exact_fallbacks = 0;         ///< exact rules: decisions the double filter could not settle
+  uint64_t occupied_columns = 0;        ///< columns with at least one fragment
+  uint64_t set_voxels = 0;              ///< bits set in the result
+  uint64_t tiles = 0, tiles_touched = 0;
+  uint64_t estimated_bytes = 0;
+  double ms_transform = 0, ms_bin = 0, ms_raster = 0, ms_count = 0;
+};
+
+namespace detail {
+/// Frees a slicemap's words: calloc'd, or mmap'd with huge pages for large grids (base, length).
+struct BitsDeleter {
+  void* base = nullptr;
+  size_t length = 0;
+  void operator()(uint64_t* p) const;
+};
+}  // namespace detail
+
+/// A voxelization result: the bits of every column, and, for local slicing,
+/// each column's near and far depth (grid-space slice units).
+class Slicemap {
+ public:
+  Slicemap() = default;
+  /// Zero-filled (lazily: fresh pages from the OS, huge pages for large
+  /// grids). Throws std::bad_alloc when the memory is not available.
+  Slicemap(const GridSpec& grid, Slicing slicing);
+
+  const GridSpec& grid() const { return grid_; }
+  Slicing slicing() const { return slicing_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int depth() const { return depth_; }
+  int words_per_column() const { return words_; }
+  uint64_t word_count() const { return uint64_t(width_) * uint64_t(height_) * uint64_t(words_); }
+
+  const uint64_t* data() const { return bits_.get(); }
+  uint64_t* data() { return bits_.get(); }
+  const uint64_t* column(int u, int v) const { return bits_.get() + (uint64_t(v) * width_ + u) * words_; }
+  uint64_t* column(int u, int v) { return bits_.get() + (uint64_t(v) * width_ + u) * words_; }
+  bool cell(int u, int v, int s) const { return (column(u, v)[s >> 6] >> (s & 63)) & 1; }
+  /// Voxel (i, j, k) in world index order, whatever the axis.
+  bool voxel(int i, int j, int k) const;
+
+  /// Local slicing: per column near / far (NaN for a column with no fragment).
+  const std::vector<double>& near_depth() const { return near_; }
+  const std::vector<double>& far_depth() const { return far_; }
+  std::vector<double>& near_depth() { return near_; }
+  std::vector<double>& far_depth() { return far_; }
+
+  /// Number of set bits.
+  uint64_t count_set() const;
+
+  /// uint8 0/1 array of shape (NX, NY, NZ), C order (SPEC.md `.npy`).
+  std::vector<uint8_t> to_dense() const;
+
+  /// The GPU layout: channels[c][v · width + u] holds cells of pixel (u, v):
+  /// bit b of channel c is cell 32c + b, or, with `skip_32nd_bit`, cell 31c + b
+  /// (b < 31; bit 31 is always 0). ceil(depth / 32) (or / 31) channels.
+  std::vector<std::vector<uint32_t>> gpu_channels(bool skip_32nd_bit = false) const;
+
+ private:
+  GridSpec grid_;
+  Slicing slicing_ = Slicing::kUniform;
+  int width_ = 0, height_ = 0, depth_ = 0, words_ = 0;
+  std::unique_ptr<uint64_t[], detail::BitsDeleter> bits_;
+  std::vector<double> near_, far_;
+};
+
+/// Bytes `voxelize` will allocate for this grid and mesh (bits, binning,
+/// per-vertex grid coordinates, local depth maps), as checked against
+/// `max_memory`.
+uint64_t estimate_voxelize_bytes(const GridSpec& grid, const VoxelizeOptions& options, size_t vertices,
+                                 size_t triangles);
+
+/// Voxelizes `mesh` in `grid`. The mesh's attributes are ignored; any
+/// triangle soup is accepted (solid results are the parity of crossings, the
+/// inside for a watertight mesh; intersecting closed objects give their
+/// symmetric difference; nested shells are hollow).
+/// Errors: kInvalidArgument (grid, an index out of range, local slicing with
+/// exact rules); kResourceLimit (estimate over max_memory, said before
+/// allocating); kInvalidArgument when a vertex maps beyond ±2^52 pixels.
+geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, const VoxelizeOptions& options = {},
+                                VoxelizeStats* stats = nullptr);
+
+// ---------------------------------------------------------------------------
+// Checking a voxelization against ray casting (`viscell check voxelize`)
+// ---------------------------------------------------------------------------
+
+/// One ray hit along a column: `depth` is the world coordinate along the
+/// column axis of the hit point; `triangle` indexes Mesh::triangles.
+struct ColumnHit {
+  double depth = 0;
+  uint32_t triangle = 0;
+};
+
+/// The reference's hits of the ray through the centre of column (u, v),
+/// running along the axis over the whole line (both directions), in any order.
+/// Called from several threads at once.
+using ColumnRayFn = std::function<std::vector<ColumnHit>(int u, int v)>;
+
+/// Classes of voxels where `ours` and the ray reference disagree, each
+/// settled by exact predicates on the input (the exact rules' truth).
+struct VoxelCheckCounts {
+  uint64_t columns = 0;                 ///< columns compared
+  uint64_t voxels = 0;                  ///< voxels compared
+  uint64_t disagreements = 0;           ///< voxels where ours != reference
+  uint64_t reference_wrong_edge = 0;    ///< ours is exact; the ray passes within float rounding of a projected edge/vertex
+  uint64_t tie_at_center = 0;           ///< ours is exact; a crossing lies within float rounding of the voxel centre
+  uint64_t reference_wrong_other = 0;   ///< ours is exact; the reference erred away from edges and ties
+  uint64_t gpu_snapping = 0;            ///< gpu rules only: ours differs from the exact truth within snapping distance
+                                        ///< (1/512 pixel, doubled for rounding) of a projected edge, or of the surface in depth
+  uint64_t ours_wrong = 0;              ///< ours differs from the exact truth for no such reason
+  uint64_t exact_vs_reference = 0;      ///< voxels where the exact truth != reference (diagnostic)
+  /// Up to 20 voxels (i, j, k) classified ours_wrong, for the report.
+  std::vector<std::array<int, 3>> ours_wrong_examples;
+};
+
+struct VoxelCheckOptions {
+  /// Tolerance of the reference's float arithmetic in world units (an edge
+  /// or a centre closer than this to the ray's hit explains a reference
+  /// error). 0 = 1e-5 times the larger of the grid's extent and its largest |coordinate|.
+  double reference_tolerance = 0;
+};
+
+/// Compares `ours` (mode solid or surface, uniform slicing, computed with
+/// `rules`) with the parity (solid) or hit cells (surface) of `rays`, voxel by
+/// voxel, and classifies every disagreement exactly. Errors: kInvalidArgument
+/// for another mode or local slicing.
+geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const Slicemap& ours, VoxelMode mode,
+                                                  RasterRules rules, const ColumnRayFn& rays,
+                                                  const VoxelCheckOptions& options = {});
+
+}  // namespace vis

@@ -1,0 +1,84 @@
+// Exact orientation predicates at rational grid samples (CGAL interval
+// filter, then CGAL::Exact_rational). Used by the `exact` raster rules.
+#include "internal/exact_grid.h"
+
+#include <CGAL/Exact_rational.h>
+#include <CGAL/Interval_nt.h>
+
+namespace vis::detail {
+namespace {
+
+using IA = CGAL::Interval_nt<false>;
+using Q = CGAL::Exact_rational;
+
+template <class NT>
+NT at(const ExactAxis& ax, int64_t h) {
+  return NT(ax.lo) + NT(double(h)) * (NT(ax.hi) - NT(ax.lo)) / NT(double(2 * ax.n));
+}
+
+template <class NT>
+NT det2(const NT& ax, const NT& ay, const NT& bx, const NT& by, const NT& cx, const NT& cy) {
+  return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+}
+
+template <class NT>
+NT det3(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const NT& qx, const NT& qy,
+        const NT& qz) {
+  const NT ax = NT(p1[0]) - NT(p0[0]), ay = NT(p1[1]) - NT(p0[1]), az = NT(p1[2]) - NT(p0[2]);
+  const NT bx = NT(p2[0]) - NT(p0[0]), by = NT(p2[1]) - NT(p0[1]), bz = NT(p2[2]) - NT(p0[2]);
+  const NT cx = qx - NT(p0[0]), cy = qy - NT(p0[1]), cz = qz - NT(p0[2]);
+  const NT nx = ay * bz - az * by, ny = az * bx - ax * bz, nz = ax * by - ay * bx;
+  return nx * cx + ny * cy + nz * cz;
+}
+
+int sign_of(const Q& q) { return CGAL::sign(q) == CGAL::POSITIVE ? 1 : CGAL::sign(q) == CGAL::NEGATIVE ? -1 : 0; }
+
+// Sign of an interval, or 2 when it contains 0.
+int sign_of(const IA& i) {
+  if (i.inf() > 0) return 1;
+  if (i.sup() < 0) return -1;
+  if (i.inf() == 0 && i.sup() == 0) return 0;
+  return 2;
+}
+
+}  // namespace
+
+int orient2d_sign(const geom::Vec2d& a, const geom::Vec2d& b, const geom::Vec2d& c) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(det2(IA(a[0]), IA(a[1]), IA(b[0]), IA(b[1]), IA(c[0]), IA(c[1])));
+    if (s != 2) return s;
+  }
+  return sign_of(det2(Q(a[0]), Q(a[1]), Q(b[0]), Q(b[1]), Q(c[0]), Q(c[1])));
+}
+
+int orient2d_at(const geom::Vec2d& a, const geom::Vec2d& b, const ExactAxis& u, int64_t hu, const ExactAxis& v,
+                int64_t hv) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(det2(IA(a[0]), IA(a[1]), IA(b[0]), IA(b[1]), at<IA>(u, hu), at<IA>(v, hv)));
+    if (s != 2) return s;
+  }
+  return sign_of(det2(Q(a[0]), Q(a[1]), Q(b[0]), Q(b[1]), at<Q>(u, hu), at<Q>(v, hv)));
+}
+
+int orient3d_at(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const ExactAxis& u,
+                int64_t hu, const ExactAxis& v, int64_t hv, const ExactAxis& w, int64_t hw) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(det3<IA>(p0, p1, p2, at<IA>(u, hu), at<IA>(v, hv), at<IA>(w, hw)));
+    if (s != 2) return s;
+  }
+  return sign_of(det3<Q>(p0, p1, p2, at<Q>(u, hu), at<Q>(v, hv), at<Q>(w, hw)));
+}
+
+int compare_at(double x, const ExactAxis& ax, int64_t h) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(IA(x) - at<IA>(ax, h));
+    if (s != 2) return s;
+  }
+  return sign_of(Q(x) - at<Q>(ax, h));
+}
+
+}  // namespace vis::detail

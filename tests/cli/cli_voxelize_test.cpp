@@ -1,0 +1,169 @@
+// CLI tests of `viscell voxelize` and `viscell check voxelize`: the JSON
+// report, .npy / .binvox / .exr outputs checked against hand-computed voxel
+// sets of an axis-aligned box, exit statuses (1, 2, 3-free check, 4).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "run_command.h"
+#include "test_paths.h"
+
+namespace {
+
+using nlohmann::json;
+using testing_cmd::run_command;
+
+std::string tmp_dir() {
+  static const std::string d = [] {
+    auto p = std::filesystem::temp_directory_path() / ("viscell_cli_voxelize_" + std::to_string(getpid()));
+    std::filesystem::create_directories(p);
+    return p.string();
+  }();
+  return d;
+}
+
+// Box [0.13, 0.71] x [0.21, 0.83] x [0.37, 0.64] plus two far corner points
+// (unreferenced vertices widen nothing: the grid comes from --bbox).
+std::string box_obj() {
+  const std::string path = tmp_dir() + "/box.obj";
+  const double lo[3] = {0.13, 0.21, 0.37}, hi[3] = {0.71, 0.83, 0.64};
+  std::string s;
+  for (int i = 0; i < 8; ++i)
+    s += "v " + std::to_string((i & 1) ? hi[0] : lo[0]) + " " + std::to_string((i & 2) ? hi[1] : lo[1]) + " " +
+         std::to_string((i & 4) ? hi[2] : lo[2]) + "\n";
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (auto& t : f) s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
+  testing_cmd::write_bytes(path, s);
+  return path;
+}
+
+// Voxel centres (i+0.5)/n inside the box, per axis.
+std::vector<int> inside_range(double lo, double hi, int n) {
+  std::vector<int> r;
+  for (int i = 0; i < n; ++i) {
+    const double c = (i + 0.5) / n;
+    if (c > lo && c < hi) r.push_back(i);
+  }
+  return r;
+}
+
+std::vector<std::string> base(const std::string& mesh) {
+  return {testing_paths::viscell(), "voxelize", mesh, "--bbox", "0", "0", "0", "1", "1", "1"};
+}
+
+TEST(CliVoxelize, JsonReportAndNpyMatchHandCount) {
+  const std::string mesh = box_obj();
+  const std::string out = tmp_dir() + "/box.npy";
+  auto args = base(mesh);
+  for (std::string a : {"--res", "20", "16", "24", "--json", "--out"}) args.push_back(a);
+  args.push_back(out);
+  auto r = run_command(args);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  json j = json::parse(r.out);
+  auto ii = inside_range(0.13, 0.71, 20), jj = inside_range(0.21, 0.83, 16), kk = inside_range(0.37, 0.64, 24);
+  EXPECT_EQ(j["set_voxels"].get<uint64_t>(), ii.size() * jj.size() * kk.size());
+  EXPECT_EQ(j["occupied_columns"].get<uint64_t>(), ii.size() * jj.size());
+  EXPECT_EQ(j["fragments"].get<uint64_t>(), 2 * ii.size() * jj.size());  // top and bottom faces
+  EXPECT_EQ(j["command"], "voxelize");
+  EXPECT_TRUE(j["timings_ms"].contains("raster"));
+  EXPECT_TRUE(j["timings_ms"].contains("total"));
+  EXPECT_EQ(j["params"]["mode"], "solid");
+  // .npy: header then NX*NY*NZ bytes in C order.
+  bool ok = false;
+  std::string bytes = testing_cmd::read_bytes(out, &ok);
+  ASSERT_TRUE(ok);
+  ASSERT_EQ(bytes.substr(1, 5), "NUMPY");
+  const size_t hlen = uint8_t(bytes[8]) | (size_t(uint8_t(bytes[9])) << 8);
+  const std::string header = bytes.substr(10, hlen);
+  EXPECT_NE(header.find("(20, 16, 24)"), std::string::npos) << header;
+  const std::string data = bytes.substr(10 + hlen);
+  ASSERT_EQ(data.size(), 20u * 16 * 24);
+  for (int i = 0; i < 20; ++i)
+    for (int jx = 0; jx < 16; ++jx)
+      for (int k = 0; k < 24; ++k) {
+        const bool in = std::count(ii.begin(), ii.end(), i) && std::count(jj.begin(), jj.end(), jx) &&
+                        std::count(kk.begin(), kk.end(), k);
+        ASSERT_EQ(data[(size_t(i) * 16 + jx) * 24 + k], in ? 1 : 0) << i << " " << jx << " " << k;
+      }
+}
+
+TEST(CliVoxelize, AxesRulesAndFormats) {
+  const std::string mesh = box_obj();
+  uint64_t want = 0;
+  for (std::string axis : {"x", "y", "z"})
+    for (std::string rules : {"gpu", "exact"})
+      for (std::string ext : {"binvox", "exr"}) {
+        SCOPED_TRACE(axis + " " + rules + " " + ext);
+        auto args = base(mesh);
+        const std::string out = tmp_dir() + "/box_" + axis + rules + "." + ext;
+        for (std::string a : std::vector<std::string>{"--res", "16", "--axis", axis, "--rules", rules, "--json", "--out", out})
+          args.push_back(a);
+        auto r = run_command(args);
+        ASSERT_EQ(r.exit_code, 0) << r.describe();
+        json j = json::parse(r.out);
+        if (want == 0) want = j["set_voxels"].get<uint64_t>();
+        EXPECT_EQ(j["set_voxels"].get<uint64_t>(), want);
+        EXPECT_TRUE(std::filesystem::exists(out));
+        bool ok = false;
+        std::string b = testing_cmd::read_bytes(out, &ok);
+        if (ext == "binvox") {
+          EXPECT_EQ(b.substr(0, 10), "#binvox 1\n");
+        } else {
+          EXPECT_EQ(b.substr(0, 4), std::string("\x76\x2f\x31\x01", 4));
+        }
+      }
+  auto ii = inside_range(0.13, 0.71, 16), jj = inside_range(0.21, 0.83, 16), kk = inside_range(0.37, 0.64, 16);
+  EXPECT_EQ(want, ii.size() * jj.size() * kk.size());
+}
+
+TEST(CliVoxelize, ModesAndLocalSlicing) {
+  const std::string mesh = box_obj();
+  for (std::string mode : {"surface", "conservative-surface", "conservative-solid", "interior"})
+    for (std::string slicing : {"uniform", "local"}) {
+      auto args = base(mesh);
+      for (std::string a : std::vector<std::string>{"--res", "12", "--mode", mode, "--slicing", slicing, "--json"}) args.push_back(a);
+      auto r = run_command(args);
+      ASSERT_EQ(r.exit_code, 0) << mode << " " << slicing << " " << r.describe();
+      json j = json::parse(r.out);
+      EXPECT_GT(j["set_voxels"].get<uint64_t>(), 0u);
+    }
+}
+
+TEST(CliVoxelize, ExitStatuses) {
+  const std::string mesh = box_obj();
+  auto args = base(mesh);
+  for (std::string a : std::vector<std::string>{"--res", "2048", "--max-memory", "1M", "--out", tmp_dir() + "/big.npy"}) args.push_back(a);
+  auto r = run_command(args);
+  EXPECT_EQ(r.exit_code, 4) << r.describe();
+  EXPECT_NE(r.err.find("MiB"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(tmp_dir() + "/big.npy"));
+  auto bad_mode = run_command({testing_paths::viscell(), "voxelize", mesh, "--mode", "fluffy"});
+  EXPECT_EQ(bad_mode.exit_code, 1) << bad_mode.describe();
+  auto missing = run_command({testing_paths::viscell(), "voxelize", tmp_dir() + "/nope.obj"});
+  EXPECT_EQ(missing.exit_code, 2) << missing.describe();
+  auto bad_out = run_command({testing_paths::viscell(), "voxelize", mesh, "--out", tmp_dir() + "/x.txt"});
+  EXPECT_EQ(bad_out.exit_code, 1) << bad_out.describe();
+  auto persp = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0"});
+  EXPECT_EQ(persp.exit_code, 2) << persp.describe();
+}
+
+TEST(CliCheckVoxelize, RealMeshNoOursWrong) {
+  for (std::string rules : {"gpu", "exact"}) {
+    auto r = run_command({testing_paths::viscell(), "check", "voxelize", testing_paths::shared("cad/spot.obj"), "--res",
+                          "64", "--rules", rules, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    json j = json::parse(r.out);
+    EXPECT_EQ(j["classes"]["ours_wrong"].get<uint64_t>(), 0u);
+    EXPECT_EQ(j["check"], "voxelize");
+    EXPECT_EQ(j["voxels"].get<uint64_t>(), 64u * 64 * 64);
+    EXPECT_EQ(j["check_params"]["rules"], rules);
+  }
+  auto usage = run_command({testing_paths::viscell(), "check"});
+  EXPECT_EQ(usage.exit_code, 1) << usage.describe();
+}
+
+}  // namespace

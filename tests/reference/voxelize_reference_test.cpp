@@ -1,0 +1,235 @@
+// The slicemap voxelization against the Embree multi-hit parity reference,
+// every disagreement classified exactly (vis::check_voxelization), on
+// generated scenes and on the real closed meshes of ../shared/data; the
+// three-axis agreement of exact results on watertight meshes; gpu vs exact
+// differences within snapping distance.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "embree_reference.h"
+#include "geom/io.h"
+#include "test_paths.h"
+#include "vis/slicemap.h"
+
+namespace {
+
+using geom::Vec3d;
+
+geom::Mesh box_mesh(Vec3d lo, Vec3d hi) {
+  geom::Mesh m;
+  for (int i = 0; i < 8; ++i)
+    m.positions.push_back({(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]});
+  const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                             {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (auto& t : f) m.triangles.push_back({t[0], t[1], t[2]});
+  return m;
+}
+
+void append(geom::Mesh& a, const geom::Mesh& b) {
+  const uint32_t o = uint32_t(a.positions.size());
+  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
+  for (auto t : b.triangles) a.triangles.push_back({t[0] + o, t[1] + o, t[2] + o});
+}
+
+geom::Mesh transformed(const geom::Mesh& m, double a, double b, double c, Vec3d t, double s) {
+  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b), cc = std::cos(c), sc = std::sin(c);
+  const Vec3d R[3] = {{cb * cc, -cb * sc, sb}, {sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb},
+                      {-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb}};
+  geom::Mesh o = m;
+  for (auto& p : o.positions) {
+    Vec3d q;
+    for (int r = 0; r < 3; ++r) q[r] = s * (R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2]) + t[r];
+    p = q;
+  }
+  return o;
+}
+
+// Runs our voxelization and the Embree check; returns the counts.
+vis::VoxelCheckCounts check(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::RasterRules rules,
+                            vis::VoxelMode mode = vis::VoxelMode::kSolid) {
+  vis::VoxelizeOptions o;
+  o.rules = rules;
+  o.mode = mode;
+  auto ours = vis::voxelize(mesh, grid, o);
+  EXPECT_TRUE(ours.is_ok()) << ours.status().to_string();
+  vis::EmbreeOptions eo;
+  eo.recenter = true;
+  auto ref = vis::EmbreeReference::build(mesh, eo);
+  EXPECT_TRUE(ref.is_ok()) << ref.status().to_string();
+  const int a = grid.axis, au = grid.u_axis(), av = grid.v_axis();
+  const geom::Box3 bb = geom::bounding_box(mesh);
+  const double start = std::min(bb.min[a], grid.min[a]) - 0.5 * std::max(bb.max[a] - bb.min[a], grid.max[a] - grid.min[a]);
+  Vec3d dir{0, 0, 0};
+  dir[a] = 1;
+  const vis::EmbreeReference& E = *ref;
+  vis::ColumnRayFn rays = [&](int u, int v) {
+    Vec3d org;
+    org[au] = grid.min[au] + (u + 0.5) * grid.cell_size(au);
+    org[av] = grid.min[av] + (v + 0.5) * grid.cell_size(av);
+    org[a] = start;
+    std::vector<vis::ColumnHit> out;
+    for (const auto& h : E.all_hits(org, dir)) out.push_back({start + h.t, h.triangle});
+    return out;
+  };
+  auto c = vis::check_voxelization(mesh, *ours, mode, rules, rays);
+  EXPECT_TRUE(c.is_ok()) << c.status().to_string();
+  return *c;
+}
+
+void expect_clean(const vis::VoxelCheckCounts& c, const std::string& what) {
+  EXPECT_EQ(c.ours_wrong, 0u) << what;
+  if (!c.ours_wrong_examples.empty()) {
+    auto& e = c.ours_wrong_examples[0];
+    ADD_FAILURE() << what << ": first wrong voxel " << e[0] << " " << e[1] << " " << e[2];
+  }
+  EXPECT_EQ(c.reference_wrong_other, 0u) << what << ": Embree wrong away from edges and ties";
+}
+
+vis::GridSpec padded_grid(const geom::Mesh& m, std::array<int, 3> res, int axis, double pad = 0.05) {
+  auto g = vis::grid_around(m, res, axis);
+  for (int c = 0; c < 3; ++c) {
+    const double e = g.max[c] - g.min[c];
+    g.min[c] -= pad * e;
+    g.max[c] += pad * e;
+  }
+  return g;
+}
+
+TEST(VoxelizeReference, GeneratedScenes) {
+  auto cube = box_mesh({-1, -1, -1}, {1, 1, 1});
+  std::vector<std::pair<std::string, geom::Mesh>> scenes;
+  for (int i = 0; i < 3; ++i) scenes.push_back({"rotated cube " + std::to_string(i),
+                                                transformed(cube, 0.3 + i, 0.7 * i, 1.1 + 0.5 * i, {0, 0, 0}, 1)});
+  geom::Mesh nested = box_mesh({-1, -1, -1}, {1, 1, 1});
+  append(nested, transformed(cube, 0.2, 0.3, 0.4, {0.05, 0, 0}, 0.5));
+  scenes.push_back({"nested shells", nested});
+  geom::Mesh inter = transformed(cube, 0.1, 0.2, 0.3, {-0.3, 0, 0}, 0.8);
+  append(inter, transformed(cube, 0.5, 0.1, 0.9, {0.4, 0.1, 0}, 0.8));
+  scenes.push_back({"intersecting cubes", inter});
+  // Grazing: an axis-aligned box (side faces parallel to the columns) with
+  // faces on cell boundaries and a sliver fan.
+  geom::Mesh graze = box_mesh({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5});
+  scenes.push_back({"grazing box", graze});
+  geom::Mesh sliver = transformed(cube, 0.0, 0.0, 0.0, {0, 0, 0}, 1);
+  sliver.positions.push_back({-1, -1 + 1e-7, 0.3});
+  sliver.positions.push_back({1, -1 + 2e-7, 0.31});
+  sliver.positions.push_back({0, -1 + 1.5e-7, 0.9});
+  sliver.triangles.push_back({8, 9, 10});
+  sliver.triangles.push_back({8, 10, 9});  // a closed two-sided sliver
+  scenes.push_back({"sliver", sliver});
+  scenes.push_back({"far 1e5", transformed(cube, 0.4, 0.5, 0.6, {1e5, 2e5, -1e5}, 1)});
+  scenes.push_back({"tiny 1e-5", transformed(cube, 0.4, 0.5, 0.6, {1e-5, 0, 0}, 1e-5)});
+  for (auto& [name, mesh] : scenes) {
+    for (int axis = 0; axis < 3; ++axis) {
+      auto g = padded_grid(mesh, {40, 36, 44}, axis);
+      for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
+        SCOPED_TRACE(name + " axis " + std::to_string(axis) + " rules " + std::to_string(int(rules)));
+        auto c = check(mesh, g, rules);
+        expect_clean(c, name);
+        if (rules == vis::RasterRules::kExact) {
+          EXPECT_EQ(c.gpu_snapping, 0u);
+        }
+        auto s = check(mesh, g, rules, vis::VoxelMode::kSurface);
+        expect_clean(s, name + " surface");
+      }
+    }
+  }
+}
+
+struct RealMesh {
+  const char* path;
+  bool watertight;
+};
+
+class RealMeshes : public ::testing::TestWithParam<RealMesh> {};
+
+TEST_P(RealMeshes, EmbreeParityThreeAxesAndGpuVsExact) {
+  const RealMesh rm = GetParam();
+  auto mesh = geom::read_mesh(testing_paths::shared(rm.path));
+  ASSERT_TRUE(mesh.is_ok()) << mesh.status().to_string();
+  const int res = 128;
+  std::vector<std::vector<uint8_t>> dense_exact;
+  for (int axis = 0; axis < 3; ++axis) {
+    auto g = padded_grid(*mesh, {res, res, res}, axis, 0.02);
+    for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
+      SCOPED_TRACE(std::string(rm.path) + " axis " + std::to_string(axis) + " rules " + std::to_string(int(rules)));
+      auto c = check(*mesh, g, rules);
+      expect_clean(c, rm.path);
+      RecordProperty(std::string("disagreements_axis") + std::to_string(axis) + (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact"),
+                     int(c.disagreements));
+    }
+    vis::VoxelizeOptions ex;
+    ex.rules = vis::RasterRules::kExact;
+    auto se = vis::voxelize(*mesh, g, ex);
+    ASSERT_TRUE(se.is_ok());
+    dense_exact.push_back(se->to_dense());
+    if (axis != 2) continue;
+    // gpu vs exact: every differing voxel lies within snapping distance of a
+    // projected edge, or of the surface in depth (brute force over all triangles).
+    auto sg = vis::voxelize(*mesh, g, {});
+    ASSERT_TRUE(sg.is_ok());
+    int differ = 0;
+    for (int v = 0; v < g.height(); ++v)
+      for (int u = 0; u < g.width(); ++u) {
+        bool col_differs = false;
+        for (int k = 0; k < g.depth() && !col_differs; ++k) col_differs = sg->cell(u, v, k) != se->cell(u, v, k);
+        if (!col_differs) continue;
+        const double px = u + 0.5, py = v + 0.5;
+        double edge = 1e300;
+        std::vector<std::pair<double, double>> crossings;  // (depth, tolerance)
+        for (auto& t : mesh->triangles) {
+          std::array<Vec3d, 3> q{g.to_grid_space(mesh->positions[t[0]]), g.to_grid_space(mesh->positions[t[1]]),
+                                 g.to_grid_space(mesh->positions[t[2]])};
+          for (int e = 0; e < 3; ++e) {
+            const Vec3d& a = q[e];
+            const Vec3d& b = q[(e + 1) % 3];
+            const double dx = b[0] - a[0], dy = b[1] - a[1], L2 = dx * dx + dy * dy;
+            const double s = L2 > 0 ? std::clamp(((px - a[0]) * dx + (py - a[1]) * dy) / L2, 0.0, 1.0) : 0.0;
+            edge = std::min(edge, std::hypot(px - a[0] - s * dx, py - a[1] - s * dy));
+          }
+          vis::TriangleSetup st;
+          if (vis::setup_triangle(q, st) != vis::SetupResult::kOk) continue;
+          bool cov = false;
+          vis::for_each_covered_pixel(st, u, u, v, v, [&](int, int) { cov = true; });
+          if (cov) crossings.push_back({vis::depth_at_pixel(st, u, v), (std::fabs(st.plane.gx) + std::fabs(st.plane.gy) + 1) * (2.0 / 256)});
+        }
+        for (int k = 0; k < g.depth(); ++k) {
+          if (sg->cell(u, v, k) == se->cell(u, v, k)) continue;
+          ++differ;
+          if (edge <= 2.0 / 256) continue;
+          bool near = false;
+          for (auto& [d, tol] : crossings) near = near || std::fabs(d - (k + 0.5)) <= tol;
+          EXPECT_TRUE(near) << "gpu/exact difference away from edges and surface at column " << u << " " << v << " cell " << k
+                            << " (edge distance " << edge << " px)";
+        }
+      }
+    RecordProperty("gpu_vs_exact_voxels", differ);
+  }
+  // The thesis' definition of watertight: the three axes agree voxel for voxel.
+  size_t dxy = 0;
+  for (size_t i = 0; i < dense_exact[0].size(); ++i)
+    dxy += (dense_exact[0][i] != dense_exact[2][i]) + (dense_exact[1][i] != dense_exact[2][i]);
+  RecordProperty("three_axis_disagreements", int(dxy));
+  if (rm.watertight) {
+    EXPECT_EQ(dxy, 0u) << rm.path;
+  } else {  // NOLINT
+    EXPECT_GT(dxy, 0u) << rm.path << " has holes: the axes should disagree somewhere";
+    std::printf("%s: %zu voxels differ between axes (not watertight)\n", rm.path, dxy);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedData, RealMeshes,
+                         ::testing::Values(RealMesh{"cad/spot.obj", true}, RealMesh{"cad/fandisk.obj", true},
+                                           RealMesh{"scans/bunny-closed.off", true},
+                                           RealMesh{"scans/armadillo.obj", true},
+                                           RealMesh{"scans/stanford-bunny.obj", false}),
+                         [](const auto& info) {
+                           std::string n = info.param.path;
+                           for (char& ch : n)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return n;
+                         });
+
+}  // namespace

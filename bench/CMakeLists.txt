@@ -4,3 +4,11 @@ find_package(ZLIB REQUIRED)
 add_executable(voxelize_bench voxelize_bench.cpp)
 target_link_libraries(voxelize_bench PRIVATE vis geom embree TBB::tbb ZLIB::ZLIB viscell_flags)
 target_compile_definitions(voxelize_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Validity regions (issue 3): throughput, and the stiff-case accuracy study
+# of docs/ACCURACY.md (it reaches the MPFR evaluations in libgeom/src/internal).
+add_executable(validity_bench validity_bench.cpp)
+target_link_libraries(validity_bench PRIVATE geom TBB::tbb viscell_flags)
+add_executable(validity_accuracy validity_accuracy.cpp)
+target_include_directories(validity_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
+target_link_libraries(validity_accuracy PRIVATE geom viscell_flags)

@@ -5,6 +5,7 @@ namespace cli {
 
 std::unique_ptr<Command> make_info_command();
 std::unique_ptr<Command> make_convert_command();
+std::unique_ptr<Command> make_validity_command();
 std::unique_ptr<Command> make_voxelize_command();
 std::unique_ptr<Command> make_check_command();
 
@@ -12,6 +13,7 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
   c.push_back(make_info_command());
   c.push_back(make_convert_command());
+  c.push_back(make_validity_command());
   c.push_back(make_voxelize_command());
   c.push_back(make_check_command());
   return c;

@@ -1,11 +1,16 @@
 // The OpenMesh 9 bridge behind geom::decimate: import into a TriMesh with
 // every refused face counted, QEM decimation (DecimaterT + ModQuadricT,
 // optionally ModNormalFlippingT), export of the surviving faces.
+// OpenMesh's property containers trip GCC 12's -Wmaybe-uninitialized when
+// inlined here; the warning is in OpenMesh's headers, not in this file.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/System/omstream.hh>
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
+#pragma GCC diagnostic pop
 
 #include <cmath>
 #include <exception>

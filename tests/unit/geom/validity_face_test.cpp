@@ -1,0 +1,178 @@
+// Face validity in 2D against a brute force (dense sampling of the face, each
+// point's extent by dense sampling of the viewcell with the law of sines,
+// both refined by golden-section search) and the exact point predicate on
+// the projected face points; plus the pathology of fig. 5.21 (vertex checks
+// are not enough).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+
+#include "geom/validity.h"
+
+namespace {
+
+using geom::Vec2d;
+using geom::Viewcell2;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double len(const Vec2d& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1]); }
+Vec2d lerp(const Vec2d& a, const Vec2d& b, double l) { return {a[0] + l * (b[0] - a[0]), a[1] + l * (b[1] - a[1])}; }
+
+double bf_tv(const Vec2d& m, const Vec2d& v, const Vec2d& d, double theta) {
+  Vec2d w{m[0] - v[0], m[1] - v[1]};
+  double r = len(w);
+  if (r == 0) return 0;
+  double phi = std::acos(std::clamp((w[0] * d[0] + w[1] * d[1]) / r, -1.0, 1.0));
+  if (phi <= theta) return kInf;
+  return r * std::sin(theta) / std::sin(phi - theta);
+}
+
+double bf_min(const std::function<double(double)>& f, int n, double* arg = nullptr) {
+  std::vector<double> y(size_t(n) + 1);
+  for (int i = 0; i <= n; ++i) y[size_t(i)] = f(double(i) / n);
+  double best = kInf, bx = 0;
+  for (int i = 0; i <= n; ++i) {
+    bool local = (i == 0 || y[size_t(i)] <= y[size_t(i - 1)]) && (i == n || y[size_t(i)] <= y[size_t(i + 1)]);
+    if (!local || !std::isfinite(y[size_t(i)])) continue;
+    double a = std::max(0.0, double(i - 1) / n), b = std::min(1.0, double(i + 1) / n);
+    const double g = (std::sqrt(5.0) - 1) / 2;
+    double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = f(x1), f2 = f(x2);
+    for (int it = 0; it < 80; ++it) {
+      if (f1 < f2) {
+        b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = f(x1);
+      } else {
+        a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = f(x2);
+      }
+    }
+    for (double x : {a, b, double(i) / n})
+      if (f(x) < best) best = f(x), bx = x;
+  }
+  if (arg) *arg = bx;
+  return best;
+}
+
+/// Point extent along d by sampling the viewcell (segments and points).
+double bf_extent(const Viewcell2& cell, const Vec2d& m, const Vec2d& d, double theta) {
+  double best = kInf;
+  for (const Vec2d& v : cell.points) best = std::min(best, bf_tv(m, v, d, theta));
+  for (const auto& s : cell.segments)
+    best = std::min(best, bf_min([&](double l) { return bf_tv(m, lerp(s[0], s[1], l), d, theta); }, 300));
+  return best;
+}
+
+/// min over the face of ⟨P, n⟩ + t(P): the highest valid offset.
+double bf_upper(const Viewcell2& cell, const Vec2d& a, const Vec2d& b, const Vec2d& n, double theta) {
+  return bf_min(
+      [&](double al) {
+        Vec2d p = lerp(a, b, al);
+        return p[0] * n[0] + p[1] * n[1] + bf_extent(cell, p, n, theta);
+      },
+      300);
+}
+
+Vec2d project(const Vec2d& p, const Vec2d& n, double o) {
+  double k = o - (p[0] * n[0] + p[1] * n[1]);
+  return {p[0] + k * n[0], p[1] + k * n[1]};
+}
+
+/// Every sampled face point projected on the line ⟨X,n⟩ = o is valid (exact).
+bool all_valid(const Viewcell2& cell, const Vec2d& a, const Vec2d& b, const Vec2d& n, double o, double theta) {
+  for (int i = 0; i <= 100; ++i) {
+    Vec2d p = lerp(a, b, i / 100.0);
+    if (!*geom::is_valid_exact(cell, p, project(p, n, o), theta)) return false;
+  }
+  return true;
+}
+
+TEST(ValidityFace, AgreesWithBruteForceAndExactPredicate) {
+  int checked = 0;
+  for (int i = 0; i < 24; ++i) {
+    const uint64_t seed = 300 + uint64_t(i);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    Viewcell2 cell = (i % 3 == 0) ? Viewcell2::point({u(rng) * 4 - 2, -1 - u(rng)})
+                                  : Viewcell2::segment({-3 * u(rng) - 0.5, -1 - u(rng)}, {3 * u(rng) + 0.5, -1 - u(rng)});
+    if (i % 3 == 2) cell.segments.push_back({Vec2d{-4, -3}, Vec2d{-2, 3}});
+    Vec2d a{u(rng) * 4 - 2, 1 + u(rng) * 2}, b{u(rng) * 4 - 2, 1 + u(rng) * 2};
+    double g = kPi / 2 + (u(rng) - 0.5) * 1.2;  // mostly upwards
+    Vec2d n{std::cos(g), std::sin(g)};
+    const double th = (1 + 20 * u(rng)) * kPi / 180;
+    auto r = geom::face_validity(cell, a, b, n, th);
+    ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+    const double ref_up = bf_upper(cell, a, b, n, th);
+    const double ref_lo = -bf_upper(cell, a, b, {-n[0], -n[1]}, th);
+    if (std::isfinite(ref_up)) {
+      EXPECT_NEAR(r->upper, ref_up, 1e-9 * std::max(1.0, std::fabs(ref_up)));
+    } else {
+      EXPECT_EQ(r->upper, kInf);
+    }
+    if (std::isfinite(ref_lo)) {
+      EXPECT_NEAR(r->lower, ref_lo, 1e-9 * std::max(1.0, std::fabs(ref_lo)));
+    } else {
+      EXPECT_EQ(r->lower, -kInf);
+    }
+    // The whole face stays valid just inside the offsets; just outside, the
+    // point that fixes the offset is invalid.
+    if (std::isfinite(r->upper) && std::isfinite(r->lower) && r->upper - r->lower > 1e-6) {
+      ++checked;
+      EXPECT_TRUE(all_valid(cell, a, b, n, r->upper - 1e-9, th));
+      EXPECT_TRUE(all_valid(cell, a, b, n, r->lower + 1e-9, th));
+      Vec2d pu = lerp(a, b, r->upper_alpha), pl = lerp(a, b, r->lower_alpha);
+      EXPECT_FALSE(*geom::is_valid_exact(cell, pu, project(pu, n, r->upper + 1e-7), th));
+      EXPECT_FALSE(*geom::is_valid_exact(cell, pl, project(pl, n, r->lower - 1e-7), th));
+    }
+  }
+  EXPECT_GT(checked, 10);
+}
+
+// Fig. 5.21's lesson: checking the vertices is not enough. A long face right
+// above a viewpoint: its endpoints can move far, but the points seen nearly
+// straight on cannot, and a plane valid for both vertices breaks the face.
+TEST(ValidityFace, Fig521VertexChecksAreNotEnough) {
+  const double th = 5 * kPi / 180;
+  Viewcell2 cell = Viewcell2::segment({-0.2, 0}, {0.2, 0});
+  Vec2d a{-10, 1}, b{10, 1}, n{0, 1};
+  auto r = geom::face_validity(cell, a, b, n, th);
+  ASSERT_TRUE(r.is_ok());
+  auto ea = geom::validity_extent(cell, a, n, th), eb = geom::validity_extent(cell, b, n, th);
+  const double vertex_upper = std::min(1 + ea->t, 1 + eb->t);
+  EXPECT_LT(r->upper, vertex_upper - 0.4);
+  EXPECT_NEAR(r->upper, bf_upper(cell, a, b, n, th), 1e-9);
+  const double o = 0.5 * (r->upper + vertex_upper);
+  EXPECT_TRUE(*geom::is_valid_exact(cell, a, project(a, n, o), th));
+  EXPECT_TRUE(*geom::is_valid_exact(cell, b, project(b, n, o), th));
+  Vec2d p = lerp(a, b, r->upper_alpha);
+  EXPECT_FALSE(*geom::is_valid_exact(cell, p, project(p, n, o), th));
+  EXPECT_GT(r->upper_alpha, 0.01);
+  EXPECT_LT(r->upper_alpha, 0.99);
+}
+
+// The excluded cases of the thesis' parametrization: a face parallel to the
+// projection (vertical, cos γ = 0: it projects to one point) and a face
+// nearly so; and a face crossing the viewcell's line.
+TEST(ValidityFace, VerticalAndCrossingFaces) {
+  const double th = 3 * kPi / 180;
+  Viewcell2 cell = Viewcell2::segment({-1, 0}, {1, 0});
+  for (double tilt : {0.0, 1e-9, 1e-4}) {
+    SCOPED_TRACE("tilt " + std::to_string(tilt));
+    Vec2d a{3, 1}, b{3 + tilt, 1.5}, n{0, 1};
+    auto r = geom::face_validity(cell, a, b, n, th);
+    ASSERT_TRUE(r.is_ok());
+    EXPECT_NEAR(r->upper, bf_upper(cell, a, b, n, th), 1e-9);
+    EXPECT_NEAR(r->lower, -bf_upper(cell, a, b, {0, -1}, th), 1e-9);
+    EXPECT_TRUE(r->empty());  // [1, 1.5] cannot collapse to one point under 3°
+  }
+  // A face crossing the viewcell: the crossing point cannot move.
+  auto r = geom::face_validity(cell, {0.5, -1}, {0.5, 1}, {1, 0}, th);
+  ASSERT_TRUE(r.is_ok());
+  EXPECT_NEAR(r->upper, 0.5, 1e-12);
+  EXPECT_NEAR(r->lower, 0.5, 1e-12);
+}
+
+}  // namespace

@@ -147,8 +147,10 @@ nlohmann::json typed(const std::string& s) {
 }
 }  // namespace
 
-nlohmann::json Run::finish(const CLI::App& app) {
-  if (progress_shown_) std::fprintf(stderr, "\n");
+namespace {
+// Every option of `app` with its effective value (defaults included), and
+// those of a parsed nested subcommand (`check voxelize`) under its name.
+nlohmann::json collect_params(const CLI::App& app) {
   nlohmann::json params = nlohmann::json::object();
   for (const CLI::Option* opt : app.get_options()) {
     std::string name = opt->get_single_name();
@@ -166,12 +168,18 @@ nlohmann::json Run::finish(const CLI::App& app) {
     } else {
       const std::string& def = opt->get_default_str();
       v = def.empty() ? nlohmann::json(nullptr) : typed(def);
-      if (opt->get_expected_max() > 1 && v.is_string()) {
-        // CLI11 renders vector defaults as "[a,b]"; keep them readable as strings.
-      }
     }
     params[name] = v;
   }
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App* a) { return a->parsed(); }))
+    params[sub->get_name()] = collect_params(*sub);
+  return params;
+}
+}  // namespace
+
+nlohmann::json Run::finish(const CLI::App& app) {
+  if (progress_shown_) std::fprintf(stderr, "\n");
+  nlohmann::json params = collect_params(app);
   report_["params"] = params;
   report_["timings_ms"]["total"] =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();

@@ -12,3 +12,12 @@ target_link_libraries(validity_bench PRIVATE geom TBB::tbb viscell_flags)
 add_executable(validity_accuracy validity_accuracy.cpp)
 target_include_directories(validity_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 target_link_libraries(validity_accuracy PRIVATE geom viscell_flags)
+
+# Penumbra regions (issue 4): regions per second per bound with their
+# tightness, and the stiff-case accuracy study against MPFR (docs/ACCURACY.md).
+add_executable(penumbra_bench penumbra_bench.cpp)
+target_link_libraries(penumbra_bench PRIVATE geom TBB::tbb viscell_flags)
+target_compile_definitions(penumbra_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+add_executable(penumbra_accuracy penumbra_accuracy.cpp)
+target_include_directories(penumbra_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
+target_link_libraries(penumbra_accuracy PRIVATE geom viscell_flags)

@@ -12,6 +12,9 @@
 #include "mesh_input.h"
 
 namespace cli {
+
+std::unique_ptr<Command> make_visibility_check();  // check_visibility.cpp
+
 namespace {
 
 // One named check: its options live on a nested CLI11 subcommand.
@@ -24,7 +27,7 @@ struct NamedCheck {
 };
 
 // `check voxelize`: per column one ray along the axis through the column
-// centre, all hits (Embree, robust scene, intersection filter), parity (solid)
+// centre (perspective grids: from the eye through the pixel centre), all hits (Embree, robust scene, intersection filter), parity (solid)
 // or hit cells (surface) per voxel; every disagreement classified exactly.
 class VoxelizeCheck : public NamedCheck {
  public:
@@ -63,6 +66,22 @@ class VoxelizeCheck : public NamedCheck {
       return vis::EmbreeReference::build(*mesh, eo);
     }();
     if (!ref) return fail(ref.status());
+    const vis::EmbreeReference& E = *ref;
+    vis::ColumnRayFn rays;
+    if (grid.perspective) {
+      // Rays from the eye through each pixel centre; the hit's view depth is t · (forward · dir).
+      const vis::PerspectiveFrame f = grid.frame();
+      const int W = grid.res[0], H = grid.res[1];
+      rays = [&, f, W, H](int u, int v) {
+        const double qx = -f.sx + double(2 * int64_t(u) + 1) * (f.sx / double(W));
+        const double qy = -f.sy + double(2 * int64_t(v) + 1) * (f.sy / double(H));
+        const geom::Vec3d dir = f.to_world_dir(qx, qy, 1.0);
+        const double fz = f.forward[0] * dir[0] + f.forward[1] * dir[1] + f.forward[2] * dir[2];
+        std::vector<vis::ColumnHit> out;
+        for (const vis::RayHit& h : E.all_hits(f.eye, dir)) out.push_back({h.t * fz, h.triangle});
+        return out;
+      };
+    }
     // Rays start before everything (mesh and grid) and run to infinity.
     const int a = grid.axis, au = grid.u_axis(), av = grid.v_axis();
     const geom::Box3 bb = geom::bounding_box(*mesh);
@@ -70,8 +89,7 @@ class VoxelizeCheck : public NamedCheck {
     const double start = std::min(bb.min[a], grid.min[a]) - 0.5 * ext;  // relative: tiny meshes keep float precision
     geom::Vec3d dir{0, 0, 0};
     dir[a] = 1;
-    const vis::EmbreeReference& E = *ref;
-    vis::ColumnRayFn rays = [&](int u, int v) {
+    if (!grid.perspective) rays = [&](int u, int v) {
       geom::Vec3d o;
       o[au] = grid.min[au] + (u + 0.5) * grid.cell_size(au);
       o[av] = grid.min[av] + (v + 0.5) * grid.cell_size(av);
@@ -125,9 +143,25 @@ class VoxelizeCheck : public NamedCheck {
   double tolerance_ = 0;
 };
 
+// A named check written as a Command in its own file (check_<name>.cpp).
+class CommandCheck : public NamedCheck {
+ public:
+  explicit CommandCheck(std::unique_ptr<Command> c) : c_(std::move(c)) {}
+  const char* name() const override { return c_->name(); }
+  const char* summary() const override { return c_->summary(); }
+  void add_options(CLI::App& app) override { c_->add_options(app); }
+  int execute(Run& run) override { return c_->execute(run); }
+
+ private:
+  std::unique_ptr<Command> c_;
+};
+
 class CheckCommand : public Command {
  public:
-  CheckCommand() { checks_.push_back(std::make_unique<VoxelizeCheck>()); }
+  CheckCommand() {
+    checks_.push_back(std::make_unique<VoxelizeCheck>());
+    checks_.push_back(std::make_unique<CommandCheck>(make_visibility_check()));
+  }
   const char* name() const override { return "check"; }
   const char* summary() const override { return "recompute with the Embree reference and report mismatches"; }
   void add_options(CLI::App& app) override {
@@ -160,7 +194,7 @@ class CheckCommand : public Command {
       run.report()["check_params"] = p;
       return code;
     }
-    print_error("check: name what to check (voxelize)");
+    print_error("check: name what to check (voxelize, visibility)");
     return kExitUsage;
   }
 

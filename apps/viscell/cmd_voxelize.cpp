@@ -30,22 +30,41 @@ void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
   app.add_option("--tile-size", a.tile_size, "tile side in columns (0 = automatic); results do not depend on it")
       ->check(CLI::Range(0, 1 << 20))
       ->capture_default_str();
-  app.add_option("--eye", a.eye, "perspective grid: eye position (not implemented yet)")->expected(3);
-  app.add_option("--target", a.target, "perspective grid: target (not implemented yet)")->expected(3);
-  app.add_option("--fov-deg", a.fov_deg, "perspective grid: vertical field of view in degrees (not implemented yet)");
+  app.add_option("--eye", a.eye, "perspective grid: eye position X Y Z (with --target and --fov-deg)")->expected(3);
+  app.add_option("--target", a.target, "perspective grid: point looked at X Y Z")->expected(3);
+  app.add_option("--up", a.up, "perspective grid: up vector (default +Z, or +Y when looking along Z)")->expected(3);
+  app.add_option("--fov-deg", a.fov_deg, "perspective grid: vertical field of view in degrees, in (0, 180)");
+  app.add_option("--near", a.near,
+                 "perspective grid: view depth of the first slice's near side (default: the mesh's nearest vertex)");
+  app.add_option("--far", a.far, "perspective grid: view depth of the last slice's far side (default: the farthest vertex)");
 }
 
 geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh, vis::GridSpec& grid,
                                    vis::VoxelizeOptions& options) {
-  if (!a.eye.empty() || !a.target.empty() || a.fov_deg != 0)
-    return geom::Status(geom::Error::kUnsupported, "perspective grids (--eye/--target/--fov-deg) are not implemented yet");
   if (a.res.size() != 1 && a.res.size() != 3)
     return geom::Status(geom::Error::kInvalidArgument, "--res takes N or NX NY NZ");
   std::array<int, 3> res = a.res.size() == 1 ? std::array<int, 3>{a.res[0], a.res[0], a.res[0]}
                                              : std::array<int, 3>{a.res[0], a.res[1], a.res[2]};
-  const int axis = vis::parse_axis(a.axis);
-  grid = vis::grid_around(mesh, res, axis);
-  if (!a.bbox.empty()) {
+  const bool persp = !a.eye.empty() || !a.target.empty() || a.fov_deg != 0 || !a.up.empty() || a.near != 0 || a.far != 0;
+  if (persp) {
+    if (a.eye.empty() || a.target.empty() || a.fov_deg == 0)
+      return geom::Status(geom::Error::kInvalidArgument,
+                          "a perspective grid needs --eye X Y Z, --target X Y Z and --fov-deg F");
+    if (!a.bbox.empty() || a.axis != "z")
+      return geom::Status(geom::Error::kInvalidArgument,
+                          "--bbox and --axis describe orthographic grids; a perspective grid takes --near/--far");
+    if (a.near < 0 || a.far < 0)
+      return geom::Status(geom::Error::kInvalidArgument, "--near and --far must be positive view depths");
+    const geom::Vec3d up = a.up.empty() ? geom::Vec3d{0, 0, 0} : geom::Vec3d{a.up[0], a.up[1], a.up[2]};
+    auto g = vis::perspective_grid_around(mesh, {a.eye[0], a.eye[1], a.eye[2]}, {a.target[0], a.target[1], a.target[2]},
+                                          up, a.fov_deg, res, a.near, a.far);
+    if (!g) return g.status();
+    grid = *g;
+  } else {
+    const int axis = vis::parse_axis(a.axis);
+    grid = vis::grid_around(mesh, res, axis);
+  }
+  if (!persp && !a.bbox.empty()) {
     for (int c = 0; c < 3; ++c) {
       grid.min[c] = a.bbox[c];
       grid.max[c] = a.bbox[c + 3];
@@ -62,6 +81,23 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
 
 nlohmann::json grid_json(const vis::GridSpec& g) {
   static const char* names[3] = {"x", "y", "z"};
+  if (g.perspective) {
+    const vis::PerspectiveFrame f = g.frame();
+    return {{"type", "perspective"},
+            {"eye", g.eye},
+            {"target", g.target},
+            {"up", (g.up[0] != 0 || g.up[1] != 0 || g.up[2] != 0) ? g.up
+                   : std::fabs(f.forward[2]) > 1 - 1e-9                ? geom::Vec3d{0, 1, 0}
+                                                                       : geom::Vec3d{0, 0, 1}},
+            {"fov_deg", g.fov_deg},
+            {"fov_rad", g.fov_deg * 3.14159265358979323846 / 180},
+            {"near", g.near},
+            {"far", g.far},
+            {"slice_thickness", g.cell_size(2)},
+            {"frame", {{"right", f.right}, {"down", f.down}, {"forward", f.forward}, {"tan_half_fov", {f.sx, f.sy}}}},
+            {"res", g.res},
+            {"image", {{"width", g.width()}, {"height", g.height()}, {"slices", g.depth()}}}};
+  }
   return {{"min", g.min},
           {"max", g.max},
           {"res", g.res},
@@ -81,6 +117,9 @@ geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool 
     return vis::write_npy<uint8_t>(path, shape, dense);
   }
   if (ext == "binvox") {
+    if (g.perspective)
+      return geom::Status(geom::Error::kInvalidArgument,
+                          "--out '" + path + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr");
     vis::VoxelGrid vg;
     vg.dims = g.res;
     vg.voxels = s.to_dense();
@@ -101,7 +140,7 @@ geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool 
     for (size_t c = 0; c < ch.size(); ++c) img.add_channel("S" + std::to_string(c), vis::PixelType::kUint).u = std::move(ch[c]);
     if (s.slicing() == vis::Slicing::kLocal) {
       // Per-column near / far depth in world units along the axis (NaN: empty column).
-      const double w0 = g.min[g.axis], dw = g.cell_size(g.axis);
+      const double w0 = g.perspective ? g.near : g.min[g.axis], dw = g.cell_size(g.axis);
       const size_t n = size_t(s.width()) * s.height();
       std::vector<float> nearv(n), farv(n);
       for (size_t i = 0; i < n; ++i) {
@@ -131,6 +170,9 @@ class VoxelizeCommand : public Command {
       if (ext != "npy" && ext != "binvox" && ext != "exr")
         return fail(geom::Status(geom::Error::kInvalidArgument,
                                  "--out '" + out_ + "': expected a .npy, .binvox or .exr file"));
+      if (ext == "binvox" && !args_.eye.empty())
+        return fail(geom::Status(geom::Error::kInvalidArgument,
+                                 "--out '" + out_ + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr"));
       if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
         return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
     }
@@ -139,6 +181,14 @@ class VoxelizeCommand : public Command {
     vis::GridSpec grid;
     vis::VoxelizeOptions opt;
     if (geom::Status s = resolve_voxelize_args(args_, *mesh, grid, opt); !s) return fail(s);
+    if (grid.perspective) {
+      const vis::PerspectiveFrame f = grid.frame();
+      size_t behind = 0;
+      for (const auto& p : mesh->positions) behind += f.to_camera(p)[2] <= 0;
+      if (behind > 0)
+        run.warn(std::to_string(behind) + " vertices lie at or behind the eye plane: triangles are clipped at view depth " +
+                 "near/1024 (the results are those of the rays from the eye; near = " + std::to_string(grid.near) + ")");
+    }
     // The estimate, checked before anything is allocated (exit 4); output
     // buffers (.npy dense bytes) are included.
     uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());
@@ -173,9 +223,9 @@ class VoxelizeCommand : public Command {
     r["tiles_touched"] = st.tiles_touched;
     r["estimated_bytes"] = est;
     if (!run.common().json && !run.common().quiet)
-      std::printf("%s: %s %s voxelization %dx%dx%d (axis %s): %llu set voxels, %llu occupied columns, %llu fragments\n",
+      std::printf("%s: %s %s voxelization %dx%dx%d (%s): %llu set voxels, %llu occupied columns, %llu fragments\n",
                   args_.mesh_path.c_str(), args_.rules.c_str(), args_.mode.c_str(), grid.res[0], grid.res[1],
-                  grid.res[2], args_.axis.c_str(), (unsigned long long)st.set_voxels,
+                  grid.res[2], grid.perspective ? "perspective" : ("axis " + args_.axis).c_str(), (unsigned long long)st.set_voxels,
                   (unsigned long long)st.occupied_columns, (unsigned long long)st.fragments);
     return kExitOk;
   }

@@ -22,20 +22,22 @@ struct VoxelizeArgs {
   std::string rules = "gpu";
   std::string slicing = "uniform";
   int tile_size = 0;
-  // Perspective grids (SPEC.md): accepted, refused as not implemented yet.
-  std::vector<double> eye, target;
+  // Perspective grids (SPEC.md): --eye, --target, --fov-deg (all three), --up, --near, --far.
+  std::vector<double> eye, target, up;
   double fov_deg = 0;
+  double near = 0, far = 0;
 };
 
 /// Declares the mesh positional and the grid / voxelization options.
 void add_voxelize_options(CLI::App& app, VoxelizeArgs& a);
 
-/// Builds the grid and options for `mesh` (kInvalidArgument for bad values,
-/// kUnsupported for perspective grids).
+/// Builds the grid and options for `mesh` (kInvalidArgument for bad values;
+/// a perspective grid when --eye is given).
 geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh, vis::GridSpec& grid,
                                    vis::VoxelizeOptions& options);
 
-/// The grid as JSON (min, max, res, axis, cell size).
+/// The grid as JSON (min, max, res, axis, cell size; perspective: the camera,
+/// its frame and the depth range).
 nlohmann::json grid_json(const vis::GridSpec& g);
 
 }  // namespace cli

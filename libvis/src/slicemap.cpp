@@ -22,6 +22,7 @@
 #include <tbb/enumerable_thread_specific.h>
 
 #include "internal/exact_grid.h"
+#include "internal/perspective.h"
 
 namespace vis {
 namespace {
@@ -136,6 +137,7 @@ using geom::Vec3d;
 using detail::ExactAxis;
 
 bool is_conservative(VoxelMode m) { return m != VoxelMode::kSurface && m != VoxelMode::kSolid; }
+bool exact_rules_of(const VoxelizeOptions& o) { return o.rules == RasterRules::kExact; }
 bool needs_solid(VoxelMode m) {
   return m == VoxelMode::kSolid || m == VoxelMode::kConservativeSolid || m == VoxelMode::kInterior;
 }
@@ -213,9 +215,20 @@ struct Job {
   VoxelizeOptions opt;
   int W = 0, H = 0, N = 0, words = 0, T = 0, tiles_x = 0, tiles_y = 0;
   const geom::Mesh* mesh = nullptr;
-  std::vector<Vec3d> g;  // grid-space (u, v, w) per vertex
+  std::vector<Vec3d> g;  // grid-space (u, v, w) per vertex; perspective: (px, py, q), NaN behind the clip plane
   std::vector<Vec3d> p;  // world (u, v, w) per vertex (exact rules)
   ExactAxis ax[3];
+  // Perspective grids.
+  bool persp = false;
+  detail::PerspectiveCamera cam;
+  detail::ExactCamera ecam;
+  std::vector<Vec3d> c;                     // camera coordinates per vertex
+  uint32_t nt = 0;                          // mesh triangles; ids >= nt are clipped pieces (gpu rules)
+  std::vector<std::array<Vec3d, 3>> extra;  // clipped pieces, projected
+  std::vector<uint32_t> clipped;            // sorted ids of the triangles crossing the clip plane
+  std::vector<std::array<double, 4>> clipped_box;  // their projected pixel bounds (exact rules)
+  // Slice coordinate of a fragment's depth attribute.
+  double slice(double d) const { return persp ? cam.slice_of(d) : d; }
 };
 
 // Per-tile counters, summed at the end (integers: order-independent).
@@ -240,6 +253,7 @@ struct Tile {
 // --- gpu rules ---------------------------------------------------------------
 
 inline std::array<Vec3d, 3> tri_grid(const Job& job, uint32_t t) {
+  if (t >= job.nt) return job.extra[t - job.nt];
   const auto& tri = job.mesh->triangles[t];
   return {job.g[tri[0]], job.g[tri[1]], job.g[tri[2]]};
 }
@@ -250,12 +264,18 @@ inline void gpu_fragments(const Job& job, const Tile& tile, uint32_t t, Fn&& fn)
   TriangleSetup s;
   if (setup_triangle(tri_grid(job, t), s) != SetupResult::kOk) return;
   for_each_covered_pixel(s, tile.x0, tile.x1, tile.y0, tile.y1,
-                         [&](int x, int y) { fn(x, y, depth_at_pixel(s, x, y)); });
+                         [&](int x, int y) { fn(x, y, job.slice(depth_at_pixel(s, x, y))); });
 }
 
 template <class Fn>
 inline void gpu_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&& fn) {
-  conservative_rasterize(tri_grid(job, t), tile.x0, tile.x1, tile.y0, tile.y1, fn);
+  if (!job.persp) {
+    conservative_rasterize(tri_grid(job, t), tile.x0, tile.x1, tile.y0, tile.y1, fn);
+    return;
+  }
+  // The slice coordinate decreases with q = 1/depth: the interval flips.
+  conservative_rasterize(tri_grid(job, t), tile.x0, tile.x1, tile.y0, tile.y1,
+                         [&](int x, int y, double lo, double hi) { fn(x, y, job.slice(hi), job.slice(lo)); });
 }
 
 // --- exact rules -------------------------------------------------------------
@@ -396,6 +416,97 @@ inline void exact_fragments(const Job& job, const Tile& tile, uint32_t t, bool s
     }
 }
 
+// Perspective exact rules: the forward ray of pixel (x, y) crosses the
+// triangle iff, with det[A, B, C] > 0 in camera coordinates, every edge
+// function (A_i × A_i+1) · Q is positive, a zero being decided by the
+// perturbation Q + ε e_x + ε² e_y (the top-left rule of the projection); the
+// centre of depth d is at or before the crossing iff n · (d Q − A) <= 0.
+template <class Fn>
+inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, bool surface, uint64_t& fallbacks,
+                                  Fn&& fn) {
+  const auto& tri = job.mesh->triangles[t];
+  std::array<Vec3d, 3> P{job.p[tri[0]], job.p[tri[1]], job.p[tri[2]]};
+  std::array<Vec3d, 3> A{job.c[tri[0]], job.c[tri[1]], job.c[tri[2]]};
+  const int o = detail::persp_orient(job.ecam, P[0], P[1], P[2]);
+  if (o == 0) return;
+  if (o < 0) std::swap(P[1], P[2]), std::swap(A[1], A[2]);
+  double bx0, bx1, by0, by1;
+  const auto it = std::lower_bound(job.clipped.begin(), job.clipped.end(), t);
+  if (it != job.clipped.end() && *it == t) {
+    const auto& b = job.clipped_box[size_t(it - job.clipped.begin())];
+    bx0 = b[0], bx1 = b[1], by0 = b[2], by1 = b[3];
+  } else {
+    const Vec3d &g0 = job.g[tri[0]], &g1 = job.g[tri[1]], &g2 = job.g[tri[2]];
+    bx0 = std::min({g0[0], g1[0], g2[0]}), bx1 = std::max({g0[0], g1[0], g2[0]});
+    by0 = std::min({g0[1], g1[1], g2[1]}), by1 = std::max({g0[1], g1[1], g2[1]});
+  }
+  const double lim = double(kMaxViewportSide) * 4;
+  const int64_t x0 = std::max<int64_t>(tile.x0, int64_t(std::floor(std::max(bx0, -lim))) - 1);
+  const int64_t x1 = std::min<int64_t>(tile.x1, int64_t(std::ceil(std::min(bx1, lim))) + 1);
+  const int64_t y0 = std::max<int64_t>(tile.y0, int64_t(std::floor(std::max(by0, -lim))) - 1);
+  const int64_t y1 = std::min<int64_t>(tile.y1, int64_t(std::ceil(std::min(by1, lim))) + 1);
+  if (x0 > x1 || y0 > y1) return;
+  // Edge normals and error margins of the double filter (camera coordinates
+  // carry a relative error of a few ulps of |p - eye|; the margin is far above it).
+  Vec3d nrm[3];
+  double L[3], tie[3][2];
+  for (int i = 0; i < 3; ++i) L[i] = std::max({std::fabs(A[i][0]), std::fabs(A[i][1]), std::fabs(A[i][2])});
+  for (int i = 0; i < 3; ++i) {
+    const Vec3d& a = A[i];
+    const Vec3d& b = A[(i + 1) % 3];
+    nrm[i] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    tie[i][0] = tie[i][1] = 2;  // not computed yet
+  }
+  const Vec3d e1{A[1][0] - A[0][0], A[1][1] - A[0][1], A[1][2] - A[0][2]};
+  const Vec3d e2{A[2][0] - A[0][0], A[2][1] - A[0][1], A[2][2] - A[0][2]};
+  const Vec3d n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+  const double nA = n[0] * A[0][0] + n[1] * A[0][1] + n[2] * A[0][2];
+  const int N = job.N;
+  for (int64_t y = y0; y <= y1; ++y)
+    for (int64_t x = x0; x <= x1; ++x) {
+      const Vec3d Q = job.cam.ray(int(x), int(y));
+      const double qm = std::fabs(Q[0]) + std::fabs(Q[1]) + 1;
+      bool in = true;
+      for (int i = 0; i < 3 && in; ++i) {
+        const double E = nrm[i][0] * Q[0] + nrm[i][1] * Q[1] + nrm[i][2] * Q[2];
+        const double margin = 1e-12 * L[i] * L[(i + 1) % 3] * qm;
+        int sg = E > margin ? 1 : E < -margin ? -1 : 0;
+        if (sg == 0) {
+          ++fallbacks;
+          sg = detail::persp_edge(job.ecam, P[i], P[(i + 1) % 3], 2 * x + 1, 2 * y + 1);
+          for (int k = 0; k < 2 && sg == 0; ++k) {
+            if (tie[i][k] == 2) tie[i][k] = detail::persp_edge_dir(job.ecam, P[i], P[(i + 1) % 3], k);
+            sg = int(tie[i][k]);
+          }
+        }
+        in = sg > 0;
+      }
+      if (!in) continue;
+      const double nQ = n[0] * Q[0] + n[1] * Q[1] + n[2] * Q[2];
+      const double tz = nQ != 0 ? job.cam.slice_of(1.0 / (nA / nQ)) : 0.5 * N;
+      auto before = [&](int64_t h) {
+        return detail::persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, h) <= 0;
+      };
+      if (!surface) {
+        int64_t m = prefix_count(tz, N);
+        if (m < 0) m = N / 2;
+        while (m > 0 && !before(2 * (m - 1) + 1)) --m;
+        while (m < N && before(2 * m + 1)) ++m;
+        fn(int(x), int(y), m);
+      } else {
+        int64_t k = std::isfinite(tz) ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(tz, -1.0, double(N)))), 0,
+                                                            N - 1)
+                                      : 0;
+        while (k > 0 && !before(2 * k)) --k;
+        while (k < N - 1 && before(2 * (k + 1))) ++k;
+        if (!before(2 * k)) continue;  // before the near plane
+        if (k == N - 1 && detail::persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, 2 * int64_t(N)) < 0)
+          continue;  // beyond the far plane
+        fn(int(x), int(y), k);
+      }
+    }
+}
+
 // Exact conservative coverage: closed pixel square meets the closed triangle.
 template <class Fn>
 inline void exact_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&& fn) {
@@ -527,8 +638,8 @@ void run_tile(const Job& job, Tile& tile, const uint32_t* ids, size_t count, Sli
   for (size_t q = 0; q < count; ++q) {
     const uint32_t id = ids[q];
     // Triangles of a tile are scattered in the mesh: fetch ahead.
-    if (q + 8 < count) __builtin_prefetch(&job.mesh->triangles[ids[q + 8]]);
-    if (q + 4 < count) {
+    if (q + 8 < count && ids[q + 8] < job.nt) __builtin_prefetch(&job.mesh->triangles[ids[q + 8]]);
+    if (q + 4 < count && ids[q + 4] < job.nt) {
       const auto& ahead = job.mesh->triangles[ids[q + 4]];
       for (uint32_t vi : ahead) __builtin_prefetch(&job.g[vi]);
     }
@@ -548,13 +659,15 @@ void run_tile(const Job& job, Tile& tile, const uint32_t* ids, size_t count, Sli
           }
         });
       } else {
-        exact_fragments(job, tile, id, !solid, tc.fallbacks, [&](int x, int y, int64_t v) {
+        auto sink = [&](int x, int y, int64_t v) {
           ++tc.fragments;
           tile.touched[tile.local(x, y)] = 1;
           uint64_t* col = tile.col(x, y);
           if (solid) toggle_prefix(col, v);
           else set_bit(col, v);
-        });
+        };
+        if (job.persp) exact_fragments_persp(job, tile, id, !solid, tc.fallbacks, sink);
+        else exact_fragments(job, tile, id, !solid, tc.fallbacks, sink);
       }
     }
     if (cons) {
@@ -618,6 +731,7 @@ uint64_t estimate_voxelize_bytes(const GridSpec& grid, const VoxelizeOptions& op
   const uint64_t words = (uint64_t(grid.depth()) + 63) / 64;
   uint64_t b = cols * words * 8;                                           // the bits
   b += uint64_t(vertices) * 24 * (options.rules == RasterRules::kExact ? 2 : 1);  // grid-space vertices
+  if (grid.perspective) b += uint64_t(vertices) * 24;                             // camera coordinates
   b += uint64_t(triangles) * 16;  // (tile, triangle) pairs and ids, a few tiles per triangle
   if (options.slicing == Slicing::kLocal) b += cols * 16;
   const int T = options.tile_size > 0 ? options.tile_size : auto_tile_size(int(words));
@@ -632,6 +746,10 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
   VISCELL_RETURN_IF_ERROR(validate_grid(grid));
   if (options.slicing == Slicing::kLocal && options.rules == RasterRules::kExact)
     return geom::Status(geom::Error::kInvalidArgument, "local slicing is implemented for the gpu rules only");
+  if (grid.perspective && options.rules == RasterRules::kExact && is_conservative(options.mode))
+    return geom::Status(geom::Error::kUnsupported,
+                        "the conservative modes with exact rules are implemented for orthographic grids only "
+                        "(use --rules gpu for a perspective grid)");
   if (options.tile_size < 0 || options.tile_size > kMaxViewportSide)
     return geom::Status(geom::Error::kInvalidArgument, "tile size out of range");
   for (const auto& t : mesh.triangles)
@@ -663,9 +781,28 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
   const size_t nv = mesh.positions.size();
   job.g.resize(nv);
   if (options.rules == RasterRules::kExact) job.p.resize(nv);
+  job.nt = uint32_t(mesh.triangles.size());
+  job.persp = grid.perspective;
+  if (job.persp) {
+    job.cam = detail::PerspectiveCamera(grid);
+    job.ecam = job.cam.exact();
+    job.c.resize(nv);
+    job.ax[2] = job.ecam.d;
+  }
   bool range_ok = true;
+  const double qnan = std::numeric_limits<double>::quiet_NaN();
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i < r.end(); ++i) {
+      if (job.persp) {
+        job.c[i] = job.cam.f.to_camera(mesh.positions[i]);
+        if (!std::isfinite(job.c[i][0]) || !std::isfinite(job.c[i][1]) || !std::isfinite(job.c[i][2])) range_ok = false;
+        job.g[i] = job.c[i][2] >= job.cam.clip_z ? job.cam.project(job.c[i]) : Vec3d{qnan, qnan, qnan};
+        if (!job.p.empty()) job.p[i] = mesh.positions[i];
+        if (job.c[i][2] >= job.cam.clip_z)
+          for (int c = 0; c < 2; ++c)
+            if (!(std::fabs(job.g[i][c]) <= kMaxPixelCoordinate)) range_ok = false;
+        continue;
+      }
       job.g[i] = grid.to_grid_space(mesh.positions[i]);
       if (!job.p.empty())
         for (int c = 0; c < 3; ++c) job.p[i][c] = mesh.positions[i][axes[c]];
@@ -676,11 +813,39 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
   if (!range_ok)
     return geom::Status(geom::Error::kInvalidArgument,
                         "a vertex lies more than 2^52 cells from the grid (or is not finite)");
+  if (job.persp) {
+    // Triangles crossing the clip plane at the eye: the gpu rules rasterize
+    // their clipped pieces (ids nt, nt+1, ...), the exact rules bin them by
+    // the pieces' bounds. Few triangles: a sequential pass keeps ids stable.
+    for (uint32_t t = 0; t < job.nt; ++t) {
+      const auto& tri = mesh.triangles[t];
+      if (job.c[tri[0]][2] >= job.cam.clip_z && job.c[tri[1]][2] >= job.cam.clip_z &&
+          job.c[tri[2]][2] >= job.cam.clip_z)
+        continue;
+      std::array<std::array<Vec3d, 3>, 2> pieces;
+      const int np = detail::clip_and_project(job.cam, {job.c[tri[0]], job.c[tri[1]], job.c[tri[2]]}, pieces);
+      job.clipped.push_back(t);
+      std::array<double, 4> box{1e300, -1e300, 1e300, -1e300};
+      for (int k = 0; k < np; ++k) {
+        for (const Vec3d& q : pieces[k]) {
+          if (!(std::fabs(q[0]) <= kMaxPixelCoordinate) || !(std::fabs(q[1]) <= kMaxPixelCoordinate))
+            return geom::Status(geom::Error::kInvalidArgument,
+                                "triangle " + std::to_string(t) +
+                                    " projects more than 2^52 pixels from the image after clipping at the eye "
+                                    "(near plane too small for this mesh)");
+          box[0] = std::min(box[0], q[0]), box[1] = std::max(box[1], q[0]);
+          box[2] = std::min(box[2], q[1]), box[3] = std::max(box[3], q[1]);
+        }
+        if (!exact_rules_of(options)) job.extra.push_back(pieces[k]);
+      }
+      job.clipped_box.push_back(box);
+    }
+  }
   st.ms_transform = ms_since(t0);
 
   // Binning: the pixel range of each triangle, then a counting sort by tile.
   t0 = std::chrono::steady_clock::now();
-  const size_t nt = mesh.triangles.size();
+  const size_t nt = mesh.triangles.size() + job.extra.size();
   const bool cons = is_conservative(options.mode);
   const bool exact = options.rules == RasterRules::kExact;
   const int64_t ntiles = int64_t(job.tiles_x) * job.tiles_y;
@@ -698,12 +863,22 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
       auto& pv = pairs[chunk];
       const size_t tb = chunk * kChunk, te = std::min(nt, tb + kChunk);
       for (size_t t = tb; t < te; ++t) {
-        const auto& tri = mesh.triangles[t];
-        const Vec3d& a = job.g[tri[0]];
-        const Vec3d& b = job.g[tri[1]];
-        const Vec3d& c = job.g[tri[2]];
+        const std::array<Vec3d, 3> tv = tri_grid(job, uint32_t(t));
+        const Vec3d& a = tv[0];
+        const Vec3d& b = tv[1];
+        const Vec3d& c = tv[2];
         int64_t x0, x1, y0, y1;
-        if (!exact) {
+        if (job.persp && t < job.nt && !job.clipped.empty() &&
+            std::binary_search(job.clipped.begin(), job.clipped.end(), uint32_t(t))) {
+          if (!exact) continue;  // its clipped pieces are binned instead
+          const auto& bx = job.clipped_box[size_t(
+              std::lower_bound(job.clipped.begin(), job.clipped.end(), uint32_t(t)) - job.clipped.begin())];
+          if (!(bx[0] <= bx[1])) continue;  // entirely behind the clip plane
+          x0 = int64_t(std::floor(bx[0])) - 2;
+          x1 = int64_t(std::ceil(bx[1])) + 1;
+          y0 = int64_t(std::floor(bx[2])) - 2;
+          y1 = int64_t(std::ceil(bx[3])) + 1;
+        } else if (!exact) {
           const int64_t X[3] = {snap_to_fixed(a[0]), snap_to_fixed(b[0]), snap_to_fixed(c[0])};
           const int64_t Y[3] = {snap_to_fixed(a[1]), snap_to_fixed(b[1]), snap_to_fixed(c[1])};
           const int64_t xmin = std::min({X[0], X[1], X[2]}), xmax = std::max({X[0], X[1], X[2]});

@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "internal/exact_grid.h"
+#include "internal/perspective.h"
 #include "vis/slicemap.h"
 
 namespace vis {
@@ -55,23 +56,56 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
     mincell = std::min(mincell, g.cell_size(c));
     mag = std::max({mag, g.max[c] - g.min[c], std::fabs(g.min[c]), std::fabs(g.max[c])});
   }
+  const bool persp = g.perspective;
+  const detail::PerspectiveCamera cam(persp ? g : GridSpec());
+  const detail::ExactCamera ecam = cam.exact();
+  if (persp) {
+    // Pixel footprints at the near plane and the slice thickness; the size of the scene seen.
+    mincell = std::min({g.near * g.cell_size(0), g.near * g.cell_size(1), g.cell_size(2)});
+    mag = g.far;
+    for (int c = 0; c < 3; ++c) mag = std::max(mag, std::fabs(g.eye[c]));
+  }
   const double tol_world = options.reference_tolerance > 0 ? options.reference_tolerance : 1e-5 * mag;
   const double tol = tol_world / mincell;  // in grid units (pixels or slices), generous
   const double snap = 2.0 / 256;           // twice the 1/512-pixel snapping distance
 
   // Grid-space vertices and a 2D bucket index of the projected triangles.
-  std::vector<Vec3d> gv(mesh.positions.size());
-  for (size_t i = 0; i < gv.size(); ++i) gv[i] = g.to_grid_space(mesh.positions[i]);
+  std::vector<Vec3d> gv(mesh.positions.size()), cv;
+  if (persp) {
+    cv.resize(gv.size());
+    for (size_t i = 0; i < gv.size(); ++i) {
+      cv[i] = cam.f.to_camera(mesh.positions[i]);
+      gv[i] = cam.project(cv[i]);
+    }
+  } else {
+    for (size_t i = 0; i < gv.size(); ++i) gv[i] = g.to_grid_space(mesh.positions[i]);
+  }
+  // Perspective: the projected pieces of a triangle (clipped at the eye).
+  auto pieces_of = [&](const std::array<uint32_t, 3>& tri, std::array<std::array<Vec3d, 3>, 2>& pc) {
+    return detail::clip_and_project(cam, {cv[tri[0]], cv[tri[1]], cv[tri[2]]}, pc);
+  };
   const int BW = std::min(W, 256), BH = std::min(H, 256);
   std::vector<std::vector<uint32_t>> bucket(size_t(BW) * BH);
   const double slack = 1.0 + tol;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (uint32_t i : tri) {
-      x0 = std::min(x0, gv[i][0]), x1 = std::max(x1, gv[i][0]);
-      y0 = std::min(y0, gv[i][1]), y1 = std::max(y1, gv[i][1]);
+    if (persp) {
+      std::array<std::array<Vec3d, 3>, 2> pc;
+      const int np = pieces_of(tri, pc);
+      for (int k = 0; k < np; ++k)
+        for (const Vec3d& q : pc[k]) {
+          x0 = std::min(x0, q[0]), x1 = std::max(x1, q[0]);
+          y0 = std::min(y0, q[1]), y1 = std::max(y1, q[1]);
+        }
+    } else {
+      for (uint32_t i : tri) {
+        x0 = std::min(x0, gv[i][0]), x1 = std::max(x1, gv[i][0]);
+        y0 = std::min(y0, gv[i][1]), y1 = std::max(y1, gv[i][1]);
+      }
     }
+    if (!(x0 <= x1)) continue;
+    x0 = std::max(x0, -1e9), y0 = std::max(y0, -1e9), x1 = std::min(x1, 1e9), y1 = std::min(y1, 1e9);
     if (x1 + slack < 0 || y1 + slack < 0 || x0 - slack > W || y0 - slack > H) continue;
     const int bx0 = std::clamp(int(std::floor((x0 - slack) / W * BW)), 0, BW - 1);
     const int bx1 = std::clamp(int(std::floor((x1 + slack) / W * BW)), 0, BW - 1);
@@ -92,7 +126,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
       // The reference column.
       std::vector<ColumnHit> hits = rays(u, v);
       std::fill(ref.begin(), ref.end(), 0);
-      const double wmin = g.min[g.axis], dw = g.cell_size(g.axis);
+      const double wmin = persp ? g.near : g.min[g.axis], dw = g.cell_size(g.axis);
       if (mode == VoxelMode::kSolid) {
         std::vector<double> d;
         d.reserve(hits.size());
@@ -125,6 +159,54 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
       for (uint32_t t : bucket[size_t(by) * BW + bx]) {
         const auto& tri = mesh.triangles[t];
         Candidate c;
+        if (persp) {
+          for (int i = 0; i < 3; ++i) c.p[i] = mesh.positions[tri[i]], c.g[i] = cv[tri[i]];
+          const int o = detail::persp_orient(ecam, c.p[0], c.p[1], c.p[2]);
+          if (o < 0) std::swap(c.p[1], c.p[2]), std::swap(c.g[1], c.g[2]);
+          std::array<std::array<Vec3d, 3>, 2> pc;
+          const int np = pieces_of(tri, pc);
+          c.edge_dist = 1e300;
+          bool near_box = false;
+          for (int k = 0; k < np; ++k) {
+            const double x0 = std::min({pc[k][0][0], pc[k][1][0], pc[k][2][0]}), x1 = std::max({pc[k][0][0], pc[k][1][0], pc[k][2][0]});
+            const double y0 = std::min({pc[k][0][1], pc[k][1][1], pc[k][2][1]}), y1 = std::max({pc[k][0][1], pc[k][1][1], pc[k][2][1]});
+            near_box = near_box || !(cx < x0 - slack || cx > x1 + slack || cy < y0 - slack || cy > y1 + slack);
+            for (int i = 0; i < 3; ++i) c.edge_dist = std::min(c.edge_dist, seg_dist(cx, cy, pc[k][i], pc[k][(i + 1) % 3]));
+          }
+          if (!near_box) continue;
+          if (o != 0) {
+            bool in = true;
+            for (int i = 0; i < 3 && in; ++i) {
+              int sg = detail::persp_edge(ecam, c.p[i], c.p[(i + 1) % 3], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1);
+              for (int k = 0; k < 2 && sg == 0; ++k) sg = detail::persp_edge_dir(ecam, c.p[i], c.p[(i + 1) % 3], k);
+              in = sg > 0;
+            }
+            c.covers = in;
+            // Approximate crossing depth along the pixel's ray, and the slice
+            // coordinate's screen gradient from the q = 1/depth plane.
+            const Vec3d Q = cam.ray(u, v);
+            const Vec3d& A = c.g[0];
+            const Vec3d e1{c.g[1][0] - A[0], c.g[1][1] - A[1], c.g[1][2] - A[2]};
+            const Vec3d e2{c.g[2][0] - A[0], c.g[2][1] - A[1], c.g[2][2] - A[2]};
+            const Vec3d n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+            const double nQ = n[0] * Q[0] + n[1] * Q[1] + n[2] * Q[2];
+            const double lambda = (n[0] * A[0] + n[1] * A[1] + n[2] * A[2]) / nQ;
+            if (np > 0 && std::isfinite(lambda) && lambda > 0) {
+              const auto& q = pc[0];
+              const double dx1 = q[1][0] - q[0][0], dy1 = q[1][1] - q[0][1], dz1 = q[1][2] - q[0][2];
+              const double dx2 = q[2][0] - q[0][0], dy2 = q[2][1] - q[0][1], dz2 = q[2][2] - q[0][2];
+              const double D = dx1 * dy2 - dx2 * dy1;
+              if (D != 0) {
+                const double gx = (dz1 * dy2 - dz2 * dy1) / D, gy = (dx1 * dz2 - dx2 * dz1) / D;
+                c.depth = cam.slice_of(1.0 / lambda);
+                c.grad = (std::fabs(gx) + std::fabs(gy)) * cam.inv_slice * lambda * lambda;
+                c.plane_ok = std::isfinite(c.depth) && std::isfinite(c.grad);
+              }
+            }
+          }
+          cands.push_back(c);
+          continue;
+        }
         for (int i = 0; i < 3; ++i) {
           c.g[i] = gv[tri[i]];
           for (int a = 0; a < 3; ++a) c.p[i][a] = mesh.positions[tri[i]][axes[a]];
@@ -160,6 +242,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
         cands.push_back(c);
       }
       auto behind = [&](const Candidate& c, int64_t h) {  // ax_w(h) <= crossing
+        if (persp) return detail::persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, h) <= 0;
         return detail::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
                                    ax[2], h) <= 0;
       };
@@ -179,10 +262,11 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
           while (k > 0 && !behind(c, 2 * k)) --k;
           while (k < N - 1 && behind(c, 2 * (k + 1))) ++k;
           if (!behind(c, 2 * k)) continue;
-          if (k == N - 1 &&
-              detail::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
-                                  ax[2], 2 * int64_t(N)) < 0)
-            continue;
+          const int far_side =
+              persp ? detail::persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, 2 * int64_t(N))
+                    : detail::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
+                                          ax[2], 2 * int64_t(N));
+          if (k == N - 1 && far_side < 0) continue;
           truth[k] = 1;
         }
       }

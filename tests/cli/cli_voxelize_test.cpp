@@ -147,8 +147,75 @@ TEST(CliVoxelize, ExitStatuses) {
   EXPECT_EQ(missing.exit_code, 2) << missing.describe();
   auto bad_out = run_command({testing_paths::viscell(), "voxelize", mesh, "--out", tmp_dir() + "/x.txt"});
   EXPECT_EQ(bad_out.exit_code, 1) << bad_out.describe();
+  // A perspective grid needs --eye, --target and --fov-deg; --bbox / --axis and .binvox do not apply.
   auto persp = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0"});
-  EXPECT_EQ(persp.exit_code, 2) << persp.describe();
+  EXPECT_EQ(persp.exit_code, 1) << persp.describe();
+  EXPECT_NE(persp.err.find("--fov-deg"), std::string::npos) << persp.err;
+  auto pbox = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0",
+                           "--fov-deg", "40", "--bbox", "0", "0", "0", "1", "1", "1"});
+  EXPECT_EQ(pbox.exit_code, 1) << pbox.describe();
+  auto pbin = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4", "0.5",
+                           "0", "--fov-deg", "40", "--out", tmp_dir() + "/p.binvox"});
+  EXPECT_EQ(pbin.exit_code, 1) << pbin.describe();
+  EXPECT_FALSE(std::filesystem::exists(tmp_dir() + "/p.binvox"));
+  auto behind = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4", "0.5",
+                             "9", "--fov-deg", "40"});
+  EXPECT_EQ(behind.exit_code, 1) << behind.describe();
+  EXPECT_NE(behind.err.find("behind the eye"), std::string::npos) << behind.err;
+}
+
+TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
+  const std::string mesh = box_obj();
+  const std::string out = tmp_dir() + "/persp.npy";
+  // Looking along +Z from below the box: default up +Y, right = +Z × +Y = −X.
+  auto r = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
+                        "0.5", "--fov-deg", "30", "--res", "20", "16", "24", "--json", "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  json j = json::parse(r.out);
+  EXPECT_EQ(j["grid"]["type"], "perspective");
+  EXPECT_NEAR(j["grid"]["near"].get<double>(), 2.37, 1e-12);  // the box's view-depth range
+  EXPECT_NEAR(j["grid"]["far"].get<double>(), 2.64, 1e-12);
+  EXPECT_NEAR(j["grid"]["frame"]["right"][0].get<double>(), -1, 1e-12);
+  EXPECT_NEAR(j["grid"]["up"][1].get<double>(), 1, 0);
+  EXPECT_GT(j["set_voxels"].get<uint64_t>(), 0u);
+  bool ok = false;
+  std::string bytes = testing_cmd::read_bytes(out, &ok);
+  ASSERT_TRUE(ok);
+  const size_t hlen = uint8_t(bytes[8]) | (size_t(uint8_t(bytes[9])) << 8);
+  EXPECT_NE(bytes.substr(10, hlen).find("(20, 16, 24)"), std::string::npos) << bytes.substr(10, hlen);
+  const std::string data = bytes.substr(10 + hlen);
+  ASSERT_EQ(data.size(), 20u * 16 * 24);
+  size_t set = 0;
+  for (char ch : data) set += ch == 1;
+  EXPECT_EQ(set, j["set_voxels"].get<uint64_t>());
+  // The box seen straight on covers whole columns: in a solid column the
+  // slices between the box's depths are set, here the whole [near, far] range.
+  // Column (10, 8) looks at the box's centre region: every slice is set.
+  for (int k = 0; k < 24; ++k) EXPECT_EQ(data[(size_t(10) * 16 + 8) * 24 + k], 1) << k;
+  // Explicit --near/--far, --up, and the exr output.
+  auto e = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
+                        "0.5", "--up", "1", "0", "0", "--fov-deg", "30", "--near", "2", "--far", "3", "--res", "16",
+                        "--json", "--out", tmp_dir() + "/persp.exr"});
+  ASSERT_EQ(e.exit_code, 0) << e.describe();
+  json je = json::parse(e.out);
+  EXPECT_EQ(je["grid"]["near"].get<double>(), 2.0);
+  EXPECT_EQ(je["grid"]["far"].get<double>(), 3.0);
+  EXPECT_NEAR(je["grid"]["frame"]["down"][0].get<double>(), -1, 1e-12);  // up +X: down −X
+  EXPECT_TRUE(std::filesystem::exists(tmp_dir() + "/persp.exr"));
+}
+
+TEST(CliCheckVoxelize, PerspectiveRealMeshNoOursWrong) {
+  for (std::string rules : {"gpu", "exact"}) {
+    auto r = run_command({testing_paths::viscell(), "check", "voxelize", testing_paths::shared("cad/spot.obj"), "--eye", "2",
+                          "-3", "1.5", "--target", "0", "0", "0.3", "--fov-deg", "35", "--res", "48", "40", "56", "--rules",
+                          rules, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    json j = json::parse(r.out);
+    EXPECT_EQ(j["classes"]["ours_wrong"].get<uint64_t>(), 0u);
+    EXPECT_EQ(j["voxels"].get<uint64_t>(), 48u * 40 * 56);
+    EXPECT_EQ(j["grid"]["type"], "perspective");
+    EXPECT_GT(j["set_voxels"].get<uint64_t>(), 0u);
+  }
 }
 
 TEST(CliCheckVoxelize, RealMeshNoOursWrong) {

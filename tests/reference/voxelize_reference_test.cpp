@@ -220,6 +220,89 @@ TEST_P(RealMeshes, EmbreeParityThreeAxesAndGpuVsExact) {
   }
 }
 
+// Perspective grids: Embree rays from the eye through each pixel centre,
+// hits at their view depth, every disagreement classified exactly.
+vis::VoxelCheckCounts check_perspective(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::RasterRules rules,
+                                        vis::VoxelMode mode = vis::VoxelMode::kSolid) {
+  vis::VoxelizeOptions o;
+  o.rules = rules;
+  o.mode = mode;
+  auto ours = vis::voxelize(mesh, grid, o);
+  EXPECT_TRUE(ours.is_ok()) << ours.status().to_string();
+  vis::EmbreeOptions eo;
+  eo.recenter = true;
+  auto ref = vis::EmbreeReference::build(mesh, eo);
+  EXPECT_TRUE(ref.is_ok()) << ref.status().to_string();
+  const vis::PerspectiveFrame f = grid.frame();
+  const vis::EmbreeReference& E = *ref;
+  vis::ColumnRayFn rays = [&](int u, int v) {
+    const double qx = -f.sx + (2.0 * u + 1) * f.sx / grid.res[0], qy = -f.sy + (2.0 * v + 1) * f.sy / grid.res[1];
+    Vec3d dir;
+    for (int c = 0; c < 3; ++c) dir[c] = f.forward[c] + qx * f.right[c] + qy * f.down[c];
+    const double fz = f.forward[0] * dir[0] + f.forward[1] * dir[1] + f.forward[2] * dir[2];
+    std::vector<vis::ColumnHit> out;
+    for (const auto& h : E.all_hits(grid.eye, dir)) out.push_back({h.t * fz, h.triangle});
+    return out;
+  };
+  auto c = vis::check_voxelization(mesh, *ours, mode, rules, rays);
+  EXPECT_TRUE(c.is_ok()) << c.status().to_string();
+  return *c;
+}
+
+TEST(VoxelizeReference, PerspectiveRealAndGeneratedScenes) {
+  auto spot = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
+  ASSERT_TRUE(spot.is_ok()) << spot.status().to_string();
+  const geom::Box3 bb = geom::bounding_box(*spot);
+  Vec3d c, e;
+  double ext = 0;
+  for (int a = 0; a < 3; ++a) c[a] = 0.5 * (bb.min[a] + bb.max[a]), ext = std::max(ext, bb.max[a] - bb.min[a]);
+  e = {c[0] + 1.1 * ext, c[1] - 1.3 * ext, c[2] + 0.6 * ext};
+  struct Case {
+    std::string name;
+    geom::Mesh mesh;
+    vis::GridSpec grid;
+  };
+  std::vector<Case> cases;
+  auto g = vis::perspective_grid_around(*spot, e, c, {0, 0, 0}, 45, {112, 96, 128});
+  ASSERT_TRUE(g.is_ok()) << g.status().to_string();
+  cases.push_back({"spot", *spot, *g});
+  // The eye inside spot's bounding box, looking across it (triangles behind the eye are clipped).
+  auto gi = vis::perspective_grid_around(*spot, {c[0] - 0.3 * ext, c[1], c[2]}, {c[0] + ext, c[1] + 0.2 * ext, c[2]},
+                                         {0, 0, 0}, 80, {96, 80, 96});
+  ASSERT_TRUE(gi.is_ok()) << gi.status().to_string();
+  cases.push_back({"spot, eye inside the box", *spot, *gi});
+  auto cube = box_mesh({-1, -1, -1}, {1, 1, 1});
+  geom::Mesh inter = transformed(cube, 0.1, 0.2, 0.3, {-0.3, 0, 0}, 0.8);
+  append(inter, transformed(cube, 0.5, 0.1, 0.9, {0.4, 0.1, 0}, 0.8));
+  auto gc = vis::perspective_grid_around(inter, {0.1, 0.05, 0.02}, {1, 0.3, 0.4}, {0, 0, 0}, 90, {64, 64, 64}, 0.01);
+  ASSERT_TRUE(gc.is_ok());
+  cases.push_back({"eye inside intersecting cubes", inter, *gc});
+  auto far = transformed(cube, 0.4, 0.5, 0.6, {1e5, 2e5, -1e5}, 1);
+  auto gf = vis::perspective_grid_around(far, {1e5 + 3, 2e5 - 4, -1e5 + 2}, {1e5, 2e5, -1e5}, {0, 0, 0}, 40, {48, 48, 48});
+  ASSERT_TRUE(gf.is_ok());
+  cases.push_back({"far 1e5", far, *gf});
+  auto tiny = transformed(cube, 0.4, 0.5, 0.6, {1e-5, 0, 0}, 1e-5);
+  auto gt = vis::perspective_grid_around(tiny, {4e-5, -3e-5, 2e-5}, {1e-5, 0, 0}, {0, 0, 0}, 50, {48, 40, 48});
+  ASSERT_TRUE(gt.is_ok());
+  cases.push_back({"tiny 1e-5", tiny, *gt});
+  // The eye in the plane of two faces (x = 1): they are seen edge-on and give no crossing.
+  auto ge = vis::perspective_grid_around(cube, {1, 0.3, 3}, {0, 0, 0}, {0, 0, 0}, 60, {64, 48, 64});
+  ASSERT_TRUE(ge.is_ok());
+  cases.push_back({"eye in a face plane", cube, *ge});
+  for (auto& cs : cases)
+    for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
+      SCOPED_TRACE(cs.name + (rules == vis::RasterRules::kGpu ? " gpu" : " exact"));
+      auto r = check_perspective(cs.mesh, cs.grid, rules);
+      expect_clean(r, cs.name);
+      if (rules == vis::RasterRules::kExact) {
+        EXPECT_EQ(r.gpu_snapping, 0u);
+      }
+      RecordProperty(cs.name + (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact") + "_disagreements", int(r.disagreements));
+      auto s = check_perspective(cs.mesh, cs.grid, rules, vis::VoxelMode::kSurface);
+      expect_clean(s, cs.name + " surface");
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(SharedData, RealMeshes,
                          ::testing::Values(RealMesh{"cad/spot.obj", true}, RealMesh{"cad/fandisk.obj", true},
                                            RealMesh{"scans/bunny-closed.off", true},

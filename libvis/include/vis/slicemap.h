@@ -39,6 +39,22 @@
 /// slices. For every mode, a zero-area triangle's interval is its whole
 /// [min z, max z] (an overestimate for walls parallel to the columns).
 ///
+/// Perspective grids (vis/grid.h): the gpu rules rasterize the projected
+/// vertices (px, py) with the same 16.8 snapping, integer edge functions and
+/// top-left rule, and fit the canonical depth plane to q = 1/c_z (affine in
+/// screen space: perspective-correct depth); a fragment's slice coordinate
+/// is t = (1/q − near) · N/(far − near), then m, floor(t) and the
+/// conservative intervals (whose q interval flips) as above. Triangles are
+/// clipped at c_z = near/1024 first (canonical edge points: shared edges stay
+/// watertight). The exact rules decide, in exact camera coordinates A, B, C
+/// (det[A, B, C] > 0 after reordering, 0: no crossing), whether the forward
+/// ray of the pixel centre crosses the triangle — every (A_i × A_i+1) · Q > 0,
+/// a zero decided by perturbing Q by +ε along x then +ε² along y (the
+/// top-left rule of the projection) — and whether a voxel centre d·Q lies at
+/// or before the crossing, n · (d·Q − A) ≤ 0; they need no clipping. The
+/// conservative modes with exact rules are refused for perspective grids
+/// (kUnsupported); with gpu rules they work as above.
+///
 /// Slicing: `uniform` divides every column between the grid's near and far
 /// planes. `local` (ch. 7 §3.3, gpu rules only) first finds each column's
 /// near/far depth (the min and max depth of the fragments the mode produces
@@ -169,7 +185,8 @@ uint64_t estimate_voxelize_bytes(const GridSpec& grid, const VoxelizeOptions& op
 /// inside for a watertight mesh; intersecting closed objects give their
 /// symmetric difference; nested shells are hollow).
 /// Errors: kInvalidArgument (grid, an index out of range, local slicing with
-/// exact rules); kResourceLimit (estimate over max_memory, said before
+/// exact rules); kUnsupported (conservative modes with exact rules on a
+/// perspective grid); kResourceLimit (estimate over max_memory, said before
 /// allocating); kInvalidArgument when a vertex maps beyond ±2^52 pixels.
 geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, const VoxelizeOptions& options = {},
                                 VoxelizeStats* stats = nullptr);
@@ -179,7 +196,9 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
 // ---------------------------------------------------------------------------
 
 /// One ray hit along a column: `depth` is the world coordinate along the
-/// column axis of the hit point; `triangle` indexes Mesh::triangles.
+/// column axis of the hit point (perspective grids: its view depth c_z, the
+/// ray running from the eye through the pixel centre); `triangle` indexes
+/// Mesh::triangles.
 struct ColumnHit {
   double depth = 0;
   uint32_t triangle = 0;

@@ -81,4 +81,87 @@ int compare_at(double x, const ExactAxis& ax, int64_t h) {
   return sign_of(Q(x) - at<Q>(ax, h));
 }
 
+namespace {
+
+template <class NT>
+struct V3 {
+  NT x, y, z;
+};
+template <class NT>
+V3<NT> cam_of(const ExactCamera& c, const geom::Vec3d& p) {
+  const NT a = NT(p[0]) - NT(c.eye[0]), b = NT(p[1]) - NT(c.eye[1]), d = NT(p[2]) - NT(c.eye[2]);
+  auto row = [&](int i) -> NT { return NT(c.row[i][0]) * a + NT(c.row[i][1]) * b + NT(c.row[i][2]) * d; };
+  return {row(0), row(1), row(2)};
+}
+template <class NT>
+V3<NT> cross3(const V3<NT>& a, const V3<NT>& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+template <class NT>
+NT dot3(const V3<NT>& a, const V3<NT>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+template <class NT>
+NT orient_nt(const ExactCamera& c, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& d) {
+  return dot3(cam_of<NT>(c, a), cross3(cam_of<NT>(c, b), cam_of<NT>(c, d)));
+}
+template <class NT>
+NT edge_nt(const ExactCamera& c, const geom::Vec3d& a, const geom::Vec3d& b, int64_t hx, int64_t hy) {
+  const V3<NT> q{at<NT>(c.x, hx), at<NT>(c.y, hy), NT(1)};
+  return dot3(cross3(cam_of<NT>(c, a), cam_of<NT>(c, b)), q);
+}
+template <class NT>
+NT edge_dir_nt(const ExactCamera& c, const geom::Vec3d& a, const geom::Vec3d& b, int comp) {
+  const V3<NT> n = cross3(cam_of<NT>(c, a), cam_of<NT>(c, b));
+  return comp == 0 ? n.x : n.y;
+}
+template <class NT>
+NT depth_nt(const ExactCamera& c, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& d, int64_t hx,
+            int64_t hy, int64_t hd) {
+  const V3<NT> A = cam_of<NT>(c, a), B = cam_of<NT>(c, b), C = cam_of<NT>(c, d);
+  const V3<NT> n = cross3(V3<NT>{B.x - A.x, B.y - A.y, B.z - A.z}, V3<NT>{C.x - A.x, C.y - A.y, C.z - A.z});
+  const NT dd = at<NT>(c.d, hd);
+  const V3<NT> X{dd * at<NT>(c.x, hx) - A.x, dd * at<NT>(c.y, hy) - A.y, dd - A.z};
+  return dot3(n, X);
+}
+
+}  // namespace
+
+int persp_orient(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(orient_nt<IA>(cam, a, b, c));
+    if (s != 2) return s;
+  }
+  return sign_of(orient_nt<Q>(cam, a, b, c));
+}
+
+int persp_edge(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, int64_t hx, int64_t hy) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(edge_nt<IA>(cam, a, b, hx, hy));
+    if (s != 2) return s;
+  }
+  return sign_of(edge_nt<Q>(cam, a, b, hx, hy));
+}
+
+int persp_edge_dir(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, int comp) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(edge_dir_nt<IA>(cam, a, b, comp));
+    if (s != 2) return s;
+  }
+  return sign_of(edge_dir_nt<Q>(cam, a, b, comp));
+}
+
+int persp_depth(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c,
+                int64_t hx, int64_t hy, int64_t hd) {
+  {
+    CGAL::Protect_FPU_rounding<true> guard;
+    int s = sign_of(depth_nt<IA>(cam, a, b, c, hx, hy, hd));
+    if (s != 2) return s;
+  }
+  return sign_of(depth_nt<Q>(cam, a, b, c, hx, hy, hd));
+}
+
 }  // namespace vis::detail

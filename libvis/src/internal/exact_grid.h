@@ -32,6 +32,29 @@ int orient3d_at(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d&
 /// Sign of x − ax(h), exactly.
 int compare_at(double x, const ExactAxis& ax, int64_t h);
 
+/// A perspective camera for exact predicates: camera coordinates c(p) =
+/// (row[0]·(p−eye), row[1]·(p−eye), row[2]·(p−eye)) exactly (rationals of the
+/// doubles); the ray of half-indices (hx, hy) has the direction Q = (x(hx),
+/// y(hy), 1) and the depth of half-index hd is d(hd).
+struct ExactCamera {
+  geom::Vec3d eye{0, 0, 0};
+  geom::Vec3d row[3];
+  ExactAxis x, y, d;
+};
+
+/// Sign of det[A, B, C] = A · (B × C) of the camera coordinates, exactly.
+int persp_orient(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c);
+
+/// Sign of (A × B) · Q(hx, hy), exactly.
+int persp_edge(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, int64_t hx, int64_t hy);
+
+/// Sign of component `comp` (0 or 1) of A × B, exactly (the top-left tie break).
+int persp_edge_dir(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, int comp);
+
+/// Sign of n · (d(hd) · Q(hx, hy) − A), n = (B − A) × (C − A), exactly.
+int persp_depth(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c,
+                int64_t hx, int64_t hy, int64_t hd);
+
 /// The double nearest (about) to ax(h), for first guesses only.
 inline double approx_at(const ExactAxis& ax, int64_t h) {
   return ax.lo + double(h) * ((ax.hi - ax.lo) / double(2 * ax.n));

@@ -177,22 +177,8 @@ class CheckCommand : public Command {
   int execute(Run& run) override {
     for (size_t i = 0; i < checks_.size(); ++i) {
       if (!subs_[i]->parsed()) continue;
-      const int code = checks_[i]->execute(run);
-      // The named check's own options (Run::finish lists those of `check`).
-      nlohmann::json p = nlohmann::json::object();
-      for (const CLI::Option* opt : subs_[i]->get_options()) {
-        const std::string n = opt->get_single_name();
-        if (n.empty() || n == "help") continue;
-        if (opt->count() > 0) {
-          const auto& res = opt->results();
-          p[n] = res.size() == 1 ? nlohmann::json(res[0]) : nlohmann::json(res);
-        } else {
-          const std::string& d = opt->get_default_str();
-          p[n] = d.empty() ? nlohmann::json(nullptr) : nlohmann::json(d);
-        }
-      }
-      run.report()["check_params"] = p;
-      return code;
+      // Run::finish reports the named check's options under params.<name>.
+      return checks_[i]->execute(run);
     }
     print_error("check: name what to check (voxelize, visibility)");
     return kExitUsage;

@@ -227,7 +227,7 @@ TEST(CliCheckVoxelize, RealMeshNoOursWrong) {
     EXPECT_EQ(j["classes"]["ours_wrong"].get<uint64_t>(), 0u);
     EXPECT_EQ(j["check"], "voxelize");
     EXPECT_EQ(j["voxels"].get<uint64_t>(), 64u * 64 * 64);
-    EXPECT_EQ(j["check_params"]["rules"], rules);
+    EXPECT_EQ(j["params"]["voxelize"]["rules"], rules);
   }
   auto usage = run_command({testing_paths::viscell(), "check"});
   EXPECT_EQ(usage.exit_code, 1) << usage.describe();

@@ -21,3 +21,8 @@ target_compile_definitions(penumbra_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT
 add_executable(penumbra_accuracy penumbra_accuracy.cpp)
 target_include_directories(penumbra_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 target_link_libraries(penumbra_accuracy PRIVATE geom viscell_flags)
+
+# Watertightness repair (issue 5): bench/repair over the real broken meshes.
+add_executable(repair_bench repair_bench.cpp)
+target_link_libraries(repair_bench PRIVATE geom viscell_flags)
+target_compile_definitions(repair_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

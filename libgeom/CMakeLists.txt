@@ -8,5 +8,5 @@ target_link_libraries(geom
   # TinyGLTF must come before draco: Debian's libdraco.so exports its own,
   # different copy of tinygltf under the same symbol names, and the first
   # library on the link line wins (io_gltf.cpp checks it at run time).
-  PRIVATE TinyGLTF::TinyGLTF CGAL::CGAL OpenMeshCore OpenMeshTools draco::draco tetgen::tetgen
+  PRIVATE TinyGLTF::TinyGLTF CGAL::CGAL Eigen3::Eigen OpenMeshCore OpenMeshTools draco::draco tetgen::tetgen
           nlohmann_json::nlohmann_json OpenSSL::Crypto TBB::tbb)

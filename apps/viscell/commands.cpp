@@ -9,6 +9,7 @@ std::unique_ptr<Command> make_validity_command();
 std::unique_ptr<Command> make_voxelize_command();
 std::unique_ptr<Command> make_check_command();
 std::unique_ptr<Command> make_penumbra_command();
+std::unique_ptr<Command> make_repair_command();
 
 std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
@@ -18,6 +19,7 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   c.push_back(make_voxelize_command());
   c.push_back(make_check_command());
   c.push_back(make_penumbra_command());
+  c.push_back(make_repair_command());
   return c;
 }
 

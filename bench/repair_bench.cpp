@@ -1,0 +1,127 @@
+// bench/repair: geom::repair_watertight over the real broken meshes of
+// ../shared/data (docs/BENCHMARKS.md, "Repair"). For each mesh: the defects
+// found, the pipeline with --fallback off, then (when that fails) the
+// fallback chosen on the command line; success = every check of
+// verify_watertight passes. Prints a markdown table and a summary.
+//
+// Usage: repair_bench [--fallback alpha-wrap|vote|winding|off] [--resolution N]
+//                     [--no-tetgen] [MESH...]   (paths relative to shared/data)
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "geom/io.h"
+#include "geom/watertight.h"
+
+namespace {
+
+const char* kDefault[] = {
+    "broken/bunny-pymeshfix.ply", "broken/bunny-trimesh.ply", "broken/chair_model.obj",
+    "broken/cycloidal.ply",       "broken/ogre.obj",          "broken/lato000.ply",
+    "broken/conrod.stl",          "broken/cat_01.stl",        "broken/heart.stl",
+    "broken/mech-holes-shark.off", "broken/blobby-shuffled.off", "scans/stanford-bunny.obj",
+    "scans/horse.ply",            "scans/dragon_vrip_res4.ply", "scenes/office_chair.obj",
+    "cad/gears.stl",              "cad/spot.obj"};
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s.empty() ? "-" : s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  geom::RepairFallback fb = geom::RepairFallback::kAlphaWrap;
+  int resolution = 128;
+  bool tetgen = true;
+  std::vector<std::string> meshes;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--fallback") && i + 1 < argc) {
+      const std::string f = argv[++i];
+      fb = f == "vote" ? geom::RepairFallback::kVote
+           : f == "winding" ? geom::RepairFallback::kWinding
+           : f == "off"     ? geom::RepairFallback::kOff
+                            : geom::RepairFallback::kAlphaWrap;
+    } else if (!std::strcmp(argv[i], "--resolution") && i + 1 < argc) {
+      resolution = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--no-tetgen")) {
+      tetgen = false;
+    } else {
+      meshes.push_back(argv[i]);
+    }
+  }
+  if (meshes.empty()) meshes.assign(std::begin(kDefault), std::end(kDefault));
+  std::printf("| mesh | T in | defects found | steps that changed it | fallback | T out | checks | time s (slowest step) | Hausdorff / diag | volume in -> out |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  size_t ok = 0, small = 0;
+  std::vector<double> times, small_times;
+  for (const auto& rel : meshes) {
+    const std::string path = std::string(VISCELL_SHARED_DATA) + "/" + rel;
+    auto m = geom::read_mesh(path);
+    if (!m) {
+      std::printf("| %s | read failed: %s |\n", rel.c_str(), m.status().to_string().c_str());
+      continue;
+    }
+    geom::RepairOptions o;
+    o.fallback = fb;
+    o.resolution = resolution;
+    o.verify.tetgen = tetgen;
+    const double t0 = now_s();
+    auto r = geom::repair_watertight(*m, o);
+    const double t = now_s() - t0;
+    if (!r) {
+      std::printf("| %s | %zu | error: %s |\n", rel.c_str(), m->num_triangles(), r.status().to_string().c_str());
+      continue;
+    }
+    std::vector<std::string> changed;
+    const geom::RepairStep* slow = nullptr;
+    for (const auto& s : r->steps) {
+      if (s.changed) changed.push_back(s.name);
+      if (!slow || s.ms > slow->ms) slow = &s;
+    }
+    char slowest[96];
+    if (slow && slow->ms > r->verify_ms)
+      std::snprintf(slowest, sizeof slowest, "%s %.1f", slow->name.c_str(), slow->ms / 1000);
+    else
+      std::snprintf(slowest, sizeof slowest, "verify %.1f", r->verify_ms / 1000);
+    const geom::Box3 bb = geom::bounding_box(*m);
+    const double diag = std::sqrt(std::pow(bb.max[0] - bb.min[0], 2) + std::pow(bb.max[1] - bb.min[1], 2) +
+                                  std::pow(bb.max[2] - bb.min[2], 2));
+    const double hd = r->hausdorff_in_to_out && r->hausdorff_out_to_in
+                          ? std::max(*r->hausdorff_in_to_out, *r->hausdorff_out_to_in) / diag
+                          : -1;
+    const bool pass = r->verify.passed();
+    ok += pass;
+    times.push_back(t);
+    if (m->num_triangles() < 200000) {
+      small_times.push_back(t);
+      ++small;
+    }
+    char vol[96];
+    std::snprintf(vol, sizeof vol, "%s -> %s", r->volume_before ? std::to_string(*r->volume_before).c_str() : "none",
+                  r->volume_after ? std::to_string(*r->volume_after).c_str() : "none");
+    std::printf("| %s | %zu | %s | %s | %s | %zu | %s | %.2f (%s) | %.2e | %s |\n", rel.c_str(), m->num_triangles(),
+                join(r->before.defects()).c_str(), join(changed).c_str(), r->fallback_used.c_str(),
+                r->mesh.num_triangles(), pass ? "pass" : ("FAIL: " + join(r->verify.failures())).c_str(), t, slowest,
+                hd, vol);
+    std::fflush(stdout);
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  std::printf("\nsuccess %zu / %zu; median %.2f s, worst %.2f s; median under 200k triangles %.2f s (%zu meshes)\n", ok,
+              times.size(), median(times), times.empty() ? 0.0 : *std::max_element(times.begin(), times.end()),
+              median(small_times), small);
+  return 0;
+}

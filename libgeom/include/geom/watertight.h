@@ -1,0 +1,260 @@
+#pragma once
+/// Watertightness: diagnosis, repair and verification of triangle meshes, so
+/// that they can be solid-voxelized (parity / XOR, thesis ch. 7 §3.4) and
+/// tetrahedralized (TetGen PLC, tetrahedralize.h).
+///
+/// Watertight follows the thesis (after [NT03]): every connected region of
+/// space separated by the surface has one in/out classification, i.e. the
+/// parity of the crossings of every ray from a point is the same. Cracks
+/// (holes), inner walls and intersecting shells break it; a nested shell
+/// (a box inside a box) is watertight and bounds a cavity.
+///
+/// What "verified" means for an output (`VerifyReport::passed`): closed
+/// (every edge used by exactly two triangles), 2-manifold (no non-manifold
+/// vertex either), no degenerate triangle, consistently oriented and
+/// oriented to bound a volume (the signed ray-crossing count, i.e. the
+/// winding number, is 0 or 1 at every voxel centre along x, y and z and
+/// equals the parity there; total volume > 0), no self-intersection (exact
+/// predicates; vertices that coincide exactly count as shared), the three
+/// axis-wise parity voxelizations agree, and TetGen tetrahedralizes it as a
+/// PLC with the sum of tet volumes equal to the volume the outermost shells
+/// enclose (TetGen, given no hole points, fills cavities; relative
+/// difference <= 1e-6).
+///
+/// The parity voxelizer here (`parity_voxelize`) is a simple CPU reference:
+/// one ray per column through the voxel centres, the column-triangle test
+/// decided by exact 2D orientations with a symbolic perturbation of the
+/// voxel centre (the same for every axis, so a column through a shared edge
+/// or vertex of a closed surface crosses it exactly once and the three axes
+/// agree on it), and the voxel-centre-versus-triangle decision by an exact
+/// 3D orientation. It should give way to the slicemap
+/// voxelizer (vis/slicemap.h) for the three-axis check once that lands.
+///
+/// Robustness: every topological and geometric decision is an exact
+/// predicate (CGAL Epick); the constructions (hole-filling vertices, alpha
+/// wrap, surface extraction) are floating point.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "geom/diagnostics.h"
+#include "geom/mesh.h"
+#include "geom/progress.h"
+#include "geom/status.h"
+
+namespace geom {
+
+/// A located defect: a kind ("boundary_loop", "non_manifold_edge",
+/// "non_manifold_vertex", "degenerate_zero_area", "needle", "cap",
+/// "duplicate_triangle", "inconsistent_edge", "self_intersection",
+/// "voxel_disagreement") and a representative point. `element` is the
+/// triangle (or vertex, for vertex kinds; first triangle for pairs) index,
+/// `other` the second triangle of a pair (-1 otherwise); `size` the number of
+/// edges of a boundary loop, of disagreeing voxels in a cluster, else 1.
+struct DefectSite {
+  std::string kind;
+  Vec3d point{};
+  int64_t element = -1;
+  int64_t other = -1;
+  size_t size = 1;
+};
+
+/// Three parity voxelizations of one grid, one per ray axis.
+/// Voxel (i, j, k) has centre origin + ((i, j, k) + 0.5) * h; index
+/// i + nx * (j + ny * k).
+struct ParityVoxels {
+  int nx = 0, ny = 0, nz = 0;
+  Vec3d origin{};
+  double h = 0;
+  /// inside[a][v]: the number of crossings of the ray from v's centre in
+  /// direction +axis a is odd.
+  std::vector<uint8_t> inside[3];
+  /// winding[a][v]: signed crossings along that ray (+1 for a triangle whose
+  /// counter-clockwise normal points along +axis): the winding number for a
+  /// closed surface, an estimate otherwise.
+  std::vector<int16_t> winding[3];
+  size_t size() const { return size_t(nx) * ny * nz; }
+};
+
+/// Voxelizes `mesh` on a grid with `resolution` voxels along the longest
+/// side of the bounding box (padded by one voxel on each side), cubic
+/// voxels. Errors: kInvalidArgument for resolution outside [1, 1024] or
+/// non-finite coordinates; kBadInput for an empty mesh. O(T + columns
+/// covered + voxels) per axis.
+/// `shift` moves the grid by that fraction of a voxel along each axis (the
+/// padding keeps the mesh inside for |shift| <= 0.5).
+/// Every voxel centre x is classified as x + (e, e^2, e^3) for an
+/// infinitesimal e (simulation of simplicity), along every axis, so a centre
+/// exactly on a closed surface is classified the same way by all three.
+Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double shift = 0);
+
+/// The generalized winding number of the triangles at `q` (sum of signed
+/// solid angles / 4 pi; Jacobson et al. 2013, with Van Oosterom and
+/// Strackee's solid-angle formula): 1 inside a closed outward surface, 0
+/// outside, a smooth value in between near holes. O(T); floating point.
+/// Precondition: indices in range.
+double generalized_winding_number(const Mesh& mesh, const Vec3d& q);
+
+struct CheckOptions {
+  /// Search self-intersections (CGAL box intersection + exact predicates).
+  /// Default true.
+  bool self_intersections = true;
+  /// Grid of the three-axis voxel agreement check (voxels along the longest
+  /// side); 0 skips it. Default 64.
+  int voxel_resolution = 64;
+  /// A non-zero-area triangle is a needle when longest / shortest edge
+  /// exceeds this. Default 1e3.
+  double needle_ratio = 1e3;
+  /// A non-zero-area triangle is a cap when an angle exceeds this (radians).
+  /// Default 179 degrees.
+  double cap_angle = 3.12413936106985;
+  /// Sites recorded per kind. Default 20.
+  size_t max_sites_per_kind = 20;
+};
+
+struct WatertightReport {
+  MeshDiagnostics diag;                 ///< topology (diagnostics.h)
+  size_t duplicate_vertices = 0;        ///< vertices at exactly the position of an earlier one
+  size_t zero_area_triangles = 0;       ///< repeated index or exactly collinear corners
+  size_t needle_triangles = 0;
+  size_t cap_triangles = 0;
+  bool inward = false;                  ///< closed, oriented, negative volume
+  bool self_intersections_checked = false;
+  size_t self_intersecting_pairs = 0;
+  int voxel_resolution = 0;             ///< 0 when not checked
+  size_t voxel_disagreements = 0;       ///< voxels where the three axes do not agree
+  size_t winding_violations = 0;        ///< voxels with a winding outside {0,1} or != parity on some axis
+  std::vector<DefectSite> sites;
+  /// Closed, 2-manifold, consistently oriented outward, no degenerate face,
+  /// no self-intersection (when checked), voxels agree (when checked).
+  bool watertight() const;
+  /// Names of the defects present ("boundary_loops", ...), in report order.
+  std::vector<std::string> defects() const;
+};
+
+/// Diagnoses `mesh`. Never fails (an empty mesh is reported as not closed);
+/// kInternal only if a bridged library throws.
+Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& options = {});
+
+struct VerifyOptions {
+  bool tetgen = true;         ///< run TetGen (the costliest check). Default true.
+  int voxel_resolution = 64;  ///< 0 skips the voxel checks. Default 64.
+  double volume_tolerance = 1e-6;  ///< relative tet-volume vs mesh-volume tolerance
+};
+
+struct VerifyReport {
+  bool closed = false, manifold = false, no_degenerate = false, oriented = false, outward = false;
+  bool self_intersection_free = false;
+  bool voxels_agree = false;   ///< true also when skipped (voxel_resolution == 0)
+  bool tetgen_ok = false;      ///< true also when skipped
+  bool tetgen_run = false;
+  size_t tets = 0;
+  double tet_volume = 0, mesh_volume = 0;
+  /// What TetGen should mesh: the volume the outermost shells enclose
+  /// (TetGen fills cavities, given no hole points).
+  double tetgen_expected_volume = 0;
+  std::string tetgen_message;
+  size_t voxel_disagreements = 0, winding_violations = 0;
+  double ms_self_intersections = 0, ms_voxels = 0, ms_tetgen = 0;  ///< time per check
+  bool passed() const {
+    return closed && manifold && no_degenerate && oriented && outward && self_intersection_free && voxels_agree &&
+           tetgen_ok;
+  }
+  /// Names of the failed checks.
+  std::vector<std::string> failures() const;
+};
+
+/// Runs every check of "verified" (see the top of this header).
+Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& options = {});
+
+enum class RepairFallback {
+  kOff,        ///< none: the repaired mesh is returned as it is
+  kAlphaWrap,  ///< CGAL alpha_wrap_3 of the (partly repaired) input
+  kVote,       ///< majority vote of the three parity voxelizations, then surface extraction
+  kWinding,    ///< winding-number field (signed crossings; exact generalized winding number where the rays disagree)
+};
+const char* fallback_name(RepairFallback f);
+
+struct RepairOptions {
+  /// Merge vertices closer than merge_tolerance * bounding-box diagonal
+  /// (0 merges exactly equal positions only). Default on, 1e-9.
+  bool merge_vertices = true;
+  double merge_tolerance = 1e-9;
+  /// Remove zero-area (exactly collinear or repeated-index) and duplicate
+  /// triangles. Default on.
+  bool remove_degenerate = true;
+  /// CGAL repair_polygon_soup + orient_polygon_soup. Default on.
+  bool soup_repair = true;
+  /// CGAL stitch_borders. Default on.
+  bool stitch = true;
+  /// CGAL duplicate_non_manifold_vertices. Default on.
+  bool split_non_manifold = true;
+  /// Fill holes of at most this many edges (0: off). Default 1000; larger
+  /// holes are refused (reported), never attempted.
+  size_t fill_holes_max_edges = 1000;
+  /// PMP::experimental::remove_self_intersections, stopped after
+  /// self_intersection_time_limit_s; its result is kept only when no
+  /// intersection remains, it opened no hole and it changed the surface
+  /// area by at most self_intersection_max_area_change (relative). Default
+  /// on, 5 s, 0.01.
+  bool remove_self_intersections = true;
+  double self_intersection_time_limit_s = 5;
+  double self_intersection_max_area_change = 0.01;
+  /// PMP::orient_to_bound_a_volume. Default on.
+  bool orient = true;
+  /// What to do when the repaired mesh fails verification. Default kOff.
+  RepairFallback fallback = RepairFallback::kOff;
+  /// Grid of the voxel fallbacks (voxels along the longest side). Default 128.
+  int resolution = 128;
+  /// Alpha wrap: alpha and offset relative to the bounding-box diagonal.
+  /// Defaults 1/100 and 1/3000 (CGAL's example values).
+  double alpha_relative = 0.01;
+  double offset_relative = 1.0 / 3000;
+  /// Measure the two-sided Hausdorff distance to the input: every vertex
+  /// plus `hausdorff_samples` area-weighted points per side (a sampled lower
+  /// bound). Default true, 50000.
+  bool hausdorff = true;
+  size_t hausdorff_samples = 50000;
+  VerifyOptions verify;
+  const Progress* progress = nullptr;
+};
+
+/// One pipeline step as it ran.
+struct RepairStep {
+  std::string name;
+  bool applied = false;  ///< it ran (not skipped: off, or nothing to do)
+  bool changed = false;  ///< it modified the mesh
+  std::string detail;
+  double ms = 0;
+  size_t vertices_after = 0, triangles_after = 0;
+};
+
+struct RepairResult {
+  Mesh mesh;  ///< the output (attributes carried through where faces survive)
+  WatertightReport before;
+  std::vector<RepairStep> steps;
+  std::string fallback_used = "none";
+  VerifyReport verify;
+  double verify_ms = 0;
+  std::optional<double> hausdorff_in_to_out, hausdorff_out_to_in;  ///< absolute, input units
+  std::optional<double> volume_before, volume_after;
+  bool unchanged = false;  ///< no step changed anything: `mesh` is the input
+};
+
+/// Diagnoses, repairs (the steps of RepairOptions, in that order), falls
+/// back if asked, and verifies the result. Every component and nested shell
+/// is kept. Attributes: per-vertex normals / uvs / colors follow a vertex
+/// that survives (merged vertices take the first one's), per-corner ones
+/// and material ids a triangle that survives (up to orientation); new
+/// triangles take the material of a neighbour, new vertices the average of
+/// their neighbours' attributes. A mesh that needs no step is returned
+/// bit for bit. Errors: kBadInput for an empty mesh or non-finite
+/// coordinates; kInvalidArgument for options out of range; kCancelled;
+/// kInternal when a bridged library throws. A failed verification is not an
+/// error: see result.verify.
+Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& options = {});
+
+}  // namespace geom

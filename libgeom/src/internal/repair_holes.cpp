@@ -1,0 +1,120 @@
+// CGAL bridge for the hole-filling step of geom::repair_watertight:
+// triangulate_refine_and_fair_hole (triangulate_and_refine_hole without
+// Eigen) on every border cycle up to a maximum size.
+#if __has_include(<Eigen/Sparse>)
+#define CGAL_EIGEN3_ENABLED 1
+#define VISCELL_REPAIR_FAIR 1
+#endif
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/border.h>
+#include <CGAL/Polygon_mesh_processing/connected_components.h>
+#include <CGAL/Polygon_mesh_processing/polygon_mesh_to_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <exception>
+#include <iterator>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "internal/repair_bridge.h"
+
+namespace geom::detail {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using P = K::Point_3;
+using SM = CGAL::Surface_mesh<P>;
+
+// Above this many edges the O(n^3) dynamic program of CGAL's hole filling
+// (its fallback when the Delaunay-restricted search finds nothing) is
+// refused: 200^3 steps take about a second, 2000^3 would take hours.
+constexpr size_t kCubicLimit = 200;
+
+}  // namespace
+
+Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges) {
+  HoleFillStats st;
+#ifdef VISCELL_REPAIR_FAIR
+  st.faired = true;
+#endif
+  try {
+    std::vector<P> pts;
+    pts.reserve(soup.points.size());
+    for (const auto& v : soup.points) pts.emplace_back(v[0], v[1], v[2]);
+    std::vector<std::vector<std::size_t>> polys;
+    for (const auto& t : soup.tris) polys.push_back({t[0], t[1], t[2]});
+    if (!PMP::is_polygon_soup_a_polygon_mesh(polys))
+      return Status(Error::kInternal, "hole filling needs a polygon mesh: orient the soup and split non-manifold vertices first");
+    SM m;
+    PMP::polygon_soup_to_polygon_mesh(pts, polys, m);
+    std::vector<SM::Halfedge_index> cycles;
+    PMP::extract_boundary_cycles(m, std::back_inserter(cycles));
+    st.holes = cycles.size();
+    const size_t v0 = m.number_of_vertices(), f0 = m.number_of_faces();
+    for (auto h : cycles) {
+      size_t n = 0;
+      for (auto hh : CGAL::halfedges_around_face(h, m)) {
+        (void)hh;
+        ++n;
+      }
+      if (n > max_edges) {
+        ++st.refused;
+        st.largest_refused = std::max(st.largest_refused, n);
+        continue;
+      }
+      // A sheet whose every vertex is on this border (a lone triangle, a
+      // strip) has no interior to close: filling it would make a flat
+      // double layer, degenerate and self-intersecting. Left to a fallback.
+      {
+        std::vector<SM::Face_index> cc;
+        PMP::connected_component(CGAL::face(CGAL::opposite(h, m), m), m, std::back_inserter(cc));
+        std::set<SM::Vertex_index> cv;
+        for (auto f : cc)
+          for (auto v : CGAL::vertices_around_face(CGAL::halfedge(f, m), m)) cv.insert(v);
+        if (cv.size() <= n) {
+          ++st.sheets;
+          continue;
+        }
+      }
+      std::vector<SM::Face_index> faces;
+      std::vector<SM::Vertex_index> verts;
+      bool ok = true;
+      auto np = PMP::parameters::use_delaunay_triangulation(true).do_not_use_cubic_algorithm(n > kCubicLimit);
+#ifdef VISCELL_REPAIR_FAIR
+      ok = std::get<0>(PMP::triangulate_refine_and_fair_hole(m, h, std::back_inserter(faces),
+                                                             std::back_inserter(verts), np));
+#else
+      PMP::triangulate_and_refine_hole(m, h, std::back_inserter(faces), std::back_inserter(verts), np);
+#endif
+      if (faces.empty()) ok = false;
+      if (ok)
+        ++st.filled;
+      else
+        ++st.failed;
+    }
+    st.new_vertices = m.number_of_vertices() - v0;
+    st.new_triangles = m.number_of_faces() - f0;
+    if (st.filled > 0) {
+      std::vector<P> opts;
+      std::vector<std::vector<std::size_t>> opolys;
+      PMP::polygon_mesh_to_polygon_soup(m, opts, opolys);
+      Soup out;
+      for (const auto& p : opts) out.points.push_back({p.x(), p.y(), p.z()});
+      for (const auto& f : opolys)
+        for (size_t i = 1; i + 1 < f.size(); ++i)
+          out.tris.push_back(
+              {static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[i]), static_cast<uint32_t>(f[i + 1])});
+      soup = std::move(out);
+    }
+    return st;
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("CGAL hole filling failed: ") + e.what());
+  }
+}
+
+}  // namespace geom::detail

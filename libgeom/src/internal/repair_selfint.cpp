@@ -1,0 +1,167 @@
+// CGAL bridge for self-intersections in geom::check_watertight /
+// repair_watertight: detection on a triangle soup (box intersection plus
+// exact Epick predicates) and PMP::experimental::remove_self_intersections.
+#include <CGAL/Box_intersection_d/Box_with_handle_d.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/polygon_mesh_to_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/repair_self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/box_intersection_d.h>
+
+#include <algorithm>
+#include <chrono>
+#include <exception>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "internal/repair_bridge.h"
+
+namespace geom::detail {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using P = K::Point_3;
+using SM = CGAL::Surface_mesh<P>;
+using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, uint32_t>;
+
+// True when triangles t (points a) and u (points b), whose welded vertex ids
+// are ta and tb, intersect in more than the vertices or edge they share.
+bool faces_intersect(const std::array<P, 3>& p, const std::array<uint32_t, 3>& ip, const std::array<P, 3>& q,
+                     const std::array<uint32_t, 3>& iq) {
+  int shared = 0;
+  int sp[3] = {-1, -1, -1};  // sp[i]: index in q of p's corner i, or -1
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (ip[i] == iq[j]) {
+        sp[i] = j;
+        ++shared;
+      }
+  if (shared == 0) return CGAL::do_intersect(K::Triangle_3(p[0], p[1], p[2]), K::Triangle_3(q[0], q[1], q[2]));
+  if (shared >= 3) return true;  // the same triangle twice
+  if (shared == 2) {
+    int c = 0;
+    while (sp[c] != -1) ++c;  // p's corner not shared
+    int d = 0;
+    while (d == sp[0] || d == sp[1] || d == sp[2]) ++d;  // q's corner not shared
+    const P& a = p[(c + 1) % 3];
+    const P& b = p[(c + 2) % 3];
+    return CGAL::coplanar(a, b, p[c], q[d]) && CGAL::coplanar_orientation(a, b, p[c], q[d]) == CGAL::POSITIVE;
+  }
+  // One shared vertex: a = p[i] = q[j].
+  int i = 0;
+  while (sp[i] == -1) ++i;
+  const int j = sp[i];
+  const P& a = p[i];
+  const P& b = p[(i + 1) % 3];
+  const P& c = p[(i + 2) % 3];
+  const P& d = q[(j + 1) % 3];
+  const P& e = q[(j + 2) % 3];
+  if (CGAL::do_intersect(K::Segment_3(b, c), K::Triangle_3(a, d, e))) return true;
+  if (CGAL::do_intersect(K::Segment_3(d, e), K::Triangle_3(a, b, c))) return true;
+  if (CGAL::coplanar(a, b, c, d) && CGAL::coplanar(a, b, c, e)) {
+    auto in_wedge = [](const P& o, const P& u, const P& v, const P& x) {
+      return CGAL::coplanar_orientation(o, u, v, x) == CGAL::POSITIVE &&
+             CGAL::coplanar_orientation(o, v, u, x) == CGAL::POSITIVE;
+    };
+    if (in_wedge(a, b, c, d) || in_wedge(a, b, c, e) || in_wedge(a, d, e, b) || in_wedge(a, d, e, c)) return true;
+  }
+  return false;
+}
+
+// Stops CGAL's iterations once the time budget is spent.
+struct DeadlineVisitor : PMP::experimental::Remove_self_intersection_default_visitor<SM> {
+  std::chrono::steady_clock::time_point end;
+  bool* hit;
+  bool stop() const {
+    if (std::chrono::steady_clock::now() < end) return false;
+    *hit = true;
+    return true;
+  }
+};
+
+}  // namespace
+
+Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
+                                                                            size_t* total) {
+  try {
+    // Weld by exact coordinates: two shells touching at a vertex through
+    // separate copies of it share that vertex, not intersect there.
+    std::map<Vec3d, uint32_t> weld;
+    std::vector<uint32_t> id(soup.points.size());
+    for (size_t i = 0; i < soup.points.size(); ++i)
+      id[i] = weld.emplace(soup.points[i], static_cast<uint32_t>(weld.size())).first->second;
+    std::vector<Box> boxes;
+    std::vector<std::array<P, 3>> tp(soup.tris.size());
+    std::vector<std::array<uint32_t, 3>> ti(soup.tris.size());
+    for (uint32_t f = 0; f < soup.tris.size(); ++f) {
+      const Tri& t = soup.tris[f];
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d& v = soup.points[t[k]];
+        tp[f][k] = P(v[0], v[1], v[2]);
+        ti[f][k] = id[t[k]];
+      }
+      if (ti[f][0] == ti[f][1] || ti[f][1] == ti[f][2] || ti[f][0] == ti[f][2]) continue;  // degenerate: reported apart
+      if (CGAL::collinear(tp[f][0], tp[f][1], tp[f][2])) continue;
+      boxes.emplace_back(tp[f][0].bbox() + tp[f][1].bbox() + tp[f][2].bbox(), f);
+    }
+    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    size_t count = 0;
+    auto cb = [&](const Box& a, const Box& b) {
+      const uint32_t f = a.info(), g = b.info();
+      if (faces_intersect(tp[f], ti[f], tp[g], ti[g])) {
+        ++count;
+        if (pairs.size() < max_pairs) pairs.emplace_back(std::min(f, g), std::max(f, g));
+      }
+    };
+    CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), cb);
+    std::sort(pairs.begin(), pairs.end());
+    *total = count;
+    return pairs;
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("CGAL self-intersection test failed: ") + e.what());
+  }
+}
+
+Status remove_soup_self_intersections(Soup& soup, double time_limit_s, bool* resolved, std::string* detail) {
+  try {
+    std::vector<P> pts;
+    for (const auto& v : soup.points) pts.emplace_back(v[0], v[1], v[2]);
+    std::vector<std::vector<std::size_t>> polys;
+    for (const auto& t : soup.tris) polys.push_back({t[0], t[1], t[2]});
+    if (!PMP::is_polygon_soup_a_polygon_mesh(polys))
+      return Status(Error::kInternal, "self-intersection removal needs a polygon mesh");
+    SM m;
+    PMP::polygon_soup_to_polygon_mesh(pts, polys, m);
+    bool hit = false;
+    DeadlineVisitor vis;
+    vis.end = std::chrono::steady_clock::now() +
+              std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(time_limit_s));
+    vis.hit = &hit;
+    const bool ok = PMP::experimental::remove_self_intersections(m, PMP::parameters::visitor(vis));
+    m.collect_garbage();
+    const bool still = PMP::does_self_intersect(m);
+    *resolved = ok && !still;
+    *detail = std::string("experimental::remove_self_intersections returned ") + (ok ? "true" : "false") +
+              (still ? "; intersections remain" : "; none remain") +
+              (hit ? "; stopped at the time limit of " + std::to_string(time_limit_s) + " s" : std::string());
+    std::vector<P> opts;
+    std::vector<std::vector<std::size_t>> opolys;
+    PMP::polygon_mesh_to_polygon_soup(m, opts, opolys);
+    Soup out;
+    for (const auto& p : opts) out.points.push_back({p.x(), p.y(), p.z()});
+    for (const auto& f : opolys)
+      for (size_t i = 1; i + 1 < f.size(); ++i)
+        out.tris.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[i]), static_cast<uint32_t>(f[i + 1])});
+    soup = std::move(out);
+    return Status::ok();
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("CGAL remove_self_intersections failed: ") + e.what());
+  }
+}
+
+}  // namespace geom::detail

@@ -1,0 +1,106 @@
+// CGAL bridge for the fallback of geom::repair_watertight and its measure
+// of change: 3D alpha wrapping (alpha_wrap_3, CGAL 5.5) and a sampled
+// one-sided Hausdorff distance (AABB tree of triangles).
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/polygon_mesh_to_polygon_soup.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/alpha_wrap_3.h>
+
+#include <cmath>
+#include <exception>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "internal/repair_bridge.h"
+
+namespace geom::detail {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using P = K::Point_3;
+using SM = CGAL::Surface_mesh<P>;
+using Triangles = std::vector<K::Triangle_3>;
+using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+
+P pt(const Vec3d& v) { return P(v[0], v[1], v[2]); }
+
+}  // namespace
+
+Result<Soup> alpha_wrap_soup(const Soup& soup, double alpha, double offset) {
+  if (!(alpha > 0) || !(offset > 0)) return Status(Error::kInvalidArgument, "alpha wrap: alpha and offset must be > 0");
+  try {
+    std::vector<P> pts;
+    for (const auto& v : soup.points) pts.push_back(pt(v));
+    std::vector<std::array<std::size_t, 3>> faces;
+    for (const auto& t : soup.tris) faces.push_back({t[0], t[1], t[2]});
+    SM wrap;
+    CGAL::alpha_wrap_3(pts, faces, alpha, offset, wrap);
+    std::vector<P> opts;
+    std::vector<std::vector<std::size_t>> opolys;
+    PMP::polygon_mesh_to_polygon_soup(wrap, opts, opolys);
+    Soup out;
+    for (const auto& p : opts) out.points.push_back({p.x(), p.y(), p.z()});
+    for (const auto& f : opolys)
+      for (size_t i = 1; i + 1 < f.size(); ++i)
+        out.tris.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[i]), static_cast<uint32_t>(f[i + 1])});
+    return out;
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("CGAL alpha_wrap_3 failed: ") + e.what());
+  }
+}
+
+Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples) {
+  if (a.tris.empty() || b.tris.empty()) return Status(Error::kInvalidArgument, "Hausdorff distance of an empty mesh");
+  try {
+    Triangles tb;
+    tb.reserve(b.tris.size());
+    for (const auto& t : b.tris) {
+      K::Triangle_3 tr(pt(b.points[t[0]]), pt(b.points[t[1]]), pt(b.points[t[2]]));
+      if (!tr.is_degenerate()) tb.push_back(tr);
+    }
+    if (tb.empty()) return Status(Error::kInvalidArgument, "Hausdorff distance to a mesh of degenerate triangles");
+    Tree tree(tb.begin(), tb.end());
+    tree.accelerate_distance_queries();
+    double worst2 = 0;
+    auto probe = [&](const Vec3d& q) {
+      const double d2 = tree.squared_distance(pt(q));
+      if (d2 > worst2) worst2 = d2;
+    };
+    // Every vertex of a, then `samples` points spread over a's triangles in
+    // proportion to their area (stratified: a triangle of area w gets about
+    // samples * w / total points), each uniform in its triangle (fixed seed).
+    for (const auto& v : a.points) probe(v);
+    std::vector<double> area(a.tris.size());
+    double total = 0;
+    for (size_t f = 0; f < a.tris.size(); ++f) {
+      const auto& t = a.tris[f];
+      area[f] = std::sqrt(K::Triangle_3(pt(a.points[t[0]]), pt(a.points[t[1]]), pt(a.points[t[2]])).squared_area());
+      total += area[f];
+    }
+    std::mt19937_64 rng(12345);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    double carry = 0;
+    for (size_t f = 0; f < a.tris.size() && total > 0; ++f) {
+      carry += area[f] / total * samples;
+      const auto& t = a.tris[f];
+      const Vec3d &p0 = a.points[t[0]], &p1 = a.points[t[1]], &p2 = a.points[t[2]];
+      for (; carry >= 1; carry -= 1) {
+        double r1 = std::sqrt(uni(rng)), r2 = uni(rng);
+        const double w0 = 1 - r1, w1 = r1 * (1 - r2), w2 = r1 * r2;
+        probe({w0 * p0[0] + w1 * p1[0] + w2 * p2[0], w0 * p0[1] + w1 * p1[1] + w2 * p2[1],
+               w0 * p0[2] + w1 * p1[2] + w2 * p2[2]});
+      }
+    }
+    return std::sqrt(worst2);
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("CGAL AABB distance failed: ") + e.what());
+  }
+}
+
+}  // namespace geom::detail

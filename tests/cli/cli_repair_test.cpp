@@ -1,0 +1,155 @@
+// CLI tests of `viscell repair`: the real binary on the small generated cases
+// of tests/data/degenerate/*/repair_*, checked through its JSON report
+// (parsed, never substring-matched) and by reading the written output back
+// with geom::read_mesh. References: hand-known defect counts and volumes of
+// the generated cases, and the input file itself (the perfect mesh's
+// positions must come back bit for bit).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "geom/diagnostics.h"
+#include "geom/io.h"
+#include "run_command.h"
+#include "test_paths.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Out {
+  testing_cmd::CommandResult r;
+  json j;
+};
+
+Out repair(const std::string& rel, const std::string& out, std::vector<std::string> extra = {}) {
+  std::vector<std::string> argv{testing_paths::viscell(), "repair", testing_paths::data("degenerate/" + rel), out,
+                                "--json", "--check-resolution", "16", "--hausdorff-samples", "5000"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  Out o;
+  o.r = testing_cmd::run_command(argv, testing_cmd::with_timeout(120));
+  o.j = json::parse(o.r.out, nullptr, false);
+  return o;
+}
+
+std::string tmp(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("viscell_cli_repair_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return (d / name).string();
+}
+
+bool contains(const json& arr, const std::string& s) {
+  for (const auto& x : arr)
+    if (x == s) return true;
+  return false;
+}
+
+TEST(CliRepair, PerfectCubeComesBackBitForBit) {
+  const std::string out = tmp("cube.obj");
+  auto o = repair("perfect/repair_cube.obj", out, {"--fill-holes", "100"});
+  ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
+  ASSERT_FALSE(o.j.is_discarded());
+  EXPECT_TRUE(o.j["unchanged"].get<bool>());
+  EXPECT_TRUE(o.j["checks"]["passed"].get<bool>());
+  EXPECT_TRUE(o.j["before"]["watertight"].get<bool>());
+  auto a = geom::read_mesh(testing_paths::data("degenerate/perfect/repair_cube.obj"));
+  auto b = geom::read_mesh(out);
+  ASSERT_TRUE(a && b);
+  ASSERT_EQ(a->positions.size(), b->positions.size());
+  EXPECT_EQ(std::memcmp(a->positions.data(), b->positions.data(), a->positions.size() * sizeof(geom::Vec3d)), 0);
+  EXPECT_EQ(a->triangles, b->triangles);
+}
+
+TEST(CliRepair, HoleAndFlipRepaired) {
+  const std::string out = tmp("hole.ply");
+  auto o = repair("holes/repair_cube_hole.obj", out);
+  ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
+  EXPECT_EQ(o.j["before"]["boundary_loops"], 1);
+  EXPECT_TRUE(contains(o.j["before"]["defects"], "boundary_loops"));
+  EXPECT_TRUE(o.j["checks"]["passed"].get<bool>());
+  EXPECT_TRUE(o.j["checks"]["tetgen_run"].get<bool>());
+  auto m = geom::read_mesh(out);
+  ASSERT_TRUE(m);
+  EXPECT_NEAR(*geom::diagnose(*m).volume, 1.0, 1e-12);
+
+  auto f = repair("orientation/repair_cube_flipped.off", tmp("flipped.off"));
+  ASSERT_EQ(f.r.exit_code, 0) << f.r.describe();
+  EXPECT_EQ(f.j["before"]["inconsistent_edges"], 3);
+  EXPECT_NEAR(f.j["change"]["volume_after"].get<double>(), 1.0, 1e-12);
+  auto in = repair("orientation/repair_cube_inward.off", tmp("inward.off"));
+  ASSERT_EQ(in.r.exit_code, 0) << in.r.describe();
+  EXPECT_TRUE(in.j["before"]["inward"].get<bool>());
+  EXPECT_NEAR(in.j["change"]["volume_after"].get<double>(), 1.0, 1e-12);
+}
+
+TEST(CliRepair, InnerWallFailsWithoutFallbackAndIsNotWritten) {
+  const std::string out = tmp("wall.obj");
+  fs::remove(out);
+  auto o = repair("inner_wall/repair_cube_inner_wall.obj", out, {"--fill-holes", "0"});
+  EXPECT_EQ(o.r.exit_code, 3) << o.r.describe();
+  EXPECT_GT(o.j["before"]["voxel_disagreements"].get<int>(), 0);
+  EXPECT_FALSE(o.j["checks"]["passed"].get<bool>());
+  EXPECT_FALSE(o.j["written"].get<bool>());
+  EXPECT_FALSE(fs::exists(out));
+  auto k = repair("inner_wall/repair_cube_inner_wall.obj", out, {"--fill-holes", "0", "--keep-failed"});
+  EXPECT_EQ(k.r.exit_code, 3);
+  EXPECT_TRUE(fs::exists(out));
+  fs::remove(out);
+  auto v = repair("inner_wall/repair_cube_inner_wall.obj", out,
+                  {"--fill-holes", "0", "--fallback", "vote", "--resolution", "12"});
+  ASSERT_EQ(v.r.exit_code, 0) << v.r.describe();
+  EXPECT_EQ(v.j["fallback_used"], "vote");
+  EXPECT_NEAR(v.j["change"]["volume_after"].get<double>(), 1.0, 0.5);
+  EXPECT_TRUE(fs::exists(out));
+}
+
+TEST(CliRepair, IntersectingShellsByWindingFallback) {
+  auto o = repair("self_intersecting/repair_two_boxes.off", tmp("two.off"),
+                  {"--fallback", "winding", "--resolution", "12"});
+  ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
+  EXPECT_GT(o.j["before"]["self_intersecting_pairs"].get<int>(), 0);
+  EXPECT_EQ(o.j["fallback_used"], "winding");
+  // The union of the two unit cubes: 2 - 0.5^3; a 12-voxel grid (h = 1/8)
+  // loses up to about a voxel layer on the surface (area 7.5).
+  EXPECT_NEAR(o.j["change"]["volume_after"].get<double>(), 1.875, 7.5 * 0.125);
+}
+
+TEST(CliRepair, OpenSheetByAlphaWrap) {
+  auto o = repair("open_sheet/repair_sheet.obj", tmp("sheet.off"),
+                  {"--fallback", "alpha-wrap", "--alpha", "0.1", "--offset", "0.02"});
+  ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
+  EXPECT_EQ(o.j["fallback_used"], "alpha-wrap");
+  EXPECT_LE(o.j["change"]["hausdorff_out_to_in"].get<double>(), 0.02 * std::sqrt(2.0) * 1.5);
+}
+
+TEST(CliRepair, EmptyMeshIsBadInputAndNothingIsWritten) {
+  const std::string out = tmp("empty.obj");
+  fs::remove(out);
+  auto o = repair("repair_empty.obj", out);
+  EXPECT_EQ(o.r.exit_code, 2) << o.r.describe();
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CliRepair, CheckOnlyReportsDefectSites) {
+  auto o = repair("non_manifold_edges/repair_cubes_touching_edge.off", "-", {"--check-only"});
+  EXPECT_EQ(o.r.exit_code, 3) << o.r.describe();
+  EXPECT_EQ(o.j["before"]["non_manifold_edges"], 1);
+  bool found = false;
+  for (const auto& s : o.j["before"]["sites"])
+    if (s["kind"] == "non_manifold_edge") {
+      found = true;
+      EXPECT_EQ(s["point"][0], 1.0);
+      EXPECT_EQ(s["point"][1], 1.0);
+      EXPECT_EQ(s["point"][2], 0.5);
+      EXPECT_EQ(s["size"], 4);
+    }
+  EXPECT_TRUE(found);
+}
+
+}  // namespace

@@ -13,6 +13,11 @@ add_executable(validity_accuracy validity_accuracy.cpp)
 target_include_directories(validity_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 target_link_libraries(validity_accuracy PRIVATE geom viscell_flags)
 
+# Watertightness repair (issue 5): bench/repair over the real broken meshes.
+add_executable(repair_bench repair_bench.cpp)
+target_link_libraries(repair_bench PRIVATE geom viscell_flags)
+target_compile_definitions(repair_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
 # Penumbra regions (issue 4): regions per second per bound with their
 # tightness, and the stiff-case accuracy study against MPFR (docs/ACCURACY.md).
 add_executable(penumbra_bench penumbra_bench.cpp)
@@ -22,7 +27,8 @@ add_executable(penumbra_accuracy penumbra_accuracy.cpp)
 target_include_directories(penumbra_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 target_link_libraries(penumbra_accuracy PRIVATE geom viscell_flags)
 
-# Watertightness repair (issue 5): bench/repair over the real broken meshes.
-add_executable(repair_bench repair_bench.cpp)
-target_link_libraries(repair_bench PRIVATE geom viscell_flags)
-target_compile_definitions(repair_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+# Bitmask visibility sampling (issue 7): ours (hough, exact) against Embree
+# segment occlusion on the same pairs, in one run (docs/BENCHMARKS.md).
+add_executable(visibility_bench visibility_bench.cpp)
+target_link_libraries(visibility_bench PRIVATE vis vis_reference geom TBB::tbb viscell_flags)
+target_compile_definitions(visibility_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

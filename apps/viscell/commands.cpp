@@ -8,8 +8,9 @@ std::unique_ptr<Command> make_convert_command();
 std::unique_ptr<Command> make_validity_command();
 std::unique_ptr<Command> make_voxelize_command();
 std::unique_ptr<Command> make_check_command();
-std::unique_ptr<Command> make_penumbra_command();
 std::unique_ptr<Command> make_repair_command();
+std::unique_ptr<Command> make_penumbra_command();
+std::unique_ptr<Command> make_visibility_command();
 
 std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
@@ -18,8 +19,9 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   c.push_back(make_validity_command());
   c.push_back(make_voxelize_command());
   c.push_back(make_check_command());
-  c.push_back(make_penumbra_command());
   c.push_back(make_repair_command());
+  c.push_back(make_penumbra_command());
+  c.push_back(make_visibility_command());
   return c;
 }
 

@@ -1,0 +1,192 @@
+#pragma once
+/// Bitmask visibility sampling between two planar patches (thesis ch. 12).
+///
+/// A source parallelogram S carries N samples S_i; a receiver parallelogram
+/// R is sampled at the texel centres R_j of a W × H map; occluding triangles
+/// T_k lie anywhere. For every texel the hidden-samples mask
+///   B_j = { i : the closed segment [S_i, R_j] meets some closed triangle T_k }
+/// (eq. 12.1) is computed triangle at a time (§3.1): per triangle its
+/// influence region on the receiver (eq. 12.3), per texel of the region the
+/// samples inside the triangle's backprojection onto the source (§3.3-3.4),
+/// OR-accumulated (§3.5). Triangles whose three vertices are collinear (zero
+/// area) are ignored: they hide nothing of positive measure, and Embree
+/// reports no hit on them either.
+///
+/// Points. Sample i with source parameters (u, v) ∈ [0, 1]² is the double
+/// point S_i = (corner + u·U) + v·V (each operation one IEEE double
+/// operation, componentwise); texel (x, y) is R_j = (corner + ((x+0.5)/W)·U)
+/// + ((y+0.5)/H)·V (SPEC.md). The answers are about these double points.
+///
+/// Methods.
+///  - kExact: decided exactly for the double inputs. "Segment [S, R] meets
+///    triangle ABC" is decided with the orientation predicates
+///    orient(A,B,C,S), orient(A,B,C,R) (which sides of the triangle's plane)
+///    and orient(S,R,A,B), orient(S,R,B,C), orient(S,R,C,A) (which side of
+///    the backprojected edges: the plane through R and an edge meets the
+///    source plane in the edge's backprojection), each evaluated in double
+///    with a static error bound and, when the bound cannot decide the sign,
+///    by CGAL's exact Epick orientation; a segment lying in the triangle's
+///    plane is decided by CGAL::do_intersect (Epick, exact predicates). The
+///    influence regions and culling rules only discard pairs provably far
+///    (by a margin above the rounding of the sample points) from every
+///    segment, so the result equals the brute-force exact answer.
+///  - kHough: the thesis' lookup: the triangle (clipped to the slab between
+///    the source plane and R's parallel plane) is backprojected from R onto
+///    the source in doubles, oriented counter-clockwise, each edge's
+///    supporting line mapped to Hough coordinates (θ, r) in the normalized
+///    source frame (u − ½, v − ½), and the masks of the table texels nearest
+///    to (θ, r) (repeat in θ, clamp in r) are ANDed. Approximate by design;
+///    `check` reports its disagreement rate.
+///
+/// Threads: the receiver is processed in bands of rows in parallel (TBB);
+/// the result and every count are identical for any thread count.
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "geom/mesh.h"
+#include "geom/status.h"
+
+namespace vis {
+
+/// A parallelogram: the points corner + s·u + t·v, (s, t) ∈ [0, 1]².
+struct Patch {
+  geom::Vec3d corner{0, 0, 0};
+  geom::Vec3d u{1, 0, 0};
+  geom::Vec3d v{0, 1, 0};
+  /// The double point (corner + s·u) + t·v.
+  geom::Vec3d at(double s, double t) const {
+    return {(corner[0] + s * u[0]) + t * v[0], (corner[1] + s * u[1]) + t * v[1],
+            (corner[2] + s * u[2]) + t * v[2]};
+  }
+};
+
+/// A source sample in the source's (u, v) parameters.
+using SourceSample = std::array<double, 2>;
+
+enum class SamplePattern { kGrid, kJitter, kPoisson };
+
+/// Parses "grid" | "jitter" | "poisson"; false otherwise.
+bool parse_sample_pattern(const std::string& name, SamplePattern& out);
+
+/// Source samples in (u, v) ∈ [0, 1]².
+///  - kGrid: N = n² (else kInvalidArgument); sample (a, b) at ((a+0.5)/n,
+///    (b+0.5)/n) with index b·n + a (SPEC.md).
+///  - kJitter: N = n²; sample b·n + a uniformly random in cell (a, b).
+///  - kPoisson: N samples by dart throwing with a minimum distance that
+///    shrinks by 1% after every 30·N rejected darts (always terminates).
+/// Deterministic for a given seed (std::mt19937_64). N in [1, 2^20].
+geom::Result<std::vector<SourceSample>> make_source_samples(SamplePattern pattern, int n, uint64_t seed);
+
+/// Reads samples from a text file: one "u v" per line, '#' comments and
+/// blank lines ignored; each value in [0, 1]. Errors name the file and line.
+geom::Result<std::vector<SourceSample>> read_source_samples(const std::string& path);
+
+/// Hidden-samples map: words per texel = ceil(N / 64); layout (H, W, words)
+/// row-major, bit i % 64 of word i / 64 set iff sample i is hidden.
+struct HiddenMap {
+  int width = 0, height = 0, words = 0, num_samples = 0;
+  std::vector<uint64_t> bits;
+  const uint64_t* texel(int x, int y) const { return bits.data() + (size_t(y) * width + x) * words; }
+  uint64_t* texel(int x, int y) { return bits.data() + (size_t(y) * width + x) * words; }
+  bool hidden(int x, int y, int i) const { return (texel(x, y)[i >> 6] >> (i & 63)) & 1; }
+};
+
+/// The fraction of visible samples per texel (row-major H × W), by popcount.
+std::vector<float> shadow_from_hidden(const HiddenMap& map);
+
+enum class BitmaskMethod { kExact, kHough };
+
+/// Which bound of the influence region is rasterized.
+enum class RegionBound {
+  kAabb,  ///< axis-aligned rectangle of the projections from the source's corners (the thesis)
+  /// Their convex hull. Only texel centres matter, so each row takes the
+  /// centres inside the hull grown by a margin above the rounding (a
+  /// conservative square-coverage rasterization would add a border of texels).
+  kHull,
+};
+
+struct VisibilityOptions {
+  BitmaskMethod method = BitmaskMethod::kExact;
+  RegionBound bound = RegionBound::kAabb;
+  /// kHough: table resolution in θ and r. Default 512 × 512.
+  int hough_theta = 512, hough_r = 512;
+  /// Skip triangles outside the shaft (convex hull of both patches). Default on.
+  bool shaft_culling = true;
+  /// Skip triangles front-facing for the whole source (§3.7). Valid only
+  /// when the casters are closed, consistently oriented (outward normals,
+  /// counter-clockwise front faces) and the patches lie outside them. Default off.
+  bool backface_culling = false;
+  /// Skip a texel whose mask is already full. Default on.
+  bool early_out = true;
+  /// Rows per parallel band (results do not depend on it). Default 8.
+  int band_rows = 8;
+};
+
+struct VisibilityStats {
+  uint64_t triangles = 0;          ///< in the mesh
+  uint64_t culled_degenerate = 0;  ///< zero-area triangles ignored
+  uint64_t culled_shaft = 0;       ///< outside the shaft
+  uint64_t culled_backface = 0;    ///< front-facing for the whole source
+  uint64_t unbounded_regions = 0;  ///< triangles near the source plane: region = whole receiver
+  uint64_t processed = 0;          ///< triangles rasterized
+  uint64_t region_texels = 0;      ///< texels of the rasterized regions (before early-out)
+  uint64_t early_out = 0;          ///< fragments skipped on a full mask
+  uint64_t fragments = 0;          ///< fragments evaluated
+  uint64_t bucket_rejects = 0;     ///< kExact fragments whose backprojection misses the source
+  uint64_t exact_fallbacks = 0;    ///< orientation signs the double filter left to CGAL
+  uint64_t hidden_bits = 0;        ///< set bits of the result
+};
+
+/// Computes the hidden-samples map. Preconditions checked (kInvalidArgument):
+/// 1 ≤ samples.size() ≤ 2^20, every (u, v) in [0, 1]², width, height in
+/// [1, 2^15], patches with finite coordinates and non-parallel edge vectors,
+/// hough resolutions in [4, 8192], triangle indices in range, finite
+/// positions. Time O(T + fragments · N / 64) for kHough, O(T +
+/// fragments · N) for kExact; memory O(W · H · N / 64).
+geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Patch& source,
+                                               std::span<const SourceSample> samples, const Patch& receiver,
+                                               int width, int height, const VisibilityOptions& options = {},
+                                               VisibilityStats* stats = nullptr);
+
+/// The texture of bitmasks (§3.4): texel (i, k) holds the samples p (in the
+/// normalized frame p = (u − ½, v − ½)) with p·(cos θ_i, sin θ_i) ≤ r_k,
+/// θ_i = −π + (i + ½)·2π/T, r_k = −√2/2 + (k + ½)·√2/R.
+class HoughTable {
+ public:
+  HoughTable(std::span<const SourceSample> samples, int theta_res, int r_res);
+  int words() const { return words_; }
+  /// The mask of the nearest texel to (θ, r): θ repeats with period 2π, r is clamped.
+  const uint64_t* lookup(double theta, double r) const;
+
+ private:
+  int t_ = 0, r_ = 0, words_ = 0;
+  std::vector<uint64_t> masks_;
+};
+
+/// The exact predicate of kExact as a stand-alone brute force reference:
+/// whether the closed segment [s, r] meets the closed triangle (a, b, c),
+/// by CGAL::do_intersect on Epick (exact predicates). Degenerate triangles
+/// are treated as the segment or point they are.
+bool segment_meets_triangle_exact(const geom::Vec3d& s, const geom::Vec3d& r, const geom::Vec3d& a,
+                                  const geom::Vec3d& b, const geom::Vec3d& c);
+
+/// Classification of a (sample, texel) pair where a reference (Embree)
+/// disagrees with our answer, settled by brute force over every triangle
+/// with `segment_meets_triangle_exact`.
+enum class PairClass {
+  kReferenceWrongAtEdge,  ///< the exact answer is ours; the segment passes within `tolerance` of an edge or vertex
+  kTie,                   ///< ours is right and the segment touches a triangle exactly (endpoint on it, coplanar, through an edge)
+  kReferenceWrongElsewhere,  ///< ours is right, nothing degenerate nearby
+  kOursWrong,                ///< the exact answer differs from ours
+};
+
+/// Classifies one disagreeing pair: `ours` is our bit. tolerance: world
+/// distance below which a segment is "at" an edge or vertex.
+PairClass classify_pair(const geom::Mesh& mesh, const geom::Vec3d& s, const geom::Vec3d& r, bool ours,
+                        double tolerance);
+
+}  // namespace vis

@@ -6,23 +6,13 @@
 #include <numeric>
 
 #include "internal/exact_predicates.h"
+#include "internal/union_find.h"
 
 namespace geom {
 
 namespace {
 
-struct UnionFind {
-  std::vector<uint32_t> p;
-  explicit UnionFind(size_t n) : p(n) { std::iota(p.begin(), p.end(), 0u); }
-  uint32_t find(uint32_t x) {
-    while (p[x] != x) x = p[x] = p[p[x]];
-    return x;
-  }
-  void unite(uint32_t a, uint32_t b) {
-    a = find(a), b = find(b);
-    if (a != b) p[std::max(a, b)] = std::min(a, b);
-  }
-};
+using detail::UnionFind;
 
 // One triangle side a->b, stored under its undirected key (lo, hi).
 struct Side {

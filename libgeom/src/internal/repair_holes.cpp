@@ -20,15 +20,12 @@
 #include <string>
 #include <vector>
 
-#include "internal/repair_bridge.h"
+#include "internal/repair_cgal.h"
 
 namespace geom::detail {
 namespace {
 
-namespace PMP = CGAL::Polygon_mesh_processing;
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using P = K::Point_3;
-using SM = CGAL::Surface_mesh<P>;
+using namespace repair_cgal;  // K, P, SM, PMP and the soup conversions
 
 // Above this many edges the O(n^3) dynamic program of CGAL's hole filling
 // (its fallback when the Delaunay-restricted search finds nothing) is
@@ -100,15 +97,7 @@ Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges) {
     st.new_vertices = m.number_of_vertices() - v0;
     st.new_triangles = m.number_of_faces() - f0;
     if (st.filled > 0) {
-      std::vector<P> opts;
-      std::vector<std::vector<std::size_t>> opolys;
-      PMP::polygon_mesh_to_polygon_soup(m, opts, opolys);
-      Soup out;
-      for (const auto& p : opts) out.points.push_back({p.x(), p.y(), p.z()});
-      for (const auto& f : opolys)
-        for (size_t i = 1; i + 1 < f.size(); ++i)
-          out.tris.push_back(
-              {static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[i]), static_cast<uint32_t>(f[i + 1])});
+      Soup out = from_mesh(m);
       soup = std::move(out);
     }
     return st;

@@ -18,15 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "internal/repair_bridge.h"
+#include "internal/repair_cgal.h"
 
 namespace geom::detail {
 namespace {
 
-namespace PMP = CGAL::Polygon_mesh_processing;
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using P = K::Point_3;
-using SM = CGAL::Surface_mesh<P>;
+using namespace repair_cgal;  // K, P, SM, PMP and the soup conversions
 using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, uint32_t>;
 
 // True when triangles t (points a) and u (points b), whose welded vertex ids
@@ -149,14 +146,7 @@ Status remove_soup_self_intersections(Soup& soup, double time_limit_s, bool* res
     *detail = std::string("experimental::remove_self_intersections returned ") + (ok ? "true" : "false") +
               (still ? "; intersections remain" : "; none remain") +
               (hit ? "; stopped at the time limit of " + std::to_string(time_limit_s) + " s" : std::string());
-    std::vector<P> opts;
-    std::vector<std::vector<std::size_t>> opolys;
-    PMP::polygon_mesh_to_polygon_soup(m, opts, opolys);
-    Soup out;
-    for (const auto& p : opts) out.points.push_back({p.x(), p.y(), p.z()});
-    for (const auto& f : opolys)
-      for (size_t i = 1; i + 1 < f.size(); ++i)
-        out.tris.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[i]), static_cast<uint32_t>(f[i + 1])});
+    Soup out = from_mesh(m);
     soup = std::move(out);
     return Status::ok();
   } catch (const std::exception& e) {

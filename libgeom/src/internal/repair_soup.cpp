@@ -15,41 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "internal/repair_bridge.h"
+#include "internal/repair_cgal.h"
 
 namespace geom::detail {
 namespace {
 
-namespace PMP = CGAL::Polygon_mesh_processing;
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using P = K::Point_3;
-using SM = CGAL::Surface_mesh<P>;
-
-std::vector<P> to_points(const Soup& s) {
-  std::vector<P> p;
-  p.reserve(s.points.size());
-  for (const auto& v : s.points) p.emplace_back(v[0], v[1], v[2]);
-  return p;
-}
-
-std::vector<std::vector<std::size_t>> to_polygons(const Soup& s) {
-  std::vector<std::vector<std::size_t>> f;
-  f.reserve(s.tris.size());
-  for (const auto& t : s.tris) f.push_back({t[0], t[1], t[2]});
-  return f;
-}
-
-// Back to a soup; polygons that are not triangles are fanned (CGAL's soup
-// repair never makes any from triangles, so this is defensive).
-Soup from_soup(const std::vector<P>& pts, const std::vector<std::vector<std::size_t>>& polys) {
-  Soup s;
-  s.points.reserve(pts.size());
-  for (const auto& p : pts) s.points.push_back({p.x(), p.y(), p.z()});
-  for (const auto& f : polys)
-    for (size_t i = 1; i + 1 < f.size(); ++i)
-      s.tris.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[i]), static_cast<uint32_t>(f[i + 1])});
-  return s;
-}
+using namespace repair_cgal;  // K, P, SM, PMP and the soup conversions
 
 Result<SM> to_mesh(const Soup& s) {
   auto pts = to_points(s);
@@ -59,13 +30,6 @@ Result<SM> to_mesh(const Soup& s) {
   SM m;
   PMP::polygon_soup_to_polygon_mesh(pts, polys, m);
   return m;
-}
-
-Soup from_mesh(const SM& m) {
-  std::vector<P> pts;
-  std::vector<std::vector<std::size_t>> polys;
-  PMP::polygon_mesh_to_polygon_soup(m, pts, polys);
-  return from_soup(pts, polys);
 }
 
 // Same triangles in the same order, up to a rotation of each triangle's

@@ -15,15 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "internal/repair_bridge.h"
+#include "internal/repair_cgal.h"
 
 namespace geom::detail {
 namespace {
 
-namespace PMP = CGAL::Polygon_mesh_processing;
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using P = K::Point_3;
-using SM = CGAL::Surface_mesh<P>;
+using namespace repair_cgal;  // K, P, SM, PMP and the soup conversions
 using Triangles = std::vector<K::Triangle_3>;
 using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
@@ -41,14 +38,7 @@ Result<Soup> alpha_wrap_soup(const Soup& soup, double alpha, double offset) {
     for (const auto& t : soup.tris) faces.push_back({t[0], t[1], t[2]});
     SM wrap;
     CGAL::alpha_wrap_3(pts, faces, alpha, offset, wrap);
-    std::vector<P> opts;
-    std::vector<std::vector<std::size_t>> opolys;
-    PMP::polygon_mesh_to_polygon_soup(wrap, opts, opolys);
-    Soup out;
-    for (const auto& p : opts) out.points.push_back({p.x(), p.y(), p.z()});
-    for (const auto& f : opolys)
-      for (size_t i = 1; i + 1 < f.size(); ++i)
-        out.tris.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[i]), static_cast<uint32_t>(f[i + 1])});
+    Soup out = from_mesh(wrap);
     return out;
   } catch (const std::exception& e) {
     return Status(Error::kInternal, std::string("CGAL alpha_wrap_3 failed: ") + e.what());

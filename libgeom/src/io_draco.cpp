@@ -240,12 +240,7 @@ Result<Encoded> encode_drc(const Mesh& in, const WriteOptions& o) {
     return Status(Error::kInvalidArgument, "Draco normal quantization needs at least 2 bits");
   try {
     Mesh split;
-    const Mesh* mp = &in;
-    if (in.has_corner_attributes()) {
-      split = split_corners(in);
-      mp = &split;
-    }
-    const Mesh& m = *mp;
+    const Mesh& m = per_vertex_view(in, split);
     const size_t nv = m.positions.size(), nt = m.triangles.size();
     if (nt == 0) return Status(Error::kInvalidArgument, "Draco cannot store a mesh without triangles");
     if (nv >= std::numeric_limits<uint32_t>::max() || nt >= std::numeric_limits<uint32_t>::max() / 3)

@@ -673,12 +673,7 @@ Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool 
 Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) {
   (void)o;
   Mesh split;
-  const Mesh* mp = &in;
-  if (in.has_corner_attributes()) {
-    split = split_corners(in);
-    mp = &split;
-  }
-  const Mesh& m = *mp;
+  const Mesh& m = per_vertex_view(in, split);
   const size_t nv = m.positions.size(), nt = m.triangles.size();
   using json = nlohmann::ordered_json;
 

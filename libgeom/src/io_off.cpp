@@ -220,12 +220,7 @@ Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
 
 Result<Encoded> encode_off(const Mesh& input, const WriteOptions& o) {
   Mesh split;
-  const Mesh* mp = &input;
-  if (input.has_corner_attributes()) {
-    split = split_corners(input);
-    mp = &split;
-  }
-  const Mesh& m = *mp;
+  const Mesh& m = per_vertex_view(input, split);
   const bool nrm = !m.normals.empty(), uv = !m.uvs.empty(), col = !m.colors.empty();
   std::string out;
   if (uv) out += "ST";

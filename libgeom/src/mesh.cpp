@@ -35,6 +35,12 @@ Mesh split_corners(const Mesh& in) {
   return out;
 }
 
+const Mesh& per_vertex_view(const Mesh& mesh, Mesh& storage) {
+  if (!mesh.has_corner_attributes()) return mesh;
+  storage = split_corners(mesh);
+  return storage;
+}
+
 Box3 bounding_box(const Mesh& mesh) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   Box3 b{{inf, inf, inf}, {-inf, -inf, -inf}};

@@ -60,8 +60,13 @@ struct Mesh {
 
 /// Returns a copy whose per-corner attributes are turned into per-vertex
 /// ones, duplicating a vertex for each distinct (position, uv, normal) tuple.
-/// A mesh without corner attributes is returned unchanged.
+/// A mesh without corner attributes is returned unchanged; with them,
+/// unreferenced vertices are dropped.
 Mesh split_corners(const Mesh& mesh);
+
+/// `mesh` itself when it has no corner attributes, else split_corners(mesh)
+/// stored in `storage`: the per-vertex view that PLY/OFF/STL/glTF/Draco write.
+const Mesh& per_vertex_view(const Mesh& mesh, Mesh& storage);
 
 /// Axis-aligned bounding box of the positions ({+inf..} / {-inf..} when empty).
 struct Box3 {

@@ -126,18 +126,8 @@ TEST(Decimate, PointTriangleDistanceHelper) {
 }
 
 TEST(Decimate, RealMeshToTenPercent) {
-  geom::Result<geom::Mesh> mesh = geom::Status(geom::Error::kIo, "not read");
-  std::string used, failures;
-  for (const char* rel : {"cad/spot.obj", "scans/bunny-closed.off"}) {
-    mesh = geom::read_mesh(testing_paths::shared(rel));
-    if (mesh) {
-      used = rel;
-      break;
-    }
-    failures += std::string(" ") + rel + ": " + mesh.status().to_string() + ";";
-  }
-  if (!mesh) GTEST_SKIP() << "no real mesh could be read:" << failures;
-  SCOPED_TRACE(used);
+  auto mesh = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
+  ASSERT_TRUE(mesh) << mesh.status().to_string();
   const Topology in_top = topology(*mesh);
   ASSERT_TRUE(in_top.closed()) << "the data README says this mesh is closed";
 
@@ -165,7 +155,7 @@ TEST(Decimate, RealMeshToTenPercent) {
   geom::Box3 box = geom::bounding_box(*mesh);
   const double diag = norm(sub(box.max, box.min));
   const double h = one_sided_hausdorff(*mesh, out, 2000, 4242);
-  std::printf("decimate %s: %zu -> %zu triangles, one-sided Hausdorff %.3g of the bbox diagonal\n", used.c_str(),
+  std::printf("decimate %s: %zu -> %zu triangles, one-sided Hausdorff %.3g of the bbox diagonal\n", "cad/spot.obj",
               mesh->triangles.size(), out.triangles.size(), h / diag);
   EXPECT_LT(h, 0.02 * diag);
   EXPECT_GT(h, 0) << "a 10% decimation that changes nothing is suspicious";

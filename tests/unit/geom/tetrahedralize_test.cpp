@@ -191,18 +191,8 @@ TEST(Tetrahedralize, VolumeBoundIsMet) {
 }
 
 TEST(Tetrahedralize, RealClosedMesh) {
-  geom::Result<geom::Mesh> mesh = geom::Status(geom::Error::kIo, "not read");
-  std::string used, failures;
-  for (const char* rel : {"scans/bunny-closed.off", "cad/spot.obj"}) {
-    mesh = geom::read_mesh(testing_paths::shared(rel));
-    if (mesh) {
-      used = rel;
-      break;
-    }
-    failures += std::string(" ") + rel + ": " + mesh.status().to_string() + ";";
-  }
-  if (!mesh) GTEST_SKIP() << "no real closed mesh could be read:" << failures;
-  SCOPED_TRACE(used);
+  auto mesh = geom::read_mesh(testing_paths::shared("scans/bunny-closed.off"));
+  ASSERT_TRUE(mesh) << mesh.status().to_string();
   const double volume = std::fabs(surface_volume(*mesh));
   auto r = geom::tetrahedralize(*mesh);
   ASSERT_TRUE(r) << r.status().to_string();
@@ -234,7 +224,7 @@ TEST(Tetrahedralize, RealMeshWithAFoldIsRefused) {
   // gears.stl is closed but two adjacent coplanar triangles fold over each
   // other (a sliver): TetGen must call it a self-intersection.
   auto mesh = geom::read_mesh(testing_paths::shared("cad/gears.stl"));
-  if (!mesh) GTEST_SKIP() << "cad/gears.stl could not be read: " << mesh.status().to_string();
+  ASSERT_TRUE(mesh) << mesh.status().to_string();
   ASSERT_GT(folded_edges(*mesh), 0u) << "the independent check finds no fold: the test premise is wrong";
   auto r = geom::tetrahedralize(*mesh);
   ASSERT_FALSE(r);

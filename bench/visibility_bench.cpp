@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
         if (!ref) return 3;
         const int words = (n + 63) / 64;
         ebits.assign(size_t(res) * res * words, 0);
-        std::vector<vis::Segment> segs(size_t(res) * n);
+        std::vector<vis::Segment> segs(static_cast<size_t>(res) * n);
         for (int y = 0; y < res; ++y) {
           for (int x = 0; x < res; ++x) {
             const geom::Vec3d R = rec.at((x + 0.5) / res, (y + 0.5) / res);

@@ -68,7 +68,7 @@ class VisibilityCheck : public Command {
     nlohmann::json examples = nlohmann::json::array();
     {
       StageTimer t(run, "embree_and_classify");
-      std::vector<vis::Segment> segs(size_t(p.width) * N);
+      std::vector<vis::Segment> segs(static_cast<size_t>(p.width) * N);
       for (int y = 0; y < p.height; ++y) {  // one row of texels per batch
         for (int x = 0; x < p.width; ++x) {
           const geom::Vec3d R = p.receiver.at((x + 0.5) / p.width, (y + 0.5) / p.height);

@@ -35,7 +35,7 @@ Result<std::string> read_file(const std::string& path, uint64_t max_bytes) {
                   "file of " + std::to_string(size) + " bytes exceeds the limit of " + std::to_string(max_bytes),
                   FileLoc{path});
   in.seekg(0);
-  std::string data(size_t(size), '\0');
+  std::string data(static_cast<size_t>(size), '\0');
   if (size > 0 && !in.read(data.data(), size)) return Status(Error::kIo, "read failed", FileLoc{path});
   return data;
 }

@@ -90,7 +90,7 @@ bool starts_with_solid(const std::string& s) {
 Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uint32_t count) {
   Mesh m;
   m.triangles.resize(count);
-  Welder weld(size_t(count) * 3 / 5 + 16);  // closed meshes have about half as many vertices as triangles
+  Welder weld(static_cast<size_t>(count) * 3 / 5 + 16);  // closed meshes have about half as many vertices as triangles
   for (uint32_t t = 0; t < count; ++t) {
     const size_t rec = 84 + size_t(50) * t;
     for (int k = 0; k < 3; ++k) {

@@ -120,7 +120,7 @@ void plane_part(Best& best, const Vec3d& m, const Viewcell3::Plane& pl, const Ve
 /// sampled local minimum (the thesis: at most three extrema on a line, so at
 /// most two basins; the exact certificate catches a missed one).
 double search_min(const std::function<double(double)>& f, int samples, double* arg) {
-  std::vector<double> y(size_t(samples) + 1);
+  std::vector<double> y(static_cast<size_t>(samples) + 1);
   for (int i = 0; i <= samples; ++i) y[size_t(i)] = f(double(i) / samples);
   double best = kInf, bx = 0;
   for (int i = 0; i <= samples; ++i) {

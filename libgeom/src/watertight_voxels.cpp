@@ -75,7 +75,7 @@ Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double sh
   for (int a = 0; a < 3; ++a) {
     const int u = (a + 1) % 3, v = (a + 2) % 3;  // (u, v, a) is right-handed
     // add[col * (n_a + 1) + K] accumulates crossings that lie beyond voxels 0..K-1.
-    std::vector<int32_t> add(size_t(n[u]) * n[v] * (n[a] + 1), 0);
+    std::vector<int32_t> add(static_cast<size_t>(n[u]) * n[v] * (n[a] + 1), 0);
     std::vector<uint8_t> flip(add.size(), 0);
     for (const Tri& t : mesh.triangles) {
       const Vec3d* P[3] = {&mesh.positions[t[0]], &mesh.positions[t[1]], &mesh.positions[t[2]]};

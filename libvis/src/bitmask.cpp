@@ -90,7 +90,7 @@ bool segment_meets_triangle_exact(const Vec3d& s, const Vec3d& r, const Vec3d& a
 }
 
 std::vector<float> shadow_from_hidden(const HiddenMap& map) {
-  std::vector<float> out(size_t(map.width) * map.height);
+  std::vector<float> out(static_cast<size_t>(map.width) * map.height);
   for (size_t t = 0; t < out.size(); ++t) {
     int c = 0;
     for (int w = 0; w < map.words; ++w) c += std::popcount(map.bits[t * map.words + w]);
@@ -208,7 +208,7 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
 
   // Sample buckets over [0, 1]² (cell of sample i: floor(u·G), clamped), for the exact method.
   const int G = options.method == BitmaskMethod::kExact ? std::clamp(int(std::sqrt(double(N)) / 2), 1, 32) : 1;
-  Words buckets(size_t(G) * G * size_t(words), 0);
+  Words buckets(static_cast<size_t>(G) * G * size_t(words), 0);
   for (size_t i = 0; i < N; ++i) {
     const int cu = std::min(G - 1, int(samples[i][0] * G)), cv = std::min(G - 1, int(samples[i][1] * G));
     set_bit(buckets.data() + (size_t(cv) * G + cu) * size_t(words), i);

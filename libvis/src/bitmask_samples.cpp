@@ -47,7 +47,7 @@ geom::Result<std::vector<SourceSample>> make_source_samples(SamplePattern patter
   uint64_t rejected = 0;
   while (int(s.size()) < n) {
     const int cells = std::max(1, int(std::floor(1.0 / (radius / std::sqrt(2.0)))));
-    std::vector<int> grid(size_t(cells) * cells, -1);
+    std::vector<int> grid(static_cast<size_t>(cells) * cells, -1);
     auto cell = [&](double x) { return std::min(cells - 1, int(x * cells)); };
     for (size_t i = 0; i < s.size(); ++i) grid[size_t(cell(s[i][1])) * cells + cell(s[i][0])] = int(i);
     bool shrink = false;

@@ -85,7 +85,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
     return detail::clip_and_project(cam, {cv[tri[0]], cv[tri[1]], cv[tri[2]]}, pc);
   };
   const int BW = std::min(W, 256), BH = std::min(H, 256);
-  std::vector<std::vector<uint32_t>> bucket(size_t(BW) * BH);
+  std::vector<std::vector<uint32_t>> bucket(static_cast<size_t>(BW) * BH);
   const double slack = 1.0 + tol;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];

@@ -33,7 +33,7 @@ double bf_tv(const Vec2d& m, const Vec2d& v, const Vec2d& d, double theta) {
 }
 
 double bf_min(const std::function<double(double)>& f, int n, double* arg = nullptr) {
-  std::vector<double> y(size_t(n) + 1);
+  std::vector<double> y(static_cast<size_t>(n) + 1);
   for (int i = 0; i <= n; ++i) y[size_t(i)] = f(double(i) / n);
   double best = kInf, bx = 0;
   for (int i = 0; i <= n; ++i) {

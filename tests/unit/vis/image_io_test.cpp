@@ -272,7 +272,7 @@ TEST(SlicemapExrTest, ChannelLayoutAndRoundTrip) {
   for (int wpc : {1, 2, 3, 6}) {
     for (auto [w, h] : sizes) {
       SCOPED_TRACE(std::to_string(wpc) + " words, " + std::to_string(w) + "x" + std::to_string(h));
-      std::mt19937_64 rng(uint64_t(wpc * 1000 + w * 10 + h));
+      std::mt19937_64 rng(static_cast<uint64_t>(wpc * 1000 + w * 10 + h));
       std::vector<uint64_t> bits(static_cast<size_t>(w * h * wpc));
       for (uint64_t& b : bits) b = rng();
       if (!bits.empty()) bits[0] = 0x8000000000000001ull;
@@ -537,7 +537,7 @@ TEST(NpyTest, HeaderTextMatchesNumpy) {
   for (const auto& [shape, dict] : cases) {
     uint64_t n = 1;
     for (uint64_t d : shape) n *= d;
-    std::vector<uint32_t> v(size_t(n), 7);
+    std::vector<uint32_t> v(static_cast<size_t>(n), 7);
     auto bytes = vis::encode_npy<uint32_t>(shape, v);
     ASSERT_TRUE(bytes.is_ok());
     EXPECT_EQ(bytes->substr(10, dict.size()), dict);

@@ -12,56 +12,27 @@
 #include <random>
 
 #include "geom/validity.h"
+#include "validity_brute_force.h"
 
 namespace {
 
 using geom::Vec2d;
+using validity_bf::bf_angle;
+using validity_bf::bf_min;
+using validity_bf::bf_tv;
+using validity_bf::kInf;
+using validity_bf::len;
+using validity_bf::lerp;
 using geom::Viewcell2;
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double len(const Vec2d& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1]); }
-Vec2d lerp(const Vec2d& a, const Vec2d& b, double l) { return {a[0] + l * (b[0] - a[0]), a[1] + l * (b[1] - a[1])}; }
-
-double bf_tv(const Vec2d& m, const Vec2d& v, const Vec2d& d, double theta) {
-  Vec2d w{m[0] - v[0], m[1] - v[1]};
-  double r = len(w);
-  if (r == 0) return 0;
-  double phi = std::acos(std::clamp((w[0] * d[0] + w[1] * d[1]) / r, -1.0, 1.0));
-  if (phi <= theta) return kInf;
-  return r * std::sin(theta) / std::sin(phi - theta);
-}
-
-double bf_min(const std::function<double(double)>& f, int n, double* arg = nullptr) {
-  std::vector<double> y(static_cast<size_t>(n) + 1);
-  for (int i = 0; i <= n; ++i) y[size_t(i)] = f(double(i) / n);
-  double best = kInf, bx = 0;
-  for (int i = 0; i <= n; ++i) {
-    bool local = (i == 0 || y[size_t(i)] <= y[size_t(i - 1)]) && (i == n || y[size_t(i)] <= y[size_t(i + 1)]);
-    if (!local || !std::isfinite(y[size_t(i)])) continue;
-    double a = std::max(0.0, double(i - 1) / n), b = std::min(1.0, double(i + 1) / n);
-    const double g = (std::sqrt(5.0) - 1) / 2;
-    double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = f(x1), f2 = f(x2);
-    for (int it = 0; it < 80; ++it) {
-      if (f1 < f2) {
-        b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = f(x1);
-      } else {
-        a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = f(x2);
-      }
-    }
-    for (double x : {a, b, double(i) / n})
-      if (f(x) < best) best = f(x), bx = x;
-  }
-  if (arg) *arg = bx;
-  return best;
-}
 
 /// Point extent along d by sampling the viewcell (segments and points).
 double bf_extent(const Viewcell2& cell, const Vec2d& m, const Vec2d& d, double theta) {
   double best = kInf;
   for (const Vec2d& v : cell.points) best = std::min(best, bf_tv(m, v, d, theta));
   for (const auto& s : cell.segments)
-    best = std::min(best, bf_min([&](double l) { return bf_tv(m, lerp(s[0], s[1], l), d, theta); }, 300));
+    best = std::min(best, bf_min([&](double l) { return bf_tv(m, lerp(s[0], s[1], l), d, theta); }, 300, 80));
   return best;
 }
 
@@ -72,7 +43,7 @@ double bf_upper(const Viewcell2& cell, const Vec2d& a, const Vec2d& b, const Vec
         Vec2d p = lerp(a, b, al);
         return p[0] * n[0] + p[1] * n[1] + bf_extent(cell, p, n, theta);
       },
-      300);
+      300, 80);
 }
 
 Vec2d project(const Vec2d& p, const Vec2d& n, double o) {

@@ -124,6 +124,51 @@ struct VisibilityOptions {
   bool early_out = true;
   /// Rows per parallel band (results do not depend on it). Default 8.
   int band_rows = 8;
+  /// Per-receiver decorrelation (§3.6.2): texel (x, y) sees the whole sample
+  /// pattern translated by PairPoints::offset(x, y). Default off.
+  bool decorrelate = false;
+  uint64_t decorrelation_seed = 0;
+  /// Height-field receiver (§4): empty, or width·height finite heights,
+  /// texel (x, y) at index y·width + x, along the receiver's unit normal
+  /// unit(U × V) (see PairPoints::texel). Not owned: must outlive the call.
+  std::span<const double> receiver_heights;
+};
+
+/// The two ends of every (sample, texel) pair — the one definition shared by
+/// compute_hidden_samples, `viscell check visibility`, the unblocked-ray
+/// output and the tests. Arguments as for compute_hidden_samples (already
+/// validated there; here they are taken as given).
+class PairPoints {
+ public:
+  PairPoints(const Patch& source, std::span<const SourceSample> samples, const Patch& receiver, int width,
+             int height, const VisibilityOptions& options);
+  /// R_j = receiver.at((x + 0.5)/W, (y + 0.5)/H); on a height field then
+  /// R_j + h_j·n̂, componentwise one IEEE multiply and one add.
+  geom::Vec3d texel(int x, int y) const;
+  /// The translation (du, dv) of the sample pattern seen from texel (x, y):
+  /// (0, 0) unless decorrelating; else each component uniform in [−h, h],
+  /// h = max_offset(), from a splitmix64 hash of (seed, x, y). A grid
+  /// pattern stays on the source; other patterns may leave it by up to h.
+  std::array<double, 2> offset(int x, int y) const;
+  /// S_i seen from texel (x, y): source.at(u_i + du, v_i + dv).
+  geom::Vec3d sample(size_t i, int x, int y) const;
+  /// h = 0.5/√N when decorrelating (half a grid cell), else 0.
+  double max_offset() const { return h_; }
+  /// unit(U × V) of the receiver (computed in double).
+  const geom::Vec3d& receiver_normal() const { return n_; }
+  /// The range of the heights ([0, 0] on a planar receiver).
+  double min_height() const { return hmin_; }
+  double max_height() const { return hmax_; }
+
+ private:
+  Patch source_, receiver_;
+  std::span<const SourceSample> samples_;
+  std::span<const double> heights_;
+  int width_ = 0, height_ = 0;
+  bool decorrelate_ = false;
+  uint64_t seed_ = 0;
+  double h_ = 0, hmin_ = 0, hmax_ = 0;
+  geom::Vec3d n_{0, 0, 1};
 };
 
 struct VisibilityStats {
@@ -145,7 +190,8 @@ struct VisibilityStats {
 /// 1 ≤ samples.size() ≤ 2^20, every (u, v) in [0, 1]², width, height in
 /// [1, 2^15], patches with finite coordinates and non-parallel edge vectors,
 /// hough resolutions in [4, 8192], triangle indices in range, finite
-/// positions. Time O(T + fragments · N / 64) for kHough, O(T +
+/// positions, receiver_heights empty or width·height finite values. With
+/// decorrelation or a height field, B_j is about PairPoints' points. Time O(T + fragments · N / 64) for kHough, O(T +
 /// fragments · N) for kExact; memory O(W · H · N / 64).
 geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Patch& source,
                                                std::span<const SourceSample> samples, const Patch& receiver,

@@ -1,10 +1,15 @@
-// The texture of bitmasks over Hough space (θ, r) and its lookup.
-// Based on: thesis ch. 12 §3.4 (Fig. 12.4), after [KLA04].
+// The Hough method of the bitmask visibility sampling: the texture of
+// bitmasks over Hough space (θ, r), its lookup, and the per-fragment
+// backprojection whose three (or, clipped, up to five) edges are looked up
+// and ANDed. Slab fragments (triangle well inside the slab between the source
+// plane and R) take the edge lines straight from the planes through R and
+// each edge; others clip the triangle to the slab first.
+// Based on: thesis ch. 12 §3.3-3.4 (Fig. 12.4), after [KLA04].
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-#include "vis/bitmask.h"
+#include "bitmask_internal.h"
 
 namespace vis {
 
@@ -22,17 +27,241 @@ HoughTable::HoughTable(std::span<const SourceSample> samples, int theta_res, int
         if ((samples[j][0] - 0.5) * c + (samples[j][1] - 0.5) * s <= r) m[j >> 6] |= uint64_t(1) << (j & 63);
     }
   }
+  bx_.resize(size_t(t_) + 1), by_.resize(size_t(t_) + 1);
+  for (int i = 0; i < t_; ++i) {
+    const double phi = -std::numbers::pi + i * 2 * std::numbers::pi / t_;
+    bx_[size_t(i)] = std::cos(phi), by_[size_t(i)] = std::sin(phi);
+  }
+  bx_[size_t(t_)] = bx_[0], by_[size_t(t_)] = by_[0];
 }
 
 const uint64_t* HoughTable::lookup(double theta, double r) const {
-  const double rmax = std::numbers::sqrt2 / 2;
-  double ft = (theta + std::numbers::pi) / (2 * std::numbers::pi);
-  ft -= std::floor(ft);  // repeat
-  int i = int(ft * t_);
-  if (i >= t_) i = t_ - 1;
-  const double fr = (r + rmax) / (2 * rmax) * r_;
-  const int k = fr <= 0 ? 0 : fr >= r_ ? r_ - 1 : int(fr);  // clamp
-  return masks_.data() + (size_t(i) * r_ + k) * words_;
+  return lookup_line(std::cos(theta), std::sin(theta), r);
 }
 
+namespace {
+// atan2 without branches on the operands' signs (they are unpredictable).
+inline double fast_angle(double y, double x) {
+  const double ax = std::fabs(x), ay = std::fabs(y);
+  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
+  const double t = mx > 0 ? mn / mx : 0;  // in [0, 1]
+  // Odd least-squares fit of atan on [0, 1] (degree 19), max error 9.8e-10.
+  const double t2 = t * t;
+  double p = -0.0015164540495979928;
+  for (double c : {0.00960658345070571, -0.028581931502924096, 0.05514476855874313, -0.08222729238211453,
+                   0.10882237728787417, -0.14248418599284485, 0.19996626041671015, -0.333331947387065,
+                   0.999999984127783})
+    p = p * t2 + c;
+  double a = p * t;
+  const double swap = ay > ax, neg_x = x < 0;
+  a += swap * (std::numbers::pi / 2 - 2 * a);
+  a += neg_x * (std::numbers::pi - 2 * a);
+  return std::copysign(a, y);
+}
+}  // namespace
+
+double HoughTable::angle(double y, double x) { return fast_angle(y, x); }
+
+int HoughTable::theta_bin(double nx, double ny, int i) const {
+  if (i < 0) {
+    i = int((fast_angle(ny, nx) + std::numbers::pi) * (t_ / (2 * std::numbers::pi)));
+    i = std::clamp(i, 0, t_ - 1);
+  }
+  // Walk to the texel whose boundaries bracket n (no step at all, mostly).
+  for (int steps = 0; steps <= t_; ++steps) {
+    if (bx_[size_t(i)] * ny - by_[size_t(i)] * nx < 0) {
+      i = i == 0 ? t_ - 1 : i - 1;
+    } else if (bx_[size_t(i) + 1] * ny - by_[size_t(i) + 1] * nx >= 0) {
+      i = i == t_ - 1 ? 0 : i + 1;
+    } else {
+      return i;
+    }
+  }
+  return i;  // unreachable for a nonzero direction; a zero one stays where it is
+}
+
+int HoughTable::r_bin(double nx, double ny, double c) const {
+  const double f = (c / std::sqrt(nx * nx + ny * ny) + std::numbers::sqrt2 / 2) * (r_ / std::numbers::sqrt2);
+  return int(std::min(std::max(f, 0.0), double(r_ - 1)));  // clamp
+}
+
+namespace detail {
+namespace {
+
+// The edge functions of the slab fast path at a texel point R: for edge k,
+// a_k·u + b_k·v + g_k = n_k·(C + uU + vV − R) with n_k = (V_k − R)×(V_k+1 − R),
+// and the orientation of the triangle seen from R. All are affine in R.
+struct EdgeLines {
+  double a[3], b[3], g[3], orient, hr;
+};
+EdgeLines edge_lines(const Context& c, const Job& j, const Vec3d& R) {
+  EdgeLines L;
+  const Vec3d CR = sub(c.source.corner, R);
+  Vec3d n0;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3d n = cross(sub(j.v[size_t(k)], R), sub(j.v[size_t((k + 1) % 3)], R));
+    if (k == 0) n0 = n;
+    L.a[k] = dot(n, c.source.u), L.b[k] = dot(n, c.source.v), L.g[k] = dot(n, CR);
+  }
+  L.orient = dot(n0, sub(j.v[2], R));
+  L.hr = c.height(R);
+  return L;
+}
+
+// The θ and r texels of the previous fragment of the row, per edge: the
+// lines move little from texel to texel, so the texel walks are short.
+struct Hints {
+  int theta[3] = {-1, -1, -1}, r[3] = {0, 0, 0};
+  double sigma = 0;
+};
+
+// Slab fragment from its edge functions; false when the backprojection is
+// degenerate (R in the triangle's plane). Ors the hidden samples into out.
+bool hough_slab(const Context& c, const EdgeLines& L, const std::array<double, 2>& off, Hints& h, uint64_t* out) {
+  if (!(L.orient != 0)) return false;
+  const double sigma = L.orient > 0 ? 1 : -1;
+  if (sigma != h.sigma) h = Hints{}, h.sigma = sigma;  // the directions flipped
+  const double hu = 0.5 + off[0], hv = 0.5 + off[1];
+  const uint64_t* m[3];
+  for (int k = 0; k < 3; ++k) {
+    // Inside: a·u + b·v + g ≥ 0 at u = p_x + ½ + du, v = p_y + ½ + dv.
+    const double a = sigma * L.a[k], b = sigma * L.b[k], g = sigma * L.g[k];
+    if (a == 0 && b == 0) {
+      if (g < 0) return true;
+      m[k] = c.full.data();
+      continue;
+    }
+    const double cc = a * hu + b * hv + g;
+    h.theta[k] = c.table->theta_bin(-a, -b, h.theta[k]);
+    h.r[k] = c.table->r_bin(-a, -b, cc);
+    m[k] = c.table->mask(h.theta[k], h.r[k]);
+  }
+  for (int w = 0; w < c.words; ++w) out[w] |= m[0][w] & m[1][w] & m[2][w];
+  return true;
+}
+
+// General fragment: clip to the slab 0 ≤ h ≤ h(R), backproject, look up each edge.
+void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off,
+                   uint64_t* mask) {
+  const double hr = c.height(R);
+  if (!(hr > 0)) return std::fill(mask, mask + c.words, 0);
+  const double hcap = hr * (1 - 1e-9);
+  std::array<Vec3d, 5> poly;
+  std::array<double, 5> hp;
+  int np = 0;
+  {
+    std::array<Vec3d, 4> tmp;
+    std::array<double, 4> ht;
+    int nt = 0;
+    for (int k = 0; k < 3; ++k) {  // clip h ≥ 0
+      const Vec3d& a = j.v[size_t(k)];
+      const Vec3d& b = j.v[size_t((k + 1) % 3)];
+      const double ha = j.hv[size_t(k)], hb = j.hv[size_t((k + 1) % 3)];
+      if (ha >= 0) tmp[size_t(nt)] = a, ht[size_t(nt++)] = ha;
+      if ((ha >= 0) != (hb >= 0)) {
+        const double t = ha / (ha - hb);
+        tmp[size_t(nt)] = {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])};
+        ht[size_t(nt++)] = 0;
+      }
+    }
+    for (int k = 0; k < nt; ++k) {  // clip h ≤ hcap
+      const Vec3d& a = tmp[size_t(k)];
+      const Vec3d& b = tmp[size_t((k + 1) % nt)];
+      const double ha = ht[size_t(k)], hb = ht[size_t((k + 1) % nt)];
+      if (ha <= hcap) poly[size_t(np)] = a, hp[size_t(np++)] = ha;
+      if ((ha <= hcap) != (hb <= hcap) && np < 5) {
+        const double t = (ha - hcap) / (ha - hb);
+        poly[size_t(np)] = {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])};
+        hp[size_t(np++)] = hcap;
+      }
+    }
+  }
+  if (np < 3) return std::fill(mask, mask + c.words, 0);
+  std::array<std::array<double, 2>, 5> q;
+  for (int k = 0; k < np; ++k) {
+    const double t = hr / (hr - hp[size_t(k)]);
+    const Vec3d& X = poly[size_t(k)];
+    const Vec3d d = sub({R[0] + t * (X[0] - R[0]), R[1] + t * (X[1] - R[1]), R[2] + t * (X[2] - R[2])},
+                        c.source.corner);
+    q[size_t(k)] = {dot(cross(d, c.source.v), c.ns) / c.nss - 0.5 - off[0],
+                    dot(cross(c.source.u, d), c.ns) / c.nss - 0.5 - off[1]};
+  }
+  double area = 0;
+  for (int k = 0; k < np; ++k) {
+    const auto& a = q[size_t(k)];
+    const auto& b = q[size_t((k + 1) % np)];
+    area += a[0] * b[1] - a[1] * b[0];
+  }
+  if (!(std::fabs(area) > 0)) return std::fill(mask, mask + c.words, 0);
+  if (area < 0) std::reverse(q.begin(), q.begin() + np);  // counter-clockwise first
+  for (int k = 0; k < np; ++k) {
+    const auto& a = q[size_t(k)];
+    const auto& b = q[size_t((k + 1) % np)];
+    const double dx = b[0] - a[0], dy = b[1] - a[1];
+    if (dx == 0 && dy == 0) continue;
+    // Outward normal (dy, −dx) of a CCW edge: inside where it is ≤ its value at a.
+    const uint64_t* m = c.table->lookup_line(dy, -dx, dy * a[0] - dx * a[1]);
+    for (int w = 0; w < c.words; ++w) mask[w] &= m[w];
+  }
+}
+
+
+// Scales edge k's coefficients by a power of two (exact) so that their
+// squares in r_bin neither overflow nor underflow.
+void normalize(EdgeLines& L, EdgeLines* d) {
+  for (int k = 0; k < 3; ++k) {
+    const double m = std::max(std::fabs(L.a[k]), std::fabs(L.b[k]));
+    if (!(m > 0) || !std::isfinite(m)) continue;
+    const double f = std::ldexp(1.0, -std::ilogb(m));
+    L.a[k] *= f, L.b[k] *= f, L.g[k] *= f;
+    if (d) d->a[k] *= f, d->b[k] *= f, d->g[k] *= f;
+  }
+}
+
+}  // namespace
+
+void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap& map, BandStats& st) {
+  std::vector<uint64_t> mask(static_cast<size_t>(c.words));
+  // On a planar receiver the edge functions are affine along the row: take
+  // them at xa and xa + 1 and step (one multiply-add per coefficient).
+  const bool affine = c.options->receiver_heights.empty() && xb > xa;
+  EdgeLines L0{}, dL{};
+  if (affine) {
+    L0 = edge_lines(c, j, c.points->texel(xa, y));
+    const EdgeLines L1 = edge_lines(c, j, c.points->texel(xa + 1, y));
+    for (int k = 0; k < 3; ++k)
+      dL.a[k] = L1.a[k] - L0.a[k], dL.b[k] = L1.b[k] - L0.b[k], dL.g[k] = L1.g[k] - L0.g[k];
+    dL.orient = L1.orient - L0.orient, dL.hr = L1.hr - L0.hr;
+    normalize(L0, &dL);
+  }
+  Hints hints;
+  for (int x = xa; x <= xb; ++x) {
+    uint64_t* out = map.texel(x, y);
+    if (c.options->early_out && is_full(out, c.full)) {
+      ++st.early_out;
+      continue;
+    }
+    ++st.fragments;
+    const std::array<double, 2> off = c.offset(x, y);
+    EdgeLines L;
+    if (affine) {
+      const double s = x - xa;
+      for (int k = 0; k < 3; ++k)
+        L.a[k] = L0.a[k] + s * dL.a[k], L.b[k] = L0.b[k] + s * dL.b[k], L.g[k] = L0.g[k] + s * dL.g[k];
+      L.orient = L0.orient + s * dL.orient, L.hr = L0.hr + s * dL.hr;
+    } else {
+      L = edge_lines(c, j, c.points->texel(x, y));
+      normalize(L, nullptr);
+    }
+    if (c.in_slab(j, L.hr) && hough_slab(c, L, off, hints, out)) {
+      ++st.fast_fragments;
+      continue;
+    }
+    std::copy(c.full.begin(), c.full.end(), mask.begin());
+    hough_general(c, j, c.points->texel(x, y), off, mask.data());
+    for (int w = 0; w < c.words; ++w) out[w] |= mask[size_t(w)];
+  }
+}
+
+}  // namespace detail
 }  // namespace vis

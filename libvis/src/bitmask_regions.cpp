@@ -10,21 +10,16 @@
 namespace vis::detail {
 namespace {
 
-using geom::Vec3d;
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
 std::array<Vec3d, 4> corners(const Patch& p) {
   return {p.corner, sub(p.corner, {-p.u[0], -p.u[1], -p.u[2]}), p.at(1, 1), sub(p.corner, {-p.v[0], -p.v[1], -p.v[2]})};
 }
+Vec3d lifted(const Vec3d& p, const Vec3d& n, double h) { return {p[0] + h * n[0], p[1] + h * n[1], p[2] + h * n[2]}; }
 
 }  // namespace
 
-double patch_scale(const Patch& source, const Patch& receiver) {
-  double s = 0;
+double patch_scale(const Patch& source, const Patch& receiver, const PairPoints& points) {
+  double s = std::max(std::fabs(points.min_height()), std::fabs(points.max_height()));
   for (const Patch* p : {&source, &receiver})
     for (const Vec3d& c : corners(*p))
       for (int k = 0; k < 3; ++k) s = std::max(s, std::fabs(c[k]));
@@ -33,12 +28,16 @@ double patch_scale(const Patch& source, const Patch& receiver) {
   return s;
 }
 
-Shaft make_shaft(const Patch& source, const Patch& receiver) {
+Shaft make_shaft(const Patch& source, const Patch& receiver, const PairPoints& points) {
   Shaft sh;
   std::vector<Vec3d> pts;
   for (const Vec3d& c : corners(source)) pts.push_back(c);
-  for (const Vec3d& c : corners(receiver)) pts.push_back(c);
-  const double scale = std::max(patch_scale(source, receiver), 1e-300);
+  for (const Vec3d& c : corners(receiver)) {
+    pts.push_back(lifted(c, points.receiver_normal(), points.min_height()));
+    if (points.max_height() != points.min_height())
+      pts.push_back(lifted(c, points.receiver_normal(), points.max_height()));
+  }
+  const double scale = std::max(patch_scale(source, receiver, points), 1e-300);
   // The sample points are within ~1e-15·scale of the patches: a margin of
   // 1e-9·scale keeps the culling conservative whatever the rounding.
   sh.margin = 1e-9 * scale;
@@ -90,14 +89,17 @@ bool front_facing_for_source(const Patch& source, const std::array<Vec3d, 3>& tr
 }
 
 Region influence_region(const Patch& source, const Patch& receiver, int width, int height,
-                        const std::array<Vec3d, 3>& tri) {
+                        const PairPoints& points, const std::array<Vec3d, 3>& tri) {
   Region r;
-  const double scale = std::max(patch_scale(source, receiver), 1e-300);
-  Vec3d n = cross(receiver.u, receiver.v);
-  n = {n[0] / norm(n), n[1] / norm(n), n[2] / norm(n)};
+  const double scale = std::max(patch_scale(source, receiver, points), 1e-300);
+  Vec3d n = points.receiver_normal();
+  double flip = 1;
   auto h = [&](const Vec3d& x) { return dot(n, sub(x, receiver.corner)); };
   const auto sc = corners(source);
-  if (h(source.at(0.5, 0.5)) < 0) n = {-n[0], -n[1], -n[2]};
+  if (h(source.at(0.5, 0.5)) < 0) n = {-n[0], -n[1], -n[2]}, flip = -1;
+  // The lifted receiver planes, as heights towards the source.
+  const double h_lo = std::min(flip * points.min_height(), flip * points.max_height());
+  const double h_hi = std::max(flip * points.min_height(), flip * points.max_height());
   double hmin_src = 1e300;
   for (const Vec3d& c : sc) hmin_src = std::min(hmin_src, h(c));
   auto whole = [&] {
@@ -108,12 +110,12 @@ Region influence_region(const Patch& source, const Patch& receiver, int width, i
     return r;
   };
   const double m = 1e-9 * scale;  // above the rounding of any sample or texel point
-  // Clip the triangle to h ≥ -m (segment points lie there, up to rounding).
+  // Clip the triangle to h ≥ h_lo - m (segment points lie there, up to rounding).
   std::vector<Vec3d> poly;
   for (int i = 0; i < 3; ++i) {
     const Vec3d& a = tri[size_t(i)];
     const Vec3d& b = tri[size_t((i + 1) % 3)];
-    const double ha = h(a) + m, hb = h(b) + m;
+    const double ha = h(a) - h_lo + m, hb = h(b) - h_lo + m;
     if (ha >= 0) poly.push_back(a);
     if ((ha >= 0) != (hb >= 0)) {
       const double t = ha / (ha - hb);
@@ -124,8 +126,9 @@ Region influence_region(const Patch& source, const Patch& receiver, int width, i
     r.empty = true;
     return r;
   }
-  if (hmin_src <= 0) return whole();
-  // Receiver frame: (s, t) from the dual basis of (U, V) in the plane.
+  if (hmin_src <= h_hi + m) return whole();
+  // Receiver frame: (s, t) from the dual basis of (U, V) in the plane (the
+  // normal component of a point drops out, so lifted points map like their feet).
   const Vec3d nu = cross(receiver.u, receiver.v);
   const double nn = dot(nu, nu);
   std::vector<std::array<double, 2>> pts;
@@ -136,14 +139,17 @@ Region influence_region(const Patch& source, const Patch& receiver, int width, i
       const double hc = h(c);
       // Projective map well conditioned only when the corner is clearly farther from the receiver.
       if (!(hc - hx > 1e-6 * scale)) return whole();
-      const double t = hc / (hc - hx);
-      const Vec3d p{c[0] + t * (x[0] - c[0]), c[1] + t * (x[1] - c[1]), c[2] + t * (x[2] - c[2])};
-      const Vec3d d = sub(p, receiver.corner);
-      const double s = dot(cross(d, receiver.v), nu) / nn * width;
-      const double tt = dot(cross(receiver.u, d), nu) / nn * height;
-      if (!std::isfinite(s) || !std::isfinite(tt)) return whole();
-      pts.push_back({s, tt});
-      xmin = std::min(xmin, s), xmax = std::max(xmax, s), ymin = std::min(ymin, tt), ymax = std::max(ymax, tt);
+      for (const double hp : {h_lo, h_hi}) {
+        const double t = (hc - hp) / (hc - hx);
+        const Vec3d p{c[0] + t * (x[0] - c[0]), c[1] + t * (x[1] - c[1]), c[2] + t * (x[2] - c[2])};
+        const Vec3d d = sub(p, receiver.corner);
+        const double s = dot(cross(d, receiver.v), nu) / nn * width;
+        const double tt = dot(cross(receiver.u, d), nu) / nn * height;
+        if (!std::isfinite(s) || !std::isfinite(tt)) return whole();
+        pts.push_back({s, tt});
+        xmin = std::min(xmin, s), xmax = std::max(xmax, s), ymin = std::min(ymin, tt), ymax = std::max(ymax, tt);
+        if (h_lo == h_hi) break;
+      }
     }
   }
   // Margin: relative rounding of the projections (conditioned above) plus the sample rounding.

@@ -182,6 +182,10 @@ struct VisibilityStats {
   uint64_t early_out = 0;          ///< fragments skipped on a full mask
   uint64_t fragments = 0;          ///< fragments evaluated
   uint64_t bucket_rejects = 0;     ///< kExact fragments whose backprojection misses the source
+  /// Fragments of triangles well inside the slab between the source plane and
+  /// the texel's point parallel to it (the fast path: no clipping; kExact
+  /// classifies whole sample cells by the three backprojected edges).
+  uint64_t slab_fragments = 0;
   uint64_t exact_fallbacks = 0;    ///< orientation signs the double filter left to CGAL
   uint64_t hidden_bits = 0;        ///< set bits of the result
 };
@@ -205,12 +209,32 @@ class HoughTable {
  public:
   HoughTable(std::span<const SourceSample> samples, int theta_res, int r_res);
   int words() const { return words_; }
-  /// The mask of the nearest texel to (θ, r): θ repeats with period 2π, r is clamped.
+  int theta_res() const { return t_; }
+  int r_res() const { return r_; }
+  /// The mask of the texel containing (θ, r): θ repeats with period 2π, r is clamped.
   const uint64_t* lookup(double theta, double r) const;
+  /// The mask for the samples p with nx·p_x + ny·p_y ≤ c ((nx, ny) ≠ 0, any
+  /// length): mask(theta_bin(nx, ny), r_bin(nx, ny, c)).
+  const uint64_t* lookup_line(double nx, double ny, double c) const {
+    return mask(theta_bin(nx, ny), r_bin(nx, ny, c));
+  }
+  /// The θ texel i of the direction (nx, ny) ≠ 0: the one whose boundary
+  /// directions B_i = (cos φ_i, sin φ_i), φ_i = −π + i·2π/T, satisfy
+  /// B_i × n ≥ 0 > B_i+1 × n (decided in double). `hint`: a texel to start
+  /// the search from (the previous fragment's), or −1.
+  int theta_bin(double nx, double ny, int hint = -1) const;
+  /// The r texel k of the line n·p = c: that of c/|n| (clamped to [0, R − 1]).
+  int r_bin(double nx, double ny, double c) const;
+  const uint64_t* mask(int i, int k) const { return masks_.data() + (size_t(i) * r_ + size_t(k)) * words_; }
+  /// atan2(y, x) by a fixed least-squares polynomial in IEEE double
+  /// arithmetic (the same bits on every machine, unlike libm), within 1e-9
+  /// rad of atan2. Only a starting guess for theta_bin.
+  static double angle(double y, double x);
 
  private:
   int t_ = 0, r_ = 0, words_ = 0;
   std::vector<uint64_t> masks_;
+  std::vector<double> bx_, by_;  ///< boundary directions, T + 1 (B_T = B_0)
 };
 
 /// The exact predicate of kExact as a stand-alone brute force reference:

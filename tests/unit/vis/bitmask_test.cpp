@@ -226,7 +226,8 @@ TEST(BitmaskHough, CloseToExactAndImprovesWithResolution) {
     auto h = vis::compute_hidden_samples(m, kSrc, s, kRec, 24, 24, o);
     ASSERT_TRUE(h);
     const double rate = double(diff(*h, *ex)) / (24.0 * 24 * 64);
-    EXPECT_LT(rate, 0.05) << res;
+    // 16² cells are 22.5° wide: the box's axis-aligned edges fall on cell boundaries.
+    EXPECT_LT(rate, 0.06) << res;
     EXPECT_LE(rate, prev + 1e-3) << res;
     prev = rate;
   }

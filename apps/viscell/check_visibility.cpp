@@ -1,6 +1,8 @@
 // `viscell check visibility`: every (sample, texel) pair of the exact bitmask
 // visibility recomputed with Embree segment occlusion (rtcOccluded16, robust
 // scene); each disagreement classified exactly (brute force, CGAL predicates).
+// The pairs' ends come from vis::PairPoints, so --decorrelate,
+// --receiver-height, --swap and --source-mask are checked as computed.
 // With --method hough, the Hough answer's disagreement rate with the exact
 // one is reported too (approximate by design: it does not fail the check).
 #include <tbb/parallel_for.h>
@@ -43,7 +45,8 @@ class VisibilityCheck : public Command {
     vis::VisibilityStats st;
     auto ours = [&] {
       StageTimer t(run, "visibility_exact");
-      return vis::compute_hidden_samples(*mesh, p.source, p.samples, p.receiver, p.width, p.height, exact_opt, &st);
+      return vis::compute_hidden_samples(*mesh, p.sample_patch, p.samples, p.texel_patch, p.width, p.height, exact_opt,
+                                         &st);
     }();
     if (!ours) return fail(ours.status());
     vis::EmbreeOptions eo;
@@ -54,16 +57,17 @@ class VisibilityCheck : public Command {
     }();
     if (!ref) return fail(ref.status());
     double scale = 0;
-    for (const vis::Patch* q : {&p.source, &p.receiver})
+    for (const vis::Patch* q : {&p.sample_patch, &p.texel_patch})
       for (int k = 0; k < 3; ++k)
         scale = std::max({scale, std::fabs(q->corner[k]) * 1e-3, std::fabs(q->u[k]), std::fabs(q->v[k])});
+    for (double h : p.heights) scale = std::max(scale, std::fabs(h));
     if (mesh->num_vertices()) {
       const geom::Box3 bb = geom::bounding_box(*mesh);
       for (int k = 0; k < 3; ++k) scale = std::max(scale, bb.max[k] - bb.min[k]);
     }
     const double tol = tolerance_ > 0 ? tolerance_ : 1e-5 * scale;
-    std::vector<geom::Vec3d> S(N);
-    for (size_t i = 0; i < N; ++i) S[i] = p.source.at(p.samples[i][0], p.samples[i][1]);
+    // Both ends from PairPoints, so decorrelation and height fields are checked too.
+    const vis::PairPoints points = p.pair_points();
     uint64_t embree_hidden = 0, disagree = 0, edge = 0, tie = 0, elsewhere = 0, wrong = 0;
     nlohmann::json examples = nlohmann::json::array();
     {
@@ -71,8 +75,8 @@ class VisibilityCheck : public Command {
       std::vector<vis::Segment> segs(static_cast<size_t>(p.width) * N);
       for (int y = 0; y < p.height; ++y) {  // one row of texels per batch
         for (int x = 0; x < p.width; ++x) {
-          const geom::Vec3d R = p.receiver.at((x + 0.5) / p.width, (y + 0.5) / p.height);
-          for (size_t i = 0; i < N; ++i) segs[size_t(x) * N + i] = {S[i], R};
+          const geom::Vec3d R = points.texel(x, y);
+          for (size_t i = 0; i < N; ++i) segs[size_t(x) * N + i] = {points.sample(i, x, y), R};
         }
         auto occ = ref->occluded_segments(segs);
         if (!occ) return fail(occ.status());
@@ -82,8 +86,8 @@ class VisibilityCheck : public Command {
             embree_hidden += e;
             if (e == o) continue;
             ++disagree;
-            const geom::Vec3d& R = segs[size_t(x) * N].b;
-            switch (vis::classify_pair(*mesh, S[i], R, o, tol)) {
+            const vis::Segment& seg = segs[size_t(x) * N + i];
+            switch (vis::classify_pair(*mesh, seg.a, seg.b, o, tol)) {
               case vis::PairClass::kReferenceWrongAtEdge: ++edge; break;
               case vis::PairClass::kTie: ++tie; break;
               case vis::PairClass::kReferenceWrongElsewhere: ++elsewhere; break;
@@ -98,8 +102,7 @@ class VisibilityCheck : public Command {
     }
     auto& r = run.report();
     r["check"] = "visibility";
-    r["num_samples"] = N;
-    r["receiver_res"] = {p.width, p.height};
+    report_visibility_problem(args_, p, r);
     r["pairs"] = pairs;
     r["stats"] = visibility_stats_json(st);
     r["ours_hidden"] = st.hidden_bits;
@@ -115,7 +118,8 @@ class VisibilityCheck : public Command {
       vis::VisibilityStats hs;
       auto h = [&] {
         StageTimer t(run, "visibility_hough");
-        return vis::compute_hidden_samples(*mesh, p.source, p.samples, p.receiver, p.width, p.height, p.options, &hs);
+        return vis::compute_hidden_samples(*mesh, p.sample_patch, p.samples, p.texel_patch, p.width, p.height,
+                                           p.options, &hs);
       }();
       if (!h) return fail(h.status());
       uint64_t d = 0;

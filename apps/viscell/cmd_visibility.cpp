@@ -1,15 +1,45 @@
 // `viscell visibility MESH`: bitmask visibility sampling between a source and
-// a receiver patch (thesis ch. 12): hidden-samples map (.npy / .exr) and
-// shadow (.exr / .png), per SPEC.md "Visibility sampling".
+// a receiver patch (thesis ch. 12): hidden-samples map (.npy / .exr), shadow
+// (.exr / .png, RGB for a coloured source) and unblocked rays (.ply), per
+// SPEC.md "Visibility sampling"; the §4-5 extensions (shaped and coloured
+// sources, height-field receivers, swapped orientation, decorrelation).
 #include "cmd_visibility.h"
 
+#include <cmath>
 #include <cstdio>
 
 #include "geom/file_util.h"
 #include "mesh_input.h"
+#include "vis/bitmask_rays.h"
 #include "vis/image_io.h"
 
 namespace cli {
+namespace {
+
+// The receiver's heights: one FLOAT/HALF channel of exactly W × H pixels,
+// pixel (x, y) (row 0 first, as image_io reads it) = texel (x, y).
+geom::Status read_receiver_heights(const std::string& path, int width, int height, std::vector<double>& out) {
+  auto bad = [&](const std::string& what) { return geom::Status(geom::Error::kBadInput, what, geom::FileLoc{path}); };
+  if (geom::lower_extension(path) != "exr")
+    return geom::Status(geom::Error::kInvalidArgument, "--receiver-height must be an .exr file", geom::FileLoc{path});
+  auto img = vis::read_exr(path);
+  if (!img) return img.status();
+  if (img->channels.size() != 1)
+    return bad("a receiver height map needs exactly one channel, it has " + std::to_string(img->channels.size()));
+  const vis::ImageChannel& c = img->channels[0];
+  if (c.type == vis::PixelType::kUint) return bad("receiver height channel " + c.name + " is UINT, not FLOAT/HALF");
+  if (img->width != width || img->height != height)
+    return bad("the receiver height map is " + std::to_string(img->width) + " x " + std::to_string(img->height) +
+               " pixels; --receiver-res is " + std::to_string(width) + " x " + std::to_string(height));
+  out.assign(c.f.begin(), c.f.end());
+  for (size_t k = 0; k < out.size(); ++k)
+    if (!std::isfinite(out[k]))
+      return bad("receiver height at pixel (" + std::to_string(k % size_t(width)) + ", " +
+                 std::to_string(k / size_t(width)) + ") is not finite");
+  return geom::Status::ok();
+}
+
+}  // namespace
 
 void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
   app.add_option("mesh", a.mesh_path, "occluding triangles (obj ply off stl gltf glb drc; - for standard input)")
@@ -21,7 +51,9 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
   app.add_option("--receiver", a.receiver, "receiver parallelogram: corner X Y Z, edge U (3), edge V (3)")
       ->expected(9)
       ->required();
-  app.add_option("--receiver-res", a.receiver_res, "receiver map W H")->expected(2)->capture_default_str();
+  app.add_option("--receiver-res", a.receiver_res, "map W H (over the receiver; with --swap over the source)")
+      ->expected(2)
+      ->capture_default_str();
   app.add_option("--samples", a.samples, "source samples N (grid, jitter: a square)")->capture_default_str();
   app.add_option("--pattern", a.pattern, "grid | jitter | poisson | FILE (one \"u v\" per line)")
       ->capture_default_str();
@@ -36,14 +68,38 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
   app.add_flag("--backface-culling", a.backface_culling,
                "skip triangles front-facing for the whole source (closed, outward-oriented casters only)");
   app.add_flag("--no-early-out", a.no_early_out, "evaluate texels whose mask is already full");
+  CLI::Option* mask = app.add_option(
+      "--source-mask", a.source_mask,
+      "source of any shape (.png | .exr over the source's (u, v) square): keep the samples whose pixel is > 0 "
+      "(png: any channel; exr: channel Y, V, A or the only one). Pixel column px covers u in [px/w, (px+1)/w), "
+      "row py covers v in [py/h, (py+1)/h): row 0 is v = 0, as in the output maps");
+  CLI::Option* texture = app.add_option(
+      "--source-texture", a.source_texture,
+      "coloured source (.png | .exr, laid out as --source-mask): each sample takes its pixel's colour (png: RGB "
+      "or grey, alpha ignored; exr: R G B, or Y / V / the only channel as grey); samples are grouped per colour "
+      "and --out-shadow becomes RGB");
+  CLI::Option* height = app.add_option(
+      "--receiver-height", a.receiver_height,
+      "height-field receiver (.exr, one FLOAT/HALF channel of exactly W x H, pixel (x, y) = texel (x, y)): texel "
+      "centres lifted along the receiver's unit normal unit(U x V)");
+  app.add_flag("--swap", a.swap,
+               "the opposite orientation (thesis §3.6): the N samples on the receiver, the W x H texels on the "
+               "source; output maps are over the source")
+      ->excludes(mask)
+      ->excludes(texture)
+      ->excludes(height);
+  app.add_flag("--decorrelate", a.decorrelate,
+               "per-texel decorrelation (thesis §3.6.2): each texel sees the sample pattern translated by up to "
+               "half a grid cell (0.5/sqrt(N)) per axis, hashed from --seed and the texel");
 }
 
 geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, VisibilityProblem& p) {
   auto patch = [](const std::vector<double>& v) {
     return vis::Patch{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}, {v[6], v[7], v[8]}};
   };
-  p.source = patch(a.source);
-  p.receiver = patch(a.receiver);
+  p.swapped = a.swap;
+  p.sample_patch = patch(a.swap ? a.receiver : a.source);
+  p.texel_patch = patch(a.swap ? a.source : a.receiver);
   p.width = a.receiver_res[0];
   p.height = a.receiver_res[1];
   vis::SamplePattern pat;
@@ -56,6 +112,25 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
     if (!s) return s.status();
     p.samples = std::move(*s);
   }
+  p.pattern_samples = p.samples.size();
+  if (!a.source_mask.empty()) {
+    auto mask = vis::read_source_mask(a.source_mask);
+    if (!mask) return mask.status();
+    auto kept = vis::samples_inside_mask(p.samples, *mask);
+    if (!kept) return kept.status();
+    p.samples = std::move(*kept);
+  }
+  if (!a.source_texture.empty()) {
+    auto texture = vis::read_source_texture(a.source_texture);
+    if (!texture) return texture.status();
+    p.colours = vis::group_samples_by_colour(p.samples, *texture);
+  }
+  if (!a.receiver_height.empty()) {
+    if (p.width < 1 || p.height < 1)
+      return geom::Status(geom::Error::kInvalidArgument, "--receiver-res must be positive");
+    if (geom::Status s = read_receiver_heights(a.receiver_height, p.width, p.height, p.heights); !s) return s;
+    p.options.receiver_heights = p.heights;
+  }
   p.options.method = a.method == "hough" ? vis::BitmaskMethod::kHough : vis::BitmaskMethod::kExact;
   p.options.hough_theta = a.hough_res[0];
   p.options.hough_r = a.hough_res[1];
@@ -63,6 +138,8 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   p.options.shaft_culling = !a.no_shaft_culling;
   p.options.backface_culling = a.backface_culling;
   p.options.early_out = !a.no_early_out;
+  p.options.decorrelate = a.decorrelate;
+  p.options.decorrelation_seed = seed;
   return geom::Status::ok();
 }
 
@@ -76,7 +153,35 @@ nlohmann::json visibility_stats_json(const vis::VisibilityStats& s) {
           {"fragments", s.fragments},
           {"exact_fallbacks", s.exact_fallbacks},
           {"backprojection_misses", s.bucket_rejects},
+          {"slab_fragments", s.slab_fragments},
           {"hidden_bits", s.hidden_bits}};
+}
+
+void report_visibility_problem(const VisibilityArgs& a, const VisibilityProblem& p, nlohmann::json& r) {
+  r["orientation"] = p.swapped ? "samples_on_receiver" : "samples_on_source";
+  r["num_samples"] = p.samples.size();
+  r["words_per_texel"] = (p.samples.size() + 63) / 64;
+  nlohmann::json ss = nlohmann::json::array();
+  for (const auto& s : p.samples) ss.push_back({s[0], s[1]});
+  r["source_samples"] = ss;
+  r["receiver_res"] = {p.width, p.height};
+  if (!a.source_mask.empty())
+    r["source_mask"] = {{"file", a.source_mask}, {"pattern_samples", p.pattern_samples}, {"kept", p.samples.size()}};
+  if (p.colours) {
+    nlohmann::json groups = nlohmann::json::array();
+    for (const vis::ColourGroup& g : p.colours->groups)
+      groups.push_back({{"colour", {g.colour[0], g.colour[1], g.colour[2]}}, {"samples", g.count}});
+    r["colour_groups"] = groups;
+  }
+  const vis::PairPoints points = p.pair_points();
+  if (p.options.decorrelate)
+    r["decorrelation"] = {{"seed", p.options.decorrelation_seed}, {"max_offset", points.max_offset()}};
+  if (!p.heights.empty())
+    r["receiver_height"] = {{"file", a.receiver_height},
+                            {"min", points.min_height()},
+                            {"max", points.max_height()},
+                            {"normal", {points.receiver_normal()[0], points.receiver_normal()[1],
+                                        points.receiver_normal()[2]}}};
 }
 
 namespace {
@@ -88,31 +193,50 @@ class VisibilityCommand : public Command {
   void add_options(CLI::App& app) override {
     add_visibility_options(app, args_);
     app.add_option("--out-hidden", out_hidden_, "hidden samples: .npy (uint64 H×W×ceil(N/64)) or .exr (UINT)");
-    app.add_option("--out-shadow", out_shadow_, "fraction of visible samples: .exr (FLOAT V) or .png");
+    app.add_option("--out-shadow", out_shadow_,
+                   "fraction of visible samples: .exr (FLOAT V) or .png (grey); with --source-texture the coloured "
+                   "shadow sum_c colour_c * visible_c / N: .exr (FLOAT R G B) or .png (RGB)");
+    CLI::Option* rays = app.add_option(
+        "--out-rays", out_rays_,
+        "unblocked (visible) rays as line segments: .ply (ascii; vertex 2k the sample's end, 2k+1 the texel's end; "
+        "edge k with texel_x texel_y sample), for visibility editing (thesis §5)");
+    app.add_option("--max-rays", max_rays_,
+                   "at most K rays in --out-rays: an even stride over the (texel row-major, sample) order")
+        ->check(CLI::Range(uint64_t(1), uint64_t(1) << 30))
+        ->needs(rays)
+        ->capture_default_str();
   }
   int execute(Run& run) override {
-    for (const std::string& o : {out_hidden_, out_shadow_}) {
+    for (const std::string& o : {out_hidden_, out_shadow_, out_rays_}) {
       if (o.empty()) continue;
       const std::string ext = geom::lower_extension(o);
-      const bool ok = o == out_hidden_ ? (ext == "npy" || ext == "exr") : (ext == "exr" || ext == "png");
+      const bool ok = o == out_hidden_   ? (ext == "npy" || ext == "exr")
+                      : o == out_shadow_ ? (ext == "exr" || ext == "png")
+                                         : ext == "ply";
       if (!ok) return fail(geom::Status(geom::Error::kInvalidArgument, "'" + o + "': unsupported output extension"));
-      if (args_.mesh_path != "-" && same_file(args_.mesh_path, o))
-        return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'"));
+      for (const std::string& in : {args_.mesh_path, args_.source_mask, args_.source_texture, args_.receiver_height,
+                                    args_.pattern})
+        if (!in.empty() && in != "-" && same_file(in, o))
+          return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'"));
     }
     VisibilityProblem p;
     if (geom::Status s = resolve_visibility_args(args_, run.common().seed, p); !s) return fail(s);
     const uint64_t words = (p.samples.size() + 63) / 64;
-    const uint64_t est = uint64_t(p.width) * p.height * words * 8 * 2 + p.samples.size() * 64 +
+    const uint64_t texels = uint64_t(p.width) * uint64_t(p.height);
+    const uint64_t est = texels * words * 8 * 2 + p.samples.size() * 64 +
                          (p.options.method == vis::BitmaskMethod::kHough
                               ? uint64_t(p.options.hough_theta) * p.options.hough_r * words * 8
-                              : 0);
+                              : 0) +
+                         (p.colours ? texels * 12 : 0) +
+                         (out_rays_.empty() ? 0 : texels * 4 + std::min(max_rays_, texels * p.samples.size()) * 200);
     if (geom::Status s = run.check_memory(est, "visibility"); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::VisibilityStats st;
     auto map = [&] {
       StageTimer t(run, "visibility");
-      return vis::compute_hidden_samples(*mesh, p.source, p.samples, p.receiver, p.width, p.height, p.options, &st);
+      return vis::compute_hidden_samples(*mesh, p.sample_patch, p.samples, p.texel_patch, p.width, p.height,
+                                         p.options, &st);
     }();
     if (!map) return fail(map.status());
     if (!out_hidden_.empty()) {
@@ -129,31 +253,22 @@ class VisibilityCommand : public Command {
     }
     if (!out_shadow_.empty()) {
       StageTimer t(run, "write");
-      std::vector<float> v = vis::shadow_from_hidden(*map);
-      geom::Status s;
-      if (geom::lower_extension(out_shadow_) == "png") {
-        vis::PngImage img;
-        img.width = p.width, img.height = p.height, img.channels = 1, img.pixels = std::move(v);
-        s = vis::write_png(out_shadow_, img);
-      } else {
-        vis::Image img;
-        img.width = p.width, img.height = p.height;
-        img.add_channel("V", vis::PixelType::kFloat).f = std::move(v);
-        s = vis::write_exr(out_shadow_, img);
-      }
-      if (!s) return fail(s);
+      if (geom::Status s = write_shadow(p, *map); !s) return fail(s);
       run.add_output(out_shadow_, geom::lower_extension(out_shadow_));
     }
     auto& r = run.report();
+    if (!out_rays_.empty()) {
+      StageTimer t(run, "rays");
+      const vis::UnblockedRays rays = vis::select_unblocked_rays(*map, p.pair_points(), max_rays_);
+      if (geom::Status s = vis::write_rays_ply(out_rays_, rays.rays); !s) return fail(s);
+      run.add_output(out_rays_, "ply");
+      r["unblocked_rays"] = rays.total;
+      r["rays_written"] = rays.rays.size();
+    }
     r["method"] = args_.method;
-    r["num_samples"] = p.samples.size();
-    r["words_per_texel"] = words;
-    nlohmann::json ss = nlohmann::json::array();
-    for (const auto& s : p.samples) ss.push_back({s[0], s[1]});
-    r["source_samples"] = ss;
-    r["receiver_res"] = {p.width, p.height};
+    report_visibility_problem(args_, p, r);
     r["stats"] = visibility_stats_json(st);
-    const double total = double(p.width) * p.height * double(p.samples.size());
+    const double total = double(texels) * double(p.samples.size());
     r["hidden_fraction"] = double(st.hidden_bits) / total;
     if (!run.common().json && !run.common().quiet)
       std::printf("%d x %d texels x %zu samples: %.4f hidden, %llu fragments, %llu triangles processed\n", p.width,
@@ -163,8 +278,33 @@ class VisibilityCommand : public Command {
   }
 
  private:
+  // Grey (fraction of visible samples) or, for a coloured source, RGB.
+  geom::Status write_shadow(const VisibilityProblem& p, const vis::HiddenMap& map) const {
+    const bool rgb = p.colours.has_value();
+    std::vector<float> v = rgb ? vis::coloured_shadow(map, *p.colours) : vis::shadow_from_hidden(map);
+    if (geom::lower_extension(out_shadow_) == "png") {
+      vis::PngImage img;
+      img.width = p.width, img.height = p.height, img.channels = rgb ? 3 : 1, img.pixels = std::move(v);
+      return vis::write_png(out_shadow_, img);
+    }
+    vis::Image img;
+    img.width = p.width, img.height = p.height;
+    if (!rgb) {
+      img.add_channel("V", vis::PixelType::kFloat).f = std::move(v);
+    } else {
+      const size_t n = size_t(p.width) * size_t(p.height);
+      for (int k = 0; k < 3; ++k) {
+        std::vector<float> c(n);
+        for (size_t t = 0; t < n; ++t) c[t] = v[t * 3 + size_t(k)];
+        img.add_channel(std::string(1, "RGB"[k]), vis::PixelType::kFloat).f = std::move(c);
+      }
+    }
+    return vis::write_exr(out_shadow_, img);
+  }
+
   VisibilityArgs args_;
-  std::string out_hidden_, out_shadow_;
+  std::string out_hidden_, out_shadow_, out_rays_;
+  uint64_t max_rays_ = 100000;
 };
 
 }  // namespace

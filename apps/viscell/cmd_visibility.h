@@ -1,11 +1,13 @@
 #pragma once
 // Options of `viscell visibility`, shared with `viscell check visibility`.
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "cli.h"
 #include "geom/mesh.h"
 #include "vis/bitmask.h"
+#include "vis/bitmask_sources.h"
 
 namespace cli {
 
@@ -19,19 +21,43 @@ struct VisibilityArgs {
   std::vector<int> hough_res{512, 512};
   std::string bound = "aabb";
   bool no_shaft_culling = false, backface_culling = false, no_early_out = false;
+  std::string source_mask, source_texture, receiver_height;
+  bool swap = false, decorrelate = false;
 };
 
-/// The resolved problem.
+/// The resolved problem, as compute_hidden_samples takes it. Not copyable:
+/// options.receiver_heights points into `heights`.
 struct VisibilityProblem {
-  vis::Patch source, receiver;
+  VisibilityProblem() = default;
+  VisibilityProblem(const VisibilityProblem&) = delete;
+  VisibilityProblem& operator=(const VisibilityProblem&) = delete;
+
+  /// The patch carrying the samples and the one carrying the W × H texels:
+  /// the source and the receiver, or with --swap the receiver and the source.
+  vis::Patch sample_patch, texel_patch;
+  bool swapped = false;
   int width = 0, height = 0;
+  /// The effective samples (after --source-mask), in the sample patch's (u, v).
   std::vector<vis::SourceSample> samples;
+  size_t pattern_samples = 0;  ///< samples of the pattern before the mask
+  std::optional<vis::ColourGroups> colours;  ///< with --source-texture
+  std::vector<double> heights;               ///< with --receiver-height: W·H, texel (x, y) at y·W + x
   vis::VisibilityOptions options;
+
+  /// The ends of every pair (valid while this problem lives).
+  vis::PairPoints pair_points() const {
+    return vis::PairPoints(sample_patch, samples, texel_patch, width, height, options);
+  }
 };
 
 void add_visibility_options(CLI::App& app, VisibilityArgs& a);
+/// Reads the mask, texture and height files and builds the problem. Errors
+/// name the file (kBadInput → exit 2).
 geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, VisibilityProblem& p);
 /// The stats as a JSON object.
 nlohmann::json visibility_stats_json(const vis::VisibilityStats& s);
+/// The problem's description for the report: orientation, effective samples,
+/// mask, colour groups, decorrelation and height range.
+void report_visibility_problem(const VisibilityArgs& a, const VisibilityProblem& p, nlohmann::json& r);
 
 }  // namespace cli

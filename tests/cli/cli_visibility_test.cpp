@@ -1,18 +1,27 @@
 // CLI tests of `viscell visibility` and `viscell check visibility`: the JSON
 // report, the .npy hidden-samples layout (read here by an independent
-// parser) and the shadow against a hand-computed half-plane occluder.
+// parser) and the shadow against a hand-computed half-plane occluder; the
+// §4-5 extensions (source mask and texture, unblocked rays, --swap,
+// --decorrelate, --receiver-height) against hand-computed answers, brute
+// force with CGAL's exact predicate, and Embree (`check visibility`).
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
+#include <bit>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "run_command.h"
 #include "test_paths.h"
+#include "vis/bitmask.h"
+#include "vis/image_io.h"
 
 namespace {
 
@@ -116,6 +125,383 @@ TEST(CliVisibility, CheckAgreesWithEmbreeAndBadInput) {
   auto method = base("visibility");
   method.insert(method.end(), {"--method", "magic"});
   EXPECT_EQ(run_command(method).exit_code, 1);
+}
+
+// ---------------------------------------------------------------------------
+// §4-5 extensions
+// ---------------------------------------------------------------------------
+
+using geom::Vec3d;
+
+const vis::Patch kSource{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+const vis::Patch kReceiver{{0, 0, 2}, {1, 0, 0}, {0, 1, 0}};
+
+// The half plane plus a tilted triangle, as a mesh for the brute force and as an .obj.
+geom::Mesh tilted_scene() {
+  geom::Mesh m;
+  m.positions = {{-10, -10, 1}, {0.4, -10, 1}, {0.4, 10, 1}, {-10, 10, 1},
+                 {0.5, 0.2, 0.8}, {0.9, 0.3, 1.2}, {0.7, 0.9, 1.0}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}};
+  return m;
+}
+std::string tilted_obj() {
+  const std::string path = tmp_dir() + "/tilted.obj";
+  std::string text;
+  char line[128];
+  for (const Vec3d& p : tilted_scene().positions) {
+    std::snprintf(line, sizeof line, "v %.17g %.17g %.17g\n", p[0], p[1], p[2]);
+    text += line;
+  }
+  text += "f 1 2 3\nf 1 3 4\nf 5 6 7\n";
+  testing_cmd::write_bytes(path, text);
+  return path;
+}
+
+// `viscell [check] visibility MESH` between kSource and kReceiver with a grid of `samples`.
+std::vector<std::string> args(const std::string& cmd, const std::string& mesh, int samples, int w, int h) {
+  std::vector<std::string> a{testing_paths::viscell()};
+  if (cmd == "check") a.push_back("check");
+  a.insert(a.end(), {"visibility", mesh, "--source", "0", "0", "0", "1", "0", "0", "0", "1", "0", "--receiver",
+                     "0", "0", "2", "1", "0", "0", "0", "1", "0", "--receiver-res", std::to_string(w),
+                     std::to_string(h), "--samples", std::to_string(samples), "--json"});
+  return a;
+}
+std::vector<std::string> operator+(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+bool blocked_by_brute_force(const geom::Mesh& m, const Vec3d& s, const Vec3d& r) {
+  for (const auto& t : m.triangles)  // the scenes here have no zero-area triangle
+    if (vis::segment_meets_triangle_exact(s, r, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]])) return true;
+  return false;
+}
+
+bool bit(const std::vector<uint64_t>& data, uint64_t words, uint64_t texel, uint64_t i) {
+  return (data[texel * words + i / 64] >> (i % 64)) & 1;
+}
+
+TEST(CliVisibility, SourceMaskKeepsTheSamplesOverLitPixelsByHand) {
+  // 4 × 2 mask, row 0 = v ∈ [0, ½): lit pixels (0, 0), (2, 1), (3, 1).
+  vis::PngImage img;
+  img.width = 4, img.height = 2, img.channels = 1, img.pixels = {1, 0, 0, 0, 0, 0, 0.5f, 1};
+  const std::string mask = tmp_dir() + "/mask.png", npy = tmp_dir() + "/masked.npy";
+  ASSERT_TRUE(vis::write_png(mask, img));
+  auto r = run_command(args("visibility", half_plane_obj(), 16, 2, 1) +
+                       std::vector<std::string>{"--source-mask", mask, "--out-hidden", npy});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const json j = json::parse(r.out);
+  // Grid u, v ∈ {1/8, 3/8, 5/8, 7/8}; pixel (floor(4u), floor(2v)), read off the picture above.
+  const std::vector<std::array<double, 2>> kept{{0.125, 0.125}, {0.125, 0.375}, {0.625, 0.625},
+                                                {0.875, 0.625}, {0.625, 0.875}, {0.875, 0.875}};
+  ASSERT_EQ(j["num_samples"], kept.size());
+  for (size_t i = 0; i < kept.size(); ++i) {
+    EXPECT_EQ(j["source_samples"][i][0], kept[i][0]);
+    EXPECT_EQ(j["source_samples"][i][1], kept[i][1]);
+  }
+  EXPECT_EQ(j["source_mask"]["pattern_samples"], 16);
+  EXPECT_EQ(j["source_mask"]["kept"], 6);
+  // Half plane: hidden iff u + rx ≤ 0.8 (rx = ¼, ¾): texel 0 hides the two u = 1/8 samples.
+  std::vector<uint64_t> shape, data;
+  ASSERT_TRUE(read_npy_u64(npy, shape, data));
+  EXPECT_EQ(shape, (std::vector<uint64_t>{1, 2, 1}));
+  EXPECT_EQ(data, (std::vector<uint64_t>{0b11, 0}));
+}
+
+TEST(CliVisibility, ColouredShadowOfAHalfPlaneByHand) {
+  // 2 × 2 texture: (0, 0) red, (1, 0) blue, (0, 1) white, (1, 1) red.
+  vis::Image tex;
+  tex.width = 2, tex.height = 2;
+  tex.add_channel("R", vis::PixelType::kFloat).f = {1, 0, 1, 1};
+  tex.add_channel("G", vis::PixelType::kFloat).f = {0, 0, 1, 0};
+  tex.add_channel("B", vis::PixelType::kFloat).f = {0, 1, 1, 0};
+  const std::string texture = tmp_dir() + "/four.exr", exr = tmp_dir() + "/rgb.exr", png = tmp_dir() + "/rgb.png";
+  ASSERT_TRUE(vis::write_exr(texture, tex));
+  for (const std::string& out : {exr, png}) {
+    auto r = run_command(args("visibility", half_plane_obj(), 16, 2, 1) +
+                         std::vector<std::string>{"--source-texture", texture, "--out-shadow", out});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    const json j = json::parse(r.out);
+    ASSERT_EQ(j["colour_groups"].size(), 3u);
+    EXPECT_EQ(j["colour_groups"][0]["colour"], json::array({1.0, 0.0, 0.0}));
+    EXPECT_EQ(j["colour_groups"][0]["samples"], 8);
+    EXPECT_EQ(j["colour_groups"][1]["colour"], json::array({0.0, 0.0, 1.0}));
+    EXPECT_EQ(j["colour_groups"][2]["colour"], json::array({1.0, 1.0, 1.0}));
+  }
+  // Texel 0 (rx = ¼) hides u ≤ 0.55, i.e. the red (0,0) and white (0,1) quadrants:
+  // it sees 4 red and 4 blue of 16 → (¼, 0, ¼); texel 1 sees all → (¾, ¼, ½).
+  const float want[2][3] = {{0.25f, 0, 0.25f}, {0.75f, 0.25f, 0.5f}};
+  auto e = vis::read_exr(exr);
+  ASSERT_TRUE(e) << e.status().message();
+  for (int k = 0; k < 3; ++k) {
+    const vis::ImageChannel* c = e->find(std::string(1, "RGB"[k]));
+    ASSERT_NE(c, nullptr);
+    ASSERT_EQ(c->type, vis::PixelType::kFloat);
+    for (int x = 0; x < 2; ++x) EXPECT_EQ(c->f[size_t(x)], want[x][k]);
+  }
+  auto p = vis::read_png(png);
+  ASSERT_TRUE(p);
+  ASSERT_EQ(p->channels, 3);
+  for (int x = 0; x < 2; ++x)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_FLOAT_EQ(p->pixels[size_t(x * 3 + k)], float(std::floor(want[x][k] * 255.0 + 0.5) / 255.0));
+}
+
+// A minimal reader of the ASCII PLY of --out-rays: vertices, and edges as
+// (vertex1, vertex2, texel_x, texel_y, sample).
+bool read_rays_ply(const std::string& path, std::vector<Vec3d>& vertices, std::vector<std::array<long, 5>>& edges) {
+  std::istringstream in(testing_cmd::read_bytes(path));
+  std::string line, word;
+  size_t nv = 0, ne = 0;
+  std::vector<std::string> edge_props;
+  if (!std::getline(in, line) || line != "ply" || !std::getline(in, line) || line != "format ascii 1.0") return false;
+  bool in_edge = false;
+  while (std::getline(in, line) && line != "end_header") {
+    std::istringstream l(line);
+    l >> word;
+    if (word == "element") {
+      std::string what;
+      l >> what;
+      in_edge = what == "edge";
+      l >> (in_edge ? ne : nv);
+    } else if (word == "property" && in_edge) {
+      std::string type, name;
+      l >> type >> name;
+      edge_props.push_back(name);
+    }
+  }
+  if (edge_props != std::vector<std::string>{"vertex1", "vertex2", "texel_x", "texel_y", "sample"}) return false;
+  for (size_t i = 0; i < nv && std::getline(in, line); ++i) {
+    Vec3d p;
+    char* end = line.data();
+    for (int k = 0; k < 3; ++k) p[k] = std::strtod(end, &end);
+    vertices.push_back(p);
+  }
+  for (size_t i = 0; i < ne; ++i) {
+    std::array<long, 5> e;
+    for (long& v : e) in >> v;
+    if (!in) return false;
+    edges.push_back(e);
+  }
+  return vertices.size() == nv;
+}
+
+TEST(CliVisibility, OutRaysAreUnblockedByBruteForceAndCountTheVisibleBits) {
+  const geom::Mesh scene = tilted_scene();
+  const int W = 5, H = 4, N = 16;
+  const auto grid_uv = [](uint64_t i) { return std::array<double, 2>{(i % 4 + 0.5) / 4, (i / 4 + 0.5) / 4}; };
+  const std::string npy = tmp_dir() + "/rays_hidden.npy";
+  for (const int cap : {100000, 10}) {
+    SCOPED_TRACE(cap);
+    const std::string ply = tmp_dir() + "/rays.ply";
+    auto r = run_command(args("visibility", tilted_obj(), N, W, H) +
+                         std::vector<std::string>{"--out-rays", ply, "--max-rays", std::to_string(cap),
+                                                  "--out-hidden", npy});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    const json j = json::parse(r.out);
+    std::vector<uint64_t> shape, data;
+    ASSERT_TRUE(read_npy_u64(npy, shape, data));
+    uint64_t visible = 0;
+    for (uint64_t w : data) visible += uint64_t(N - std::popcount(w));
+    EXPECT_EQ(j["unblocked_rays"], visible);
+    EXPECT_EQ(visible, uint64_t(W * H * N) - j["stats"]["hidden_bits"].get<uint64_t>());
+    ASSERT_GT(visible, 10u);
+    ASSERT_LT(visible, uint64_t(W * H * N));
+    std::vector<Vec3d> v;
+    std::vector<std::array<long, 5>> e;
+    ASSERT_TRUE(read_rays_ply(ply, v, e));
+    const uint64_t written = std::min<uint64_t>(visible, uint64_t(cap));
+    EXPECT_EQ(j["rays_written"], written);
+    ASSERT_EQ(e.size(), written);
+    ASSERT_EQ(v.size(), 2 * written);
+    for (size_t k = 0; k < e.size(); ++k) {
+      ASSERT_EQ(e[k][0], long(2 * k));
+      ASSERT_EQ(e[k][1], long(2 * k + 1));
+      const int x = int(e[k][2]), y = int(e[k][3]);
+      const uint64_t i = uint64_t(e[k][4]);
+      // The ends are the SPEC.md points, computed here independently.
+      const auto uv = grid_uv(i);
+      EXPECT_EQ(v[2 * k], kSource.at(uv[0], uv[1]));
+      EXPECT_EQ(v[2 * k + 1], kReceiver.at((x + 0.5) / W, (y + 0.5) / H));
+      EXPECT_FALSE(bit(data, 1, uint64_t(y * W + x), i));
+      EXPECT_FALSE(blocked_by_brute_force(scene, v[2 * k], v[2 * k + 1])) << "ray " << k;
+    }
+  }
+}
+
+TEST(CliVisibility, SwapGivesTheTransposedHiddenMapBitForBit) {
+  // Grid n × n with --receiver-res n n: sample (a, b) and texel (a, b) are the same
+  // doubles ((a+½)/n, (b+½)/n), so swapping the patches transposes (texel, sample).
+  const int n = 4;
+  const std::string plain = tmp_dir() + "/plain.npy", swapped = tmp_dir() + "/swapped.npy";
+  auto r0 = run_command(args("visibility", tilted_obj(), n * n, n, n) +
+                        std::vector<std::string>{"--out-hidden", plain});
+  ASSERT_EQ(r0.exit_code, 0) << r0.describe();
+  EXPECT_EQ(json::parse(r0.out)["orientation"], "samples_on_source");
+  auto r1 = run_command(args("visibility", tilted_obj(), n * n, n, n) +
+                        std::vector<std::string>{"--swap", "--out-hidden", swapped});
+  ASSERT_EQ(r1.exit_code, 0) << r1.describe();
+  EXPECT_EQ(json::parse(r1.out)["orientation"], "samples_on_receiver");
+  std::vector<uint64_t> s0, d0, s1, d1;
+  ASSERT_TRUE(read_npy_u64(plain, s0, d0));
+  ASSERT_TRUE(read_npy_u64(swapped, s1, d1));
+  ASSERT_EQ(d0.size(), size_t(n * n));
+  ASSERT_EQ(d1.size(), size_t(n * n));
+  uint64_t hidden = 0;
+  for (int x = 0; x < n; ++x)
+    for (int y = 0; y < n; ++y)
+      for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b) {
+          const bool h0 = bit(d0, 1, uint64_t(y * n + x), uint64_t(b * n + a));
+          EXPECT_EQ(h0, bit(d1, 1, uint64_t(b * n + a), uint64_t(y * n + x)));
+          hidden += h0;
+        }
+  EXPECT_GT(hidden, 0u);
+  EXPECT_LT(hidden, uint64_t(n * n * n * n));
+  // And check agrees with Embree in the swapped orientation.
+  auto c = run_command(args("check", tilted_obj(), n * n, n, n) + std::vector<std::string>{"--swap"});
+  ASSERT_EQ(c.exit_code, 0) << c.describe();
+  EXPECT_EQ(json::parse(c.out)["classes"]["ours_wrong"], 0);
+}
+
+TEST(CliVisibility, ExrHiddenMapReadsBackAsTheNpyBits) {
+  // 100 samples: two words per texel, the second partial (odd channel count 4 → S0..S3).
+  const std::string npy = tmp_dir() + "/h100.npy", exr = tmp_dir() + "/h100.exr";
+  for (const std::string& out : {npy, exr}) {
+    auto r = run_command(args("visibility", tilted_obj(), 100, 7, 3) + std::vector<std::string>{"--out-hidden", out});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+  }
+  std::vector<uint64_t> shape, data;
+  ASSERT_TRUE(read_npy_u64(npy, shape, data));
+  EXPECT_EQ(shape, (std::vector<uint64_t>{3, 7, 2}));
+  auto bits = vis::read_slicemap_exr(exr);
+  ASSERT_TRUE(bits) << bits.status().message();
+  EXPECT_EQ(bits->width, 7);
+  EXPECT_EQ(bits->height, 3);
+  EXPECT_EQ(bits->words_per_column, 2);
+  EXPECT_EQ(bits->bits, data);
+  uint64_t hidden = 0;
+  for (uint64_t w : data) hidden += uint64_t(std::popcount(w));
+  EXPECT_GT(hidden, 0u);
+}
+
+// A one-channel FLOAT height map of w × h: h(x, y) = 0.1·((x + 2y) mod 5) − 0.2.
+std::string height_exr(int w, int h, const std::string& name) {
+  vis::Image img;
+  img.width = w, img.height = h;
+  auto& c = img.add_channel("Z", vis::PixelType::kFloat).f;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) c[size_t(y * w + x)] = float(0.1 * ((x + 2 * y) % 5) - 0.2);
+  const std::string path = tmp_dir() + "/" + name;
+  EXPECT_TRUE(vis::write_exr(path, img));
+  return path;
+}
+
+TEST(CliVisibility, HeightFieldReceiverByBruteForceAndAgainstEmbree) {
+  const int W = 6, H = 5, N = 16;
+  const std::string hf = height_exr(W, H, "heights.exr"), npy = tmp_dir() + "/hf.npy";
+  auto r = run_command(args("visibility", tilted_obj(), N, W, H) +
+                       std::vector<std::string>{"--receiver-height", hf, "--out-hidden", npy});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["receiver_height"]["min"], double(float(-0.2)));
+  EXPECT_EQ(j["receiver_height"]["max"], double(float(0.1 * 4 - 0.2)));
+  std::vector<uint64_t> shape, data;
+  ASSERT_TRUE(read_npy_u64(npy, shape, data));
+  // The receiver's normal is +z exactly: texel (x, y) at (rx, ry, 2 + h(x, y)).
+  const geom::Mesh scene = tilted_scene();
+  uint64_t wrong = 0, hidden = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const Vec3d flat = kReceiver.at((x + 0.5) / W, (y + 0.5) / H);
+      const Vec3d R{flat[0], flat[1], flat[2] + double(float(0.1 * ((x + 2 * y) % 5) - 0.2))};
+      for (uint64_t i = 0; i < uint64_t(N); ++i) {
+        const bool b = blocked_by_brute_force(scene, kSource.at((i % 4 + 0.5) / 4, (i / 4 + 0.5) / 4), R);
+        wrong += b != bit(data, 1, uint64_t(y * W + x), i);
+        hidden += b;
+      }
+    }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_GT(hidden, 0u);
+  auto c = run_command(args("check", tilted_obj(), N, W, H) + std::vector<std::string>{"--receiver-height", hf});
+  ASSERT_EQ(c.exit_code, 0) << c.describe();
+  EXPECT_EQ(json::parse(c.out)["classes"]["ours_wrong"], 0);
+}
+
+TEST(CliVisibility, DecorrelationIsDeterministicAndAgreesWithEmbree) {
+  const std::string a = tmp_dir() + "/dec_a.npy", b = tmp_dir() + "/dec_b.npy", flat = tmp_dir() + "/dec_0.npy";
+  for (const std::string& out : {a, b}) {
+    auto r = run_command(args("visibility", tilted_obj(), 16, 8, 6) +
+                         std::vector<std::string>{"--decorrelate", "--seed", "5", "--threads", out == a ? "1" : "2",
+                                                  "--out-hidden", out});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["decorrelation"]["max_offset"], 0.125);  // half a cell of the 4 × 4 grid
+    EXPECT_EQ(j["decorrelation"]["seed"], 5);
+  }
+  auto r = run_command(args("visibility", tilted_obj(), 16, 8, 6) + std::vector<std::string>{"--out-hidden", flat});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  EXPECT_EQ(testing_cmd::read_bytes(a), testing_cmd::read_bytes(b));
+  EXPECT_NE(testing_cmd::read_bytes(a), testing_cmd::read_bytes(flat));  // the offsets change some pairs
+  for (const char* seed : {"5", "6"}) {
+    auto c = run_command(args("check", tilted_obj(), 16, 8, 6) +
+                         std::vector<std::string>{"--decorrelate", "--seed", seed});
+    ASSERT_EQ(c.exit_code, 0) << c.describe();
+    EXPECT_EQ(json::parse(c.out)["classes"]["ours_wrong"], 0);
+  }
+}
+
+TEST(CliVisibility, BadSourceAndHeightFilesExit2NamingTheFile) {
+  vis::PngImage black;
+  black.width = 3, black.height = 3, black.channels = 1, black.pixels.assign(9, 0.0f);
+  const std::string empty = tmp_dir() + "/black_mask.png";
+  ASSERT_TRUE(vis::write_png(empty, black));
+  const std::string missing = tmp_dir() + "/no_such_mask.png";
+  const std::string small = height_exr(3, 2, "small_heights.exr"), missing_h = tmp_dir() + "/no_heights.exr";
+  const std::string garbage = tmp_dir() + "/garbage_texture.png";
+  testing_cmd::write_bytes(garbage, "not a png");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{"--source-mask", empty}, "black_mask.png"},
+      {{"--source-mask", missing}, "no_such_mask.png"},
+      {{"--source-texture", garbage}, "garbage_texture.png"},
+      {{"--receiver-height", small}, "small_heights.exr"},
+      {{"--receiver-height", missing_h}, "no_heights.exr"},
+  };
+  for (const auto& [extra, name] : cases) {
+    SCOPED_TRACE(name);
+    for (const char* cmd : {"visibility", "check"}) {
+      auto r = run_command(args(cmd, half_plane_obj(), 16, 4, 4) + extra);
+      EXPECT_EQ(r.exit_code, 2) << r.describe();
+      EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
+    }
+  }
+  // Incompatible or dangling options are usage errors.
+  EXPECT_EQ(run_command(args("visibility", half_plane_obj(), 16, 4, 4) +
+                        std::vector<std::string>{"--swap", "--source-mask", empty})
+                .exit_code,
+            1);
+  EXPECT_EQ(run_command(args("visibility", half_plane_obj(), 16, 4, 4) + std::vector<std::string>{"--max-rays", "5"})
+                .exit_code,
+            1);
+  EXPECT_EQ(run_command(args("visibility", half_plane_obj(), 16, 4, 4) +
+                        std::vector<std::string>{"--out-rays", tmp_dir() + "/rays.obj"})
+                .exit_code,
+            1);
+}
+
+TEST(CliVisibility, HelpDescribesEveryNewOption) {
+  for (const char* cmd : {"visibility", "check"}) {
+    std::vector<std::string> a{testing_paths::viscell()};
+    if (std::string(cmd) == "check") a.push_back("check");
+    a.insert(a.end(), {"visibility", "--help"});
+    auto r = run_command(a);
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    for (const char* opt : {"--source-mask", "--source-texture", "--receiver-height", "--swap", "--decorrelate"})
+      EXPECT_NE(r.out.find(opt), std::string::npos) << cmd << " " << opt;
+    if (std::string(cmd) == "visibility") {
+      for (const char* opt : {"--out-rays", "--max-rays"}) EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
+    }
+  }
 }
 
 }  // namespace

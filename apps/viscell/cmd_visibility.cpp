@@ -61,8 +61,10 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
       ->check(CLI::IsMember({"exact", "hough"}))
       ->capture_default_str();
   app.add_option("--hough-res", a.hough_res, "hough table resolution T R (θ, r)")->expected(2)->capture_default_str();
-  app.add_option("--bound", a.bound, "influence region: aabb (the thesis) | hull")
-      ->check(CLI::IsMember({"aabb", "hull"}))
+  app.add_option("--bound", a.bound,
+                 "influence region: aabb (the thesis) | hull | hull-one-sided (the hull from the source behind the "
+                 "triangle only; needs --backface-culling)")
+      ->check(CLI::IsMember({"aabb", "hull", "hull-one-sided"}))
       ->capture_default_str();
   app.add_flag("--no-shaft-culling", a.no_shaft_culling, "rasterize triangles outside the shaft too");
   app.add_flag("--backface-culling", a.backface_culling,
@@ -134,7 +136,9 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   p.options.method = a.method == "hough" ? vis::BitmaskMethod::kHough : vis::BitmaskMethod::kExact;
   p.options.hough_theta = a.hough_res[0];
   p.options.hough_r = a.hough_res[1];
-  p.options.bound = a.bound == "hull" ? vis::RegionBound::kHull : vis::RegionBound::kAabb;
+  p.options.bound = a.bound == "hull"             ? vis::RegionBound::kHull
+                    : a.bound == "hull-one-sided" ? vis::RegionBound::kHullOneSided
+                                                  : vis::RegionBound::kAabb;
   p.options.shaft_culling = !a.no_shaft_culling;
   p.options.backface_culling = a.backface_culling;
   p.options.early_out = !a.no_early_out;

@@ -74,6 +74,9 @@ geom::Status validate(const geom::Mesh& mesh, const Patch& source, std::span<con
   if (options.method == BitmaskMethod::kHough &&
       (options.hough_theta < 4 || options.hough_r < 4 || options.hough_theta > 8192 || options.hough_r > 8192))
     return Status(Error::kInvalidArgument, "--hough-res must be in [4, 8192]");
+  if (options.bound == RegionBound::kHullOneSided && !options.backface_culling)
+    return Status(Error::kInvalidArgument,
+                  "the one-sided influence region needs back-face culling (closed, outward-oriented casters)");
   if (!options.receiver_heights.empty()) {
     if (options.receiver_heights.size() != size_t(width) * size_t(height))
       return Status(Error::kInvalidArgument, "the receiver height field must have width x height values");
@@ -164,6 +167,10 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   }
   c.ns = cross(source.u, source.v);
   c.nss = dot(c.ns, c.ns);
+  {
+    const Vec3d w = cross(c.ns, source.u);  // v(P) = ((U × (P − C))·ns)/|ns|² = (P − C)·(ns × U)/|ns|²
+    c.wv = {w[0] / c.nss, w[1] / c.nss, w[2] / c.nss};
+  }
   c.side = dot(c.ns, sub(receiver.at(0.5, 0.5), source.corner)) < 0 ? -1 : 1;
   // Culling and regions see the source grown by the decorrelation offset, on
   // which every effective sample lies.
@@ -193,7 +200,8 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
       ++st.culled_backface;
       continue;
     }
-    j.region = detail::influence_region(grown, receiver, width, height, points, j.v);
+    j.region = detail::influence_region(grown, receiver, width, height, points, j.v,
+                                        options.bound == RegionBound::kHullOneSided);
     if (j.region.empty) {
       ++st.culled_shaft;  // the region misses the receiver: outside the shaft too
       continue;
@@ -227,6 +235,14 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   if (options.method == BitmaskMethod::kHough) {
     table = std::make_unique<HoughTable>(samples, options.hough_theta, options.hough_r);
     c.table = table.get();
+    c.band_wlo.fill(c.words), c.band_whi.fill(-1);
+    for (size_t i = 0; i < N; ++i) {
+      const int b = std::min(detail::Context::kBands - 1, int(samples[i][1] * detail::Context::kBands));
+      c.band_wlo[size_t(b)] = std::min(c.band_wlo[size_t(b)], int(i >> 6));
+      c.band_whi[size_t(b)] = std::max(c.band_whi[size_t(b)], int(i >> 6));
+    }
+    for (detail::Job& j : jobs)
+      for (int k = 0; k < 3; ++k) j.qv[size_t(k)] = dot(sub(j.v[size_t(k)], source.corner), c.wv);
   } else {
     build_cells(c);
   }

@@ -93,6 +93,7 @@ namespace {
 // and the orientation of the triangle seen from R. All are affine in R.
 struct EdgeLines {
   double a[3], b[3], g[3], orient, hr;
+  double qr;  ///< (R − C)·wv
 };
 EdgeLines edge_lines(const Context& c, const Job& j, const Vec3d& R) {
   EdgeLines L;
@@ -105,6 +106,7 @@ EdgeLines edge_lines(const Context& c, const Job& j, const Vec3d& R) {
   }
   L.orient = dot(n0, sub(j.v[2], R));
   L.hr = c.height(R);
+  L.qr = dot(sub(R, c.source.corner), c.wv);
   return L;
 }
 
@@ -117,8 +119,26 @@ struct Hints {
 
 // Slab fragment from its edge functions; false when the backprojection is
 // degenerate (R in the triangle's plane). Ors the hidden samples into out.
-bool hough_slab(const Context& c, const EdgeLines& L, const std::array<double, 2>& off, Hints& h, uint64_t* out) {
+bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::array<double, 2>& off, Hints& h,
+                uint64_t* out) {
   if (!(L.orient != 0)) return false;
+  // The words of the samples whose v may lie in the backprojection (the
+  // triangle of the vertices' projections, widened above their rounding):
+  // the exact answer has no samples elsewhere, so the others are left alone.
+  double v0 = 1e300, v1 = -1e300;
+  for (int k = 0; k < 3; ++k) {
+    const double t = L.hr / (L.hr - j.hv[size_t(k)]);
+    const double v = L.qr + t * (j.qv[size_t(k)] - L.qr);
+    v0 = std::min(v0, v), v1 = std::max(v1, v);
+  }
+  const double mg = 1e-6 * (1 + std::max(std::fabs(v0), std::fabs(v1)));
+  v0 -= mg + off[1], v1 += mg - off[1];
+  if (v1 < 0 || v0 > 1) return true;
+  const int b0 = std::clamp(int(v0 * Context::kBands), 0, Context::kBands - 1);
+  const int b1 = std::clamp(int(v1 * Context::kBands), 0, Context::kBands - 1);
+  int w0 = c.words, w1 = -1;
+  for (int b = b0; b <= b1; ++b) w0 = std::min(w0, c.band_wlo[size_t(b)]), w1 = std::max(w1, c.band_whi[size_t(b)]);
+  if (w0 > w1) return true;
   const double sigma = L.orient > 0 ? 1 : -1;
   if (sigma != h.sigma) h = Hints{}, h.sigma = sigma;  // the directions flipped
   const double hu = 0.5 + off[0], hv = 0.5 + off[1];
@@ -136,7 +156,7 @@ bool hough_slab(const Context& c, const EdgeLines& L, const std::array<double, 2
     h.r[k] = c.table->r_bin(-a, -b, cc);
     m[k] = c.table->mask(h.theta[k], h.r[k]);
   }
-  for (int w = 0; w < c.words; ++w) out[w] |= m[0][w] & m[1][w] & m[2][w];
+  for (int w = w0; w <= w1; ++w) out[w] |= m[0][w] & m[1][w] & m[2][w];
   return true;
 }
 
@@ -231,7 +251,7 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
     const EdgeLines L1 = edge_lines(c, j, c.points->texel(xa + 1, y));
     for (int k = 0; k < 3; ++k)
       dL.a[k] = L1.a[k] - L0.a[k], dL.b[k] = L1.b[k] - L0.b[k], dL.g[k] = L1.g[k] - L0.g[k];
-    dL.orient = L1.orient - L0.orient, dL.hr = L1.hr - L0.hr;
+    dL.orient = L1.orient - L0.orient, dL.hr = L1.hr - L0.hr, dL.qr = L1.qr - L0.qr;
     normalize(L0, &dL);
   }
   Hints hints;
@@ -248,12 +268,12 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
       const double s = x - xa;
       for (int k = 0; k < 3; ++k)
         L.a[k] = L0.a[k] + s * dL.a[k], L.b[k] = L0.b[k] + s * dL.b[k], L.g[k] = L0.g[k] + s * dL.g[k];
-      L.orient = L0.orient + s * dL.orient, L.hr = L0.hr + s * dL.hr;
+      L.orient = L0.orient + s * dL.orient, L.hr = L0.hr + s * dL.hr, L.qr = L0.qr + s * dL.qr;
     } else {
       L = edge_lines(c, j, c.points->texel(x, y));
       normalize(L, nullptr);
     }
-    if (c.in_slab(j, L.hr) && hough_slab(c, L, off, hints, out)) {
+    if (c.in_slab(j, L.hr) && hough_slab(c, j, L, off, hints, out)) {
       ++st.fast_fragments;
       continue;
     }

@@ -59,8 +59,10 @@ struct Region {
   std::vector<std::array<double, 2>> hull;        ///< counter-clockwise, pixels
   double margin = 0;                              ///< pixels, to add to the hull
 };
+/// one_sided: project from the source clipped to the closed back side of the
+/// triangle's plane (grown by a margin) instead of the whole source.
 Region influence_region(const Patch& source, const Patch& receiver, int width, int height,
-                        const PairPoints& points, const std::array<Vec3d, 3>& tri);
+                        const PairPoints& points, const std::array<Vec3d, 3>& tri, bool one_sided = false);
 
 /// Texel columns [x0, x1] of row y whose centres may lie in the region
 /// (x0 > x1 when none), clipped to [0, width).
@@ -118,6 +120,7 @@ struct Job {
   FilteredPlane plane;
   std::array<double, 3> hv{};  ///< vertex heights above the source plane (receiver side positive, units |ns|)
   double hv_min = 0, hv_max = 0;
+  std::array<double, 3> qv{};  ///< (V_k − C)·wv: the source v of the vertices' feet (kHough)
   /// Without decorrelation: the exact side of every sample w.r.t. the
   /// triangle's plane, uniform_side when all agree (0 = mixed, see masks).
   int uniform_side = 0;
@@ -145,8 +148,13 @@ struct Context {
   std::vector<SampleCell> cells;
   std::vector<uint32_t> cell_words;
   std::vector<uint64_t> cell_bits;
-  // kHough: the table.
+  // kHough: the table, and per v-band of the source the words holding its
+  // samples ([wlo, whi], wlo > whi when empty): a fragment touches only the
+  // words of the bands its backprojection spans.
   const HoughTable* table = nullptr;
+  static constexpr int kBands = 64;
+  std::array<int, kBands> band_wlo{}, band_whi{};
+  Vec3d wv{0, 0, 0};  ///< v(P) = (P − C)·wv on the source plane
 
   /// |s_k − p_k| bound for every effective sample point s.
   std::array<double, 3> cmax_from(const Vec3d& p) const {

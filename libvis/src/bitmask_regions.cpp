@@ -88,14 +88,45 @@ bool front_facing_for_source(const Patch& source, const std::array<Vec3d, 3>& tr
   return true;
 }
 
+namespace {
+// The source parallelogram clipped to n·(x − p) ≤ m (Sutherland–Hodgman, one plane).
+std::vector<Vec3d> clip_source(const std::array<Vec3d, 4>& quad, const Vec3d& n, const Vec3d& p, double m) {
+  std::vector<Vec3d> out;
+  for (size_t i = 0; i < 4; ++i) {
+    const Vec3d& a = quad[i];
+    const Vec3d& b = quad[(i + 1) % 4];
+    const double da = dot(n, sub(a, p)) - m, db = dot(n, sub(b, p)) - m;
+    if (da <= 0) out.push_back(a);
+    if ((da <= 0) != (db <= 0)) {
+      const double t = da / (da - db);
+      out.push_back({a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])});
+    }
+  }
+  return out;
+}
+}  // namespace
+
 Region influence_region(const Patch& source, const Patch& receiver, int width, int height,
-                        const PairPoints& points, const std::array<Vec3d, 3>& tri) {
+                        const PairPoints& points, const std::array<Vec3d, 3>& tri, bool one_sided) {
   Region r;
   const double scale = std::max(patch_scale(source, receiver, points), 1e-300);
   Vec3d n = points.receiver_normal();
   double flip = 1;
   auto h = [&](const Vec3d& x) { return dot(n, sub(x, receiver.corner)); };
-  const auto sc = corners(source);
+  std::vector<Vec3d> sc;
+  if (one_sided) {
+    // Keep the source points behind the plane, and a margin of 1e-9·scale in front of it.
+    const Vec3d nt = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));
+    const double len = norm(nt);
+    sc = clip_source(corners(source), nt, tri[0], 1e-9 * scale * len);
+    if (sc.empty()) {
+      r.empty = true;
+      return r;
+    }
+  } else {
+    const auto q = corners(source);
+    sc.assign(q.begin(), q.end());
+  }
   if (h(source.at(0.5, 0.5)) < 0) n = {-n[0], -n[1], -n[2]}, flip = -1;
   // The lifted receiver planes, as heights towards the source.
   const double h_lo = std::min(flip * points.min_height(), flip * points.max_height());
@@ -185,7 +216,7 @@ void region_row(const Region& r, RegionBound bound, int y, int width, int& x0, i
   x0 = 0, x1 = -1;
   if (r.empty || cy < r.ymin || cy > r.ymax) return;
   double lo = r.xmin, hi = r.xmax;
-  if (bound == RegionBound::kHull && !r.unbounded && r.hull.size() >= 3) {
+  if (bound != RegionBound::kAabb && !r.unbounded && r.hull.size() >= 3) {
     // The hull expanded by the margin: each CCW edge keeps cross(d, p - a) ≥ -margin·|d|.
     const size_t n = r.hull.size();
     for (size_t i = 0; i < n; ++i) {

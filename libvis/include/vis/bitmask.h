@@ -107,6 +107,13 @@ enum class RegionBound {
   /// centres inside the hull grown by a margin above the rounding (a
   /// conservative square-coverage rasterization would add a border of texels).
   kHull,
+  /// The hull of the projections from the part of the source behind the
+  /// triangle's plane only (the one-sided region of §3.2, Fig. 12.2). Valid
+  /// only with backface_culling (closed, outward casters): a blocked segment
+  /// from a source point crosses the volume's surface leaving it, through a
+  /// triangle that point sees from behind; compute_hidden_samples refuses it
+  /// otherwise.
+  kHullOneSided,
 };
 
 struct VisibilityOptions {

@@ -149,6 +149,40 @@ TEST(BitmaskExact, CullingCountsAndTighterHull) {
   EXPECT_EQ(a.fragments + a.early_out, a.region_texels);
 }
 
+TEST(BitmaskExact, OneSidedRegionsOfClosedCastersMatchBruteForce) {
+  // Closed outward boxes straddling the source's normal cone: many triangle planes
+  // cut the source, so their one-sided regions are smaller than the hulls.
+  geom::Mesh m = box({0.1, 0.2, 0.4}, {0.5, 0.5, 0.9});
+  const geom::Mesh m2 = box({0.55, 0.1, 1.1}, {0.9, 0.7, 1.5});
+  const uint32_t off = uint32_t(m.positions.size());
+  m.positions.insert(m.positions.end(), m2.positions.begin(), m2.positions.end());
+  for (auto t : m2.triangles) m.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+  const auto s = grid(64);
+  const Patch src{{-0.2, -0.1, 0}, {1.4, 0, 0.1}, {0, 1.2, 0}};
+  for (auto method : {vis::BitmaskMethod::kExact, vis::BitmaskMethod::kHough}) {
+    vis::VisibilityOptions o;
+    o.method = method;
+    o.backface_culling = true;
+    o.bound = vis::RegionBound::kHull;
+    vis::VisibilityStats hull, one;
+    auto rh = vis::compute_hidden_samples(m, src, s, kRec, 20, 20, o, &hull);
+    o.bound = vis::RegionBound::kHullOneSided;
+    auto ro = vis::compute_hidden_samples(m, src, s, kRec, 20, 20, o, &one);
+    ASSERT_TRUE(rh && ro);
+    if (method == vis::BitmaskMethod::kExact) {
+      EXPECT_EQ(diff(*ro, brute(m, src, s, kRec, 20, 20)), 0u);
+      EXPECT_EQ(diff(*ro, *rh), 0u);  // the cut removes only texels other triangles cover
+    } else {
+      // Hough's near-edge errors are not covered the same way by other triangles.
+      EXPECT_LT(double(diff(*ro, *rh)), 0.01 * 20 * 20 * 64);
+    }
+    EXPECT_LT(one.region_texels, hull.region_texels);
+  }
+  vis::VisibilityOptions bad;
+  bad.bound = vis::RegionBound::kHullOneSided;  // without back-face culling: refused
+  EXPECT_FALSE(vis::compute_hidden_samples(m, src, s, kRec, 20, 20, bad));
+}
+
 TEST(BitmaskExact, EdgesAndVerticesThroughSamples) {
   // n = 2: samples at x ∈ {0.25, 0.75}; texel centres (W = 2) at x ∈ {0.25, 0.75}
   // on a receiver [0,1]² at z = 2: the segment (0.25 → 0.75) crosses z = 1 at x = 0.5 exactly.

@@ -28,7 +28,12 @@ target_include_directories(penumbra_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libge
 target_link_libraries(penumbra_accuracy PRIVATE geom viscell_flags)
 
 # Bitmask visibility sampling (issue 7): ours (hough, exact) against Embree
-# segment occlusion on the same pairs, in one run (docs/BENCHMARKS.md).
+# segment occlusion on the same pairs, in one run (docs/BENCHMARKS.md), and
+# the error-against-run-time study of the Hough lookup (docs/ACCURACY.md,
+# scripts/visibility_error_vs_time.sh). Both share visibility_scenes.h.
 add_executable(visibility_bench visibility_bench.cpp)
 target_link_libraries(visibility_bench PRIVATE vis vis_reference geom TBB::tbb viscell_flags)
 target_compile_definitions(visibility_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+add_executable(visibility_accuracy visibility_accuracy.cpp)
+target_link_libraries(visibility_accuracy PRIVATE vis geom TBB::tbb viscell_flags)
+target_compile_definitions(visibility_accuracy PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

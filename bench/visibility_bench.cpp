@@ -1,144 +1,286 @@
-// bench/visibility: bitmask visibility sampling (thesis ch. 12 §5 timings)
-// against Embree segment occlusion (rtcOccluded16 packets, robust scene) on
-// the same (sample, texel) pairs, in one run, same threads; file reading
-// excluded on both sides (Embree: the BVH build and the occlusion calls are
-// timed, building the segment arrays is not).
+// bench/visibility: bitmask visibility sampling (thesis ch. 12 §6 timings)
+// against Embree segment occlusion (EmbreeReference::occluded_segments:
+// rtcOccluded16 packets, robust scene, recentred, TBB) on the same (sample, texel)
+// pairs, in one run, same threads. File reading is excluded on both sides;
+// Embree's time is its BVH build plus the occlusion calls (filling the
+// segment arrays is not timed), ours is the whole compute_hidden_samples
+// call (Hough table, regions, fragments, the map's allocation).
 //
-// Scene: spot (closed, 5,856 triangles) between a 1.3 × 1.1 source at z = 2
-// and a 3 × 3 receiver at z = -1.5.
-// Usage: visibility_bench [--data DIR] [--res 512] [--samples 1024,...]
-//                         [--hough-res 512] [--no-exact] [--no-embree] [--reps N]
+// The pairs: the points of vis::PairPoints without decorrelation (sample i
+// is source.at(u_i, v_i) for every texel, texel (x, y) its centre), grid
+// samples where N is a square, else Poisson (visibility_scenes.h). Scenes,
+// with their source and receiver placement: visibility_scenes.h.
+//
+// Printed per run: median time over --reps (the machine is shared and
+// noisy: the median, not the best), equivalent rays/s (pairs / time),
+// fragments, Embree time / ours, and the fraction of pairs whose answer
+// differs from Embree's (exact: Embree's misses and double hits at edges and
+// vertices, see `viscell check visibility`; hough: mostly its lookup error).
+//
+// Usage: visibility_bench [--scene spot|bunny|pine|office|all|LIST] [--samples 1024,...]
+//          [--res 512] [--hough-res 512] [--reps 3] [--threads N] [--csv FILE]
+//          [--data DIR] [--no-exact] [--no-hough] [--no-embree]
+//        visibility_bench --write-office FILE   (the generated office mesh, e.g.
+//          for `viscell check visibility`, which classifies each disagreement)
+// --threads N caps TBB's threads for both sides (default: all cores, written
+// as 0 in the CSV). --csv FILE: one row per (scene, samples, method).
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <bit>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "embree_reference.h"
-#include "geom/io.h"
-#include "vis/bitmask.h"
+#include "visibility_scenes.h"
 
 namespace {
+
 using Clock = std::chrono::steady_clock;
-double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
-std::vector<int> ints(const std::string& s) {
-  std::vector<int> v;
-  std::stringstream ss(s);
-  std::string t;
-  while (std::getline(ss, t, ',')) v.push_back(std::atoi(t.c_str()));
-  return v;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+struct Timing {
+  double median = 0, min = 0, max = 0;
+};
+Timing summarize(std::vector<double> t) {
+  std::sort(t.begin(), t.end());
+  const size_t n = t.size();
+  return {n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]), t.front(), t.back()};
 }
+
+bool parse_int_list(const std::string& s, std::vector<int>& out) {
+  out.clear();
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t comma = s.find(',', start);
+    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    char* end = nullptr;
+    const long v = std::strtol(item.c_str(), &end, 10);
+    if (item.empty() || *end != '\0' || v < 1 || v > (1 << 20)) return false;
+    out.push_back(static_cast<int>(v));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return !out.empty();
+}
+
+struct Variant {
+  std::string name;
+  vis::BitmaskMethod method;
+  vis::RegionBound bound;
+  bool backface;
+};
+
+struct EmbreeRun {
+  Timing time;
+  std::vector<uint64_t> bits;  // (H, W, words) like vis::HiddenMap
+};
+
+// Embree on every pair, row by row (one row of W·N segments per call).
+geom::Result<EmbreeRun> run_embree(const visbench::VisibilityScene& scene, std::span<const vis::SourceSample> samples,
+                                   int res, int reps) {
+  const size_t n = samples.size(), words = (n + 63) / 64, w = static_cast<size_t>(res);
+  const vis::PairPoints points(scene.source, samples, scene.receiver, res, res, {});
+  std::vector<geom::Vec3d> sample_points(n);  // no decorrelation: the same for every texel
+  for (size_t i = 0; i < n; ++i) sample_points[i] = points.sample(i, 0, 0);
+  EmbreeRun run;
+  std::vector<double> times;
+  std::vector<vis::Segment> segments(w * n);
+  for (int rep = 0; rep < reps; ++rep) {
+    run.bits.assign(w * w * words, 0);
+    auto t0 = Clock::now();
+    vis::EmbreeOptions options;
+    options.recenter = true;  // as `viscell check visibility`: the float grid centred on the scene
+    auto ref = vis::EmbreeReference::build(scene.mesh, options);
+    double t = ms_since(t0);
+    if (!ref) return ref.status();
+    for (int y = 0; y < res; ++y) {
+      for (int x = 0; x < res; ++x) {
+        const geom::Vec3d r = points.texel(x, y);
+        for (size_t i = 0; i < n; ++i) segments[static_cast<size_t>(x) * n + i] = {sample_points[i], r};
+      }
+      t0 = Clock::now();
+      auto occluded = ref->occluded_segments(segments);
+      t += ms_since(t0);
+      if (!occluded) return occluded.status();
+      uint64_t* row = run.bits.data() + static_cast<size_t>(y) * w * words;
+      for (size_t x = 0; x < w; ++x)
+        for (size_t i = 0; i < n; ++i)
+          if ((*occluded)[x * n + i]) row[x * words + (i >> 6)] |= uint64_t{1} << (i & 63);
+    }
+    times.push_back(t);
+  }
+  run.time = summarize(times);
+  return run;
+}
+
+void usage() {
+  std::fprintf(stderr,
+               "usage: visibility_bench [--scene spot|bunny|pine|office|all|LIST] [--samples 1024,...]\n"
+               "         [--res 512] [--hough-res 512] [--reps 3] [--threads N] [--csv FILE]\n"
+               "         [--data DIR] [--no-exact] [--no-hough] [--no-embree]\n"
+               "       visibility_bench --write-office FILE\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string data = VISCELL_SHARED_DATA;
-  int res = 512, hough = 512, reps = 1;
+  std::string data = VISCELL_SHARED_DATA, scene_list = "all", csv_path, office_path;
+  int res = 512, hough = 512, reps = 3, threads = 0;
   std::vector<int> counts{1024};
-  bool exact = true, embree = true;
+  bool exact = true, hough_on = true, embree = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
-    if (a == "--data") data = next();
-    else if (a == "--res") res = std::atoi(next().c_str());
-    else if (a == "--samples") counts = ints(next());
-    else if (a == "--hough-res") hough = std::atoi(next().c_str());
-    else if (a == "--reps") reps = std::atoi(next().c_str());
-    else if (a == "--no-exact") exact = false;
-    else if (a == "--no-embree") embree = false;
-    else {
-      std::fprintf(stderr, "unknown argument %s\n", a.c_str());
-      return 1;
-    }
-  }
-  auto mesh = geom::read_mesh(data + "/cad/spot.obj");
-  if (!mesh) {
-    std::fprintf(stderr, "error: %s\n", mesh.status().message().c_str());
-    return 2;
-  }
-  const vis::Patch src{{-0.65, -0.55, 2}, {1.3, 0, 0}, {0, 1.1, 0}};
-  const vis::Patch rec{{-1.5, -1.5, -1.5}, {3, 0, 0}, {0, 3, 0}};
-  std::printf("scene spot.obj (%zu triangles), receiver %d^2, hough table %d^2, reps %d (best of)\n",
-              mesh->num_triangles(), res, hough, reps);
-  std::printf("%-8s %-26s %10s %12s %12s %10s %12s\n", "samples", "method", "ms", "Mrays/s", "fragments",
-              "vs_embree", "mismatch");
-  for (int n : counts) {
-    const int side = int(std::lround(std::sqrt(double(n))));
-    auto smp = *vis::make_source_samples(side * side == n ? vis::SamplePattern::kGrid : vis::SamplePattern::kPoisson,
-                                         n, 1);  // grid for squares, else poisson
-    const double pairs = double(res) * res * n;
-    // Embree: the same pairs, row by row.
-    double t_embree = 0;
-    std::vector<uint64_t> ebits;
-    if (embree) {
-      t_embree = 1e300;
-      for (int r = 0; r < reps; ++r) {
-        const auto t0 = Clock::now();
-        auto ref = vis::EmbreeReference::build(*mesh, {});
-        double t = ms(t0, Clock::now());
-        if (!ref) return 3;
-        const int words = (n + 63) / 64;
-        ebits.assign(size_t(res) * res * words, 0);
-        std::vector<vis::Segment> segs(static_cast<size_t>(res) * n);
-        for (int y = 0; y < res; ++y) {
-          for (int x = 0; x < res; ++x) {
-            const geom::Vec3d R = rec.at((x + 0.5) / res, (y + 0.5) / res);
-            for (int i = 0; i < n; ++i) segs[size_t(x) * n + i] = {src.at(smp[size_t(i)][0], smp[size_t(i)][1]), R};
-          }
-          const auto t1 = Clock::now();
-          auto occ = ref->occluded_segments(segs);
-          t += ms(t1, Clock::now());
-          if (!occ) return 3;
-          for (int x = 0; x < res; ++x)
-            for (int i = 0; i < n; ++i)
-              if ((*occ)[size_t(x) * n + i])
-                ebits[(size_t(y) * res + x) * words + size_t(i >> 6)] |= uint64_t(1) << (i & 63);
-        }
-        t_embree = std::min(t_embree, t);
-      }
-      std::printf("%-8d %-26s %10.1f %12.1f %12s %10s %12s\n", n, "embree rtcOccluded16", t_embree,
-                  pairs / t_embree / 1e3, "-", "1.00", "-");
-    }
-    struct Variant {
-      const char* name;
-      vis::BitmaskMethod m;
-      vis::RegionBound b;
-      bool backface;
+    const bool has_value = i + 1 < argc;
+    auto value = [&] { return std::string(argv[++i]); };
+    auto int_value = [&](int& out, int lo, int hi) {
+      if (!has_value) return false;
+      char* end = nullptr;
+      const std::string s = value();
+      const long v = std::strtol(s.c_str(), &end, 10);
+      if (s.empty() || *end != '\0' || v < lo || v > hi) return false;
+      out = static_cast<int>(v);
+      return true;
     };
-    std::vector<Variant> vars = {{"hough aabb", vis::BitmaskMethod::kHough, vis::RegionBound::kAabb, false},
-                                 {"hough hull+backface", vis::BitmaskMethod::kHough, vis::RegionBound::kHull, true}};
-    if (exact) {
-      vars.push_back({"exact aabb", vis::BitmaskMethod::kExact, vis::RegionBound::kAabb, false});
-      vars.push_back({"exact hull+backface", vis::BitmaskMethod::kExact, vis::RegionBound::kHull, true});
+    bool ok = true;
+    if (a == "--data" && has_value) data = value();
+    else if (a == "--scene" && has_value) scene_list = value();
+    else if (a == "--csv" && has_value) csv_path = value();
+    else if (a == "--write-office" && has_value) office_path = value();
+    else if (a == "--samples") ok = has_value && parse_int_list(value(), counts);
+    else if (a == "--res") ok = int_value(res, 1, 1 << 15);
+    else if (a == "--hough-res") ok = int_value(hough, 4, 8192);
+    else if (a == "--reps") ok = int_value(reps, 1, 1000);
+    else if (a == "--threads") ok = int_value(threads, 1, 1024);
+    else if (a == "--no-exact") exact = false;
+    else if (a == "--no-hough") hough_on = false;
+    else if (a == "--no-embree") embree = false;
+    else ok = false;
+    if (!ok) {
+      std::fprintf(stderr, "error: bad or incomplete argument '%s'\n", a.c_str());
+      usage();
+      return 2;
     }
-    for (const Variant& v : vars) {
-      vis::VisibilityOptions o;
-      o.method = v.m;
-      o.bound = v.b;
-      o.backface_culling = v.backface;
-      o.hough_theta = o.hough_r = hough;
-      double best = 1e300;
-      vis::VisibilityStats st;
-      std::vector<uint64_t> bits;
-      for (int r = 0; r < reps; ++r) {
-        const auto t0 = Clock::now();
-        auto h = vis::compute_hidden_samples(*mesh, src, smp, rec, res, res, o, &st);
-        best = std::min(best, ms(t0, Clock::now()));
-        if (!h) return 4;
-        bits = std::move(h->bits);
+  }
+  if (!office_path.empty()) {
+    const geom::Status st = geom::write_mesh(office_path, visbench::make_office_mesh());
+    if (!st) {
+      std::fprintf(stderr, "error: %s\n", st.to_string().c_str());
+      return 2;
+    }
+    return 0;
+  }
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+  std::unique_ptr<FILE, int (*)(FILE*)> csv(nullptr, &std::fclose);
+  if (!csv_path.empty()) {
+    csv.reset(std::fopen(csv_path.c_str(), "w"));
+    if (!csv) {
+      std::fprintf(stderr, "error: %s: cannot open for writing\n", csv_path.c_str());
+      return 2;
+    }
+    std::fprintf(csv.get(),
+                 "scene,triangles,samples,pattern,res,hough_res,method,threads,reps,ms_median,ms_min,ms_max,"
+                 "mrays_per_s,fragments,culled_backface,embree_over_ours,mismatch_vs_embree\n");
+  }
+  std::vector<visbench::VisibilityScene> scenes;
+  for (const std::string& name : visbench::expand_scene_list(scene_list)) {
+    auto s = visbench::load_visibility_scene(name, data);
+    if (!s) {
+      std::fprintf(stderr, "error: %s\n", s.status().to_string().c_str());
+      return 2;
+    }
+    scenes.push_back(std::move(*s));
+  }
+
+  std::printf("receiver %d^2, hough table %d^2, median of %d rep(s), threads %s\n", res, hough, reps,
+              threads > 0 ? std::to_string(threads).c_str() : "all");
+  for (const visbench::VisibilityScene& scene : scenes) {
+    std::printf("\n== %s: %s\n   %zu triangles, back-face culling %s\n", scene.name.c_str(), scene.description.c_str(),
+                scene.mesh.num_triangles(),
+                scene.backface_valid ? "valid (closed, outward)" : "not valid (not closed): hull only");
+    std::printf("%-8s %-22s %11s %9s %12s %9s %11s %10s\n", "samples", "method", "ms", "Mrays/s", "fragments",
+                "culled_bf", "embree/ours", "mismatch");
+    const char* bf = scene.backface_valid ? " hull+backface" : " hull";
+    std::vector<Variant> variants;
+    if (hough_on) {
+      variants.push_back({"hough aabb", vis::BitmaskMethod::kHough, vis::RegionBound::kAabb, false});
+      variants.push_back({std::string("hough") + bf, vis::BitmaskMethod::kHough, vis::RegionBound::kHull,
+                          scene.backface_valid});
+    }
+    if (exact) {
+      variants.push_back({"exact aabb", vis::BitmaskMethod::kExact, vis::RegionBound::kAabb, false});
+      variants.push_back({std::string("exact") + bf, vis::BitmaskMethod::kExact, vis::RegionBound::kHull,
+                          scene.backface_valid});
+    }
+    for (int n : counts) {
+      auto samples = visbench::bench_samples(n);
+      if (!samples) {
+        std::fprintf(stderr, "error: %s\n", samples.status().to_string().c_str());
+        return 2;
       }
-      uint64_t mism = 0;
-      if (embree)
-        for (size_t k = 0; k < bits.size(); ++k) mism += uint64_t(std::popcount(bits[k] ^ ebits[k]));
-      char ratio[32] = "-", mm[32] = "-";
-      if (embree) std::snprintf(ratio, sizeof ratio, "%.2f", t_embree / best);
-      if (embree) std::snprintf(mm, sizeof mm, "%.2e", double(mism) / pairs);
-      std::printf("%-8d %-26s %10.1f %12.1f %12llu %10s %12s\n", n, v.name, best, pairs / best / 1e3,
-                  (unsigned long long)st.fragments, ratio, mm);
+      const double pairs = static_cast<double>(res) * res * n;
+      auto csv_row = [&](const std::string& method, const Timing& t, uint64_t fragments, uint64_t culled,
+                         const std::string& ratio, const std::string& mismatch) {
+        std::printf("%-8d %-22s %11.1f %9.1f %12llu %9llu %11s %10s\n", n, method.c_str(), t.median,
+                    pairs / t.median / 1e3, static_cast<unsigned long long>(fragments),
+                    static_cast<unsigned long long>(culled), ratio.c_str(), mismatch.c_str());
+        std::fflush(stdout);
+        if (csv)
+          std::fprintf(csv.get(), "%s,%zu,%d,%s,%d,%d,%s,%d,%d,%.3f,%.3f,%.3f,%.3f,%llu,%llu,%s,%s\n",
+                       scene.name.c_str(), scene.mesh.num_triangles(), n, visbench::bench_pattern_name(n), res, hough,
+                       method.c_str(), threads, reps, t.median, t.min, t.max, pairs / t.median / 1e3,
+                       static_cast<unsigned long long>(fragments), static_cast<unsigned long long>(culled),
+                       ratio == "-" ? "" : ratio.c_str(), mismatch == "-" ? "" : mismatch.c_str());
+      };
+      EmbreeRun ref;
+      if (embree) {
+        auto r = run_embree(scene, *samples, res, reps);
+        if (!r) {
+          std::fprintf(stderr, "error: embree: %s\n", r.status().to_string().c_str());
+          return 1;
+        }
+        ref = std::move(*r);
+        csv_row("embree rtcOccluded16", ref.time, 0, 0, "1.00", "-");
+      }
+      for (const Variant& v : variants) {
+        vis::VisibilityOptions o;
+        o.method = v.method;
+        o.bound = v.bound;
+        o.backface_culling = v.backface;
+        o.hough_theta = o.hough_r = hough;
+        vis::VisibilityStats stats;
+        std::vector<double> times;
+        std::vector<uint64_t> bits;
+        for (int rep = 0; rep < reps; ++rep) {
+          const auto t0 = Clock::now();
+          auto hidden = vis::compute_hidden_samples(scene.mesh, scene.source, *samples, scene.receiver, res, res, o,
+                                                    &stats);
+          times.push_back(ms_since(t0));
+          if (!hidden) {
+            std::fprintf(stderr, "error: %s: %s\n", v.name.c_str(), hidden.status().to_string().c_str());
+            return 1;
+          }
+          bits = std::move(hidden->bits);
+        }
+        const Timing t = summarize(times);
+        std::string ratio = "-", mismatch = "-";
+        if (embree) {
+          uint64_t differ = 0;
+          for (size_t k = 0; k < bits.size(); ++k) differ += static_cast<uint64_t>(std::popcount(bits[k] ^ ref.bits[k]));
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%.2f", ref.time.median / t.median);
+          ratio = buf;
+          std::snprintf(buf, sizeof buf, "%.2e", static_cast<double>(differ) / pairs);
+          mismatch = buf;
+        }
+        csv_row(v.name, t, stats.fragments, stats.culled_backface, ratio, mismatch);
+      }
     }
   }
   return 0;

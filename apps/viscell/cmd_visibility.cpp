@@ -144,6 +144,8 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   p.options.early_out = !a.no_early_out;
   p.options.decorrelate = a.decorrelate;
   p.options.decorrelation_seed = seed;
+  // Offsets follow the density of the pattern before the mask dropped samples.
+  p.options.decorrelation_range = 0.5 / std::sqrt(double(p.pattern_samples));
   return geom::Status::ok();
 }
 

@@ -30,7 +30,8 @@ PairPoints::PairPoints(const Patch& source, std::span<const SourceSample> sample
       height_(height),
       decorrelate_(options.decorrelate),
       seed_(options.decorrelation_seed) {
-  if (decorrelate_ && !samples.empty()) h_ = 0.5 / std::sqrt(double(samples.size()));
+  if (decorrelate_ && !samples.empty())
+    h_ = options.decorrelation_range > 0 ? options.decorrelation_range : 0.5 / std::sqrt(double(samples.size()));
   const geom::Vec3d& u = receiver.u;
   const geom::Vec3d& v = receiver.v;
   geom::Vec3d n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};

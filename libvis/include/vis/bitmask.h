@@ -135,6 +135,9 @@ struct VisibilityOptions {
   /// pattern translated by PairPoints::offset(x, y). Default off.
   bool decorrelate = false;
   uint64_t decorrelation_seed = 0;
+  /// Half-width h of the offsets; 0 = 0.5/√N (half a grid cell). A masked
+  /// pattern should pass the density of its unmasked pattern.
+  double decorrelation_range = 0;
   /// Height-field receiver (§4): empty, or width·height finite heights,
   /// texel (x, y) at index y·width + x, along the receiver's unit normal
   /// unit(U × V) (see PairPoints::texel). Not owned: must outlive the call.
@@ -159,7 +162,7 @@ class PairPoints {
   std::array<double, 2> offset(int x, int y) const;
   /// S_i seen from texel (x, y): source.at(u_i + du, v_i + dv).
   geom::Vec3d sample(size_t i, int x, int y) const;
-  /// h = 0.5/√N when decorrelating (half a grid cell), else 0.
+  /// h when decorrelating (options.decorrelation_range, else 0.5/√N), else 0.
   double max_offset() const { return h_; }
   /// unit(U × V) of the receiver (computed in double).
   const geom::Vec3d& receiver_normal() const { return n_; }

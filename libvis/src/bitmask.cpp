@@ -94,9 +94,9 @@ geom::Status validate(const geom::Mesh& mesh, const Patch& source, std::span<con
   return Status::ok();
 }
 
-// The sample cells of the exact method: G × G over [0, 1]², about 16 samples each.
+// The sample cells of the exact method: G × G over [0, 1]², about 4 samples each.
 void build_cells(detail::Context& c) {
-  c.G = std::clamp(int(std::lround(std::sqrt(double(c.N)) / 4)), 1, 16);
+  c.G = std::clamp(int(std::lround(std::sqrt(double(c.N)) / 2)), 1, 32);
   const int G = c.G;
   std::vector<std::vector<size_t>> members(static_cast<size_t>(G) * G);
   for (size_t i = 0; i < c.N; ++i) {
@@ -118,6 +118,12 @@ void build_cells(detail::Context& c) {
       c.cell_bits.back() |= uint64_t(1) << (i & 63);
     }
     cell.count = uint32_t(c.cell_words.size() - cell.first);
+    cell.sfirst = uint32_t(c.cell_index.size());
+    cell.scount = uint32_t(members[k].size());
+    for (size_t i : members[k]) {
+      c.cell_u.push_back(c.samples[i][0]), c.cell_v.push_back(c.samples[i][1]);
+      c.cell_index.push_back(uint32_t(i));
+    }
   }
 }
 

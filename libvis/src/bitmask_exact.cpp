@@ -101,29 +101,29 @@ bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array
         else if (!(gmin > E[k])) straddle |= 1 << k;
       }
       if (outside) continue;
-      const uint32_t* cw = c.cell_words.data() + cell.first;
-      const uint64_t* cb = c.cell_bits.data() + cell.first;
       if (straddle == 0) {  // every sample of the cell is inside
+        const uint32_t* cw = c.cell_words.data() + cell.first;
+        const uint64_t* cb = c.cell_bits.data() + cell.first;
         for (uint32_t q = 0; q < cell.count; ++q) out[cw[q]] |= cb[q];
         continue;
       }
-      for (uint32_t q = 0; q < cell.count; ++q) {
-        uint64_t bits = cb[q] & ~out[cw[q]];
-        while (bits) {
-          const int bit = std::countr_zero(bits);
-          bits &= bits - 1;
-          const size_t i = size_t(cw[q]) * 64 + size_t(bit);
-          const double u = c.samples[i][0] + off[0], v = c.samples[i][1] + off[1];
-          bool hit = true;
-          for (int k = 0; k < 3 && hit; ++k) {
-            if (!(straddle >> k & 1)) continue;
-            const double val = g(k, u, v);  // within E_k of σ·orient_k
-            if (val > E[k]) continue;
-            if (val < -E[k]) hit = false;
-            else hit = sigma * e[k].sign(c.decorrelate ? P.at(u, v) : c.S[i], eb[k], st.exact_fallbacks) >= 0;
-          }
-          if (hit) out[cw[q]] |= uint64_t(1) << bit;
-        }
+      // Straddling cell: every sample's three edge values, without branches; the
+      // few within E_k of an edge are decided by the exact predicate.
+      const double* su = c.cell_u.data() + cell.sfirst;
+      const double* sv = c.cell_v.data() + cell.sfirst;
+      const uint32_t* si = c.cell_index.data() + cell.sfirst;
+      for (uint32_t q = 0; q < cell.scount; ++q) {
+        const double u = su[q] + off[0], v = sv[q] + off[1];
+        const double g0v = g(0, u, v), g1v = g(1, u, v), g2v = g(2, u, v);
+        const bool in = (g0v > E[0]) & (g1v > E[1]) & (g2v > E[2]);
+        const bool out_sure = (g0v < -E[0]) | (g1v < -E[1]) | (g2v < -E[2]);
+        const uint32_t i = si[q];
+        out[i >> 6] |= uint64_t(in) << (i & 63);
+        if (in | out_sure) continue;
+        const Vec3d S = c.decorrelate ? P.at(u, v) : c.S[i];
+        bool hit = true;
+        for (int k = 0; k < 3 && hit; ++k) hit = sigma * e[k].sign(S, eb[k], st.exact_fallbacks) >= 0;
+        out[i >> 6] |= uint64_t(hit) << (i & 63);
       }
     }
   return true;

@@ -110,7 +110,8 @@ struct FilteredPlane {
 /// (word, bits) entries.
 struct SampleCell {
   double ulo = 1, uhi = 0, vlo = 1, vhi = 0;
-  uint32_t first = 0, count = 0;  ///< entries in Context::cell_words / cell_bits
+  uint32_t first = 0, count = 0;     ///< entries in Context::cell_words / cell_bits
+  uint32_t sfirst = 0, scount = 0;  ///< samples in Context::cell_u / cell_v / cell_index
 };
 
 /// One triangle after culling.
@@ -148,6 +149,8 @@ struct Context {
   std::vector<SampleCell> cells;
   std::vector<uint32_t> cell_words;
   std::vector<uint64_t> cell_bits;
+  std::vector<double> cell_u, cell_v;  ///< the samples' (u, v), cell by cell (for branch-free loops)
+  std::vector<uint32_t> cell_index;
   // kHough: the table, and per v-band of the source the words holding its
   // samples ([wlo, whi], wlo > whi when empty): a fragment touches only the
   // words of the bands its backprojection spans.

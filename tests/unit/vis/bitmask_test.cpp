@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "bitmask_brute_force.h"
 #include "vis/bitmask.h"
 
 namespace {
@@ -24,37 +25,12 @@ geom::Mesh box(Vec3d lo, Vec3d hi) {
   return m;
 }
 
-// The brute-force reference: eq. 12.1 evaluated pair by pair.
+// The brute-force reference: eq. 12.1 evaluated pair by pair (tests/support).
 vis::HiddenMap brute(const geom::Mesh& m, const Patch& src, const std::vector<vis::SourceSample>& smp,
                      const Patch& rec, int W, int H) {
-  vis::HiddenMap h;
-  h.width = W, h.height = H, h.num_samples = int(smp.size()), h.words = int((smp.size() + 63) / 64);
-  h.bits.assign(size_t(W) * H * h.words, 0);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      const Vec3d R = rec.at((x + 0.5) / W, (y + 0.5) / H);
-      for (size_t i = 0; i < smp.size(); ++i) {
-        const Vec3d S = src.at(smp[i][0], smp[i][1]);
-        for (const auto& t : m.triangles) {
-          const Vec3d &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-          const Vec3d e1{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-          const Vec3d n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-          if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue;  // zero area: ignored, as documented
-          if (vis::segment_meets_triangle_exact(S, R, a, b, c)) {
-            h.texel(x, y)[i >> 6] |= uint64_t(1) << (i & 63);
-            break;
-          }
-        }
-      }
-    }
-  return h;
+  return bitmask_brute_force::hidden_map(m, src, smp, rec, W, H);
 }
-
-size_t diff(const vis::HiddenMap& a, const vis::HiddenMap& b) {
-  size_t d = 0;
-  for (size_t i = 0; i < a.bits.size(); ++i) d += size_t(std::popcount(a.bits[i] ^ b.bits[i]));
-  return d;
-}
+size_t diff(const vis::HiddenMap& a, const vis::HiddenMap& b) { return bitmask_brute_force::count_differences(a, b); }
 
 std::vector<vis::SourceSample> grid(int n) { return *vis::make_source_samples(vis::SamplePattern::kGrid, n, 1); }
 

@@ -22,9 +22,9 @@ HoughTable::HoughTable(std::span<const SourceSample> samples, int theta_res, int
     const double c = std::cos(th), s = std::sin(th);
     for (int k = 0; k < r_; ++k) {
       const double r = -rmax + (k + 0.5) * 2 * rmax / r_;
-      uint64_t* m = masks_.data() + (size_t(i) * r_ + k) * words_;
       for (size_t j = 0; j < samples.size(); ++j)
-        if ((samples[j][0] - 0.5) * c + (samples[j][1] - 0.5) * s <= r) m[j >> 6] |= uint64_t(1) << (j & 63);
+        if ((samples[j][0] - 0.5) * c + (samples[j][1] - 0.5) * s <= r)
+          masks_[((j >> 6) * t_ + size_t(i)) * r_ + size_t(k)] |= uint64_t(1) << (j & 63);
     }
   }
   bx_.resize(size_t(t_) + 1), by_.resize(size_t(t_) + 1);
@@ -35,8 +35,15 @@ HoughTable::HoughTable(std::span<const SourceSample> samples, int theta_res, int
   bx_[size_t(t_)] = bx_[0], by_[size_t(t_)] = by_[0];
 }
 
-const uint64_t* HoughTable::lookup(double theta, double r) const {
-  return lookup_line(std::cos(theta), std::sin(theta), r);
+std::vector<uint64_t> HoughTable::lookup(double theta, double r) const {
+  std::vector<uint64_t> m(static_cast<size_t>(words_), ~uint64_t(0));
+  and_line(std::cos(theta), std::sin(theta), r, m.data(), 0, words_ - 1);
+  return m;
+}
+
+void HoughTable::and_line(double nx, double ny, double c, uint64_t* mask, int w0, int w1) const {
+  const int i = theta_bin(nx, ny), k = r_bin(nx, ny, c);
+  for (int w = w0; w <= w1; ++w) mask[w] &= word(i, k, w);
 }
 
 namespace {
@@ -115,6 +122,8 @@ EdgeLines edge_lines(const Context& c, const Job& j, const Vec3d& R) {
 struct Hints {
   int theta[3] = {-1, -1, -1}, r[3] = {0, 0, 0};
   double sigma = 0;
+  bool t_row = false;  // h_R is constant along the row: the projection factors t are too
+  double t[3] = {0, 0, 0};
 };
 
 // Slab fragment from its edge functions; false when the backprojection is
@@ -127,7 +136,7 @@ bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::a
   // the exact answer has no samples elsewhere, so the others are left alone.
   double v0 = 1e300, v1 = -1e300;
   for (int k = 0; k < 3; ++k) {
-    const double t = L.hr / (L.hr - j.hv[size_t(k)]);
+    const double t = h.t_row ? h.t[k] : L.hr / (L.hr - j.hv[size_t(k)]);
     const double v = L.qr + t * (j.qv[size_t(k)] - L.qr);
     v0 = std::min(v0, v), v1 = std::max(v1, v);
   }
@@ -140,23 +149,31 @@ bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::a
   for (int b = b0; b <= b1; ++b) w0 = std::min(w0, c.band_wlo[size_t(b)]), w1 = std::max(w1, c.band_whi[size_t(b)]);
   if (w0 > w1) return true;
   const double sigma = L.orient > 0 ? 1 : -1;
-  if (sigma != h.sigma) h = Hints{}, h.sigma = sigma;  // the directions flipped
+  if (sigma != h.sigma) {  // the directions flipped
+    for (int k = 0; k < 3; ++k) h.theta[k] = -1;
+    h.sigma = sigma;
+  }
   const double hu = 0.5 + off[0], hv = 0.5 + off[1];
-  const uint64_t* m[3];
+  size_t at[3];       // texel offsets within a word plane
+  uint64_t free = 0;  // edges that constrain nothing (all ones)
   for (int k = 0; k < 3; ++k) {
     // Inside: a·u + b·v + g ≥ 0 at u = p_x + ½ + du, v = p_y + ½ + dv.
     const double a = sigma * L.a[k], b = sigma * L.b[k], g = sigma * L.g[k];
     if (a == 0 && b == 0) {
       if (g < 0) return true;
-      m[k] = c.full.data();
+      free |= uint64_t(1) << k, at[k] = 0;
       continue;
     }
     const double cc = a * hu + b * hv + g;
     h.theta[k] = c.table->theta_bin(-a, -b, h.theta[k]);
     h.r[k] = c.table->r_bin(-a, -b, cc);
-    m[k] = c.table->mask(h.theta[k], h.r[k]);
+    at[k] = size_t(h.theta[k]) * size_t(c.table->r_res()) + size_t(h.r[k]);
   }
-  for (int w = w0; w <= w1; ++w) out[w] |= m[0][w] & m[1][w] & m[2][w];
+  const uint64_t f0 = -(free & 1), f1 = -((free >> 1) & 1), f2 = -((free >> 2) & 1);
+  for (int w = w0; w <= w1; ++w) {
+    const uint64_t* t = c.table->word_plane(w);
+    out[w] |= (t[at[0]] | f0) & (t[at[1]] | f1) & (t[at[2]] | f2);
+  }
   return true;
 }
 
@@ -220,8 +237,7 @@ void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
     const double dx = b[0] - a[0], dy = b[1] - a[1];
     if (dx == 0 && dy == 0) continue;
     // Outward normal (dy, −dx) of a CCW edge: inside where it is ≤ its value at a.
-    const uint64_t* m = c.table->lookup_line(dy, -dx, dy * a[0] - dx * a[1]);
-    for (int w = 0; w < c.words; ++w) mask[w] &= m[w];
+    c.table->and_line(dy, -dx, dy * a[0] - dx * a[1], mask, 0, c.words - 1);
   }
 }
 
@@ -255,6 +271,10 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
     normalize(L0, &dL);
   }
   Hints hints;
+  if (affine && dL.hr == 0) {  // source and receiver parallel (or this row is)
+    hints.t_row = true;
+    for (int k = 0; k < 3; ++k) hints.t[k] = L0.hr / (L0.hr - j.hv[size_t(k)]);
+  }
   for (int x = xa; x <= xb; ++x) {
     uint64_t* out = map.texel(x, y);
     if (c.options->early_out && is_full(out, c.full)) {

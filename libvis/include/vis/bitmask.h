@@ -222,12 +222,10 @@ class HoughTable {
   int theta_res() const { return t_; }
   int r_res() const { return r_; }
   /// The mask of the texel containing (θ, r): θ repeats with period 2π, r is clamped.
-  const uint64_t* lookup(double theta, double r) const;
-  /// The mask for the samples p with nx·p_x + ny·p_y ≤ c ((nx, ny) ≠ 0, any
-  /// length): mask(theta_bin(nx, ny), r_bin(nx, ny, c)).
-  const uint64_t* lookup_line(double nx, double ny, double c) const {
-    return mask(theta_bin(nx, ny), r_bin(nx, ny, c));
-  }
+  std::vector<uint64_t> lookup(double theta, double r) const;
+  /// ANDs into mask[w0..w1] the mask for the samples p with nx·p_x + ny·p_y ≤ c
+  /// ((nx, ny) ≠ 0, any length): that of texel (theta_bin(nx, ny), r_bin(nx, ny, c)).
+  void and_line(double nx, double ny, double c, uint64_t* mask, int w0, int w1) const;
   /// The θ texel i of the direction (nx, ny) ≠ 0: the one whose boundary
   /// directions B_i = (cos φ_i, sin φ_i), φ_i = −π + i·2π/T, satisfy
   /// B_i × n ≥ 0 > B_i+1 × n (decided in double). `hint`: a texel to start
@@ -235,7 +233,11 @@ class HoughTable {
   int theta_bin(double nx, double ny, int hint = -1) const;
   /// The r texel k of the line n·p = c: that of c/|n| (clamped to [0, R − 1]).
   int r_bin(double nx, double ny, double c) const;
-  const uint64_t* mask(int i, int k) const { return masks_.data() + (size_t(i) * r_ + size_t(k)) * words_; }
+  /// Word w of texel (i, k)'s mask. The table is stored word by word ([w][θ][r]):
+  /// a fragment touches only the words of the sample rows its backprojection
+  /// spans, and neighbouring texels of one word share cache lines.
+  uint64_t word(int i, int k, int w) const { return masks_[(size_t(w) * t_ + size_t(i)) * r_ + size_t(k)]; }
+  const uint64_t* word_plane(int w) const { return masks_.data() + size_t(w) * t_ * r_; }
   /// atan2(y, x) by a fixed least-squares polynomial in IEEE double
   /// arithmetic (the same bits on every machine, unlike libm), within 1e-9
   /// rad of atan2. Only a starting guess for theta_bin.

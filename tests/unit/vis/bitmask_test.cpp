@@ -61,8 +61,8 @@ TEST(BitmaskHough, TableMatchesDirectHalfPlanes) {
   for (int i = 0; i < 64; i += 7)
     for (int k = 0; k < 32; k += 5) {
       const double th = -M_PI + (i + 0.5) * 2 * M_PI / 64, r = -M_SQRT1_2 + (k + 0.5) * M_SQRT2 / 32;
-      const uint64_t* m = t.lookup(th, r);
-      const uint64_t* m2 = t.lookup(th + 2 * M_PI, r);  // repeat in θ
+      const std::vector<uint64_t> m = t.lookup(th, r);
+      const std::vector<uint64_t> m2 = t.lookup(th + 2 * M_PI, r);  // repeat in θ
       for (size_t j = 0; j < s.size(); ++j) {
         const bool in = (s[j][0] - 0.5) * std::cos(th) + (s[j][1] - 0.5) * std::sin(th) <= r;
         EXPECT_EQ(bool((m[j >> 6] >> (j & 63)) & 1), in);
@@ -70,7 +70,7 @@ TEST(BitmaskHough, TableMatchesDirectHalfPlanes) {
       }
     }
   // Clamp in r: far outside the square every sample is inside.
-  const uint64_t* all = t.lookup(0.3, 5.0);
+  const std::vector<uint64_t> all = t.lookup(0.3, 5.0);
   EXPECT_EQ(std::popcount(all[0]) + std::popcount(all[1]), 100);
 }
 

@@ -92,7 +92,8 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
       ->excludes(height);
   app.add_flag("--decorrelate", a.decorrelate,
                "per-texel decorrelation (thesis §3.6.2): each texel sees the sample pattern translated by up to "
-               "half a grid cell (0.5/sqrt(N)) per axis, hashed from --seed and the texel");
+               "half a grid cell (0.5/sqrt(N), N counted before --source-mask) per axis, hashed from --seed and "
+               "the texel");
 }
 
 geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, VisibilityProblem& p) {

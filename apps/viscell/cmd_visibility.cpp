@@ -240,6 +240,7 @@ class VisibilityCommand : public Command {
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::VisibilityStats st;
+    p.options.progress = run.progress_sink();
     auto map = [&] {
       StageTimer t(run, "visibility");
       return vis::compute_hidden_samples(*mesh, p.sample_patch, p.samples, p.texel_patch, p.width, p.height,

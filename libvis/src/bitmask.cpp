@@ -258,7 +258,7 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   const int band = std::max(1, options.band_rows);
   const int nbands = (height + band - 1) / band;
   std::vector<detail::BandStats> bstats(static_cast<size_t>(nbands));
-  tbb::parallel_for(0, nbands, [&](int bi) {
+  auto run_band = [&](int bi) {
     detail::BandStats& bs = bstats[size_t(bi)];
     const int y0 = bi * band, y1 = std::min(height, y0 + band);
     for (const detail::Job& j : jobs) {
@@ -272,7 +272,17 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
         else detail::hough_row(c, j, y, xa, xb, map, bs);
       }
     }
-  });
+  };
+  // Groups of bands in parallel; between groups, progress and cancellation from this thread.
+  const int group = 16;
+  for (int g0 = 0; g0 < nbands; g0 += group) {
+    if (options.progress) {
+      if (options.progress->cancelled()) return geom::Status(geom::Error::kCancelled, "visibility cancelled");
+      options.progress->report(double(g0) / nbands, "visibility");
+    }
+    tbb::parallel_for(g0, std::min(nbands, g0 + group), run_band);
+  }
+  if (options.progress) options.progress->report(1.0, "visibility");
   st.exact_fallbacks = setup_fallbacks;
   for (const detail::BandStats& b : bstats) {
     st.region_texels += b.region_texels;

@@ -48,6 +48,7 @@
 #include <vector>
 
 #include "geom/mesh.h"
+#include "geom/progress.h"
 #include "geom/status.h"
 
 namespace vis {
@@ -142,6 +143,8 @@ struct VisibilityOptions {
   /// texel (x, y) at index y·width + x, along the receiver's unit normal
   /// unit(U × V) (see PairPoints::texel). Not owned: must outlive the call.
   std::span<const double> receiver_heights;
+  /// Progress ("visibility", by rows) and cancellation (kCancelled); nullptr = none.
+  const geom::Progress* progress = nullptr;
 };
 
 /// The two ends of every (sample, texel) pair — the one definition shared by

@@ -17,14 +17,23 @@ HoughTable::HoughTable(std::span<const SourceSample> samples, int theta_res, int
     : t_(theta_res), r_(r_res), words_(int((samples.size() + 63) / 64)) {
   masks_.assign(size_t(t_) * r_ * words_, 0);
   const double rmax = std::numbers::sqrt2 / 2;
+  // Per θ the masks grow with r: sort the samples by their projection and
+  // sweep r, adding each sample once (O(T·(N log N + R·N/64)), not O(T·R·N)).
+  std::vector<std::pair<double, uint32_t>> proj(samples.size());
+  std::vector<uint64_t> run(static_cast<size_t>(words_));
   for (int i = 0; i < t_; ++i) {
     const double th = -std::numbers::pi + (i + 0.5) * 2 * std::numbers::pi / t_;
     const double c = std::cos(th), s = std::sin(th);
+    for (size_t j = 0; j < samples.size(); ++j)
+      proj[j] = {(samples[j][0] - 0.5) * c + (samples[j][1] - 0.5) * s, uint32_t(j)};
+    std::sort(proj.begin(), proj.end());
+    std::fill(run.begin(), run.end(), 0);
+    size_t next = 0;
     for (int k = 0; k < r_; ++k) {
       const double r = -rmax + (k + 0.5) * 2 * rmax / r_;
-      for (size_t j = 0; j < samples.size(); ++j)
-        if ((samples[j][0] - 0.5) * c + (samples[j][1] - 0.5) * s <= r)
-          masks_[((j >> 6) * t_ + size_t(i)) * r_ + size_t(k)] |= uint64_t(1) << (j & 63);
+      for (; next < proj.size() && proj[next].first <= r; ++next)
+        run[proj[next].second >> 6] |= uint64_t(1) << (proj[next].second & 63);
+      for (int w = 0; w < words_; ++w) masks_[(size_t(w) * t_ + size_t(i)) * r_ + size_t(k)] = run[size_t(w)];
     }
   }
   bx_.resize(size_t(t_) + 1), by_.resize(size_t(t_) + 1);

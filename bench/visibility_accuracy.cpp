@@ -175,7 +175,8 @@ int main(int argc, char** argv) {
         return 2;
       }
       vis::VisibilityOptions options;
-      options.bound = vis::RegionBound::kHull;
+      // The tightest valid regions: one-sided hulls on closed casters, hulls otherwise.
+      options.bound = scene.backface_valid ? vis::RegionBound::kHullOneSided : vis::RegionBound::kHull;
       options.backface_culling = scene.backface_valid;
       options.method = vis::BitmaskMethod::kExact;
       auto exact = timed(scene, *samples, res, options, reps);

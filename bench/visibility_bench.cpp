@@ -208,15 +208,22 @@ int main(int argc, char** argv) {
                 "culled_bf", "embree/ours", "mismatch");
     const char* bf = scene.backface_valid ? " hull+backface" : " hull";
     std::vector<Variant> variants;
+    // The one-sided hull needs back-face culling (closed casters).
     if (hough_on) {
       variants.push_back({"hough aabb", vis::BitmaskMethod::kHough, vis::RegionBound::kAabb, false});
       variants.push_back({std::string("hough") + bf, vis::BitmaskMethod::kHough, vis::RegionBound::kHull,
                           scene.backface_valid});
+      if (scene.backface_valid)
+        variants.push_back({"hough 1-sided+backface", vis::BitmaskMethod::kHough, vis::RegionBound::kHullOneSided,
+                            true});
     }
     if (exact) {
       variants.push_back({"exact aabb", vis::BitmaskMethod::kExact, vis::RegionBound::kAabb, false});
       variants.push_back({std::string("exact") + bf, vis::BitmaskMethod::kExact, vis::RegionBound::kHull,
                           scene.backface_valid});
+      if (scene.backface_valid)
+        variants.push_back({"exact 1-sided+backface", vis::BitmaskMethod::kExact, vis::RegionBound::kHullOneSided,
+                            true});
     }
     for (int n : counts) {
       auto samples = visbench::bench_samples(n);

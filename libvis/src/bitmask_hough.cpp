@@ -135,10 +135,28 @@ struct Hints {
   double t[3] = {0, 0, 0};
 };
 
+// A slab fragment whose table texels are known and prefetched; its OR into
+// the map is done a few fragments later, when they have arrived.
+struct Lookup {
+  uint64_t* out = nullptr;
+  size_t at[3] = {0, 0, 0};      // texel offsets within a word plane
+  uint64_t free[3] = {0, 0, 0};  // all ones for edges that constrain nothing
+  int w0 = 0, w1 = -1;
+};
+
+void finish(const Context& c, const Lookup& q) {
+  for (int w = q.w0; w <= q.w1; ++w) {
+    const uint64_t* t = c.table->word_plane(w);
+    q.out[w] |= (t[q.at[0]] | q.free[0]) & (t[q.at[1]] | q.free[1]) & (t[q.at[2]] | q.free[2]);
+  }
+}
+
 // Slab fragment from its edge functions; false when the backprojection is
-// degenerate (R in the triangle's plane). Ors the hidden samples into out.
+// degenerate (R in the triangle's plane). Fills q (w0 > w1: nothing to OR)
+// and prefetches its table words.
 bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::array<double, 2>& off, Hints& h,
-                uint64_t* out) {
+                uint64_t* out, Lookup& q) {
+  q.out = out, q.w0 = 0, q.w1 = -1;
   if (!(L.orient != 0)) return false;
   // The words of the samples whose v may lie in the backprojection (the
   // triangle of the vertices' projections, widened above their rounding):
@@ -163,26 +181,23 @@ bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::a
     h.sigma = sigma;
   }
   const double hu = 0.5 + off[0], hv = 0.5 + off[1];
-  size_t at[3];       // texel offsets within a word plane
-  uint64_t free = 0;  // edges that constrain nothing (all ones)
   for (int k = 0; k < 3; ++k) {
     // Inside: a·u + b·v + g ≥ 0 at u = p_x + ½ + du, v = p_y + ½ + dv.
     const double a = sigma * L.a[k], b = sigma * L.b[k], g = sigma * L.g[k];
     if (a == 0 && b == 0) {
       if (g < 0) return true;
-      free |= uint64_t(1) << k, at[k] = 0;
+      q.free[k] = ~uint64_t(0), q.at[k] = 0;
       continue;
     }
     const double cc = a * hu + b * hv + g;
     h.theta[k] = c.table->theta_bin(-a, -b, h.theta[k]);
     h.r[k] = c.table->r_bin(-a, -b, cc);
-    at[k] = size_t(h.theta[k]) * size_t(c.table->r_res()) + size_t(h.r[k]);
+    q.free[k] = 0;
+    q.at[k] = size_t(h.theta[k]) * size_t(c.table->r_res()) + size_t(h.r[k]);
   }
-  const uint64_t f0 = -(free & 1), f1 = -((free >> 1) & 1), f2 = -((free >> 2) & 1);
-  for (int w = w0; w <= w1; ++w) {
-    const uint64_t* t = c.table->word_plane(w);
-    out[w] |= (t[at[0]] | f0) & (t[at[1]] | f1) & (t[at[2]] | f2);
-  }
+  q.w0 = w0, q.w1 = w1;
+  for (int w = w0; w <= w1; ++w)
+    for (int k = 0; k < 3; ++k) __builtin_prefetch(c.table->word_plane(w) + q.at[k]);
   return true;
 }
 
@@ -280,6 +295,11 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
     normalize(L0, &dL);
   }
   Hints hints;
+  // A ring of slab fragments in flight: each is ORed kDepth fragments after its
+  // texels were prefetched (texels of one row are distinct, so order is free).
+  constexpr int kDepth = 4;
+  Lookup ring[kDepth];
+  int pending = 0;
   if (affine && dL.hr == 0) {  // source and receiver parallel (or this row is)
     hints.t_row = true;
     for (int k = 0; k < 3; ++k) hints.t[k] = L0.hr / (L0.hr - j.hv[size_t(k)]);
@@ -302,14 +322,20 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
       L = edge_lines(c, j, c.points->texel(x, y));
       normalize(L, nullptr);
     }
-    if (c.in_slab(j, L.hr) && hough_slab(c, j, L, off, hints, out)) {
+    Lookup& slot = ring[pending % kDepth];
+    if (pending >= kDepth) finish(c, slot);
+    if (c.in_slab(j, L.hr) && hough_slab(c, j, L, off, hints, out, slot)) {
       ++st.fast_fragments;
+      ++pending;
       continue;
     }
+    slot.w0 = 0, slot.w1 = -1;  // finished above; nothing in flight here
+    ++pending;
     std::copy(c.full.begin(), c.full.end(), mask.begin());
     hough_general(c, j, c.points->texel(x, y), off, mask.data());
     for (int w = 0; w < c.words; ++w) out[w] |= mask[size_t(w)];
   }
+  for (int q = std::max(0, pending - kDepth); q < pending; ++q) finish(c, ring[q % kDepth]);
 }
 
 }  // namespace detail

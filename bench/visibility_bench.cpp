@@ -81,16 +81,19 @@ struct EmbreeRun {
   std::vector<uint64_t> bits;  // (H, W, words) like vis::HiddenMap
 };
 
-// Embree on every pair, row by row (one row of W·N segments per call).
+// Embree on every pair, in batches of texels (about 16k segments per call,
+// so the segment and ray arrays stay in cache: one whole row of a 512²
+// receiver, 512k segments, made Embree's calls twice as slow per ray).
 geom::Result<EmbreeRun> run_embree(const visbench::VisibilityScene& scene, std::span<const vis::SourceSample> samples,
                                    int res, int reps) {
   const size_t n = samples.size(), words = (n + 63) / 64, w = static_cast<size_t>(res);
+  const size_t batch = std::max<size_t>(1, 16384 / n);  // texels per call
   const vis::PairPoints points(scene.source, samples, scene.receiver, res, res, {});
   std::vector<geom::Vec3d> sample_points(n);  // no decorrelation: the same for every texel
   for (size_t i = 0; i < n; ++i) sample_points[i] = points.sample(i, 0, 0);
   EmbreeRun run;
   std::vector<double> times;
-  std::vector<vis::Segment> segments(w * n);
+  std::vector<vis::Segment> segments(batch * n);
   for (int rep = 0; rep < reps; ++rep) {
     run.bits.assign(w * w * words, 0);
     auto t0 = Clock::now();
@@ -99,19 +102,21 @@ geom::Result<EmbreeRun> run_embree(const visbench::VisibilityScene& scene, std::
     auto ref = vis::EmbreeReference::build(scene.mesh, options);
     double t = ms_since(t0);
     if (!ref) return ref.status();
-    for (int y = 0; y < res; ++y) {
-      for (int x = 0; x < res; ++x) {
-        const geom::Vec3d r = points.texel(x, y);
-        for (size_t i = 0; i < n; ++i) segments[static_cast<size_t>(x) * n + i] = {sample_points[i], r};
+    for (size_t first = 0; first < w * w; first += batch) {
+      const size_t count = std::min(batch, w * w - first);
+      for (size_t k = 0; k < count; ++k) {
+        const geom::Vec3d r = points.texel(int((first + k) % w), int((first + k) / w));
+        for (size_t i = 0; i < n; ++i) segments[k * n + i] = {sample_points[i], r};
       }
       t0 = Clock::now();
-      auto occluded = ref->occluded_segments(segments);
+      auto occluded = ref->occluded_segments(std::span<const vis::Segment>(segments.data(), count * n));
       t += ms_since(t0);
       if (!occluded) return occluded.status();
-      uint64_t* row = run.bits.data() + static_cast<size_t>(y) * w * words;
-      for (size_t x = 0; x < w; ++x)
+      for (size_t k = 0; k < count; ++k) {
+        uint64_t* texel = run.bits.data() + (first + k) * words;
         for (size_t i = 0; i < n; ++i)
-          if ((*occluded)[x * n + i]) row[x * words + (i >> 6)] |= uint64_t{1} << (i & 63);
+          if ((*occluded)[k * n + i]) texel[i >> 6] |= uint64_t{1} << (i & 63);
+      }
     }
     times.push_back(t);
   }

@@ -163,7 +163,8 @@ int main(int argc, char** argv) {
     scenes.push_back(std::move(*s));
   }
 
-  std::printf("receiver %d^2, one-sided hulls + back-face culling on closed scenes, hulls otherwise, median of %d rep(s), threads %s\n",
+  std::printf("receiver %d^2, one-sided hulls + back-face culling on closed scenes, hulls otherwise, "
+              "median of %d rep(s), threads %s\n",
               res, reps, threads > 0 ? std::to_string(threads).c_str() : "all");
   std::printf("%-7s %7s %-8s %-12s %10s %9s %12s %8s %12s %10s\n", "scene", "samples", "pattern", "method", "ms",
               "table_ms", "fragments", "hidden", "mismatches", "rate");

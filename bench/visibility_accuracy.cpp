@@ -5,8 +5,9 @@
 // compared bit by bit with the exact answer: mismatch rate = differing bits
 // / (sample, texel) pairs. Scenes and samples as bench/visibility
 // (visibility_scenes.h): grid samples where N is a square, else Poisson.
-// Both methods run with the same culling: hull regions, plus back-face
-// culling where the scene allows it (closed, outward). For the Hough rows the
+// Both methods run with the same culling, the tightest valid: one-sided
+// hulls with back-face culling where the scene allows it (closed, outward),
+// hulls otherwise. For the Hough rows the
 // time of building the vis::HoughTable alone is reported too ("table"): it is
 // part of the Hough time, depends only on the samples and the resolution, and
 // could be built once per sample pattern.
@@ -142,26 +143,13 @@ int main(int argc, char** argv) {
   }
   std::optional<tbb::global_control> limit;
   if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
-  std::unique_ptr<FILE, int (*)(FILE*)> csv(nullptr, &std::fclose);
-  if (!csv_path.empty()) {
-    csv.reset(std::fopen(csv_path.c_str(), "w"));
-    if (!csv) {
-      std::fprintf(stderr, "error: %s: cannot open for writing\n", csv_path.c_str());
-      return 2;
-    }
-    std::fprintf(csv.get(),
-                 "scene,triangles,samples,pattern,res,method,hough_res,bound,backface,reps,ms_median,ms_min,ms_max,"
-                 "table_ms,fragments,hidden_fraction,mismatches,pairs,mismatch_rate\n");
-  }
   std::vector<visbench::VisibilityScene> scenes;
-  for (const std::string& name : visbench::expand_scene_list(scene_list)) {
-    auto s = visbench::load_visibility_scene(name, data);
-    if (!s) {
-      std::fprintf(stderr, "error: %s\n", s.status().to_string().c_str());
-      return 2;
-    }
-    scenes.push_back(std::move(*s));
-  }
+  visbench::CsvFile csv(nullptr, &std::fclose);
+  if (!visbench::load_scenes_and_csv(scene_list, data, csv_path,
+                                     "scene,triangles,samples,pattern,res,method,hough_res,bound,backface,reps,ms_media"
+                                     "n,ms_min,ms_max,table_ms,fragments,hidden_fraction,mismatches,pairs,mismatch_rate",
+                                     scenes, csv))
+    return 2;
 
   std::printf("receiver %d^2, one-sided hulls + back-face culling on closed scenes, hulls otherwise, "
               "median of %d rep(s), threads %s\n",
@@ -200,9 +188,9 @@ int main(int argc, char** argv) {
                     static_cast<unsigned long long>(mismatches), rate);
         std::fflush(stdout);
         if (csv)
-          std::fprintf(csv.get(), "%s,%zu,%d,%s,%d,%s,%d,hull,%d,%d,%.3f,%.3f,%.3f,%.3f,%llu,%.6f,%llu,%llu,%.6e\n",
+          std::fprintf(csv.get(), "%s,%zu,%d,%s,%d,%s,%d,%s,%d,%d,%.3f,%.3f,%.3f,%.3f,%llu,%.6f,%llu,%llu,%.6e\n",
                        scene.name.c_str(), scene.mesh.num_triangles(), n, visbench::bench_pattern_name(n), res, method,
-                       table, scene.backface_valid ? 1 : 0, reps, run.ms_median, run.ms_min, run.ms_max, table_time,
+                       table, scene.backface_valid ? "hull-one-sided" : "hull", scene.backface_valid ? 1 : 0, reps, run.ms_median, run.ms_min, run.ms_max, table_time,
                        static_cast<unsigned long long>(run.stats.fragments), hidden,
                        static_cast<unsigned long long>(mismatches), static_cast<unsigned long long>(pairs), rate);
       };

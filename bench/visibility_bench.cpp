@@ -182,26 +182,13 @@ int main(int argc, char** argv) {
   }
   std::optional<tbb::global_control> limit;
   if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
-  std::unique_ptr<FILE, int (*)(FILE*)> csv(nullptr, &std::fclose);
-  if (!csv_path.empty()) {
-    csv.reset(std::fopen(csv_path.c_str(), "w"));
-    if (!csv) {
-      std::fprintf(stderr, "error: %s: cannot open for writing\n", csv_path.c_str());
-      return 2;
-    }
-    std::fprintf(csv.get(),
-                 "scene,triangles,samples,pattern,res,hough_res,method,threads,reps,ms_median,ms_min,ms_max,"
-                 "mrays_per_s,fragments,culled_backface,embree_over_ours,mismatch_vs_embree\n");
-  }
   std::vector<visbench::VisibilityScene> scenes;
-  for (const std::string& name : visbench::expand_scene_list(scene_list)) {
-    auto s = visbench::load_visibility_scene(name, data);
-    if (!s) {
-      std::fprintf(stderr, "error: %s\n", s.status().to_string().c_str());
-      return 2;
-    }
-    scenes.push_back(std::move(*s));
-  }
+  visbench::CsvFile csv(nullptr, &std::fclose);
+  if (!visbench::load_scenes_and_csv(scene_list, data, csv_path,
+                                     "scene,triangles,samples,pattern,res,hough_res,method,threads,reps,ms_median,ms_mi"
+                                     "n,ms_max,mrays_per_s,fragments,culled_backface,embree_over_ours,mismatch_vs_embree",
+                                     scenes, csv))
+    return 2;
 
   std::printf("receiver %d^2, hough table %d^2, median of %d rep(s), threads %s\n", res, hough, reps,
               threads > 0 ? std::to_string(threads).c_str() : "all");

@@ -41,6 +41,8 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -202,6 +204,41 @@ inline std::vector<std::string> expand_scene_list(const std::string& list) {
     start = comma + 1;
   }
   return out;
+}
+
+/// The scenes of a --scene list ("all" or names), loaded; the first error stops.
+inline geom::Result<std::vector<VisibilityScene>> load_visibility_scenes(const std::string& list,
+                                                                      const std::string& data_dir) {
+  std::vector<VisibilityScene> scenes;
+  for (const std::string& name : expand_scene_list(list)) {
+    auto s = load_visibility_scene(name, data_dir);
+    if (!s) return s.status();
+    scenes.push_back(std::move(*s));
+  }
+  return scenes;
+}
+
+/// A CSV file opened for writing with its header line (nullptr and a message on failure).
+using CsvFile = std::unique_ptr<FILE, int (*)(FILE*)>;
+inline CsvFile open_csv(const std::string& path, const char* header) {
+  CsvFile f(std::fopen(path.c_str(), "w"), &std::fclose);
+  if (!f) std::fprintf(stderr, "error: %s: cannot open for writing\n", path.c_str());
+  else std::fprintf(f.get(), "%s\n", header);
+  return f;
+}
+
+/// The common start of both tools: the scenes of the list and, when a path
+/// is given, the CSV with its header. False (with a message) on failure.
+inline bool load_scenes_and_csv(const std::string& list, const std::string& data_dir, const std::string& csv_path,
+                                const char* header, std::vector<VisibilityScene>& scenes, CsvFile& csv) {
+  auto loaded = load_visibility_scenes(list, data_dir);
+  if (!loaded) {
+    std::fprintf(stderr, "error: %s\n", loaded.status().to_string().c_str());
+    return false;
+  }
+  scenes = std::move(*loaded);
+  if (!csv_path.empty()) csv = open_csv(csv_path, header);
+  return csv_path.empty() || csv != nullptr;
 }
 
 /// The source samples of both tools: a grid when n is a square (32² for

@@ -74,6 +74,25 @@ TEST(BitmaskHough, TableMatchesDirectHalfPlanes) {
   EXPECT_EQ(std::popcount(all[0]) + std::popcount(all[1]), 100);
 }
 
+TEST(BitmaskHough, AngleWithinItsStatedErrorOfAtan2) {
+  // The polynomial that seeds the θ texel walk: within 1e-9 rad of atan2 in
+  // every octant, on the axes and diagonals, and exact at 0 and ±π.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(-1, 1);
+  double worst = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double x = U(rng), y = U(rng);
+    worst = std::max(worst, std::fabs(vis::HoughTable::angle(y, x) - std::atan2(y, x)));
+  }
+  for (double x : {-1.0, 0.0, 1.0})
+    for (double y : {-1.0, 0.0, 1.0})
+      if (x != 0 || y != 0) worst = std::max(worst, std::fabs(vis::HoughTable::angle(y, x) - std::atan2(y, x)));
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_EQ(vis::HoughTable::angle(0.0, 1.0), 0.0);
+  EXPECT_EQ(vis::HoughTable::angle(0.0, -1.0), M_PI);
+  EXPECT_EQ(vis::HoughTable::angle(-0.0, -1.0), -M_PI);
+}
+
 TEST(BitmaskExact, BoxBetweenPatchesMatchesBruteForce) {
   const geom::Mesh m = box({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3});
   const auto s = grid(16);

@@ -3,16 +3,12 @@
 # viewcell, an exact validity test, regions drawn as SVG (like fig. 5.3),
 # face validity offsets, the worst pair of a mapping, and a 3D half-space
 # region as OBJ. Checks the hand-computable extent 2·tan(Θ/2)·h.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-V=${VISCELL:-build/viscell}
-OUT=$(mktemp -d)
-trap 'rm -rf "$OUT"' EXIT
+source "$(dirname "$0")/lib/common.bash"
 
 # A horizontal move at height 2 above a long segment, Θ = 10°.
 t=$($V validity --point 0 2 --viewcell-segment -50 0 50 0 --theta-deg 10 --direction 1 0 --json |
-  python3 -c 'import json,sys; print(json.load(sys.stdin)["extent"])')
-python3 -c "import math,sys; t=$t; e=4*math.tan(math.radians(5)); sys.exit(0 if abs(t-e) < 1e-12 else 1)" ||
+  json_field 'd["extent"]')
+"$PY" -c "import math,sys; t=$t; e=4*math.tan(math.radians(5)); sys.exit(0 if abs(t-e) < 1e-12 else 1)" ||
   { echo "example: extent $t, expected 4 tan(5 deg)" >&2; exit 1; }
 echo "extent along +x: $t (= 4 tan 5 deg)"
 

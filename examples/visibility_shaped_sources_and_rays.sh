@@ -5,15 +5,10 @@
 # coloured soft shadow as a PNG, the unblocked rays between the patches as a
 # PLY of line segments (visibility editing), and `check visibility` of the
 # same configuration against Embree (exit 3 on any pair where we are wrong).
-set -euo pipefail
-cd "$(dirname "$0")/.."
-V=${VISCELL:-build/viscell}
-DATA=../shared/data
-OUT=$(mktemp -d)
-trap 'rm -rf "$OUT"' EXIT
+source "$(dirname "$0")/lib/common.bash"
 
 # Mask: two horizontal tubes; texture: warm left half, cold right half (8-bit PNGs, written here).
-python3 - "$OUT" <<'PY'
+"$PY" - "$OUT" <<'PY'
 import struct, sys, zlib
 def png(path, w, h, rgb):
     raw = b"".join(b"\0" + bytes(v for x in range(w) for v in rgb(x, y)) for y in range(h))
@@ -31,7 +26,7 @@ PATCHES=(--source -0.65 -0.55 2 1.3 0 0 0 1.1 0 --receiver -1.5 -1.5 -1.5 3 0 0 
 $V visibility "$MESH" "${PATCHES[@]}" --receiver-res 64 64 --samples 1024 --source-mask "$OUT/neon.png" \
   --source-texture "$OUT/colours.png" --decorrelate --bound hull-one-sided --backface-culling \
   --out-shadow "$OUT/shadow_rgb.png" --out-rays "$OUT/rays.ply" --max-rays 5000 --json > "$OUT/report.json"
-python3 - "$OUT" <<'PY'
+"$PY" - "$OUT" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1] + "/report.json"))
 kept, total = d["source_mask"]["kept"], d["source_mask"]["pattern_samples"]

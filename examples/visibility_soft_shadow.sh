@@ -4,20 +4,15 @@
 # exact method (hidden-samples map as .npy, shadow as .png), the same with
 # the Hough lookup, and `check visibility` against Embree (exit 3 on any
 # pair where our exact answer is wrong).
-set -euo pipefail
-cd "$(dirname "$0")/.."
-V=${VISCELL:-build/viscell}
-DATA=../shared/data
-OUT=$(mktemp -d)
-trap 'rm -rf "$OUT"' EXIT
+source "$(dirname "$0")/lib/common.bash"
 
 MESH="$DATA/cad/spot.obj"   # 5,856 triangles, closed; z ∈ [-0.67, 1.05]
 PATCHES=(--source -0.65 -0.55 2 1.3 0 0 0 1.1 0 --receiver -1.5 -1.5 -1.5 3 0 0 0 3 0 --receiver-res 32 32)
 
 $V visibility "$MESH" "${PATCHES[@]}" --samples 64 --bound hull --backface-culling \
   --out-hidden "$OUT/hidden.npy" --out-shadow "$OUT/shadow.png" --json |
-  python3 -c 'import json,sys; d=json.load(sys.stdin); print("exact:", d["hidden_fraction"], d["stats"]["fragments"], "fragments")'
-python3 - "$OUT/hidden.npy" <<'PY'
+  "$PY" -c 'import json,sys; d=json.load(sys.stdin); print("exact:", d["hidden_fraction"], d["stats"]["fragments"], "fragments")'
+"$PY" - "$OUT/hidden.npy" <<'PY'
 import sys, numpy as np
 h = np.load(sys.argv[1])
 assert h.dtype == np.uint64 and h.shape == (32, 32, 1), (h.dtype, h.shape)

@@ -30,5 +30,5 @@ echo "# $TOOL $* ($(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores)"
 echo "# before: $(uptime)"
 "$TOOL" --csv "$CSV" "$@"
 echo "# after: $(uptime)"
-python3 scripts/plot_error_vs_time.py "$CSV" "$SVG"
+"${VISCELL_PYTHON:-/usr/bin/python3}" scripts/plot_error_vs_time.py "$CSV" "$SVG"
 echo "wrote $CSV and $SVG" >&2

@@ -67,8 +67,8 @@ int main(int argc, char** argv) {
     for (const std::string& bs : lc.bounds) {
       const auto pb = geom::parse_penumbra_bound(bs);
       geom::PenumbraOptions opt;
-      opt.bound = pb->first;
-      opt.kgon_sides = pb->second;
+      opt.bound = pb->bound;
+      opt.kgon_sides = pb->kgon_sides;
       Row row;
       row.bound = bs;
       row.seconds = 1e300;

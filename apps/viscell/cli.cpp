@@ -38,6 +38,11 @@ int fail(const geom::Status& s) {
   return exit_code_for(s);
 }
 
+geom::Status for_flag(const std::string& flag, const geom::Status& s) {
+  if (s.is_ok()) return s;
+  return geom::Status(s.error(), flag + ": " + s.message(), s.loc());
+}
+
 geom::Result<uint64_t> parse_memory_size(const std::string& text) {
   auto bad = [&] {
     return geom::Status(geom::Error::kInvalidArgument,

@@ -111,6 +111,10 @@ std::vector<std::unique_ptr<Command>> make_commands();
 void print_error(const std::string& message);
 /// Reports a failed Status: prints it and returns its exit status.
 int fail(const geom::Status& s);
+/// The library's error with the command-line flag that set the value in
+/// front: "--mode: unknown voxelization mode 'x' (...)". Libraries speak
+/// their own vocabulary; the app says which flag it came from.
+geom::Status for_flag(const std::string& flag, const geom::Status& s);
 
 /// Parses a memory size: "123", "64K", "512M", "8G", "75%" (of physical RAM).
 geom::Result<uint64_t> parse_memory_size(const std::string& text);

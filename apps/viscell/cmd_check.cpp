@@ -110,7 +110,7 @@ class VoxelizeCheck : public NamedCheck {
     auto& r = run.report();
     r["check"] = "voxelize";
     r["grid"] = grid_json(grid);
-    r["mode"] = vis::mode_name(opt.mode);
+    r["mode"] = vis::to_string(opt.mode);
     r["rules"] = args_.rules;
     r["set_voxels"] = st.set_voxels;
     r["fragments"] = st.fragments;

@@ -42,7 +42,13 @@ class ConvertCommand : public Command {
   int execute(Run& run) override {
     if (in_ != "-" && same_file(in_, out_))
       return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + in_ + "'"));
-    wo_.format = out_format_.empty() ? geom::format_from_path(out_) : geom::parse_format_name(out_format_);
+    if (!out_format_.empty()) {
+      auto f = geom::parse_mesh_format(out_format_);
+      if (!f) return fail(for_flag("--out-format", f.status()));
+      wo_.format = *f;
+    } else {
+      wo_.format = geom::format_from_path(out_);
+    }
     if (wo_.format == geom::MeshFormat::kAuto)
       return fail(geom::Status(geom::Error::kInvalidArgument,
                                "cannot tell the output format of '" + out_ + "' (use --out-format)"));
@@ -54,7 +60,7 @@ class ConvertCommand : public Command {
       geom::Status s = geom::write_mesh(out_, *mesh, wo_);
       if (!s) return fail(s);
     }
-    run.add_output(out_, geom::format_name(wo_.format));
+    run.add_output(out_, geom::to_string(wo_.format));
     auto& r = run.report();
     r["vertices"] = mesh->num_vertices();
     r["triangles"] = mesh->num_triangles();

@@ -231,8 +231,8 @@ class PenumbraCommand : public Command {
       *mesh = std::move(sub);
     }
     geom::PenumbraOptions opt;
-    opt.bound = bound->first;
-    opt.kgon_sides = bound->second;
+    opt.bound = bound->bound;
+    opt.kgon_sides = bound->kgon_sides;
     opt.one_sided = one_sided_;
     opt.umbra = umbra_;
     opt.arc_step = arc_step_deg_ * M_PI / 180;
@@ -258,8 +258,7 @@ class PenumbraCommand : public Command {
     }
     auto& rep = run.report();
     rep["light"] = geom::light_kind(light);
-    rep["bound"] = bound->first == geom::PenumbraBound::kKgon ? "kgon:" + std::to_string(bound->second)
-                                                              : std::string(geom::penumbra_bound_name(bound->first));
+    rep["bound"] = geom::to_string(*bound);
     rep["triangles"] = mesh->num_triangles();
     rep["region_count"] = res->regions.size();
     rep["unbounded_regions"] = res->unbounded_regions;

@@ -38,7 +38,7 @@ class RepairCommand : public Command {
     app.add_flag("--no-remove-self-intersections", no_si_, "skip CGAL experimental::remove_self_intersections");
     app.add_flag("--no-orient", no_orient_, "skip CGAL orient_to_bound_a_volume");
     app.add_option("--fallback", fallback_, "when the repaired mesh fails a check: off, alpha-wrap, vote, winding")
-        ->check(CLI::IsMember({"off", "alpha-wrap", "vote", "winding"}))
+        ->check(CLI::IsMember(geom::enum_names(geom::kRepairFallbackNames)))
         ->capture_default_str();
     app.add_option("--resolution", o_.resolution, "voxels along the longest side for the vote / winding fallbacks")
         ->check(CLI::Range(4, 512))
@@ -98,10 +98,9 @@ class RepairCommand : public Command {
     o_.orient = !no_orient_;
     o_.verify.tetgen = !no_tetgen_;
     o_.hausdorff = !no_hausdorff_;
-    o_.fallback = fallback_ == "alpha-wrap" ? geom::RepairFallback::kAlphaWrap
-                  : fallback_ == "vote"     ? geom::RepairFallback::kVote
-                  : fallback_ == "winding"  ? geom::RepairFallback::kWinding
-                                            : geom::RepairFallback::kOff;
+    auto fallback = geom::parse_repair_fallback(fallback_);
+    if (!fallback) return fail(for_flag("--fallback", fallback.status()));
+    o_.fallback = *fallback;
     o_.progress = run.progress_sink();
     geom::Result<geom::RepairResult> res = geom::Status();
     {
@@ -159,7 +158,7 @@ class RepairCommand : public Command {
       StageTimer t(run, "write");
       geom::Status s = geom::write_mesh(out_, res->mesh, wo);
       if (!s) return fail(s);
-      run.add_output(out_, geom::format_name(wo.format));
+      run.add_output(out_, geom::to_string(wo.format));
       written = true;
     }
     r["written"] = written;

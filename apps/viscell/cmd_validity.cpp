@@ -368,7 +368,7 @@ class ValidityCommand : public Command {
         geom::WriteOptions wo;
         geom::Status st = geom::write_mesh(out_, *mesh, wo);
         if (!st) return fail(st);
-        run.add_output(out_, geom::format_name(geom::format_from_path(out_)));
+        run.add_output(out_, geom::to_string(geom::format_from_path(out_)));
       }
       if (!run.common().json) std::printf("region mesh: %zu triangles\n", mesh->num_triangles());
     }

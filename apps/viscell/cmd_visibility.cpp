@@ -58,13 +58,13 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
   app.add_option("--pattern", a.pattern, "grid | jitter | poisson | FILE (one \"u v\" per line)")
       ->capture_default_str();
   app.add_option("--method", a.method, "exact (exact predicates) | hough (texture of bitmasks)")
-      ->check(CLI::IsMember({"exact", "hough"}))
+      ->check(CLI::IsMember(geom::enum_names(vis::kBitmaskMethodNames)))
       ->capture_default_str();
   app.add_option("--hough-res", a.hough_res, "hough table resolution T R (θ, r)")->expected(2)->capture_default_str();
   app.add_option("--bound", a.bound,
                  "influence region: aabb (the thesis) | hull | hull-one-sided (the hull from the source behind the "
                  "triangle only; needs --backface-culling)")
-      ->check(CLI::IsMember({"aabb", "hull", "hull-one-sided"}))
+      ->check(CLI::IsMember(geom::enum_names(vis::kRegionBoundNames)))
       ->capture_default_str();
   app.add_flag("--no-shaft-culling", a.no_shaft_culling, "rasterize triangles outside the shaft too");
   app.add_flag("--backface-culling", a.backface_culling,
@@ -105,9 +105,8 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   p.texel_patch = patch(a.swap ? a.source : a.receiver);
   p.width = a.receiver_res[0];
   p.height = a.receiver_res[1];
-  vis::SamplePattern pat;
-  if (vis::parse_sample_pattern(a.pattern, pat)) {
-    auto s = vis::make_source_samples(pat, a.samples, seed);
+  if (auto pat = vis::parse_sample_pattern(a.pattern)) {
+    auto s = vis::make_source_samples(*pat, a.samples, seed);
     if (!s) return s.status();
     p.samples = std::move(*s);
   } else {
@@ -134,12 +133,14 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
     if (geom::Status s = read_receiver_heights(a.receiver_height, p.width, p.height, p.heights); !s) return s;
     p.options.receiver_heights = p.heights;
   }
-  p.options.method = a.method == "hough" ? vis::BitmaskMethod::kHough : vis::BitmaskMethod::kExact;
+  auto method = vis::parse_bitmask_method(a.method);
+  if (!method) return for_flag("--method", method.status());
+  auto bound = vis::parse_region_bound(a.bound);
+  if (!bound) return for_flag("--bound", bound.status());
+  p.options.method = *method;
+  p.options.bound = *bound;
   p.options.hough_theta = a.hough_res[0];
   p.options.hough_r = a.hough_res[1];
-  p.options.bound = a.bound == "hull"             ? vis::RegionBound::kHull
-                    : a.bound == "hull-one-sided" ? vis::RegionBound::kHullOneSided
-                                                  : vis::RegionBound::kAabb;
   p.options.shaft_culling = !a.no_shaft_culling;
   p.options.backface_culling = a.backface_culling;
   p.options.early_out = !a.no_early_out;

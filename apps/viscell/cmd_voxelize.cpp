@@ -17,15 +17,15 @@ void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
   app.add_option("--res", a.res, "grid resolution: N, or NX NY NZ")->expected(1, 3)->capture_default_str();
   app.add_option("--bbox", a.bbox, "grid box XMIN YMIN ZMIN XMAX YMAX ZMAX (default: the mesh's bounding box)")
       ->expected(6);
-  app.add_option("--axis", a.axis, "column axis")->check(CLI::IsMember({"x", "y", "z"}))->capture_default_str();
+  app.add_option("--axis", a.axis, "column axis")->check(CLI::IsMember(geom::enum_names(vis::kAxisNames)))->capture_default_str();
   app.add_option("--mode", a.mode, "surface | solid | conservative-surface | conservative-solid | interior")
-      ->check(CLI::IsMember({"surface", "solid", "conservative-surface", "conservative-solid", "interior"}))
+      ->check(CLI::IsMember(geom::enum_names(vis::kVoxelModeNames)))
       ->capture_default_str();
   app.add_option("--rules", a.rules, "gpu (D3D10/11 hardware rules) | exact (exact predicates)")
-      ->check(CLI::IsMember({"gpu", "exact"}))
+      ->check(CLI::IsMember(geom::enum_names(vis::kRasterRulesNames)))
       ->capture_default_str();
   app.add_option("--slicing", a.slicing, "uniform | local (per-column near/far depth range)")
-      ->check(CLI::IsMember({"uniform", "local"}))
+      ->check(CLI::IsMember(geom::enum_names(vis::kSlicingNames)))
       ->capture_default_str();
   app.add_option("--tile-size", a.tile_size, "tile side in columns (0 = automatic); results do not depend on it")
       ->check(CLI::Range(0, 1 << 20))
@@ -61,8 +61,9 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
     if (!g) return g.status();
     grid = *g;
   } else {
-    const int axis = vis::parse_axis(a.axis);
-    grid = vis::grid_around(mesh, res, axis);
+    auto axis = vis::parse_axis(a.axis);
+    if (!axis) return for_flag("--axis", axis.status());
+    grid = vis::grid_around(mesh, res, *axis);
   }
   if (!persp && !a.bbox.empty()) {
     for (int c = 0; c < 3; ++c) {
@@ -71,10 +72,15 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
     }
   }
   VISCELL_RETURN_IF_ERROR(vis::validate_grid(grid));
-  if (!vis::parse_mode(a.mode, options.mode))
-    return geom::Status(geom::Error::kInvalidArgument, "unknown --mode '" + a.mode + "'");
-  options.rules = a.rules == "exact" ? vis::RasterRules::kExact : vis::RasterRules::kGpu;
-  options.slicing = a.slicing == "local" ? vis::Slicing::kLocal : vis::Slicing::kUniform;
+  auto mode = vis::parse_voxel_mode(a.mode);
+  if (!mode) return for_flag("--mode", mode.status());
+  auto rules = vis::parse_raster_rules(a.rules);
+  if (!rules) return for_flag("--rules", rules.status());
+  auto slicing = vis::parse_slicing(a.slicing);
+  if (!slicing) return for_flag("--slicing", slicing.status());
+  options.mode = *mode;
+  options.rules = *rules;
+  options.slicing = *slicing;
   options.tile_size = a.tile_size;
   return geom::Status::ok();
 }
@@ -207,7 +213,7 @@ class VoxelizeCommand : public Command {
     }
     auto& r = run.report();
     r["grid"] = grid_json(grid);
-    r["mode"] = vis::mode_name(opt.mode);
+    r["mode"] = vis::to_string(opt.mode);
     r["rules"] = args_.rules;
     r["slicing"] = args_.slicing;
     r["triangles"] = st.triangles;

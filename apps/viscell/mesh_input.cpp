@@ -13,15 +13,15 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
   geom::ReadOptions ro;
   ro.allow_empty = allow_empty;
   if (!in_format.empty()) {
-    ro.format = geom::parse_format_name(in_format);
-    if (ro.format == geom::MeshFormat::kAuto)
-      return geom::Status(geom::Error::kInvalidArgument, "--in-format '" + in_format + "' is not a mesh format");
+    auto f = geom::parse_mesh_format(in_format);
+    if (!f) return for_flag("--in-format", f.status());
+    ro.format = *f;
   } else if (path == "-") {
     return geom::Status(geom::Error::kInvalidArgument, "reading standard input needs --in-format");
   } else if (geom::format_from_path(path) == geom::MeshFormat::kAuto) {
     return geom::Status(geom::Error::kBadInput,
-                        "unknown mesh format '." + geom::lower_extension(path) +
-                            "' (supported: obj ply off stl gltf glb drc; --in-format overrides)",
+                        "unknown mesh format '." + geom::lower_extension(path) + "' (supported: " +
+                            geom::mesh_format_list() + "; --in-format overrides)",
                         geom::FileLoc{path});
   }
   // The file is held in memory while parsed; the mesh takes about as much
@@ -38,8 +38,8 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
 }
 
 void add_in_format_option(CLI::App& app, std::string& in_format) {
-  app.add_option("--in-format", in_format, "input format, overriding the extension (obj ply off stl gltf glb drc)")
-      ->check(CLI::IsMember({"obj", "ply", "off", "stl", "gltf", "glb", "drc"}));
+  app.add_option("--in-format", in_format, "input format, overriding the extension (" + geom::mesh_format_list() + ")")
+      ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
 }
 
 }  // namespace cli

@@ -10,28 +10,16 @@
 
 namespace geom {
 
-const char* format_name(MeshFormat f) {
-  switch (f) {
-    case MeshFormat::kAuto: return "auto";
-    case MeshFormat::kObj: return "obj";
-    case MeshFormat::kPly: return "ply";
-    case MeshFormat::kOff: return "off";
-    case MeshFormat::kStl: return "stl";
-    case MeshFormat::kGltf: return "gltf";
-    case MeshFormat::kGlb: return "glb";
-    case MeshFormat::kDrc: return "drc";
-  }
-  return "auto";
+std::string mesh_format_list() {
+  std::string s;
+  for (const auto& f : kMeshFormatNames) s += (s.empty() ? "" : " ") + std::string(f.name);
+  return s;
 }
 
-MeshFormat parse_format_name(const std::string& name) {
-  for (MeshFormat f : {MeshFormat::kObj, MeshFormat::kPly, MeshFormat::kOff, MeshFormat::kStl,
-                       MeshFormat::kGltf, MeshFormat::kGlb, MeshFormat::kDrc})
-    if (name == format_name(f)) return f;
-  return MeshFormat::kAuto;
+MeshFormat format_from_path(const std::string& path) {
+  auto f = parse_mesh_format(lower_extension(path));
+  return f ? *f : MeshFormat::kAuto;
 }
-
-MeshFormat format_from_path(const std::string& path) { return parse_format_name(lower_extension(path)); }
 
 namespace detail {
 Status validate_mesh(const Mesh& m, const std::string& path) {

@@ -35,31 +35,24 @@ PlaneFrame receiver_frame(const ReceiverPlane& plane, bool flip) {
   return f;
 }
 
-Result<std::pair<PenumbraBound, int>> parse_penumbra_bound(const std::string& text) {
-  if (text == "exact") return std::pair{PenumbraBound::kExact, 6};
-  if (text == "hull") return std::pair{PenumbraBound::kHull, 6};
-  if (text == "aabb") return std::pair{PenumbraBound::kAabb, 6};
-  if (text.rfind("kgon", 0) == 0) {
-    if (text == "kgon") return std::pair{PenumbraBound::kKgon, 6};
-    if (text.size() > 5 && text[4] == ':') {
-      const std::string k = text.substr(5);
-      if (k.find_first_not_of("0123456789") == std::string::npos && k.size() <= 6) {
-        const int kk = std::stoi(k);
-        if (kk >= 3) return std::pair{PenumbraBound::kKgon, kk};
-      }
-    }
+Result<PenumbraBoundSpec> parse_penumbra_bound(std::string_view text) {
+  const size_t colon = text.find(':');
+  auto bound = parse_enum(kPenumbraBoundNames, text.substr(0, colon), "penumbra bound");
+  if (!bound) return bound.status();
+  if (colon == std::string_view::npos) return PenumbraBoundSpec{*bound, 6};
+  const std::string_view k = text.substr(colon + 1);
+  if (*bound == PenumbraBound::kKgon && !k.empty() && k.size() <= 6 &&
+      k.find_first_not_of("0123456789") == std::string_view::npos) {
+    const int kk = std::stoi(std::string(k));
+    if (kk >= 3) return PenumbraBoundSpec{PenumbraBound::kKgon, kk};
   }
-  return Status(Error::kInvalidArgument, "bad bound '" + text + "' (exact, hull, aabb or kgon:K with K >= 3)");
+  return Status(Error::kInvalidArgument,
+                "bad penumbra bound '" + std::string(text) + "' (exact, hull, aabb or kgon:K with K >= 3)");
 }
 
-const char* penumbra_bound_name(PenumbraBound b) {
-  switch (b) {
-    case PenumbraBound::kExact: return "exact";
-    case PenumbraBound::kHull: return "hull";
-    case PenumbraBound::kKgon: return "kgon";
-    case PenumbraBound::kAabb: return "aabb";
-  }
-  return "?";
+std::string to_string(const PenumbraBoundSpec& spec) {
+  if (spec.bound == PenumbraBound::kKgon) return "kgon:" + std::to_string(spec.kgon_sides);
+  return to_string(spec.bound);
 }
 
 namespace detail {

@@ -215,16 +215,6 @@ std::vector<std::string> VerifyReport::failures() const {
   return f;
 }
 
-const char* fallback_name(RepairFallback f) {
-  switch (f) {
-    case RepairFallback::kOff: return "off";
-    case RepairFallback::kAlphaWrap: return "alpha-wrap";
-    case RepairFallback::kVote: return "vote";
-    case RepairFallback::kWinding: return "winding";
-  }
-  return "?";
-}
-
 Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& o) {
   WatertightReport r;
   VISCELL_RETURN_IF_ERROR(check_input(mesh));
@@ -898,7 +888,7 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
     if (cancelled()) return Status(Error::kCancelled, "repair cancelled");
     const auto t0 = std::chrono::steady_clock::now();
     RepairStep s;
-    s.name = std::string("fallback_") + fallback_name(o.fallback);
+    s.name = std::string("fallback_") + to_string(o.fallback);
     s.applied = s.changed = true;
     const Mesh& base = res.mesh;
     Soup out;
@@ -956,7 +946,7 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
     fm.triangles = std::move(out.tris);
     res.mesh = std::move(fm);
     res.unchanged = false;
-    res.fallback_used = fallback_name(o.fallback);
+    res.fallback_used = to_string(o.fallback);
     s.ms = ms_since(t0);
     s.vertices_after = res.mesh.positions.size();
     s.triangles_after = res.mesh.triangles.size();

@@ -10,14 +10,6 @@
 
 namespace vis {
 
-bool parse_sample_pattern(const std::string& name, SamplePattern& out) {
-  if (name == "grid") out = SamplePattern::kGrid;
-  else if (name == "jitter") out = SamplePattern::kJitter;
-  else if (name == "poisson") out = SamplePattern::kPoisson;
-  else return false;
-  return true;
-}
-
 geom::Result<std::vector<SourceSample>> make_source_samples(SamplePattern pattern, int n, uint64_t seed) {
   if (n < 1 || n > (1 << 20))
     return geom::Status(geom::Error::kInvalidArgument, "the number of samples must be in [1, 2^20]");

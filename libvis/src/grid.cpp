@@ -183,11 +183,4 @@ geom::Result<GridSpec> perspective_grid_around(const geom::Mesh& mesh, const geo
   return g;
 }
 
-int parse_axis(const std::string& name) {
-  if (name == "x" || name == "X") return 0;
-  if (name == "y" || name == "Y") return 1;
-  if (name == "z" || name == "Z") return 2;
-  return -1;
-}
-
 }  // namespace vis

@@ -21,8 +21,9 @@
 #include <sys/mman.h>
 #include <tbb/enumerable_thread_specific.h>
 
-#include "internal/exact_grid.h"
-#include "internal/perspective.h"
+#include "geom/predicates.h"
+#include "vis/exact_grid.h"
+#include "vis/perspective_camera.h"
 
 namespace vis {
 namespace {
@@ -35,27 +36,6 @@ inline uint64_t popcount64(uint64_t x) {
   return (x * 0x0101010101010101ull) >> 56;
 }
 }  // namespace
-
-const char* mode_name(VoxelMode m) {
-  switch (m) {
-    case VoxelMode::kSurface: return "surface";
-    case VoxelMode::kSolid: return "solid";
-    case VoxelMode::kConservativeSurface: return "conservative-surface";
-    case VoxelMode::kConservativeSolid: return "conservative-solid";
-    case VoxelMode::kInterior: return "interior";
-  }
-  return "?";
-}
-
-bool parse_mode(const std::string& name, VoxelMode& out) {
-  for (VoxelMode m : {VoxelMode::kSurface, VoxelMode::kSolid, VoxelMode::kConservativeSurface,
-                      VoxelMode::kConservativeSolid, VoxelMode::kInterior})
-    if (name == mode_name(m)) {
-      out = m;
-      return true;
-    }
-  return false;
-}
 
 void detail::BitsDeleter::operator()(uint64_t* p) const {
   if (length > 0) munmap(base, length);
@@ -134,7 +114,6 @@ namespace {
 
 using geom::Vec2d;
 using geom::Vec3d;
-using detail::ExactAxis;
 
 bool is_conservative(VoxelMode m) { return m != VoxelMode::kSurface && m != VoxelMode::kSolid; }
 bool exact_rules_of(const VoxelizeOptions& o) { return o.rules == RasterRules::kExact; }
@@ -220,8 +199,8 @@ struct Job {
   ExactAxis ax[3];
   // Perspective grids.
   bool persp = false;
-  detail::PerspectiveCamera cam;
-  detail::ExactCamera ecam;
+  PerspectiveCamera cam;
+  ExactCamera ecam;
   std::vector<Vec3d> c;                     // camera coordinates per vertex
   uint32_t nt = 0;                          // mesh triangles; ids >= nt are clipped pieces (gpu rules)
   std::vector<std::array<Vec3d, 3>> extra;  // clipped pieces, projected
@@ -294,7 +273,7 @@ inline ExactTri exact_tri(const Job& job, uint32_t t) {
     e.p[i] = job.p[tri[i]];
     e.g[i] = job.g[tri[i]];
   }
-  e.orientation = detail::orient2d_sign({e.p[0][0], e.p[0][1]}, {e.p[1][0], e.p[1][1]}, {e.p[2][0], e.p[2][1]});
+  e.orientation = geom::orient2d({e.p[0][0], e.p[0][1]}, {e.p[1][0], e.p[1][1]}, {e.p[2][0], e.p[2][1]});
   if (e.orientation < 0) {
     std::swap(e.p[1], e.p[2]);
     std::swap(e.g[1], e.g[2]);
@@ -326,7 +305,7 @@ inline int exact_edge_sign(const Job& job, const ExactTri& e, int i, int x, int 
   ++fallbacks;
   const Vec3d& pa = e.p[i];
   const Vec3d& pb = e.p[(i + 1) % 3];
-  return detail::orient2d_at({pa[0], pa[1]}, {pb[0], pb[1]}, job.ax[0], 2 * int64_t(x) + 1, job.ax[1],
+  return orient2d_at({pa[0], pa[1]}, {pb[0], pb[1]}, job.ax[0], 2 * int64_t(x) + 1, job.ax[1],
                              2 * int64_t(y) + 1);
 }
 
@@ -357,7 +336,7 @@ inline ApproxPlane approx_plane(const std::array<Vec3d, 3>& g) {
 
 // Exact "w(h) <= crossing depth at the centre of (x, y)" (positive orientation).
 inline bool exact_at_or_before(const Job& job, const ExactTri& e, int x, int y, int64_t h) {
-  return detail::orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * int64_t(x) + 1, job.ax[1], 2 * int64_t(y) + 1,
+  return orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * int64_t(x) + 1, job.ax[1], 2 * int64_t(y) + 1,
                              job.ax[2], h) <= 0;
 }
 
@@ -407,7 +386,7 @@ inline void exact_fragments(const Job& job, const Tile& tile, uint32_t t, bool s
         if (!exact_at_or_before(job, e, int(x), int(y), 2 * k)) continue;  // before the near plane
         if (k == n - 1) {
           // Beyond the far plane unless the crossing is at or before it.
-          const int s = detail::orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * x + 1, job.ax[1], 2 * y + 1,
+          const int s = orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * x + 1, job.ax[1], 2 * y + 1,
                                             job.ax[2], 2 * int64_t(n));
           if (s < 0) continue;
         }
@@ -427,7 +406,7 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
   const auto& tri = job.mesh->triangles[t];
   std::array<Vec3d, 3> P{job.p[tri[0]], job.p[tri[1]], job.p[tri[2]]};
   std::array<Vec3d, 3> A{job.c[tri[0]], job.c[tri[1]], job.c[tri[2]]};
-  const int o = detail::persp_orient(job.ecam, P[0], P[1], P[2]);
+  const int o = persp_orient(job.ecam, P[0], P[1], P[2]);
   if (o == 0) return;
   if (o < 0) std::swap(P[1], P[2]), std::swap(A[1], A[2]);
   double bx0, bx1, by0, by1;
@@ -473,9 +452,9 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
         int sg = E > margin ? 1 : E < -margin ? -1 : 0;
         if (sg == 0) {
           ++fallbacks;
-          sg = detail::persp_edge(job.ecam, P[i], P[(i + 1) % 3], 2 * x + 1, 2 * y + 1);
+          sg = persp_edge(job.ecam, P[i], P[(i + 1) % 3], 2 * x + 1, 2 * y + 1);
           for (int k = 0; k < 2 && sg == 0; ++k) {
-            if (tie[i][k] == 2) tie[i][k] = detail::persp_edge_dir(job.ecam, P[i], P[(i + 1) % 3], k);
+            if (tie[i][k] == 2) tie[i][k] = persp_edge_dir(job.ecam, P[i], P[(i + 1) % 3], k);
             sg = int(tie[i][k]);
           }
         }
@@ -485,7 +464,7 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
       const double nQ = n[0] * Q[0] + n[1] * Q[1] + n[2] * Q[2];
       const double tz = nQ != 0 ? job.cam.slice_of(1.0 / (nA / nQ)) : 0.5 * N;
       auto before = [&](int64_t h) {
-        return detail::persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, h) <= 0;
+        return persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, h) <= 0;
       };
       if (!surface) {
         int64_t m = prefix_count(tz, N);
@@ -500,7 +479,7 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
         while (k > 0 && !before(2 * k)) --k;
         while (k < N - 1 && before(2 * (k + 1))) ++k;
         if (!before(2 * k)) continue;  // before the near plane
-        if (k == N - 1 && detail::persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, 2 * int64_t(N)) < 0)
+        if (k == N - 1 && persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, 2 * int64_t(N)) < 0)
           continue;  // beyond the far plane
         fn(int(x), int(y), k);
       }
@@ -543,8 +522,8 @@ inline void exact_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&
   for (int64_t y = y0; y <= y1; ++y)
     for (int64_t x = x0; x <= x1; ++x) {
       // Closed boxes overlap.
-      if (detail::compare_at(umax, au, 2 * x) < 0 || detail::compare_at(umin, au, 2 * x + 2) > 0 ||
-          detail::compare_at(vmax, av, 2 * y) < 0 || detail::compare_at(vmin, av, 2 * y + 2) > 0)
+      if (compare_at(umax, au, 2 * x) < 0 || compare_at(umin, au, 2 * x + 2) > 0 ||
+          compare_at(vmax, av, 2 * y) < 0 || compare_at(vmin, av, 2 * y + 2) > 0)
         continue;
       bool in = true;
       if (e.orientation != 0) {
@@ -553,12 +532,12 @@ inline void exact_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&
           const Vec3d& b = e.p[(i + 1) % 3];
           const int64_t hx = 2 * x + ((b[1] < a[1]) ? 2 : 0);  // gradient a > 0 -> right corner
           const int64_t hy = 2 * y + ((b[0] > a[0]) ? 2 : 0);  // gradient b > 0 -> lower corner
-          in = detail::orient2d_at({a[0], a[1]}, {b[0], b[1]}, au, hx, av, hy) >= 0;
+          in = orient2d_at({a[0], a[1]}, {b[0], b[1]}, au, hx, av, hy) >= 0;
         }
       } else if (!point) {
         int lo = 1, hi = -1;
         for (int k = 0; k < 4; ++k) {
-          const int s = detail::orient2d_at({e.p[sa][0], e.p[sa][1]}, {e.p[sb][0], e.p[sb][1]}, au,
+          const int s = orient2d_at({e.p[sa][0], e.p[sa][1]}, {e.p[sb][0], e.p[sb][1]}, au,
                                             2 * x + 2 * (k & 1), av, 2 * y + 2 * (k >> 1));
           lo = std::min(lo, s);
           hi = std::max(hi, s);
@@ -784,7 +763,7 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
   job.nt = uint32_t(mesh.triangles.size());
   job.persp = grid.perspective;
   if (job.persp) {
-    job.cam = detail::PerspectiveCamera(grid);
+    job.cam = PerspectiveCamera(grid);
     job.ecam = job.cam.exact();
     job.c.resize(nv);
     job.ax[2] = job.ecam.d;
@@ -823,7 +802,7 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
           job.c[tri[2]][2] >= job.cam.clip_z)
         continue;
       std::array<std::array<Vec3d, 3>, 2> pieces;
-      const int np = detail::clip_and_project(job.cam, {job.c[tri[0]], job.c[tri[1]], job.c[tri[2]]}, pieces);
+      const int np = clip_and_project(job.cam, {job.c[tri[0]], job.c[tri[1]], job.c[tri[2]]}, pieces);
       job.clipped.push_back(t);
       std::array<double, 4> box{1e300, -1e300, 1e300, -1e300};
       for (int k = 0; k < np; ++k) {

@@ -8,14 +8,14 @@
 #include <cmath>
 #include <mutex>
 
-#include "internal/exact_grid.h"
-#include "internal/perspective.h"
+#include "geom/predicates.h"
+#include "vis/exact_grid.h"
+#include "vis/perspective_camera.h"
 #include "vis/slicemap.h"
 
 namespace vis {
 namespace {
 
-using detail::ExactAxis;
 using geom::Vec3d;
 
 // Distance from (px, py) to the segment a-b (2D).
@@ -43,7 +43,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
                                                   const VoxelCheckOptions& options) {
   if (mode != VoxelMode::kSolid && mode != VoxelMode::kSurface)
     return geom::Status(geom::Error::kInvalidArgument,
-                        std::string("check voxelize compares the modes solid and surface, not ") + mode_name(mode));
+                        std::string("check voxelize compares the modes solid and surface, not ") + to_string(mode));
   if (ours.slicing() != Slicing::kUniform)
     return geom::Status(geom::Error::kInvalidArgument, "check voxelize needs uniform slicing");
   const GridSpec& g = ours.grid();
@@ -57,8 +57,8 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
     mag = std::max({mag, g.max[c] - g.min[c], std::fabs(g.min[c]), std::fabs(g.max[c])});
   }
   const bool persp = g.perspective;
-  const detail::PerspectiveCamera cam(persp ? g : GridSpec());
-  const detail::ExactCamera ecam = cam.exact();
+  const PerspectiveCamera cam(persp ? g : GridSpec());
+  const ExactCamera ecam = cam.exact();
   if (persp) {
     // Pixel footprints at the near plane and the slice thickness; the size of the scene seen.
     mincell = std::min({g.near * g.cell_size(0), g.near * g.cell_size(1), g.cell_size(2)});
@@ -82,7 +82,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
   }
   // Perspective: the projected pieces of a triangle (clipped at the eye).
   auto pieces_of = [&](const std::array<uint32_t, 3>& tri, std::array<std::array<Vec3d, 3>, 2>& pc) {
-    return detail::clip_and_project(cam, {cv[tri[0]], cv[tri[1]], cv[tri[2]]}, pc);
+    return clip_and_project(cam, {cv[tri[0]], cv[tri[1]], cv[tri[2]]}, pc);
   };
   const int BW = std::min(W, 256), BH = std::min(H, 256);
   std::vector<std::vector<uint32_t>> bucket(static_cast<size_t>(BW) * BH);
@@ -161,7 +161,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
         Candidate c;
         if (persp) {
           for (int i = 0; i < 3; ++i) c.p[i] = mesh.positions[tri[i]], c.g[i] = cv[tri[i]];
-          const int o = detail::persp_orient(ecam, c.p[0], c.p[1], c.p[2]);
+          const int o = persp_orient(ecam, c.p[0], c.p[1], c.p[2]);
           if (o < 0) std::swap(c.p[1], c.p[2]), std::swap(c.g[1], c.g[2]);
           std::array<std::array<Vec3d, 3>, 2> pc;
           const int np = pieces_of(tri, pc);
@@ -177,8 +177,8 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
           if (o != 0) {
             bool in = true;
             for (int i = 0; i < 3 && in; ++i) {
-              int sg = detail::persp_edge(ecam, c.p[i], c.p[(i + 1) % 3], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1);
-              for (int k = 0; k < 2 && sg == 0; ++k) sg = detail::persp_edge_dir(ecam, c.p[i], c.p[(i + 1) % 3], k);
+              int sg = persp_edge(ecam, c.p[i], c.p[(i + 1) % 3], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1);
+              for (int k = 0; k < 2 && sg == 0; ++k) sg = persp_edge_dir(ecam, c.p[i], c.p[(i + 1) % 3], k);
               in = sg > 0;
             }
             c.covers = in;
@@ -214,7 +214,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
         double x0 = std::min({c.g[0][0], c.g[1][0], c.g[2][0]}), x1 = std::max({c.g[0][0], c.g[1][0], c.g[2][0]});
         double y0 = std::min({c.g[0][1], c.g[1][1], c.g[2][1]}), y1 = std::max({c.g[0][1], c.g[1][1], c.g[2][1]});
         if (cx < x0 - slack || cx > x1 + slack || cy < y0 - slack || cy > y1 + slack) continue;
-        const int o = detail::orient2d_sign({c.p[0][0], c.p[0][1]}, {c.p[1][0], c.p[1][1]}, {c.p[2][0], c.p[2][1]});
+        const int o = geom::orient2d({c.p[0][0], c.p[0][1]}, {c.p[1][0], c.p[1][1]}, {c.p[2][0], c.p[2][1]});
         if (o < 0) std::swap(c.p[1], c.p[2]), std::swap(c.g[1], c.g[2]);
         c.edge_dist = 1e300;
         for (int i = 0; i < 3; ++i) c.edge_dist = std::min(c.edge_dist, seg_dist(cx, cy, c.g[i], c.g[(i + 1) % 3]));
@@ -223,7 +223,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
           for (int i = 0; i < 3 && in; ++i) {
             const Vec3d& a = c.p[i];
             const Vec3d& b = c.p[(i + 1) % 3];
-            const int s = detail::orient2d_at({a[0], a[1]}, {b[0], b[1]}, ax[0], 2 * int64_t(u) + 1, ax[1],
+            const int s = orient2d_at({a[0], a[1]}, {b[0], b[1]}, ax[0], 2 * int64_t(u) + 1, ax[1],
                                               2 * int64_t(v) + 1);
             const bool top_left = b[1] < a[1] || (b[1] == a[1] && b[0] > a[0]);
             in = s > 0 || (s == 0 && top_left);
@@ -242,8 +242,8 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
         cands.push_back(c);
       }
       auto behind = [&](const Candidate& c, int64_t h) {  // ax_w(h) <= crossing
-        if (persp) return detail::persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, h) <= 0;
-        return detail::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
+        if (persp) return persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, h) <= 0;
+        return orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
                                    ax[2], h) <= 0;
       };
       std::fill(truth.begin(), truth.end(), 0);
@@ -263,8 +263,8 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
           while (k < N - 1 && behind(c, 2 * (k + 1))) ++k;
           if (!behind(c, 2 * k)) continue;
           const int far_side =
-              persp ? detail::persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, 2 * int64_t(N))
-                    : detail::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
+              persp ? persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, 2 * int64_t(N))
+                    : orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
                                           ax[2], 2 * int64_t(N));
           if (k == N - 1 && far_side < 0) continue;
           truth[k] = 1;

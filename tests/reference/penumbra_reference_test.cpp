@@ -415,8 +415,8 @@ void run_tris(const geom::Light& light, const geom::ReceiverPlane& rp, const std
     auto pb = geom::parse_penumbra_bound(b);
     ASSERT_TRUE(pb.is_ok());
     geom::PenumbraOptions opt;
-    opt.bound = pb->first;
-    opt.kgon_sides = pb->second;
+    opt.bound = pb->bound;
+    opt.kgon_sides = pb->kgon_sides;
     Stats st;
     for (size_t i = 0; i < tris.size(); ++i) {
       SCOPED_TRACE(i);

@@ -16,17 +16,25 @@
 #include <string>
 #include <vector>
 
+#include "geom/enum_names.h"
 #include "geom/mesh.h"
 #include "geom/status.h"
 
 namespace geom {
 
 enum class MeshFormat { kAuto, kObj, kPly, kOff, kStl, kGltf, kGlb, kDrc };
-
+/// The mesh formats, named as their file extensions (kAuto is not a format).
+inline constexpr EnumName<MeshFormat> kMeshFormatNames[] = {
+    {MeshFormat::kObj, "obj"},   {MeshFormat::kPly, "ply"}, {MeshFormat::kOff, "off"}, {MeshFormat::kStl, "stl"},
+    {MeshFormat::kGltf, "gltf"}, {MeshFormat::kGlb, "glb"}, {MeshFormat::kDrc, "drc"}};
+/// A format name ("obj", "glb", ...); kInvalidArgument listing them otherwise.
+inline Result<MeshFormat> parse_mesh_format(std::string_view name) {
+  return parse_enum(kMeshFormatNames, name, "mesh format");
+}
 /// "obj", "ply", ... ; kAuto -> "auto".
-const char* format_name(MeshFormat f);
-/// Parses a format name ("obj", "glb", ...). Returns kAuto for unknown names.
-MeshFormat parse_format_name(const std::string& name);
+inline const char* to_string(MeshFormat f) { return f == MeshFormat::kAuto ? "auto" : enum_name(kMeshFormatNames, f); }
+/// "obj ply off stl gltf glb drc", for messages and help.
+std::string mesh_format_list();
 /// Format from a path's extension (case-insensitive); kAuto when unknown.
 MeshFormat format_from_path(const std::string& path);
 

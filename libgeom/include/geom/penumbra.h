@@ -72,6 +72,7 @@
 #include <utility>
 #include <vector>
 
+#include "geom/enum_names.h"
 #include "geom/lights.h"
 #include "geom/mesh.h"
 #include "geom/progress.h"
@@ -105,10 +106,21 @@ struct PlaneFrame {
 PlaneFrame receiver_frame(const ReceiverPlane& plane, bool flip = false);
 
 enum class PenumbraBound { kExact, kHull, kKgon, kAabb };
+inline constexpr EnumName<PenumbraBound> kPenumbraBoundNames[] = {{PenumbraBound::kExact, "exact"},
+                                                                  {PenumbraBound::kHull, "hull"},
+                                                                  {PenumbraBound::kKgon, "kgon"},
+                                                                  {PenumbraBound::kAabb, "aabb"}};
+inline const char* to_string(PenumbraBound b) { return enum_name(kPenumbraBoundNames, b); }
 
-/// "exact", "hull", "kgon:K" (K >= 3) or "aabb" -> bound and k.
-Result<std::pair<PenumbraBound, int>> parse_penumbra_bound(const std::string& text);
-const char* penumbra_bound_name(PenumbraBound b);
+/// A bound with its polygon degree: "exact", "hull", "aabb", "kgon" (K = 6)
+/// or "kgon:K" (3 <= K <= 999999). `kgon_sides` is 6 for the other bounds.
+struct PenumbraBoundSpec {
+  PenumbraBound bound = PenumbraBound::kExact;
+  int kgon_sides = 6;
+};
+Result<PenumbraBoundSpec> parse_penumbra_bound(std::string_view text);
+/// "kgon:K" for kKgon, else to_string(bound).
+std::string to_string(const PenumbraBoundSpec& spec);
 
 struct PenumbraOptions {
   /// Which region or bound to compute. Default kExact.

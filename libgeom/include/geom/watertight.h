@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "geom/diagnostics.h"
+#include "geom/enum_names.h"
 #include "geom/mesh.h"
 #include "geom/progress.h"
 #include "geom/status.h"
@@ -176,7 +177,14 @@ enum class RepairFallback {
   kVote,       ///< majority vote of the three parity voxelizations, then surface extraction
   kWinding,    ///< winding-number field (signed crossings; exact generalized winding number where the rays disagree)
 };
-const char* fallback_name(RepairFallback f);
+inline constexpr EnumName<RepairFallback> kRepairFallbackNames[] = {{RepairFallback::kOff, "off"},
+                                                                    {RepairFallback::kAlphaWrap, "alpha-wrap"},
+                                                                    {RepairFallback::kVote, "vote"},
+                                                                    {RepairFallback::kWinding, "winding"}};
+inline Result<RepairFallback> parse_repair_fallback(std::string_view name) {
+  return parse_enum(kRepairFallbackNames, name, "repair fallback");
+}
+inline const char* to_string(RepairFallback f) { return enum_name(kRepairFallbackNames, f); }
 
 struct RepairOptions {
   /// Merge vertices closer than merge_tolerance * bounding-box diagonal

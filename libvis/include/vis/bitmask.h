@@ -47,6 +47,7 @@
 #include <string>
 #include <vector>
 
+#include "geom/enum_names.h"
 #include "geom/mesh.h"
 #include "geom/progress.h"
 #include "geom/status.h"
@@ -69,9 +70,12 @@ struct Patch {
 using SourceSample = std::array<double, 2>;
 
 enum class SamplePattern { kGrid, kJitter, kPoisson };
-
-/// Parses "grid" | "jitter" | "poisson"; false otherwise.
-bool parse_sample_pattern(const std::string& name, SamplePattern& out);
+inline constexpr geom::EnumName<SamplePattern> kSamplePatternNames[] = {
+    {SamplePattern::kGrid, "grid"}, {SamplePattern::kJitter, "jitter"}, {SamplePattern::kPoisson, "poisson"}};
+inline geom::Result<SamplePattern> parse_sample_pattern(std::string_view name) {
+  return geom::parse_enum(kSamplePatternNames, name, "sample pattern");
+}
+inline const char* to_string(SamplePattern p) { return geom::enum_name(kSamplePatternNames, p); }
 
 /// Source samples in (u, v) ∈ [0, 1]².
 ///  - kGrid: N = n² (else kInvalidArgument); sample (a, b) at ((a+0.5)/n,
@@ -100,6 +104,12 @@ struct HiddenMap {
 std::vector<float> shadow_from_hidden(const HiddenMap& map);
 
 enum class BitmaskMethod { kExact, kHough };
+inline constexpr geom::EnumName<BitmaskMethod> kBitmaskMethodNames[] = {{BitmaskMethod::kExact, "exact"},
+                                                                       {BitmaskMethod::kHough, "hough"}};
+inline geom::Result<BitmaskMethod> parse_bitmask_method(std::string_view name) {
+  return geom::parse_enum(kBitmaskMethodNames, name, "visibility method");
+}
+inline const char* to_string(BitmaskMethod m) { return geom::enum_name(kBitmaskMethodNames, m); }
 
 /// Which bound of the influence region is rasterized.
 enum class RegionBound {
@@ -116,6 +126,12 @@ enum class RegionBound {
   /// otherwise.
   kHullOneSided,
 };
+inline constexpr geom::EnumName<RegionBound> kRegionBoundNames[] = {
+    {RegionBound::kAabb, "aabb"}, {RegionBound::kHull, "hull"}, {RegionBound::kHullOneSided, "hull-one-sided"}};
+inline geom::Result<RegionBound> parse_region_bound(std::string_view name) {
+  return geom::parse_enum(kRegionBoundNames, name, "influence-region bound");
+}
+inline const char* to_string(RegionBound b) { return geom::enum_name(kRegionBoundNames, b); }
 
 struct VisibilityOptions {
   BitmaskMethod method = BitmaskMethod::kExact;

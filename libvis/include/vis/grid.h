@@ -56,6 +56,7 @@
 #include <cstdint>
 #include <string>
 
+#include "geom/enum_names.h"
 #include "geom/mesh.h"
 #include "geom/status.h"
 
@@ -135,7 +136,9 @@ geom::Result<GridSpec> perspective_grid_around(const geom::Mesh& mesh, const geo
                                                const geom::Vec3d& target, const geom::Vec3d& up, double fov_deg,
                                                std::array<int, 3> res, double near = 0, double far = 0);
 
-/// "x", "y", "z" -> 0, 1, 2; -1 otherwise.
-int parse_axis(const std::string& name);
+/// The axes by name: "x", "y", "z" for 0, 1, 2 (GridSpec::axis).
+inline constexpr geom::EnumName<int> kAxisNames[] = {{0, "x"}, {1, "y"}, {2, "z"}};
+inline geom::Result<int> parse_axis(std::string_view name) { return geom::parse_enum(kAxisNames, name, "axis"); }
+inline const char* axis_name(int axis) { return geom::enum_name(kAxisNames, axis); }
 
 }  // namespace vis

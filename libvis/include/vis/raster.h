@@ -66,6 +66,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "geom/enum_names.h"
 #include "geom/mesh.h"
 
 namespace vis {
@@ -77,6 +78,12 @@ enum class RasterRules {
   kGpu,    ///< D3D10/11 hardware rules (16.8 snapping, integer edge functions, top-left)
   kExact,  ///< the same rules decided exactly on the unsnapped input coordinates
 };
+inline constexpr geom::EnumName<RasterRules> kRasterRulesNames[] = {{RasterRules::kGpu, "gpu"},
+                                                                   {RasterRules::kExact, "exact"}};
+inline geom::Result<RasterRules> parse_raster_rules(std::string_view name) {
+  return geom::parse_enum(kRasterRulesNames, name, "raster rules");
+}
+inline const char* to_string(RasterRules r) { return geom::enum_name(kRasterRulesNames, r); }
 
 /// Sub-pixel bits of the fixed-point format (16.8: 256 steps per pixel).
 inline constexpr int kSubPixelBits = 8;

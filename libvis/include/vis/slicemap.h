@@ -83,12 +83,23 @@
 namespace vis {
 
 enum class VoxelMode { kSurface, kSolid, kConservativeSurface, kConservativeSolid, kInterior };
-enum class Slicing { kUniform, kLocal };
+inline constexpr geom::EnumName<VoxelMode> kVoxelModeNames[] = {
+    {VoxelMode::kSurface, "surface"},
+    {VoxelMode::kSolid, "solid"},
+    {VoxelMode::kConservativeSurface, "conservative-surface"},
+    {VoxelMode::kConservativeSolid, "conservative-solid"},
+    {VoxelMode::kInterior, "interior"}};
+inline geom::Result<VoxelMode> parse_voxel_mode(std::string_view name) {
+  return geom::parse_enum(kVoxelModeNames, name, "voxelization mode");
+}
+inline const char* to_string(VoxelMode m) { return geom::enum_name(kVoxelModeNames, m); }
 
-/// "surface", "solid", "conservative-surface", "conservative-solid", "interior".
-const char* mode_name(VoxelMode m);
-/// Parses a mode name; false when unknown.
-bool parse_mode(const std::string& name, VoxelMode& out);
+enum class Slicing { kUniform, kLocal };
+inline constexpr geom::EnumName<Slicing> kSlicingNames[] = {{Slicing::kUniform, "uniform"}, {Slicing::kLocal, "local"}};
+inline geom::Result<Slicing> parse_slicing(std::string_view name) {
+  return geom::parse_enum(kSlicingNames, name, "slicing");
+}
+inline const char* to_string(Slicing s) { return geom::enum_name(kSlicingNames, s); }
 
 struct VoxelizeOptions {
   VoxelMode mode = VoxelMode::kSolid;          ///< default solid

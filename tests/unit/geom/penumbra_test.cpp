@@ -174,9 +174,9 @@ Config random_config(std::mt19937_64& rng) {
 }
 
 TEST(Penumbra, ParseBound) {
-  EXPECT_EQ(geom::parse_penumbra_bound("exact")->first, geom::PenumbraBound::kExact);
-  EXPECT_EQ(geom::parse_penumbra_bound("kgon:16")->second, 16);
-  EXPECT_EQ(geom::parse_penumbra_bound("aabb")->first, geom::PenumbraBound::kAabb);
+  EXPECT_EQ(geom::parse_penumbra_bound("exact")->bound, geom::PenumbraBound::kExact);
+  EXPECT_EQ(geom::parse_penumbra_bound("kgon:16")->kgon_sides, 16);
+  EXPECT_EQ(geom::parse_penumbra_bound("aabb")->bound, geom::PenumbraBound::kAabb);
   EXPECT_FALSE(geom::parse_penumbra_bound("kgon:2").is_ok());
   EXPECT_FALSE(geom::parse_penumbra_bound("kgon:x").is_ok());
   EXPECT_FALSE(geom::parse_penumbra_bound("circle").is_ok());

@@ -335,7 +335,7 @@ TEST(SlicemapPerspective, ThreadsDoNotChangeBits) {
                              std::pair{vis::VoxelMode::kSurface, vis::RasterRules::kGpu},
                              std::pair{vis::VoxelMode::kConservativeSolid, vis::RasterRules::kGpu},
                              std::pair{vis::VoxelMode::kSolid, vis::RasterRules::kExact}}) {
-    SCOPED_TRACE(std::string(vis::mode_name(mode)) + " " + std::to_string(int(rules)));
+    SCOPED_TRACE(std::string(vis::to_string(mode)) + " " + std::to_string(int(rules)));
     vis::VoxelizeStats s1, s2;
     vis::Slicemap a, b;
     tbb::task_arena one(1), two(2);

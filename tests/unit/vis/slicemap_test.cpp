@@ -311,7 +311,7 @@ TEST(Slicemap, ThreadsAndTilesDoNotChangeBits) {
   for (auto mode : {vis::VoxelMode::kSolid, vis::VoxelMode::kSurface, vis::VoxelMode::kConservativeSolid,
                     vis::VoxelMode::kInterior}) {
     for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
-      SCOPED_TRACE(std::string(vis::mode_name(mode)) + " " + std::to_string(int(rules)));
+      SCOPED_TRACE(std::string(vis::to_string(mode)) + " " + std::to_string(int(rules)));
       vis::VoxelizeStats s1, s2, s3;
       vis::Slicemap a, b;
       tbb::task_arena one(1), two(2);

@@ -1,18 +1,18 @@
 #pragma once
-// Perspective grids for the rasterizer (vis/grid.h): projection of camera
-// coordinates to pixel coordinates and the depth attribute q = 1/c_z, the
-// slice coordinate of q, and clipping against the tiny plane at the eye.
-// Shared by the voxelizer and its checker.
+/// Perspective grids for the rasterizer (vis/grid.h): projection of camera
+/// coordinates to pixel coordinates and the depth attribute q = 1/c_z, the
+/// slice coordinate of q, and clipping against the tiny plane at the eye.
+/// Shared by the voxelizer and the check that compares it with Embree.
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 
-#include "internal/exact_grid.h"
+#include "vis/exact_grid.h"
 #include "vis/grid.h"
 
-namespace vis::detail {
+namespace vis {
 
 struct PerspectiveCamera {
   PerspectiveFrame f;
@@ -93,4 +93,4 @@ inline int clip_and_project(const PerspectiveCamera& cam, const std::array<geom:
   return 2;
 }
 
-}  // namespace vis::detail
+}  // namespace vis

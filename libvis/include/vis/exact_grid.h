@@ -1,15 +1,17 @@
 #pragma once
-// Exact predicates for the `exact` raster rules: signs of orientation
-// determinants whose query point is a grid sample given exactly as a
-// rational (a cell centre or corner), on double input coordinates. Interval
-// arithmetic first, exact rationals (CGAL) when the interval contains 0.
-// CGAL stays inside exact_grid.cpp.
+/// Exact predicates at grid samples, for the `exact` raster rules and for
+/// the checks that classify disagreements: signs of orientation determinants
+/// whose query point is a grid sample given exactly as a rational (a cell
+/// centre or corner), on double input coordinates. Interval arithmetic
+/// first, exact rationals (CGAL) when the interval contains 0; CGAL stays
+/// inside exact_grid.cpp. Orientation of three double points is
+/// geom::orient2d (geom/predicates.h).
 
 #include <cstdint>
 
 #include "geom/mesh.h"
 
-namespace vis::detail {
+namespace vis {
 
 /// One grid axis: the coordinate of half-index h is lo + h · (hi − lo) / (2n)
 /// exactly (h = 2i + 1: centre of cell i; h = 2i: its lower boundary).
@@ -17,9 +19,6 @@ struct ExactAxis {
   double lo = 0, hi = 1;
   int64_t n = 1;
 };
-
-/// Sign (−1, 0, 1) of (b − a) × (c − a) for doubles, exactly.
-int orient2d_sign(const geom::Vec2d& a, const geom::Vec2d& b, const geom::Vec2d& c);
 
 /// Sign of (b − a) × (q − a) with q = (u(hu), v(hv)), exactly.
 int orient2d_at(const geom::Vec2d& a, const geom::Vec2d& b, const ExactAxis& u, int64_t hu, const ExactAxis& v,
@@ -60,4 +59,4 @@ inline double approx_at(const ExactAxis& ax, int64_t h) {
   return ax.lo + double(h) * ((ax.hi - ax.lo) / double(2 * ax.n));
 }
 
-}  // namespace vis::detail
+}  // namespace vis

@@ -1,11 +1,11 @@
 // Exact orientation predicates at rational grid samples (CGAL interval
 // filter, then CGAL::Exact_rational). Used by the `exact` raster rules.
-#include "internal/exact_grid.h"
+#include "vis/exact_grid.h"
 
 #include <CGAL/Exact_rational.h>
 #include <CGAL/Interval_nt.h>
 
-namespace vis::detail {
+namespace vis {
 namespace {
 
 using IA = CGAL::Interval_nt<false>;
@@ -42,15 +42,6 @@ int sign_of(const IA& i) {
 }
 
 }  // namespace
-
-int orient2d_sign(const geom::Vec2d& a, const geom::Vec2d& b, const geom::Vec2d& c) {
-  {
-    CGAL::Protect_FPU_rounding<true> guard;
-    int s = sign_of(det2(IA(a[0]), IA(a[1]), IA(b[0]), IA(b[1]), IA(c[0]), IA(c[1])));
-    if (s != 2) return s;
-  }
-  return sign_of(det2(Q(a[0]), Q(a[1]), Q(b[0]), Q(b[1]), Q(c[0]), Q(c[1])));
-}
 
 int orient2d_at(const geom::Vec2d& a, const geom::Vec2d& b, const ExactAxis& u, int64_t hu, const ExactAxis& v,
                 int64_t hv) {
@@ -164,4 +155,4 @@ int persp_depth(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d&
   return sign_of(depth_nt<Q>(cam, a, b, c, hx, hy, hd));
 }
 
-}  // namespace vis::detail
+}  // namespace vis

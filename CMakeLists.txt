@@ -19,6 +19,7 @@ include(deps)
 
 add_subdirectory(libgeom)
 add_subdirectory(libvis)
+add_subdirectory(libcheck)
 add_subdirectory(apps/viscell)
 
 if(VISCELL_BUILD_TESTS)

@@ -2,7 +2,7 @@
 # bench/voxelize: slicemap solid voxelization vs a fair Embree parity reference.
 find_package(ZLIB REQUIRED)
 add_executable(voxelize_bench voxelize_bench.cpp)
-target_link_libraries(voxelize_bench PRIVATE vis geom embree TBB::tbb ZLIB::ZLIB viscell_flags)
+target_link_libraries(voxelize_bench PRIVATE vis viscell_check geom TBB::tbb ZLIB::ZLIB viscell_flags)
 target_compile_definitions(voxelize_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # Validity regions (issue 3): throughput, and the stiff-case accuracy study
@@ -32,7 +32,7 @@ target_link_libraries(penumbra_accuracy PRIVATE geom viscell_flags)
 # the error-against-run-time study of the Hough lookup (docs/ACCURACY.md,
 # scripts/visibility_error_vs_time.sh). Both share visibility_scenes.h.
 add_executable(visibility_bench visibility_bench.cpp)
-target_link_libraries(visibility_bench PRIVATE vis vis_reference geom TBB::tbb viscell_flags)
+target_link_libraries(visibility_bench PRIVATE vis viscell_check geom TBB::tbb viscell_flags)
 target_compile_definitions(visibility_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 add_executable(visibility_accuracy visibility_accuracy.cpp)
 target_link_libraries(visibility_accuracy PRIVATE vis geom TBB::tbb viscell_flags)

@@ -36,7 +36,7 @@
 #include <string>
 #include <vector>
 
-#include "embree_reference.h"
+#include "check/embree_reference.h"
 #include "visibility_scenes.h"
 
 namespace {
@@ -93,13 +93,13 @@ geom::Result<EmbreeRun> run_embree(const visbench::VisibilityScene& scene, std::
   for (size_t i = 0; i < n; ++i) sample_points[i] = points.sample(i, 0, 0);
   EmbreeRun run;
   std::vector<double> times;
-  std::vector<vis::Segment> segments(batch * n);
+  std::vector<check::Segment> segments(batch * n);
   for (int rep = 0; rep < reps; ++rep) {
     run.bits.assign(w * w * words, 0);
     auto t0 = Clock::now();
-    vis::EmbreeOptions options;
+    check::EmbreeOptions options;
     options.recenter = true;  // as `viscell check visibility`: the float grid centred on the scene
-    auto ref = vis::EmbreeReference::build(scene.mesh, options);
+    auto ref = check::EmbreeReference::build(scene.mesh, options);
     double t = ms_since(t0);
     if (!ref) return ref.status();
     for (size_t first = 0; first < w * w; first += batch) {
@@ -109,7 +109,7 @@ geom::Result<EmbreeRun> run_embree(const visbench::VisibilityScene& scene, std::
         for (size_t i = 0; i < n; ++i) segments[k * n + i] = {sample_points[i], r};
       }
       t0 = Clock::now();
-      auto occluded = ref->occluded_segments(std::span<const vis::Segment>(segments.data(), count * n));
+      auto occluded = ref->occluded_segments(std::span<const check::Segment>(segments.data(), count * n));
       t += ms_since(t0);
       if (!occluded) return occluded.status();
       for (size_t k = 0; k < count; ++k) {

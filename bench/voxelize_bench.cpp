@@ -2,15 +2,16 @@
 // parity reference in the same run, on the same grid and threads (thesis
 // ch. 7 §5.2 timings). File reading is excluded on both sides.
 //
-// Embree reference: BVH build (RTC_BUILD_QUALITY_MEDIUM, robust scene) + one
-// multi-hit ray per column (a context filter records every hit and rejects
-// it so traversal goes on) + the parity written as packed bits (toggle the
-// bit of each hit, suffix XOR per column: the same 64-bit layout as ours).
+// Embree reference (check::EmbreeReference, the verification layer's
+// wrapper): BVH build (RTC_BUILD_QUALITY_MEDIUM, robust scene) + one
+// multi-hit ray per column (hit_distances: a context filter records every
+// hit and rejects it so traversal goes on) + the parity written as packed
+// bits (toggle the bit of each hit, suffix XOR per column: the same 64-bit
+// layout as ours).
 // Floor: allocating and zeroing the same bit grid single-threaded, and one
 // pass over it with all threads.
 //
 // Usage: voxelize_bench [--data DIR] [--res 256,512,1024] [--reps N] [--threads N] [--no-errors]
-#include <embree3/rtcore.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -29,6 +30,7 @@
 #include <thread>
 #include <vector>
 
+#include "check/embree_reference.h"
 #include "geom/io.h"
 #include "vis/slicemap.h"
 
@@ -95,72 +97,41 @@ void append(geom::Mesh& a, const geom::Mesh& b) {
 
 // ---------------------------------------------------------------- Embree
 
-struct HitContext {
-  RTCIntersectContext ctx;
-  std::vector<float>* hits;
-};
-
-void record_hit(const RTCFilterFunctionNArguments* args) {
-  auto* hc = reinterpret_cast<const HitContext*>(args->context);
-  for (unsigned i = 0; i < args->N; ++i) {
-    if (args->valid[i] == 0) continue;
-    hc->hits->push_back(RTCRayN_tfar(args->ray, args->N, i));
-    args->valid[i] = 0;  // reject: traversal continues
-  }
-}
-
 struct EmbreeRun {
   double build_ms = 0, rays_ms = 0, total_ms = 0;
   uint64_t hits = 0;
   std::vector<uint64_t> bits;
 };
 
-EmbreeRun embree_parity(RTCDevice dev, const geom::Mesh& m, const vis::GridSpec& g) {
+// The verification layer's Embree wrapper on the mesh in grid space (float
+// coordinates in the same frame as ours: column axis = w), medium build
+// quality (no spatial splits, so every hit is reported once), one
+// hit_distances ray per column.
+EmbreeRun embree_parity(const geom::Mesh& m, const vis::GridSpec& g) {
   EmbreeRun r;
   const auto t0 = Clock::now();
-  RTCScene scene = rtcNewScene(dev);
-  rtcSetSceneFlags(scene, RTCSceneFlags(RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION));
-  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
-  RTCGeometry geo = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-  // Grid-space float coordinates (the same frame as ours: column axis = w).
-  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                         3 * sizeof(float), m.positions.size()));
-  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                            3 * sizeof(unsigned), m.triangles.size()));
-  tbb::parallel_for(size_t(0), m.positions.size(), [&](size_t i) {
-    auto q = g.to_grid_space(m.positions[i]);
-    vb[3 * i] = float(q[0]), vb[3 * i + 1] = float(q[1]), vb[3 * i + 2] = float(q[2]);
-  });
-  std::memcpy(ib, m.triangles.data(), m.triangles.size() * 12);
-  rtcCommitGeometry(geo);
-  rtcAttachGeometry(scene, geo);
-  rtcReleaseGeometry(geo);
-  rtcCommitScene(scene);
+  geom::Mesh grid_space;
+  grid_space.triangles = m.triangles;
+  grid_space.positions.resize(m.positions.size());
+  tbb::parallel_for(size_t(0), m.positions.size(),
+                    [&](size_t i) { grid_space.positions[i] = g.to_grid_space(m.positions[i]); });
+  check::EmbreeOptions eo;
+  eo.quality = check::EmbreeBuildQuality::kMedium;
+  auto ref = check::EmbreeReference::build(grid_space, eo);
+  if (!ref) {
+    std::fprintf(stderr, "Embree: %s\n", ref.status().to_string().c_str());
+    std::exit(1);
+  }
   const auto t1 = Clock::now();
   const int W = g.width(), H = g.height(), N = g.depth(), words = (N + 63) / 64;
   r.bits.assign(size_t(W) * H * words, 0);  // zeroed: part of the reference's cost
   std::vector<uint64_t> row_hits(H, 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rr) {
     std::vector<float> hits;
-    HitContext hc;
-    rtcInitIntersectContext(&hc.ctx);
-    hc.ctx.filter = record_hit;
-    hc.hits = &hits;
     for (int v = rr.begin(); v < rr.end(); ++v)
       for (int u = 0; u < W; ++u) {
-        RTCRayHit rh;
-        rh.ray.org_x = float(u + 0.5);
-        rh.ray.org_y = float(v + 0.5);
-        rh.ray.org_z = -float(N) * 0.5f;
-        rh.ray.dir_x = 0, rh.ray.dir_y = 0, rh.ray.dir_z = 1;
-        rh.ray.tnear = 0;
-        rh.ray.tfar = std::numeric_limits<float>::infinity();
-        rh.ray.mask = ~0u;
-        rh.ray.flags = 0;
-        rh.ray.time = 0;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         hits.clear();
-        rtcIntersect1(scene, &hc.ctx, &rh);
+        ref->hit_distances({u + 0.5, v + 0.5, -double(N) * 0.5}, {0, 0, 1}, hits);
         if (hits.empty()) continue;
         row_hits[v] += hits.size();
         uint64_t* col = r.bits.data() + (size_t(v) * W + u) * words;
@@ -181,7 +152,6 @@ EmbreeRun embree_parity(RTCDevice dev, const geom::Mesh& m, const vis::GridSpec&
       }
   });
   const auto t2 = Clock::now();
-  rtcReleaseScene(scene);
   for (auto h : row_hits) r.hits += h;
   r.build_ms = ms(t0, t1);
   r.rays_ms = ms(t1, t2);
@@ -300,7 +270,6 @@ int main(int argc, char** argv) {
   };
   const Scene scenes[] = {{"bunny-closed", &*bunny}, {"dragon", &*dragon}, {"5 dragons, 1/5 of grid", &five},
                           {"5 dragons, filling", &five_full}};
-  RTCDevice dev = rtcNewDevice(nullptr);
 
   std::printf("threads %d\n\n", nthreads);
   std::printf("| scene | res | triangles | ours ms | fragments/s | voxels/s | peak MiB | occupied cols | Embree ms (build + rays) | Embree / ours | floor ms (alloc+zero 1t, pass) | ours / floor | parity diff |\n");
@@ -314,7 +283,7 @@ int main(int argc, char** argv) {
       EmbreeRun best;
       best.total_ms = 1e300;
       for (int i = 0; i < std::max(1, reps - 1); ++i) {
-        EmbreeRun e = embree_parity(dev, *s.mesh, g);
+        EmbreeRun e = embree_parity(*s.mesh, g);
         if (e.total_ms < best.total_ms) best = std::move(e);
       }
       const uint64_t diff = count_diff(sm->data(), best.bits.data(), sm->word_count());
@@ -347,6 +316,5 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
       }
   }
-  rtcReleaseDevice(dev);
   return 0;
 }

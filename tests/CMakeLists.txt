@@ -21,7 +21,7 @@ endfunction()
 
 viscell_test_exe(geom_unit_tests unit "unit/geom/*_test.cpp" geom CGAL::CGAL OpenMeshCore tetgen::tetgen)
 viscell_test_exe(vis_unit_tests unit "unit/vis/*_test.cpp" vis geom Imath::Imath)
-viscell_test_exe(reference_tests reference "reference/*_test.cpp" vis_reference vis geom)
+viscell_test_exe(reference_tests reference "reference/*_test.cpp" viscell_check vis geom)
 viscell_test_exe(cli_tests cli "cli/*_test.cpp" geom vis nlohmann_json::nlohmann_json)
 if(TARGET cli_tests)
   add_dependencies(cli_tests viscell)

@@ -155,12 +155,12 @@ nlohmann::json visibility_stats_json(const vis::VisibilityStats& s) {
   return {{"triangles", s.triangles},
           {"culled", {{"degenerate", s.culled_degenerate}, {"shaft", s.culled_shaft}, {"backface", s.culled_backface}}},
           {"unbounded_regions", s.unbounded_regions},
-          {"processed_triangles", s.processed},
+          {"processed_triangles", s.processed_triangles},
           {"region_texels", s.region_texels},
-          {"early_out_fragments", s.early_out},
+          {"early_out_fragments", s.early_out_fragments},
           {"fragments", s.fragments},
           {"exact_fallbacks", s.exact_fallbacks},
-          {"backprojection_misses", s.bucket_rejects},
+          {"backprojection_misses", s.backprojection_misses},
           {"slab_fragments", s.slab_fragments},
           {"hidden_bits", s.hidden_bits}};
 }
@@ -231,10 +231,8 @@ class VisibilityCommand : public Command {
     if (geom::Status s = resolve_visibility_args(args_, run.common().seed, p); !s) return fail(s);
     const uint64_t words = (p.samples.size() + 63) / 64;
     const uint64_t texels = uint64_t(p.width) * uint64_t(p.height);
-    const uint64_t est = texels * words * 8 * 2 + p.samples.size() * 64 +
-                         (p.options.method == vis::BitmaskMethod::kHough
-                              ? uint64_t(p.options.hough_theta) * p.options.hough_r * words * 8
-                              : 0) +
+    // The library's own memory, then the outputs' buffers.
+    const uint64_t est = vis::estimate_visibility_bytes(p.width, p.height, p.samples.size(), p.options) +
                          (p.colours ? texels * 12 : 0) +
                          (out_rays_.empty() ? 0 : texels * 4 + std::min(max_rays_, texels * p.samples.size()) * 200);
     if (geom::Status s = run.check_memory(est, "visibility"); !s) return fail(s);
@@ -282,7 +280,7 @@ class VisibilityCommand : public Command {
     if (!run.common().json && !run.common().quiet)
       std::printf("%d x %d texels x %zu samples: %.4f hidden, %llu fragments, %llu triangles processed\n", p.width,
                   p.height, p.samples.size(), double(st.hidden_bits) / total, (unsigned long long)st.fragments,
-                  (unsigned long long)st.processed);
+                  (unsigned long long)st.processed_triangles);
     return kExitOk;
   }
 

@@ -4,8 +4,6 @@
 // Based on: thesis ch. 12 §3.1-3.5 (eqs. 12.1-12.5), §3.7 (back faces).
 #include <tbb/parallel_for.h>
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -17,39 +15,13 @@
 namespace vis {
 namespace {
 
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using geom::Vec3d;
 using detail::cross;
 using detail::dot;
 using detail::sub;
-K::Point_3 kp(const Vec3d& p) { return {p[0], p[1], p[2]}; }
 void set_bit(uint64_t* m, size_t i) { m[i >> 6] |= uint64_t(1) << (i & 63); }
 
 }  // namespace
-
-bool segment_meets_triangle_exact(const Vec3d& s, const Vec3d& r, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-  const K::Point_3 S = kp(s), R = kp(r), A = kp(a), B = kp(b), C = kp(c);
-  const bool seg_degenerate = S == R;
-  if (CGAL::collinear(A, B, C)) {
-    // The triangle is a segment or a point.
-    K::Point_3 lo = A, hi = A;
-    for (const K::Point_3& p : {B, C}) {
-      if (p < lo) lo = p;
-      if (hi < p) hi = p;
-    }
-    if (seg_degenerate) return lo == hi ? S == lo : K::Segment_3(lo, hi).has_on(S);
-    if (lo == hi) return K::Segment_3(S, R).has_on(lo);
-    return CGAL::do_intersect(K::Segment_3(S, R), K::Segment_3(lo, hi));
-  }
-  const K::Triangle_3 T(A, B, C);
-  if (seg_degenerate) return T.has_on(S);
-  return CGAL::do_intersect(K::Segment_3(S, R), T);
-}
-
-
-namespace detail {
-int FilteredPlane::exact_sign(const Vec3d& s) const { return int(CGAL::orientation(kp(p), kp(q), kp(r), kp(s))); }
-}  // namespace detail
 
 namespace {
 
@@ -196,7 +168,7 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   for (const auto& t : mesh.triangles) {
     detail::Job j;
     j.v = {mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]};
-    if (CGAL::collinear(kp(j.v[0]), kp(j.v[1]), kp(j.v[2]))) {
+    if (geom::collinear(j.v[0], j.v[1], j.v[2])) {
       ++st.culled_degenerate;
       continue;
     }
@@ -237,7 +209,7 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
     }
     jobs.push_back(std::move(j));
   }
-  st.processed = jobs.size();
+  st.processed_triangles = jobs.size();
 
   std::unique_ptr<HoughTable> table;
   if (options.method == BitmaskMethod::kHough) {
@@ -286,15 +258,22 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   st.exact_fallbacks = setup_fallbacks;
   for (const detail::BandStats& b : bstats) {
     st.region_texels += b.region_texels;
-    st.early_out += b.early_out;
+    st.early_out_fragments += b.early_out_fragments;
     st.fragments += b.fragments;
     st.exact_fallbacks += b.exact_fallbacks;
-    st.bucket_rejects += b.bucket_rejects;
+    st.backprojection_misses += b.backprojection_misses;
     st.slab_fragments += b.fast_fragments;
   }
   for (uint64_t w : map.bits) st.hidden_bits += uint64_t(std::popcount(w));
   if (stats_out) *stats_out = st;
   return map;
+}
+
+uint64_t estimate_visibility_bytes(int width, int height, size_t samples, const VisibilityOptions& options) {
+  const uint64_t words = (samples + 63) / 64, texels = uint64_t(width) * uint64_t(height);
+  const uint64_t table =
+      options.method == BitmaskMethod::kHough ? uint64_t(options.hough_theta) * uint64_t(options.hough_r) * words * 8 : 0;
+  return texels * words * 8 * 2 + samples * 64 + table;
 }
 
 }  // namespace vis

@@ -24,7 +24,7 @@ namespace {
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 bool segment_in_plane_meets(const Job& j, const Vec3d& s, const Vec3d& r) {
-  return segment_meets_triangle_exact(s, r, j.v[0], j.v[1], j.v[2]);
+  return geom::segment_meets_triangle(s, r, j.v[0], j.v[1], j.v[2]);
 }
 
 /// Slab fragment; false when R lies in the triangle's plane (not decided here).
@@ -77,7 +77,7 @@ bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array
                     1e-10 * tmax * c.scale / edge;
   u0 -= mg + off[0], u1 += mg - off[0], v0 -= mg + off[1], v1 += mg - off[1];  // in undisplaced (u, v)
   if (u1 < 0 || v1 < 0 || u0 > 1 || v0 > 1) {
-    ++st.bucket_rejects;
+    ++st.backprojection_misses;
     return true;
   }
   // A sample with u in [u0, u1] has its cell int(u·G) in [floor(u0·G), floor(u1·G)]:
@@ -179,7 +179,7 @@ void exact_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
   for (int x = xa; x <= xb; ++x) {
     uint64_t* out = map.texel(x, y);
     if (c.options->early_out && is_full(out, c.full)) {
-      ++st.early_out;
+      ++st.early_out_fragments;
       continue;
     }
     ++st.fragments;

@@ -307,7 +307,7 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
   for (int x = xa; x <= xb; ++x) {
     uint64_t* out = map.texel(x, y);
     if (c.options->early_out && is_full(out, c.full)) {
-      ++st.early_out;
+      ++st.early_out_fragments;
       continue;
     }
     ++st.fragments;

@@ -9,18 +9,17 @@
 #include <span>
 #include <vector>
 
+#include "geom/predicates.h"
+#include "geom/vec.h"
 #include "vis/bitmask.h"
 
 namespace vis::detail {
 
+using geom::cross;
+using geom::dot;
+using geom::sub;
 using geom::Vec3d;
 using Words = std::vector<uint64_t>;
-
-inline Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-inline Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-inline double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 struct Plane3 {
   Vec3d n{0, 0, 0};
@@ -101,8 +100,8 @@ struct FilteredPlane {
     ++fallbacks;
     return exact_sign(s);
   }
-  /// CGAL::orientation(p, q, r, s).
-  int exact_sign(const Vec3d& s) const;
+  /// CGAL::orientation(p, q, r, s), exactly.
+  int exact_sign(const Vec3d& s) const { return geom::orient3d(p, q, r, s); }
 };
 
 /// A source cell of the exact method: the samples whose (u, v) fall in one
@@ -183,7 +182,7 @@ struct Context {
 
 /// Per-band counters (summed in band order).
 struct BandStats {
-  uint64_t region_texels = 0, early_out = 0, fragments = 0, bucket_rejects = 0, exact_fallbacks = 0;
+  uint64_t region_texels = 0, early_out_fragments = 0, fragments = 0, backprojection_misses = 0, exact_fallbacks = 0;
   uint64_t fast_fragments = 0;
 };
 

@@ -20,6 +20,7 @@
 
 #include "run_command.h"
 #include "test_paths.h"
+#include "geom/predicates.h"
 #include "vis/bitmask.h"
 #include "vis/image_io.h"
 
@@ -173,7 +174,7 @@ std::vector<std::string> operator+(std::vector<std::string> a, const std::vector
 
 bool blocked_by_brute_force(const geom::Mesh& m, const Vec3d& s, const Vec3d& r) {
   for (const auto& t : m.triangles)  // the scenes here have no zero-area triangle
-    if (vis::segment_meets_triangle_exact(s, r, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]])) return true;
+    if (geom::segment_meets_triangle(s, r, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]])) return true;
   return false;
 }
 

@@ -1,8 +1,8 @@
-// Tests of vis::EmbreeReference against a brute-force double-precision
+// Tests of check::EmbreeReference against a brute-force double-precision
 // Moller-Trumbore over every triangle: first hits, all hits, column parity
 // through a closed real mesh, batched segment occlusion and thread-count
 // independence.
-#include "embree_reference.h"
+#include "check/embree_reference.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -134,7 +134,7 @@ Vec3d uniform_in(std::mt19937_64& rng, const Vec3d& lo, const Vec3d& hi) {
 // random direction lengths and, for half of them, a random [tnear, tfar].
 // Compares first_hit, occluded and all_hits with the brute force; returns
 // the number of rays compared (not skipped as ambiguous).
-int compare_random_rays(const geom::Mesh& mesh, const geom::Mesh& brute_mesh, const vis::EmbreeReference& ref,
+int compare_random_rays(const geom::Mesh& mesh, const geom::Mesh& brute_mesh, const check::EmbreeReference& ref,
                         uint64_t seed, int rays) {
   geom::Box3 box = geom::bounding_box(mesh);
   const double diag = norm(sub(box.max, box.min));
@@ -157,7 +157,7 @@ int compare_random_rays(const geom::Mesh& mesh, const geom::Mesh& brute_mesh, co
     std::vector<BruteHit> bf = brute_hits(brute_mesh, o, d, tnear, tfar, abs_tol, ambiguous);
     if (ambiguous) continue;
     ++compared;
-    std::optional<vis::RayHit> h = ref.first_hit(o, d, tnear, tfar);
+    std::optional<check::RayHit> h = ref.first_hit(o, d, tnear, tfar);
     EXPECT_EQ(h.has_value(), !bf.empty());
     if (h && !bf.empty()) {
       EXPECT_NEAR(h->t, bf[0].t, 1e-5 * (1 + bf[0].t));
@@ -173,7 +173,7 @@ int compare_random_rays(const geom::Mesh& mesh, const geom::Mesh& brute_mesh, co
       EXPECT_GT(dot(n, h->ng), 0.999 * norm(n) * norm(h->ng));
     }
     EXPECT_EQ(ref.occluded(o, d, tnear, tfar), !bf.empty());
-    std::vector<vis::RayHit> all = ref.all_hits(o, d, tfar, tnear);
+    std::vector<check::RayHit> all = ref.all_hits(o, d, tfar, tnear);
     EXPECT_EQ(all.size(), bf.size());
     if (all.size() == bf.size())
       for (size_t k = 0; k < all.size(); ++k) {
@@ -189,7 +189,7 @@ int compare_random_rays(const geom::Mesh& mesh, const geom::Mesh& brute_mesh, co
 
 TEST(EmbreeReference, CubeMatchesBruteForce) {
   geom::Mesh cube = unit_cube();
-  auto ref = vis::EmbreeReference::build(cube);
+  auto ref = check::EmbreeReference::build(cube);
   ASSERT_TRUE(ref) << ref.status().to_string();
   EXPECT_EQ(ref->num_triangles(), 12u);
   int compared = compare_random_rays(cube, cube, *ref, 1000, 4000);
@@ -198,10 +198,10 @@ TEST(EmbreeReference, CubeMatchesBruteForce) {
 
 TEST(EmbreeReference, TetrahedronMatchesBruteForce) {
   geom::Mesh tet = tetrahedron();
-  for (auto q : {vis::EmbreeBuildQuality::kLow, vis::EmbreeBuildQuality::kMedium, vis::EmbreeBuildQuality::kHigh}) {
-    vis::EmbreeOptions o;
+  for (auto q : {check::EmbreeBuildQuality::kLow, check::EmbreeBuildQuality::kMedium, check::EmbreeBuildQuality::kHigh}) {
+    check::EmbreeOptions o;
     o.quality = q;
-    auto ref = vis::EmbreeReference::build(tet, o);
+    auto ref = check::EmbreeReference::build(tet, o);
     ASSERT_TRUE(ref) << ref.status().to_string();
     int compared = compare_random_rays(tet, tet, *ref, 20000 + 10000 * int(q), 3000);
     EXPECT_GT(compared, 2850);
@@ -209,11 +209,11 @@ TEST(EmbreeReference, TetrahedronMatchesBruteForce) {
 }
 
 TEST(EmbreeReference, HandComputedHits) {
-  auto ref = vis::EmbreeReference::build(unit_cube());
+  auto ref = check::EmbreeReference::build(unit_cube());
   ASSERT_TRUE(ref);
   // Through the cube's interior along +x at (y, z) = (0.3, 0.6): enters at
   // x = 0 (t = 2) and leaves at x = 1 (t = 3); dir length 1.
-  std::vector<vis::RayHit> all = ref->all_hits({-2, 0.3, 0.6}, {1, 0, 0});
+  std::vector<check::RayHit> all = ref->all_hits({-2, 0.3, 0.6}, {1, 0, 0});
   ASSERT_EQ(all.size(), 2u);
   EXPECT_FLOAT_EQ(float(all[0].t), 2.f);
   EXPECT_FLOAT_EQ(float(all[1].t), 3.f);
@@ -241,16 +241,16 @@ TEST(EmbreeReference, FarFromOriginWithRecentering) {
   // double coordinates.
   const Vec3d far{1e7, -3e7, 2e7};
   geom::Mesh tet = tetrahedron(far);
-  vis::EmbreeOptions o;
+  check::EmbreeOptions o;
   o.recenter = true;
-  auto ref = vis::EmbreeReference::build(tet, o);
+  auto ref = check::EmbreeReference::build(tet, o);
   ASSERT_TRUE(ref) << ref.status().to_string();
   geom::Box3 b = geom::bounding_box(tet);
   for (int a = 0; a < 3; ++a) EXPECT_EQ(ref->translation()[a], 0.5 * (b.min[a] + b.max[a]));
   int compared = compare_random_rays(tet, tet, *ref, 50000, 2000);
   EXPECT_GT(compared, 1900);
   // The same far mesh without recentering loses its shape in float.
-  auto raw = vis::EmbreeReference::build(tet);
+  auto raw = check::EmbreeReference::build(tet);
   ASSERT_TRUE(raw);
   int mismatches = 0;
   for (int i = 0; i < 500; ++i) {
@@ -272,7 +272,7 @@ TEST(EmbreeReference, ColumnParityThroughClosedRealMesh) {
   if (cm.name.rfind("generated", 0) == 0) std::fprintf(stderr, "note: using a %s\n", cm.name.c_str());
   const geom::Mesh& mesh = cm.mesh;
   const geom::Mesh brute = rounded_to_float(mesh);
-  auto ref = vis::EmbreeReference::build(mesh);
+  auto ref = check::EmbreeReference::build(mesh);
   ASSERT_TRUE(ref) << ref.status().to_string();
   geom::Box3 box = geom::bounding_box(mesh);
   const double diag = bbox_diagonal(mesh), abs_tol = 1e-6 * diag;
@@ -287,7 +287,7 @@ TEST(EmbreeReference, ColumnParityThroughClosedRealMesh) {
     std::vector<BruteHit> bf = brute_hits(brute, o, d, 0, std::numeric_limits<double>::infinity(), abs_tol, ambiguous);
     if (ambiguous) continue;
     ++columns;
-    std::vector<vis::RayHit> all = ref->all_hits(o, d);
+    std::vector<check::RayHit> all = ref->all_hits(o, d);
     ASSERT_EQ(all.size(), bf.size());
     EXPECT_EQ(bf.size() % 2, 0u) << "a column through a closed mesh crosses it an even number of times";
     for (size_t k = 0; k < all.size(); ++k) EXPECT_NEAR(all[k].t, bf[k].t, 1e-5 * diag);
@@ -303,7 +303,7 @@ TEST(EmbreeReference, ColumnParityThroughClosedRealMesh) {
         n_bf += z0 + h.t >= zc;
       }
       if (near) continue;
-      for (const vis::RayHit& h : all) n_e += z0 + h.t >= zc;
+      for (const check::RayHit& h : all) n_e += z0 + h.t >= zc;
       EXPECT_EQ(n_e % 2, n_bf % 2) << "centre z " << zc;
       ++centres;
       odd += n_bf % 2;
@@ -314,14 +314,14 @@ TEST(EmbreeReference, ColumnParityThroughClosedRealMesh) {
   EXPECT_TRUE(ref->status().is_ok());
 }
 
-std::vector<vis::Segment> random_segments(const geom::Mesh& mesh, uint64_t seed, int n) {
+std::vector<check::Segment> random_segments(const geom::Mesh& mesh, uint64_t seed, int n) {
   geom::Box3 box = geom::bounding_box(mesh);
   const double diag = bbox_diagonal(mesh);
   const Vec3d margin{0.2 * diag, 0.2 * diag, 0.2 * diag};
-  std::vector<vis::Segment> segs;
+  std::vector<check::Segment> segs;
   for (int i = 0; i < n; ++i) {
     std::mt19937_64 rng(seed + i);
-    vis::Segment s;
+    check::Segment s;
     s.a = uniform_in(rng, sub(box.min, margin), add(box.max, margin));
     // Short and long segments, so that both outcomes are common.
     std::uniform_real_distribution<double> u(0, 1);
@@ -336,10 +336,10 @@ TEST(EmbreeReference, OccludedSegmentsMatchBruteForce) {
   ClosedMesh cm = closed_real_mesh();
   SCOPED_TRACE(cm.name);
   const geom::Mesh brute = rounded_to_float(cm.mesh);
-  auto ref = vis::EmbreeReference::build(cm.mesh);
+  auto ref = check::EmbreeReference::build(cm.mesh);
   ASSERT_TRUE(ref);
   const int n = 3001;  // not a multiple of 16: the last packet is partial
-  std::vector<vis::Segment> segs = random_segments(cm.mesh, 80000, n);
+  std::vector<check::Segment> segs = random_segments(cm.mesh, 80000, n);
   auto occ = ref->occluded_segments(segs);
   ASSERT_TRUE(occ) << occ.status().to_string();
   ASSERT_EQ(occ->size(), size_t(n));
@@ -359,7 +359,7 @@ TEST(EmbreeReference, OccludedSegmentsMatchBruteForce) {
   EXPECT_GT(hidden, compared / 10);
   EXPECT_LT(hidden, compared * 9 / 10);
   // Trimmed segments: the endpoints of a segment between two surface points.
-  std::vector<vis::Segment> on_surface;
+  std::vector<check::Segment> on_surface;
   for (int i = 0; i < 200; ++i) {
     const geom::Tri& f = cm.mesh.triangles[(i * 7919) % cm.mesh.triangles.size()];
     const geom::Tri& g = cm.mesh.triangles[(i * 104729 + 13) % cm.mesh.triangles.size()];
@@ -386,7 +386,7 @@ TEST(EmbreeReference, OccludedSegmentsMatchBruteForce) {
     }
   }
   // Degenerate segments are never occluded; a bad range is refused.
-  std::vector<vis::Segment> point{{cm.mesh.positions[0], cm.mesh.positions[0]}};
+  std::vector<check::Segment> point{{cm.mesh.positions[0], cm.mesh.positions[0]}};
   auto p = ref->occluded_segments(point);
   ASSERT_TRUE(p);
   EXPECT_EQ((*p)[0], 0);
@@ -397,9 +397,9 @@ TEST(EmbreeReference, OccludedSegmentsMatchBruteForce) {
 
 TEST(EmbreeReference, BatchedResultsDoNotDependOnThreads) {
   ClosedMesh cm = closed_real_mesh();
-  auto ref = vis::EmbreeReference::build(cm.mesh);
+  auto ref = check::EmbreeReference::build(cm.mesh);
   ASSERT_TRUE(ref);
-  std::vector<vis::Segment> segs = random_segments(cm.mesh, 90000, 20000);
+  std::vector<check::Segment> segs = random_segments(cm.mesh, 90000, 20000);
   std::vector<uint8_t> one, two;
   {
     tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
@@ -423,20 +423,20 @@ TEST(EmbreeReference, BatchedResultsDoNotDependOnThreads) {
 
 TEST(EmbreeReference, BuildsWithOneOrTwoThreadsGiveTheSameHits) {
   ClosedMesh cm = closed_real_mesh();
-  std::optional<vis::EmbreeReference> one, two;
+  std::optional<check::EmbreeReference> one, two;
   {
     tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
-    auto r = vis::EmbreeReference::build(cm.mesh);
+    auto r = check::EmbreeReference::build(cm.mesh);
     ASSERT_TRUE(r);
     one.emplace(std::move(*r));
   }
   {
     tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
-    auto r = vis::EmbreeReference::build(cm.mesh);
+    auto r = check::EmbreeReference::build(cm.mesh);
     ASSERT_TRUE(r);
     two.emplace(std::move(*r));
   }
-  std::vector<vis::Segment> segs = random_segments(cm.mesh, 95000, 5000);
+  std::vector<check::Segment> segs = random_segments(cm.mesh, 95000, 5000);
   auto a = one->occluded_segments(segs), b = two->occluded_segments(segs);
   ASSERT_TRUE(a && b);
   EXPECT_EQ(*a, *b);
@@ -455,7 +455,7 @@ TEST(EmbreeReference, BuildsWithOneOrTwoThreadsGiveTheSameHits) {
 }
 
 TEST(EmbreeReference, EmptyAndInvalidMeshes) {
-  auto empty = vis::EmbreeReference::build(geom::Mesh{});
+  auto empty = check::EmbreeReference::build(geom::Mesh{});
   ASSERT_TRUE(empty) << empty.status().to_string();
   EXPECT_FALSE(empty->first_hit({0, 0, 0}, {0, 0, 1}));
   EXPECT_FALSE(empty->occluded({0, 0, 0}, {0, 0, 1}));
@@ -463,19 +463,19 @@ TEST(EmbreeReference, EmptyAndInvalidMeshes) {
 
   geom::Mesh bad_index = unit_cube();
   bad_index.triangles[3][1] = 8;
-  auto r = vis::EmbreeReference::build(bad_index);
+  auto r = check::EmbreeReference::build(bad_index);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
 
   geom::Mesh nan = unit_cube();
   nan.positions[2][1] = std::nan("");
-  r = vis::EmbreeReference::build(nan);
+  r = check::EmbreeReference::build(nan);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
 
   geom::Mesh huge = unit_cube();
   huge.positions[0][0] = 1e300;
-  r = vis::EmbreeReference::build(huge);
+  r = check::EmbreeReference::build(huge);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
 
@@ -483,7 +483,7 @@ TEST(EmbreeReference, EmptyAndInvalidMeshes) {
   geom::Mesh deg;
   deg.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {0, 0, 0}};
   deg.triangles = {{0, 1, 2}, {0, 3, 1}};
-  r = vis::EmbreeReference::build(deg);
+  r = check::EmbreeReference::build(deg);
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->all_hits({0.5, 0, -1}, {0, 0, 1}).empty());
 }

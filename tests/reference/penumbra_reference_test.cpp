@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "embree_reference.h"
+#include "check/embree_reference.h"
 #include "geom/io.h"
 #include "geom/penumbra.h"
 #include "test_paths.h"
@@ -307,11 +307,11 @@ void check_region(const std::array<Vec3d, 3>& tri, const geom::Light& light, con
   }
   const geom::PlaneFrame& f = res->frame;
   const Offsets o = offset_points(r, f, 6);
-  vis::EmbreeOptions eo;
+  check::EmbreeOptions eo;
   eo.recenter = true;
-  auto ref = vis::EmbreeReference::build(m, eo);
+  auto ref = check::EmbreeReference::build(m, eo);
   ASSERT_TRUE(ref.is_ok());
-  std::vector<vis::Segment> segs;
+  std::vector<check::Segment> segs;
   segs.reserve(o.out.size() * samples.size());
   for (const Vec2d& p : o.out) {
     const Vec3d x = f.to_3d(p);

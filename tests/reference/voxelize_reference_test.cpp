@@ -1,5 +1,6 @@
 // The slicemap voxelization against the Embree multi-hit parity reference,
-// every disagreement classified exactly (vis::check_voxelization), on
+// every disagreement classified exactly, through the same functions as
+// `viscell check voxelize` (check::check_voxelize_with_embree), on
 // generated scenes and on the real closed meshes of ../shared/data; the
 // three-axis agreement of exact results on watertight meshes; gpu vs exact
 // differences within snapping distance.
@@ -8,8 +9,9 @@
 #include <cmath>
 #include <random>
 
-#include "embree_reference.h"
+#include "check/voxelize_check.h"
 #include "geom/io.h"
+#include "test_meshes.h"
 #include "test_paths.h"
 #include "vis/slicemap.h"
 
@@ -17,74 +19,33 @@ namespace {
 
 using geom::Vec3d;
 
-geom::Mesh box_mesh(Vec3d lo, Vec3d hi) {
-  geom::Mesh m;
-  for (int i = 0; i < 8; ++i)
-    m.positions.push_back({(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]});
-  const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                             {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  for (auto& t : f) m.triangles.push_back({t[0], t[1], t[2]});
-  return m;
-}
+using test_meshes::append;
+using test_meshes::box_between;
+using test_meshes::rotation;
+using test_meshes::transformed;
 
-void append(geom::Mesh& a, const geom::Mesh& b) {
-  const uint32_t o = uint32_t(a.positions.size());
-  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
-  for (auto t : b.triangles) a.triangles.push_back({t[0] + o, t[1] + o, t[2] + o});
-}
-
-geom::Mesh transformed(const geom::Mesh& m, double a, double b, double c, Vec3d t, double s) {
-  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b), cc = std::cos(c), sc = std::sin(c);
-  const Vec3d R[3] = {{cb * cc, -cb * sc, sb}, {sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb},
-                      {-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb}};
-  geom::Mesh o = m;
-  for (auto& p : o.positions) {
-    Vec3d q;
-    for (int r = 0; r < 3; ++r) q[r] = s * (R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2]) + t[r];
-    p = q;
-  }
-  return o;
-}
-
-// Runs our voxelization and the Embree check; returns the counts.
-vis::VoxelCheckCounts check(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::RasterRules rules,
-                            vis::VoxelMode mode = vis::VoxelMode::kSolid) {
+// Our voxelization, then the same comparison `viscell check voxelize` makes.
+check::VoxelCheckCounts compare_with_embree(const geom::Mesh& mesh, const vis::GridSpec& grid,
+                                            vis::RasterRules rules, vis::VoxelMode mode = vis::VoxelMode::kSolid) {
   vis::VoxelizeOptions o;
   o.rules = rules;
   o.mode = mode;
   auto ours = vis::voxelize(mesh, grid, o);
   EXPECT_TRUE(ours.is_ok()) << ours.status().to_string();
-  vis::EmbreeOptions eo;
-  eo.recenter = true;
-  auto ref = vis::EmbreeReference::build(mesh, eo);
-  EXPECT_TRUE(ref.is_ok()) << ref.status().to_string();
-  const int a = grid.axis, au = grid.u_axis(), av = grid.v_axis();
-  const geom::Box3 bb = geom::bounding_box(mesh);
-  const double start = std::min(bb.min[a], grid.min[a]) - 0.5 * std::max(bb.max[a] - bb.min[a], grid.max[a] - grid.min[a]);
-  Vec3d dir{0, 0, 0};
-  dir[a] = 1;
-  const vis::EmbreeReference& E = *ref;
-  vis::ColumnRayFn rays = [&](int u, int v) {
-    Vec3d org;
-    org[au] = grid.min[au] + (u + 0.5) * grid.cell_size(au);
-    org[av] = grid.min[av] + (v + 0.5) * grid.cell_size(av);
-    org[a] = start;
-    std::vector<vis::ColumnHit> out;
-    for (const auto& h : E.all_hits(org, dir)) out.push_back({start + h.t, h.triangle});
-    return out;
-  };
-  auto c = vis::check_voxelization(mesh, *ours, mode, rules, rays);
+  if (!ours) return {};
+  auto c = check::check_voxelize_with_embree(mesh, *ours, mode, rules);
   EXPECT_TRUE(c.is_ok()) << c.status().to_string();
-  return *c;
+  if (!c) return {};
+  return c->counts;
 }
 
-void expect_clean(const vis::VoxelCheckCounts& c, const std::string& what) {
+void expect_clean(const check::VoxelCheckCounts& c, const std::string& what) {
   EXPECT_EQ(c.ours_wrong, 0u) << what;
   if (!c.ours_wrong_examples.empty()) {
     auto& e = c.ours_wrong_examples[0];
     ADD_FAILURE() << what << ": first wrong voxel " << e[0] << " " << e[1] << " " << e[2];
   }
-  EXPECT_EQ(c.reference_wrong_other, 0u) << what << ": Embree wrong away from edges and ties";
+  EXPECT_EQ(c.embree_wrong_elsewhere, 0u) << what << ": Embree wrong away from edges and ties";
 }
 
 vis::GridSpec padded_grid(const geom::Mesh& m, std::array<int, 3> res, int axis, double pad = 0.05) {
@@ -98,40 +59,40 @@ vis::GridSpec padded_grid(const geom::Mesh& m, std::array<int, 3> res, int axis,
 }
 
 TEST(VoxelizeReference, GeneratedScenes) {
-  auto cube = box_mesh({-1, -1, -1}, {1, 1, 1});
+  auto cube = box_between({-1, -1, -1}, {1, 1, 1});
   std::vector<std::pair<std::string, geom::Mesh>> scenes;
   for (int i = 0; i < 3; ++i) scenes.push_back({"rotated cube " + std::to_string(i),
-                                                transformed(cube, 0.3 + i, 0.7 * i, 1.1 + 0.5 * i, {0, 0, 0}, 1)});
-  geom::Mesh nested = box_mesh({-1, -1, -1}, {1, 1, 1});
-  append(nested, transformed(cube, 0.2, 0.3, 0.4, {0.05, 0, 0}, 0.5));
+                                                transformed(cube, rotation(0.3 + i, 0.7 * i, 1.1 + 0.5 * i), {0, 0, 0}, 1)});
+  geom::Mesh nested = box_between({-1, -1, -1}, {1, 1, 1});
+  append(nested, transformed(cube, rotation(0.2, 0.3, 0.4), {0.05, 0, 0}, 0.5));
   scenes.push_back({"nested shells", nested});
-  geom::Mesh inter = transformed(cube, 0.1, 0.2, 0.3, {-0.3, 0, 0}, 0.8);
-  append(inter, transformed(cube, 0.5, 0.1, 0.9, {0.4, 0.1, 0}, 0.8));
+  geom::Mesh inter = transformed(cube, rotation(0.1, 0.2, 0.3), {-0.3, 0, 0}, 0.8);
+  append(inter, transformed(cube, rotation(0.5, 0.1, 0.9), {0.4, 0.1, 0}, 0.8));
   scenes.push_back({"intersecting cubes", inter});
   // Grazing: an axis-aligned box (side faces parallel to the columns) with
   // faces on cell boundaries and a sliver fan.
-  geom::Mesh graze = box_mesh({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5});
+  geom::Mesh graze = box_between({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5});
   scenes.push_back({"grazing box", graze});
-  geom::Mesh sliver = transformed(cube, 0.0, 0.0, 0.0, {0, 0, 0}, 1);
+  geom::Mesh sliver = transformed(cube, rotation(0.0, 0.0, 0.0), {0, 0, 0}, 1);
   sliver.positions.push_back({-1, -1 + 1e-7, 0.3});
   sliver.positions.push_back({1, -1 + 2e-7, 0.31});
   sliver.positions.push_back({0, -1 + 1.5e-7, 0.9});
   sliver.triangles.push_back({8, 9, 10});
   sliver.triangles.push_back({8, 10, 9});  // a closed two-sided sliver
   scenes.push_back({"sliver", sliver});
-  scenes.push_back({"far 1e5", transformed(cube, 0.4, 0.5, 0.6, {1e5, 2e5, -1e5}, 1)});
-  scenes.push_back({"tiny 1e-5", transformed(cube, 0.4, 0.5, 0.6, {1e-5, 0, 0}, 1e-5)});
+  scenes.push_back({"far 1e5", transformed(cube, rotation(0.4, 0.5, 0.6), {1e5, 2e5, -1e5}, 1)});
+  scenes.push_back({"tiny 1e-5", transformed(cube, rotation(0.4, 0.5, 0.6), {1e-5, 0, 0}, 1e-5)});
   for (auto& [name, mesh] : scenes) {
     for (int axis = 0; axis < 3; ++axis) {
       auto g = padded_grid(mesh, {40, 36, 44}, axis);
       for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
         SCOPED_TRACE(name + " axis " + std::to_string(axis) + " rules " + std::to_string(int(rules)));
-        auto c = check(mesh, g, rules);
+        auto c = compare_with_embree(mesh, g, rules);
         expect_clean(c, name);
         if (rules == vis::RasterRules::kExact) {
           EXPECT_EQ(c.gpu_snapping, 0u);
         }
-        auto s = check(mesh, g, rules, vis::VoxelMode::kSurface);
+        auto s = compare_with_embree(mesh, g, rules, vis::VoxelMode::kSurface);
         expect_clean(s, name + " surface");
       }
     }
@@ -155,7 +116,7 @@ TEST_P(RealMeshes, EmbreeParityThreeAxesAndGpuVsExact) {
     auto g = padded_grid(*mesh, {res, res, res}, axis, 0.02);
     for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
       SCOPED_TRACE(std::string(rm.path) + " axis " + std::to_string(axis) + " rules " + std::to_string(int(rules)));
-      auto c = check(*mesh, g, rules);
+      auto c = compare_with_embree(*mesh, g, rules);
       expect_clean(c, rm.path);
       RecordProperty(std::string("disagreements_axis") + std::to_string(axis) + (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact"),
                      int(c.disagreements));
@@ -220,35 +181,6 @@ TEST_P(RealMeshes, EmbreeParityThreeAxesAndGpuVsExact) {
   }
 }
 
-// Perspective grids: Embree rays from the eye through each pixel centre,
-// hits at their view depth, every disagreement classified exactly.
-vis::VoxelCheckCounts check_perspective(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::RasterRules rules,
-                                        vis::VoxelMode mode = vis::VoxelMode::kSolid) {
-  vis::VoxelizeOptions o;
-  o.rules = rules;
-  o.mode = mode;
-  auto ours = vis::voxelize(mesh, grid, o);
-  EXPECT_TRUE(ours.is_ok()) << ours.status().to_string();
-  vis::EmbreeOptions eo;
-  eo.recenter = true;
-  auto ref = vis::EmbreeReference::build(mesh, eo);
-  EXPECT_TRUE(ref.is_ok()) << ref.status().to_string();
-  const vis::PerspectiveFrame f = grid.frame();
-  const vis::EmbreeReference& E = *ref;
-  vis::ColumnRayFn rays = [&](int u, int v) {
-    const double qx = -f.sx + (2.0 * u + 1) * f.sx / grid.res[0], qy = -f.sy + (2.0 * v + 1) * f.sy / grid.res[1];
-    Vec3d dir;
-    for (int c = 0; c < 3; ++c) dir[c] = f.forward[c] + qx * f.right[c] + qy * f.down[c];
-    const double fz = f.forward[0] * dir[0] + f.forward[1] * dir[1] + f.forward[2] * dir[2];
-    std::vector<vis::ColumnHit> out;
-    for (const auto& h : E.all_hits(grid.eye, dir)) out.push_back({h.t * fz, h.triangle});
-    return out;
-  };
-  auto c = vis::check_voxelization(mesh, *ours, mode, rules, rays);
-  EXPECT_TRUE(c.is_ok()) << c.status().to_string();
-  return *c;
-}
-
 TEST(VoxelizeReference, PerspectiveRealAndGeneratedScenes) {
   auto spot = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
   ASSERT_TRUE(spot.is_ok()) << spot.status().to_string();
@@ -271,17 +203,17 @@ TEST(VoxelizeReference, PerspectiveRealAndGeneratedScenes) {
                                          {0, 0, 0}, 80, {96, 80, 96});
   ASSERT_TRUE(gi.is_ok()) << gi.status().to_string();
   cases.push_back({"spot, eye inside the box", *spot, *gi});
-  auto cube = box_mesh({-1, -1, -1}, {1, 1, 1});
-  geom::Mesh inter = transformed(cube, 0.1, 0.2, 0.3, {-0.3, 0, 0}, 0.8);
-  append(inter, transformed(cube, 0.5, 0.1, 0.9, {0.4, 0.1, 0}, 0.8));
+  auto cube = box_between({-1, -1, -1}, {1, 1, 1});
+  geom::Mesh inter = transformed(cube, rotation(0.1, 0.2, 0.3), {-0.3, 0, 0}, 0.8);
+  append(inter, transformed(cube, rotation(0.5, 0.1, 0.9), {0.4, 0.1, 0}, 0.8));
   auto gc = vis::perspective_grid_around(inter, {0.1, 0.05, 0.02}, {1, 0.3, 0.4}, {0, 0, 0}, 90, {64, 64, 64}, 0.01);
   ASSERT_TRUE(gc.is_ok());
   cases.push_back({"eye inside intersecting cubes", inter, *gc});
-  auto far = transformed(cube, 0.4, 0.5, 0.6, {1e5, 2e5, -1e5}, 1);
+  auto far = transformed(cube, rotation(0.4, 0.5, 0.6), {1e5, 2e5, -1e5}, 1);
   auto gf = vis::perspective_grid_around(far, {1e5 + 3, 2e5 - 4, -1e5 + 2}, {1e5, 2e5, -1e5}, {0, 0, 0}, 40, {48, 48, 48});
   ASSERT_TRUE(gf.is_ok());
   cases.push_back({"far 1e5", far, *gf});
-  auto tiny = transformed(cube, 0.4, 0.5, 0.6, {1e-5, 0, 0}, 1e-5);
+  auto tiny = transformed(cube, rotation(0.4, 0.5, 0.6), {1e-5, 0, 0}, 1e-5);
   auto gt = vis::perspective_grid_around(tiny, {4e-5, -3e-5, 2e-5}, {1e-5, 0, 0}, {0, 0, 0}, 50, {48, 40, 48});
   ASSERT_TRUE(gt.is_ok());
   cases.push_back({"tiny 1e-5", tiny, *gt});
@@ -292,13 +224,13 @@ TEST(VoxelizeReference, PerspectiveRealAndGeneratedScenes) {
   for (auto& cs : cases)
     for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
       SCOPED_TRACE(cs.name + (rules == vis::RasterRules::kGpu ? " gpu" : " exact"));
-      auto r = check_perspective(cs.mesh, cs.grid, rules);
+      auto r = compare_with_embree(cs.mesh, cs.grid, rules);
       expect_clean(r, cs.name);
       if (rules == vis::RasterRules::kExact) {
         EXPECT_EQ(r.gpu_snapping, 0u);
       }
       RecordProperty(cs.name + (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact") + "_disagreements", int(r.disagreements));
-      auto s = check_perspective(cs.mesh, cs.grid, rules, vis::VoxelMode::kSurface);
+      auto s = compare_with_embree(cs.mesh, cs.grid, rules, vis::VoxelMode::kSurface);
       expect_clean(s, cs.name + " surface");
     }
 }

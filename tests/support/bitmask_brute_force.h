@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "geom/predicates.h"
 #include "vis/bitmask.h"
 
 namespace bitmask_brute_force {
@@ -26,8 +27,8 @@ using geom::Vec3d;
 /// segment of the other two, which the exact predicate decides (a triangle
 /// with a repeated vertex is that segment).
 inline bool collinear(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-  return vis::segment_meets_triangle_exact(a, a, b, b, c) || vis::segment_meets_triangle_exact(b, b, a, a, c) ||
-         vis::segment_meets_triangle_exact(c, c, a, a, b);
+  return geom::segment_meets_triangle(a, a, b, b, c) || geom::segment_meets_triangle(b, b, a, a, c) ||
+         geom::segment_meets_triangle(c, c, a, a, b);
 }
 
 /// The map the definition asks for, pair by pair.
@@ -59,7 +60,7 @@ inline vis::HiddenMap hidden_map(const geom::Mesh& mesh, const vis::PairPoints& 
         for (const Tri& t : tris) {
           bool apart = false;
           for (int k = 0; k < 3 && !apart; ++k) apart = std::max(s[k], r[k]) < t.lo[k] || std::min(s[k], r[k]) > t.hi[k];
-          if (!apart && vis::segment_meets_triangle_exact(s, r, t.a, t.b, t.c)) {
+          if (!apart && geom::segment_meets_triangle(s, r, t.a, t.b, t.c)) {
             map.texel(x, y)[i >> 6] |= uint64_t(1) << (i & 63);
             break;
           }

@@ -1,25 +1,24 @@
 #pragma once
-// Generated meshes and small vector helpers shared by the tests.
+// Generated meshes shared by the tests (vector helpers: geom/vec.h).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <utility>
 #include <vector>
 
 #include "geom/mesh.h"
+#include "geom/vec.h"
 
 namespace test_meshes {
 
+using geom::add;
+using geom::cross;
+using geom::dot;
+using geom::norm;
+using geom::sub;
 using geom::Vec3d;
-
-inline Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-inline Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-inline Vec3d mul(const Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-inline double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-inline Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-inline double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
+inline Vec3d mul(const Vec3d& a, double s) { return geom::scale(a, s); }
 
 /// Axis-aligned box [lo, lo + size] with outward counter-clockwise faces.
 inline geom::Mesh box(Vec3d lo, Vec3d size) {
@@ -29,6 +28,39 @@ inline geom::Mesh box(Vec3d lo, Vec3d size) {
   m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                  {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
   return m;
+}
+
+/// The same box given by its corners: the vertices are exactly lo and hi's
+/// coordinates (lo + (hi − lo) may round).
+inline geom::Mesh box_between(Vec3d lo, Vec3d hi) {
+  geom::Mesh m = box(lo, sub(hi, lo));
+  for (int i = 0; i < 8; ++i) m.positions[i] = {(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]};
+  return m;
+}
+
+/// Appends b's triangles (and vertices) to a.
+inline void append(geom::Mesh& a, const geom::Mesh& b) {
+  const uint32_t o = uint32_t(a.positions.size());
+  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
+  for (auto t : b.triangles) a.triangles.push_back({t[0] + o, t[1] + o, t[2] + o});
+}
+
+/// The rotation matrix of the angles (a, b, c) about x, y and z.
+inline std::array<Vec3d, 3> rotation(double a, double b, double c) {
+  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b), cc = std::cos(c), sc = std::sin(c);
+  return {Vec3d{cb * cc, -cb * sc, sb}, Vec3d{sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb},
+          Vec3d{-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb}};
+}
+
+/// m rotated by R, scaled by s about the origin, then moved by t.
+inline geom::Mesh transformed(const geom::Mesh& m, const std::array<Vec3d, 3>& R, Vec3d t, double s = 1) {
+  geom::Mesh o = m;
+  for (auto& p : o.positions) {
+    Vec3d q;
+    for (int r = 0; r < 3; ++r) q[r] = s * (R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2]) + t[r];
+    p = q;
+  }
+  return o;
 }
 
 /// The unit cube [0,1]^3 moved by `offset`.

@@ -188,6 +188,12 @@ class PairPoints {
   /// The range of the heights ([0, 0] on a planar receiver).
   double min_height() const { return hmin_; }
   double max_height() const { return hmax_; }
+  /// The patch carrying the samples and the one carrying the texels, as given.
+  const Patch& source() const { return source_; }
+  const Patch& receiver() const { return receiver_; }
+  size_t num_samples() const { return samples_.size(); }
+  int width() const { return width_; }
+  int height() const { return height_; }
 
  private:
   Patch source_, receiver_;
@@ -206,11 +212,11 @@ struct VisibilityStats {
   uint64_t culled_shaft = 0;       ///< outside the shaft
   uint64_t culled_backface = 0;    ///< front-facing for the whole source
   uint64_t unbounded_regions = 0;  ///< triangles near the source plane: region = whole receiver
-  uint64_t processed = 0;          ///< triangles rasterized
+  uint64_t processed_triangles = 0;  ///< triangles rasterized
   uint64_t region_texels = 0;      ///< texels of the rasterized regions (before early-out)
-  uint64_t early_out = 0;          ///< fragments skipped on a full mask
+  uint64_t early_out_fragments = 0;  ///< fragments skipped on a full mask
   uint64_t fragments = 0;          ///< fragments evaluated
-  uint64_t bucket_rejects = 0;     ///< kExact fragments whose backprojection misses the source
+  uint64_t backprojection_misses = 0;     ///< kExact fragments whose backprojection misses the source
   /// Fragments of triangles well inside the slab between the source plane and
   /// the texel's point parallel to it (the fast path: no clipping; kExact
   /// classifies whole sample cells by the three backprojected edges).
@@ -218,6 +224,11 @@ struct VisibilityStats {
   uint64_t exact_fallbacks = 0;    ///< orientation signs the double filter left to CGAL
   uint64_t hidden_bits = 0;        ///< set bits of the result
 };
+
+/// Bytes compute_hidden_samples allocates for this problem (the map and its
+/// per-band copies, the samples' cells, the Hough table for kHough), to be
+/// checked against a memory limit before calling it.
+uint64_t estimate_visibility_bytes(int width, int height, size_t samples, const VisibilityOptions& options);
 
 /// Computes the hidden-samples map. Preconditions checked (kInvalidArgument):
 /// 1 ≤ samples.size() ≤ 2^20, every (u, v) in [0, 1]², width, height in
@@ -267,27 +278,5 @@ class HoughTable {
   std::vector<uint64_t> masks_;
   std::vector<double> bx_, by_;  ///< boundary directions, T + 1 (B_T = B_0)
 };
-
-/// The exact predicate of kExact as a stand-alone brute force reference:
-/// whether the closed segment [s, r] meets the closed triangle (a, b, c),
-/// by CGAL::do_intersect on Epick (exact predicates). Degenerate triangles
-/// are treated as the segment or point they are.
-bool segment_meets_triangle_exact(const geom::Vec3d& s, const geom::Vec3d& r, const geom::Vec3d& a,
-                                  const geom::Vec3d& b, const geom::Vec3d& c);
-
-/// Classification of a (sample, texel) pair where a reference (Embree)
-/// disagrees with our answer, settled by brute force over every triangle
-/// with `segment_meets_triangle_exact`.
-enum class PairClass {
-  kReferenceWrongAtEdge,  ///< the exact answer is ours; the segment passes within `tolerance` of an edge or vertex
-  kTie,                   ///< ours is right and the segment touches a triangle exactly (endpoint on it, coplanar, through an edge)
-  kReferenceWrongElsewhere,  ///< ours is right, nothing degenerate nearby
-  kOursWrong,                ///< the exact answer differs from ours
-};
-
-/// Classifies one disagreeing pair: `ours` is our bit. tolerance: world
-/// distance below which a segment is "at" an edge or vertex.
-PairClass classify_pair(const geom::Mesh& mesh, const geom::Vec3d& s, const geom::Vec3d& r, bool ours,
-                        double tolerance);
 
 }  // namespace vis

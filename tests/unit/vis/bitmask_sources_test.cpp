@@ -14,6 +14,7 @@
 #include <random>
 #include <sstream>
 
+#include "geom/predicates.h"
 #include "vis/bitmask.h"
 #include "vis/bitmask_rays.h"
 #include "vis/bitmask_sources.h"
@@ -225,7 +226,7 @@ geom::Mesh random_triangles(uint64_t seed) {
 
 bool blocked_by_brute_force(const geom::Mesh& m, const Vec3d& s, const Vec3d& r) {
   for (const auto& t : m.triangles)
-    if (vis::segment_meets_triangle_exact(s, r, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]])) {
+    if (geom::segment_meets_triangle(s, r, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]])) {
       const Vec3d &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
       const Vec3d e1{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
       const Vec3d n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};

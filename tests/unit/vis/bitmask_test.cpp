@@ -139,9 +139,9 @@ TEST(BitmaskExact, CullingCountsAndTighterHull) {
   EXPECT_EQ(diff(*ra, brute(m, kSrc, s, kRec, 16, 16)), 0u);
   EXPECT_EQ(a.culled_shaft, 1u);
   EXPECT_EQ(a.culled_degenerate, 1u);
-  EXPECT_EQ(a.processed, 12u);
+  EXPECT_EQ(a.processed_triangles, 12u);
   EXPECT_LT(h.region_texels, a.region_texels);
-  EXPECT_EQ(a.fragments + a.early_out, a.region_texels);
+  EXPECT_EQ(a.fragments + a.early_out_fragments, a.region_texels);
 }
 
 TEST(BitmaskExact, OneSidedRegionsOfClosedCastersMatchBruteForce) {

@@ -1,6 +1,6 @@
-// Checking a slicemap against ray casting (Embree in `viscell check`): per
-// column parity or hit cells, and an exact classification of every
-// disagreeing voxel (CGAL-filtered predicates on the input coordinates).
+// The voxel-by-voxel comparison of a slicemap with column rays: per column
+// parity or hit cells of the reference, and an exact classification of every
+// disagreeing voxel (exact predicates at grid samples on the input coordinates).
 // Based on: thesis ch. 7 §3.4 (parity along a view ray), SPEC.md solid semantics.
 #include <tbb/parallel_for.h>
 
@@ -8,15 +8,23 @@
 #include <cmath>
 #include <mutex>
 
+#include "check/voxelize_check.h"
 #include "geom/predicates.h"
 #include "vis/exact_grid.h"
 #include "vis/perspective_camera.h"
-#include "vis/slicemap.h"
 
-namespace vis {
+namespace check {
 namespace {
 
 using geom::Vec3d;
+using vis::ExactAxis;
+using vis::ExactCamera;
+using vis::GridSpec;
+using vis::PerspectiveCamera;
+using vis::RasterRules;
+using vis::Slicemap;
+using vis::Slicing;
+using vis::VoxelMode;
 
 // Distance from (px, py) to the segment a-b (2D).
 double seg_dist(double px, double py, const Vec3d& a, const Vec3d& b) {
@@ -272,7 +280,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
       }
       for (int k = 0; k < N; ++k) {
         const bool o = (col[k >> 6] >> (k & 63)) & 1;
-        if (truth[k] != ref[k]) ++rc.exact_vs_reference;
+        if (truth[k] != ref[k]) ++rc.exact_vs_embree;
         if (o == bool(ref[k])) continue;
         ++rc.disagreements;
         const double target = mode == VoxelMode::kSolid ? k + 0.5 : double(k);
@@ -290,9 +298,9 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
         double edge = 1e300;
         for (const Candidate& c : cands) edge = std::min(edge, c.edge_dist);
         if (o == bool(truth[k])) {
-          if (near_depth(tol, false)) ++rc.tie_at_center;
-          else if (edge <= tol) ++rc.reference_wrong_edge;
-          else ++rc.reference_wrong_other;
+          if (near_depth(tol, false)) ++rc.tie_at_voxel_center;
+          else if (edge <= tol) ++rc.embree_wrong_at_edge_or_vertex;
+          else ++rc.embree_wrong_elsewhere;
         } else if (rules == RasterRules::kGpu && (edge <= snap || near_depth(0, true))) {
           ++rc.gpu_snapping;
         } else {
@@ -310,16 +318,16 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
     total.columns += r.columns;
     total.voxels += r.voxels;
     total.disagreements += r.disagreements;
-    total.reference_wrong_edge += r.reference_wrong_edge;
-    total.tie_at_center += r.tie_at_center;
-    total.reference_wrong_other += r.reference_wrong_other;
+    total.embree_wrong_at_edge_or_vertex += r.embree_wrong_at_edge_or_vertex;
+    total.tie_at_voxel_center += r.tie_at_voxel_center;
+    total.embree_wrong_elsewhere += r.embree_wrong_elsewhere;
     total.gpu_snapping += r.gpu_snapping;
     total.ours_wrong += r.ours_wrong;
-    total.exact_vs_reference += r.exact_vs_reference;
+    total.exact_vs_embree += r.exact_vs_embree;
     for (auto& e : r.ours_wrong_examples)
       if (total.ours_wrong_examples.size() < 20) total.ours_wrong_examples.push_back(e);
   }
   return total;
 }
 
-}  // namespace vis
+}  // namespace check

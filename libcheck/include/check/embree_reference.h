@@ -1,7 +1,8 @@
 #pragma once
-/// The Embree ground truth: ray queries against a geom::Mesh through
-/// Embree 3.13, used by tests, benchmarks and `viscell check` to cross-check
-/// the slicemap voxelization and the bitmask visibility sampling.
+/// The Embree ground truth of the verification layer: ray queries against a
+/// geom::Mesh through Embree 3.13, used by `viscell check`, the tests and the
+/// benchmarks to cross-check the slicemap voxelization and the bitmask
+/// visibility sampling (check/voxelize_check.h, check/visibility_check.h).
 ///
 /// Precision. Embree works in float32. `build` converts every position to
 /// float after subtracting `EmbreeOptions::translation` in double, and every
@@ -56,7 +57,7 @@
 #include "geom/mesh.h"
 #include "geom/status.h"
 
-namespace vis {
+namespace check {
 
 /// Embree's BVH build quality (RTC_BUILD_QUALITY_*). kHigh uses spatial
 /// splits: slower builds, faster traversal; the hits are the same.
@@ -140,6 +141,14 @@ class EmbreeReference {
   std::vector<RayHit> all_hits(const geom::Vec3d& origin, const geom::Vec3d& dir,
                                double tfar = std::numeric_limits<double>::infinity(), double tnear = 0) const;
 
+  /// The distance t of every hit along the ray with t in [tnear, tfar],
+  /// appended to `out` in traversal order: no sorting and no merging, for
+  /// throughput measurements (bench/voxelize's parity reference). With
+  /// EmbreeBuildQuality::kHigh (spatial splits) a triangle may be reported
+  /// more than once; kMedium and kLow reference each triangle from one leaf.
+  void hit_distances(const geom::Vec3d& origin, const geom::Vec3d& dir, std::vector<float>& out,
+                     double tfar = std::numeric_limits<double>::infinity(), double tnear = 0) const;
+
   /// Batched occlusion: out[i] = 1 iff rays[i] hits a triangle (rtcOccluded16
   /// over packets of 16, run in parallel with TBB; the result is the same
   /// for any thread count). Errors: kInternal for an Embree error raised
@@ -165,4 +174,4 @@ class EmbreeReference {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace vis
+}  // namespace check

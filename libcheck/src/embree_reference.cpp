@@ -1,6 +1,6 @@
 // The Embree 3 ground truth: scene building from a geom::Mesh, single-ray,
 // multi-hit and batched occlusion queries, Embree errors turned into Status.
-#include "embree_reference.h"
+#include "check/embree_reference.h"
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
@@ -13,7 +13,9 @@
 #include <mutex>
 #include <string>
 
-namespace vis {
+#include "geom/vec.h"
+
+namespace check {
 namespace {
 
 const char* rtc_error_name(RTCError e) {
@@ -45,6 +47,21 @@ struct HitCollector {
   std::vector<RayHit>* hits;
 };
 
+// The context of a hit_distances query: only the distances are kept.
+struct DistanceCollector {
+  RTCIntersectContext ctx;
+  std::vector<float>* out;
+};
+
+void collect_distance_and_reject(const RTCFilterFunctionNArguments* args) {
+  auto* collector = reinterpret_cast<DistanceCollector*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    collector->out->push_back(RTCRayN_tfar(args->ray, args->N, i));
+    args->valid[i] = 0;  // reject: traversal continues past this hit
+  }
+}
+
 void collect_and_reject(const RTCFilterFunctionNArguments* args) {
   auto* collector = reinterpret_cast<HitCollector*>(args->context);
   for (unsigned i = 0; i < args->N; ++i) {
@@ -60,10 +77,6 @@ void collect_and_reject(const RTCFilterFunctionNArguments* args) {
     collector->hits->push_back(h);
     args->valid[i] = 0;  // reject: traversal continues past this hit
   }
-}
-
-bool finite3(const geom::Vec3d& v) {
-  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
 }
 
 }  // namespace
@@ -141,7 +154,7 @@ geom::Result<EmbreeReference> EmbreeReference::build(const geom::Mesh& mesh, con
                                                                std::to_string(v) + " but there are " +
                                                                std::to_string(nv) + " vertices");
   for (size_t i = 0; i < nv; ++i)
-    if (!finite3(mesh.positions[i]))
+    if (!geom::is_finite(mesh.positions[i]))
       return geom::Status(geom::Error::kInvalidArgument,
                           "vertex " + std::to_string(i) + " has a non-finite coordinate");
 
@@ -150,7 +163,7 @@ geom::Result<EmbreeReference> EmbreeReference::build(const geom::Mesh& mesh, con
     geom::Box3 box = geom::bounding_box(mesh);
     for (int a = 0; a < 3; ++a) impl->translation[a] = 0.5 * (box.min[a] + box.max[a]);
   }
-  if (!finite3(impl->translation))
+  if (!geom::is_finite(impl->translation))
     return geom::Status(geom::Error::kInvalidArgument, "the Embree translation is not finite");
   impl->triangles = nt;
 
@@ -238,7 +251,7 @@ geom::Status EmbreeReference::status() const {
 
 std::optional<RayHit> EmbreeReference::first_hit(const geom::Vec3d& origin, const geom::Vec3d& dir, double tnear,
                                                  double tfar) const {
-  VISCELL_DCHECK(finite3(origin) && finite3(dir) && tnear >= 0 && tnear <= tfar);
+  VISCELL_DCHECK(geom::is_finite(origin) && geom::is_finite(dir) && tnear >= 0 && tnear <= tfar);
   RTCRayHit rh;
   impl_->fill_ray(origin, dir, tnear, tfar, rh.ray);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
@@ -258,7 +271,7 @@ std::optional<RayHit> EmbreeReference::first_hit(const geom::Vec3d& origin, cons
 }
 
 bool EmbreeReference::occluded(const geom::Vec3d& origin, const geom::Vec3d& dir, double tnear, double tfar) const {
-  VISCELL_DCHECK(finite3(origin) && finite3(dir) && tnear >= 0 && tnear <= tfar);
+  VISCELL_DCHECK(geom::is_finite(origin) && geom::is_finite(dir) && tnear >= 0 && tnear <= tfar);
   RTCRay r;
   impl_->fill_ray(origin, dir, tnear, tfar, r);
   RTCIntersectContext ctx;
@@ -269,7 +282,7 @@ bool EmbreeReference::occluded(const geom::Vec3d& origin, const geom::Vec3d& dir
 
 std::vector<RayHit> EmbreeReference::all_hits(const geom::Vec3d& origin, const geom::Vec3d& dir, double tfar,
                                               double tnear) const {
-  VISCELL_DCHECK(finite3(origin) && finite3(dir) && tnear >= 0 && tnear <= tfar);
+  VISCELL_DCHECK(geom::is_finite(origin) && geom::is_finite(dir) && tnear >= 0 && tnear <= tfar);
   std::vector<RayHit> hits;
   HitCollector collector;
   rtcInitIntersectContext(&collector.ctx);
@@ -294,10 +307,25 @@ std::vector<RayHit> EmbreeReference::all_hits(const geom::Vec3d& origin, const g
   return hits;
 }
 
+void EmbreeReference::hit_distances(const geom::Vec3d& origin, const geom::Vec3d& dir, std::vector<float>& out,
+                                    double tfar, double tnear) const {
+  VISCELL_DCHECK(geom::is_finite(origin) && geom::is_finite(dir) && tnear >= 0 && tnear <= tfar);
+  DistanceCollector collector;
+  rtcInitIntersectContext(&collector.ctx);
+  collector.ctx.filter = &collect_distance_and_reject;
+  collector.out = &out;
+  RTCRayHit rh;
+  impl_->fill_ray(origin, dir, tnear, tfar, rh.ray);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &collector.ctx, &rh);
+}
+
 geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_rays(std::span<const RayQuery> rays) const {
   for (size_t i = 0; i < rays.size(); ++i) {
     const RayQuery& q = rays[i];
-    if (!finite3(q.origin) || !finite3(q.dir) || std::isnan(q.tfar) || !(q.tnear >= 0) || !(q.tnear <= q.tfar))
+    if (!geom::is_finite(q.origin) || !geom::is_finite(q.dir) || std::isnan(q.tfar) || !(q.tnear >= 0) || !(q.tnear <= q.tfar))
       return geom::Status(geom::Error::kInvalidArgument,
                           "ray " + std::to_string(i) + " has a non-finite origin or direction or a bad t range");
   }
@@ -382,4 +410,4 @@ geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_segments(std::span<
   return r;
 }
 
-}  // namespace vis
+}  // namespace check

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "geom/penumbra.h"
+#include "geom/vec.h"
 #include "internal/mpfr_eval.h"
 
 namespace {
@@ -135,7 +136,7 @@ Row run(const std::string& name, int n, const std::function<Case(std::mt19937_64
     double diam = 0, err = 0;
     for (int k = 0; k < kDirs / 2; ++k) diam = std::max(diam, (h[k] + h[k + kDirs / 2]).to_double());
     for (int k = 0; k < kDirs; ++k) {
-      const double th = 2 * M_PI * k / kDirs;
+      const double th = 2 * geom::kPi * k / kDirs;
       const Mp diff = Mp(double(lib_support(r, th))) - h[k];
       err = std::max(err, std::abs(diff.to_double()));
     }
@@ -183,7 +184,7 @@ int main(int argc, char** argv) {
         }));
       }
     rows.push_back(run(name("triangle's plane through the light's center"), n, [&](std::mt19937_64& g) {
-      const double a = U(g, 0, M_PI);
+      const double a = U(g, 0, geom::kPi);
       const Vec3d d{std::cos(a), std::sin(a), 0};
       std::array<Vec3d, 3> t;
       for (auto& p : t) {
@@ -200,7 +201,7 @@ int main(int argc, char** argv) {
         // the geometry is squeezed along the receiver's normal by cos(deg)
         // so that the region stays bounded; the rays meet the receiver at
         // 90 - deg degrees and the regions stretch by 1 / cos(deg).
-        const double a = deg * M_PI / 180, ca = std::cos(a);
+        const double a = deg * geom::kPi / 180, ca = std::cos(a);
         std::array<Vec3d, 3> t;
         for (auto& p : t) p = {1.5 * U(g, -1, 1), 1.5 * ca * U(g, -1, 1), 4 + U(g, -1, 1)};
         return Case{t, light({0, 0, 9}, 0.5 * ca), {{0, 0, 0}, {0, std::sin(a), ca}}};

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "geom/validity.h"
+#include "geom/vec.h"
 #include "internal/mpfr_eval.h"
 #include "internal/validity_exact.h"
 #include "internal/validity_forms.h"
@@ -22,7 +23,7 @@ namespace {
 
 using geom::Vec2d;
 using geom::Vec3d;
-constexpr double kPi = 3.14159265358979323846;
+using geom::kPi;
 constexpr double kDeg = kPi / 180;
 
 struct Row {

@@ -18,12 +18,13 @@
 #include <vector>
 
 #include "geom/validity.h"
+#include "geom/vec.h"
 
 namespace {
 
 using geom::Vec2d;
 using geom::Vec3d;
-constexpr double kPi = 3.14159265358979323846;
+using geom::kPi;
 
 double seconds(const std::function<void()>& f) {
   auto t0 = std::chrono::steady_clock::now();

@@ -1,6 +1,7 @@
 // Shared command machinery: report, exit codes, progress, memory limits.
 #include "cli.h"
 
+#include <openssl/evp.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -10,6 +11,19 @@
 #include "geom/file_util.h"
 
 namespace cli {
+
+std::string sha256_hex(const std::string& bytes) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_Digest(bytes.data(), bytes.size(), md, &len, EVP_sha256(), nullptr);
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (unsigned i = 0; i < len; ++i) {
+    out += hex[md[i] >> 4];
+    out += hex[md[i] & 15];
+  }
+  return out;
+}
 
 int exit_code_for(const geom::Status& s) {
   switch (s.error()) {
@@ -87,7 +101,7 @@ Run::Run(std::string command, const CommonOptions& common)
 }
 
 void Run::add_input(const std::string& path, const std::string& bytes) {
-  report_["inputs"].push_back({{"path", path}, {"bytes", bytes.size()}, {"sha256", geom::sha256_hex(bytes)}});
+  report_["inputs"].push_back({{"path", path}, {"bytes", bytes.size()}, {"sha256", sha256_hex(bytes)}});
 }
 
 void Run::add_output(const std::string& path, const std::string& kind) {
@@ -95,7 +109,7 @@ void Run::add_output(const std::string& path, const std::string& kind) {
   // Hash what actually landed on disk, so a report identifies its outputs.
   if (auto bytes = geom::read_file(path)) {
     o["bytes"] = bytes->size();
-    o["sha256"] = geom::sha256_hex(*bytes);
+    o["sha256"] = sha256_hex(*bytes);
   }
   report_["outputs"].push_back(o);
 }

@@ -21,7 +21,16 @@
 namespace cli {
 
 /// Exit statuses of SPEC.md.
-enum ExitCode : int { kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitCheckFailed = 3, kExitResource = 4 };
+/// kExitInternal (not in SPEC.md's list) is an exception that escaped a
+/// command: a bug, never an input's fault.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitUsage = 1,
+  kExitBadInput = 2,
+  kExitCheckFailed = 3,
+  kExitResource = 4,
+  kExitInternal = 5
+};
 
 /// Maps a library Status to the exit status SPEC.md prescribes.
 int exit_code_for(const geom::Status& s);
@@ -118,6 +127,9 @@ geom::Status for_flag(const std::string& flag, const geom::Status& s);
 
 /// Parses a memory size: "123", "64K", "512M", "8G", "75%" (of physical RAM).
 geom::Result<uint64_t> parse_memory_size(const std::string& text);
+
+/// Hex SHA-256 of a byte string (OpenSSL), for the report's inputs and outputs.
+std::string sha256_hex(const std::string& bytes);
 
 /// Resolves `path` and `other` to the same file (both must exist).
 bool same_file(const std::string& a, const std::string& b);

@@ -11,13 +11,12 @@ namespace {
 class ConvertCommand : public Command {
  public:
   const char* name() const override { return "convert"; }
-  const char* summary() const override { return "convert a mesh between obj ply off stl gltf glb drc"; }
+  const char* summary() const override { return "convert a mesh between the mesh formats (--in-format lists them)"; }
   void add_options(CLI::App& app) override {
-    app.add_option("input", in_, "input mesh (- for standard input, with --in-format)")->required();
+    add_mesh_input(app, "input", in_, in_format_);
     app.add_option("output", out_, "output mesh; the format comes from its extension unless --out-format")->required();
-    add_in_format_option(app, in_format_);
     app.add_option("--out-format", out_format_, "output format, overriding the extension")
-        ->check(CLI::IsMember({"obj", "ply", "off", "stl", "gltf", "glb", "drc"}));
+        ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
     auto* ascii = app.add_flag("--ascii", ascii_, "PLY and STL: write text");
     app.add_flag("--binary", binary_, "PLY and STL: write binary (the default)")->excludes(ascii);
     app.add_option("--draco-level", wo_.draco_level, "Draco compression level, 0 (fast) to 10 (small)")

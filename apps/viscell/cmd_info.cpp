@@ -15,8 +15,7 @@ class InfoCommand : public Command {
     return "counts, bounding box, components, boundary / non-manifold edges, orientation, closed?, volume";
   }
   void add_options(CLI::App& app) override {
-    app.add_option("mesh", path_, "input mesh (obj ply off stl gltf glb drc; - for standard input)")->required();
-    add_in_format_option(app, in_format_);
+    add_mesh_input(app, "mesh", path_, in_format_);
   }
   int execute(Run& run) override {
     auto mesh = read_input_mesh(run, path_, in_format_, /*allow_empty=*/false);

@@ -1,15 +1,17 @@
 // `viscell penumbra MESH`: influence (penumbra) regions of a mesh's triangles
 // for an area, spherical or ellipsoidal light on a receiver plane (SPEC.md
-// "Penumbra regions"), as JSON, SVG (like the thesis' fig. A.4) or OBJ.
+// "Penumbra regions"), as JSON, SVG (like the thesis' fig. A.4) or a mesh.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
-#include <sstream>
 
 #include "cli.h"
 #include "geom/file_util.h"
+#include "geom/io.h"
 #include "geom/penumbra.h"
+#include "geom/vec.h"
 #include "mesh_input.h"
+#include "svg_canvas.h"
 
 namespace cli {
 namespace {
@@ -58,7 +60,9 @@ json region_json(const geom::PenumbraRegion& r, const geom::PlaneFrame& f, bool 
   return j;
 }
 
-// SVG of the first regions, in the frame's (x, y) with y upwards.
+// SVG of the first regions, in the frame's (x, y) with y upwards (like the
+// thesis' fig. A.4): the conservative polygon dashed, the exact region
+// (bitangent segments and elliptic arcs) or the bound filled, the umbra darker.
 std::string make_svg(const geom::PenumbraRegions& res, size_t max_regions) {
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   std::vector<const geom::PenumbraRegion*> drawn;
@@ -71,41 +75,16 @@ std::string make_svg(const geom::PenumbraRegions& res, size_t max_regions) {
       y0 = std::min(y0, p[1]), y1 = std::max(y1, p[1]);
     }
   }
-  std::ostringstream s;
-  s.precision(9);
-  if (drawn.empty()) x0 = y0 = 0, x1 = y1 = 1;
-  const double pad = 0.05 * std::max({x1 - x0, y1 - y0, 1e-300});
-  x0 -= pad, x1 += pad, y0 -= pad, y1 += pad;
-  // One scale for both axes, so ellipses and their rotations stay exact.
-  double sc = 800 / (x1 - x0);
-  if ((y1 - y0) * sc > 4000) sc = 4000 / (y1 - y0);
-  const double w = (x1 - x0) * sc, h = (y1 - y0) * sc, scy = sc;
-  auto X = [&](double x) { return (x - x0) * sc; };
-  auto Y = [&](double y) { return (y1 - y) * scy; };
-  const double stroke = 1.0;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w
-    << " " << h << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  const char* colors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+  SvgCanvas svg(x0, y0, x1, y1);
   size_t ci = 0;
   for (const geom::PenumbraRegion* r : drawn) {
-    const char* col = colors[ci++ % 8];
-    s << "<g id=\"triangle-" << r->triangle << "\">\n";
-    // The (conservative) polygon, dashed.
-    s << "<polygon fill=\"none\" stroke=\"" << col << "\" stroke-dasharray=\"4 3\" stroke-width=\"" << stroke
-      << "\" points=\"";
-    for (const geom::Vec2d& p : r->polygon2) s << X(p[0]) << "," << Y(p[1]) << " ";
-    s << "\"/>\n";
+    const std::string col = series_colour(ci++);
+    svg.begin_group("triangle-" + std::to_string(r->triangle));
+    svg.polygon(r->polygon2, SvgStyle().stroke(col).dashed("4 3"));
+    const SvgStyle region = SvgStyle().fill(col, 0.25).stroke(col, 1.5);
     if (!r->arcs.empty()) {
-      // The exact region: bitangent segments and elliptic arcs (fig. A.4).
-      for (const geom::Ellipse2& e : r->ellipses) {
-        const double rx = std::hypot(e.axis1[0], e.axis1[1]) * sc, ry = std::hypot(e.axis2[0], e.axis2[1]) * scy;
-        const double rot = -std::atan2(e.axis1[1], e.axis1[0]) * 180 / M_PI;
-        s << "<ellipse cx=\"" << X(e.center[0]) << "\" cy=\"" << Y(e.center[1]) << "\" rx=\"" << rx << "\" ry=\"" << ry
-          << "\" transform=\"rotate(" << rot << " " << X(e.center[0]) << " " << Y(e.center[1])
-          << ")\" fill=\"none\" stroke=\"" << col << "\" stroke-opacity=\"0.5\" stroke-width=\"0.6\"/>\n";
-      }
-      s << "<path fill=\"" << col << "\" fill-opacity=\"0.25\" stroke=\"" << col << "\" stroke-width=\"" << 1.5 * stroke
-        << "\" d=\"";
+      for (const geom::Ellipse2& e : r->ellipses)
+        svg.ellipse(e.center, e.axis1, e.axis2, SvgStyle().stroke(col, 0.6, 0.5));
       bool first = true;
       for (const geom::EllipticArc& a : r->arcs) {
         const geom::Ellipse2& e = r->ellipses[a.ellipse];
@@ -113,50 +92,33 @@ std::string make_svg(const geom::PenumbraRegions& res, size_t max_regions) {
           return geom::Vec2d{e.center[0] + std::cos(t) * e.axis1[0] + std::sin(t) * e.axis2[0],
                              e.center[1] + std::cos(t) * e.axis1[1] + std::sin(t) * e.axis2[1]};
         };
-        const geom::Vec2d p0 = pt(a.t0);
-        s << (first ? "M " : "L ") << X(p0[0]) << " " << Y(p0[1]) << " ";
+        if (first) svg.path_start(pt(a.t0));
+        else svg.path_line(pt(a.t0));
         first = false;
-        const int m = std::max(1, int(std::ceil((a.t1 - a.t0) / (M_PI / 2))));
-        const double rx = std::hypot(e.axis1[0], e.axis1[1]) * sc, ry = std::hypot(e.axis2[0], e.axis2[1]) * scy;
-        const double rot = -std::atan2(e.axis1[1], e.axis1[0]) * 180 / M_PI;
-        for (int k = 1; k <= m; ++k) {
-          const geom::Vec2d q = pt(a.t0 + (a.t1 - a.t0) * k / m);
-          s << "A " << rx << " " << ry << " " << rot << " 0 0 " << X(q[0]) << " " << Y(q[1]) << " ";
-        }
+        const int m = std::max(1, int(std::ceil((a.t1 - a.t0) / (geom::kPi / 2))));
+        for (int k = 1; k <= m; ++k) svg.path_arc(e.axis1, e.axis2, pt(a.t0 + (a.t1 - a.t0) * k / m));
       }
-      s << "Z\"/>\n";
+      svg.path_close(region);
     } else {
-      s << "<polygon fill=\"" << col << "\" fill-opacity=\"0.25\" stroke=\"" << col << "\" stroke-width=\""
-        << 1.5 * stroke << "\" points=\"";
-      for (const geom::Vec2d& p : r->polygon2) s << X(p[0]) << "," << Y(p[1]) << " ";
-      s << "\"/>\n";
+      svg.polygon(r->polygon2, region);
     }
-    if (r->umbra2.size() >= 3) {
-      s << "<polygon fill=\"" << col << "\" fill-opacity=\"0.6\" stroke=\"none\" points=\"";
-      for (const geom::Vec2d& p : r->umbra2) s << X(p[0]) << "," << Y(p[1]) << " ";
-      s << "\"/>\n";
-    }
-    s << "</g>\n";
+    if (r->umbra2.size() >= 3) svg.polygon(r->umbra2, SvgStyle().fill(col, 0.6));
+    svg.end_group();
   }
-  s << "</svg>\n";
-  return s.str();
+  return svg.str();
 }
 
-std::string make_obj(const geom::PenumbraRegions& res) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "# viscell penumbra: one face per bounded region (its polygon)\n";
-  size_t base = 1;
+// The bounded regions' polygons as one mesh (convex, so fan-triangulated
+// counter-clockwise), for any mesh format.
+geom::Mesh regions_mesh(const geom::PenumbraRegions& res) {
+  geom::Mesh m;
   for (const auto& r : res.regions) {
     if (r.unbounded || r.polygon.size() < 3) continue;
-    s << "g triangle_" << r.triangle << "\n";
-    for (const geom::Vec3d& p : r.polygon) s << "v " << p[0] << " " << p[1] << " " << p[2] << "\n";
-    s << "f";
-    for (size_t i = 0; i < r.polygon.size(); ++i) s << " " << base + i;
-    s << "\n";
-    base += r.polygon.size();
+    const uint32_t base = uint32_t(m.positions.size());
+    m.positions.insert(m.positions.end(), r.polygon.begin(), r.polygon.end());
+    for (uint32_t i = 1; i + 1 < r.polygon.size(); ++i) m.triangles.push_back({base, base + i, base + i + 1});
   }
-  return s.str();
+  return m;
 }
 
 class PenumbraCommand : public Command {
@@ -164,8 +126,7 @@ class PenumbraCommand : public Command {
   const char* name() const override { return "penumbra"; }
   const char* summary() const override { return "influence (penumbra) regions of triangles for a light"; }
   void add_options(CLI::App& app) override {
-    app.add_option("mesh", path_, "input mesh (obj ply off stl gltf glb drc; - for standard input)")->required();
-    add_in_format_option(app, in_format_);
+    add_mesh_input(app, "mesh", path_, in_format_);
     auto* g = app.add_option_group("light", "exactly one light");
     g->add_option("--light-rect", rect_, "parallelogram light: corner CX CY CZ, edges UX UY UZ VX VY VZ")->expected(9);
     g->add_option("--light-disc", disc_, "disc light CX CY CZ NX NY NZ R (as its circumscribed polygon)")->expected(7);
@@ -187,15 +148,18 @@ class PenumbraCommand : public Command {
         ->capture_default_str();
     app.add_option("--triangles", triangles_, "only these triangle indices (default: all)")->delimiter(',');
     app.add_option("--svg-max", svg_max_, "regions drawn in an SVG output")->capture_default_str();
-    app.add_option("--out", out_, "output: .json (regions), .svg (drawing) or .obj (region polygons)");
+    app.add_option("--out", out_,
+                   "output: .json (regions), .svg (drawing) or a mesh (.obj, .ply, ...: the region polygons, "
+                   "fan-triangulated; the JSON names each region's triangle)");
   }
 
   int execute(Run& run) override {
     std::string kind;
     if (!out_.empty()) {
       kind = geom::lower_extension(out_);
-      if (kind != "json" && kind != "svg" && kind != "obj")
-        return fail(geom::Status(geom::Error::kInvalidArgument, "--out must end in .json, .svg or .obj: '" + out_ + "'"));
+      if (kind != "json" && kind != "svg" && geom::format_from_path(out_) == geom::MeshFormat::kAuto)
+        return fail(geom::Status(geom::Error::kInvalidArgument, "--out must end in .json, .svg or a mesh format (" +
+                                                                    geom::mesh_format_list() + "): '" + out_ + "'"));
       if (path_ != "-" && same_file(path_, out_))
         return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + path_ + "'"));
     }
@@ -235,7 +199,7 @@ class PenumbraCommand : public Command {
     opt.kgon_sides = bound->kgon_sides;
     opt.one_sided = one_sided_;
     opt.umbra = umbra_;
-    opt.arc_step = arc_step_deg_ * M_PI / 180;
+    opt.arc_step = geom::deg_to_rad(arc_step_deg_);
     const geom::ReceiverPlane rp{{plane_[0], plane_[1], plane_[2]}, {plane_[3], plane_[4], plane_[5]}};
     geom::Result<geom::PenumbraRegions> res = geom::Status();
     {
@@ -271,16 +235,15 @@ class PenumbraCommand : public Command {
                     {"normal_flipped", res->normal_flipped}};
     if (!out_.empty()) {
       StageTimer t(run, "write");
-      std::string bytes;
+      geom::Status s;
       if (kind == "json") {
         json file = {{"regions", regions}, {"frame", rep["frame"]}, {"bound", rep["bound"]}, {"light", rep["light"]}};
-        bytes = file.dump(1) + "\n";
+        s = geom::write_file_atomic(out_, file.dump(1) + "\n");
       } else if (kind == "svg") {
-        bytes = make_svg(*res, svg_max_);
+        s = geom::write_file_atomic(out_, make_svg(*res, svg_max_));
       } else {
-        bytes = make_obj(*res);
+        s = geom::write_mesh(out_, regions_mesh(*res));
       }
-      geom::Status s = geom::write_file_atomic(out_, bytes);
       if (!s) return fail(s);
       run.add_output(out_, kind);
     } else {

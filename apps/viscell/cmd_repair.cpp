@@ -20,9 +20,8 @@ class RepairCommand : public Command {
     return "make a mesh watertight (closed, manifold, outward, intersection-free) and verify it";
   }
   void add_options(CLI::App& app) override {
-    app.add_option("input", in_, "input mesh (- for standard input, with --in-format)")->required();
+    add_mesh_input(app, "input", in_, in_format_);
     app.add_option("output", out_, "output mesh (format from the extension)")->required();
-    add_in_format_option(app, in_format_);
     app.add_option("--fill-holes", o_.fill_holes_max_edges,
                    "fill holes of at most this many boundary edges; larger ones are refused (0: no filling)")
         ->capture_default_str();

@@ -10,26 +10,22 @@
 #include <sstream>
 
 #include "cli.h"
+#include "geom/vec.h"
 #include "geom/file_util.h"
 #include "geom/io.h"
 #include "geom/validity.h"
 #include "mesh_input.h"
+#include "svg_canvas.h"
 
 namespace cli {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 using nlohmann::json;
 
 json num_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-json angle_json(double rad) { return {{"deg", rad * 180 / kPi}, {"rad", rad}}; }
+json angle_json(double rad) { return {{"deg", geom::rad_to_deg(rad)}, {"rad", rad}}; }
 
-bool is_mesh_path(const std::string& p) {
-  const std::string e = geom::lower_extension(p);
-  return e == "obj" || e == "ply" || e == "off" || e == "stl" || e == "gltf" || e == "glb" || e == "drc";
-}
-
-const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"};
+bool is_mesh_path(const std::string& p) { return geom::format_from_path(p) != geom::MeshFormat::kAuto; }
 
 struct Region2 {
   geom::Vec2d m;
@@ -50,34 +46,16 @@ std::string region_svg(const geom::Viewcell2& cell, const std::vector<Region2>& 
     grow(r.m);
     for (const auto& p : r.boundary) grow(p);
   }
-  const double w = std::max(x1 - x0, 1e-300), h = std::max(y1 - y0, 1e-300);
-  const double size = 800, pad = 20, k = (size - 2 * pad) / std::max(w, h);
-  auto X = [&](double x) { return pad + (x - x0) * k; };
-  auto Y = [&](double y) { return size - pad - (y - y0) * k; };
-  std::ostringstream o;
-  o.precision(10);
-  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << size
-    << "\" height=\"" << size << "\" viewBox=\"0 0 " << size << " " << size << "\">\n"
-    << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  SvgCanvas svg(x0, y0, x1, y1, 800, 800, 0.025);
   for (size_t i = 0; i < regions.size(); ++i) {
-    const char* col = kColors[i % 8];
-    o << "<polygon fill=\"" << col << "\" fill-opacity=\"0.25\" stroke=\"" << col << "\" stroke-width=\"1.5\" points=\"";
-    for (const auto& p : regions[i].boundary) o << X(p[0]) << "," << Y(p[1]) << " ";
-    o << "\"/>\n<circle cx=\"" << X(regions[i].m[0]) << "\" cy=\"" << Y(regions[i].m[1]) << "\" r=\"3\" fill=\"" << col
-      << "\"/>\n";
+    const std::string col = series_colour(i);
+    svg.polygon(regions[i].boundary, SvgStyle().fill(col, 0.25).stroke(col, 1.5));
+    svg.dot(regions[i].m, 3, col);
   }
-  for (const auto& poly : cell.polygons) {
-    o << "<polygon fill=\"#999\" stroke=\"black\" stroke-width=\"2\" points=\"";
-    for (const auto& p : poly) o << X(p[0]) << "," << Y(p[1]) << " ";
-    o << "\"/>\n";
-  }
-  for (const auto& s : cell.segments)
-    o << "<line x1=\"" << X(s[0][0]) << "\" y1=\"" << Y(s[0][1]) << "\" x2=\"" << X(s[1][0]) << "\" y2=\""
-      << Y(s[1][1]) << "\" stroke=\"black\" stroke-width=\"3\"/>\n";
-  for (const auto& p : cell.points)
-    o << "<rect x=\"" << X(p[0]) - 4 << "\" y=\"" << Y(p[1]) - 4 << "\" width=\"8\" height=\"8\" fill=\"black\"/>\n";
-  o << "</svg>\n";
-  return o.str();
+  for (const auto& poly : cell.polygons) svg.polygon(poly, SvgStyle().fill("#999").stroke("black", 2));
+  for (const auto& s : cell.segments) svg.line(s[0], s[1], SvgStyle().stroke("black", 3));
+  for (const auto& p : cell.points) svg.square(p, 4, "black");
+  return svg.str();
 }
 
 class ValidityCommand : public Command {
@@ -90,7 +68,7 @@ class ValidityCommand : public Command {
     app.add_option("--point", point_, "mesh point M: X Y (2D) or X Y Z (3D); repeat for several")->expected(-2);
     app.add_option("--viewcell-segment", segs_, "2D segment viewcell X0 Y0 X1 Y1 (repeatable)")->expected(-4);
     app.add_option("--viewcell", viewcell_path_,
-                   "viewcell file: a 2D closed polygon ('x y' per line) or a 3D mesh (obj ply off stl gltf glb drc)");
+                   "viewcell file: a 2D closed polygon ('x y' per line) or a 3D mesh (" + geom::mesh_format_list() + ")");
     app.add_option("--viewpoint", viewpoints_, "a single viewpoint X Y [Z] (repeatable)")->expected(-2);
     app.add_option("--halfspace", halfspaces_, "3D half-space viewcell PX PY PZ NX NY NZ (the side n points to, repeatable)")
         ->expected(-6);
@@ -115,7 +93,7 @@ class ValidityCommand : public Command {
   int execute(Run& run) override {
     if (!(theta_deg_ > 0 && theta_deg_ < 90))
       return fail(geom::Status(geom::Error::kInvalidArgument, "--theta-deg must lie in (0, 90)"));
-    theta_ = theta_deg_ * kPi / 180;
+    theta_ = geom::deg_to_rad(theta_deg_);
     dim3_ = !halfspaces_.empty() || !planes_.empty() || (!viewcell_path_.empty() && is_mesh_path(viewcell_path_));
     const size_t dim = dim3_ ? 3 : 2;
     if (segs_.size() % 4 || halfspaces_.size() % 6 || planes_.size() % 6)
@@ -244,7 +222,7 @@ class ValidityCommand : public Command {
       r["test"] = {{"s", s}, {"valid", *v}, {"error", angle_json(e->angle)}, {"max_viewpoint", e->max_viewpoint}};
       if (!run.common().json)
         std::printf("S = (%g, %g) is %s: error %.12g deg (%.12g rad), seen from (%.12g, %.12g)\n", s[0], s[1],
-                    *v ? "valid" : "NOT valid", e->angle * 180 / kPi, e->angle, e->max_viewpoint[0],
+                    *v ? "valid" : "NOT valid", geom::rad_to_deg(e->angle), e->angle, e->max_viewpoint[0],
                     e->max_viewpoint[1]);
       if (!*v) code = kExitCheckFailed;
     }
@@ -318,7 +296,6 @@ class ValidityCommand : public Command {
     std::vector<geom::Vec3d> ms;
     for (size_t i = 0; i < point_.size(); i += 3) ms.push_back({point_[i], point_[i + 1], point_[i + 2]});
     int code = kExitOk;
-    if (!face_.empty()) return usage("--face is 2D");
     if (!dir_.empty()) {
       json list = json::array();
       for (const auto& m : ms) {
@@ -350,7 +327,7 @@ class ValidityCommand : public Command {
       if (!e) return fail(e.status());
       r["test"] = {{"s", s}, {"valid", *v}, {"error", angle_json(e->angle)}, {"max_viewpoint", e->max_viewpoint}};
       if (!run.common().json)
-        std::printf("S is %s: error %.12g deg (%.12g rad)\n", *v ? "valid" : "NOT valid", e->angle * 180 / kPi,
+        std::printf("S is %s: error %.12g deg (%.12g rad)\n", *v ? "valid" : "NOT valid", geom::rad_to_deg(e->angle),
                     e->angle);
       if (!*v) code = kExitCheckFailed;
     }
@@ -392,39 +369,12 @@ class ValidityCommand : public Command {
     auto bytes = geom::read_file(mapping_, uint64_t(4) << 30);
     if (!bytes) return fail(bytes.status());
     run.add_input(mapping_, *bytes);
-    const size_t dim = std::tuple_size_v<V>;
-    std::vector<V> ms, ss;
-    std::vector<int64_t> lines;
-    std::istringstream in(*bytes);
-    std::string l;
-    int64_t ln = 0;
-    while (std::getline(in, l)) {
-      ++ln;
-      if (size_t h = l.find('#'); h != std::string::npos) l.resize(h);
-      if (l.find_first_not_of(" \t\r") == std::string::npos) continue;
-      std::istringstream ls(l);
-      double x[6];
-      size_t k = 0;
-      std::string tok;
-      while (ls >> tok) {
-        char* end = nullptr;
-        const double v = std::strtod(tok.c_str(), &end);
-        if (*end != '\0' || !std::isfinite(v) || k == 2 * dim)
-          return fail(geom::bad_input("expected " + std::to_string(2 * dim) + " finite numbers (M then S), got '" + l +
-                                          "'",
-                                      geom::FileLoc{mapping_, ln, -1}));
-        x[k++] = v;
-      }
-      if (k != 2 * dim)
-        return fail(geom::bad_input("expected " + std::to_string(2 * dim) + " numbers (M then S), got " +
-                                        std::to_string(k),
-                                    geom::FileLoc{mapping_, ln, -1}));
-      V m, s;
-      for (size_t i = 0; i < dim; ++i) m[i] = x[i], s[i] = x[dim + i];
-      ms.push_back(m);
-      ss.push_back(s);
-      lines.push_back(ln);
-    }
+    geom::Result<geom::PointPairs<V>> pairs = geom::Status();
+    if constexpr (std::tuple_size_v<V> == 2) pairs = geom::parse_point_pairs2(*bytes, mapping_);
+    else pairs = geom::parse_point_pairs3(*bytes, mapping_);
+    if (!pairs) return fail(pairs.status());
+    const std::vector<V>&ms = pairs->m, &ss = pairs->s;
+    const std::vector<int64_t>& lines = pairs->lines;
     std::vector<double> err(ms.size());
     std::vector<V> vp(ms.size());
     std::vector<char> ok(ms.size());
@@ -452,7 +402,7 @@ class ValidityCommand : public Command {
       if (ms.empty()) std::printf("mapping: no pairs\n");
       else
         std::printf("mapping: %zu pairs, max error %.12g deg at line %lld, %zu invalid under %g deg\n", ms.size(),
-                    err[worst] * 180 / kPi, static_cast<long long>(lines[worst]), invalid, theta_deg_);
+                    geom::rad_to_deg(err[worst]), static_cast<long long>(lines[worst]), invalid, theta_deg_);
     }
     return invalid ? kExitCheckFailed : kExitOk;
   }

@@ -42,9 +42,7 @@ geom::Status read_receiver_heights(const std::string& path, int width, int heigh
 }  // namespace
 
 void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
-  app.add_option("mesh", a.mesh_path, "occluding triangles (obj ply off stl gltf glb drc; - for standard input)")
-      ->required();
-  add_in_format_option(app, a.in_format);
+  add_mesh_input(app, "mesh", a.mesh_path, a.in_format, "occluding triangles");
   app.add_option("--source", a.source, "source parallelogram: corner X Y Z, edge U (3), edge V (3)")
       ->expected(9)
       ->required();
@@ -60,7 +58,10 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
   app.add_option("--method", a.method, "exact (exact predicates) | hough (texture of bitmasks)")
       ->check(CLI::IsMember(geom::enum_names(vis::kBitmaskMethodNames)))
       ->capture_default_str();
-  app.add_option("--hough-res", a.hough_res, "hough table resolution T R (θ, r)")->expected(2)->capture_default_str();
+  app.add_option("--hough-res", a.hough_res, "hough table resolution T R (θ, r), each in [4, 8192]")
+      ->expected(2)
+      ->check(CLI::Range(4, 8192))
+      ->capture_default_str();
   app.add_option("--bound", a.bound,
                  "influence region: aabb (the thesis) | hull | hull-one-sided (the hull from the source behind the "
                  "triangle only; needs --backface-culling)")
@@ -107,7 +108,7 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   p.height = a.receiver_res[1];
   if (auto pat = vis::parse_sample_pattern(a.pattern)) {
     auto s = vis::make_source_samples(*pat, a.samples, seed);
-    if (!s) return s.status();
+    if (!s) return for_flag("--samples", s.status());
     p.samples = std::move(*s);
   } else {
     auto s = vis::read_source_samples(a.pattern);

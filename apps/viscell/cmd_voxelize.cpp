@@ -1,6 +1,7 @@
 // `viscell voxelize MESH`: slicemap voxelization (surface, solid,
 // conservative) to .npy, .binvox or .exr (the GPU slicemap layout).
 #include "cmd_voxelize.h"
+#include "geom/vec.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,8 +13,7 @@
 namespace cli {
 
 void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
-  app.add_option("mesh", a.mesh_path, "input mesh (obj ply off stl gltf glb drc; - for standard input)")->required();
-  add_in_format_option(app, a.in_format);
+  add_mesh_input(app, "mesh", a.mesh_path, a.in_format);
   app.add_option("--res", a.res, "grid resolution: N, or NX NY NZ")->expected(1, 3)->capture_default_str();
   app.add_option("--bbox", a.bbox, "grid box XMIN YMIN ZMIN XMAX YMAX ZMAX (default: the mesh's bounding box)")
       ->expected(6);
@@ -96,7 +96,7 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
                    : std::fabs(f.forward[2]) > 1 - 1e-9                ? geom::Vec3d{0, 1, 0}
                                                                        : geom::Vec3d{0, 0, 1}},
             {"fov_deg", g.fov_deg},
-            {"fov_rad", g.fov_deg * 3.14159265358979323846 / 180},
+            {"fov_rad", g.fov_deg * geom::kPi / 180},
             {"near", g.near},
             {"far", g.far},
             {"slice_thickness", g.cell_size(2)},
@@ -114,6 +114,18 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
 
 namespace {
 
+// The output formats, checked before any work is done.
+geom::Status check_output_path(const std::string& path, bool perspective) {
+  const std::string ext = geom::lower_extension(path);
+  if (ext != "npy" && ext != "binvox" && ext != "exr")
+    return geom::Status(geom::Error::kInvalidArgument, "--out '" + path + "': expected a .npy, .binvox or .exr file");
+  if (ext == "binvox" && perspective)
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--out '" + path + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr");
+  return geom::Status::ok();
+}
+
+// Writes a path accepted by check_output_path.
 geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool skip_32nd_bit, Run& run) {
   const std::string ext = geom::lower_extension(path);
   const vis::GridSpec& g = s.grid();
@@ -123,9 +135,6 @@ geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool 
     return vis::write_npy<uint8_t>(path, shape, dense);
   }
   if (ext == "binvox") {
-    if (g.perspective)
-      return geom::Status(geom::Error::kInvalidArgument,
-                          "--out '" + path + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr");
     vis::VoxelGrid vg;
     vg.dims = g.res;
     vg.voxels = s.to_dense();
@@ -138,7 +147,7 @@ geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool 
         run.warn("binvox assumes cubic voxels; this grid's cells are not cubic (scale uses dx)");
     return vis::write_binvox(path, vg);
   }
-  if (ext == "exr") {
+  {  // exr
     vis::Image img;
     img.width = s.width();
     img.height = s.height();
@@ -158,7 +167,6 @@ geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool 
     }
     return vis::write_exr(path, img);
   }
-  return geom::Status(geom::Error::kInvalidArgument, "--out '" + path + "': expected a .npy, .binvox or .exr file");
 }
 
 class VoxelizeCommand : public Command {
@@ -172,13 +180,7 @@ class VoxelizeCommand : public Command {
   }
   int execute(Run& run) override {
     if (!out_.empty()) {
-      const std::string ext = geom::lower_extension(out_);
-      if (ext != "npy" && ext != "binvox" && ext != "exr")
-        return fail(geom::Status(geom::Error::kInvalidArgument,
-                                 "--out '" + out_ + "': expected a .npy, .binvox or .exr file"));
-      if (ext == "binvox" && !args_.eye.empty())
-        return fail(geom::Status(geom::Error::kInvalidArgument,
-                                 "--out '" + out_ + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr"));
+      if (geom::Status s = check_output_path(out_, !args_.eye.empty()); !s) return fail(s);
       if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
         return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
     }

@@ -24,8 +24,8 @@ void add_common_options(CLI::App& app, cli::CommonOptions& c) {
 
 std::string usage_footer() {
   return "Exit status: 0 success, 1 usage error, 2 bad input, 3 a check found mismatches,\n"
-         "4 a resource limit would be exceeded. `viscell help COMMAND` or `viscell COMMAND --help`\n"
-         "explains one command.";
+         "4 a resource limit would be exceeded, 5 internal error (a bug: please report it).\n"
+         "`viscell help COMMAND` or `viscell COMMAND --help` explains one command.";
 }
 
 }  // namespace
@@ -112,8 +112,14 @@ int main(int argc, char** argv) {
       cli::print_error("out of memory (try a smaller resolution or --max-memory)");
       return cli::kExitResource;
     } catch (const std::exception& e) {
-      cli::print_error(std::string("internal error: ") + e.what());
-      return cli::kExitBadInput;
+      // Libraries return errors as values: an exception here is a bug, not bad input.
+      cli::print_error(std::string("internal error (a bug in viscell; please report it with the command line and "
+                                   "the input): ") +
+                       e.what());
+      return cli::kExitInternal;
+    } catch (...) {
+      cli::print_error("internal error (a bug in viscell; please report it with the command line and the input)");
+      return cli::kExitInternal;
     }
   }
   std::cout << app.help();

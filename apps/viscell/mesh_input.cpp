@@ -37,6 +37,12 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
   return geom::parse_mesh(*bytes, path == "-" ? "<stdin>" : path, ro);
 }
 
+void add_mesh_input(CLI::App& app, const std::string& name, std::string& path, std::string& in_format,
+                    const std::string& what) {
+  app.add_option(name, path, what + " (" + geom::mesh_format_list() + "; - for standard input)")->required();
+  add_in_format_option(app, in_format);
+}
+
 void add_in_format_option(CLI::App& app, std::string& in_format) {
   app.add_option("--in-format", in_format, "input format, overriding the extension (" + geom::mesh_format_list() + ")")
       ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));

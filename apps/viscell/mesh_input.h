@@ -16,5 +16,9 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
 
 /// Adds --in-format to a command.
 void add_in_format_option(CLI::App& app, std::string& in_format);
+/// Adds the required mesh positional `name` (described as `what`, followed
+/// by the formats) and --in-format.
+void add_mesh_input(CLI::App& app, const std::string& name, std::string& path, std::string& in_format,
+                    const std::string& what = "input mesh");
 
 }  // namespace cli

@@ -5,7 +5,8 @@
 #include <cmath>
 #include <numeric>
 
-#include "internal/exact_predicates.h"
+#include "geom/predicates.h"
+#include "geom/vec.h"
 #include "internal/union_find.h"
 
 namespace geom {
@@ -20,12 +21,6 @@ struct Side {
   bool forward;  // a < b
   bool operator<(const Side& o) const { return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : tri < o.tri; }
 };
-
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 }  // namespace
 
@@ -57,7 +52,7 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
     sorted[t] = tr;
     std::sort(sorted[t].begin(), sorted[t].end());
     if (tr[0] == tr[1] || tr[1] == tr[2] || tr[0] == tr[2] ||
-        detail::collinear_exact(mesh.positions[tr[0]], mesh.positions[tr[1]], mesh.positions[tr[2]]))
+        collinear(mesh.positions[tr[0]], mesh.positions[tr[1]], mesh.positions[tr[2]]))
       ++d.degenerate_triangles;
   }
   {

@@ -16,7 +16,6 @@
 
 namespace geom {
 
-using namespace detail::pv;
 
 Vec2d PlaneFrame::to_2d(const Vec3d& p) const {
   const Vec3d d = sub(p, origin);
@@ -30,7 +29,7 @@ PlaneFrame receiver_frame(const ReceiverPlane& plane, bool flip) {
   f.origin = plane.point;
   f.normal = normalized(plane.normal);
   if (flip) f.normal = scale(f.normal, -1);
-  f.u = detail::pv::any_perpendicular(f.normal);
+  f.u = any_perpendicular(f.normal);
   f.v = cross(f.normal, f.u);
   return f;
 }
@@ -354,7 +353,7 @@ Result<PenumbraRegions> compute_penumbra(const Mesh& mesh, const Light& light, c
     if (!std::isfinite(c)) return Status(Error::kInvalidArgument, "receiver point must be finite");
   if (options.bound == PenumbraBound::kKgon && options.kgon_sides < 3)
     return Status(Error::kInvalidArgument, "kgon needs at least 3 sides");
-  if (!(options.arc_step > 0 && options.arc_step <= M_PI / 2 + 1e-15))
+  if (!(options.arc_step > 0 && options.arc_step <= kPi / 2 + 1e-15))
     return Status(Error::kInvalidArgument, "arc_step must be in (0, pi/2]");
   for (const Tri& t : mesh.triangles)
     for (uint32_t i : t)

@@ -4,11 +4,10 @@
 #include <string>
 
 #include "geom/lights.h"
-#include "internal/penumbra_vec.h"
+#include "geom/vec.h"
 
 namespace geom {
 
-using namespace detail::pv;
 
 PolygonLight rect_light(const Vec3d& corner, const Vec3d& u, const Vec3d& v) {
   return PolygonLight{{corner, add(corner, u), add(add(corner, u), v), add(corner, v)}};
@@ -20,10 +19,10 @@ PolygonLight disc_light(const Vec3d& center, const Vec3d& normal, double radius,
   const Vec3d e1 = any_perpendicular(n);
   const Vec3d e2 = cross(n, e1);
   // Circumscribed: the corners lie at radius / cos(pi / segments).
-  const double rc = radius / std::cos(M_PI / segments);
+  const double rc = radius / std::cos(kPi / segments);
   PolygonLight l;
   for (int i = 0; i < segments; ++i) {
-    const double a = 2 * M_PI * i / segments;
+    const double a = 2 * kPi * i / segments;
     l.vertices.push_back(add(center, add(scale(e1, rc * std::cos(a)), scale(e2, rc * std::sin(a)))));
   }
   return l;

@@ -25,7 +25,6 @@
 
 namespace geom::detail {
 
-using namespace pv;
 
 namespace {
 
@@ -241,11 +240,11 @@ SphereResult sphere_work(const std::vector<Vec3d>& occ_in, const Vec3d& c_in, do
       // The silhouette circle's center relative to m: -(m - c) (d^2 - r^2) / d^2.
       const Vec3d cs_m = scale(dv, -cosb * cosb);
       const double rho = r * cosb;
-      const double rk = rho / std::cos(M_PI / k);
+      const double rk = rho / std::cos(kPi / k);
       const Vec3d e2 = cross(a, eb);
       std::vector<Vec2d> poly;
       for (int j = 0; j < k; ++j) {
-        const double phi = (2 * j + 1) * M_PI / k;
+        const double phi = (2 * j + 1) * kPi / k;
         const Vec3d wm = add(cs_m, add(scale(eb, rk * std::cos(phi)), scale(e2, rk * std::sin(phi))));  // w_j - m
         const double dh = dot(wm, nn);
         if (!(dh > 0)) out.kgon_unbounded = true;

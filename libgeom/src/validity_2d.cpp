@@ -8,6 +8,7 @@
 
 #include "geom/file_util.h"
 #include "geom/validity.h"
+#include "geom/vec.h"
 #include "internal/mpfr_eval.h"
 #include "internal/validity_exact.h"
 #include "internal/validity_forms.h"
@@ -19,7 +20,6 @@ using detail::FormExtent;
 using detail::LineCircle;
 using detail::SegmentFrame;
 constexpr double kEps = 0x1p-53;
-constexpr double kPi = 3.14159265358979323846;
 
 bool finite2(const Vec2d& v) { return std::isfinite(v[0]) && std::isfinite(v[1]); }
 
@@ -318,38 +318,6 @@ Result<std::vector<RegionSample2>> sample_region(const Viewcell2& cell, const Ve
     out.push_back({g, *e});
   }
   return out;
-}
-
-Result<Viewcell2> read_viewcell2(const std::string& path) {
-  auto bytes = read_file(path, uint64_t(1) << 30);
-  if (!bytes) return bytes.status();
-  return parse_viewcell2(*bytes, path);
-}
-
-Result<Viewcell2> parse_viewcell2(const std::string& text, const std::string& path) {
-  std::vector<Vec2d> poly;
-  size_t pos = 0;
-  int64_t line = 0;
-  while (pos < text.size()) {
-    size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string l = text.substr(pos, end - pos);
-    pos = end + 1;
-    ++line;
-    if (size_t h = l.find('#'); h != std::string::npos) l.resize(h);
-    if (l.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const char* p = l.c_str();
-    char* e1 = nullptr;
-    char* e2 = nullptr;
-    const double x = std::strtod(p, &e1);
-    const double y = e1 != p ? std::strtod(e1, &e2) : 0;
-    if (e1 == p || e2 == e1 || std::string(e2).find_first_not_of(" \t\r") != std::string::npos)
-      return bad_input("expected two numbers 'x y', got '" + l + "'", FileLoc{path, line, -1});
-    if (!std::isfinite(x) || !std::isfinite(y)) return bad_input("non-finite coordinate", FileLoc{path, line, -1});
-    poly.push_back({x, y});
-  }
-  if (poly.size() < 3) return bad_input("a polygon viewcell needs at least 3 vertices", FileLoc{path, line, -1});
-  return Viewcell2::polygon(std::move(poly));
 }
 
 }  // namespace geom

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "geom/validity.h"
+#include "geom/vec.h"
 #include "internal/mpfr_eval.h"
 #include "internal/validity_exact.h"
 #include "internal/validity_forms.h"
@@ -17,30 +18,20 @@ namespace geom {
 namespace {
 
 constexpr double kEps = 0x1p-53;
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-bool finite3(const Vec3d& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d axpy(const Vec3d& a, double k, const Vec3d& b) { return {a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
-Vec3d lerp(const Vec3d& a, const Vec3d& b, double l) { return axpy(a, l, sub(b, a)); }
 
 Status check_cell(const Viewcell3& cell) {
   if (cell.empty()) return Status(Error::kInvalidArgument, "empty viewcell");
   for (const Vec3d& p : cell.points)
-    if (!finite3(p)) return Status(Error::kInvalidArgument, "non-finite viewpoint");
+    if (!is_finite(p)) return Status(Error::kInvalidArgument, "non-finite viewpoint");
   for (const auto& pl : cell.planes)
-    if (!finite3(pl.point) || !finite3(pl.normal) || norm(pl.normal) == 0)
+    if (!is_finite(pl.point) || !is_finite(pl.normal) || norm(pl.normal) == 0)
       return Status(Error::kInvalidArgument, "a viewcell plane needs a finite point and a non-zero normal");
   for (const auto& poly : cell.polygons) {
     if (poly.size() < 3) return Status(Error::kInvalidArgument, "a viewcell polygon needs at least 3 vertices");
     for (const Vec3d& p : poly)
-      if (!finite3(p)) return Status(Error::kInvalidArgument, "non-finite viewcell polygon vertex");
+      if (!is_finite(p)) return Status(Error::kInvalidArgument, "non-finite viewcell polygon vertex");
   }
   return Status::ok();
 }
@@ -239,7 +230,7 @@ void certify(Extent3& r, const Viewcell3& cell, const Vec3d& m, const Vec3d& d, 
 
 Result<Vec3d> unit3(const Vec3d& dir) {
   const double n = norm(dir);
-  if (!finite3(dir) || !(n > 0) || !std::isfinite(n))
+  if (!is_finite(dir) || !(n > 0) || !std::isfinite(n))
     return Status(Error::kInvalidArgument, "the direction must be finite and non-zero");
   return Vec3d{dir[0] / n, dir[1] / n, dir[2] / n};
 }
@@ -298,7 +289,7 @@ Result<Extent3> validity_extent(const Viewcell3& cell, const Vec3d& m, const Vec
                                 const ValidityOptions& options) {
   VISCELL_RETURN_IF_ERROR(check_theta(theta));
   VISCELL_RETURN_IF_ERROR(check_cell(cell));
-  if (!finite3(m)) return Status(Error::kInvalidArgument, "non-finite point");
+  if (!is_finite(m)) return Status(Error::kInvalidArgument, "non-finite point");
   auto du = unit3(dir);
   if (!du) return du.status();
   const Vec3d d = *du;
@@ -338,7 +329,7 @@ Result<Extent3> validity_extent(const Viewcell3& cell, const Vec3d& m, const Vec
 
 Result<Error3> simplification_error(const Viewcell3& cell, const Vec3d& m, const Vec3d& s) {
   VISCELL_RETURN_IF_ERROR(check_cell(cell));
-  if (!finite3(m) || !finite3(s)) return Status(Error::kInvalidArgument, "non-finite point");
+  if (!is_finite(m) || !is_finite(s)) return Status(Error::kInvalidArgument, "non-finite point");
   Error3 out;
   if (m == s) return out;
   if (cell.closed) {
@@ -413,7 +404,7 @@ Result<Error3> simplification_error(const Viewcell3& cell, const Vec3d& m, const
 Result<bool> is_valid_exact(const Viewcell3& cell, const Vec3d& m, const Vec3d& s, double theta) {
   VISCELL_RETURN_IF_ERROR(check_theta(theta));
   VISCELL_RETURN_IF_ERROR(check_cell(cell));
-  if (!finite3(m) || !finite3(s)) return Status(Error::kInvalidArgument, "non-finite point");
+  if (!is_finite(m) || !is_finite(s)) return Status(Error::kInvalidArgument, "non-finite point");
   if (m == s) return true;
   detail::ExactS3 es;
   es.base = s;

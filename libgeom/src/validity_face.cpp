@@ -18,12 +18,12 @@
 #include <vector>
 
 #include "geom/validity.h"
+#include "geom/vec.h"
 #include "internal/validity_forms.h"
 
 namespace geom {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 void add_single(std::vector<double>& cand, const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n, double s,
                 double c) {

@@ -45,7 +45,7 @@ geom::Status validate(const geom::Mesh& mesh, const Patch& source, std::span<con
   }
   if (options.method == BitmaskMethod::kHough &&
       (options.hough_theta < 4 || options.hough_r < 4 || options.hough_theta > 8192 || options.hough_r > 8192))
-    return Status(Error::kInvalidArgument, "--hough-res must be in [4, 8192]");
+    return Status(Error::kInvalidArgument, "the Hough table resolution must be in [4, 8192] along theta and r");
   if (!(options.decorrelation_range >= 0 && options.decorrelation_range <= 0.5))
     return Status(Error::kInvalidArgument, "the decorrelation range must be in [0, 0.5]");
   if (options.bound == RegionBound::kHullOneSided && !options.backface_culling)

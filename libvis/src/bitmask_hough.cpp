@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "bitmask_internal.h"
+#include "geom/vec.h"
 
 namespace vis {
 
@@ -22,7 +23,7 @@ HoughTable::HoughTable(std::span<const SourceSample> samples, int theta_res, int
   std::vector<std::pair<double, uint32_t>> proj(samples.size());
   std::vector<uint64_t> run(static_cast<size_t>(words_));
   for (int i = 0; i < t_; ++i) {
-    const double th = -std::numbers::pi + (i + 0.5) * 2 * std::numbers::pi / t_;
+    const double th = -geom::kPi + (i + 0.5) * 2 * geom::kPi / t_;
     const double c = std::cos(th), s = std::sin(th);
     for (size_t j = 0; j < samples.size(); ++j)
       proj[j] = {(samples[j][0] - 0.5) * c + (samples[j][1] - 0.5) * s, uint32_t(j)};
@@ -38,7 +39,7 @@ HoughTable::HoughTable(std::span<const SourceSample> samples, int theta_res, int
   }
   bx_.resize(size_t(t_) + 1), by_.resize(size_t(t_) + 1);
   for (int i = 0; i < t_; ++i) {
-    const double phi = -std::numbers::pi + i * 2 * std::numbers::pi / t_;
+    const double phi = -geom::kPi + i * 2 * geom::kPi / t_;
     bx_[size_t(i)] = std::cos(phi), by_[size_t(i)] = std::sin(phi);
   }
   bx_[size_t(t_)] = bx_[0], by_[size_t(t_)] = by_[0];
@@ -70,8 +71,8 @@ inline double fast_angle(double y, double x) {
     p = p * t2 + c;
   double a = p * t;
   const double swap = ay > ax, neg_x = x < 0;
-  a += swap * (std::numbers::pi / 2 - 2 * a);
-  a += neg_x * (std::numbers::pi - 2 * a);
+  a += swap * (geom::kPi / 2 - 2 * a);
+  a += neg_x * (geom::kPi - 2 * a);
   return std::copysign(a, y);
 }
 }  // namespace
@@ -80,7 +81,7 @@ double HoughTable::angle(double y, double x) { return fast_angle(y, x); }
 
 int HoughTable::theta_bin(double nx, double ny, int i) const {
   if (i < 0) {
-    i = int((fast_angle(ny, nx) + std::numbers::pi) * (t_ / (2 * std::numbers::pi)));
+    i = int((fast_angle(ny, nx) + geom::kPi) * (t_ / (2 * geom::kPi)));
     i = std::clamp(i, 0, t_ - 1);
   }
   // Walk to the texel whose boundaries bracket n (no step at all, mostly).

@@ -21,7 +21,7 @@ geom::Result<std::vector<SourceSample>> make_source_samples(SamplePattern patter
     const int side = int(std::lround(std::sqrt(double(n))));
     if (side * side != n)
       return geom::Status(geom::Error::kInvalidArgument,
-                          "--pattern grid and jitter need a square number of samples, not " + std::to_string(n));
+                          "grid and jitter patterns need a square number of samples, not " + std::to_string(n));
     for (int b = 0; b < side; ++b)
       for (int a = 0; a < side; ++a) {
         if (pattern == SamplePattern::kGrid) {

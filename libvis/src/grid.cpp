@@ -5,35 +5,30 @@
 #include <cmath>
 #include <limits>
 
+#include "geom/vec.h"
 #include "vis/raster.h"
 
 namespace vis {
 
-namespace {
-geom::Vec3d cross(const geom::Vec3d& a, const geom::Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const geom::Vec3d& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
-geom::Vec3d scaled(const geom::Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-bool finite3(const geom::Vec3d& a) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
-constexpr double kPi = 3.14159265358979323846;
-}  // namespace
+using geom::cross;
+using geom::kPi;
+using geom::norm;
 
 PerspectiveFrame GridSpec::frame() const {
   PerspectiveFrame f;
   f.eye = eye;
   const geom::Vec3d d{target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
   const double dl = norm(d);
-  f.forward = dl > 0 ? scaled(d, 1.0 / dl) : geom::Vec3d{0, 0, 1};
+  f.forward = dl > 0 ? geom::scale(d, 1.0 / dl) : geom::Vec3d{0, 0, 1};
   geom::Vec3d u = up;
   if (u[0] == 0 && u[1] == 0 && u[2] == 0)
     u = std::fabs(f.forward[2]) > 1 - 1e-9 ? geom::Vec3d{0, 1, 0} : geom::Vec3d{0, 0, 1};
   geom::Vec3d r = cross(f.forward, u);
   const double rl = norm(r);
-  f.right = rl > 0 ? scaled(r, 1.0 / rl) : geom::Vec3d{1, 0, 0};
+  f.right = rl > 0 ? geom::scale(r, 1.0 / rl) : geom::Vec3d{1, 0, 0};
   geom::Vec3d dn = cross(f.forward, f.right);
   const double nl = norm(dn);
-  f.down = nl > 0 ? scaled(dn, 1.0 / nl) : geom::Vec3d{0, 1, 0};
+  f.down = nl > 0 ? geom::scale(dn, 1.0 / nl) : geom::Vec3d{0, 1, 0};
   f.sy = std::tan(0.5 * fov_deg * kPi / 180.0);
   f.sx = f.sy * double(res[0]) / double(res[1]);
   return f;
@@ -99,13 +94,13 @@ geom::Status validate_grid(const GridSpec& g) {
         return geom::Status(geom::Error::kInvalidArgument, std::string("perspective grid ") + pn[a] +
                                                                " must be in [1, 1048576], got " + std::to_string(g.res[a]));
     if (g.axis != 2) return geom::Status(geom::Error::kInvalidArgument, "a perspective grid has axis 2 (slices)");
-    if (!finite3(g.eye) || !finite3(g.target) || !finite3(g.up))
+    if (!geom::is_finite(g.eye) || !geom::is_finite(g.target) || !geom::is_finite(g.up))
       return geom::Status(geom::Error::kInvalidArgument, "perspective grid: eye, target and up must be finite");
     const geom::Vec3d d{g.target[0] - g.eye[0], g.target[1] - g.eye[1], g.target[2] - g.eye[2]};
     if (!(norm(d) > 0)) return geom::Status(geom::Error::kInvalidArgument, "perspective grid: eye and target coincide");
     if (!(g.fov_deg > 0 && g.fov_deg < 180))
       return geom::Status(geom::Error::kInvalidArgument,
-                          "perspective grid: --fov-deg must be in (0, 180), got " + std::to_string(g.fov_deg));
+                          "perspective grid: the vertical field of view must be in (0, 180) degrees, got " + std::to_string(g.fov_deg));
     if (!(g.up[0] == 0 && g.up[1] == 0 && g.up[2] == 0) && !(norm(cross(d, g.up)) > 1e-12 * norm(d) * norm(g.up)))
       return geom::Status(geom::Error::kInvalidArgument, "perspective grid: up is parallel to the view direction");
     if (!std::isfinite(g.near) || !std::isfinite(g.far) || !(g.near > 0) || !(g.near < g.far))
@@ -168,7 +163,7 @@ geom::Result<GridSpec> perspective_grid_around(const geom::Mesh& mesh, const geo
   if (!(far > 0)) {
     if (!(zmax > 0))
       return geom::Status(geom::Error::kInvalidArgument,
-                          mesh.positions.empty() ? "perspective grid: empty mesh, give --near and --far"
+                          mesh.positions.empty() ? "perspective grid: an empty mesh has no depth range; give near and far depths"
                                                  : "perspective grid: the whole mesh lies at or behind the eye");
     far = zmax;
   }

@@ -1,5 +1,5 @@
 // CLI tests of `viscell penumbra`: the JSON report and the --out files
-// (.json regions, .svg drawing, .obj polygons) against hand-computed areas
+// (.json regions, .svg drawing, region polygons as a mesh) against hand-computed areas
 // (a Minkowski sum for a rectangle light, a cone section for a sphere), the
 // SPEC's orientation and plane conventions, and error exits.
 #include <gtest/gtest.h>
@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "run_command.h"
+#include "geom/io.h"
+#include "geom/vec.h"
 #include "test_paths.h"
 
 namespace {
@@ -77,15 +79,17 @@ TEST(CliPenumbra, SphereDegenerateTriangleAndSvg) {
   const json rep = json::parse(r.out, nullptr, false);
   ASSERT_TRUE(rep.is_object());
   ASSERT_EQ(rep["regions"].size(), 2u);
-  EXPECT_NEAR(rep["regions"][0]["area"].get<double>(), M_PI / 15, 1e-12);
+  EXPECT_NEAR(rep["regions"][0]["area"].get<double>(), geom::kPi / 15, 1e-12);
   EXPECT_TRUE(rep["regions"][1].contains("arcs"));
-  EXPECT_GT(rep["regions"][1]["area"].get<double>(), M_PI / 15);
+  EXPECT_GT(rep["regions"][1]["area"].get<double>(), geom::kPi / 15);
   const std::string svg = d.file("r.svg");
   const CommandResult s = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0",
                                    "0", "0", "0", "0", "1", "--umbra", "--out", svg, "--quiet"});
   ASSERT_EQ(s.exit_code, 0) << s.describe();
   const std::string text = testing_cmd::read_bytes(svg);
-  EXPECT_EQ(text.rfind("<svg", 0), 0u);
+  EXPECT_EQ(text.rfind("<?xml", 0), 0u);
+  EXPECT_NE(text.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
+  EXPECT_EQ(text.substr(text.size() - 7), "</svg>\n");
   EXPECT_NE(text.find("<path"), std::string::npos);
   EXPECT_NE(text.find("<ellipse"), std::string::npos);
 }
@@ -112,11 +116,25 @@ TEST(CliPenumbra, ObjOutputAndBounds) {
     }
   }
   EXPECT_GE(aabb, prev);
-  const std::string obj = d.file("r.obj");
-  const CommandResult r = viscell({"penumbra", mesh, "--light-rect", "0", "0", "2", "1", "0", "0", "0", "1", "0",
-                                   "--receiver-plane", "0", "0", "0", "0", "0", "1", "--out", obj});
-  ASSERT_EQ(r.exit_code, 0) << r.describe();
-  EXPECT_NE(testing_cmd::read_bytes(obj).find("\nf "), std::string::npos);
+  // The region polygons as a mesh: fan triangles in the receiver plane whose
+  // area is the regions' total area, for OBJ and PLY alike.
+  for (const char* ext : {"obj", "ply"}) {
+    const std::string out = d.file(std::string("r.") + ext);
+    const CommandResult r = viscell({"penumbra", mesh, "--light-rect", "0", "0", "2", "1", "0", "0", "0", "1", "0",
+                                     "--receiver-plane", "0", "0", "0", "0", "0", "1", "--out", out, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    auto m = geom::read_mesh(out);
+    ASSERT_TRUE(m.is_ok()) << m.status().to_string();
+    double area = 0;
+    for (const geom::Tri& t : m->triangles) {
+      const geom::Vec3d n = geom::cross(geom::sub(m->positions[t[1]], m->positions[t[0]]),
+                                        geom::sub(m->positions[t[2]], m->positions[t[0]]));
+      EXPECT_GT(n[2], 0) << "counter-clockwise seen from the receiver's normal";
+      area += 0.5 * geom::norm(n);
+    }
+    for (const geom::Vec3d& p : m->positions) EXPECT_EQ(p[2], 0.0);
+    EXPECT_NEAR(area, json::parse(r.out)["total_area"].get<double>(), 1e-12);
+  }
 }
 
 TEST(CliPenumbra, Errors) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "run_command.h"
+#include "geom/vec.h"
 #include "test_paths.h"
 
 namespace {
@@ -17,7 +18,7 @@ namespace {
 using nlohmann::json;
 using testing_cmd::CommandResult;
 using testing_cmd::run_command;
-constexpr double kPi = 3.14159265358979323846;
+using geom::kPi;
 
 json run_json(const std::vector<std::string>& args, CommandResult& r) {
   std::vector<std::string> argv{testing_paths::viscell(), "validity"};

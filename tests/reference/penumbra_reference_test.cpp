@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "check/embree_reference.h"
+#include "geom/vec.h"
 #include "geom/io.h"
 #include "geom/penumbra.h"
 #include "test_paths.h"
@@ -103,7 +104,7 @@ std::vector<Vec3d> light_samples(const geom::Light& light, int n) {
     c = e.center;
     ax = e.axes;
   }
-  const double ga = M_PI * (3 - std::sqrt(5.0));
+  const double ga = geom::kPi * (3 - std::sqrt(5.0));
   for (int i = 0; i < n; ++i) {
     const double z = 1 - 2 * (i + 0.5) / n, r = std::sqrt(1 - z * z), phi = ga * i;
     const double x = r * std::cos(phi), y = r * std::sin(phi);
@@ -471,7 +472,7 @@ TEST(PenumbraReference, StiffCases) {
            false);
   // Receiver at 89 degrees: light straight above, geometry squeezed along
   // the normal so the regions stay bounded (stretched 57 times).
-  const double a = 89 * M_PI / 180, ca = std::cos(a);
+  const double a = 89 * geom::kPi / 180, ca = std::cos(a);
   const std::array<Vec3d, 3> g{Vec3d{-1, -0.5 * ca, 4}, Vec3d{1, 0.3 * ca, 4.5}, Vec3d{0.2, 0.8 * ca, 3.5}};
   run_tris(geom::SphereLight{{0, 0, 9}, 0.5 * ca}, {{0, 0, 0}, {0, std::sin(a), ca}}, {g}, {"exact"}, 2048);
   run_tris(geom::rect_light({-0.2, -0.2 * ca, 9}, {0.4, 0, 0}, {0, 0.4 * ca, 0}), {{0, 0, 0}, {0, std::sin(a), ca}},
@@ -486,7 +487,7 @@ TEST(PenumbraReference, RectLightTiltedReceiver) {
 TEST(PenumbraReference, DiscLightGrazingReceiver) {
   // A receiver tilted 80 degrees away from the light direction: long, thin regions.
   const geom::Light l = geom::disc_light({0, 0, 9}, {0, 0, 1}, 0.8, 16);
-  const double a = 80 * M_PI / 180;
+  const double a = 80 * geom::kPi / 180;
   run_case(l, {{0, 0, 0}, {std::sin(a), 0, std::cos(a)}}, {0, 0, 0}, 2, 4, 6, {"exact"}, 1024);
 }
 

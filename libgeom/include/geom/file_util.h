@@ -21,7 +21,4 @@ Status write_file_atomic(const std::string& path, const std::string& bytes);
 /// Lower-case extension without the dot ("mesh.PLY" -> "ply"); "" if none.
 std::string lower_extension(const std::string& path);
 
-/// Hex SHA-256 of a byte string (OpenSSL).
-std::string sha256_hex(const std::string& bytes);
-
 }  // namespace geom

@@ -81,11 +81,23 @@ struct Viewcell3 {
   bool empty() const { return points.empty() && planes.empty() && polygons.empty(); }
 };
 
-/// Parses a 2D polygon viewcell: one "x y" per line ('#' comments and blank
-/// lines ignored), closed implicitly. Errors name the file and the line.
-Result<Viewcell2> read_viewcell2(const std::string& path);
-/// The same, from text already read (`path` names it in messages).
+/// Parses a 2D polygon viewcell from text already read: one "x y" per line
+/// ('#' comments and blank lines ignored), closed implicitly. Errors name
+/// the file (`path`) and the line.
 Result<Viewcell2> parse_viewcell2(const std::string& text, const std::string& path);
+
+/// A simplification given as pairs: original points M and their images S,
+/// with the file line of each pair.
+template <class V>
+struct PointPairs {
+  std::vector<V> m, s;
+  std::vector<int64_t> lines;
+};
+/// Parses a mapping file: one pair per line, "mx my sx sy" (2D) or "mx my mz
+/// sx sy sz" (3D), '#' comments and blank lines ignored. Errors
+/// (kBadInput) name the file and the line.
+Result<PointPairs<Vec2d>> parse_point_pairs2(const std::string& text, const std::string& path);
+Result<PointPairs<Vec3d>> parse_point_pairs3(const std::string& text, const std::string& path);
 /// Turns a triangle mesh into a 3D viewcell (one polygon per triangle);
 /// `closed` is set when every edge has exactly two triangles.
 Result<Viewcell3> viewcell_from_mesh(const Mesh& mesh);

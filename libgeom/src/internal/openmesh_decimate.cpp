@@ -20,6 +20,7 @@
 #include <string>
 
 #include "geom/decimate.h"
+#include "geom/vec.h"
 
 namespace geom {
 namespace {
@@ -137,7 +138,7 @@ Result<Decimated> run(const Mesh& in, const DecimateOptions& o) {
   OpenMesh::Decimater::ModNormalFlippingT<OMesh>::Handle flips;
   if (o.prevent_normal_flips) {
     dec.add(flips);
-    dec.module(flips).set_max_normal_deviation(o.max_normal_deviation * 180.0 / std::numbers::pi);
+    dec.module(flips).set_max_normal_deviation(o.max_normal_deviation * 180.0 / geom::kPi);
   }
   if (!dec.initialize()) return Status(Error::kInternal, "OpenMesh's decimater did not initialize");
   st.collapses = dec.decimate_to_faces(0, o.target_triangles);
@@ -175,7 +176,7 @@ Result<Decimated> decimate(const Mesh& mesh, const DecimateOptions& o) {
     return Status(Error::kInvalidArgument, "decimate needs a triangle target or a finite error bound");
   if (std::isnan(o.max_quadric_error) || o.max_quadric_error < 0)
     return Status(Error::kInvalidArgument, "the quadric error bound must be >= 0");
-  if (o.prevent_normal_flips && !(o.max_normal_deviation > 0 && o.max_normal_deviation <= std::numbers::pi))
+  if (o.prevent_normal_flips && !(o.max_normal_deviation > 0 && o.max_normal_deviation <= geom::kPi))
     return Status(Error::kInvalidArgument, "the normal deviation bound must be in (0, pi] radians");
   const size_t nv = mesh.positions.size();
   if (nv >= size_t(INT32_MAX) || mesh.triangles.size() >= size_t(INT32_MAX))

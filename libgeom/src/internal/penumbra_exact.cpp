@@ -7,14 +7,11 @@
 
 #include <iterator>
 
+#include "geom/predicates.h"
+
 namespace geom::detail {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-
-int orient2d_exact(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
-  const CGAL::Orientation o = CGAL::orientation(K::Point_2(a[0], a[1]), K::Point_2(b[0], b[1]), K::Point_2(c[0], c[1]));
-  return o == CGAL::LEFT_TURN ? 1 : o == CGAL::RIGHT_TURN ? -1 : 0;
-}
 
 std::vector<Vec2d> convex_hull_exact(const std::vector<Vec2d>& points) {
   std::vector<K::Point_2> in;
@@ -41,11 +38,11 @@ std::vector<Vec2d> monotone_chain_sorted(const std::vector<Vec2d>& pts) {
   h.resize(2 * p.size());
   size_t k = 0;
   for (size_t i = 0; i < p.size(); ++i) {  // lower chain
-    while (k >= 2 && orient2d_exact(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    while (k >= 2 && orient2d(h[k - 2], h[k - 1], p[i]) <= 0) --k;
     h[k++] = p[i];
   }
   for (size_t i = p.size() - 1, t = k + 1; i-- > 0;) {  // upper chain
-    while (k >= t && orient2d_exact(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    while (k >= t && orient2d(h[k - 2], h[k - 1], p[i]) <= 0) --k;
     h[k++] = p[i];
   }
   h.resize(k > 1 ? k - 1 : k);

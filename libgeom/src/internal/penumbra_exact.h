@@ -1,16 +1,13 @@
 #pragma once
-// Exact 2D predicates and convex hulls for the penumbra regions (CGAL Epick
-// behind this header, so CGAL stays in internal/penumbra_exact.cpp).
+// Exact convex hulls for the penumbra regions (CGAL Epick behind this
+// header, so CGAL stays in internal/penumbra_exact.cpp; orientation is
+// geom::orient2d of geom/predicates.h).
 
 #include <vector>
 
 #include "geom/mesh.h"
 
 namespace geom::detail {
-
-/// Sign of the orientation of (a, b, c): +1 left turn, -1 right turn, 0
-/// collinear, decided exactly on the double inputs.
-int orient2d_exact(const Vec2d& a, const Vec2d& b, const Vec2d& c);
 
 /// The convex hull of `points` (CGAL::convex_hull_2 with exact predicates):
 /// its vertices counter-clockwise, without collinear or repeated points

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "geom/penumbra.h"
-#include "internal/penumbra_vec.h"
+#include "geom/vec.h"
 
 namespace geom::detail {
 

@@ -3,6 +3,7 @@
 // construction), brute-force hulls and support functions, cone generators
 // of the projected ellipses, and segment-triangle tests for the umbra.
 #include "geom/penumbra.h"
+#include "geom/vec.h"
 
 #include <gtest/gtest.h>
 
@@ -308,7 +309,7 @@ TEST(Penumbra, ThesisEquivalentDiscGivesTheEllipse) {
     const double l1 = e.axis1[0] * e.axis1[0] + e.axis1[1] * e.axis1[1];
     const double l2 = e.axis2[0] * e.axis2[0] + e.axis2[1] * e.axis2[1];
     for (int s = 0; s < 64; ++s) {
-      const double t = 2 * M_PI * s / 64;
+      const double t = 2 * geom::kPi * s / 64;
       Vec3d q;
       for (int k = 0; k < 3; ++k) q[k] = sl.center[k] + b * (std::cos(t) * e1[k] + std::sin(t) * e2[k]);
       Vec2d x;
@@ -348,7 +349,7 @@ TEST(Penumbra, SphereExactMatchesBruteForce) {
     double scl = 0;
     for (const Vec2d& p : r->polygon2) scl = std::max(scl, std::hypot(p[0], p[1]));
     for (int k = 0; k < 64; ++k) {
-      const double th = k * 2 * M_PI / 64;
+      const double th = k * 2 * geom::kPi / 64;
       double b = -1e300;
       for (const Vec2d& p : bh) b = std::max(b, p[0] * std::cos(th) + p[1] * std::sin(th));
       const double h = region_support(*r, th);
@@ -407,7 +408,7 @@ TEST(Penumbra, BoundsContainExactAndTighten) {
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     for (const geom::Ellipse2& e : ex->ellipses)
       for (int k = 0; k < 20000; ++k) {
-        const double t = k * 2 * M_PI / 20000;
+        const double t = k * 2 * geom::kPi / 20000;
         const double x = e.center[0] + std::cos(t) * e.axis1[0] + std::sin(t) * e.axis2[0];
         const double y = e.center[1] + std::cos(t) * e.axis1[1] + std::sin(t) * e.axis2[1];
         x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
@@ -592,7 +593,7 @@ TEST(Penumbra, SpecialCases) {
   ASSERT_TRUE(r.has_value());
   // A point at height 1 under a sphere at 5, radius 1 -> a disc of radius
   // 1 / sqrt(15) (tan asin(1/4) times the height 1), area pi / 15.
-  EXPECT_NEAR(r->area, M_PI / 15, 1e-12);
+  EXPECT_NEAR(r->area, geom::kPi / 15, 1e-12);
   // The mesh API: light on the negative side flips the frame and orders the
   // 3D polygon counter-clockwise about the caller's normal.
   geom::Mesh m;

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "geom/validity.h"
+#include "geom/vec.h"
 #include "validity_brute_force.h"
 
 namespace {
@@ -23,7 +24,7 @@ using validity_bf::kInf;
 using validity_bf::len;
 using validity_bf::lerp;
 using geom::Viewcell2;
-constexpr double kPi = 3.14159265358979323846;
+using geom::kPi;
 
 double bf_extent(const Viewcell2& cell, const Vec2d& m, const Vec2d& d, double theta) {
   double best = kInf;

@@ -11,12 +11,13 @@
 #include <random>
 
 #include "geom/validity.h"
+#include "geom/vec.h"
 
 namespace {
 
 using geom::Vec3d;
 using geom::Viewcell3;
-constexpr double kPi = 3.14159265358979323846;
+using geom::kPi;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }

@@ -12,6 +12,7 @@
 #include <random>
 
 #include "geom/validity.h"
+#include "geom/vec.h"
 #include "validity_brute_force.h"
 
 namespace {
@@ -24,7 +25,7 @@ using validity_bf::kInf;
 using validity_bf::len;
 using validity_bf::lerp;
 using geom::Viewcell2;
-constexpr double kPi = 3.14159265358979323846;
+using geom::kPi;
 
 
 /// Point extent along d by sampling the viewcell (segments and points).

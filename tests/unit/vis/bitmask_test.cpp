@@ -6,6 +6,7 @@
 #include <random>
 
 #include "bitmask_brute_force.h"
+#include "geom/vec.h"
 #include "vis/bitmask.h"
 
 namespace {
@@ -60,9 +61,9 @@ TEST(BitmaskHough, TableMatchesDirectHalfPlanes) {
   // At a texel's own (θ, r), the mask is the half-plane p·n ≤ r, computed here independently.
   for (int i = 0; i < 64; i += 7)
     for (int k = 0; k < 32; k += 5) {
-      const double th = -M_PI + (i + 0.5) * 2 * M_PI / 64, r = -M_SQRT1_2 + (k + 0.5) * M_SQRT2 / 32;
+      const double th = -geom::kPi + (i + 0.5) * 2 * geom::kPi / 64, r = -M_SQRT1_2 + (k + 0.5) * M_SQRT2 / 32;
       const std::vector<uint64_t> m = t.lookup(th, r);
-      const std::vector<uint64_t> m2 = t.lookup(th + 2 * M_PI, r);  // repeat in θ
+      const std::vector<uint64_t> m2 = t.lookup(th + 2 * geom::kPi, r);  // repeat in θ
       for (size_t j = 0; j < s.size(); ++j) {
         const bool in = (s[j][0] - 0.5) * std::cos(th) + (s[j][1] - 0.5) * std::sin(th) <= r;
         EXPECT_EQ(bool((m[j >> 6] >> (j & 63)) & 1), in);
@@ -89,8 +90,8 @@ TEST(BitmaskHough, AngleWithinItsStatedErrorOfAtan2) {
       if (x != 0 || y != 0) worst = std::max(worst, std::fabs(vis::HoughTable::angle(y, x) - std::atan2(y, x)));
   EXPECT_LT(worst, 1e-9);
   EXPECT_EQ(vis::HoughTable::angle(0.0, 1.0), 0.0);
-  EXPECT_EQ(vis::HoughTable::angle(0.0, -1.0), M_PI);
-  EXPECT_EQ(vis::HoughTable::angle(-0.0, -1.0), -M_PI);
+  EXPECT_EQ(vis::HoughTable::angle(0.0, -1.0), geom::kPi);
+  EXPECT_EQ(vis::HoughTable::angle(-0.0, -1.0), -geom::kPi);
 }
 
 TEST(BitmaskExact, BoxBetweenPatchesMatchesBruteForce) {

@@ -1,6 +1,7 @@
 // Tests of vis/raster.h against hand-computed cases and independent brute
 // force (integer lexicographic perturbation, segment/box intersection).
 #include "vis/raster.h"
+#include "geom/vec.h"
 
 #include <gtest/gtest.h>
 
@@ -222,12 +223,12 @@ TEST(Raster, SharedEdgeOwnershipClosedFan) {
     const double hx = (it % 2) ? 16.5 : 16.0 + std::uniform_real_distribution<double>(0, 1)(rng);
     const double hy = (it % 2) ? 16.5 : 16.0 + std::uniform_real_distribution<double>(0, 1)(rng);
     std::vector<double> ang(k);
-    for (auto& a : ang) a = std::uniform_real_distribution<double>(0, 2 * M_PI)(rng);
+    for (auto& a : ang) a = std::uniform_real_distribution<double>(0, 2 * geom::kPi)(rng);
     std::sort(ang.begin(), ang.end());
     bool ok = true;
     for (int i = 0; i < k; ++i) {
-      const double d = (i + 1 < k ? ang[i + 1] : ang[0] + 2 * M_PI) - ang[i];
-      if (d >= M_PI * 0.95 || d < 0.05) ok = false;
+      const double d = (i + 1 < k ? ang[i + 1] : ang[0] + 2 * geom::kPi) - ang[i];
+      if (d >= geom::kPi * 0.95 || d < 0.05) ok = false;
     }
     if (!ok) continue;
     std::vector<std::array<double, 2>> rim(k);

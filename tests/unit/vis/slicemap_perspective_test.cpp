@@ -11,6 +11,7 @@
 #include <random>
 
 #include "vis/slicemap.h"
+#include "geom/vec.h"
 
 namespace {
 
@@ -43,7 +44,7 @@ geom::Mesh rotated(const geom::Mesh& m, double angle, Vec3d t) {
 // A UV sphere (its vertices on the sphere, so the mesh is convex).
 geom::Mesh sphere(Vec3d c, double r, int nu, int nv) {
   geom::Mesh m;
-  const double pi = 3.14159265358979323846;
+  const double pi = geom::kPi;
   m.positions.push_back({c[0], c[1], c[2] + r});
   for (int j = 1; j < nv; ++j)
     for (int i = 0; i < nu; ++i) {
@@ -98,7 +99,7 @@ Vec3d cell_centre(const vis::GridSpec& g, int i, int j, int k) {
   const double rl = std::hypot(r[0], r[1], r[2]);
   for (double& c : r) c /= rl;
   const Vec3d d{f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]};
-  const double ty = std::tan(g.fov_deg * 3.14159265358979323846 / 360), tx = ty * g.res[0] / g.res[1];
+  const double ty = std::tan(g.fov_deg * geom::kPi / 360), tx = ty * g.res[0] / g.res[1];
   const double depth = g.near + (k + 0.5) * (g.far - g.near) / g.res[2];
   const double a = tx * ((2.0 * i + 1) / g.res[0] - 1), b = ty * ((2.0 * j + 1) / g.res[1] - 1);
   Vec3d p;
@@ -126,7 +127,7 @@ void check_convex(const geom::Mesh& m, const vis::GridSpec& g, vis::RasterRules 
   double zmax = 0;
   const vis::PerspectiveFrame f = g.frame();
   for (auto& p : m.positions) zmax = std::max(zmax, f.to_camera(p)[2]);
-  const double pixel_at_zmax = zmax * 2 * std::tan(g.fov_deg * 3.14159265358979323846 / 360) / g.res[1];
+  const double pixel_at_zmax = zmax * 2 * std::tan(g.fov_deg * geom::kPi / 360) / g.res[1];
   const double tie = 1e-9 * g.far;
   const double snap = rules == vis::RasterRules::kGpu ? 1.01 * std::sqrt(2.0) / 512 * pixel_at_zmax : 0.0;
   int inside = 0, bad = 0;

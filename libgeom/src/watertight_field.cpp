@@ -9,28 +9,21 @@
 #include <unordered_map>
 #include <vector>
 
+#include "geom/vec.h"
 #include "internal/repair_field.h"
 
 namespace geom::detail {
-namespace {
 
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
-
-}  // namespace
+using geom::cross;
+using geom::dot;
+using geom::norm;
+using geom::sub;
 
 Soup marching_tetrahedra(const ParityVoxels& g, const std::vector<float>& f) {
   Soup out;
   const int nx = g.nx, ny = g.ny, nz = g.nz;
   auto id = [&](int i, int j, int k) { return uint32_t(i + size_t(nx) * (j + size_t(ny) * k)); };
-  auto pos = [&](uint32_t v) {
-    const int i = int(v % nx), j = int((v / nx) % ny), k = int(v / (size_t(nx) * ny));
-    return Vec3d{g.origin[0] + (i + 0.5) * g.h, g.origin[1] + (j + 0.5) * g.h, g.origin[2] + (k + 0.5) * g.h};
-  };
+  auto pos = [&](uint32_t v) { return voxel_centre(g, v); };
   std::unordered_map<uint64_t, uint32_t> edge_vertex;
   auto crossing = [&](uint32_t a, uint32_t b) {  // a inside (f > 0), b outside
     const uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
@@ -39,7 +32,7 @@ Soup marching_tetrahedra(const ParityVoxels& g, const std::vector<float>& f) {
     double t = f[a] / (double(f[a]) - f[b]);
     t = std::clamp(t, 0.02, 0.98);
     const Vec3d pa = pos(a), pb = pos(b);
-    out.points.push_back({pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1]), pa[2] + t * (pb[2] - pa[2])});
+    out.points.push_back(geom::lerp(pa, pb, t));
     const uint32_t nid = uint32_t(out.points.size() - 1);
     edge_vertex.emplace(key, nid);
     return nid;

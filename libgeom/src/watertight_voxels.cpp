@@ -7,8 +7,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "geom/predicates.h"
+#include "geom/vec.h"
 #include "geom/watertight.h"
-#include "internal/repair_bridge.h"
 
 namespace geom {
 namespace {
@@ -27,7 +28,7 @@ bool inside_perturbed(const double* p[3], double cu, double cv, bool u_first) {
   for (int e = 0; e < 3; ++e) {
     const double* a = p[e];
     const double* b = p[(e + 1) % 3];
-    const int o = detail::orient2d_sign(a[0], a[1], b[0], b[1], cu, cv);
+    const int o = orient2d({a[0], a[1]}, {b[0], b[1]}, {cu, cv});
     if (o > 0) continue;
     if (o < 0) return false;
     // orient(a, b, c + (du, dv)) = o + (a.v - b.v) du + (b.u - a.u) dv.
@@ -84,7 +85,7 @@ Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double sh
         q[k][0] = (*P[k])[u];
         q[k][1] = (*P[k])[v];
       }
-      const int o = detail::orient2d_sign(q[0][0], q[0][1], q[1][0], q[1][1], q[2][0], q[2][1]);
+      const int o = orient2d({q[0][0], q[0][1]}, {q[1][0], q[1][1]}, {q[2][0], q[2][1]});
       if (o == 0) continue;  // parallel to the rays: the perturbed column never lies inside
       // Side of the plane of a centre that lies on it: sign(n . (e, e^2, e^3)),
       // n_d being the orientation of the projection along axis d.
@@ -92,7 +93,7 @@ Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double sh
       for (int d = 0; d < 3 && tie == 0; ++d) {
         const int du = (d + 1) % 3, dv = (d + 2) % 3;
         const Vec3d &A0 = mesh.positions[t[0]], &B0 = mesh.positions[t[1]], &C0 = mesh.positions[t[2]];
-        tie = detail::orient2d_sign(A0[du], A0[dv], B0[du], B0[dv], C0[du], C0[dv]);
+        tie = orient2d({A0[du], A0[dv]}, {B0[du], B0[dv]}, {C0[du], C0[dv]});
       }
       const double* p[3] = {q[0], o > 0 ? q[1] : q[2], o > 0 ? q[2] : q[1]};
       const double umin = std::min({q[0][0], q[1][0], q[2][0]}), umax = std::max({q[0][0], q[1][0], q[2][0]});
@@ -105,10 +106,7 @@ Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double sh
       const Vec3d& A = *P[0];
       const Vec3d& B = *P[1];
       const Vec3d& C = *P[2];
-      const double e1[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]};
-      const double e2[3] = {C[0] - A[0], C[1] - A[1], C[2] - A[2]};
-      const double nrm[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                             e1[0] * e2[1] - e1[1] * e2[0]};
+      const Vec3d nrm = geom::cross(geom::sub(B, A), geom::sub(C, A));
       for (int iv = iv0; iv <= iv1; ++iv) {
         const double cv = g.origin[v] + (iv + 0.5) * g.h;
         for (int iu = iu0; iu <= iu1; ++iu) {
@@ -122,7 +120,7 @@ Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double sh
             x[u] = cu;
             x[v] = cv;
             x[a] = g.origin[a] + (k + 0.5) * g.h;
-            int side = detail::orient3d_sign(A, B, C, x);
+            int side = orient3d(A, B, C, x);
             if (side == 0) side = tie;
             return side * o < 0;
           };

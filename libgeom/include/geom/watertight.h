@@ -27,8 +27,11 @@
 /// voxel centre (the same for every axis, so a column through a shared edge
 /// or vertex of a closed surface crosses it exactly once and the three axes
 /// agree on it), and the voxel-centre-versus-triangle decision by an exact
-/// 3D orientation. It should give way to the slicemap
-/// voxelizer (vis/slicemap.h) for the three-axis check once that lands.
+/// 3D orientation. It stays, although libvis has the slicemap voxelizer
+/// (vis/slicemap.h): libgeom cannot depend on libvis (the layers are apps ->
+/// libvis -> libgeom), and an implementation independent of the voxelizer
+/// is what makes the three-axis check a check rather than the product
+/// checking itself.
 ///
 /// Robustness: every topological and geometric decision is an exact
 /// predicate (CGAL Epick); the constructions (hole-filling vertices, alpha
@@ -114,6 +117,9 @@ struct CheckOptions {
   double cap_angle = 3.12413936106985;
   /// Sites recorded per kind. Default 20.
   size_t max_sites_per_kind = 20;
+  /// Reported at the start of each pass (topology, self-intersections,
+  /// voxels); cancelling stops before the next one (kCancelled).
+  const Progress* progress = nullptr;
 };
 
 struct WatertightReport {
@@ -137,7 +143,8 @@ struct WatertightReport {
 };
 
 /// Diagnoses `mesh`. Never fails (an empty mesh is reported as not closed);
-/// kInternal only if a bridged library throws.
+/// kInternal only if a bridged library throws, kCancelled through
+/// options.progress.
 Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& options = {});
 
 struct VerifyOptions {

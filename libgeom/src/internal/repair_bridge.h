@@ -14,7 +14,7 @@
 
 namespace geom::detail {
 
-/// Positions plus triangles; no attributes (watertight.cpp carries those).
+/// Positions plus triangles; no attributes (watertight_attributes.cpp carries those).
 struct Soup {
   std::vector<Vec3d> points;
   std::vector<Tri> tris;
@@ -86,13 +86,5 @@ Result<Soup> alpha_wrap_soup(const Soup& soup, double alpha, double offset);
 /// proportion to area (fixed seed). A lower bound of the true distance; the
 /// soups are triangle sets (need not be meshes).
 Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples);
-
-// --- repair_predicates.cpp (Epick exact predicates only) ---
-
-/// Sign of the 2D orientation of (a, b, c): +1 counter-clockwise, -1, 0.
-int orient2d_sign(double ax, double ay, double bx, double by, double cx, double cy);
-/// Sign of CGAL::orientation(a, b, c, d): +1 when d lies on the negative
-/// side of the plane of a, b, c seen counter-clockwise (CGAL's POSITIVE).
-int orient3d_sign(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d);
 
 }  // namespace geom::detail

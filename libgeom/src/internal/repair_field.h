@@ -12,6 +12,12 @@
 
 namespace geom::detail {
 
+/// Centre of voxel v (index i + nx * (j + ny * k)) of `g`.
+inline Vec3d voxel_centre(const ParityVoxels& g, size_t v) {
+  const int i = int(v % g.nx), j = int((v / g.nx) % g.ny), k = int(v / (size_t(g.nx) * g.ny));
+  return {g.origin[0] + (i + 0.5) * g.h, g.origin[1] + (j + 0.5) * g.h, g.origin[2] + (k + 0.5) * g.h};
+}
+
 /// Surface of {f > 0} where f is sampled at the voxel centres of `grid`
 /// (index i + nx * (j + ny * k)), by marching tetrahedra over the Kuhn
 /// (6-tet) split of each cell: the zero set of the piecewise-linear

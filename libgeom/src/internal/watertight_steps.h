@@ -1,0 +1,113 @@
+#pragma once
+// Internals shared by the watertight*.cpp files: input validation, the
+// helpers of the checks that the repair steps reuse, the mesh under repair
+// with its provenance (for the attribute carry-over), and one function per
+// repair step over the state that repair_watertight carries between them.
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include "geom/mesh.h"
+#include "geom/status.h"
+#include "geom/watertight.h"
+#include "internal/repair_bridge.h"
+
+namespace geom::detail {
+
+// --- watertight_check.cpp ---
+
+/// kBadInput for a non-finite coordinate or an index out of range.
+Status check_input(const Mesh& m);
+/// Repeated index or exactly collinear corners.
+bool zero_area(const Mesh& m, const Tri& t);
+
+inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
+inline Soup to_soup(const Mesh& m) { return Soup{m.positions, m.triangles}; }
+inline double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// --- watertight_merge.cpp ---
+
+/// Merges vertices within `tol` (absolute) of each other, transitively
+/// (grid hashing with cell size tol). Returns rep: vertex -> representative
+/// (the smallest index of its cluster).
+std::vector<int64_t> merge_close(const std::vector<Vec3d>& p, double tol);
+
+// --- watertight_attributes.cpp ---
+
+/// The mesh being repaired, with where each vertex and triangle came from in
+/// the input (-1: created by a step).
+struct Work {
+  std::vector<Vec3d> pts;
+  std::vector<Tri> tris;
+  std::vector<int64_t> vsrc, tsrc;
+};
+
+/// Sorted representative triple -> input triangle.
+using TriOf = std::map<std::array<int64_t, 3>, int64_t>;
+
+/// The input as a Work: every vertex and triangle its own source.
+Work start_work(const Mesh& in);
+/// The input triangles by their (merged) vertices, `rep` as merge_close's.
+TriOf index_triangles(const Mesh& in, const std::vector<int64_t>& rep);
+/// Replaces `w` by the result `s` of a CGAL step: vertices are traced back by
+/// exact position, triangles by their set of traced vertices.
+void adopt(Work& w, Soup&& s, const TriOf& tri_of);
+Mesh work_mesh(const Work& w);
+/// Drops unreferenced vertices.
+void compact(Work& w);
+/// The output mesh: w's geometry with the input's attributes carried over.
+Mesh build_output(const Mesh& in, const Work& w, const std::vector<int64_t>& rep);
+
+// --- watertight_steps.cpp, watertight_fallback.cpp ---
+
+/// What repair_watertight carries from one step to the next.
+struct RepairState {
+  RepairState(const Mesh& in, const RepairOptions& options, bool needed);
+
+  const Mesh& input;
+  const RepairOptions& o;
+  const double diag;  ///< bounding-box diagonal of the input
+  const bool needed;  ///< the input failed a check: the steps may run
+  Work w;
+  std::vector<int64_t> rep;  ///< input vertex -> the representative it was merged into
+  TriOf tri_of;
+  /// A polygon mesh for CGAL (set after repair_and_orient_soup): the
+  /// halfedge steps need it.
+  bool is_mesh = false;
+  /// Self-intersecting pairs found before remove_self_intersections;
+  /// si_left is the count on the current mesh when si_known.
+  size_t si = 0, si_left = 0;
+  bool si_known = false;
+  bool any_change = false;
+
+  bool cancelled() const { return o.progress && o.progress->cancelled(); }
+  MeshDiagnostics diagnose_work() const { return diagnose(work_mesh(w)); }
+};
+
+using StepFn = Status (*)(RepairState&, RepairStep&);
+
+// Each step fills s.applied, s.changed and s.detail; the runner the rest.
+Status merge_vertices(RepairState& st, RepairStep& s);
+Status remove_degenerate(RepairState& st, RepairStep& s);
+Status repair_and_orient_soup(RepairState& st, RepairStep& s);
+/// A polygon mesh for CGAL: each directed edge at most once (so each
+/// undirected edge at most twice); manifold vertices are not required.
+bool is_polygon_mesh(const std::vector<Tri>& tris);
+Status stitch_borders(RepairState& st, RepairStep& s);
+Status split_non_manifold(RepairState& st, RepairStep& s);
+Status fill_holes(RepairState& st, RepairStep& s);
+/// Sets st.si (and si_known, si_left) when the self-intersection step is on.
+Status count_self_intersections(RepairState& st);
+Status remove_self_intersections(RepairState& st, RepairStep& s);
+Status orient_outward(RepairState& st, RepairStep& s);
+/// The fallback of st.o.fallback applied to `base` (the repaired mesh);
+/// the surface goes to `out`.
+Status run_fallback(const RepairState& st, const Mesh& base, RepairStep& s, Mesh* out);
+
+}  // namespace geom::detail

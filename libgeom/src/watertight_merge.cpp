@@ -1,0 +1,43 @@
+// Vertex merge of the repair: vertices within a tolerance of each other
+// become one, transitively (grid hashing with cell size = tolerance, union-find).
+#include <array>
+#include <cmath>
+#include <map>
+
+#include "geom/vec.h"
+#include "internal/union_find.h"
+#include "internal/watertight_steps.h"
+
+namespace geom::detail {
+
+std::vector<int64_t> merge_close(const std::vector<Vec3d>& p, double tol) {
+  const size_t n = p.size();
+  UnionFind uf(n);
+  if (tol <= 0) {
+    std::map<Vec3d, uint32_t> first;
+    for (uint32_t i = 0; i < n; ++i) uf.unite(i, first.emplace(p[i], i).first->second);
+  } else {
+    auto cell = [&](const Vec3d& q) {
+      return std::array<int64_t, 3>{int64_t(std::floor(q[0] / tol)), int64_t(std::floor(q[1] / tol)),
+                                    int64_t(std::floor(q[2] / tol))};
+    };
+    std::map<std::array<int64_t, 3>, std::vector<uint32_t>> grid;
+    for (uint32_t i = 0; i < n; ++i) grid[cell(p[i])].push_back(i);
+    for (uint32_t i = 0; i < n; ++i) {
+      const auto c = cell(p[i]);
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+            if (it == grid.end()) continue;
+            for (uint32_t j : it->second)
+              if (j < i && geom::dist(p[i], p[j]) <= tol) uf.unite(i, j);
+          }
+    }
+  }
+  std::vector<int64_t> rep(n);
+  for (uint32_t i = 0; i < n; ++i) rep[i] = uf.find(i);
+  return rep;
+}
+
+}  // namespace geom::detail

@@ -1,0 +1,165 @@
+// repair_watertight: diagnose, run the repair steps in order (each optional,
+// each reported), carry the attributes over, verify, fall back if asked and
+// measure the change.
+// Based on: thesis ch. 7 §3.4 ("Watertightness": one in/out classification
+// per region of space) — the repair is the preprocess that section calls for.
+#include <chrono>
+#include <string>
+#include <utility>
+
+#include "internal/repair_bridge.h"
+#include "internal/watertight_steps.h"
+
+namespace geom {
+namespace {
+
+using detail::RepairState;
+
+Status check_request(const Mesh& mesh, const RepairOptions& o) {
+  if (mesh.triangles.empty()) return Status(Error::kBadInput, "the mesh is empty: nothing to repair");
+  VISCELL_RETURN_IF_ERROR(detail::check_input(mesh));
+  if (o.resolution < 4 || o.resolution > 512)
+    return Status(Error::kInvalidArgument,
+                  "fallback voxel resolution must be in [4, 512], got " + std::to_string(o.resolution));
+  if (!(o.merge_tolerance >= 0) || !(o.alpha_relative > 0) || !(o.offset_relative > 0))
+    return Status(Error::kInvalidArgument, "merge tolerance must be >= 0, alpha and offset > 0");
+  return Status::ok();
+}
+
+Status diagnose_input(const Mesh& mesh, const RepairOptions& o, RepairResult& res) {
+  CheckOptions co;
+  co.voxel_resolution = o.verify.voxel_resolution;
+  auto before = check_watertight(mesh, co);
+  if (!before) return before.status();
+  res.before = std::move(*before);
+  res.volume_before = res.before.diag.volume;
+  return Status::ok();
+}
+
+// Runs `body` as the step `name` when `enabled`, else records it as skipped;
+// either way the step is timed and reported.
+Status run_step(RepairState& st, RepairResult& res, const char* name, bool enabled, detail::StepFn body) {
+  RepairStep s;
+  s.name = name;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
+  if (st.o.progress) st.o.progress->report(double(res.steps.size()) / 10, s.name);
+  if (enabled) {
+    VISCELL_RETURN_IF_ERROR(body(st, s));
+  } else {
+    s.detail = st.needed ? "skipped: off, or nothing to do" : "not needed: the input passed every check";
+  }
+  st.any_change |= s.changed;
+  s.ms = detail::ms_since(t0);
+  s.vertices_after = st.w.pts.size();
+  s.triangles_after = st.w.tris.size();
+  res.steps.push_back(std::move(s));
+  return Status::ok();
+}
+
+// The input itself when no step changed it (bit for bit), else the repaired
+// mesh with the input's attributes.
+void take_output(RepairState& st, RepairResult& res) {
+  if (!st.any_change) {
+    res.mesh = st.input;
+    res.unchanged = true;
+  } else {
+    detail::compact(st.w);
+    res.mesh = detail::build_output(st.input, st.w, st.rep);
+  }
+}
+
+Status verify_output(const RepairOptions& o, RepairResult& res) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto ver = verify_watertight(res.mesh, o.verify);
+  if (!ver) return ver.status();
+  res.verify = *ver;
+  res.verify_ms = detail::ms_since(t0);
+  return Status::ok();
+}
+
+// Replaces the output by the fallback's surface and verifies that instead.
+Status fall_back(const RepairState& st, RepairResult& res) {
+  const RepairOptions& o = st.o;
+  if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
+  const auto t0 = std::chrono::steady_clock::now();
+  RepairStep s;
+  s.name = std::string("fallback_") + to_string(o.fallback);
+  Mesh surface;
+  VISCELL_RETURN_IF_ERROR(detail::run_fallback(st, res.mesh, s, &surface));
+  res.mesh = std::move(surface);
+  res.unchanged = false;
+  res.fallback_used = to_string(o.fallback);
+  s.ms = detail::ms_since(t0);
+  s.vertices_after = res.mesh.positions.size();
+  s.triangles_after = res.mesh.triangles.size();
+  res.steps.push_back(std::move(s));
+  if (res.mesh.triangles.empty()) {
+    res.verify = VerifyReport{};
+    return Status::ok();
+  }
+  return verify_output(o, res);
+}
+
+// Volume of the output and its Hausdorff distance to the input.
+void measure_change(const Mesh& mesh, const RepairOptions& o, RepairResult& res) {
+  if (res.mesh.triangles.empty()) return;
+  const MeshDiagnostics da = diagnose(res.mesh);
+  res.volume_after = da.volume;
+  if (!o.hausdorff) return;
+  if (res.unchanged) {
+    res.hausdorff_in_to_out = res.hausdorff_out_to_in = 0.0;
+    return;
+  }
+  auto a = detail::hausdorff_one_sided(detail::to_soup(mesh), detail::to_soup(res.mesh), o.hausdorff_samples);
+  auto b = detail::hausdorff_one_sided(detail::to_soup(res.mesh), detail::to_soup(mesh), o.hausdorff_samples);
+  if (a) res.hausdorff_in_to_out = *a;
+  if (b) res.hausdorff_out_to_in = *b;
+}
+
+}  // namespace
+
+Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o) {
+  using namespace detail;
+  VISCELL_RETURN_IF_ERROR(check_request(mesh, o));
+  RepairResult res;
+  VISCELL_RETURN_IF_ERROR(diagnose_input(mesh, o, res));
+  RepairState st(mesh, o, /*needed=*/!res.before.watertight());
+  const bool needed = st.needed;
+
+  VISCELL_RETURN_IF_ERROR(run_step(st, res, "merge_vertices", needed && o.merge_vertices, merge_vertices));
+  st.tri_of = index_triangles(mesh, st.rep);
+  VISCELL_RETURN_IF_ERROR(run_step(st, res, "remove_degenerate", needed && o.remove_degenerate, remove_degenerate));
+  if (st.w.tris.empty()) return Status(Error::kBadInput, "every triangle of the mesh is degenerate");
+  VISCELL_RETURN_IF_ERROR(
+      run_step(st, res, "repair_and_orient_soup", needed && o.soup_repair, repair_and_orient_soup));
+  // The halfedge steps below need a polygon mesh; decided once, here.
+  st.is_mesh = is_polygon_mesh(st.w.tris);
+  const bool open = st.diagnose_work().boundary_edges > 0;
+  VISCELL_RETURN_IF_ERROR(
+      run_step(st, res, "stitch_borders", needed && o.stitch && st.is_mesh && open, stitch_borders));
+  VISCELL_RETURN_IF_ERROR(run_step(st, res, "split_non_manifold_vertices",
+                                   needed && o.split_non_manifold && st.is_mesh &&
+                                       st.diagnose_work().non_manifold_vertices > 0,
+                                   split_non_manifold));
+  const MeshDiagnostics d = st.diagnose_work();
+  VISCELL_RETURN_IF_ERROR(run_step(st, res, "fill_holes",
+                                   needed && o.fill_holes_max_edges > 0 && st.is_mesh && d.boundary_edges > 0 &&
+                                       d.non_manifold_vertices == 0,
+                                   fill_holes));
+  VISCELL_RETURN_IF_ERROR(count_self_intersections(st));
+  VISCELL_RETURN_IF_ERROR(run_step(st, res, "remove_self_intersections",
+                                   needed && o.remove_self_intersections && st.si > 0 && st.is_mesh,
+                                   remove_self_intersections));
+  const bool closed = st.diagnose_work().closed;
+  VISCELL_RETURN_IF_ERROR(
+      run_step(st, res, "orient_outward", needed && o.orient && st.is_mesh && closed, orient_outward));
+
+  take_output(st, res);
+  VISCELL_RETURN_IF_ERROR(verify_output(o, res));
+  if (!res.verify.passed() && o.fallback != RepairFallback::kOff) VISCELL_RETURN_IF_ERROR(fall_back(st, res));
+  measure_change(mesh, o, res);
+  return res;
+}
+
+}  // namespace geom

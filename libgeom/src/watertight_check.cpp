@@ -12,7 +12,7 @@
 #include "geom/tetrahedralize.h"
 #include "geom/vec.h"
 #include "geom/watertight.h"
-#include "internal/exact_predicates.h"
+#include "geom/predicates.h"
 #include "internal/repair_bridge.h"
 #include "internal/repair_field.h"
 #include "internal/union_find.h"
@@ -32,7 +32,7 @@ Status check_input(const Mesh& m) {
 
 bool zero_area(const Mesh& m, const Tri& t) {
   return t[0] == t[1] || t[1] == t[2] || t[0] == t[2] ||
-         detail::collinear_exact(m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]);
+         collinear(m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]);
 }
 
 }  // namespace detail

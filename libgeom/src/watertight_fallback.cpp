@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "geom/vec.h"
 #include "internal/repair_field.h"
 #include "internal/watertight_steps.h"
 
@@ -65,7 +66,7 @@ Status field_surface(const RepairState& st, const Mesh& base, RepairStep& s, Sou
   // vertices avoid the lattice of the (unshifted) verification grid when
   // the resolutions are commensurate. The verification's perturbation
   // makes that unnecessary for correctness; it keeps the check generic.
-  auto g = parity_voxelize(base, o.resolution, 1 / std::numbers::pi);
+  auto g = parity_voxelize(base, o.resolution, 1 / kPi);
   if (!g) return g.status();
   std::vector<float> f;
   if (o.fallback == RepairFallback::kVote)

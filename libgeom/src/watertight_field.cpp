@@ -104,7 +104,7 @@ double generalized_winding_number(const Soup& soup, const Vec3d& q) {
     const double den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
     sum += 2 * std::atan2(num, den);
   }
-  return sum / (4 * std::numbers::pi);
+  return sum / (4 * kPi);
 }
 
 }  // namespace geom::detail

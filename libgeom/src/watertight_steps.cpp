@@ -136,11 +136,9 @@ Status fill_holes(RepairState& st, RepairStep& s) {
   s.detail = std::to_string(fs->filled) + " of " + std::to_string(fs->holes) + " holes filled (" +
              std::to_string(fs->new_triangles) + " triangles, " + std::to_string(fs->new_vertices) + " vertices" +
              (fs->faired ? ", faired" : ", refined, not faired: no Eigen in this build") + ")";
-  // Names a CLI flag, which library text should not; kept so that the
-  // reports stay identical (a wording change is a report change).
   if (fs->refused)
-    s.detail += "; " + std::to_string(fs->refused) + " refused: larger than --fill-holes " +
-                std::to_string(max_edges) + " edges (largest " + std::to_string(fs->largest_refused) +
+    s.detail += "; " + std::to_string(fs->refused) + " refused: larger than the limit of " + std::to_string(max_edges) +
+                " boundary edges (largest " + std::to_string(fs->largest_refused) +
                 "), the hole filling is cubic in the hole size";
   if (fs->failed) s.detail += "; " + std::to_string(fs->failed) + " failed";
   if (fs->sheets)

@@ -1,7 +1,6 @@
 // Wavefront OBJ (+MTL) reading and writing: positions, optional vertex
 // colours (the `v x y z r g b` extension), texture coordinates and normals
 // with their own indices, materials (usemtl / mtllib: Kd, d, map_Kd).
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -9,6 +8,7 @@
 
 #include "geom/file_util.h"
 #include "internal/formats.h"
+#include "internal/number_format.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -263,15 +263,6 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
   return m;
 }
 
-namespace {
-void append_number(std::string& out, double x, int precision) {
-  char buf[40];
-  auto r = precision >= 17 ? std::to_chars(buf, buf + sizeof buf, x)
-                           : std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, precision);
-  out.append(buf, r.ptr);
-}
-}  // namespace
-
 Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const WriteOptions& o) {
   Encoded e;
   std::string& s = e.bytes;
@@ -297,33 +288,26 @@ Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const Writ
   const bool col = !mesh.colors.empty();
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     s += "v ";
-    for (int k = 0; k < 3; ++k) {
-      append_number(s, mesh.positions[i][k], o.precision);
-      s += ' ';
-    }
+    append_numbers(s, mesh.positions[i], o.precision);
     if (col)
       for (int k = 0; k < 3; ++k) {
-        append_number(s, mesh.colors[i][k], 9);
         s += ' ';
+        append_number(s, mesh.colors[i][k], 9);
       }
-    s.back() = '\n';
+    s += '\n';
   }
   // Texture coordinates and normals: one per vertex or one per corner.
   const bool vt = !mesh.uvs.empty() || !mesh.corner_uvs.empty();
   const bool vn = !mesh.normals.empty() || !mesh.corner_normals.empty();
   for (const Vec2d& t : mesh.uvs.empty() ? mesh.corner_uvs : mesh.uvs) {
     s += "vt ";
-    append_number(s, t[0], o.precision);
-    s += ' ';
-    append_number(s, t[1], o.precision);
+    append_numbers(s, t, o.precision);
     s += '\n';
   }
   for (const Vec3d& n : mesh.normals.empty() ? mesh.corner_normals : mesh.normals) {
     s += "vn ";
-    for (int k = 0; k < 3; ++k) {
-      append_number(s, n[k], o.precision);
-      s += k < 2 ? ' ' : '\n';
-    }
+    append_numbers(s, n, o.precision);
+    s += '\n';
   }
   int32_t cur = -1;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {

@@ -14,12 +14,12 @@
 // the default, round-trips doubles exactly), normals and uvs likewise, colors
 // as integers 0-255 (what most readers expect).
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <string_view>
 #include <vector>
 
 #include "internal/formats.h"
+#include "internal/number_format.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -53,14 +53,6 @@ bool parse_keyword(std::string_view k, Keyword& kw) {
     k.remove_prefix(1);
   }
   return true;
-}
-
-void put_double(std::string& out, double v, int precision) {
-  char buf[64];
-  std::to_chars_result r = (precision <= 0 || precision >= 17)
-                               ? std::to_chars(buf, buf + sizeof buf, v)
-                               : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, precision);
-  out.append(buf, r.ptr);
 }
 
 }  // namespace
@@ -228,25 +220,20 @@ Result<Encoded> encode_off(const Mesh& input, const WriteOptions& o) {
   if (nrm) out += "N";
   out += "OFF\n" + std::to_string(m.positions.size()) + ' ' + std::to_string(m.triangles.size()) + " 0\n";
   for (size_t i = 0; i < m.positions.size(); ++i) {
-    for (int a = 0; a < 3; ++a) {
-      if (a) out += ' ';
-      put_double(out, m.positions[i][a], o.precision);
+    append_numbers(out, m.positions[i], o.precision);
+    if (nrm) {
+      out += ' ';
+      append_numbers(out, m.normals[i], o.precision);
     }
-    if (nrm)
-      for (double c : m.normals[i]) {
-        out += ' ';
-        put_double(out, c, o.precision);
-      }
     if (col)
       for (float c : m.colors[i]) {
         out += ' ';
         out += std::to_string(std::lround(std::clamp(c, 0.f, 1.f) * 255.f));
       }
-    if (uv)
-      for (double c : m.uvs[i]) {
-        out += ' ';
-        put_double(out, c, o.precision);
-      }
+    if (uv) {
+      out += ' ';
+      append_numbers(out, m.uvs[i], o.precision);
+    }
     out += '\n';
   }
   for (const Tri& t : m.triangles)

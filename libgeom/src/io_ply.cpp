@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "internal/formats.h"
+#include "internal/number_format.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -381,14 +382,6 @@ Role vertex_role(const std::string& n) {
 
 // ---- writer helpers ----
 
-void put_double(std::string& out, double v, int precision) {
-  char buf[64];
-  std::to_chars_result r = (precision <= 0 || precision >= 17)
-                               ? std::to_chars(buf, buf + sizeof buf, v)
-                               : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, precision);
-  out.append(buf, r.ptr);
-}
-
 void put_float(std::string& out, float v) {
   char buf[32];
   out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
@@ -644,10 +637,7 @@ Result<Encoded> encode_ply(const Mesh& input, const WriteOptions& o) {
     }
   } else {
     for (size_t i = 0; i < m.positions.size(); ++i) {
-      for (int a = 0; a < 3; ++a) {
-        if (a) out += ' ';
-        put_double(out, m.positions[i][a], o.precision);
-      }
+      append_numbers(out, m.positions[i], o.precision);
       if (nrm)
         for (double c : m.normals[i]) {
           out += ' ';

@@ -13,7 +13,6 @@
 // An ascii facet with more than 3 vertices is triangulated.
 #include <algorithm>
 #include <bit>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <string_view>
@@ -21,6 +20,7 @@
 #include <vector>
 
 #include "internal/formats.h"
+#include "internal/number_format.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -196,14 +196,6 @@ Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
   return m;
 }
 
-void put_double(std::string& out, double v, int precision) {
-  char buf[64];
-  std::to_chars_result r = (precision <= 0 || precision >= 17)
-                               ? std::to_chars(buf, buf + sizeof buf, v)
-                               : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, precision);
-  out.append(buf, r.ptr);
-}
-
 Vec3d facet_normal(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
   const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
   const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
@@ -265,17 +257,11 @@ Result<Encoded> encode_stl(const Mesh& m, const WriteOptions& o) {
     const Vec3d& c = m.positions[t[2]];
     const Vec3d n = facet_normal(a, b, c);
     out += "  facet normal ";
-    for (int k = 0; k < 3; ++k) {
-      if (k) out += ' ';
-      put_double(out, n[k], 9);
-    }
+    append_numbers(out, n, 9);
     out += "\n    outer loop\n";
     for (const Vec3d* p : {&a, &b, &c}) {
       out += "      vertex ";
-      for (int k = 0; k < 3; ++k) {
-        if (k) out += ' ';
-        put_double(out, (*p)[k], o.precision);
-      }
+      append_numbers(out, *p, o.precision);
       out += '\n';
     }
     out += "    endloop\n  endfacet\n";

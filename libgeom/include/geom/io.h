@@ -53,7 +53,10 @@ struct WriteOptions {
   int draco_normal_bits = 10;
   int draco_uv_bits = 12;
   int draco_color_bits = 8;
-  int precision = 17;          ///< significant digits in text formats (17: exact doubles)
+  /// Significant digits of positions in the text formats (OBJ, OFF, ascii PLY
+  /// and STL; in OBJ and OFF of normals and uvs too), as printf's %g; <= 0 or
+  /// >= 17 writes the shortest text that reads back as the exact double.
+  int precision = 17;
 };
 
 /// Reads a mesh from `path` ("-" reads standard input; then `format` is required).

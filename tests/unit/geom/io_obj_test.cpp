@@ -98,6 +98,31 @@ TEST(ObjIo, RoundTripWithMaterialsColorsAndCornerUvs) {
   fs::remove_all(dir);
 }
 
+// precision <= 0 means the shortest exact text, as in the other text writers
+// (it used to give 1 digit for 0 and 6 for negative values).
+TEST(ObjIo, PrecisionZeroOrNegativeWritesExactDoubles) {
+  geom::Mesh m;
+  m.positions = {{0.1, 1.0 / 3.0, 123456.789}, {1, 0, 0}, {0, 1, 0}};
+  m.triangles = {{0, 1, 2}};
+  std::string dir = temp_dir();
+  auto first_line = [&](int precision) {
+    geom::WriteOptions wo;
+    wo.precision = precision;
+    EXPECT_TRUE(geom::write_mesh(dir + "/p.obj", m, wo));
+    auto text = geom::read_file(dir + "/p.obj");
+    EXPECT_TRUE(text);
+    const std::string s = text ? *text : std::string();
+    const size_t b = s.find("\nv ") + 1;
+    return s.substr(b, s.find('\n', b) - b);
+  };
+  EXPECT_EQ(first_line(17), "v 0.1 0.3333333333333333 123456.789");
+  EXPECT_EQ(first_line(0), "v 0.1 0.3333333333333333 123456.789");
+  EXPECT_EQ(first_line(-1), "v 0.1 0.3333333333333333 123456.789");
+  EXPECT_EQ(first_line(4), "v 0.1 0.3333 1.235e+05");  // %.4g
+  EXPECT_EQ(first_line(1), "v 0.1 0.3 1e+05");
+  fs::remove_all(dir);
+}
+
 TEST(ObjIo, FailedWriteLeavesNothing) {
   geom::Mesh empty_positions;
   empty_positions.triangles = {{0, 1, 2}};  // indices out of range: refused before writing

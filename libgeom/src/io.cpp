@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "geom/file_util.h"
 #include "internal/formats.h"
@@ -49,6 +50,15 @@ Status validate_mesh(const Mesh& m, const std::string& path) {
   for (int32_t id : m.triangle_materials)
     if (id < -1 || id >= int32_t(m.materials.size()))
       return Status(Error::kInternal, "material id out of range", loc);
+  return Status::ok();
+}
+
+Status check_float32_positions(const Mesh& m, const char* why) {
+  for (size_t i = 0; i < m.positions.size(); ++i)
+    for (double c : m.positions[i])
+      if (!std::isfinite(c) || std::fabs(c) > double(std::numeric_limits<float>::max()))
+        return Status(Error::kInvalidArgument,
+                      "vertex " + std::to_string(i) + " does not fit in float32, which " + why);
   return Status::ok();
 }
 }  // namespace detail

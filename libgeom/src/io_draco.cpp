@@ -42,8 +42,6 @@ namespace {
 
 constexpr const char* kMaterialAttributeName = "material_id";
 
-bool fits_float(double v) { return std::isfinite(v) && std::fabs(v) <= double(std::numeric_limits<float>::max()); }
-
 // Adds a float attribute with `values` (ncomp floats per value) and the point
 // -> value map `value_of_point` (empty = identity).
 int add_float_attribute(draco::Mesh* dm, draco::GeometryAttribute::Type type, int ncomp,
@@ -245,11 +243,7 @@ Result<Encoded> encode_drc(const Mesh& in, const WriteOptions& o) {
     if (nt == 0) return Status(Error::kInvalidArgument, "Draco cannot store a mesh without triangles");
     if (nv >= std::numeric_limits<uint32_t>::max() || nt >= std::numeric_limits<uint32_t>::max() / 3)
       return Status(Error::kResourceLimit, "Draco: too many vertices or triangles");
-    for (size_t i = 0; i < nv; ++i)
-      for (double c : m.positions[i])
-        if (!fits_float(c))
-          return Status(Error::kInvalidArgument,
-                        "vertex " + std::to_string(i) + " does not fit in float32, which Draco stores");
+    VISCELL_RETURN_IF_ERROR(check_float32_positions(m, "Draco stores"));
 
     // Points: the vertices, split where triangles of different materials
     // share one (Draco attributes are per point).

@@ -36,6 +36,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include "internal/formats.h"
@@ -232,41 +233,31 @@ Status Reader::view_range(int view, const std::string& what, const unsigned char
   return Status::ok();
 }
 
-// One component as a double, normalized per the glTF spec when asked.
+// One component of type T as a double; a normalized integer maps to [0, 1]
+// (unsigned) or [-1, 1] (signed, its most negative value clamped), as the
+// glTF spec defines.
+template <class T>
+double load_component(const unsigned char* p, bool normalized) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  if constexpr (std::is_integral_v<T>) {
+    if (normalized) {
+      const double x = v / double(std::numeric_limits<T>::max());
+      return std::is_signed_v<T> ? std::max(x, -1.0) : x;
+    }
+  }
+  return v;
+}
+
 double component(const unsigned char* p, int type, bool normalized) {
   switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE: {
-      int8_t v;
-      std::memcpy(&v, p, 1);
-      return normalized ? std::max(v / 127.0, -1.0) : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
-      uint8_t v;
-      std::memcpy(&v, p, 1);
-      return normalized ? v / 255.0 : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_SHORT: {
-      int16_t v;
-      std::memcpy(&v, p, 2);
-      return normalized ? std::max(v / 32767.0, -1.0) : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-      uint16_t v;
-      std::memcpy(&v, p, 2);
-      return normalized ? v / 65535.0 : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
-      uint32_t v;
-      std::memcpy(&v, p, 4);
-      return normalized ? v / 4294967295.0 : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
-      float v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
-    default:
-      return 0;
+    case TINYGLTF_COMPONENT_TYPE_BYTE: return load_component<int8_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return load_component<uint8_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_SHORT: return load_component<int16_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return load_component<uint16_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return load_component<uint32_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return load_component<float>(p, normalized);
+    default: return 0;
   }
 }
 
@@ -619,8 +610,6 @@ std::string base64(const std::string& in) {
   return out;
 }
 
-bool fits_float(double v) { return std::isfinite(v) && std::fabs(v) <= double(std::numeric_limits<float>::max()); }
-
 // libdraco.so (built with its glTF transcoder) exports a bundled tinygltf of
 // another version with the same symbol names; if the executable links draco
 // before TinyGLTF, tinygltf's functions bind to that copy and crash on our
@@ -713,11 +702,7 @@ Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) 
   if (nt == 0) {
     doc["scenes"] = json::array({json::object()});
   } else {
-    for (size_t i = 0; i < nv; ++i)
-      for (double c : m.positions[i])
-        if (!fits_float(c))
-          return Status(Error::kInvalidArgument,
-                        "vertex " + std::to_string(i) + " does not fit in float32, which glTF requires");
+    VISCELL_RETURN_IF_ERROR(check_float32_positions(m, "glTF requires"));
     if (nv > std::numeric_limits<uint32_t>::max())
       return Status(Error::kResourceLimit, "glTF: more than 2^32 vertices");
 

@@ -72,6 +72,14 @@ bool read_numbers(TextScanner& sc, double* out, int min, int max, int& got) {
   return got >= min;
 }
 
+// The name a `newmtl`, `usemtl` or `mtllib` statement gives: the rest of the
+// line after `key`, inner spaces kept.
+std::string statement_name(const TextScanner& sc, std::string_view key) {
+  std::string name(sc.line().substr(key.size()));
+  while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+  return name;
+}
+
 // Reads Kd, d and map_Kd of the materials of an MTL file; unknown
 // statements are skipped. A missing MTL is not an error (the OBJ stays usable).
 void read_mtl(const std::string& mtl_path, std::map<std::string, Material>& out) {
@@ -83,8 +91,7 @@ void read_mtl(const std::string& mtl_path, std::map<std::string, Material>& out)
     std::string_view key;
     sc.next_token(key);
     if (key == "newmtl") {
-      std::string name(sc.line().substr(6));
-      while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+      const std::string name = statement_name(sc, key);
       cur = &out[name];
       cur->name = name;
     } else if (cur && key == "Kd") {
@@ -179,8 +186,7 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
         m.triangle_materials.push_back(cur_mat);
       }
     } else if (key == "usemtl") {
-      std::string name(sc.line().substr(6));
-      while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+      const std::string name = statement_name(sc, key);
       auto [it, fresh] = material_ids.try_emplace(name, int32_t(m.materials.size()));
       if (fresh) {
         Material mat;
@@ -190,8 +196,7 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
       cur_mat = it->second;
       any_mat = true;
     } else if (key == "mtllib") {
-      std::string name(sc.line().substr(6));
-      while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+      const std::string name = statement_name(sc, key);
       m.material_library = name;
       std::filesystem::path p = std::filesystem::path(path).parent_path() / name;
       read_mtl(p.string(), mtl);

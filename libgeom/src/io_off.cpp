@@ -27,7 +27,6 @@ namespace geom::detail {
 
 namespace {
 
-
 bool is_integer_token(std::string_view t) {
   return t.find_first_of(".eEnNiI") == std::string_view::npos;  // no point, exponent, nan or inf
 }
@@ -58,12 +57,7 @@ bool parse_keyword(std::string_view k, Keyword& kw) {
 }  // namespace
 
 Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
-  const int64_t bad = first_invalid_utf8(bytes);
-  if (bad >= 0) {
-    const size_t off = static_cast<size_t>(bad);
-    return bad_input("byte " + describe_byte(static_cast<unsigned char>(bytes[off])) + " is not UTF-8 text",
-                     FileLoc{path, line_of_offset(bytes, off), bad});
-  }
+  VISCELL_RETURN_IF_ERROR(check_utf8_text(bytes, 0, path, ""));
   const size_t bom = bytes.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   TextScanner sc(bytes, path, bom);
   if (!sc.next_line()) return bad_input("empty file: no OFF header", FileLoc{path, 1, 0});
@@ -71,8 +65,8 @@ Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
   (void)sc.next_token(tok);
   Keyword kw;
   if (!parse_keyword(tok, kw))
-    return sc.error("not an OFF file (expected a keyword such as OFF, COFF or NOFF, found '" +
-                    std::string(tok.substr(0, 40)) + "')");
+    return sc.error("not an OFF file (expected a keyword such as OFF, COFF or NOFF, found " +
+                    quoted(tok) + ")");
   // The remaining header values (dimension for nOFF, then the counts) may
   // follow on the keyword's line or on the next lines.
   auto header_int = [&](const char* what, int64_t& v) -> Status {

@@ -538,15 +538,8 @@ Result<Mesh> parse_ply(const std::string& bytes, const std::string& path) {
     used += c * min_size;
   }
 
-  if (enc == Encoding::kAscii) {
-    int64_t bad = first_invalid_utf8(std::string_view(bytes).substr(body_start));
-    if (bad >= 0) {
-      size_t off = body_start + static_cast<size_t>(bad);
-      return bad_input("byte " + describe_byte(static_cast<unsigned char>(bytes[off])) +
-                           " is not UTF-8 text in an ascii PLY body",
-                       FileLoc{path, line_of_offset(bytes, off), static_cast<int64_t>(off)});
-    }
-  }
+  if (enc == Encoding::kAscii)
+    VISCELL_RETURN_IF_ERROR(check_utf8_text(bytes, body_start, path, " in an ascii PLY body"));
 
   Body body;
   const size_t nv = static_cast<size_t>(vertex->count);

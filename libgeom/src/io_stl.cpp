@@ -110,13 +110,7 @@ Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uin
 }
 
 Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
-  const int64_t bad = first_invalid_utf8(bytes);
-  if (bad >= 0) {
-    const size_t off = static_cast<size_t>(bad);
-    return bad_input("byte " + describe_byte(static_cast<unsigned char>(bytes[off])) +
-                         " is not UTF-8 text in an ascii STL file",
-                     FileLoc{path, line_of_offset(bytes, off), bad});
-  }
+  VISCELL_RETURN_IF_ERROR(check_utf8_text(bytes, 0, path, " in an ascii STL file"));
   TextScanner sc(bytes, path);
   std::string_view tok;
   // Tokens run across lines; STL has no comments.
@@ -128,7 +122,7 @@ Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
   auto expect = [&](const char* word) -> Status {
     if (!next(tok)) return sc.error(std::string("unexpected end of file: expected '") + word + "'");
     if (!iequals(tok, word))
-      return sc.error(std::string("expected '") + word + "', found '" + std::string(tok.substr(0, 40)) + "'");
+      return sc.error(std::string("expected '") + word + "', found " + quoted(tok));
     return Status::ok();
   };
   auto number = [&](double& v, const char* what) -> Status {
@@ -154,13 +148,13 @@ Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
       if (!sc.next_line(0)) break;
       (void)sc.next_token(tok);
       if (!iequals(tok, "solid"))
-        return sc.error("expected 'solid' or the end of the file after 'endsolid', found '" +
-                        std::string(tok.substr(0, 40)) + "'");
+        return sc.error("expected 'solid' or the end of the file after 'endsolid', found " +
+                        quoted(tok));
       sc.next_line(0);
       continue;
     }
     if (!iequals(tok, "facet"))
-      return sc.error("expected 'facet' or 'endsolid', found '" + std::string(tok.substr(0, 40)) + "'");
+      return sc.error("expected 'facet' or 'endsolid', found " + quoted(tok));
     VISCELL_RETURN_IF_ERROR(expect("normal"));
     double n;
     for (int a = 0; a < 3; ++a) VISCELL_RETURN_IF_ERROR(number(n, "a normal coordinate"));
@@ -171,7 +165,7 @@ Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
       if (!next(tok)) return sc.error("unexpected end of file: expected 'vertex' or 'endloop'");
       if (iequals(tok, "endloop")) break;
       if (!iequals(tok, "vertex"))
-        return sc.error("expected 'vertex' or 'endloop', found '" + std::string(tok.substr(0, 40)) + "'");
+        return sc.error("expected 'vertex' or 'endloop', found " + quoted(tok));
       Vec3d p;
       for (int a = 0; a < 3; ++a) VISCELL_RETURN_IF_ERROR(number(p[a], "a vertex coordinate"));
       if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))

@@ -39,4 +39,8 @@ Result<Encoded> encode_drc(const Mesh& mesh, const WriteOptions& o);
 /// range. `loc` names the file for the message.
 Status validate_mesh(const Mesh& mesh, const std::string& path);
 
+/// kInvalidArgument "vertex <i> does not fit in float32, which <why>" for the
+/// first position that is not a finite float32; for the float32 encoders.
+Status check_float32_positions(const Mesh& mesh, const char* why);
+
 }  // namespace geom::detail

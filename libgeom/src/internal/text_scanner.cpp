@@ -97,4 +97,13 @@ int64_t first_invalid_utf8(std::string_view s) {
   return -1;
 }
 
+Status check_utf8_text(const std::string& bytes, size_t start, const std::string& path, std::string_view where) {
+  const int64_t bad = first_invalid_utf8(std::string_view(bytes).substr(start));
+  if (bad < 0) return Status::ok();
+  const size_t off = start + static_cast<size_t>(bad);
+  std::string msg = "byte " + describe_byte(static_cast<unsigned char>(bytes[off])) + " is not UTF-8 text";
+  msg.append(where);
+  return bad_input(msg, FileLoc{path, line_of_offset(bytes, off), static_cast<int64_t>(off)});
+}
+
 }  // namespace geom::detail

@@ -53,8 +53,11 @@ std::string describe_byte(unsigned char c);
 /// 1-based line number of byte offset `off` in `s`.
 int64_t line_of_offset(const std::string& s, size_t off);
 
-/// Checks that `bytes` is valid UTF-8 up to `limit` bytes; returns the offset
-/// of the first invalid byte, or -1. Text formats reject binary garbage with it.
+/// Checks that `bytes` is valid UTF-8 without NUL; returns the offset of the
+/// first invalid byte, or -1. Text formats reject binary garbage with it.
 int64_t first_invalid_utf8(std::string_view bytes);
+/// kBadInput "byte 0x.. is not UTF-8 text<where>" with the line and offset of
+/// the first invalid byte of `bytes` from `start` on; ok when there is none.
+Status check_utf8_text(const std::string& bytes, size_t start, const std::string& path, std::string_view where);
 
 }  // namespace geom::detail

@@ -263,6 +263,66 @@ TEST(GltfIo, NodeTransformsApplyToPositionsNormalsAndWinding) {
   EXPECT_TRUE(r->triangle_materials.empty());
 }
 
+// A GLB in memory: `doc` plus a BIN chunk holding `bin`.
+std::string make_glb(const json& doc, std::string bin) {
+  std::string js = doc.dump();
+  while (js.size() % 4) js += ' ';
+  while (bin.size() % 4) bin += '\0';
+  std::string out = "glTF";
+  auto u32 = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) out += char((v >> (8 * i)) & 0xff);
+  };
+  u32(2);
+  u32(uint32_t(12 + 8 + js.size() + 8 + bin.size()));
+  u32(uint32_t(js.size()));
+  u32(0x4E4F534A);
+  out += js;
+  u32(uint32_t(bin.size()));
+  u32(0x004E4942);
+  out += bin;
+  return out;
+}
+
+TEST(GltfIo, SignedIntegerTexcoords) {
+  // One triangle, three primitives with TEXCOORD_0 as normalized BYTE,
+  // normalized SHORT and plain BYTE (KHR_mesh_quantization): signed
+  // normalized values are v / max, the most negative one clamped to -1.
+  std::string bin;
+  auto put = [&](const void* p, size_t n) { bin.append(static_cast<const char*>(p), n); };
+  const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  put(pos, sizeof pos);
+  const int8_t uv8[6] = {-128, 127, -64, 0, 1, -127};
+  put(uv8, sizeof uv8);
+  bin.resize(44, '\0');
+  const int16_t uv16[6] = {-32768, 32767, 16384, -32767, 0, -32768};
+  put(uv16, sizeof uv16);
+  const int8_t raw8[6] = {-128, 5, 3, -4, 0, 0};
+  put(raw8, sizeof raw8);
+  json doc = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}},
+              {"nodes", {{{"mesh", 0}}}}, {"buffers", {{{"byteLength", bin.size()}}}}};
+  doc["bufferViews"] = {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+                        {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 6}},
+                        {{"buffer", 0}, {"byteOffset", 44}, {"byteLength", 12}},
+                        {{"buffer", 0}, {"byteOffset", 56}, {"byteLength", 6}}};
+  doc["accessors"] = {
+      {{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
+       {"min", {0, 0, 0}}, {"max", {1, 1, 0}}},
+      {{"bufferView", 1}, {"componentType", 5120}, {"normalized", true}, {"count", 3}, {"type", "VEC2"}},
+      {{"bufferView", 2}, {"componentType", 5122}, {"normalized", true}, {"count", 3}, {"type", "VEC2"}},
+      {{"bufferView", 3}, {"componentType", 5120}, {"count", 3}, {"type", "VEC2"}}};
+  json prims = json::array();
+  for (int a = 1; a <= 3; ++a) prims.push_back({{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", a}}}});
+  doc["meshes"] = {{{"primitives", prims}}};
+  auto r = geom::parse_mesh(make_glb(doc, bin), "mem.glb", geom::ReadOptions{});
+  ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+  ASSERT_EQ(r->uvs.size(), 9u);
+  // glTF's v is flipped to a bottom-left origin: v' = 1 - v.
+  const std::vector<geom::Vec2d> want = {{-1, 0},    {-64 / 127.0, 1},     {1 / 127.0, 2},  // normalized BYTE
+                                         {-1, 0},    {16384 / 32767.0, 2}, {0, 2},          // normalized SHORT
+                                         {-128, -4}, {3, 5},               {0, 1}};         // BYTE
+  EXPECT_EQ(r->uvs, want);
+}
+
 TEST(GltfIo, StripsFansSparseColorsAndMissingAttributes) {
   // tests/data/gltf/primitives.gltf (see make_fixtures.py):
   //  p0 strip [0 1 2 3] and p1 fan [0 1 3 2] over one 4-vertex accessor

@@ -65,7 +65,9 @@ Status check_float32_positions(const Mesh& m, const char* why) {
 
 Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const ReadOptions& o) {
   MeshFormat f = o.format == MeshFormat::kAuto ? format_from_path(path) : o.format;
-  Result<Mesh> r = Status(Error::kUnsupported, "unknown mesh format (use --in-format)", FileLoc{path});
+  Result<Mesh> r = Status(Error::kUnsupported,
+                          "unknown mesh format: none was given and the extension is none of " + mesh_format_list(),
+                          FileLoc{path});
   switch (f) {
     case MeshFormat::kObj: r = detail::parse_obj(bytes, path); break;
     case MeshFormat::kPly: r = detail::parse_ply(bytes, path); break;
@@ -84,7 +86,7 @@ Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const
 
 Result<Mesh> read_mesh(const std::string& path, const ReadOptions& o) {
   if (path == "-" && o.format == MeshFormat::kAuto)
-    return Status(Error::kInvalidArgument, "reading standard input needs --in-format");
+    return Status(Error::kInvalidArgument, "reading standard input needs a mesh format (it has no extension)");
   Result<std::string> bytes = read_file(path, o.max_file_bytes);
   if (!bytes) return bytes.status();
   return parse_mesh(*bytes, path == "-" ? std::string("<stdin>") : path, o);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "geom/file_util.h"
 #include "internal/formats.h"
@@ -51,11 +52,22 @@ Status validate_mesh(const Mesh& m, const std::string& path) {
       return Status(Error::kInternal, "material id out of range", loc);
   return Status::ok();
 }
+
+Status check_float32_positions(const Mesh& m, const char* why) {
+  for (size_t i = 0; i < m.positions.size(); ++i)
+    for (double c : m.positions[i])
+      if (!std::isfinite(c) || std::fabs(c) > double(std::numeric_limits<float>::max()))
+        return Status(Error::kInvalidArgument,
+                      "vertex " + std::to_string(i) + " does not fit in float32, which " + why);
+  return Status::ok();
+}
 }  // namespace detail
 
 Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const ReadOptions& o) {
   MeshFormat f = o.format == MeshFormat::kAuto ? format_from_path(path) : o.format;
-  Result<Mesh> r = Status(Error::kUnsupported, "unknown mesh format (use --in-format)", FileLoc{path});
+  Result<Mesh> r = Status(Error::kUnsupported,
+                          "unknown mesh format: none was given and the extension is none of " + mesh_format_list(),
+                          FileLoc{path});
   switch (f) {
     case MeshFormat::kObj: r = detail::parse_obj(bytes, path); break;
     case MeshFormat::kPly: r = detail::parse_ply(bytes, path); break;
@@ -74,7 +86,7 @@ Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const
 
 Result<Mesh> read_mesh(const std::string& path, const ReadOptions& o) {
   if (path == "-" && o.format == MeshFormat::kAuto)
-    return Status(Error::kInvalidArgument, "reading standard input needs --in-format");
+    return Status(Error::kInvalidArgument, "reading standard input needs a mesh format (it has no extension)");
   Result<std::string> bytes = read_file(path, o.max_file_bytes);
   if (!bytes) return bytes.status();
   return parse_mesh(*bytes, path == "-" ? std::string("<stdin>") : path, o);

@@ -14,19 +14,18 @@
 // the default, round-trips doubles exactly), normals and uvs likewise, colors
 // as integers 0-255 (what most readers expect).
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <string_view>
 #include <vector>
 
 #include "internal/formats.h"
+#include "internal/number_format.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
 namespace geom::detail {
 
 namespace {
-
 
 bool is_integer_token(std::string_view t) {
   return t.find_first_of(".eEnNiI") == std::string_view::npos;  // no point, exponent, nan or inf
@@ -55,23 +54,10 @@ bool parse_keyword(std::string_view k, Keyword& kw) {
   return true;
 }
 
-void put_double(std::string& out, double v, int precision) {
-  char buf[64];
-  std::to_chars_result r = (precision <= 0 || precision >= 17)
-                               ? std::to_chars(buf, buf + sizeof buf, v)
-                               : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, precision);
-  out.append(buf, r.ptr);
-}
-
 }  // namespace
 
 Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
-  const int64_t bad = first_invalid_utf8(bytes);
-  if (bad >= 0) {
-    const size_t off = static_cast<size_t>(bad);
-    return bad_input("byte " + describe_byte(static_cast<unsigned char>(bytes[off])) + " is not UTF-8 text",
-                     FileLoc{path, line_of_offset(bytes, off), bad});
-  }
+  VISCELL_RETURN_IF_ERROR(check_utf8_text(bytes, 0, path, ""));
   const size_t bom = bytes.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   TextScanner sc(bytes, path, bom);
   if (!sc.next_line()) return bad_input("empty file: no OFF header", FileLoc{path, 1, 0});
@@ -79,8 +65,8 @@ Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
   (void)sc.next_token(tok);
   Keyword kw;
   if (!parse_keyword(tok, kw))
-    return sc.error("not an OFF file (expected a keyword such as OFF, COFF or NOFF, found '" +
-                    std::string(tok.substr(0, 40)) + "')");
+    return sc.error("not an OFF file (expected a keyword such as OFF, COFF or NOFF, found " +
+                    quoted(tok) + ")");
   // The remaining header values (dimension for nOFF, then the counts) may
   // follow on the keyword's line or on the next lines.
   auto header_int = [&](const char* what, int64_t& v) -> Status {
@@ -228,25 +214,20 @@ Result<Encoded> encode_off(const Mesh& input, const WriteOptions& o) {
   if (nrm) out += "N";
   out += "OFF\n" + std::to_string(m.positions.size()) + ' ' + std::to_string(m.triangles.size()) + " 0\n";
   for (size_t i = 0; i < m.positions.size(); ++i) {
-    for (int a = 0; a < 3; ++a) {
-      if (a) out += ' ';
-      put_double(out, m.positions[i][a], o.precision);
+    append_numbers(out, m.positions[i], o.precision);
+    if (nrm) {
+      out += ' ';
+      append_numbers(out, m.normals[i], o.precision);
     }
-    if (nrm)
-      for (double c : m.normals[i]) {
-        out += ' ';
-        put_double(out, c, o.precision);
-      }
     if (col)
       for (float c : m.colors[i]) {
         out += ' ';
         out += std::to_string(std::lround(std::clamp(c, 0.f, 1.f) * 255.f));
       }
-    if (uv)
-      for (double c : m.uvs[i]) {
-        out += ' ';
-        put_double(out, c, o.precision);
-      }
+    if (uv) {
+      out += ' ';
+      append_numbers(out, m.uvs[i], o.precision);
+    }
     out += '\n';
   }
   for (const Tri& t : m.triangles)

@@ -16,6 +16,7 @@
 #include <new>
 #include <optional>
 
+#include "geom/vec.h"
 #include "slicemap_internal.h"
 
 namespace vis {
@@ -113,7 +114,7 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
     for (size_t i = r.begin(); i < r.end(); ++i) {
       if (job.persp) {
         job.c[i] = job.cam.f.to_camera(mesh.positions[i]);
-        if (!std::isfinite(job.c[i][0]) || !std::isfinite(job.c[i][1]) || !std::isfinite(job.c[i][2])) range_ok = false;
+        if (!geom::is_finite(job.c[i])) range_ok = false;
         job.g[i] = job.c[i][2] >= job.cam.clip_z ? job.cam.project(job.c[i]) : Vec3d{qnan, qnan, qnan};
         if (!job.p.empty()) job.p[i] = mesh.positions[i];
         if (job.c[i][2] >= job.cam.clip_z)

@@ -23,11 +23,7 @@ inline void exact_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&
     gvmin = std::min(gvmin, e.g[i][1]), gvmax = std::max(gvmax, e.g[i][1]);
     zmin = std::min(zmin, e.g[i][2]), zmax = std::max(zmax, e.g[i][2]);
   }
-  const double lim = double(kMaxViewportSide) * 4;
-  const int64_t x0 = std::max<int64_t>(tile.x0, int64_t(std::floor(std::max(gumin, -lim))) - 2);
-  const int64_t x1 = std::min<int64_t>(tile.x1, int64_t(std::ceil(std::min(gumax, lim))) + 1);
-  const int64_t y0 = std::max<int64_t>(tile.y0, int64_t(std::floor(std::max(gvmin, -lim))) - 2);
-  const int64_t y1 = std::min<int64_t>(tile.y1, int64_t(std::ceil(std::min(gvmax, lim))) + 1);
+  const auto [x0, x1, y0, y1] = pixel_window(tile, gumin, gumax, gvmin, gvmax, 2);
   if (x0 > x1 || y0 > y1) return;
   const ApproxPlane pl = approx_plane(e.g);
   const ExactAxis& au = job.ax[0];

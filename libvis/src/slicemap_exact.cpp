@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "geom/vec.h"
 #include "slicemap_internal.h"
 
 namespace vis::detail::slicemap {
@@ -58,12 +59,7 @@ inline void exact_fragments(const Job& job, const Tile& tile, uint32_t t, bool s
     umin = std::min(umin, q[0]), umax = std::max(umax, q[0]);
     vmin = std::min(vmin, q[1]), vmax = std::max(vmax, q[1]);
   }
-  // One pixel of slack around the approximate box: the exact tests decide.
-  const double lim = double(kMaxViewportSide) * 4;
-  const int64_t x0 = std::max<int64_t>(tile.x0, int64_t(std::floor(std::max(umin, -lim))) - 1);
-  const int64_t x1 = std::min<int64_t>(tile.x1, int64_t(std::ceil(std::min(umax, lim))) + 1);
-  const int64_t y0 = std::max<int64_t>(tile.y0, int64_t(std::floor(std::max(vmin, -lim))) - 1);
-  const int64_t y1 = std::min<int64_t>(tile.y1, int64_t(std::ceil(std::min(vmax, lim))) + 1);
+  const auto [x0, x1, y0, y1] = pixel_window(tile, umin, umax, vmin, vmax, 1);
   if (x0 > x1 || y0 > y1) return;
   const double cmag = cmag_of(e);
   const ApproxPlane pl = approx_plane(e.g);
@@ -125,11 +121,7 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
     bx0 = std::min({g0[0], g1[0], g2[0]}), bx1 = std::max({g0[0], g1[0], g2[0]});
     by0 = std::min({g0[1], g1[1], g2[1]}), by1 = std::max({g0[1], g1[1], g2[1]});
   }
-  const double lim = double(kMaxViewportSide) * 4;
-  const int64_t x0 = std::max<int64_t>(tile.x0, int64_t(std::floor(std::max(bx0, -lim))) - 1);
-  const int64_t x1 = std::min<int64_t>(tile.x1, int64_t(std::ceil(std::min(bx1, lim))) + 1);
-  const int64_t y0 = std::max<int64_t>(tile.y0, int64_t(std::floor(std::max(by0, -lim))) - 1);
-  const int64_t y1 = std::min<int64_t>(tile.y1, int64_t(std::ceil(std::min(by1, lim))) + 1);
+  const auto [x0, x1, y0, y1] = pixel_window(tile, bx0, bx1, by0, by1, 1);
   if (x0 > x1 || y0 > y1) return;
   // Edge normals and error margins of the double filter (camera coordinates
   // carry a relative error of a few ulps of |p - eye|; the margin is far above it).
@@ -137,15 +129,11 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
   double L[3], tie[3][2];
   for (int i = 0; i < 3; ++i) L[i] = std::max({std::fabs(A[i][0]), std::fabs(A[i][1]), std::fabs(A[i][2])});
   for (int i = 0; i < 3; ++i) {
-    const Vec3d& a = A[i];
-    const Vec3d& b = A[(i + 1) % 3];
-    nrm[i] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    nrm[i] = geom::cross(A[i], A[(i + 1) % 3]);
     tie[i][0] = tie[i][1] = 2;  // not computed yet
   }
-  const Vec3d e1{A[1][0] - A[0][0], A[1][1] - A[0][1], A[1][2] - A[0][2]};
-  const Vec3d e2{A[2][0] - A[0][0], A[2][1] - A[0][1], A[2][2] - A[0][2]};
-  const Vec3d n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-  const double nA = n[0] * A[0][0] + n[1] * A[0][1] + n[2] * A[0][2];
+  const Vec3d n = geom::cross(geom::sub(A[1], A[0]), geom::sub(A[2], A[0]));
+  const double nA = geom::dot(n, A[0]);
   const int N = job.N;
   for (int64_t y = y0; y <= y1; ++y)
     for (int64_t x = x0; x <= x1; ++x) {
@@ -153,7 +141,7 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
       const double qm = std::fabs(Q[0]) + std::fabs(Q[1]) + 1;
       bool in = true;
       for (int i = 0; i < 3 && in; ++i) {
-        const double E = nrm[i][0] * Q[0] + nrm[i][1] * Q[1] + nrm[i][2] * Q[2];
+        const double E = geom::dot(nrm[i], Q);
         const double margin = 1e-12 * L[i] * L[(i + 1) % 3] * qm;
         int sg = E > margin ? 1 : E < -margin ? -1 : 0;
         if (sg == 0) {
@@ -167,7 +155,7 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
         in = sg > 0;
       }
       if (!in) continue;
-      const double nQ = n[0] * Q[0] + n[1] * Q[1] + n[2] * Q[2];
+      const double nQ = geom::dot(n, Q);
       const double tz = nQ != 0 ? job.cam.slice_of(1.0 / (nA / nQ)) : 0.5 * N;
       auto before = [&](int64_t h) {
         return persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, h) <= 0;

@@ -137,6 +137,20 @@ inline void add_conservative(const Job& job, Tile& tile, TileCounts& tc, bool se
 
 // --- exact rules: shared by the fragments and the conservative coverage -----
 
+// The tile's pixels near a grid-space box [umin, umax] × [vmin, vmax]:
+// `before` pixels of slack below, one above (the exact tests decide), the box
+// first clamped to ±4·kMaxViewportSide (no integer overflow).
+struct PixelWindow {
+  int64_t x0, x1, y0, y1;
+};
+inline PixelWindow pixel_window(const Tile& tile, double umin, double umax, double vmin, double vmax, int before) {
+  const double lim = double(kMaxViewportSide) * 4;
+  return {std::max<int64_t>(tile.x0, int64_t(std::floor(std::max(umin, -lim))) - before),
+          std::min<int64_t>(tile.x1, int64_t(std::ceil(std::min(umax, lim))) + 1),
+          std::max<int64_t>(tile.y0, int64_t(std::floor(std::max(vmin, -lim))) - before),
+          std::min<int64_t>(tile.y1, int64_t(std::ceil(std::min(vmax, lim))) + 1)};
+}
+
 struct ExactTri {
   std::array<Vec3d, 3> p;  // world (u, v, w), positive orientation in (u, v)
   std::array<Vec3d, 3> g;  // grid space, same order

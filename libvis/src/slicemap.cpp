@@ -68,9 +68,11 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
   if (grid.perspective && options.rules == RasterRules::kExact && is_conservative(options.mode))
     return geom::Status(geom::Error::kUnsupported,
                         "the conservative modes with exact rules are implemented for orthographic grids only "
-                        "(use --rules gpu for a perspective grid)");
+                        "(the gpu rules handle perspective grids)");
+  static_assert(kMaxViewportSide == 1 << 20, "the message below names the bound");
   if (options.tile_size < 0 || options.tile_size > kMaxViewportSide)
-    return geom::Status(geom::Error::kInvalidArgument, "tile size out of range");
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "tile size " + std::to_string(options.tile_size) + " must be in [0, 2^20] (0 = automatic)");
   for (const auto& t : mesh.triangles)
     for (uint32_t i : t)
       if (i >= mesh.positions.size())

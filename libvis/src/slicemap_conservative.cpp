@@ -57,8 +57,8 @@ inline void exact_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&
       } else if (!point) {
         int lo = 1, hi = -1;
         for (int k = 0; k < 4; ++k) {
-          const int s = orient2d_at({e.p[sa][0], e.p[sa][1]}, {e.p[sb][0], e.p[sb][1]}, au,
-                                            2 * x + 2 * (k & 1), av, 2 * y + 2 * (k >> 1));
+          const int s = orient2d_at({e.p[sa][0], e.p[sa][1]}, {e.p[sb][0], e.p[sb][1]}, au, 2 * x + 2 * (k & 1), av,
+                                    2 * y + 2 * (k >> 1));
           lo = std::min(lo, s);
           hi = std::max(hi, s);
         }

@@ -31,8 +31,7 @@ inline int exact_edge_sign(const Job& job, const ExactTri& e, int i, int x, int 
   ++fallbacks;
   const Vec3d& pa = e.p[i];
   const Vec3d& pb = e.p[(i + 1) % 3];
-  return orient2d_at({pa[0], pa[1]}, {pb[0], pb[1]}, job.ax[0], 2 * int64_t(x) + 1, job.ax[1],
-                             2 * int64_t(y) + 1);
+  return orient2d_at({pa[0], pa[1]}, {pb[0], pb[1]}, job.ax[0], 2 * int64_t(x) + 1, job.ax[1], 2 * int64_t(y) + 1);
 }
 
 inline double cmag_of(const ExactTri& e) {
@@ -44,7 +43,7 @@ inline double cmag_of(const ExactTri& e) {
 // Exact "w(h) <= crossing depth at the centre of (x, y)" (positive orientation).
 inline bool exact_at_or_before(const Job& job, const ExactTri& e, int x, int y, int64_t h) {
   return orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * int64_t(x) + 1, job.ax[1], 2 * int64_t(y) + 1,
-                             job.ax[2], h) <= 0;
+                     job.ax[2], h) <= 0;
 }
 
 // Calls fn(x, y, m_or_cell) for each exact fragment: for solid, m = number of
@@ -89,7 +88,7 @@ inline void exact_fragments(const Job& job, const Tile& tile, uint32_t t, bool s
         if (k == n - 1) {
           // Beyond the far plane unless the crossing is at or before it.
           const int s = orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * x + 1, job.ax[1], 2 * y + 1,
-                                            job.ax[2], 2 * int64_t(n));
+                                    job.ax[2], 2 * int64_t(n));
           if (s < 0) continue;
         }
         fn(int(x), int(y), k);

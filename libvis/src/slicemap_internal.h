@@ -32,7 +32,9 @@ inline bool needs_solid(VoxelMode m) {
   return m == VoxelMode::kSolid || m == VoxelMode::kConservativeSolid || m == VoxelMode::kInterior;
 }
 // The modes whose conservative bits go to Tile::cons, merged with the solid bits at the end.
-inline bool separate_conservative(VoxelMode m) { return m == VoxelMode::kConservativeSolid || m == VoxelMode::kInterior; }
+inline bool separate_conservative(VoxelMode m) {
+  return m == VoxelMode::kConservativeSolid || m == VoxelMode::kInterior;
+}
 
 // Toggles bit m-1 (m = number of centres at or before the crossing).
 inline void toggle_prefix(uint64_t* col, int64_t m) {

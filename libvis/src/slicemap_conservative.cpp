@@ -83,12 +83,11 @@ inline void exact_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&
 
 void rasterize_exact_conservative(const Job& job, Tile& tile, const uint32_t* ids, size_t count, TileCounts& tc) {
   const bool separate = separate_conservative(job.opt.mode);
-  for (size_t q = 0; q < count; ++q) {
-    prefetch_ahead(job, ids, q, count);
-    exact_conservative(job, tile, ids[q], [&](int x, int y, double lo, double hi) {
+  for_each_triangle(job, ids, count, [&](uint32_t id) {
+    exact_conservative(job, tile, id, [&](int x, int y, double lo, double hi) {
       add_conservative(job, tile, tc, separate, x, y, lo, hi);
     });
-  }
+  });
 }
 
 }  // namespace vis::detail::slicemap

@@ -190,11 +190,10 @@ void rasterize_exact(const Job& job, Tile& tile, const uint32_t* ids, size_t cou
     if (solid) toggle_prefix(col, v);
     else set_bit(col, v);
   };
-  for (size_t q = 0; q < count; ++q) {
-    prefetch_ahead(job, ids, q, count);
-    if (job.persp) exact_fragments_persp(job, tile, ids[q], !solid, tc.fallbacks, sink);
-    else exact_fragments(job, tile, ids[q], !solid, tc.fallbacks, sink);
-  }
+  for_each_triangle(job, ids, count, [&](uint32_t id) {
+    if (job.persp) exact_fragments_persp(job, tile, id, !solid, tc.fallbacks, sink);
+    else exact_fragments(job, tile, id, !solid, tc.fallbacks, sink);
+  });
 }
 
 }  // namespace vis::detail::slicemap

@@ -94,9 +94,7 @@ void rasterize_gpu(const Job& job, Tile& tile, const uint32_t* ids, size_t count
     return (t - lnear[c]) * lscale[c];
   };
 
-  for (size_t q = 0; q < count; ++q) {
-    const uint32_t id = ids[q];
-    prefetch_ahead(job, ids, q, count);
+  for_each_triangle(job, ids, count, [&](uint32_t id) {
     if (mode == VoxelMode::kSurface || solid)
       gpu_fragments(job, tile, id, [&](int x, int y, double t) {
         ++tc.fragments;
@@ -116,7 +114,7 @@ void rasterize_gpu(const Job& job, Tile& tile, const uint32_t* ids, size_t count
         if (local) lo = to_local(x, y, lo), hi = to_local(x, y, hi);
         add_conservative(job, tile, tc, cons_separate, x, y, lo, hi);
       });
-  }
+  });
 }
 
 }  // namespace vis::detail::slicemap

@@ -116,12 +116,18 @@ inline std::array<Vec3d, 3> tri_grid(const Job& job, uint32_t t) {
   return {job.g[tri[0]], job.g[tri[1]], job.g[tri[2]]};
 }
 
-// Triangles of a tile are scattered in the mesh: fetch ahead of triangle q.
-inline void prefetch_ahead(const Job& job, const uint32_t* ids, size_t q, size_t count) {
-  if (q + 8 < count && ids[q + 8] < job.nt) __builtin_prefetch(&job.mesh->triangles[ids[q + 8]]);
-  if (q + 4 < count && ids[q + 4] < job.nt) {
-    const auto& ahead = job.mesh->triangles[ids[q + 4]];
-    for (uint32_t vi : ahead) __builtin_prefetch(&job.g[vi]);
+// Calls fn(id) for the tile's triangles in order. They are scattered in the
+// mesh: fetch ahead. (The prefetches stay in the loop that does the work: GCC
+// 12 deletes the calls of a helper that only prefetches, finding it pure.)
+template <class Fn>
+inline void for_each_triangle(const Job& job, const uint32_t* ids, size_t count, Fn&& fn) {
+  for (size_t q = 0; q < count; ++q) {
+    if (q + 8 < count && ids[q + 8] < job.nt) __builtin_prefetch(&job.mesh->triangles[ids[q + 8]]);
+    if (q + 4 < count && ids[q + 4] < job.nt) {
+      const auto& ahead = job.mesh->triangles[ids[q + 4]];
+      for (uint32_t vi : ahead) __builtin_prefetch(&job.g[vi]);
+    }
+    fn(ids[q]);
   }
 }
 

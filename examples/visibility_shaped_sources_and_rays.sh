@@ -32,7 +32,7 @@ d = json.load(open(sys.argv[1] + "/report.json"))
 kept, total = d["source_mask"]["kept"], d["source_mask"]["pattern_samples"]
 # The tubes cover rows 6-9 and 22-25 of 32: a quarter of the 32 x 32 grid samples.
 assert (kept, total) == (256, 1024), (kept, total)
-print("samples on the tubes:", kept, "of", total, "| colour groups:", [(g["colour"], g["samples"]) for g in d["colour_groups"]])
+print("samples on the tubes:", kept, "of", total, "| colour groups:", [(g["color"], g["samples"]) for g in d["color_groups"]])
 header = open(sys.argv[1] + "/rays.ply", "rb").read(400).decode("ascii", "replace")
 edges = int(header.split("element edge ")[1].split()[0])
 assert edges == d["rays_written"] == min(5000, d["unblocked_rays"]), (edges, d["rays_written"], d["unblocked_rays"])

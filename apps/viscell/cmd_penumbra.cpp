@@ -78,7 +78,7 @@ std::string make_svg(const geom::PenumbraRegions& res, size_t max_regions) {
   SvgCanvas svg(x0, y0, x1, y1);
   size_t ci = 0;
   for (const geom::PenumbraRegion* r : drawn) {
-    const std::string col = series_colour(ci++);
+    const std::string col = series_color(ci++);
     svg.begin_group("triangle-" + std::to_string(r->triangle));
     svg.polygon(r->polygon2, SvgStyle().stroke(col).dashed("4 3"));
     const SvgStyle region = SvgStyle().fill(col, 0.25).stroke(col, 1.5);

@@ -48,7 +48,7 @@ std::string region_svg(const geom::Viewcell2& cell, const std::vector<Region2>& 
   }
   SvgCanvas svg(x0, y0, x1, y1, 800, 800, 0.025);
   for (size_t i = 0; i < regions.size(); ++i) {
-    const std::string col = series_colour(i);
+    const std::string col = series_color(i);
     svg.polygon(regions[i].boundary, SvgStyle().fill(col, 0.25).stroke(col, 1.5));
     svg.dot(regions[i].m, 3, col);
   }

@@ -126,7 +126,7 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   if (!a.source_texture.empty()) {
     auto texture = vis::read_source_texture(a.source_texture);
     if (!texture) return texture.status();
-    p.colours = vis::group_samples_by_colour(p.samples, *texture);
+    p.colors = vis::group_samples_by_color(p.samples, *texture);
   }
   if (!a.receiver_height.empty()) {
     if (p.width < 1 || p.height < 1)
@@ -176,11 +176,11 @@ void report_visibility_problem(const VisibilityArgs& a, const VisibilityProblem&
   r["receiver_res"] = {p.width, p.height};
   if (!a.source_mask.empty())
     r["source_mask"] = {{"file", a.source_mask}, {"pattern_samples", p.pattern_samples}, {"kept", p.samples.size()}};
-  if (p.colours) {
+  if (p.colors) {
     nlohmann::json groups = nlohmann::json::array();
-    for (const vis::ColourGroup& g : p.colours->groups)
-      groups.push_back({{"colour", {g.colour[0], g.colour[1], g.colour[2]}}, {"samples", g.count}});
-    r["colour_groups"] = groups;
+    for (const vis::ColorGroup& g : p.colors->groups)
+      groups.push_back({{"color", {g.color[0], g.color[1], g.color[2]}}, {"samples", g.count}});
+    r["color_groups"] = groups;
   }
   const vis::PairPoints points = p.pair_points();
   if (p.options.decorrelate)
@@ -234,7 +234,7 @@ class VisibilityCommand : public Command {
     const uint64_t texels = uint64_t(p.width) * uint64_t(p.height);
     // The library's own memory, then the outputs' buffers.
     const uint64_t est = vis::estimate_visibility_bytes(p.width, p.height, p.samples.size(), p.options) +
-                         (p.colours ? texels * 12 : 0) +
+                         (p.colors ? texels * 12 : 0) +
                          (out_rays_.empty() ? 0 : texels * 4 + std::min(max_rays_, texels * p.samples.size()) * 200);
     if (geom::Status s = run.check_memory(est, "visibility"); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
@@ -288,8 +288,8 @@ class VisibilityCommand : public Command {
  private:
   // Grey (fraction of visible samples) or, for a coloured source, RGB.
   geom::Status write_shadow(const VisibilityProblem& p, const vis::HiddenMap& map) const {
-    const bool rgb = p.colours.has_value();
-    std::vector<float> v = rgb ? vis::coloured_shadow(map, *p.colours) : vis::shadow_from_hidden(map);
+    const bool rgb = p.colors.has_value();
+    std::vector<float> v = rgb ? vis::colored_shadow(map, *p.colors) : vis::shadow_from_hidden(map);
     if (geom::lower_extension(out_shadow_) == "png") {
       vis::PngImage img;
       img.width = p.width, img.height = p.height, img.channels = rgb ? 3 : 1, img.pixels = std::move(v);

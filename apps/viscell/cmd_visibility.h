@@ -40,7 +40,7 @@ struct VisibilityProblem {
   /// The effective samples (after --source-mask), in the sample patch's (u, v).
   std::vector<vis::SourceSample> samples;
   size_t pattern_samples = 0;  ///< samples of the pattern before the mask
-  std::optional<vis::ColourGroups> colours;  ///< with --source-texture
+  std::optional<vis::ColorGroups> colors;  ///< with --source-texture
   std::vector<double> heights;               ///< with --receiver-height: W·H, texel (x, y) at y·W + x
   vis::VisibilityOptions options;
 

@@ -8,7 +8,7 @@
 
 namespace cli {
 
-const char* series_colour(size_t i) {
+const char* series_color(size_t i) {
   static const char* kTab10[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
                                  "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
   return kTab10[i % 10];
@@ -31,10 +31,10 @@ SvgCanvas::SvgCanvas(double x0, double y0, double x1, double y1, double width, d
 std::string SvgCanvas::style_attributes(const SvgStyle& s) const {
   std::ostringstream o;
   o.precision(9);
-  o << "fill=\"" << s.fill_colour << "\"";
-  if (s.fill_colour != "none" && s.fill_opacity != 1) o << " fill-opacity=\"" << s.fill_opacity << "\"";
-  o << " stroke=\"" << s.stroke_colour << "\"";
-  if (s.stroke_colour != "none") {
+  o << "fill=\"" << s.fill_color << "\"";
+  if (s.fill_color != "none" && s.fill_opacity != 1) o << " fill-opacity=\"" << s.fill_opacity << "\"";
+  o << " stroke=\"" << s.stroke_color << "\"";
+  if (s.stroke_color != "none") {
     o << " stroke-width=\"" << s.stroke_width << "\"";
     if (s.stroke_opacity != 1) o << " stroke-opacity=\"" << s.stroke_opacity << "\"";
     if (!s.dash.empty()) o << " stroke-dasharray=\"" << s.dash << "\"";

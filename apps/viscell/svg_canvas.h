@@ -13,19 +13,19 @@ namespace cli {
 
 /// How a shape is painted: SvgStyle().fill("#1f77b4", 0.25).stroke("black", 2).
 struct SvgStyle {
-  std::string fill_colour = "none";
+  std::string fill_color = "none";
   double fill_opacity = 1;
-  std::string stroke_colour = "none";
+  std::string stroke_color = "none";
   double stroke_width = 1;
   double stroke_opacity = 1;
   std::string dash;  ///< stroke-dasharray, e.g. "4 3"; empty: solid
 
-  SvgStyle& fill(std::string colour, double opacity = 1) {
-    fill_colour = std::move(colour), fill_opacity = opacity;
+  SvgStyle& fill(std::string color, double opacity = 1) {
+    fill_color = std::move(color), fill_opacity = opacity;
     return *this;
   }
-  SvgStyle& stroke(std::string colour, double width = 1, double opacity = 1) {
-    stroke_colour = std::move(colour), stroke_width = width, stroke_opacity = opacity;
+  SvgStyle& stroke(std::string color, double width = 1, double opacity = 1) {
+    stroke_color = std::move(color), stroke_width = width, stroke_opacity = opacity;
     return *this;
   }
   SvgStyle& dashed(std::string pattern) {
@@ -35,7 +35,7 @@ struct SvgStyle {
 };
 
 /// The colour of series i (matplotlib's tab10 cycle).
-const char* series_colour(size_t i);
+const char* series_color(size_t i);
 
 class SvgCanvas {
  public:

@@ -149,40 +149,40 @@ geom::Result<std::vector<SourceSample>> samples_inside_mask(std::span<const Sour
   return kept;
 }
 
-ColourGroups group_samples_by_colour(std::span<const SourceSample> samples, const SourcePicture& texture) {
+ColorGroups group_samples_by_color(std::span<const SourceSample> samples, const SourcePicture& texture) {
   VISCELL_CHECK(texture.channels == 3 && !samples.empty());
-  ColourGroups out;
+  ColorGroups out;
   out.num_samples = int(samples.size());
   out.words = int((samples.size() + 63) / 64);
   // Lexicographic float order: +0 and -0 are one colour (NaN is excluded by the reader).
   std::map<std::array<float, 3>, size_t> index;
   for (size_t i = 0; i < samples.size(); ++i) {
     const float* c = texture.at(samples[i]);
-    const std::array<float, 3> colour{c[0], c[1], c[2]};
-    auto [it, added] = index.emplace(colour, out.groups.size());
+    const std::array<float, 3> color{c[0], c[1], c[2]};
+    auto [it, added] = index.emplace(color, out.groups.size());
     if (added) {
-      ColourGroup& g = out.groups.emplace_back();
-      g.colour = colour;
+      ColorGroup& g = out.groups.emplace_back();
+      g.color = color;
       g.members.assign(size_t(out.words), 0);
     }
-    ColourGroup& g = out.groups[it->second];
+    ColorGroup& g = out.groups[it->second];
     g.members[i >> 6] |= uint64_t(1) << (i & 63);
     ++g.count;
   }
   return out;
 }
 
-std::vector<float> coloured_shadow(const HiddenMap& map, const ColourGroups& groups) {
+std::vector<float> colored_shadow(const HiddenMap& map, const ColorGroups& groups) {
   VISCELL_CHECK(groups.num_samples == map.num_samples && groups.words == map.words);
   const size_t texels = size_t(map.width) * size_t(map.height), W = size_t(map.words);
   std::vector<float> out(texels * 3);
   for (size_t t = 0; t < texels; ++t) {
     const uint64_t* hidden = map.bits.data() + t * W;
     double sum[3] = {0, 0, 0};
-    for (const ColourGroup& g : groups.groups) {
+    for (const ColorGroup& g : groups.groups) {
       int visible = 0;  // members are 0 beyond num_samples, so no tail mask is needed
       for (size_t w = 0; w < W; ++w) visible += std::popcount(g.members[w] & ~hidden[w]);
-      for (int k = 0; k < 3; ++k) sum[k] += double(g.colour[size_t(k)]) * visible;
+      for (int k = 0; k < 3; ++k) sum[k] += double(g.color[size_t(k)]) * visible;
     }
     for (int k = 0; k < 3; ++k) out[t * 3 + size_t(k)] = float(sum[k] / map.num_samples);
   }

@@ -208,8 +208,8 @@ const std::array<std::array<uint8_t, 3>, 256>& colormap_table(Colormap map) {
   return map == Colormap::kGrey ? grey : kViridis;
 }
 
-Result<std::string> encode_false_colour_png(int width, int height, std::span<const float> values,
-                                            const FalseColourOptions& options) {
+Result<std::string> encode_false_color_png(int width, int height, std::span<const float> values,
+                                            const FalseColorOptions& options) {
   if (width < 1 || height < 1)
     return invalid("PNG image size " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
   const size_t n = size_t(width) * size_t(height);
@@ -223,7 +223,7 @@ Result<std::string> encode_false_colour_png(int width, int height, std::span<con
   std::vector<uint8_t> rgb(n * 3);
   for (size_t i = 0; i < n; ++i) {
     const float v = values[i];
-    std::array<uint8_t, 3> c = options.nan_colour;
+    std::array<uint8_t, 3> c = options.nan_color;
     if (!std::isnan(v)) {
       double t = std::min(1.0, std::max(0.0, (double(v) - lo) / span));
       c = table[size_t(std::min(255.0, std::floor(t * 256.0)))];
@@ -233,9 +233,9 @@ Result<std::string> encode_false_colour_png(int width, int height, std::span<con
   return encode_png8(width, height, 3, rgb);
 }
 
-Status write_false_colour_png(const std::string& path, int width, int height, std::span<const float> values,
-                              const FalseColourOptions& options) {
-  Result<std::string> bytes = encode_false_colour_png(width, height, values, options);
+Status write_false_color_png(const std::string& path, int width, int height, std::span<const float> values,
+                              const FalseColorOptions& options) {
+  Result<std::string> bytes = encode_false_color_png(width, height, values, options);
   if (!bytes) return with_path(bytes.status(), path);
   return geom::write_file_atomic(path, *bytes);
 }

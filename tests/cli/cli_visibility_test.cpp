@@ -209,7 +209,7 @@ TEST(CliVisibility, SourceMaskKeepsTheSamplesOverLitPixelsByHand) {
   EXPECT_EQ(data, (std::vector<uint64_t>{0b11, 0}));
 }
 
-TEST(CliVisibility, ColouredShadowOfAHalfPlaneByHand) {
+TEST(CliVisibility, ColoredShadowOfAHalfPlaneByHand) {
   // 2 × 2 texture: (0, 0) red, (1, 0) blue, (0, 1) white, (1, 1) red.
   vis::Image tex;
   tex.width = 2, tex.height = 2;
@@ -223,11 +223,11 @@ TEST(CliVisibility, ColouredShadowOfAHalfPlaneByHand) {
                          std::vector<std::string>{"--source-texture", texture, "--out-shadow", out});
     ASSERT_EQ(r.exit_code, 0) << r.describe();
     const json j = json::parse(r.out);
-    ASSERT_EQ(j["colour_groups"].size(), 3u);
-    EXPECT_EQ(j["colour_groups"][0]["colour"], json::array({1.0, 0.0, 0.0}));
-    EXPECT_EQ(j["colour_groups"][0]["samples"], 8);
-    EXPECT_EQ(j["colour_groups"][1]["colour"], json::array({0.0, 0.0, 1.0}));
-    EXPECT_EQ(j["colour_groups"][2]["colour"], json::array({1.0, 1.0, 1.0}));
+    ASSERT_EQ(j["color_groups"].size(), 3u);
+    EXPECT_EQ(j["color_groups"][0]["color"], json::array({1.0, 0.0, 0.0}));
+    EXPECT_EQ(j["color_groups"][0]["samples"], 8);
+    EXPECT_EQ(j["color_groups"][1]["color"], json::array({0.0, 0.0, 1.0}));
+    EXPECT_EQ(j["color_groups"][2]["color"], json::array({1.0, 1.0, 1.0}));
   }
   // Texel 0 (rx = ¼) hides u ≤ 0.55, i.e. the red (0,0) and white (0,1) quadrants:
   // it sees 4 red and 4 blue of 16 → (¼, 0, ¼); texel 1 sees all → (¾, ¼, ½).

@@ -60,27 +60,27 @@ geom::Result<std::vector<SourceSample>> samples_inside_mask(std::span<const Sour
                                                             const SourcePicture& mask);
 
 /// One colour of a textured source and the samples that carry it.
-struct ColourGroup {
-  std::array<float, 3> colour{0, 0, 0};
+struct ColorGroup {
+  std::array<float, 3> color{0, 0, 0};
   uint64_t count = 0;              ///< samples in the group
   std::vector<uint64_t> members;   ///< `words` words, bit i set iff sample i has this colour
 };
 
 /// Samples grouped by colour: every sample is in exactly one group.
-struct ColourGroups {
+struct ColorGroups {
   int num_samples = 0, words = 0;  ///< words = ceil(num_samples / 64), as in HiddenMap
-  std::vector<ColourGroup> groups;  ///< in the order of each colour's first sample
+  std::vector<ColorGroup> groups;  ///< in the order of each colour's first sample
 };
 
 /// Groups the samples by the exact (float) colour of their texture pixel.
 /// Precondition: 1 ≤ samples.size() ≤ 2^20, texture has 3 channels. Time
 /// O(N log G) for G colours.
-ColourGroups group_samples_by_colour(std::span<const SourceSample> samples, const SourcePicture& texture);
+ColorGroups group_samples_by_color(std::span<const SourceSample> samples, const SourcePicture& texture);
 
 /// The coloured shadow, RGB interleaved, H × W × 3 row-major: per texel
 /// Σ_c colour_c · popcount(members_c & ~hidden) / N, summed in double over
 /// the groups in order, then rounded to float. With one white group it is
 /// shadow_from_hidden. Precondition: groups.num_samples == map.num_samples.
-std::vector<float> coloured_shadow(const HiddenMap& map, const ColourGroups& groups);
+std::vector<float> colored_shadow(const HiddenMap& map, const ColorGroups& groups);
 
 }  // namespace vis

@@ -203,23 +203,23 @@ enum class Colormap {
 /// each entry is round(255 · matplotlib's `_viridis_data[i]`).
 const std::array<std::array<uint8_t, 3>, 256>& colormap_table(Colormap map);
 
-struct FalseColourOptions {
+struct FalseColorOptions {
   Colormap colormap = Colormap::kViridis;
   /// Values are mapped to t = (v − lo) / (hi − lo), clamped to [0, 1].
   /// lo == hi is kInvalidArgument.
   float lo = 0.0f;
   float hi = 1.0f;
   /// Colour for NaN samples (default magenta, outside viridis).
-  std::array<uint8_t, 3> nan_colour = {255, 0, 255};
+  std::array<uint8_t, 3> nan_color = {255, 0, 255};
 };
 
 /// Encodes one float per pixel as an 8-bit RGB PNG through a colormap: entry
 /// index = min(255, floor(t · 256)) (matplotlib's rule, so t = 0 gives the
 /// first entry and t = 1 the last); ±inf clamp like finite values.
-geom::Result<std::string> encode_false_colour_png(int width, int height, std::span<const float> values,
-                                                  const FalseColourOptions& options = {});
-geom::Status write_false_colour_png(const std::string& path, int width, int height,
-                                    std::span<const float> values, const FalseColourOptions& options = {});
+geom::Result<std::string> encode_false_color_png(int width, int height, std::span<const float> values,
+                                                  const FalseColorOptions& options = {});
+geom::Status write_false_color_png(const std::string& path, int width, int height,
+                                    std::span<const float> values, const FalseColorOptions& options = {});
 
 struct PngReadOptions {
   uint64_t max_pixels = uint64_t(1) << 30;  ///< width * height above this → kResourceLimit

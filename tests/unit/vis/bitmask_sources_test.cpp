@@ -143,12 +143,12 @@ TEST(SourceTexture, GroupsByColourInFirstSampleOrder) {
   auto tex = vis::read_source_texture(tmp("four.exr"));
   ASSERT_TRUE(tex) << tex.status().message();
   const auto s = grid(16);  // index b·4 + a; quadrant (floor(a/2), floor(b/2))
-  const vis::ColourGroups g = vis::group_samples_by_colour(s, *tex);
+  const vis::ColorGroups g = vis::group_samples_by_color(s, *tex);
   ASSERT_EQ(g.groups.size(), 3u);
   // Sample 0 is red, sample 2 the first blue, sample 8 the first white.
-  EXPECT_EQ(g.groups[0].colour, (std::array<float, 3>{1, 0, 0}));
-  EXPECT_EQ(g.groups[1].colour, (std::array<float, 3>{0, 0, 1}));
-  EXPECT_EQ(g.groups[2].colour, (std::array<float, 3>{1, 1, 1}));
+  EXPECT_EQ(g.groups[0].color, (std::array<float, 3>{1, 0, 0}));
+  EXPECT_EQ(g.groups[1].color, (std::array<float, 3>{0, 0, 1}));
+  EXPECT_EQ(g.groups[2].color, (std::array<float, 3>{1, 1, 1}));
   // By hand: red = quadrants (0,0) and (1,1); blue = (1,0); white = (0,1).
   uint64_t red = 0, blue = 0, white = 0;
   for (int b = 0; b < 4; ++b)
@@ -177,12 +177,12 @@ TEST(SourceTexture, GroupsByColourInFirstSampleOrder) {
   EXPECT_NE(t3.status().to_string().find("neg.exr"), std::string::npos);
 }
 
-TEST(SourceTexture, ColouredShadowOfAHalfPlaneByHand) {
+TEST(SourceTexture, ColoredShadowOfAHalfPlaneByHand) {
   ASSERT_TRUE(vis::write_exr(tmp("four.exr"), four_colours()));
   auto tex = vis::read_source_texture(tmp("four.exr"));
   ASSERT_TRUE(tex);
   const auto s = grid(16);
-  const vis::ColourGroups g = vis::group_samples_by_colour(s, *tex);
+  const vis::ColorGroups g = vis::group_samples_by_color(s, *tex);
   auto map = vis::compute_hidden_samples(half_plane(), kSrc, s, kRec, 2, 1);
   ASSERT_TRUE(map) << map.status().message();
   // Texel 0 (rx = ¼) hides exactly the samples with sx ≤ 0.55: a ∈ {0, 1} (the
@@ -191,7 +191,7 @@ TEST(SourceTexture, ColouredShadowOfAHalfPlaneByHand) {
   for (int b = 0; b < 4; ++b) left |= uint64_t(3) << (4 * b);
   EXPECT_EQ(map->texel(0, 0)[0], left);
   EXPECT_EQ(map->texel(1, 0)[0], 0u);
-  const std::vector<float> rgb = vis::coloured_shadow(*map, g);
+  const std::vector<float> rgb = vis::colored_shadow(*map, g);
   ASSERT_EQ(rgb.size(), 6u);
   // Texel 0 sees red (1,1) ×4 and blue ×4: (4/16, 0, 4/16).
   EXPECT_EQ(rgb[0], 0.25f);
@@ -204,7 +204,7 @@ TEST(SourceTexture, ColouredShadowOfAHalfPlaneByHand) {
   // One white group is the grey shadow.
   vis::SourcePicture white;
   white.width = 1, white.height = 1, white.channels = 3, white.pixels = {1, 1, 1};
-  const std::vector<float> w = vis::coloured_shadow(*map, vis::group_samples_by_colour(s, white));
+  const std::vector<float> w = vis::colored_shadow(*map, vis::group_samples_by_color(s, white));
   const std::vector<float> grey = vis::shadow_from_hidden(*map);
   for (size_t t = 0; t < grey.size(); ++t)
     for (int k = 0; k < 3; ++k) EXPECT_EQ(w[t * 3 + size_t(k)], grey[t]);

@@ -427,7 +427,7 @@ TEST(PngTest, FalseColourUsesViridis) {
   for (int i = 1; i < 256; ++i) EXPECT_GE(t[size_t(i)][1], t[size_t(i - 1)][1]) << i;  // green rises throughout
 
   const std::vector<float> v = {0.0f, 1.0f, 0.5f, std::nanf(""), -5.0f, 7.0f};
-  auto bytes = vis::encode_false_colour_png(3, 2, v);
+  auto bytes = vis::encode_false_color_png(3, 2, v);
   ASSERT_TRUE(bytes.is_ok()) << bytes.status().to_string();
   auto back = vis::decode_png(*bytes, "fc.png");
   ASSERT_TRUE(back.is_ok());
@@ -436,19 +436,19 @@ TEST(PngTest, FalseColourUsesViridis) {
   for (size_t i = 0; i < 6; ++i)
     for (size_t k = 0; k < 3; ++k) EXPECT_EQ(std::lround(back->pixels[i * 3 + k] * 255.0f), want[i][k]) << i;
 
-  vis::FalseColourOptions o;
+  vis::FalseColorOptions o;
   o.lo = 10.0f;
   o.hi = 20.0f;
   o.colormap = vis::Colormap::kGrey;
   const std::vector<float> w = {15.0f, 10.0f};
-  bytes = vis::encode_false_colour_png(2, 1, w, o);
+  bytes = vis::encode_false_color_png(2, 1, w, o);
   ASSERT_TRUE(bytes.is_ok());
   back = vis::decode_png(*bytes, "fc.png");
   ASSERT_TRUE(back.is_ok());
   EXPECT_EQ(std::lround(back->pixels[0] * 255.0f), 128);
   EXPECT_EQ(std::lround(back->pixels[3] * 255.0f), 0);
   o.hi = o.lo;
-  EXPECT_EQ(vis::encode_false_colour_png(2, 1, w, o).status().error(), Error::kInvalidArgument);
+  EXPECT_EQ(vis::encode_false_color_png(2, 1, w, o).status().error(), Error::kInvalidArgument);
 }
 
 TEST(PngTest, WriteFileAndLimits) {

@@ -38,6 +38,7 @@ class VoxelizeCheckCommand : public Command {
     vis::VoxelizeStats st;
     auto ours = [&] {
       StageTimer t(run, "voxelize");
+      opt.progress = run.progress_sink();
       return vis::voxelize(*mesh, grid, opt, &st);
     }();
     if (!ours) return fail(ours.status());
@@ -48,14 +49,7 @@ class VoxelizeCheckCommand : public Command {
     const check::VoxelCheckCounts& c = checked->counts;
     auto& r = run.report();
     r["check"] = "voxelize";
-    r["grid"] = grid_json(grid);
-    r["mode"] = vis::to_string(opt.mode);
-    r["rules"] = vis::to_string(opt.rules);
-    r["set_voxels"] = st.set_voxels;
-    r["fragments"] = st.fragments;
-    r["occupied_columns"] = st.occupied_columns;
-    r["columns"] = c.columns;
-    r["voxels"] = c.voxels;
+    report_voxelization(grid, opt, st, r);
     r["disagreements"] = c.disagreements;
     r["classes"] = {{"embree_wrong_at_edge_or_vertex", c.embree_wrong_at_edge_or_vertex},
                     {"tie_at_voxel_center", c.tie_at_voxel_center},

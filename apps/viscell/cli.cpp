@@ -90,7 +90,7 @@ bool same_file(const std::string& a, const std::string& b) {
 }
 
 Run::Run(std::string command, const CommonOptions& common)
-    : command_(std::move(command)), common_(common), start_(std::chrono::steady_clock::now()) {
+    : command_(std::move(command)), common_(common) {
   report_["command"] = command_;
   report_["version"] = VISCELL_VERSION;
   report_["inputs"] = nlohmann::json::array();
@@ -201,7 +201,7 @@ nlohmann::json Run::finish(const CLI::App& app) {
   nlohmann::json params = collect_params(app);
   report_["params"] = params;
   report_["timings_ms"]["total"] =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+      clock_.ms();
   return report_;
 }
 

@@ -6,7 +6,6 @@
 // commands.cpp. main.cpp parses the command line with CLI11, then calls
 // `execute()` inside one catch block (`--developer-debug` turns it off).
 
-#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -17,6 +16,7 @@
 
 #include "geom/progress.h"
 #include "geom/status.h"
+#include "geom/stopwatch.h"
 
 namespace cli {
 
@@ -83,7 +83,7 @@ class Run {
   CommonOptions common_;
   nlohmann::json report_;
   uint64_t memory_limit_ = 0;
-  std::chrono::steady_clock::time_point start_;
+  geom::Stopwatch clock_;  ///< since the run started
   bool progress_shown_ = false;
   std::unique_ptr<geom::Progress> progress_sink_;
 };
@@ -91,15 +91,13 @@ class Run {
 /// Times a stage into run.add_timing on destruction.
 class StageTimer {
  public:
-  StageTimer(Run& run, std::string stage) : run_(run), stage_(std::move(stage)), t0_(std::chrono::steady_clock::now()) {}
-  ~StageTimer() {
-    run_.add_timing(stage_, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count());
-  }
+  StageTimer(Run& run, std::string stage) : run_(run), stage_(std::move(stage)) {}
+  ~StageTimer() { run_.add_timing(stage_, clock_.ms()); }
 
  private:
   Run& run_;
   std::string stage_;
-  std::chrono::steady_clock::time_point t0_;
+  geom::Stopwatch clock_;
 };
 
 class Command {

@@ -204,7 +204,8 @@ class PenumbraCommand : public Command {
     geom::Result<geom::PenumbraRegions> res = geom::Status();
     {
       StageTimer t(run, "penumbra");
-      res = geom::compute_penumbra(*mesh, light, rp, opt, run.progress_sink());
+      opt.progress = run.progress_sink();
+      res = geom::compute_penumbra(*mesh, light, rp, opt);
     }
     if (!res) return fail(res.status());
     // Triangle indices refer to the input mesh even with --triangles.

@@ -94,6 +94,7 @@ class ValidityCommand : public Command {
     if (!(theta_deg_ > 0 && theta_deg_ < 90))
       return fail(geom::Status(geom::Error::kInvalidArgument, "--theta-deg must lie in (0, 90)"));
     theta_ = geom::deg_to_rad(theta_deg_);
+    opts_.progress = run.progress_sink();
     dim3_ = !halfspaces_.empty() || !planes_.empty() || (!viewcell_path_.empty() && is_mesh_path(viewcell_path_));
     const size_t dim = dim3_ ? 3 : 2;
     if (segs_.size() % 4 || halfspaces_.size() % 6 || planes_.size() % 6)

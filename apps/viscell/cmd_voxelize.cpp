@@ -85,6 +85,25 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
   return geom::Status::ok();
 }
 
+void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options,
+                         const vis::VoxelizeStats& st, nlohmann::json& r) {
+  r["grid"] = grid_json(grid);
+  r["mode"] = vis::to_string(options.mode);
+  r["rules"] = vis::to_string(options.rules);
+  r["slicing"] = vis::to_string(options.slicing);
+  r["triangles"] = st.triangles;
+  r["triangles_rasterized"] = st.triangles_rasterized;
+  r["fragments"] = st.fragments;
+  r["conservative_fragments"] = st.conservative_fragments;
+  r["exact_fallbacks"] = st.exact_fallbacks;
+  r["occupied_columns"] = st.occupied_columns;
+  r["columns"] = uint64_t(grid.width()) * grid.height();
+  r["set_voxels"] = st.set_voxels;
+  r["voxels"] = grid.voxel_count();
+  r["tiles"] = st.tiles;
+  r["tiles_touched"] = st.tiles_touched;
+}
+
 nlohmann::json grid_json(const vis::GridSpec& g) {
   static const char* names[3] = {"x", "y", "z"};
   if (g.perspective) {
@@ -203,6 +222,7 @@ class VoxelizeCommand : public Command {
     if (!out_.empty() && geom::lower_extension(out_) != "exr") est += 2 * grid.voxel_count();
     if (geom::Status s = run.check_memory(est, "voxelization"); !s) return fail(s);
     vis::VoxelizeStats st;
+    opt.progress = run.progress_sink();
     auto sm = vis::voxelize(*mesh, grid, opt, &st);
     if (!sm) return fail(sm.status());
     run.add_timing("transform", st.ms_transform);
@@ -214,21 +234,7 @@ class VoxelizeCommand : public Command {
       run.add_output(out_, geom::lower_extension(out_));
     }
     auto& r = run.report();
-    r["grid"] = grid_json(grid);
-    r["mode"] = vis::to_string(opt.mode);
-    r["rules"] = args_.rules;
-    r["slicing"] = args_.slicing;
-    r["triangles"] = st.triangles;
-    r["triangles_rasterized"] = st.triangles_rasterized;
-    r["fragments"] = st.fragments;
-    r["conservative_fragments"] = st.conservative_fragments;
-    r["exact_fallbacks"] = st.exact_fallbacks;
-    r["occupied_columns"] = st.occupied_columns;
-    r["columns"] = uint64_t(grid.width()) * grid.height();
-    r["set_voxels"] = st.set_voxels;
-    r["voxels"] = grid.voxel_count();
-    r["tiles"] = st.tiles;
-    r["tiles_touched"] = st.tiles_touched;
+    report_voxelization(grid, opt, st, r);
     r["estimated_bytes"] = est;
     if (!run.common().json && !run.common().quiet)
       std::printf("%s: %s %s voxelization %dx%dx%d (%s): %llu set voxels, %llu occupied columns, %llu fragments\n",

@@ -36,6 +36,10 @@ void add_voxelize_options(CLI::App& app, VoxelizeArgs& a);
 geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh, vis::GridSpec& grid,
                                    vis::VoxelizeOptions& options);
 
+/// The grid, the settings and the statistics of a voxelization into the report.
+void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options,
+                         const vis::VoxelizeStats& stats, nlohmann::json& report);
+
 /// The grid as JSON (min, max, res, axis, cell size; perspective: the camera,
 /// its frame and the depth range).
 nlohmann::json grid_json(const vis::GridSpec& g);

@@ -134,7 +134,14 @@ struct EmbreeReference::Impl {
     r.mask = 0xFFFFFFFFu;
     r.id = 0;
     r.flags = 0;
+  }  /// A ray as fill_ray, with no hit yet.
+  void fill_ray_hit(const geom::Vec3d& origin, const geom::Vec3d& dir, double tnear, double tfar, RTCRayHit& rh) const {
+    fill_ray(origin, dir, tnear, tfar, rh.ray);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   }
+
 };
 
 EmbreeReference::EmbreeReference(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -253,10 +260,7 @@ std::optional<RayHit> EmbreeReference::first_hit(const geom::Vec3d& origin, cons
                                                  double tfar) const {
   VISCELL_DCHECK(geom::is_finite(origin) && geom::is_finite(dir) && tnear >= 0 && tnear <= tfar);
   RTCRayHit rh;
-  impl_->fill_ray(origin, dir, tnear, tfar, rh.ray);
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  impl_->fill_ray_hit(origin, dir, tnear, tfar, rh);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcIntersect1(impl_->scene, &ctx, &rh);
@@ -289,10 +293,7 @@ std::vector<RayHit> EmbreeReference::all_hits(const geom::Vec3d& origin, const g
   collector.ctx.filter = &collect_and_reject;
   collector.hits = &hits;
   RTCRayHit rh;
-  impl_->fill_ray(origin, dir, tnear, tfar, rh.ray);
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  impl_->fill_ray_hit(origin, dir, tnear, tfar, rh);
   rtcIntersect1(impl_->scene, &collector.ctx, &rh);
   // Merge the repeats of one triangle (spatial splits reference a triangle
   // from several leaves), keeping its smallest t.
@@ -315,10 +316,7 @@ void EmbreeReference::hit_distances(const geom::Vec3d& origin, const geom::Vec3d
   collector.ctx.filter = &collect_distance_and_reject;
   collector.out = &out;
   RTCRayHit rh;
-  impl_->fill_ray(origin, dir, tnear, tfar, rh.ray);
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  impl_->fill_ray_hit(origin, dir, tnear, tfar, rh);
   rtcIntersect1(impl_->scene, &collector.ctx, &rh);
 }
 

@@ -3,11 +3,11 @@
 // disagreement classified exactly (visibility_classify.cpp).
 // Based on: thesis ch. 12 §3 (a sample is hidden iff its segment meets a triangle).
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "check/embree_reference.h"
 #include "check/visibility_check.h"
+#include "geom/stopwatch.h"
 
 namespace check {
 
@@ -28,10 +28,6 @@ geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom:
                                                                      const vis::HiddenMap& ours,
                                                                      const vis::PairPoints& points,
                                                                      const VisibilityCheckOptions& options) {
-  using Clock = std::chrono::steady_clock;
-  auto ms_since = [](Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  };
   const int W = points.width(), H = points.height();
   const size_t N = points.num_samples();
   if (ours.width != W || ours.height != H || size_t(ours.num_samples) != N)
@@ -39,13 +35,12 @@ geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom:
   VisibilityCheckCounts c;
   c.tolerance = options.tolerance > 0 ? options.tolerance : default_pair_tolerance(mesh, points);
   c.pairs = uint64_t(W) * uint64_t(H) * N;
-  auto t0 = Clock::now();
+  geom::Stopwatch clock;
   EmbreeOptions eo;
   eo.recenter = true;
   auto ref = EmbreeReference::build(mesh, eo);
   if (!ref) return ref.status();
-  c.ms_build = ms_since(t0);
-  t0 = Clock::now();
+  c.ms_build = clock.lap_ms();
   std::vector<Segment> segs(size_t(W) * N);
   for (int y = 0; y < H; ++y) {  // one row of texels per batch
     for (int x = 0; x < W; ++x) {
@@ -73,7 +68,7 @@ geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom:
         }
       }
   }
-  c.ms_compare = ms_since(t0);
+  c.ms_compare = clock.ms();
   return c;
 }
 

@@ -4,9 +4,9 @@
 // Based on: thesis ch. 7 §3.4 (a voxel is inside iff the ray behind it
 // crosses the surface an odd number of times).
 #include <algorithm>
-#include <chrono>
 
 #include "check/voxelize_check.h"
+#include "geom/stopwatch.h"
 #include "geom/vec.h"
 
 namespace check {
@@ -49,22 +49,17 @@ ColumnRayFn embree_column_rays(const EmbreeReference& reference, const geom::Mes
 geom::Result<VoxelizeCheck> check_voxelize_with_embree(const geom::Mesh& mesh, const vis::Slicemap& ours,
                                                        vis::VoxelMode mode, vis::RasterRules rules,
                                                        const VoxelCheckOptions& options) {
-  using Clock = std::chrono::steady_clock;
-  auto ms_since = [](Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  };
   VoxelizeCheck out;
-  auto t0 = Clock::now();
+  geom::Stopwatch clock;
   EmbreeOptions eo;
   eo.recenter = true;
   auto ref = EmbreeReference::build(mesh, eo);
   if (!ref) return ref.status();
-  out.ms_build = ms_since(t0);
-  t0 = Clock::now();
+  out.ms_build = clock.lap_ms();
   auto counts = check_voxelization(mesh, ours, mode, rules, embree_column_rays(*ref, mesh, ours.grid()), options);
   if (!counts) return counts.status();
   VISCELL_RETURN_IF_ERROR(ref->status());
-  out.ms_compare = ms_since(t0);
+  out.ms_compare = clock.ms();
   out.counts = std::move(*counts);
   return out;
 }

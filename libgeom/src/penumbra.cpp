@@ -345,7 +345,8 @@ bool umbra_contains(const PenumbraRegion& r, const Vec2d& p) {
 }
 
 Result<PenumbraRegions> compute_penumbra(const Mesh& mesh, const Light& light, const ReceiverPlane& receiver,
-                                         const PenumbraOptions& options, const Progress* progress) {
+                                         const PenumbraOptions& options) {
+  const Progress* progress = options.progress;
   VISCELL_RETURN_IF_ERROR(validate_light(light));
   const double nl = norm(receiver.normal);
   if (!(nl > 0) || !std::isfinite(nl)) return Status(Error::kInvalidArgument, "receiver normal must be finite and non-zero");

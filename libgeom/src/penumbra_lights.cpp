@@ -14,7 +14,7 @@ PolygonLight rect_light(const Vec3d& corner, const Vec3d& u, const Vec3d& v) {
 }
 
 PolygonLight disc_light(const Vec3d& center, const Vec3d& normal, double radius, int segments) {
-  VISCELL_CHECK(segments >= 3);
+  VISCELL_CHECK_GE(segments, 3);
   const Vec3d n = normalized(normal);
   const Vec3d e1 = any_perpendicular(n);
   const Vec3d e2 = cross(n, e1);

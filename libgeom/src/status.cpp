@@ -37,4 +37,9 @@ void check_failed(const char* expr, const char* file, int line) {
   std::abort();
 }
 
+void check_op_failed(const char* expr, const std::string& lhs, const std::string& rhs, const char* file, int line) {
+  std::fprintf(stderr, "internal check failed: %s (%s vs %s) at %s:%d\n", expr, lhs.c_str(), rhs.c_str(), file, line);
+  std::abort();
+}
+
 }  // namespace geom

@@ -312,6 +312,10 @@ Result<std::vector<RegionSample2>> sample_region(const Viewcell2& cell, const Ve
   std::vector<RegionSample2> out;
   out.reserve(size_t(n));
   for (int k = 0; k < n; ++k) {
+    if (options.progress && k % 1024 == 0) {
+      if (options.progress->cancelled()) return Status(Error::kCancelled, "validity region cancelled");
+      options.progress->report(double(k) / n, "validity");
+    }
     const double g = 2 * kPi * k / n;
     auto e = validity_extent(cell, m, {std::cos(g), std::sin(g)}, theta, options);
     if (!e) return e.status();

@@ -196,31 +196,28 @@ void certify(Extent3& r, const Viewcell3& cell, const Vec3d& m, const Vec3d& d, 
     r.certified = true;  // M on (or in) the viewcell, decided exactly above
     return;
   }
+  // Exact bisection of [a, b], valid at a and not at b, to the tolerance.
+  auto bisect = [&](double a, double b) {
+    for (int it = 0; it < 200 && b - a > tol * b; ++it) {
+      const double mid = 0.5 * (a + b);
+      if (exact_valid_along(cell, m, d, mid, theta)) a = mid;
+      else b = mid;
+    }
+    lo = a;
+    hi = b;
+    r.t = 0.5 * (a + b);
+  };
   bool lo_ok = exact_valid_along(cell, m, d, lo, theta);
   bool hi_ok = !exact_valid_along(cell, m, d, hi, theta);
   if (!lo_ok) {  // the search missed a lower basin: exact bisection on [0, lo]
-    double a = 0, b = lo;
-    for (int it = 0; it < 200 && b - a > tol * b; ++it) {
-      const double mid = 0.5 * (a + b);
-      if (exact_valid_along(cell, m, d, mid, theta)) a = mid;
-      else b = mid;
-    }
-    lo = a;
-    hi = b;
-    r.t = 0.5 * (a + b);
+    bisect(0, lo);
     hi_ok = true;
   }
   if (!hi_ok) {  // rounding left S(hi) valid: walk up, then bisect
-    double a = hi, b = hi;
+    const double a = hi;
+    double b = hi;
     for (int k = 0; k < 60 && exact_valid_along(cell, m, d, b, theta); ++k) b = a + (b - a) * 2 + tol * r.t;
-    for (int it = 0; it < 200 && b - a > tol * b; ++it) {
-      const double mid = 0.5 * (a + b);
-      if (exact_valid_along(cell, m, d, mid, theta)) a = mid;
-      else b = mid;
-    }
-    lo = a;
-    hi = b;
-    r.t = 0.5 * (a + b);
+    bisect(a, b);
     hi_ok = !exact_valid_along(cell, m, d, hi, theta);
   }
   r.t_lower = lo;
@@ -437,8 +434,13 @@ Result<Mesh> region_mesh(const Viewcell3& cell, const Vec3d& m, double theta, in
     return Status::ok();
   };
   VISCELL_RETURN_IF_ERROR(vertex(0, 0));
-  for (int i = 1; i < n_lat; ++i)
+  for (int i = 1; i < n_lat; ++i) {
+    if (options.progress) {
+      if (options.progress->cancelled()) return Status(Error::kCancelled, "validity region cancelled");
+      options.progress->report(double(i) / n_lat, "validity");
+    }
     for (int j = 0; j < n_lon; ++j) VISCELL_RETURN_IF_ERROR(vertex(kPi * i / n_lat, 2 * kPi * j / n_lon));
+  }
   VISCELL_RETURN_IF_ERROR(vertex(kPi, 0));
   const uint32_t south = uint32_t(mesh.positions.size() - 1);
   auto id = [&](int i, int j) { return uint32_t(1 + (i - 1) * n_lon + (j % n_lon)); };

@@ -9,6 +9,7 @@
 #include <map>
 #include <unordered_map>
 
+#include "geom/stopwatch.h"
 #include "geom/tetrahedralize.h"
 #include "geom/vec.h"
 #include "geom/watertight.h"
@@ -40,7 +41,6 @@ bool zero_area(const Mesh& m, const Tri& t) {
 namespace {
 
 using detail::edge_key;
-using detail::ms_since;
 using detail::to_soup;
 using detail::UnionFind;
 using detail::zero_area;
@@ -355,12 +355,11 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o)
     return v;
   }
   size_t total = 0;
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch clock;
   auto pairs = detail::soup_self_intersections(to_soup(mesh), 1, &total);
   if (!pairs) return pairs.status();
   v.self_intersection_free = total == 0;
-  v.ms_self_intersections = ms_since(t0);
-  t0 = std::chrono::steady_clock::now();
+  v.ms_self_intersections = clock.lap_ms();
   if (o.voxel_resolution > 0) {
     auto g = parity_voxelize(mesh, o.voxel_resolution);
     if (!g) return g.status();
@@ -369,8 +368,7 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o)
     // Winding 0/1 and equal to parity everywhere: oriented to bound a volume.
     v.outward = v.outward && v.winding_violations == 0;
   }
-  v.ms_voxels = ms_since(t0);
-  t0 = std::chrono::steady_clock::now();
+  v.ms_voxels = clock.lap_ms();
   if (o.tetgen) {
     if (!(v.closed && v.no_degenerate)) {
       v.tetgen_ok = false;
@@ -393,7 +391,7 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o)
       }
     }
   }
-  v.ms_tetgen = ms_since(t0);
+  v.ms_tetgen = clock.lap_ms();
   return v;
 }
 

@@ -3,10 +3,10 @@
 // measure the change.
 // Based on: thesis ch. 7 §3.4 ("Watertightness": one in/out classification
 // per region of space) — the repair is the preprocess that section calls for.
-#include <chrono>
 #include <string>
 #include <utility>
 
+#include "geom/stopwatch.h"
 #include "internal/repair_bridge.h"
 #include "internal/watertight_steps.h"
 
@@ -41,7 +41,7 @@ Status diagnose_input(const Mesh& mesh, const RepairOptions& o, RepairResult& re
 Status run_step(RepairState& st, RepairResult& res, const char* name, bool enabled, detail::StepFn body) {
   RepairStep s;
   s.name = name;
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
   if (st.o.progress) st.o.progress->report(double(res.steps.size()) / 10, s.name);
   if (enabled) {
@@ -50,7 +50,7 @@ Status run_step(RepairState& st, RepairResult& res, const char* name, bool enabl
     s.detail = st.needed ? "skipped: off, or nothing to do" : "not needed: the input passed every check";
   }
   st.any_change |= s.changed;
-  s.ms = detail::ms_since(t0);
+  s.ms = clock.ms();
   s.vertices_after = st.w.pts.size();
   s.triangles_after = st.w.tris.size();
   res.steps.push_back(std::move(s));
@@ -70,11 +70,11 @@ void take_output(RepairState& st, RepairResult& res) {
 }
 
 Status verify_output(const RepairOptions& o, RepairResult& res) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   auto ver = verify_watertight(res.mesh, o.verify);
   if (!ver) return ver.status();
   res.verify = *ver;
-  res.verify_ms = detail::ms_since(t0);
+  res.verify_ms = clock.ms();
   return Status::ok();
 }
 
@@ -82,7 +82,7 @@ Status verify_output(const RepairOptions& o, RepairResult& res) {
 Status fall_back(const RepairState& st, RepairResult& res) {
   const RepairOptions& o = st.o;
   if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   RepairStep s;
   s.name = std::string("fallback_") + to_string(o.fallback);
   Mesh surface;
@@ -90,7 +90,7 @@ Status fall_back(const RepairState& st, RepairResult& res) {
   res.mesh = std::move(surface);
   res.unchanged = false;
   res.fallback_used = to_string(o.fallback);
-  s.ms = detail::ms_since(t0);
+  s.ms = clock.ms();
   s.vertices_after = res.mesh.positions.size();
   s.triangles_after = res.mesh.triangles.size();
   res.steps.push_back(std::move(s));

@@ -265,6 +265,10 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
     st.slab_fragments += b.fast_fragments;
   }
   for (uint64_t w : map.bits) st.hidden_bits += uint64_t(std::popcount(w));
+  // No bit beyond the last sample: the padding of each texel's last word stays clear.
+  if (N % 64 != 0)
+    for (size_t t = 0; t < size_t(width) * size_t(height); ++t)
+      VISCELL_CHECK_EQ(map.bits[t * size_t(map.words) + size_t(map.words - 1)] >> (N % 64), uint64_t(0));
   if (stats_out) *stats_out = st;
   return map;
 }

@@ -27,16 +27,22 @@ bool segment_in_plane_meets(const Job& j, const Vec3d& s, const Vec3d& r) {
   return geom::segment_meets_triangle(s, r, j.v[0], j.v[1], j.v[2]);
 }
 
-/// Slab fragment; false when R lies in the triangle's plane (not decided here).
-bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off, uint64_t* out,
-                BandStats& st) {
+/// The planes through R and the triangle's edges, and their filter bounds
+/// over the samples.
+void edge_planes(const Context& c, const Job& j, const Vec3d& R, FilteredPlane (&e)[3], double (&eb)[3]) {
   const std::array<double, 3> cm = c.cmax_from(R);
-  FilteredPlane e[3];
-  double eb[3];
   for (int k = 0; k < 3; ++k) {
     e[k].set(R, j.v[size_t(k)], j.v[size_t((k + 1) % 3)]);
     eb[k] = e[k].bound(cm);
   }
+}
+
+/// Slab fragment; false when R lies in the triangle's plane (not decided here).
+bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off, uint64_t* out,
+                BandStats& st) {
+  FilteredPlane e[3];
+  double eb[3];
+  edge_planes(c, j, R, e, eb);
   const Vec3d& V2 = j.v[2];
   const int sigma =
       e[0].sign(V2, e[0].bound({std::fabs(V2[0] - R[0]), std::fabs(V2[1] - R[1]), std::fabs(V2[2] - R[2])}),
@@ -135,13 +141,9 @@ void exact_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
   const int s2 = j.plane.sign(
       R, j.plane.bound({std::fabs(R[0] - j.v[0][0]), std::fabs(R[1] - j.v[0][1]), std::fabs(R[2] - j.v[0][2])}),
       st.exact_fallbacks);
-  const std::array<double, 3> cm = c.cmax_from(R);
   FilteredPlane e[3];
   double eb[3];
-  for (int k = 0; k < 3; ++k) {
-    e[k].set(R, j.v[size_t(k)], j.v[size_t((k + 1) % 3)]);
-    eb[k] = e[k].bound(cm);
-  }
+  edge_planes(c, j, R, e, eb);
   const double side_bound = j.plane.bound(c.cmax_from(j.v[0]));
   for (int w = 0; w < c.words; ++w) {
     // Candidates: samples not strictly on R's side of the triangle's plane (when known).
@@ -178,11 +180,7 @@ void exact_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
 void exact_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap& map, BandStats& st) {
   for (int x = xa; x <= xb; ++x) {
     uint64_t* out = map.texel(x, y);
-    if (c.options->early_out && is_full(out, c.full)) {
-      ++st.early_out_fragments;
-      continue;
-    }
-    ++st.fragments;
+    if (!take_fragment(c, out, st)) continue;
     const Vec3d R = c.points->texel(x, y);
     const std::array<double, 2> off = c.offset(x, y);
     if (c.in_slab(j, c.height(R)) && exact_slab(c, j, R, off, out, st)) {

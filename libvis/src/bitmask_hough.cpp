@@ -307,11 +307,7 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
   }
   for (int x = xa; x <= xb; ++x) {
     uint64_t* out = map.texel(x, y);
-    if (c.options->early_out && is_full(out, c.full)) {
-      ++st.early_out_fragments;
-      continue;
-    }
-    ++st.fragments;
+    if (!take_fragment(c, out, st)) continue;
     const std::array<double, 2> off = c.offset(x, y);
     EdgeLines L;
     if (affine) {

@@ -193,6 +193,18 @@ inline bool is_full(const uint64_t* m, const Words& full) {
   return diff == 0;
 }
 
+/// Whether texel mask `out` is evaluated: false (counted as an early-out)
+/// when every sample is already hidden and early-out is on, else true
+/// (counted as a fragment). Both kernels decide per fragment with it.
+inline bool take_fragment(const Context& c, const uint64_t* out, BandStats& st) {
+  if (c.options->early_out && is_full(out, c.full)) {
+    ++st.early_out_fragments;
+    return false;
+  }
+  ++st.fragments;
+  return true;
+}
+
 /// The kExact fragments of row y, texels [xa, xb], of one triangle.
 void exact_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap& map, BandStats& st);
 /// The kHough fragments of row y, texels [xa, xb], of one triangle.

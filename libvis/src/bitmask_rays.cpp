@@ -34,7 +34,7 @@ uint32_t nth_unblocked(const HiddenMap& map, const uint64_t* hidden, uint64_t j)
 }  // namespace
 
 UnblockedRays select_unblocked_rays(const HiddenMap& map, const PairPoints& points, uint64_t max_rays) {
-  VISCELL_CHECK(max_rays <= (uint64_t(1) << 30));
+  VISCELL_CHECK_LE(max_rays, uint64_t(1) << 30);
   UnblockedRays out;
   const size_t texels = size_t(map.width) * size_t(map.height);
   std::vector<uint32_t> open_count(texels);

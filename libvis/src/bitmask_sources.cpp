@@ -150,7 +150,8 @@ geom::Result<std::vector<SourceSample>> samples_inside_mask(std::span<const Sour
 }
 
 ColorGroups group_samples_by_color(std::span<const SourceSample> samples, const SourcePicture& texture) {
-  VISCELL_CHECK(texture.channels == 3 && !samples.empty());
+  VISCELL_CHECK_EQ(texture.channels, 3);
+  VISCELL_CHECK(!samples.empty());
   ColorGroups out;
   out.num_samples = int(samples.size());
   out.words = int((samples.size() + 63) / 64);
@@ -173,7 +174,8 @@ ColorGroups group_samples_by_color(std::span<const SourceSample> samples, const 
 }
 
 std::vector<float> colored_shadow(const HiddenMap& map, const ColorGroups& groups) {
-  VISCELL_CHECK(groups.num_samples == map.num_samples && groups.words == map.words);
+  VISCELL_CHECK_EQ(groups.num_samples, map.num_samples);
+  VISCELL_CHECK_EQ(groups.words, map.words);
   const size_t texels = size_t(map.width) * size_t(map.height), W = size_t(map.words);
   std::vector<float> out(texels * 3);
   for (size_t t = 0; t < texels; ++t) {

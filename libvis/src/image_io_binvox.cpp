@@ -239,9 +239,7 @@ Result<VoxelGrid> decode_binvox(const std::string& bytes, const std::string& nam
 }
 
 Result<VoxelGrid> read_binvox(const std::string& path, const BinvoxReadOptions& options) {
-  Result<std::string> bytes = geom::read_file(path);
-  if (!bytes) return bytes.status();
-  return decode_binvox(*bytes, path, options);
+  return geom::decode_file(path, geom::kMaxFileBytes, decode_binvox, options);
 }
 
 }  // namespace vis

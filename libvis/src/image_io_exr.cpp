@@ -40,7 +40,8 @@ ImageChannel* Image::find(std::string_view name) {
 }
 
 ImageChannel& Image::add_channel(std::string name, PixelType type) {
-  VISCELL_CHECK(width > 0 && height > 0);
+  VISCELL_CHECK_GT(width, 0);
+  VISCELL_CHECK_GT(height, 0);
   ImageChannel& c = channels.emplace_back();
   c.name = std::move(name);
   c.type = type;
@@ -425,9 +426,7 @@ Result<Image> decode_exr(const std::string& bytes, const std::string& name, cons
 }
 
 Result<Image> read_exr(const std::string& path, const ExrReadOptions& options) {
-  Result<std::string> bytes = geom::read_file(path);
-  if (!bytes) return bytes.status();
-  return decode_exr(*bytes, path, options);
+  return geom::decode_file(path, geom::kMaxFileBytes, decode_exr, options);
 }
 
 // ---------------------------------------------------------------------------
@@ -524,9 +523,7 @@ Result<PackedBits> decode_slicemap_exr(const std::string& bytes, const std::stri
 
 Result<PackedBits> read_slicemap_exr(const std::string& path, const std::string& prefix,
                                      const ExrReadOptions& options) {
-  Result<std::string> bytes = geom::read_file(path);
-  if (!bytes) return bytes.status();
-  return decode_slicemap_exr(*bytes, path, prefix, options);
+  return geom::decode_file(path, geom::kMaxFileBytes, decode_slicemap_exr, prefix, options);
 }
 
 }  // namespace vis

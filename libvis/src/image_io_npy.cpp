@@ -343,9 +343,7 @@ Result<NpyArray> decode_npy(const std::string& bytes, const std::string& name) {
 }
 
 Result<NpyArray> read_npy(const std::string& path, const NpyReadOptions& options) {
-  Result<std::string> bytes = geom::read_file(path, options.max_bytes);
-  if (!bytes) return bytes.status();
-  return decode_npy(*bytes, path);
+  return geom::decode_file(path, options.max_bytes, decode_npy);
 }
 
 template <NpyScalar T>

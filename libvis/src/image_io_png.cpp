@@ -345,9 +345,7 @@ Result<PngImage> decode_png(const std::string& bytes, const std::string& name, c
 }
 
 Result<PngImage> read_png(const std::string& path, const PngReadOptions& options) {
-  Result<std::string> bytes = geom::read_file(path);
-  if (!bytes) return bytes.status();
-  return decode_png(*bytes, path, options);
+  return geom::decode_file(path, geom::kMaxFileBytes, decode_png, options);
 }
 
 }  // namespace vis

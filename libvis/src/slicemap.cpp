@@ -10,12 +10,12 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <new>
 #include <optional>
 
+#include "geom/stopwatch.h"
 #include "geom/vec.h"
 #include "slicemap_internal.h"
 
@@ -36,10 +36,6 @@ int auto_tile_size(int words) {
   int t = 256;
   while (t > 8 && uint64_t(t) * t * words * 8 > (256u << 10)) t /= 2;
   return t;
-}
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace
@@ -85,7 +81,7 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
                         "voxelization needs an estimated " + std::to_string(st.estimated_bytes >> 20) +
                             " MiB, over the limit of " + std::to_string(options.max_memory >> 20) + " MiB");
 
-  auto t0 = std::chrono::steady_clock::now();
+  geom::Stopwatch clock;
   Job job;
   job.grid = &grid;
   job.opt = options;
@@ -162,10 +158,9 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
       job.clipped_box.push_back(box);
     }
   }
-  st.ms_transform = ms_since(t0);
+  st.ms_transform = clock.lap_ms();
 
   // Binning: the pixel range of each triangle, then a counting sort by tile.
-  t0 = std::chrono::steady_clock::now();
   const size_t nt = mesh.triangles.size() + job.extra.size();
   const bool cons = is_conservative(options.mode);
   const bool exact = options.rules == RasterRules::kExact;
@@ -262,11 +257,12 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
       std::vector<std::pair<uint32_t, uint32_t>>().swap(pv);
     }
   });
+  // Every tile received exactly the triangles it was counted for.
+  for (int64_t i = 0; i < ntiles; ++i) VISCELL_CHECK_EQ(cursor[i].load(std::memory_order_relaxed), offset[i + 1]);
   for (uint64_t r : chunk_rasterized) st.triangles_rasterized += r;
   st.tiles = uint64_t(ntiles);
-  st.ms_bin = ms_since(t0);
+  st.ms_bin = clock.lap_ms();
 
-  t0 = std::chrono::steady_clock::now();
   std::optional<Slicemap> out_storage;
   try {
     out_storage.emplace(grid, options.slicing);
@@ -277,7 +273,16 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
   Slicemap& out = *out_storage;
   std::vector<TileCounts> counts(ntiles);
   tbb::enumerable_thread_specific<Tile> tiles;
-  tbb::parallel_for(tbb::blocked_range<int64_t>(0, ntiles, 1), [&](const tbb::blocked_range<int64_t>& r) {
+  // Tiles are independent: in groups when someone watches, with progress
+  // and cancellation from this thread between groups.
+  const int64_t groups = options.progress ? std::min<int64_t>(ntiles, 32) : 1;
+  for (int64_t g = 0; g < groups; ++g) {
+    if (options.progress) {
+      if (options.progress->cancelled()) return geom::Status(geom::Error::kCancelled, "voxelization cancelled");
+      options.progress->report(double(g) / double(groups), "voxelize");
+    }
+    const int64_t t_begin = ntiles * g / groups, t_end = ntiles * (g + 1) / groups;
+  tbb::parallel_for(tbb::blocked_range<int64_t>(t_begin, t_end, 1), [&](const tbb::blocked_range<int64_t>& r) {
     Tile& tile = tiles.local();
     for (int64_t ti = r.begin(); ti < r.end(); ++ti) {
       const size_t cnt = offset[ti + 1] - offset[ti];
@@ -294,7 +299,9 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
       run_tile(job, tile, ids.data() + offset[ti], cnt, out, counts[ti]);
     }
   });
-  st.ms_raster = ms_since(t0);
+  }
+  if (options.progress) options.progress->report(1.0, "voxelize");
+  st.ms_raster = clock.lap_ms();
   for (int64_t i = 0; i < ntiles; ++i) {
     st.fragments += counts[i].fragments;
     st.conservative_fragments += counts[i].cons_fragments;

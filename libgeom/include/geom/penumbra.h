@@ -134,6 +134,8 @@ struct PenumbraOptions {
   /// Largest parametric angle of an arc piece of the outer polygon
   /// (radians, in (0, pi/2]). Default pi/8 (area excess < 2.1%).
   double arc_step = 0.39269908169872414;
+  /// Progress ("penumbra") and cancellation (kCancelled); nullptr = none.
+  const Progress* progress = nullptr;
 };
 
 /// A filled ellipse in the frame: center + cos(t) axis1 + sin(t) axis2,
@@ -195,7 +197,7 @@ struct PenumbraRegions {
 /// The regions of every triangle of `mesh`. Runs in parallel (TBB) over
 /// triangles; the result does not depend on the thread count. O(T) time.
 Result<PenumbraRegions> compute_penumbra(const Mesh& mesh, const Light& light, const ReceiverPlane& receiver,
-                                         const PenumbraOptions& options = {}, const Progress* progress = nullptr);
+                                         const PenumbraOptions& options = {});
 
 /// The region of one triangle (a, b, c), in `frame` (from receiver_frame,
 /// normal towards the light); nullopt when empty. The light must already be

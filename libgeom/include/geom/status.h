@@ -5,9 +5,11 @@
 /// carries a kind (`Error`), a human message, and where known the place in
 /// an input file (`FileLoc`: path plus line or byte offset).
 
+#include <charconv>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <variant>
 
@@ -90,10 +92,45 @@ class [[nodiscard]] Result {
 
 /// Programmer errors (never input errors): always on, abort with a message.
 [[noreturn]] void check_failed(const char* expr, const char* file, int line);
+/// The same for a comparison, with both values printed.
+[[noreturn]] void check_op_failed(const char* expr, const std::string& lhs, const std::string& rhs, const char* file,
+                                  int line);
+
+namespace detail {
+/// A value for a failed check's message: numbers exactly (shortest round
+/// trip), enums by their integer, anything else as "(value)".
+template <class T>
+std::string check_value(const T& v) {
+  if constexpr (std::is_floating_point_v<T>) {
+    char buf[32];
+    return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+  } else if constexpr (std::is_enum_v<T>) {
+    return std::to_string(static_cast<long long>(v));
+  } else if constexpr (std::is_integral_v<T>) {
+    return std::to_string(v);
+  } else {
+    return "(value)";
+  }
+}
+template <class A, class B, class Op>
+void check_op(const A& a, const B& b, Op op, const char* expr, const char* file, int line) {
+  if (!op(a, b)) check_op_failed(expr, check_value(a), check_value(b), file, line);
+}
+}  // namespace detail
 }  // namespace geom
 
 #define VISCELL_CHECK(cond) \
   ((cond) ? (void)0 : ::geom::check_failed(#cond, __FILE__, __LINE__))
+/// Invariants between two values (always on): on failure both are printed,
+/// as meshoptimizer and pbrt-v4 assert their preconditions.
+#define VISCELL_CHECK_OP(a, b, op) \
+  ::geom::detail::check_op((a), (b), [](const auto& x, const auto& y) { return x op y; }, #a " " #op " " #b, __FILE__, __LINE__)
+#define VISCELL_CHECK_EQ(a, b) VISCELL_CHECK_OP(a, b, ==)
+#define VISCELL_CHECK_NE(a, b) VISCELL_CHECK_OP(a, b, !=)
+#define VISCELL_CHECK_LT(a, b) VISCELL_CHECK_OP(a, b, <)
+#define VISCELL_CHECK_LE(a, b) VISCELL_CHECK_OP(a, b, <=)
+#define VISCELL_CHECK_GT(a, b) VISCELL_CHECK_OP(a, b, >)
+#define VISCELL_CHECK_GE(a, b) VISCELL_CHECK_OP(a, b, >=)
 #ifdef NDEBUG
 #define VISCELL_DCHECK(cond) ((void)0)
 #else

@@ -45,6 +45,7 @@
 #include <vector>
 
 #include "geom/mesh.h"
+#include "geom/progress.h"
 #include "geom/status.h"
 
 namespace geom {
@@ -112,6 +113,9 @@ struct ValidityOptions {
   double rel_tolerance = 1e-12;
   /// 3D polygonal viewcells: certify the bracket with the exact predicate.
   bool certify = true;
+  /// Progress ("validity") and cancellation (kCancelled) of the many-extent
+  /// calls (sample_region, region_mesh); nullptr = none.
+  const Progress* progress = nullptr;
 };
 
 // ---------------------------------------------------------------- 2D

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstdint>
 #include <map>
 #include <vector>
@@ -27,9 +26,6 @@ bool zero_area(const Mesh& m, const Tri& t);
 
 inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
 inline Soup to_soup(const Mesh& m) { return Soup{m.positions, m.triangles}; }
-inline double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // --- watertight_merge.cpp ---
 

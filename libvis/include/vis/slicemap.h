@@ -76,6 +76,7 @@
 #include <vector>
 
 #include "geom/mesh.h"
+#include "geom/progress.h"
 #include "geom/status.h"
 #include "vis/grid.h"
 #include "vis/raster.h"
@@ -110,6 +111,9 @@ struct VoxelizeOptions {
   /// Refuse (kResourceLimit, before allocating) when the estimate exceeds
   /// this many bytes; 0 = no limit.
   uint64_t max_memory = 0;
+  /// Progress ("voxelize", by groups of tiles) and cancellation
+  /// (kCancelled); nullptr = none.
+  const geom::Progress* progress = nullptr;
 };
 
 /// Counts and timings of one voxelization.

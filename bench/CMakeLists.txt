@@ -6,11 +6,10 @@ target_link_libraries(voxelize_bench PRIVATE vis viscell_check geom TBB::tbb ZLI
 target_compile_definitions(voxelize_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # Validity regions (issue 3): throughput, and the stiff-case accuracy study
-# of docs/ACCURACY.md (it reaches the MPFR evaluations in libgeom/src/internal).
+# of docs/ACCURACY.md (through geom/validity_study.h and geom/mpfr.h).
 add_executable(validity_bench validity_bench.cpp)
 target_link_libraries(validity_bench PRIVATE geom TBB::tbb viscell_flags)
 add_executable(validity_accuracy validity_accuracy.cpp)
-target_include_directories(validity_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 target_link_libraries(validity_accuracy PRIVATE geom viscell_flags)
 
 # Watertightness repair (issue 5): bench/repair over the real broken meshes.
@@ -24,7 +23,6 @@ add_executable(penumbra_bench penumbra_bench.cpp)
 target_link_libraries(penumbra_bench PRIVATE geom TBB::tbb viscell_flags)
 target_compile_definitions(penumbra_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 add_executable(penumbra_accuracy penumbra_accuracy.cpp)
-target_include_directories(penumbra_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 target_link_libraries(penumbra_accuracy PRIVATE geom viscell_flags)
 
 # Bitmask visibility sampling (issue 7): ours (hough, exact) against Embree

@@ -9,6 +9,7 @@
 //
 //   penumbra_accuracy [samples_per_case]   (default 200)
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,15 +18,15 @@
 #include <string>
 #include <vector>
 
+#include "geom/mpfr.h"
 #include "geom/penumbra.h"
 #include "geom/vec.h"
-#include "internal/mpfr_eval.h"
 
 namespace {
 
 using geom::Vec2d;
 using geom::Vec3d;
-using geom::detail::Mp;
+using geom::Mp;
 using Mp3 = std::array<Mp, 3>;
 constexpr int kDirs = 1440;
 
@@ -82,7 +83,7 @@ std::vector<Mp> mp_support(const Case& c, const geom::PlaneFrame& f) {
   }
   std::vector<Mp> h(kDirs);
   for (int k = 0; k < kDirs; ++k) {
-    const Mp th = Mp(2) * Mp(3.14159265358979323846) * Mp(k) / Mp(kDirs);
+    const Mp th = Mp(2) * Mp(geom::kPi) * Mp(k) / Mp(kDirs);
     const Mp cx = cos(th), sy = sin(th);
     bool first = true;
     Mp best;

@@ -14,16 +14,15 @@
 #include <string>
 
 #include "geom/validity.h"
+#include "geom/validity_study.h"
 #include "geom/vec.h"
-#include "internal/mpfr_eval.h"
-#include "internal/validity_exact.h"
-#include "internal/validity_forms.h"
 
 namespace {
 
 using geom::Vec2d;
 using geom::Vec3d;
 using geom::kPi;
+namespace study = geom::study;
 constexpr double kDeg = kPi / 180;
 
 struct Row {
@@ -71,39 +70,33 @@ geom::ValidityOptions stable_only() {
 void segment_sample(Row& row, const Vec2d& m, const Vec2d& a, const Vec2d& b, const Vec2d& d, double th,
                     bool thesis_line) {
   geom::Viewcell2 cell = geom::Viewcell2::segment(a, b);
-  auto ref = geom::detail::mp_segment_extent2(m, a, b, d, th);
+  auto ref = study::mpfr_segment_extent(m, a, b, d, th);
   auto st = geom::validity_extent(cell, m, d, th, stable_only());
   auto au = geom::validity_extent(cell, m, d, th);
   if (!st || !au) return;
   ++row.samples;
-  const double tref = ref.bounded ? ref.t : INFINITY;
+  const double tref = ref.t;  // +inf when unbounded
   row.stable = std::max(row.stable, rel(st->t, tref));
   row.autop = std::max(row.autop, rel(au->t, tref));
   row.fallbacks += au->precision_bits > 53;
   if (au->bounded != ref.bounded) ++row.mismatched_bounded;
   if (thesis_line) {  // eq. 5.6 literally, both circles, in the line's frame
     row.has_thesis = true;
-    auto f = geom::detail::segment_frame<double>(m, a, b, d);
-    double best = INFINITY;
-    for (int k = -1; k <= 1; k += 2) {
-      const double t = geom::detail::line_circle_t_thesis(f.m2, f.d1, f.d2, std::sin(th), std::cos(th), k);
-      if (t > 0) best = std::min(best, t);
-    }
-    row.thesis = std::max(row.thesis, rel(best, tref));
+    row.thesis = std::max(row.thesis, rel(study::thesis_line_extent(m, a, b, d, th), tref));
   }
   if (!ref.bounded || ref.t == 0) return;
   // Sensitivity to Θ (the predicate decides for Θ up to one rounding).
   const double h = 1e-7 * th;
-  auto r2 = geom::detail::mp_segment_extent2(m, a, b, d, th + h);
+  auto r2 = study::mpfr_segment_extent(m, a, b, d, th + h);
   const double kappa = r2.bounded ? std::fabs(r2.t - ref.t) / ref.t / (h / th) : INFINITY;
   const double delta = 1e-9;
   if (!(kappa * 1.2e-16 < delta / 10)) {
     ++row.exact_skipped;
     return;
   }
-  geom::detail::ExactS2 in{m, d, au->t * (1 - delta)}, out{m, d, au->t * (1 + delta)};
   ++row.exact_checked;
-  if (!geom::detail::exact_valid_segment2(m, in, a, b, th) || geom::detail::exact_valid_segment2(m, out, a, b, th))
+  if (!study::exact_valid_segment_at(m, d, au->t * (1 - delta), a, b, th) ||
+      study::exact_valid_segment_at(m, d, au->t * (1 + delta), a, b, th))
     ++row.exact_failed;
 }
 
@@ -133,21 +126,20 @@ int main(int argc, char** argv) {
     pt.has_thesis = true;
     for (int i = 0; i < n; ++i) {
       Vec2d m{u(rng) * 2 - 1, 1 + u(rng)}, v{u(rng) * 4 - 2, 0}, d = rdir();
-      auto ref = geom::detail::mp_viewpoint_extent2(m, v, d, th);
-      const double tref = ref.bounded ? ref.t : INFINITY;
+      auto ref = study::mpfr_viewpoint_extent(m, v, d, th);
+      const double tref = ref.t;
       auto st = geom::validity_extent(geom::Viewcell2::point(v), m, d, th, stable_only());
       auto au = geom::validity_extent(geom::Viewcell2::point(v), m, d, th);
-      const double s = std::sin(th), c = std::cos(th);
-      double tt = geom::detail::viewpoint_extent_thesis<double>(m, v, d, s, c);
+      const double tt = study::thesis_viewpoint_extent(m, v, d, th);
       ++pt.samples;
       pt.thesis = std::max(pt.thesis, rel(tt > 0 ? tt : INFINITY, tref));
       pt.stable = std::max(pt.stable, rel(st->t, tref));
       pt.autop = std::max(pt.autop, rel(au->t, tref));
       pt.fallbacks += au->precision_bits > 53;
-      geom::detail::ExactS2 in{m, d, au->t * (1 - 1e-9)}, out{m, d, au->t * (1 + 1e-9)};
       if (ref.bounded && ref.t > 0) {
         ++pt.exact_checked;
-        if (!geom::detail::exact_valid_viewpoint2(m, in, v, th) || geom::detail::exact_valid_viewpoint2(m, out, v, th))
+        if (!study::exact_valid_viewpoint_at(m, d, au->t * (1 - 1e-9), v, th) ||
+            study::exact_valid_viewpoint_at(m, d, au->t * (1 + 1e-9), v, th))
           ++pt.exact_failed;
       }
     }
@@ -170,16 +162,11 @@ int main(int argc, char** argv) {
       const int k = (i & 1) ? 1 : -1;
       const double ga = (k > 0 ? th : kPi - th) + ((i & 2) ? off : -off) * (0.5 + u(rng));
       const double m2 = 0.5 + u(rng), d1 = std::cos(ga), d2 = std::sin(ga);
-      geom::detail::Mp tm(th);
-      auto ref = geom::detail::line_circle<geom::detail::Mp>(geom::detail::Mp(0.0), geom::detail::Mp(m2),
-                                                             geom::detail::Mp(d1), geom::detail::Mp(d2), sin(tm),
-                                                             cos(tm), k);
-      auto st = geom::detail::line_circle<double>(0.0, m2, d1, d2, std::sin(th), std::cos(th), k);
-      const double tt = geom::detail::line_circle_t_thesis(m2, d1, d2, std::sin(th), std::cos(th), k);
-      const double tref = ref.touches ? ref.t.to_double() : INFINITY;
+      const double tref = study::mpfr_circle_t(m2, d1, d2, th, k);
+      const double tt = study::thesis_circle_t(m2, d1, d2, th, k);
       ++r.samples;
       r.thesis = std::max(r.thesis, rel(tt > 0 ? tt : INFINITY, tref));
-      r.stable = std::max(r.stable, rel(st.touches ? st.t : INFINITY, tref));
+      r.stable = std::max(r.stable, rel(study::stable_circle_t(m2, d1, d2, th, k), tref));
       r.autop = r.stable;  // no automatic path for a lone circle: see the line rows
     }
     print(r);
@@ -243,14 +230,11 @@ int main(int argc, char** argv) {
         Vec2d e{0, 0}, a{u(rng) * 2 - 1, 1 + u(rng)};
         Vec2d b{a[0] + std::cos(gam), a[1] + std::sin(gam)};
         Vec2d nrm{0, 1};
-        double al = 0, alr = 0;
-        const double ref = geom::detail::mp_face_single_viewpoint_min(a, b, e, nrm, th, &alr);
-        double val = 0;
-        const bool ok = geom::detail::face_single_viewpoint_min<double>(a, b, e, nrm, std::sin(th), std::cos(th),
-                                                                       &val, &al);
+        const double ref = study::mpfr_face_single_viewpoint_min(a, b, e, nrm, th);
+        const double val = study::face_single_viewpoint_min(a, b, e, nrm, th);
         auto lib = geom::face_validity(geom::Viewcell2::point(e), a, b, nrm, th);
         ++r.samples;
-        r.stable = std::max(r.stable, rel(ok ? val : INFINITY, ref));
+        r.stable = std::max(r.stable, rel(val, ref));
         r.autop = std::max(r.autop, rel(lib->upper, ref));
       }
       print(r);
@@ -267,7 +251,7 @@ int main(int argc, char** argv) {
       Vec3d p{u(rng), u(rng), u(rng)}, m{p[0] + nrm[0] * 2 + u(rng), p[1] + nrm[1] * 2, p[2] + nrm[2] * 2};
       geom::Viewcell3 cell;
       cell.planes.push_back({p, nrm, false});
-      auto ref = geom::detail::mp_plane_extent3(m, p, nrm, d, th);
+      auto ref = study::mpfr_plane_extent(m, p, nrm, d, th);
       geom::ValidityOptions o = stable_only();
       o.certify = false;
       auto st = geom::validity_extent(cell, m, d, th, o);

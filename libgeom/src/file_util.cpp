@@ -1,3 +1,4 @@
+// Whole-file reads and atomic writes (temporary file in the target folder, then rename).
 #include "geom/file_util.h"
 
 #include <unistd.h>

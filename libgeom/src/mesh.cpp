@@ -1,3 +1,4 @@
+// Mesh helpers: corner attributes split into per-vertex ones, bounding boxes.
 #include "geom/mesh.h"
 
 #include <limits>

@@ -11,6 +11,7 @@
 #include <limits>
 #include <string>
 
+#include "geom/hull.h"
 #include "internal/penumbra_exact.h"
 #include "internal/penumbra_impl.h"
 
@@ -154,7 +155,7 @@ std::vector<Vec2d> merge_convex_hulls(const std::vector<std::vector<Vec2d>>& pol
   // Rounding can leave a constructed "convex" polygon very slightly
   // non-convex, and then a chain not monotone: sort in that rare case.
   if (!std::is_sorted(all.begin(), all.end(), lex)) std::sort(all.begin(), all.end(), lex);
-  return monotone_chain_sorted(all);
+  return convex_hull_sorted(all);
 }
 
 std::optional<HalfPlane2> one_sided_cut(const std::array<Vec3d, 3>& tri, const PlaneFrame& f) {

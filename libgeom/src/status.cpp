@@ -1,3 +1,4 @@
+// Status messages and the abort of a failed internal check.
 #include "geom/status.h"
 
 #include <cstdio>

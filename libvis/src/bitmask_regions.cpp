@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "bitmask_internal.h"
+#include "geom/hull.h"
 
 namespace vis::detail {
 namespace {
@@ -162,7 +163,7 @@ Region influence_region(const Patch& source, const Patch& receiver, int width, i
   // normal component of a point drops out, so lifted points map like their feet).
   const Vec3d nu = cross(receiver.u, receiver.v);
   const double nn = dot(nu, nu);
-  std::vector<std::array<double, 2>> pts;
+  std::vector<geom::Vec2d> pts;
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (const Vec3d& x : poly) {
     const double hx = h(x);
@@ -191,23 +192,7 @@ Region influence_region(const Patch& source, const Patch& receiver, int width, i
     r.empty = true;
     return r;
   }
-  // Convex hull (Andrew's monotone chain), counter-clockwise.
-  std::sort(pts.begin(), pts.end());
-  std::vector<std::array<double, 2>> hull(2 * pts.size());
-  auto cr = [](const std::array<double, 2>& o, const std::array<double, 2>& a, const std::array<double, 2>& b) {
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-  };
-  size_t k = 0;
-  for (size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cr(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && cr(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  hull.resize(k > 1 ? k - 1 : k);
-  r.hull = std::move(hull);
+  r.hull = geom::convex_hull(std::move(pts));  // counter-clockwise
   return r;
 }
 

@@ -1,5 +1,6 @@
 // Exact orientation predicates at rational grid samples (CGAL interval
 // filter, then CGAL::Exact_rational). Used by the `exact` raster rules.
+// Based on: thesis ch. 7 §3 (the rasterizer's sampling rules, decided exactly), SPEC.md `--rules exact`.
 #include "vis/exact_grid.h"
 
 #include <CGAL/Exact_rational.h>

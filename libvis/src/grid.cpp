@@ -1,4 +1,5 @@
 // Voxel grids: validation, voxel centres, image <-> voxel indices, perspective camera frames (SPEC.md "Voxel grids", "Cameras").
+// Based on: thesis ch. 7 §3.2 (perspective grids: slices uniform in view depth).
 #include "vis/grid.h"
 
 #include <algorithm>

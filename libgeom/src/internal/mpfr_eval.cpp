@@ -60,9 +60,4 @@ double mp_face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d&
   return value.to_double();
 }
 
-double mp_viewpoint_extent_thesis(const Vec2d& m, const Vec2d& v, const Vec2d& dir, double theta) {
-  Mp th(theta);
-  return viewpoint_extent_thesis<Mp>(to_mp(m), to_mp(v), vnormalized(to_mp(dir)), sin(th), cos(th)).to_double();
-}
-
 }  // namespace geom::detail

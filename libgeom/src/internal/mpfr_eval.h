@@ -37,8 +37,4 @@ MpExtent3 mp_plane_extent3(const Vec3d& m, const Vec3d& p, const Vec3d& n, const
 double mp_face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n, double theta,
                                     double* alpha);
 
-// The thesis' literal forms (for the study): eq. 5.4 as the quadratic formula
-// and eq. 5.6 with its 1 − ... denominator, evaluated at 256 bits.
-double mp_viewpoint_extent_thesis(const Vec2d& m, const Vec2d& v, const Vec2d& dir, double theta);
-
 }  // namespace geom::detail

@@ -14,9 +14,5 @@ namespace geom::detail {
 /// (1 point for coincident inputs, 2 for collinear ones, none for none).
 std::vector<Vec2d> convex_hull_exact(const std::vector<Vec2d>& points);
 
-/// Andrew's monotone chain over points already sorted lexicographically by
-/// (x, y), with exact orientations: the hull counter-clockwise, starting at
-/// the lexicographically smallest point, without collinear points. O(n).
-std::vector<Vec2d> monotone_chain_sorted(const std::vector<Vec2d>& sorted);
 
 }  // namespace geom::detail

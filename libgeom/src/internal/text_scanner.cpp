@@ -1,3 +1,4 @@
+// The line tokenizer of the text mesh formats, and the byte checks they share.
 #include "internal/text_scanner.h"
 
 #include <algorithm>

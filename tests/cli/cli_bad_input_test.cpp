@@ -4,12 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cctype>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "run_command.h"
+#include "test_files.h"
+#include "test_names.h"
 #include "test_paths.h"
 
 namespace {
@@ -41,12 +42,6 @@ std::vector<std::string> bad_files() {
   std::sort(out.begin(), out.end());
   if (out.empty()) out.push_back("no_bad_files_found");
   return out;
-}
-
-std::string test_name(const std::string& rel) {
-  std::string s;
-  for (char c : rel) s += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-  return s;
 }
 
 CommandResult viscell(const std::vector<std::string>& args) {
@@ -89,7 +84,7 @@ TEST_P(BadInput, InfoExitsTwoWithOneErrorLine) {
 }
 
 TEST_P(BadInput, ConvertExitsTwoAndLeavesNoFile) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   const std::string out = tmp.file("x.ply");
   CommandResult r = viscell({"convert", path(), out});
@@ -101,10 +96,12 @@ TEST_P(BadInput, ConvertExitsTwoAndLeavesNoFile) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Files, BadInput, ::testing::ValuesIn(bad_files()),
-                         [](const ::testing::TestParamInfo<std::string>& i) { return test_name(i.param); });
+                         [](const ::testing::TestParamInfo<std::string>& i) {
+                           return testing_names::identifier(i.param);
+                         });
 
 TEST(BadInputCli, NonexistentInputIsBadInput) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   const std::string missing = tmp.file("no_such_mesh.obj");
   CommandResult r = viscell({"info", missing, "--json"});
@@ -119,7 +116,7 @@ TEST(BadInputCli, NonexistentInputIsBadInput) {
 }
 
 TEST(BadInputCli, DirectoryAsInputIsBadInput) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   const std::string dir = tmp.file("folder.obj");
   fs::create_directory(dir);
@@ -131,7 +128,7 @@ TEST(BadInputCli, DirectoryAsInputIsBadInput) {
 
 // Usage errors: exit 1, a message on stderr, nothing on stdout.
 TEST(BadInputCli, UsageErrorsExitOne) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   const std::string spot = testing_paths::shared("cad/spot.obj");
   const std::string out = tmp.file("out.ply");
@@ -159,7 +156,7 @@ TEST(BadInputCli, UsageErrorsExitOne) {
 
 // An output whose format cannot be told from its name: refused, nothing written.
 TEST(BadInputCli, UnknownOutputFormatWritesNothing) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   CommandResult r = viscell({"convert", testing_paths::shared("cad/spot.obj"), tmp.file("out.xyz")});
   EXPECT_TRUE(r.exit_code == 1 || r.exit_code == 2) << r.describe();
@@ -169,7 +166,7 @@ TEST(BadInputCli, UnknownOutputFormatWritesNothing) {
 
 // An output folder that does not exist: the write fails, nothing is created.
 TEST(BadInputCli, MissingOutputFolderFailsCleanly) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   CommandResult r = viscell({"convert", testing_paths::shared("cad/spot.obj"), tmp.file("missing/out.ply")});
   EXPECT_NE(r.exit_code, 0) << r.describe();

@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -14,6 +13,8 @@
 #include <vector>
 
 #include "run_command.h"
+#include "test_files.h"
+#include "test_names.h"
 #include "test_paths.h"
 
 namespace {
@@ -26,7 +27,7 @@ using testing_cmd::run_command;
 const json& reference() {
   static const json ref = [] {
     bool ok = false;
-    std::string text = testing_cmd::read_bytes(testing_paths::data("../reference_counts/mesh_counts.json"), &ok);
+    std::string text = testing_files::read_bytes(testing_paths::data("../reference_counts/mesh_counts.json"), &ok);
     json j = json::parse(text, nullptr, false);
     return ok && j.is_object() && j.contains("meshes") ? j : json();
   }();
@@ -106,10 +107,7 @@ std::vector<Case> cases() {
 }
 
 std::string case_name(const Case& c) {
-  std::string s = std::string(sources()[c.source].name) + "_to_" + targets()[c.target].label;
-  for (char& ch : s)
-    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-  return s;
+  return testing_names::identifier(std::string(sources()[c.source].name) + "_to_" + targets()[c.target].label);
 }
 
 /// Largest error a coordinate may pick up in `t`, for a mesh whose reference
@@ -160,7 +158,7 @@ const char* kTopologyKeys[] = {"components",          "boundary_edges",        "
 
 /// Every output file is the named one or its sidecar (stem.bin, stem.mtl):
 /// no temporary file is left.
-void expect_only_outputs(const testing_cmd::TempDir& tmp, const std::vector<std::string>& names) {
+void expect_only_outputs(const testing_files::TempDir& tmp, const std::vector<std::string>& names) {
   for (const std::string& e : tmp.entries()) {
     bool ok = false;
     for (const std::string& n : names) {
@@ -178,7 +176,7 @@ TEST_P(ConvertRoundTrip, CountsAndBoundsSurvive) {
   const Source& src = sources()[GetParam().source];
   const Target& tgt = targets()[GetParam().target];
   const json& want = reference()["meshes"][src.name];
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
 
   // There: source -> target format.
@@ -269,13 +267,13 @@ INSTANTIATE_TEST_SUITE_P(RealMeshes, ConvertRoundTrip, ::testing::ValuesIn(cases
 
 // convert refuses to overwrite its own input, however the path is spelled.
 TEST(ConvertCli, RefusesToOverwriteItsInput) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   bool ok = false;
-  const std::string bytes = testing_cmd::read_bytes(testing_paths::shared("cad/spot.obj"), &ok);
+  const std::string bytes = testing_files::read_bytes(testing_paths::shared("cad/spot.obj"), &ok);
   ASSERT_TRUE(ok);
   const std::string in = tmp.file("spot.obj");
-  ASSERT_TRUE(testing_cmd::write_bytes(in, bytes));
+  ASSERT_TRUE(testing_files::write_bytes(in, bytes));
   const std::string sha = testing_cmd::sha256sum(in);
   const std::vector<std::vector<std::string>> forms = {
       {"convert", in, in},
@@ -295,7 +293,7 @@ TEST(ConvertCli, RefusesToOverwriteItsInput) {
 
 // SPEC.md's --binary (the default) is accepted and gives the same file as no flag.
 TEST(ConvertCli, BinaryFlagIsTheDefault) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   const std::string in = testing_paths::shared("scans/horse.ply");
   for (const char* ext : {"ply", "stl"}) {
@@ -311,7 +309,7 @@ TEST(ConvertCli, BinaryFlagIsTheDefault) {
 
 // Converting twice gives the same bytes (no time stamps, no unordered output).
 TEST(ConvertCli, OutputIsDeterministic) {
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   ASSERT_TRUE(tmp.ok());
   for (const char* ext : {"obj", "ply", "off", "stl", "glb", "drc"}) {
     SCOPED_TRACE(ext);

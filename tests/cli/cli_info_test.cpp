@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
@@ -12,6 +11,8 @@
 #include <vector>
 
 #include "run_command.h"
+#include "test_files.h"
+#include "test_names.h"
 #include "test_paths.h"
 
 namespace {
@@ -29,7 +30,7 @@ std::string reference_path() { return testing_paths::data("../reference_counts/m
 const json& reference() {
   static const json ref = [] {
     bool ok = false;
-    std::string text = testing_cmd::read_bytes(reference_path(), &ok);
+    std::string text = testing_files::read_bytes(reference_path(), &ok);
     json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
     return ok && j.is_object() && j.contains("meshes") ? j : json();
   }();
@@ -54,9 +55,7 @@ bool is_slow(const std::string& name) {
 }
 
 std::string test_name(const std::string& mesh) {
-  std::string s = reference().is_null() || !is_slow(mesh) ? "" : "slow_";
-  for (char c : mesh) s += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-  return s;
+  return (reference().is_null() || !is_slow(mesh) ? "" : "slow_") + testing_names::identifier(mesh);
 }
 
 /// Runs viscell with `args`; parses stdout, which must be exactly one JSON object.
@@ -156,7 +155,7 @@ TEST_P(InfoRealMesh, MatchesIndependentCounts) {
   std::string path = testing_paths::shared(name);
   std::string sha = want["sha256"].get<std::string>();
   int64_t bytes = want["bytes"].get<int64_t>();
-  testing_cmd::TempDir tmp;
+  testing_files::TempDir tmp;
   if (name.size() > 3 && name.compare(name.size() - 3, 3, ".gz") == 0) {
     // viscell reads no .gz: gunzip into a temporary file first.
     ASSERT_TRUE(tmp.ok());
@@ -164,7 +163,7 @@ TEST_P(InfoRealMesh, MatchesIndependentCounts) {
     ASSERT_EQ(z.exit_code, 0) << z.describe();
     std::string base = name.substr(name.rfind('/') + 1);
     path = tmp.file(base.substr(0, base.size() - 3));
-    ASSERT_TRUE(testing_cmd::write_bytes(path, z.out));
+    ASSERT_TRUE(testing_files::write_bytes(path, z.out));
     sha = want["sha256_uncompressed"].get<std::string>();
     bytes = want["bytes_uncompressed"].get<int64_t>();
   }
@@ -187,7 +186,7 @@ TEST(InfoCli, ReadsStandardInput) {
   const json& want = reference()["meshes"][name];
   bool ok = false;
   CommandOptions opt;
-  opt.stdin_data = testing_cmd::read_bytes(testing_paths::shared(name), &ok);
+  opt.stdin_data = testing_files::read_bytes(testing_paths::shared(name), &ok);
   ASSERT_TRUE(ok);
   CommandResult r;
   json j = run_json({"info", "-", "--in-format", "obj", "--json"}, r, opt);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "run_command.h"
+#include "test_files.h"
 #include "geom/io.h"
 #include "geom/vec.h"
 #include "test_paths.h"
@@ -18,7 +19,7 @@ namespace {
 
 using nlohmann::json;
 using testing_cmd::CommandResult;
-using testing_cmd::TempDir;
+using testing_files::TempDir;
 
 CommandResult viscell(const std::vector<std::string>& args) {
   std::vector<std::string> argv{testing_paths::viscell()};
@@ -28,7 +29,7 @@ CommandResult viscell(const std::vector<std::string>& args) {
 
 std::string write_obj(const TempDir& d, const std::string& name, const std::string& text) {
   const std::string p = d.file(name);
-  EXPECT_TRUE(testing_cmd::write_bytes(p, text));
+  EXPECT_TRUE(testing_files::write_bytes(p, text));
   return p;
 }
 
@@ -49,7 +50,7 @@ TEST(CliPenumbra, RectLightJsonAreaAndConventions) {
   EXPECT_TRUE(rep["timings_ms"].contains("total"));
   EXPECT_TRUE(rep["timings_ms"].contains("penumbra"));
   EXPECT_EQ(rep["region_count"], 1);
-  const json f = json::parse(testing_cmd::read_bytes(out), nullptr, false);
+  const json f = json::parse(testing_files::read_bytes(out), nullptr, false);
   ASSERT_TRUE(f.is_object());
   ASSERT_EQ(f["regions"].size(), 1u);
   const json& g = f["regions"][0];
@@ -86,7 +87,7 @@ TEST(CliPenumbra, SphereDegenerateTriangleAndSvg) {
   const CommandResult s = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0",
                                    "0", "0", "0", "0", "1", "--umbra", "--out", svg, "--quiet"});
   ASSERT_EQ(s.exit_code, 0) << s.describe();
-  const std::string text = testing_cmd::read_bytes(svg);
+  const std::string text = testing_files::read_bytes(svg);
   EXPECT_EQ(text.rfind("<?xml", 0), 0u);
   EXPECT_NE(text.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
   EXPECT_EQ(text.substr(text.size() - 7), "</svg>\n");

@@ -16,12 +16,14 @@
 #include "geom/diagnostics.h"
 #include "geom/io.h"
 #include "run_command.h"
+#include "test_files.h"
 #include "test_paths.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using testing_files::process_dir;
 
 struct Out {
   testing_cmd::CommandResult r;
@@ -38,12 +40,6 @@ Out repair(const std::string& rel, const std::string& out, std::vector<std::stri
   return o;
 }
 
-std::string tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("viscell_cli_repair_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return (d / name).string();
-}
-
 bool contains(const json& arr, const std::string& s) {
   for (const auto& x : arr)
     if (x == s) return true;
@@ -51,7 +47,7 @@ bool contains(const json& arr, const std::string& s) {
 }
 
 TEST(CliRepair, PerfectCubeComesBackBitForBit) {
-  const std::string out = tmp("cube.obj");
+  const std::string out = process_dir().file("cube.obj");
   auto o = repair("perfect/repair_cube.obj", out, {"--fill-holes", "100"});
   ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
   ASSERT_FALSE(o.j.is_discarded());
@@ -67,7 +63,7 @@ TEST(CliRepair, PerfectCubeComesBackBitForBit) {
 }
 
 TEST(CliRepair, HoleAndFlipRepaired) {
-  const std::string out = tmp("hole.ply");
+  const std::string out = process_dir().file("hole.ply");
   auto o = repair("holes/repair_cube_hole.obj", out);
   ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
   EXPECT_EQ(o.j["before"]["boundary_loops"], 1);
@@ -78,18 +74,18 @@ TEST(CliRepair, HoleAndFlipRepaired) {
   ASSERT_TRUE(m);
   EXPECT_NEAR(*geom::diagnose(*m).volume, 1.0, 1e-12);
 
-  auto f = repair("orientation/repair_cube_flipped.off", tmp("flipped.off"));
+  auto f = repair("orientation/repair_cube_flipped.off", process_dir().file("flipped.off"));
   ASSERT_EQ(f.r.exit_code, 0) << f.r.describe();
   EXPECT_EQ(f.j["before"]["inconsistent_edges"], 3);
   EXPECT_NEAR(f.j["change"]["volume_after"].get<double>(), 1.0, 1e-12);
-  auto in = repair("orientation/repair_cube_inward.off", tmp("inward.off"));
+  auto in = repair("orientation/repair_cube_inward.off", process_dir().file("inward.off"));
   ASSERT_EQ(in.r.exit_code, 0) << in.r.describe();
   EXPECT_TRUE(in.j["before"]["inward"].get<bool>());
   EXPECT_NEAR(in.j["change"]["volume_after"].get<double>(), 1.0, 1e-12);
 }
 
 TEST(CliRepair, InnerWallFailsWithoutFallbackAndIsNotWritten) {
-  const std::string out = tmp("wall.obj");
+  const std::string out = process_dir().file("wall.obj");
   fs::remove(out);
   auto o = repair("inner_wall/repair_cube_inner_wall.obj", out, {"--fill-holes", "0"});
   EXPECT_EQ(o.r.exit_code, 3) << o.r.describe();
@@ -110,7 +106,7 @@ TEST(CliRepair, InnerWallFailsWithoutFallbackAndIsNotWritten) {
 }
 
 TEST(CliRepair, IntersectingShellsByWindingFallback) {
-  auto o = repair("self_intersecting/repair_two_boxes.off", tmp("two.off"),
+  auto o = repair("self_intersecting/repair_two_boxes.off", process_dir().file("two.off"),
                   {"--fallback", "winding", "--resolution", "12"});
   ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
   EXPECT_GT(o.j["before"]["self_intersecting_pairs"].get<int>(), 0);
@@ -121,7 +117,7 @@ TEST(CliRepair, IntersectingShellsByWindingFallback) {
 }
 
 TEST(CliRepair, OpenSheetByAlphaWrap) {
-  auto o = repair("open_sheet/repair_sheet.obj", tmp("sheet.off"),
+  auto o = repair("open_sheet/repair_sheet.obj", process_dir().file("sheet.off"),
                   {"--fallback", "alpha-wrap", "--alpha", "0.1", "--offset", "0.02"});
   ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
   EXPECT_EQ(o.j["fallback_used"], "alpha-wrap");
@@ -129,7 +125,7 @@ TEST(CliRepair, OpenSheetByAlphaWrap) {
 }
 
 TEST(CliRepair, EmptyMeshIsBadInputAndNothingIsWritten) {
-  const std::string out = tmp("empty.obj");
+  const std::string out = process_dir().file("empty.obj");
   fs::remove(out);
   auto o = repair("repair_empty.obj", out);
   EXPECT_EQ(o.r.exit_code, 2) << o.r.describe();

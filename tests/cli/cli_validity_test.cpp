@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "run_command.h"
+#include "test_files.h"
 #include "geom/vec.h"
 #include "test_paths.h"
 
@@ -61,7 +62,7 @@ TEST(CliValidity, InvalidTestExits3AndUnboundedIsNull) {
 }
 
 TEST(CliValidity, RegionSvgAndFace) {
-  testing_cmd::TempDir dir;
+  testing_files::TempDir dir;
   ASSERT_TRUE(dir.ok());
   const std::string svg = dir.file("r.svg");
   CommandResult r;
@@ -72,7 +73,7 @@ TEST(CliValidity, RegionSvgAndFace) {
   ASSERT_EQ(r.exit_code, 0) << r.describe();
   ASSERT_EQ(j["region"]["regions"].size(), 2u);
   EXPECT_EQ(j["region"]["regions"][0]["extents"].size(), 64u);
-  const std::string text = testing_cmd::read_bytes(svg);
+  const std::string text = testing_files::read_bytes(svg);
   EXPECT_EQ(text.rfind("<?xml", 0), 0u);
   EXPECT_NE(text.find("</svg>"), std::string::npos);
   ASSERT_EQ(j["outputs"].size(), 1u);
@@ -85,9 +86,9 @@ TEST(CliValidity, RegionSvgAndFace) {
 }
 
 TEST(CliValidity, MappingReportsWorstPair) {
-  testing_cmd::TempDir dir;
+  testing_files::TempDir dir;
   const std::string pairs = dir.file("pairs.txt");
-  ASSERT_TRUE(testing_cmd::write_bytes(pairs, "# mx my sx sy\n0 2 0.01 2\n\n0 2 0.3 2\n0 4 0 4.2\n"));
+  ASSERT_TRUE(testing_files::write_bytes(pairs, "# mx my sx sy\n0 2 0.01 2\n\n0 2 0.3 2\n0 4 0 4.2\n"));
   CommandResult r;
   json j = run_json({"--mapping", pairs, "--viewcell-segment", "-1", "0", "1", "0", "--theta-deg", "2"}, r);
   EXPECT_EQ(r.exit_code, 3) << r.describe();
@@ -97,7 +98,7 @@ TEST(CliValidity, MappingReportsWorstPair) {
   EXPECT_EQ(j["mapping"]["invalid_pairs"], 1);
   EXPECT_NEAR(j["mapping"]["max_error"]["rad"].get<double>(), 2 * std::atan(0.15 / 2), 1e-13);
   // A malformed line names the file and the line.
-  ASSERT_TRUE(testing_cmd::write_bytes(pairs, "0 2 0.01 2\n0 2 x 2\n"));
+  ASSERT_TRUE(testing_files::write_bytes(pairs, "0 2 0.01 2\n0 2 x 2\n"));
   CommandResult bad = run_command({testing_paths::viscell(), "validity", "--mapping", pairs, "--viewcell-segment",
                                    "-1", "0", "1", "0", "--theta-deg", "2"});
   EXPECT_EQ(bad.exit_code, 2);
@@ -106,7 +107,7 @@ TEST(CliValidity, MappingReportsWorstPair) {
 }
 
 TEST(CliValidity, ThreeDimensionalHalfspaceAndMesh) {
-  testing_cmd::TempDir dir;
+  testing_files::TempDir dir;
   const std::string obj = dir.file("region.obj");
   CommandResult r;
   json j = run_json({"--point", "0", "0", "2", "--halfspace", "0", "0", "0", "0", "0", "-1", "--theta-deg", "10",
@@ -131,9 +132,9 @@ TEST(CliValidity, UsageAndBadInput) {
                                  "0", "1", "0", "--theta-deg", "95", "--direction", "1", "0"});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_TRUE(r.out.empty());
-  testing_cmd::TempDir dir;
+  testing_files::TempDir dir;
   const std::string poly = dir.file("cell.txt");
-  ASSERT_TRUE(testing_cmd::write_bytes(poly, "0 0\n1 0\n1 oops\n"));
+  ASSERT_TRUE(testing_files::write_bytes(poly, "0 0\n1 0\n1 oops\n"));
   r = run_command({testing_paths::viscell(), "validity", "--point", "3", "3", "--viewcell", poly, "--theta-deg", "5",
                    "--direction", "1", "0"});
   EXPECT_EQ(r.exit_code, 2);

@@ -6,8 +6,6 @@
 // force with CGAL's exact predicate, and Embree (`check visibility`).
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <bit>
 #include <cmath>
 #include <cstdlib>
@@ -18,9 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "run_command.h"
-#include "test_paths.h"
 #include "geom/predicates.h"
+#include "run_command.h"
+#include "test_files.h"
+#include "test_paths.h"
 #include "vis/bitmask.h"
 #include "vis/image_io.h"
 
@@ -28,20 +27,12 @@ namespace {
 
 using nlohmann::json;
 using testing_cmd::run_command;
-
-std::string tmp_dir() {
-  static const std::string d = [] {
-    auto p = std::filesystem::temp_directory_path() / ("viscell_cli_visibility_" + std::to_string(getpid()));
-    std::filesystem::create_directories(p);
-    return p.string();
-  }();
-  return d;
-}
+using testing_files::process_dir;
 
 // Two triangles covering x ∈ [-10, 0.4], y ∈ [-10, 10] at z = 1.
 std::string half_plane_obj() {
-  const std::string path = tmp_dir() + "/half.obj";
-  testing_cmd::write_bytes(path, "v -10 -10 1\nv 0.4 -10 1\nv 0.4 10 1\nv -10 10 1\nf 1 2 3\nf 1 3 4\n");
+  const std::string path = process_dir().file("half.obj");
+  testing_files::write_bytes(path, "v -10 -10 1\nv 0.4 -10 1\nv 0.4 10 1\nv -10 10 1\nf 1 2 3\nf 1 3 4\n");
   return path;
 }
 
@@ -56,7 +47,7 @@ std::vector<std::string> base(const std::string& cmd) {
 
 // Minimal .npy v1 reader for '<u8' arrays: shape and words.
 bool read_npy_u64(const std::string& path, std::vector<uint64_t>& shape, std::vector<uint64_t>& data) {
-  const std::string b = testing_cmd::read_bytes(path);
+  const std::string b = testing_files::read_bytes(path);
   if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0 || b[6] != 1) return false;
   const size_t hl = uint8_t(b[8]) | (size_t(uint8_t(b[9])) << 8);
   const std::string h = b.substr(10, hl);
@@ -80,7 +71,7 @@ TEST(CliVisibility, HalfPlaneOccluderByHand) {
   // Segment (sx, sy, 0) → (rx, ry, 2) crosses z = 1 at x = (sx + rx) / 2: hidden iff ≤ 0.4.
   // Samples a, b ∈ {0, 1} at 0.25 / 0.75; texel 0 at rx = 0.25 hides the a = 0 samples (bits 0, 2).
   auto a = base("visibility");
-  const std::string npy = tmp_dir() + "/hidden.npy", png = tmp_dir() + "/shadow.png";
+  const std::string npy = process_dir().file("hidden.npy"), png = process_dir().file("shadow.png");
   a.insert(a.end(), {"--out-hidden", npy, "--out-shadow", png});
   auto r = run_command(a);
   ASSERT_EQ(r.exit_code, 0) << r.describe();
@@ -107,15 +98,15 @@ TEST(CliVisibility, CheckAgreesWithEmbreeAndBadInput) {
   EXPECT_EQ(j["ours_hidden"], 2);
   EXPECT_EQ(j["embree_hidden"], 2);
   auto bad = base("visibility");
-  bad.insert(bad.end(), {"--out-hidden", tmp_dir() + "/x.txt"});
+  bad.insert(bad.end(), {"--out-hidden", process_dir().file("x.txt")});
   EXPECT_EQ(run_command(bad).exit_code, 1);
   auto grid = base("visibility");
   for (size_t i = 0; i + 1 < grid.size(); ++i)
     if (grid[i] == "--samples") grid[i + 1] = "5";  // grid needs a square
   EXPECT_EQ(run_command(grid).exit_code, 1);
   // A sample file with a value outside [0, 1]: bad input (2), naming the line.
-  const std::string f = tmp_dir() + "/samples.txt";
-  testing_cmd::write_bytes(f, "# u v\n0.5 0.5\n0.5 2\n");
+  const std::string f = process_dir().file("samples.txt");
+  testing_files::write_bytes(f, "# u v\n0.5 0.5\n0.5 2\n");
   auto file = base("visibility");
   for (size_t i = 0; i + 1 < file.size(); ++i)
     if (file[i] == "--samples") file.erase(file.begin() + long(i), file.begin() + long(i) + 2);
@@ -146,7 +137,7 @@ geom::Mesh tilted_scene() {
   return m;
 }
 std::string tilted_obj() {
-  const std::string path = tmp_dir() + "/tilted.obj";
+  const std::string path = process_dir().file("tilted.obj");
   std::string text;
   char line[128];
   for (const Vec3d& p : tilted_scene().positions) {
@@ -154,7 +145,7 @@ std::string tilted_obj() {
     text += line;
   }
   text += "f 1 2 3\nf 1 3 4\nf 5 6 7\n";
-  testing_cmd::write_bytes(path, text);
+  testing_files::write_bytes(path, text);
   return path;
 }
 
@@ -186,7 +177,7 @@ TEST(CliVisibility, SourceMaskKeepsTheSamplesOverLitPixelsByHand) {
   // 4 × 2 mask, row 0 = v ∈ [0, ½): lit pixels (0, 0), (2, 1), (3, 1).
   vis::PngImage img;
   img.width = 4, img.height = 2, img.channels = 1, img.pixels = {1, 0, 0, 0, 0, 0, 0.5f, 1};
-  const std::string mask = tmp_dir() + "/mask.png", npy = tmp_dir() + "/masked.npy";
+  const std::string mask = process_dir().file("mask.png"), npy = process_dir().file("masked.npy");
   ASSERT_TRUE(vis::write_png(mask, img));
   auto r = run_command(args("visibility", half_plane_obj(), 16, 2, 1) +
                        std::vector<std::string>{"--source-mask", mask, "--out-hidden", npy});
@@ -216,7 +207,8 @@ TEST(CliVisibility, ColoredShadowOfAHalfPlaneByHand) {
   tex.add_channel("R", vis::PixelType::kFloat).f = {1, 0, 1, 1};
   tex.add_channel("G", vis::PixelType::kFloat).f = {0, 0, 1, 0};
   tex.add_channel("B", vis::PixelType::kFloat).f = {0, 1, 1, 0};
-  const std::string texture = tmp_dir() + "/four.exr", exr = tmp_dir() + "/rgb.exr", png = tmp_dir() + "/rgb.png";
+  const std::string texture = process_dir().file("four.exr"), exr = process_dir().file("rgb.exr"),
+                    png = process_dir().file("rgb.png");
   ASSERT_TRUE(vis::write_exr(texture, tex));
   for (const std::string& out : {exr, png}) {
     auto r = run_command(args("visibility", half_plane_obj(), 16, 2, 1) +
@@ -251,7 +243,7 @@ TEST(CliVisibility, ColoredShadowOfAHalfPlaneByHand) {
 // A minimal reader of the ASCII PLY of --out-rays: vertices, and edges as
 // (vertex1, vertex2, texel_x, texel_y, sample).
 bool read_rays_ply(const std::string& path, std::vector<Vec3d>& vertices, std::vector<std::array<long, 5>>& edges) {
-  std::istringstream in(testing_cmd::read_bytes(path));
+  std::istringstream in(testing_files::read_bytes(path));
   std::string line, word;
   size_t nv = 0, ne = 0;
   std::vector<std::string> edge_props;
@@ -291,10 +283,10 @@ TEST(CliVisibility, OutRaysAreUnblockedByBruteForceAndCountTheVisibleBits) {
   const geom::Mesh scene = tilted_scene();
   const int W = 5, H = 4, N = 16;
   const auto grid_uv = [](uint64_t i) { return std::array<double, 2>{(i % 4 + 0.5) / 4, (i / 4 + 0.5) / 4}; };
-  const std::string npy = tmp_dir() + "/rays_hidden.npy";
+  const std::string npy = process_dir().file("rays_hidden.npy");
   for (const int cap : {100000, 10}) {
     SCOPED_TRACE(cap);
-    const std::string ply = tmp_dir() + "/rays.ply";
+    const std::string ply = process_dir().file("rays.ply");
     auto r = run_command(args("visibility", tilted_obj(), N, W, H) +
                          std::vector<std::string>{"--out-rays", ply, "--max-rays", std::to_string(cap),
                                                   "--out-hidden", npy});
@@ -334,7 +326,7 @@ TEST(CliVisibility, SwapGivesTheTransposedHiddenMapBitForBit) {
   // Grid n × n with --receiver-res n n: sample (a, b) and texel (a, b) are the same
   // doubles ((a+½)/n, (b+½)/n), so swapping the patches transposes (texel, sample).
   const int n = 4;
-  const std::string plain = tmp_dir() + "/plain.npy", swapped = tmp_dir() + "/swapped.npy";
+  const std::string plain = process_dir().file("plain.npy"), swapped = process_dir().file("swapped.npy");
   auto r0 = run_command(args("visibility", tilted_obj(), n * n, n, n) +
                         std::vector<std::string>{"--out-hidden", plain});
   ASSERT_EQ(r0.exit_code, 0) << r0.describe();
@@ -367,7 +359,7 @@ TEST(CliVisibility, SwapGivesTheTransposedHiddenMapBitForBit) {
 
 TEST(CliVisibility, ExrHiddenMapReadsBackAsTheNpyBits) {
   // 100 samples: two words per texel, the second partial (odd channel count 4 → S0..S3).
-  const std::string npy = tmp_dir() + "/h100.npy", exr = tmp_dir() + "/h100.exr";
+  const std::string npy = process_dir().file("h100.npy"), exr = process_dir().file("h100.exr");
   for (const std::string& out : {npy, exr}) {
     auto r = run_command(args("visibility", tilted_obj(), 100, 7, 3) + std::vector<std::string>{"--out-hidden", out});
     ASSERT_EQ(r.exit_code, 0) << r.describe();
@@ -393,14 +385,14 @@ std::string height_exr(int w, int h, const std::string& name) {
   auto& c = img.add_channel("Z", vis::PixelType::kFloat).f;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) c[size_t(y * w + x)] = float(0.1 * ((x + 2 * y) % 5) - 0.2);
-  const std::string path = tmp_dir() + "/" + name;
+  const std::string path = process_dir().file(name);
   EXPECT_TRUE(vis::write_exr(path, img));
   return path;
 }
 
 TEST(CliVisibility, HeightFieldReceiverByBruteForceAndAgainstEmbree) {
   const int W = 6, H = 5, N = 16;
-  const std::string hf = height_exr(W, H, "heights.exr"), npy = tmp_dir() + "/hf.npy";
+  const std::string hf = height_exr(W, H, "heights.exr"), npy = process_dir().file("hf.npy");
   auto r = run_command(args("visibility", tilted_obj(), N, W, H) +
                        std::vector<std::string>{"--receiver-height", hf, "--out-hidden", npy});
   ASSERT_EQ(r.exit_code, 0) << r.describe();
@@ -430,7 +422,8 @@ TEST(CliVisibility, HeightFieldReceiverByBruteForceAndAgainstEmbree) {
 }
 
 TEST(CliVisibility, DecorrelationIsDeterministicAndAgreesWithEmbree) {
-  const std::string a = tmp_dir() + "/dec_a.npy", b = tmp_dir() + "/dec_b.npy", flat = tmp_dir() + "/dec_0.npy";
+  const std::string a = process_dir().file("dec_a.npy"), b = process_dir().file("dec_b.npy"),
+                    flat = process_dir().file("dec_0.npy");
   for (const std::string& out : {a, b}) {
     auto r = run_command(args("visibility", tilted_obj(), 16, 8, 6) +
                          std::vector<std::string>{"--decorrelate", "--seed", "5", "--threads", out == a ? "1" : "2",
@@ -442,8 +435,8 @@ TEST(CliVisibility, DecorrelationIsDeterministicAndAgreesWithEmbree) {
   }
   auto r = run_command(args("visibility", tilted_obj(), 16, 8, 6) + std::vector<std::string>{"--out-hidden", flat});
   ASSERT_EQ(r.exit_code, 0) << r.describe();
-  EXPECT_EQ(testing_cmd::read_bytes(a), testing_cmd::read_bytes(b));
-  EXPECT_NE(testing_cmd::read_bytes(a), testing_cmd::read_bytes(flat));  // the offsets change some pairs
+  EXPECT_EQ(testing_files::read_bytes(a), testing_files::read_bytes(b));
+  EXPECT_NE(testing_files::read_bytes(a), testing_files::read_bytes(flat));  // the offsets change some pairs
   for (const char* seed : {"5", "6"}) {
     auto c = run_command(args("check", tilted_obj(), 16, 8, 6) +
                          std::vector<std::string>{"--decorrelate", "--seed", seed});
@@ -455,12 +448,12 @@ TEST(CliVisibility, DecorrelationIsDeterministicAndAgreesWithEmbree) {
 TEST(CliVisibility, BadSourceAndHeightFilesExit2NamingTheFile) {
   vis::PngImage black;
   black.width = 3, black.height = 3, black.channels = 1, black.pixels.assign(9, 0.0f);
-  const std::string empty = tmp_dir() + "/black_mask.png";
+  const std::string empty = process_dir().file("black_mask.png");
   ASSERT_TRUE(vis::write_png(empty, black));
-  const std::string missing = tmp_dir() + "/no_such_mask.png";
-  const std::string small = height_exr(3, 2, "small_heights.exr"), missing_h = tmp_dir() + "/no_heights.exr";
-  const std::string garbage = tmp_dir() + "/garbage_texture.png";
-  testing_cmd::write_bytes(garbage, "not a png");
+  const std::string missing = process_dir().file("no_such_mask.png");
+  const std::string small = height_exr(3, 2, "small_heights.exr"), missing_h = process_dir().file("no_heights.exr");
+  const std::string garbage = process_dir().file("garbage_texture.png");
+  testing_files::write_bytes(garbage, "not a png");
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
       {{"--source-mask", empty}, "black_mask.png"},
       {{"--source-mask", missing}, "no_such_mask.png"},
@@ -485,7 +478,7 @@ TEST(CliVisibility, BadSourceAndHeightFilesExit2NamingTheFile) {
                 .exit_code,
             1);
   EXPECT_EQ(run_command(args("visibility", half_plane_obj(), 16, 4, 4) +
-                        std::vector<std::string>{"--out-rays", tmp_dir() + "/rays.obj"})
+                        std::vector<std::string>{"--out-rays", process_dir().file("rays.obj")})
                 .exit_code,
             1);
 }

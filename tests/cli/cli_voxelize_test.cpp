@@ -8,36 +8,23 @@
 #include <string>
 #include <vector>
 
+#include "geom/io.h"
 #include "run_command.h"
+#include "test_files.h"
+#include "test_meshes.h"
 #include "test_paths.h"
 
 namespace {
 
 using nlohmann::json;
 using testing_cmd::run_command;
+using testing_files::process_dir;
 
-std::string tmp_dir() {
-  static const std::string d = [] {
-    auto p = std::filesystem::temp_directory_path() / ("viscell_cli_voxelize_" + std::to_string(getpid()));
-    std::filesystem::create_directories(p);
-    return p.string();
-  }();
-  return d;
-}
-
-// Box [0.13, 0.71] x [0.21, 0.83] x [0.37, 0.64] plus two far corner points
-// (unreferenced vertices widen nothing: the grid comes from --bbox).
+// Box [0.13, 0.71] x [0.21, 0.83] x [0.37, 0.64] (test_meshes::box_between's
+// vertices and outward triangles), written by libgeom's OBJ writer.
 std::string box_obj() {
-  const std::string path = tmp_dir() + "/box.obj";
-  const double lo[3] = {0.13, 0.21, 0.37}, hi[3] = {0.71, 0.83, 0.64};
-  std::string s;
-  for (int i = 0; i < 8; ++i)
-    s += "v " + std::to_string((i & 1) ? hi[0] : lo[0]) + " " + std::to_string((i & 2) ? hi[1] : lo[1]) + " " +
-         std::to_string((i & 4) ? hi[2] : lo[2]) + "\n";
-  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  for (auto& t : f) s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
-  testing_cmd::write_bytes(path, s);
+  const std::string path = process_dir().file("box.obj");
+  EXPECT_TRUE(geom::write_mesh(path, test_meshes::box_between({0.13, 0.21, 0.37}, {0.71, 0.83, 0.64})));
   return path;
 }
 
@@ -57,7 +44,7 @@ std::vector<std::string> base(const std::string& mesh) {
 
 TEST(CliVoxelize, JsonReportAndNpyMatchHandCount) {
   const std::string mesh = box_obj();
-  const std::string out = tmp_dir() + "/box.npy";
+  const std::string out = process_dir().file("box.npy");
   auto args = base(mesh);
   for (std::string a : {"--res", "20", "16", "24", "--json", "--out"}) args.push_back(a);
   args.push_back(out);
@@ -74,7 +61,7 @@ TEST(CliVoxelize, JsonReportAndNpyMatchHandCount) {
   EXPECT_EQ(j["params"]["mode"], "solid");
   // .npy: header then NX*NY*NZ bytes in C order.
   bool ok = false;
-  std::string bytes = testing_cmd::read_bytes(out, &ok);
+  std::string bytes = testing_files::read_bytes(out, &ok);
   ASSERT_TRUE(ok);
   ASSERT_EQ(bytes.substr(1, 5), "NUMPY");
   const size_t hlen = uint8_t(bytes[8]) | (size_t(uint8_t(bytes[9])) << 8);
@@ -99,7 +86,7 @@ TEST(CliVoxelize, AxesRulesAndFormats) {
       for (std::string ext : {"binvox", "exr"}) {
         SCOPED_TRACE(axis + " " + rules + " " + ext);
         auto args = base(mesh);
-        const std::string out = tmp_dir() + "/box_" + axis + rules + "." + ext;
+        const std::string out = process_dir().file("box_" + axis + rules + "." + ext);
         for (std::string a : std::vector<std::string>{"--res", "16", "--axis", axis, "--rules", rules, "--json", "--out", out})
           args.push_back(a);
         auto r = run_command(args);
@@ -109,7 +96,7 @@ TEST(CliVoxelize, AxesRulesAndFormats) {
         EXPECT_EQ(j["set_voxels"].get<uint64_t>(), want);
         EXPECT_TRUE(std::filesystem::exists(out));
         bool ok = false;
-        std::string b = testing_cmd::read_bytes(out, &ok);
+        std::string b = testing_files::read_bytes(out, &ok);
         if (ext == "binvox") {
           EXPECT_EQ(b.substr(0, 10), "#binvox 1\n");
         } else {
@@ -136,16 +123,18 @@ TEST(CliVoxelize, ModesAndLocalSlicing) {
 TEST(CliVoxelize, ExitStatuses) {
   const std::string mesh = box_obj();
   auto args = base(mesh);
-  for (std::string a : std::vector<std::string>{"--res", "2048", "--max-memory", "1M", "--out", tmp_dir() + "/big.npy"}) args.push_back(a);
+  for (std::string a :
+       std::vector<std::string>{"--res", "2048", "--max-memory", "1M", "--out", process_dir().file("big.npy")})
+    args.push_back(a);
   auto r = run_command(args);
   EXPECT_EQ(r.exit_code, 4) << r.describe();
   EXPECT_NE(r.err.find("MiB"), std::string::npos);
-  EXPECT_FALSE(std::filesystem::exists(tmp_dir() + "/big.npy"));
+  EXPECT_FALSE(std::filesystem::exists(process_dir().file("big.npy")));
   auto bad_mode = run_command({testing_paths::viscell(), "voxelize", mesh, "--mode", "fluffy"});
   EXPECT_EQ(bad_mode.exit_code, 1) << bad_mode.describe();
-  auto missing = run_command({testing_paths::viscell(), "voxelize", tmp_dir() + "/nope.obj"});
+  auto missing = run_command({testing_paths::viscell(), "voxelize", process_dir().file("nope.obj")});
   EXPECT_EQ(missing.exit_code, 2) << missing.describe();
-  auto bad_out = run_command({testing_paths::viscell(), "voxelize", mesh, "--out", tmp_dir() + "/x.txt"});
+  auto bad_out = run_command({testing_paths::viscell(), "voxelize", mesh, "--out", process_dir().file("x.txt")});
   EXPECT_EQ(bad_out.exit_code, 1) << bad_out.describe();
   // A perspective grid needs --eye, --target and --fov-deg; --bbox / --axis and .binvox do not apply.
   auto persp = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0"});
@@ -154,10 +143,10 @@ TEST(CliVoxelize, ExitStatuses) {
   auto pbox = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0",
                            "--fov-deg", "40", "--bbox", "0", "0", "0", "1", "1", "1"});
   EXPECT_EQ(pbox.exit_code, 1) << pbox.describe();
-  auto pbin = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4", "0.5",
-                           "0", "--fov-deg", "40", "--out", tmp_dir() + "/p.binvox"});
+  auto pbin = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4",
+                           "0.5", "0", "--fov-deg", "40", "--out", process_dir().file("p.binvox")});
   EXPECT_EQ(pbin.exit_code, 1) << pbin.describe();
-  EXPECT_FALSE(std::filesystem::exists(tmp_dir() + "/p.binvox"));
+  EXPECT_FALSE(std::filesystem::exists(process_dir().file("p.binvox")));
   auto behind = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4", "0.5",
                              "9", "--fov-deg", "40"});
   EXPECT_EQ(behind.exit_code, 1) << behind.describe();
@@ -166,7 +155,7 @@ TEST(CliVoxelize, ExitStatuses) {
 
 TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
   const std::string mesh = box_obj();
-  const std::string out = tmp_dir() + "/persp.npy";
+  const std::string out = process_dir().file("persp.npy");
   // Looking along +Z from below the box: default up +Y, right = +Z × +Y = −X.
   auto r = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
                         "0.5", "--fov-deg", "30", "--res", "20", "16", "24", "--json", "--out", out});
@@ -179,7 +168,7 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
   EXPECT_NEAR(j["grid"]["up"][1].get<double>(), 1, 0);
   EXPECT_GT(j["set_voxels"].get<uint64_t>(), 0u);
   bool ok = false;
-  std::string bytes = testing_cmd::read_bytes(out, &ok);
+  std::string bytes = testing_files::read_bytes(out, &ok);
   ASSERT_TRUE(ok);
   const size_t hlen = uint8_t(bytes[8]) | (size_t(uint8_t(bytes[9])) << 8);
   EXPECT_NE(bytes.substr(10, hlen).find("(20, 16, 24)"), std::string::npos) << bytes.substr(10, hlen);
@@ -195,13 +184,13 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
   // Explicit --near/--far, --up, and the exr output.
   auto e = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
                         "0.5", "--up", "1", "0", "0", "--fov-deg", "30", "--near", "2", "--far", "3", "--res", "16",
-                        "--json", "--out", tmp_dir() + "/persp.exr"});
+                        "--json", "--out", process_dir().file("persp.exr")});
   ASSERT_EQ(e.exit_code, 0) << e.describe();
   json je = json::parse(e.out);
   EXPECT_EQ(je["grid"]["near"].get<double>(), 2.0);
   EXPECT_EQ(je["grid"]["far"].get<double>(), 3.0);
   EXPECT_NEAR(je["grid"]["frame"]["down"][0].get<double>(), -1, 1e-12);  // up +X: down −X
-  EXPECT_TRUE(std::filesystem::exists(tmp_dir() + "/persp.exr"));
+  EXPECT_TRUE(std::filesystem::exists(process_dir().file("persp.exr")));
 }
 
 TEST(CliCheckVoxelize, PerspectiveRealMeshNoOursWrong) {

@@ -21,23 +21,16 @@
 namespace {
 
 using geom::Vec3d;
-using test_meshes::add;
-using test_meshes::cross;
-using test_meshes::dot;
 using test_meshes::icosphere;
-using test_meshes::mul;
-using test_meshes::norm;
-using test_meshes::sub;
 using test_meshes::unit_cube;
 
 // ---------------------------------------------------------------- meshes
-
 
 // An irregular tetrahedron whose coordinates are exact in float.
 geom::Mesh tetrahedron(Vec3d offset = {0, 0, 0}) {
   geom::Mesh m;
   m.positions = {{0.125, 0.25, 0.375}, {1.25, 0.125, -0.25}, {0.375, 1.125, 0.25}, {0.5, 0.25, 1.375}};
-  for (Vec3d& p : m.positions) p = add(p, offset);
+  for (Vec3d& p : m.positions) p = geom::add(p, offset);
   m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
   return m;
 }
@@ -80,31 +73,31 @@ struct BruteHit {
 std::vector<BruteHit> brute_hits(const geom::Mesh& m, const Vec3d& o, const Vec3d& d, double tnear, double tfar,
                                  double abs_tol, bool& ambiguous) {
   std::vector<BruteHit> hits;
-  const double dn = norm(d);
+  const double dn = geom::norm(d);
   for (uint32_t f = 0; f < m.triangles.size(); ++f) {
     const Vec3d& p0 = m.positions[m.triangles[f][0]];
     const Vec3d& p1 = m.positions[m.triangles[f][1]];
     const Vec3d& p2 = m.positions[m.triangles[f][2]];
-    const Vec3d e1 = sub(p1, p0), e2 = sub(p2, p0);
-    const Vec3d n = cross(e1, e2);
-    const double area2 = norm(n);
+    const Vec3d e1 = geom::sub(p1, p0), e2 = geom::sub(p2, p0);
+    const Vec3d n = geom::cross(e1, e2);
+    const double area2 = geom::norm(n);
     if (area2 == 0) continue;
-    const Vec3d pv = cross(d, e2);
-    const double det = dot(e1, pv);
-    const Vec3d tv = sub(o, p0);
+    const Vec3d pv = geom::cross(d, e2);
+    const double det = geom::dot(e1, pv);
+    const Vec3d tv = geom::sub(o, p0);
     if (std::fabs(det) < 1e-7 * area2 * dn) {
       // Nearly parallel: ambiguous if the ray runs close to the plane.
-      if (std::fabs(dot(tv, n)) / area2 < 1e3 * abs_tol) ambiguous = true;
+      if (std::fabs(geom::dot(tv, n)) / area2 < 1e3 * abs_tol) ambiguous = true;
       continue;
     }
     const double inv = 1 / det;
-    const double u = dot(tv, pv) * inv;
-    const Vec3d qv = cross(tv, e1);
-    const double v = dot(d, qv) * inv;
-    const double t = dot(e2, qv) * inv;
+    const double u = geom::dot(tv, pv) * inv;
+    const Vec3d qv = geom::cross(tv, e1);
+    const double v = geom::dot(d, qv) * inv;
+    const double t = geom::dot(e2, qv) * inv;
     const double w = 1 - u - v;
     // Distances from the plane hit to the three edge lines: b_i * height_i.
-    const double h0 = area2 / norm(sub(p2, p1)), h1 = area2 / norm(e2), h2 = area2 / norm(e1);
+    const double h0 = area2 / geom::dist(p2, p1), h1 = area2 / geom::norm(e2), h2 = area2 / geom::norm(e1);
     const double dist = std::min({w * h0, u * h1, v * h2});
     const double bmin = std::min({u, v, w});
     const bool inside = bmin >= 0;
@@ -122,7 +115,7 @@ std::vector<BruteHit> brute_hits(const geom::Mesh& m, const Vec3d& o, const Vec3
 
 double bbox_diagonal(const geom::Mesh& m) {
   geom::Box3 b = geom::bounding_box(m);
-  return norm(sub(b.max, b.min));
+  return geom::dist(b.max, b.min);
 }
 
 Vec3d uniform_in(std::mt19937_64& rng, const Vec3d& lo, const Vec3d& hi) {
@@ -137,17 +130,17 @@ Vec3d uniform_in(std::mt19937_64& rng, const Vec3d& lo, const Vec3d& hi) {
 int compare_random_rays(const geom::Mesh& mesh, const geom::Mesh& brute_mesh, const check::EmbreeReference& ref,
                         uint64_t seed, int rays) {
   geom::Box3 box = geom::bounding_box(mesh);
-  const double diag = norm(sub(box.max, box.min));
+  const double diag = geom::dist(box.max, box.min);
   const Vec3d margin{diag, diag, diag};
   const double abs_tol = 1e-6 * diag;
   int compared = 0;
   for (int i = 0; i < rays; ++i) {
     std::mt19937_64 rng(seed + i);
     SCOPED_TRACE("seed " + std::to_string(seed + i));
-    const Vec3d o = uniform_in(rng, sub(box.min, margin), add(box.max, margin));
+    const Vec3d o = uniform_in(rng, geom::sub(box.min, margin), geom::add(box.max, margin));
     const Vec3d target = uniform_in(rng, box.min, box.max);
     std::uniform_real_distribution<double> u(0, 1);
-    const Vec3d d = mul(sub(target, o), 0.5 + 1.5 * u(rng));
+    const Vec3d d = geom::scale(geom::sub(target, o), 0.5 + 1.5 * u(rng));
     double tnear = 0, tfar = std::numeric_limits<double>::infinity();
     if (i % 2) {
       tnear = 2 * u(rng);
@@ -164,13 +157,14 @@ int compare_random_rays(const geom::Mesh& mesh, const geom::Mesh& brute_mesh, co
       EXPECT_EQ(h->triangle, bf[0].tri);
       // Embree's barycentrics give the same point as the brute force.
       const geom::Tri& f = brute_mesh.triangles[h->triangle];
-      Vec3d p = add(add(mul(brute_mesh.positions[f[0]], 1.0 - h->u - h->v), mul(brute_mesh.positions[f[1]], h->u)),
-                    mul(brute_mesh.positions[f[2]], h->v));
-      EXPECT_LT(norm(sub(p, add(o, mul(d, bf[0].t)))), 1e-5 * diag);
+      Vec3d p = geom::add(geom::add(geom::scale(brute_mesh.positions[f[0]], 1.0 - h->u - h->v),
+                                    geom::scale(brute_mesh.positions[f[1]], h->u)),
+                          geom::scale(brute_mesh.positions[f[2]], h->v));
+      EXPECT_LT(geom::dist(p, geom::axpy(o, bf[0].t, d)), 1e-5 * diag);
       // The geometric normal is (p1-p0) x (p2-p0).
-      Vec3d n = cross(sub(brute_mesh.positions[f[1]], brute_mesh.positions[f[0]]),
-                      sub(brute_mesh.positions[f[2]], brute_mesh.positions[f[0]]));
-      EXPECT_GT(dot(n, h->ng), 0.999 * norm(n) * norm(h->ng));
+      Vec3d n = geom::cross(geom::sub(brute_mesh.positions[f[1]], brute_mesh.positions[f[0]]),
+                            geom::sub(brute_mesh.positions[f[2]], brute_mesh.positions[f[0]]));
+      EXPECT_GT(geom::dot(n, h->ng), 0.999 * geom::norm(n) * geom::norm(h->ng));
     }
     EXPECT_EQ(ref.occluded(o, d, tnear, tfar), !bf.empty());
     std::vector<check::RayHit> all = ref.all_hits(o, d, tfar, tnear);
@@ -255,8 +249,8 @@ TEST(EmbreeReference, FarFromOriginWithRecentering) {
   int mismatches = 0;
   for (int i = 0; i < 500; ++i) {
     std::mt19937_64 rng(60000 + i);
-    const Vec3d orig = uniform_in(rng, sub(b.min, {2, 2, 2}), add(b.max, {2, 2, 2}));
-    const Vec3d d = sub(uniform_in(rng, b.min, b.max), orig);
+    const Vec3d orig = uniform_in(rng, geom::sub(b.min, {2, 2, 2}), geom::add(b.max, {2, 2, 2}));
+    const Vec3d d = geom::sub(uniform_in(rng, b.min, b.max), orig);
     bool amb = false;
     auto bf = brute_hits(tet, orig, d, 0, std::numeric_limits<double>::infinity(), 1e-6, amb);
     if (amb) continue;
@@ -322,11 +316,11 @@ std::vector<check::Segment> random_segments(const geom::Mesh& mesh, uint64_t see
   for (int i = 0; i < n; ++i) {
     std::mt19937_64 rng(seed + i);
     check::Segment s;
-    s.a = uniform_in(rng, sub(box.min, margin), add(box.max, margin));
+    s.a = uniform_in(rng, geom::sub(box.min, margin), geom::add(box.max, margin));
     // Short and long segments, so that both outcomes are common.
     std::uniform_real_distribution<double> u(0, 1);
-    Vec3d to = uniform_in(rng, sub(box.min, margin), add(box.max, margin));
-    s.b = add(s.a, mul(sub(to, s.a), u(rng)));
+    Vec3d to = uniform_in(rng, geom::sub(box.min, margin), geom::add(box.max, margin));
+    s.b = geom::lerp(s.a, to, u(rng));
     segs.push_back(s);
   }
   return segs;
@@ -348,12 +342,12 @@ TEST(EmbreeReference, OccludedSegmentsMatchBruteForce) {
   for (int i = 0; i < n; ++i) {
     SCOPED_TRACE("seed " + std::to_string(80000 + i));
     bool ambiguous = false;
-    auto bf = brute_hits(brute, segs[i].a, sub(segs[i].b, segs[i].a), 0, 1, abs_tol, ambiguous);
+    auto bf = brute_hits(brute, segs[i].a, geom::sub(segs[i].b, segs[i].a), 0, 1, abs_tol, ambiguous);
     if (ambiguous) continue;
     ++compared;
     hidden += !bf.empty();
     EXPECT_EQ((*occ)[i], bf.empty() ? 0 : 1);
-    EXPECT_EQ(ref->occluded(segs[i].a, sub(segs[i].b, segs[i].a), 0, 1), !bf.empty());
+    EXPECT_EQ(ref->occluded(segs[i].a, geom::sub(segs[i].b, segs[i].a), 0, 1), !bf.empty());
   }
   EXPECT_GT(compared, n * 9 / 10);
   EXPECT_GT(hidden, compared / 10);
@@ -364,7 +358,8 @@ TEST(EmbreeReference, OccludedSegmentsMatchBruteForce) {
     const geom::Tri& f = cm.mesh.triangles[(i * 7919) % cm.mesh.triangles.size()];
     const geom::Tri& g = cm.mesh.triangles[(i * 104729 + 13) % cm.mesh.triangles.size()];
     auto centroid = [&](const geom::Tri& t) {
-      return mul(add(add(cm.mesh.positions[t[0]], cm.mesh.positions[t[1]]), cm.mesh.positions[t[2]]), 1.0 / 3);
+      return geom::scale(
+          geom::add(geom::add(cm.mesh.positions[t[0]], cm.mesh.positions[t[1]]), cm.mesh.positions[t[2]]), 1.0 / 3);
     };
     on_surface.push_back({centroid(f), centroid(g)});
   }
@@ -373,7 +368,7 @@ TEST(EmbreeReference, OccludedSegmentsMatchBruteForce) {
   ASSERT_TRUE(full && trimmed);
   for (int i = 0; i < 200; ++i) {
     bool ambiguous = false;
-    auto bf = brute_hits(brute, on_surface[i].a, sub(on_surface[i].b, on_surface[i].a), 1e-3, 1 - 1e-3, abs_tol,
+    auto bf = brute_hits(brute, on_surface[i].a, geom::sub(on_surface[i].b, on_surface[i].a), 1e-3, 1 - 1e-3, abs_tol,
                          ambiguous);
     if (!ambiguous) {
       EXPECT_EQ((*trimmed)[i], bf.empty() ? 0 : 1) << "segment " << i;
@@ -417,7 +412,8 @@ TEST(EmbreeReference, BatchedResultsDoNotDependOnThreads) {
   // The packet path agrees with single rays on every segment of this set
   // (it is not guaranteed at edges, but should be overwhelmingly).
   int differ = 0;
-  for (size_t i = 0; i < segs.size(); ++i) differ += one[i] != ref->occluded(segs[i].a, sub(segs[i].b, segs[i].a), 0, 1);
+  for (size_t i = 0; i < segs.size(); ++i)
+    differ += one[i] != ref->occluded(segs[i].a, geom::sub(segs[i].b, segs[i].a), 0, 1);
   EXPECT_LE(differ, 2);
 }
 

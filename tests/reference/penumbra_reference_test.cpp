@@ -27,16 +27,6 @@ using geom::Vec2d;
 using geom::Vec3d;
 using LD = long double;
 
-Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d mul(const Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
-Vec3d unit(const Vec3d& a) { return mul(a, 1 / norm(a)); }
-
 // Exact sign of det[b - a, c - a, d - a] for double inputs: 2200-bit MPFR
 // holds every difference, product and sum of them exactly.
 int orient3d_exact(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) {
@@ -77,6 +67,23 @@ bool segment_meets_triangle_exact(const Vec3d& x, const Vec3d& s, const std::arr
   return (a >= 0 && b >= 0 && c >= 0) || (a <= 0 && b <= 0 && c <= 0);
 }
 
+// A sphere or ellipsoid light: its centre and semi-axes (a sphere's along x, y, z).
+struct Ellipsoid {
+  Vec3d c;
+  std::array<Vec3d, 3> ax;
+  /// c + u₀·ax₀ + u₁·ax₁ + u₂·ax₂: the point of unit-ball coordinates u.
+  Vec3d at(const Vec3d& u) const {
+    return geom::add(
+        c, geom::add(geom::scale(ax[0], u[0]), geom::add(geom::scale(ax[1], u[1]), geom::scale(ax[2], u[2]))));
+  }
+};
+Ellipsoid ellipsoid_of(const geom::Light& light) {
+  if (const auto* s = std::get_if<geom::SphereLight>(&light))
+    return {s->center, {Vec3d{s->radius, 0, 0}, Vec3d{0, s->radius, 0}, Vec3d{0, 0, s->radius}}};
+  const auto& e = std::get<geom::EllipsoidLight>(light);
+  return {e.center, e.axes};
+}
+
 // Light samples: a grid over a polygon light's fan (with its vertices and
 // edges), Fibonacci points on a sphere's / ellipsoid's surface (a hidden
 // interior point implies a hidden surface point further along the ray).
@@ -90,25 +97,17 @@ std::vector<Vec3d> light_samples(const geom::Light& light, int n) {
       for (int i = 0; i <= g; ++i)
         for (int j = 0; i + j <= g; ++j) {
           const double a = double(i) / g, b = double(j) / g;
-          out.push_back(add(v[0], add(mul(sub(v[k], v[0]), a), mul(sub(v[k + 1], v[0]), b))));
+          out.push_back(geom::add(
+              v[0], geom::add(geom::scale(geom::sub(v[k], v[0]), a), geom::scale(geom::sub(v[k + 1], v[0]), b))));
         }
     return out;
   }
-  Vec3d c;
-  std::array<Vec3d, 3> ax;
-  if (const auto* s = std::get_if<geom::SphereLight>(&light)) {
-    c = s->center;
-    ax = {Vec3d{s->radius, 0, 0}, Vec3d{0, s->radius, 0}, Vec3d{0, 0, s->radius}};
-  } else {
-    const auto& e = std::get<geom::EllipsoidLight>(light);
-    c = e.center;
-    ax = e.axes;
-  }
+  const Ellipsoid e = ellipsoid_of(light);
   const double ga = geom::kPi * (3 - std::sqrt(5.0));
   for (int i = 0; i < n; ++i) {
     const double z = 1 - 2 * (i + 0.5) / n, r = std::sqrt(1 - z * z), phi = ga * i;
     const double x = r * std::cos(phi), y = r * std::sin(phi);
-    out.push_back(add(c, add(mul(ax[0], x), add(mul(ax[1], y), mul(ax[2], z)))));
+    out.push_back(e.at({x, y, z}));
   }
   return out;
 }
@@ -123,7 +122,7 @@ std::vector<Vec2d> boundary_points(const geom::PenumbraRegion& r, int per_piece)
         const double t = (k + 0.5) / per_piece;
         const Vec2d& a = p[i];
         const Vec2d& b = p[(i + 1) % p.size()];
-        out.push_back({a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])});
+        out.push_back(geom::lerp(a, b, t));
       }
   };
   if (r.arcs.empty()) {
@@ -176,7 +175,7 @@ Offsets offset_points(const geom::PenumbraRegion& r, const geom::PlaneFrame& f, 
     g[0] += p[0] / r.polygon2.size();
     g[1] += p[1] / r.polygon2.size();
     for (const Vec2d& q : r.polygon2) diam = std::max(diam, std::hypot(p[0] - q[0], p[1] - q[1]));
-    far = std::max(far, norm(f.to_3d(p)));
+    far = std::max(far, geom::norm(f.to_3d(p)));
   }
   const double delta = 1e-9 * std::max(diam, far);
   Offsets o;
@@ -193,16 +192,18 @@ Offsets offset_points(const geom::PenumbraRegion& r, const geom::PlaneFrame& f, 
 // onto the light's plane, clip the light by it, take the centroid.
 std::optional<Vec3d> witness_polygon(const Vec3d& x, const std::array<Vec3d, 3>& t, const geom::PolygonLight& l) {
   const auto& v = l.vertices;
-  const Vec3d n = unit(cross(sub(v[1], v[0]), sub(v[2], v[0])));
-  const Vec3d e1 = unit(sub(v[1], v[0])), e2 = cross(n, e1);
-  auto to2 = [&](const Vec3d& p) { return std::array<LD, 2>{LD(dot(sub(p, v[0]), e1)), LD(dot(sub(p, v[0]), e2))}; };
+  const Vec3d n = geom::normalized(geom::cross(geom::sub(v[1], v[0]), geom::sub(v[2], v[0])));
+  const Vec3d e1 = geom::normalized(geom::sub(v[1], v[0])), e2 = geom::cross(n, e1);
+  auto to2 = [&](const Vec3d& p) {
+    return std::array<LD, 2>{LD(geom::dot(geom::sub(p, v[0]), e1)), LD(geom::dot(geom::sub(p, v[0]), e2))};
+  };
   std::vector<std::array<LD, 2>> tri2, poly;
   for (const Vec3d& p : t) {
-    const double den = dot(sub(p, x), n);
+    const double den = geom::dot(geom::sub(p, x), n);
     if (!(std::abs(den) > 0)) return std::nullopt;
-    const double lam = dot(sub(v[0], x), n) / den;
+    const double lam = geom::dot(geom::sub(v[0], x), n) / den;
     if (!(lam > 1)) return std::nullopt;
-    tri2.push_back(to2(add(x, mul(sub(p, x), lam))));
+    tri2.push_back(to2(geom::add(x, geom::scale(geom::sub(p, x), lam))));
   }
   for (const Vec3d& p : v) poly.push_back(to2(p));
   auto signed_area = [](const std::vector<std::array<LD, 2>>& q) {
@@ -235,7 +236,7 @@ std::optional<Vec3d> witness_polygon(const Vec3d& x, const std::array<Vec3d, 3>&
   if (poly.size() < 3) return std::nullopt;
   LD cx = 0, cy = 0;
   for (const auto& p : poly) cx += p[0] / poly.size(), cy += p[1] / poly.size();
-  return add(v[0], add(mul(e1, double(cx)), mul(e2, double(cy))));
+  return geom::add(v[0], geom::add(geom::scale(e1, double(cx)), geom::scale(e2, double(cy))));
 }
 
 // Tightness witness for a unit ball at the origin (an ellipsoid is mapped to
@@ -243,43 +244,44 @@ std::optional<Vec3d> witness_polygon(const Vec3d& x, const std::array<Vec3d, 3>&
 // the ball's center (projection onto the polyhedral cone), pushed slightly
 // into the cone, and the point of that ray nearest the center.
 std::optional<Vec3d> witness_ball(const Vec3d& x, const std::array<Vec3d, 3>& t) {
-  const Vec3d c = unit(mul(x, -1));
-  const double dist = norm(x);
+  const Vec3d c = geom::normalized(geom::scale(x, -1));
+  const double dist = geom::norm(x);
   const double beta = std::asin(1 / dist);
   Vec3d g[3];
-  for (int i = 0; i < 3; ++i) g[i] = unit(sub(t[i], x));
+  for (int i = 0; i < 3; ++i) g[i] = geom::normalized(geom::sub(t[i], x));
   Vec3d best = g[0];
   double bc = -2;
   auto consider = [&](const Vec3d& w) {
-    const double cw = dot(unit(w), c);
-    if (cw > bc) bc = cw, best = unit(w);
+    const double cw = geom::dot(geom::normalized(w), c);
+    if (cw > bc) bc = cw, best = geom::normalized(w);
   };
   // Interior: c = sum mu_i g_i with mu >= 0.
-  const double det = dot(g[0], cross(g[1], g[2]));
+  const double det = geom::dot(g[0], geom::cross(g[1], g[2]));
   if (std::abs(det) > 0) {
-    const double m0 = dot(c, cross(g[1], g[2])) / det, m1 = dot(g[0], cross(c, g[2])) / det,
-                 m2 = dot(g[0], cross(g[1], c)) / det;
+    const double m0 = geom::dot(c, geom::cross(g[1], g[2])) / det, m1 = geom::dot(g[0], geom::cross(c, g[2])) / det,
+                 m2 = geom::dot(g[0], geom::cross(g[1], c)) / det;
     if (m0 >= 0 && m1 >= 0 && m2 >= 0) consider(c);
   }
   for (int i = 0; i < 3; ++i) {
     const Vec3d& a = g[i];
     const Vec3d& b = g[(i + 1) % 3];
-    const double aa = dot(a, a), ab = dot(a, b), bb = dot(b, b), ac = dot(a, c), bc2 = dot(b, c);
+    const double aa = geom::dot(a, a), ab = geom::dot(a, b), bb = geom::dot(b, b), ac = geom::dot(a, c),
+                 bc2 = geom::dot(b, c);
     const double dd = aa * bb - ab * ab;
     if (dd > 0) {
       const double ma = (ac * bb - bc2 * ab) / dd, mb = (bc2 * aa - ac * ab) / dd;
-      if (ma >= 0 && mb >= 0) consider(add(mul(a, ma), mul(b, mb)));
+      if (ma >= 0 && mb >= 0) consider(geom::add(geom::scale(a, ma), geom::scale(b, mb)));
     }
     consider(a);
   }
   const double ang = std::acos(std::min(1.0, bc));
   const double margin = beta - ang;
   if (!(margin > 0)) return std::nullopt;
-  const Vec3d gc = unit(add(g[0], add(g[1], g[2])));
-  const double span = norm(sub(gc, best));
+  const Vec3d gc = geom::normalized(geom::add(g[0], geom::add(g[1], g[2])));
+  const double span = geom::norm(geom::sub(gc, best));
   const double tau = span > 0 ? std::min(0.5, 0.25 * margin / span) : 0;
-  const Vec3d w = unit(add(best, mul(sub(gc, best), tau)));
-  return add(x, mul(w, dot(mul(x, -1), w)));
+  const Vec3d w = geom::normalized(geom::add(best, geom::scale(geom::sub(gc, best), tau)));
+  return geom::add(x, geom::scale(w, geom::dot(geom::scale(x, -1), w)));
 }
 
 struct Stats {
@@ -340,29 +342,23 @@ void check_region(const std::array<Vec3d, 3>& tri, const geom::Light& light, con
     if (const auto* pl = std::get_if<geom::PolygonLight>(&light)) {
       s = witness_polygon(x, tri, *pl);
     } else {
-      Vec3d c;
-      std::array<Vec3d, 3> ax;
-      if (const auto* sl = std::get_if<geom::SphereLight>(&light)) {
-        c = sl->center;
-        ax = {Vec3d{sl->radius, 0, 0}, Vec3d{0, sl->radius, 0}, Vec3d{0, 0, sl->radius}};
-      } else {
-        const auto& e = std::get<geom::EllipsoidLight>(light);
-        c = e.center;
-        ax = e.axes;
-      }
-      const double det = dot(ax[0], cross(ax[1], ax[2]));
-      const Vec3d r0 = mul(cross(ax[1], ax[2]), 1 / det), r1 = mul(cross(ax[2], ax[0]), 1 / det),
-                  r2 = mul(cross(ax[0], ax[1]), 1 / det);
+      const Ellipsoid e = ellipsoid_of(light);
+      const Vec3d& c = e.c;
+      const std::array<Vec3d, 3>& ax = e.ax;
+      const double det = geom::dot(ax[0], geom::cross(ax[1], ax[2]));
+      const Vec3d r0 = geom::scale(geom::cross(ax[1], ax[2]), 1 / det),
+                  r1 = geom::scale(geom::cross(ax[2], ax[0]), 1 / det),
+                  r2 = geom::scale(geom::cross(ax[0], ax[1]), 1 / det);
       auto to_unit = [&](const Vec3d& q) {
-        const Vec3d d = sub(q, c);
-        return Vec3d{dot(r0, d), dot(r1, d), dot(r2, d)};
+        const Vec3d d = geom::sub(q, c);
+        return Vec3d{geom::dot(r0, d), geom::dot(r1, d), geom::dot(r2, d)};
       };
       const std::array<Vec3d, 3> tu{to_unit(tri[0]), to_unit(tri[1]), to_unit(tri[2])};
       const auto su = witness_ball(to_unit(x), tu);
       if (su) {
-        s = add(c, add(mul(ax[0], (*su)[0]), add(mul(ax[1], (*su)[1]), mul(ax[2], (*su)[2]))));
+        s = e.at(*su);
         const Vec3d back = to_unit(*s);
-        in_light = dot(back, back) < 1;
+        in_light = geom::dot(back, back) < 1;
       }
     }
     if (s && in_light && segment_meets_triangle_exact(x, *s, tri)) {
@@ -383,8 +379,8 @@ std::vector<std::array<Vec3d, 3>> test_triangles(int n_real, int n_random, uint6
     const geom::Box3 b = geom::bounding_box(*mesh);
     const double ext = std::max({b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]});
     auto map = [&](const Vec3d& p) {
-      return add(offset, Vec3d{-2 + 4 * (p[0] - b.min[0]) / ext, -2 + 4 * (p[1] - b.min[1]) / ext,
-                               2 + 3 * (p[2] - b.min[2]) / ext});
+      return geom::add(offset, Vec3d{-2 + 4 * (p[0] - b.min[0]) / ext, -2 + 4 * (p[1] - b.min[1]) / ext,
+                                     2 + 3 * (p[2] - b.min[2]) / ext});
     };
     for (int i = 0; i < n_real; ++i) {
       const geom::Tri& t = mesh->triangles[size_t(i) * mesh->triangles.size() / n_real];
@@ -399,7 +395,7 @@ std::vector<std::array<Vec3d, 3>> test_triangles(int n_real, int n_random, uint6
     const double s = i % 2 ? 0.2 : 1.5;
     const Vec3d c{U(rng) * 1.5, U(rng) * 1.5, 3.5 + U(rng)};
     std::array<Vec3d, 3> t;
-    for (auto& p : t) p = add(offset, add(c, Vec3d{s * U(rng), s * U(rng), 0.8 * s * U(rng)}));
+    for (auto& p : t) p = geom::add(offset, geom::add(c, Vec3d{s * U(rng), s * U(rng), 0.8 * s * U(rng)}));
     out.push_back(t);
   }
   return out;
@@ -510,9 +506,9 @@ TEST(PenumbraReference, EllipsoidLight) {
 
 TEST(PenumbraReference, FarFromOrigin) {
   const Vec3d off{1e7, -1e7, 1e7};
-  const geom::Light ls = geom::SphereLight{add(off, {0, 0, 9}), 1.0};
+  const geom::Light ls = geom::SphereLight{geom::add(off, {0, 0, 9}), 1.0};
   run_case(ls, {off, {0, 0, 1}}, off, 6, 3, 4, {"exact"}, 1024);
-  const geom::Light lr = geom::rect_light(add(off, {-1, -1, 9}), {2, 0, 0}, {0, 2, 0});
+  const geom::Light lr = geom::rect_light(geom::add(off, {-1, -1, 9}), {2, 0, 0}, {0, 2, 0});
   run_case(lr, {off, {0, 0, 1}}, off, 7, 3, 4, {"exact"}, 1024);
 }
 

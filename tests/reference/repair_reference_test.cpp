@@ -12,6 +12,7 @@
 
 #include "geom/diagnostics.h"
 #include "geom/io.h"
+#include "geom/vec.h"
 #include "geom/watertight.h"
 #include "test_paths.h"
 
@@ -23,44 +24,48 @@ geom::Mesh load(const std::string& rel) {
   return m ? *m : geom::Mesh{};
 }
 
+// The shared mesh `rel`, read into `m`, repaired with `o`; a read failure is
+// the result's error, and a repair must pass its own verification.
+geom::Result<geom::RepairResult> repaired(const std::string& rel, geom::Mesh& m, const geom::RepairOptions& o = {}) {
+  m = load(rel);
+  if (m.empty()) return geom::Status(geom::Error::kIo, "no mesh read from " + rel);
+  auto r = geom::repair_watertight(m, o);
+  if (r) EXPECT_TRUE(r->verify.passed()) << rel << ": " << r->verify.tetgen_message;
+  return r;
+}
+
 bool has(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
 
 // README: 223 / 0 / 1, holes of the scan. Repaired by hole filling alone.
 TEST(RepairReference, StanfordBunnyHolesFilled) {
-  geom::Mesh m = load("scans/stanford-bunny.obj");
-  ASSERT_FALSE(m.empty());
-  geom::RepairOptions o;
-  auto r = geom::repair_watertight(m, o);
+  geom::Mesh m;
+  auto r = repaired("scans/stanford-bunny.obj", m);
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_EQ(r->before.diag.boundary_edges, 223u);
   EXPECT_EQ(r->before.diag.non_manifold_edges, 0u);
   EXPECT_TRUE(has(r->before.defects(), "boundary_loops"));
   EXPECT_GT(r->before.voxel_disagreements, 0u);  // the holes break the three-axis agreement
-  EXPECT_TRUE(r->verify.passed()) << r->verify.tetgen_message;
   EXPECT_EQ(r->fallback_used, "none");
   // Every input triangle survives (no step removes one here).
   EXPECT_GE(r->mesh.num_triangles(), m.num_triangles());
   // The input surface is kept up to small local changes (the soup repair and
   // the fill's refinement near the borders): well under 1% of the diagonal.
   const auto bb = geom::bounding_box(m);
-  const double diag = std::sqrt(std::pow(bb.max[0] - bb.min[0], 2) + std::pow(bb.max[1] - bb.min[1], 2) +
-                                std::pow(bb.max[2] - bb.min[2], 2));
+  const double diag = geom::dist(bb.max, bb.min);
   EXPECT_LE(*r->hausdorff_in_to_out, 0.01 * diag);
 }
 
 // README: closed, but faces point inwards (negative volume).
 TEST(RepairReference, HorseInwardFlipped) {
-  geom::Mesh m = load("scans/horse.ply");
-  ASSERT_FALSE(m.empty());
+  geom::RepairOptions o;
+  o.verify.tetgen = false;  // 97k triangles: TetGen alone takes most of the budget
+  geom::Mesh m;
+  auto r = repaired("scans/horse.ply", m, o);
+  ASSERT_TRUE(r) << r.status().to_string();
   const auto d = geom::diagnose(m);
   ASSERT_TRUE(d.volume.has_value());
   ASSERT_LT(*d.volume, 0);
-  geom::RepairOptions o;
-  o.verify.tetgen = false;  // 97k triangles: TetGen alone takes most of the budget
-  auto r = geom::repair_watertight(m, o);
-  ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_TRUE(r->before.inward);
-  EXPECT_TRUE(r->verify.passed());
   // The scan also has a few self-intersecting triangles, which the
   // experimental removal resolves locally: the volume is the input's negated
   // up to that change (1e-5 relative), nearly every triangle survives.
@@ -70,48 +75,40 @@ TEST(RepairReference, HorseInwardFlipped) {
 
 // README: closed, 3,069 edges with flipped neighbours.
 TEST(RepairReference, BlobbyShuffledReoriented) {
-  geom::Mesh m = load("broken/blobby-shuffled.off");
-  ASSERT_FALSE(m.empty());
-  auto r = geom::repair_watertight(m);
+  geom::Mesh m;
+  auto r = repaired("broken/blobby-shuffled.off", m);
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_EQ(r->before.diag.inconsistent_edges, 3069u);
-  EXPECT_TRUE(r->verify.passed()) << r->verify.tetgen_message;
   EXPECT_EQ(r->mesh.num_triangles(), m.num_triangles());
   EXPECT_NEAR(*r->hausdorff_in_to_out, 0.0, 1e-12);
 }
 
 // README: 304 / 0 / 1, holes.
 TEST(RepairReference, MechHolesSharkFilled) {
-  geom::Mesh m = load("broken/mech-holes-shark.off");
-  ASSERT_FALSE(m.empty());
-  auto r = geom::repair_watertight(m);
+  geom::Mesh m;
+  auto r = repaired("broken/mech-holes-shark.off", m);
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_EQ(r->before.diag.boundary_edges, 304u);
-  EXPECT_TRUE(r->verify.passed()) << r->verify.tetgen_message;
 }
 
 // README: 396 / 0 / 1, inward faces.
 TEST(RepairReference, HeartHolesAndInward) {
-  geom::Mesh m = load("broken/heart.stl");
-  ASSERT_FALSE(m.empty());
-  auto r = geom::repair_watertight(m);
+  geom::Mesh m;
+  auto r = repaired("broken/heart.stl", m);
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_EQ(r->before.diag.boundary_edges, 396u);
-  EXPECT_TRUE(r->verify.passed()) << r->verify.tetgen_message;
   EXPECT_GT(*r->volume_after, 0);
 }
 
 // README: 0 / 3 / 1, 5,149 edges with mismatched orientation.
 TEST(RepairReference, ConrodNonManifoldAndMisoriented) {
-  geom::Mesh m = load("broken/conrod.stl");
-  ASSERT_FALSE(m.empty());
   geom::RepairOptions o;
   o.fallback = geom::RepairFallback::kAlphaWrap;
-  auto r = geom::repair_watertight(m, o);
+  geom::Mesh m;
+  auto r = repaired("broken/conrod.stl", m, o);
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_EQ(r->before.diag.non_manifold_edges, 3u);
   EXPECT_EQ(r->before.diag.inconsistent_edges, 5149u);
-  EXPECT_TRUE(r->verify.passed()) << r->verify.tetgen_message;
 }
 
 }  // namespace

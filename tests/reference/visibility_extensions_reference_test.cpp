@@ -16,31 +16,24 @@
 #include <random>
 
 #include "bitmask_brute_force.h"
-#include "geom/io.h"
+#include "geom/vec.h"
 #include "test_meshes.h"
-#include "test_paths.h"
 #include "vis/bitmask.h"
+#include "visibility_scenes.h"
 
 namespace {
 
+using bitmask_brute_force::hidden_count;
 using bitmask_brute_force::same_bits;
 using bitmask_brute_force::triangle_soup;
 using geom::Vec3d;
-using test_meshes::add;
-using test_meshes::mul;
-using test_meshes::sub;
 using vis::Patch;
 using vis::SourceSample;
 using vis::VisibilityOptions;
+using visibility_scenes::grid;
+using visibility_scenes::kRec;  // texel centres −0.5 + (x + ½)·2/W: dyadic, so the midpoints below are exact
+using visibility_scenes::kSrc;
 using Tris = std::vector<std::array<Vec3d, 3>>;
-
-std::vector<SourceSample> grid(int n) { return *vis::make_source_samples(vis::SamplePattern::kGrid, n, 1); }
-
-size_t popcount(const vis::HiddenMap& h) {
-  size_t c = 0;
-  for (uint64_t w : h.bits) c += size_t(std::popcount(w));
-  return c;
-}
 
 const char* bound_name(vis::RegionBound b) {
   return b == vis::RegionBound::kAabb ? "aabb" : b == vis::RegionBound::kHull ? "hull" : "one-sided hull";
@@ -104,18 +97,14 @@ void expect_scene(const Scene& sc, const std::string& what) {
   for (Mode mode : {Mode::kPlain, Mode::kDecorrelated, Mode::kHeights}) {
     const vis::HiddenMap ref = expect_all_variants(sc, mode, what);
     if (mode == Mode::kPlain) {
-      EXPECT_GT(popcount(ref), 0u) << what;
-      EXPECT_LT(popcount(ref), size_t(sc.width) * size_t(sc.height) * sc.samples.size()) << what;
+      EXPECT_GT(hidden_count(ref), 0u) << what;
+      EXPECT_LT(hidden_count(ref), size_t(sc.width) * size_t(sc.height) * sc.samples.size()) << what;
     }
   }
 }
 
-// The point a fraction t of the way from p to q (exact for dyadic inputs and t).
-Vec3d lerp(const Vec3d& p, const Vec3d& q, double t) { return add(p, mul(sub(q, p), t)); }
-
-const Patch kSrc{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-// Texel centres −0.5 + (x + ½)/8: dyadic, so the midpoints below are exact.
-const Patch kRec{{-0.5, -0.5, 2}, {2, 0, 0}, {0, 2, 0}};
+// p + t·(q − p): exact for dyadic inputs and t.
+using geom::lerp;
 
 TEST(VisibilityStiff, TrianglesOnTouchingAndCrossingThePlanes) {
   Scene sc;
@@ -217,8 +206,10 @@ TEST(VisibilityStiff, TrianglesAtTheSlabBoundaries) {
     // Near the texels: a vertex a fraction rel below texel (x, y)'s point (height 1 + 2 (y + ½)/12).
     const int x = int(12 * (D(rng) + 1) / 2) % 12, y = int(12 * (D(rng) + 1) / 2) % 12;
     const Vec3d r = sc.receiver.at((x + 0.5) / 12, (y + 0.5) / 12);
-    tris.push_back({Vec3d{r[0], r[1], r[2] * (1 - rel)}, add(r, {0.4, 0.1, -0.6}), add(r, {-0.1, 0.4, -0.7})});
-    tris.push_back({Vec3d{r[0] + 0.05, r[1], r[2] * (1 + rel)}, add(r, {0.3, -0.2, -0.5}), add(r, {-0.2, -0.3, -0.6})});
+    tris.push_back(
+        {Vec3d{r[0], r[1], r[2] * (1 - rel)}, geom::add(r, {0.4, 0.1, -0.6}), geom::add(r, {-0.1, 0.4, -0.7})});
+    tris.push_back({Vec3d{r[0] + 0.05, r[1], r[2] * (1 + rel)}, geom::add(r, {0.3, -0.2, -0.5}),
+                    geom::add(r, {-0.2, -0.3, -0.6})});
   }
   // Horizontal triangles just above a texel point's height, around it: on the
   // receiver's far side there (the segments end before them, their lines do
@@ -235,8 +226,8 @@ TEST(VisibilityStiff, TrianglesAtTheSlabBoundaries) {
   for (int k = 0; k < 6; ++k) {
     const Vec3d r = sc.receiver.at((1 + 2 * k + 0.5) / 12, (2 + k + 0.5) / 12);
     const Vec3d top{r[0] + 0.05 * D(rng), r[1] + 0.05 * D(rng), r[2] * (1 + 1e-7)};
-    tris.push_back({top, add(r, {0.4 * D(rng), 0.4 * D(rng), -0.2 + 0.1 * D(rng)}),
-                    add(r, {0.4 * D(rng), 0.4 * D(rng), -0.3 + 0.1 * D(rng)})});
+    tris.push_back({top, geom::add(r, {0.4 * D(rng), 0.4 * D(rng), -0.2 + 0.1 * D(rng)}),
+                    geom::add(r, {0.4 * D(rng), 0.4 * D(rng), -0.3 + 0.1 * D(rng)})});
   }
   sc.mesh = triangle_soup(tris);
   sc.height_amplitude = 1e-6;  // the heights move the texels across the triangles' vertices
@@ -262,14 +253,14 @@ TEST(VisibilityStiff, BackprojectionsLargerThanTheSourceOrDegenerate) {
       // backprojection is the segment v = 0.375.
       {{{-0.5, 0.375 + 0.25 * d, 0.5}, {1.5, 0.375 + 0.5 * d, 1}, {0.3, 0.375 + 0.75 * d, 1.5}}},
   });
-  EXPECT_EQ(popcount(expect_all_variants(sc, Mode::kPlain, "covered")), size_t(4 * 8 * 16));  // early-out's case
+  EXPECT_EQ(hidden_count(expect_all_variants(sc, Mode::kPlain, "covered")), size_t(4 * 8 * 16));  // early-out's case
   // Without the covering triangle.
   sc.mesh.triangles.erase(sc.mesh.triangles.begin());
   const vis::HiddenMap ref = expect_all_variants(sc, Mode::kPlain, "large and degenerate");
   // Closed triangles: the in-plane segments and the degenerate backprojection hide their samples.
   EXPECT_TRUE(ref.hidden(1, 3, 1 * 4 + 1));  // sample (0.375, 0.375), texel (0.375, 0.4375): in x = 0.375
   for (int a = 0; a < 4; ++a) EXPECT_TRUE(ref.hidden(2, 2, 1 * 4 + a)) << a;  // row v = 0.375 from texel (2, 2)
-  EXPECT_LT(popcount(ref), size_t(4 * 8 * 16));
+  EXPECT_LT(hidden_count(ref), size_t(4 * 8 * 16));
   expect_all_variants(sc, Mode::kDecorrelated, "large and degenerate");
   expect_all_variants(sc, Mode::kHeights, "large and degenerate");
 }
@@ -288,9 +279,11 @@ TEST(VisibilityStiff, TinySourceAndOneSample) {
     const Vec3d r = sc.receiver.at((k + 0.5) / 10, (9 - k + 0.5) / 10);
     const Vec3d m = lerp(c, r, 0.3 + 0.05 * k);
     const Vec3d e{D(rng), D(rng), 0.1 * D(rng)};
-    tris.push_back({sub(m, mul(e, 0.2)), add(m, mul(e, 0.2)), add(m, {0.1 * D(rng), 0.1 * D(rng), 0.05})});
+    tris.push_back({geom::sub(m, geom::scale(e, 0.2)), geom::add(m, geom::scale(e, 0.2)),
+                    geom::add(m, {0.1 * D(rng), 0.1 * D(rng), 0.05})});
   }
-  tris.push_back({c, add(c, {0.2, 0.1, 0.5}), add(c, {-0.1, 0.2, 0.4})});  // a vertex at the source's centre
+  tris.push_back(
+      {c, geom::add(c, {0.2, 0.1, 0.5}), geom::add(c, {-0.1, 0.2, 0.4})});  // a vertex at the source's centre
   sc.mesh = triangle_soup(tris);
   for (int pattern = 0; pattern < 3; ++pattern) {
     sc.samples = pattern == 0   ? grid(16)
@@ -318,9 +311,9 @@ TEST(VisibilityStiff, TinySourceAndOneSample) {
   Tris random_tris;
   for (int k = 0; k < 12; ++k) {
     const Vec3d m{D(rng2), D(rng2), 1 + 0.8 * D(rng2)};
-    random_tris.push_back({add(m, {0.3 * D(rng2), 0.3 * D(rng2), 0.1 * D(rng2)}),
-                           add(m, {0.3 * D(rng2), 0.3 * D(rng2), 0.1 * D(rng2)}),
-                           add(m, {0.3 * D(rng2), 0.3 * D(rng2), 0.1 * D(rng2)})});
+    random_tris.push_back({geom::add(m, {0.3 * D(rng2), 0.3 * D(rng2), 0.1 * D(rng2)}),
+                           geom::add(m, {0.3 * D(rng2), 0.3 * D(rng2), 0.1 * D(rng2)}),
+                           geom::add(m, {0.3 * D(rng2), 0.3 * D(rng2), 0.1 * D(rng2)})});
   }
   sc.mesh = triangle_soup(random_tris);
   sc.samples = {{0.5, 0.5}};
@@ -340,7 +333,7 @@ TEST(VisibilityStiff, SourceAsLargeAsTheScene) {
     const double reach = k < 10 ? 1 : 8;  // four reach far beyond the receiver, over the source's rim
     const Vec3d m{reach * D(rng), reach * D(rng), Z(rng)};
     std::array<Vec3d, 3> t;
-    for (auto& v : t) v = add(m, {0.4 * D(rng), 0.4 * D(rng), 0.04 * D(rng)});
+    for (auto& v : t) v = geom::add(m, {0.4 * D(rng), 0.4 * D(rng), 0.04 * D(rng)});
     tris.push_back(t);
   }
   sc.mesh = triangle_soup(tris);
@@ -361,8 +354,12 @@ TEST(VisibilityStiff, FarFromTheOrigin) {
     std::mt19937_64 rng(40 + seed);
     std::uniform_real_distribution<double> D(-1, 1);
     Scene sc;
-    sc.source = {add(off, {0.1 * D(rng), 0.1 * D(rng), 0}), {1.1, 0.1 * D(rng), 0.2 * D(rng)}, {0.1 * D(rng), 0.9, 0.2 * D(rng)}};
-    sc.receiver = {add(off, {-0.8, -0.8, 1.7 + 0.1 * D(rng)}), {2.4, 0.2 * D(rng), 0.3 * D(rng)}, {0.1 * D(rng), 2.3, 0.3 * D(rng)}};
+    sc.source = {geom::add(off, {0.1 * D(rng), 0.1 * D(rng), 0}),
+                 {1.1, 0.1 * D(rng), 0.2 * D(rng)},
+                 {0.1 * D(rng), 0.9, 0.2 * D(rng)}};
+    sc.receiver = {geom::add(off, {-0.8, -0.8, 1.7 + 0.1 * D(rng)}),
+                   {2.4, 0.2 * D(rng), 0.3 * D(rng)},
+                   {0.1 * D(rng), 2.3, 0.3 * D(rng)}};
     sc.width = 11, sc.height = 9;
     sc.samples = *vis::make_source_samples(seed % 2 ? vis::SamplePattern::kGrid : vis::SamplePattern::kJitter, 36, seed);
     Tris tris;
@@ -371,7 +368,7 @@ TEST(VisibilityStiff, FarFromTheOrigin) {
       const Vec3d r = sc.receiver.at((D(rng) + 1) / 2, (D(rng) + 1) / 2);
       const Vec3d m = k < 2 ? s : k < 4 ? r : lerp(s, r, 0.1 + 0.07 * k);  // two on each patch's plane
       std::array<Vec3d, 3> t;
-      for (auto& v : t) v = add(m, {0.3 * D(rng), 0.3 * D(rng), 0.3 * D(rng)});
+      for (auto& v : t) v = geom::add(m, {0.3 * D(rng), 0.3 * D(rng), 0.3 * D(rng)});
       if (k < 4) t[0] = m;  // a vertex exactly on a source or receiver point
       tris.push_back(t);
     }
@@ -380,9 +377,9 @@ TEST(VisibilityStiff, FarFromTheOrigin) {
     for (int k = 0; k < 4; ++k) {
       const int x = 2 * k + 1, y = (3 * k + 2) % 9;
       const Vec3d r = sc.receiver.at((x + 0.5) / 11, (y + 0.5) / 9);
-      const Vec3d to_source = sub(sc.source.at(0.5, 0.5), r);
-      tris.push_back({r, add(r, add(mul(to_source, 0.3), {0.2 * D(rng), 0.2 * D(rng), 0})),
-                      add(r, add(mul(to_source, 0.2), {0.2 * D(rng), 0.2 * D(rng), 0}))});
+      const Vec3d to_source = geom::sub(sc.source.at(0.5, 0.5), r);
+      tris.push_back({r, geom::add(r, geom::add(geom::scale(to_source, 0.3), {0.2 * D(rng), 0.2 * D(rng), 0})),
+                      geom::add(r, geom::add(geom::scale(to_source, 0.2), {0.2 * D(rng), 0.2 * D(rng), 0}))});
     }
     sc.mesh = triangle_soup(tris);
     expect_scene(sc, "1e5 offset, seed " + std::to_string(40 + seed));
@@ -405,7 +402,7 @@ TEST(VisibilityStiff, NearlyParallelToTheShaftAndGrazing) {
       {{{0.5 + 1e-12, -1, 0.2}, {0.5 - 1e-12, 2, 0.4}, {0.5, 0.3, 1.9}}},  // tilted 1e-12 about it
       {{{0, 0, 2 - 1e-12}, {1, 0, 2 + 1e-12}, {0, 1, 2}}},          // grazing the receiver plane
       {{{0.2, 0.2, 1e-13}, {0.9, 0.1, 1e-13}, {0.4, 0.9, -1e-13}}},  // grazing the source plane
-      {{lerp(s, r, 0.25), lerp(s, r, 0.75), add(lerp(s, r, 0.5), {0.1, 0.2, 0})}},  // an edge on a segment
+      {{lerp(s, r, 0.25), lerp(s, r, 0.75), geom::add(lerp(s, r, 0.5), {0.1, 0.2, 0})}},  // an edge on a segment
       {{{0.1, 0.1, 1}, {0.9, 0.9, 1}, {0.5, std::nextafter(0.5, 1.0), 1}}},        // a needle along x = y
   });
   expect_scene(sc, "parallel and grazing");
@@ -437,11 +434,9 @@ TEST(VisibilityStiff, ReceiverCrossingTheSourcePlane) {
 TEST(VisibilityStiff, SpotFarFromOriginDecorrelatedOnAHeightField) {
   // A real closed mesh (5,856 triangles) at x = 1e5 between the patches, with
   // decorrelation and a smooth height field together, back-face culling on.
-  auto mesh = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
+  auto mesh = visibility_scenes::far_spot();
   ASSERT_TRUE(mesh) << mesh.status().message();
-  for (auto& p : mesh->positions) p[0] += 1e5;
-  const Patch src{{1e5 - 0.65, -0.55, 2}, {1.3, 0, 0}, {0, 1.1, 0}};
-  const Patch rec{{1e5 - 1.5, -1.5, -1.5}, {3, 0, 0}, {0, 3, 0}};
+  const Patch &src = visibility_scenes::kFarSpotSrc, &rec = visibility_scenes::kFarSpotRec;
   const int W = 14, H = 12;
   std::vector<double> heights(size_t(W) * H);
   for (int y = 0; y < H; ++y)
@@ -453,7 +448,7 @@ TEST(VisibilityStiff, SpotFarFromOriginDecorrelatedOnAHeightField) {
   o.receiver_heights = heights;
   const vis::PairPoints pts(src, smp, rec, W, H, o);
   const vis::HiddenMap ref = bitmask_brute_force::hidden_map(*mesh, pts, smp.size(), W, H);
-  EXPECT_GT(popcount(ref), size_t(W * H) * smp.size() / 20);
+  EXPECT_GT(hidden_count(ref), size_t(W * H) * smp.size() / 20);
   for (bool backface : {false, true})
     for (auto bound : {vis::RegionBound::kAabb, vis::RegionBound::kHull, vis::RegionBound::kHullOneSided}) {
       if (bound == vis::RegionBound::kHullOneSided && !backface) continue;  // valid with back-face culling only

@@ -28,9 +28,6 @@ namespace {
 
 using geom::Vec2d;
 using geom::Vec3d;
-using test_meshes::add;
-using test_meshes::mul;
-using test_meshes::sub;
 using vis::Patch;
 
 struct Tally {
@@ -77,7 +74,7 @@ void check_triangle(const std::array<Vec3d, 3>& tri, const Patch& source, const 
     lo = {c[0] - 2, c[1] - 2}, hi = {c[0] + 2, c[1] + 2};
     ++(region ? tally.unbounded : tally.empty);
   }
-  const Patch rec{f.to_3d(lo), mul(f.u, hi[0] - lo[0]), mul(f.v, hi[1] - lo[1])};
+  const Patch rec{f.to_3d(lo), geom::scale(f.u, hi[0] - lo[0]), geom::scale(f.v, hi[1] - lo[1])};
   const int W = 40, H = 40;
   auto ours = vis::compute_hidden_samples(mesh, source, samples, rec, W, H);
   ASSERT_TRUE(ours) << ours.status().message();
@@ -127,7 +124,7 @@ TEST(VisibilityPenumbraAgreement, SpotTriangles) {
   auto spot = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
   ASSERT_TRUE(spot) << spot.status().message();
   // Spot (z ∈ [−0.67, 1.05]) scaled 2× between a light at z = 3 and the floor z = −2.
-  for (auto& p : spot->positions) p = mul(p, 2);
+  for (auto& p : spot->positions) p = geom::scale(p, 2);
   const geom::ReceiverPlane floor{{0, 0, -2}, {0, 0, 1}};
   const auto samples = light_samples();
   Tally tally;
@@ -163,9 +160,9 @@ TEST(VisibilityPenumbraAgreement, GeneratedTriangles) {
     if (k % 4 == 1) t0 = 0.8, t1 = 0.95, size = 0.8;  // near the receiver, large: umbrae
     if (k % 4 == 2) t0 = 0.9, t1 = 1.0, size = 0.6;   // often crossing the receiver plane
     if (k % 8 == 3) t0 = 0.0, t1 = 0.05, size = 0.1;  // at the light: unbounded
-    const Vec3d c = add(s, mul(sub(floor_point, s), t0 + (t1 - t0) * U(rng)));
+    const Vec3d c = geom::lerp(s, floor_point, t0 + (t1 - t0) * U(rng));
     std::array<Vec3d, 3> tri;
-    for (auto& v : tri) v = add(c, {size * D(rng), size * D(rng), 0.5 * size * D(rng)});
+    for (auto& v : tri) v = geom::add(c, {size * D(rng), size * D(rng), 0.5 * size * D(rng)});
     check_triangle(tri, source, plane, samples, "generated triangle " + std::to_string(k), tally);
   }
   // A light facing a receiver with the opposite normal (geom flips its frame).
@@ -174,7 +171,7 @@ TEST(VisibilityPenumbraAgreement, GeneratedTriangles) {
   for (int k = 0; k < 6; ++k) {
     const Vec3d c{0.6 * D(rng), 0.6 * D(rng), -0.6 + 0.4 * U(rng)};
     std::array<Vec3d, 3> tri;
-    for (auto& v : tri) v = add(c, {0.6 * D(rng), 0.6 * D(rng), 0.2 * D(rng)});
+    for (auto& v : tri) v = geom::add(c, {0.6 * D(rng), 0.6 * D(rng), 0.2 * D(rng)});
     check_triangle(tri, flat, flipped, samples, "flipped receiver, triangle " + std::to_string(k), tally);
   }
   report_tally(tally, 4000, 200);  // measured: 8851 and 503

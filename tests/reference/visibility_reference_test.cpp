@@ -6,14 +6,13 @@
 // closed mesh.
 #include <gtest/gtest.h>
 
-#include <bit>
 #include <cmath>
 
+#include "bitmask_brute_force.h"
 #include "check/visibility_check.h"
-#include "geom/io.h"
 #include "test_meshes.h"
-#include "test_paths.h"
 #include "vis/bitmask.h"
+#include "visibility_scenes.h"
 
 namespace {
 
@@ -34,16 +33,14 @@ Compared compare(const geom::Mesh& m, const Patch& src, const std::vector<vis::S
   EXPECT_TRUE(c) << c.status().message();
   if (!c) return {};
   Compared out{*c};
-  for (uint64_t w : ours->bits) out.ours_hidden += uint64_t(std::popcount(w));
+  out.ours_hidden = bitmask_brute_force::hidden_count(*ours);
   return out;
 }
 
-std::vector<vis::SourceSample> grid(int n) { return *vis::make_source_samples(vis::SamplePattern::kGrid, n, 1); }
-
 using test_meshes::box_between;
-
-const Patch kSrc{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-const Patch kRec{{-0.5, -0.5, 2}, {2, 0, 0}, {0, 2, 0}};
+using visibility_scenes::grid;
+using visibility_scenes::kRec;
+using visibility_scenes::kSrc;
 
 TEST(VisibilityReference, GeneratedStiffScenes) {
   // A box whose faces lie on planes through sample and texel coordinates
@@ -72,12 +69,9 @@ TEST(VisibilityReference, GeneratedStiffScenes) {
 }
 
 TEST(VisibilityReference, SpotBetweenPatchesFarFromOrigin) {
-  auto mesh = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
+  auto mesh = visibility_scenes::far_spot();  // stiff: far from the origin
   ASSERT_TRUE(mesh) << mesh.status().message();
-  // Moved to 1e5 (stiff: far from the origin); spot spans z ∈ [-0.67, 1.05].
-  for (auto& p : mesh->positions) p[0] += 1e5;
-  const Patch src{{1e5 - 0.65, -0.55, 2}, {1.3, 0, 0}, {0, 1.1, 0}};
-  const Patch rec{{1e5 - 1.5, -1.5, -1.5}, {3, 0, 0}, {0, 3, 0}};
+  const Patch &src = visibility_scenes::kFarSpotSrc, &rec = visibility_scenes::kFarSpotRec;
   vis::VisibilityOptions o;
   o.backface_culling = true;  // spot is closed and consistently oriented
   o.bound = vis::RegionBound::kHull;

@@ -12,6 +12,7 @@
 #include "check/voxelize_check.h"
 #include "geom/io.h"
 #include "test_meshes.h"
+#include "test_names.h"
 #include "test_paths.h"
 #include "vis/slicemap.h"
 
@@ -240,11 +241,6 @@ INSTANTIATE_TEST_SUITE_P(SharedData, RealMeshes,
                                            RealMesh{"scans/bunny-closed.off", true},
                                            RealMesh{"scans/armadillo.obj", true},
                                            RealMesh{"scans/stanford-bunny.obj", false}),
-                         [](const auto& info) {
-                           std::string n = info.param.path;
-                           for (char& ch : n)
-                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-                           return n;
-                         });
+                         [](const auto& info) { return testing_names::identifier(info.param.path); });
 
 }  // namespace

@@ -78,6 +78,13 @@ inline vis::HiddenMap hidden_map(const geom::Mesh& mesh, const vis::Patch& sourc
   return hidden_map(mesh, pts, samples.size(), width, height);
 }
 
+/// Number of hidden (sample, texel) pairs: the set bits.
+inline size_t hidden_count(const vis::HiddenMap& h) {
+  size_t c = 0;
+  for (uint64_t w : h.bits) c += size_t(std::popcount(w));
+  return c;
+}
+
 /// Number of differing (sample, texel) bits; maps of different shape count as all different.
 inline size_t count_differences(const vis::HiddenMap& a, const vis::HiddenMap& b) {
   if (a.width != b.width || a.height != b.height || a.words != b.words || a.bits.size() != b.bits.size())

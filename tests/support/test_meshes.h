@@ -12,13 +12,7 @@
 
 namespace test_meshes {
 
-using geom::add;
-using geom::cross;
-using geom::dot;
-using geom::norm;
-using geom::sub;
 using geom::Vec3d;
-inline Vec3d mul(const Vec3d& a, double s) { return geom::scale(a, s); }
 
 /// Axis-aligned box [lo, lo + size] with outward counter-clockwise faces.
 inline geom::Mesh box(Vec3d lo, Vec3d size) {
@@ -33,8 +27,14 @@ inline geom::Mesh box(Vec3d lo, Vec3d size) {
 /// The same box given by its corners: the vertices are exactly lo and hi's
 /// coordinates (lo + (hi − lo) may round).
 inline geom::Mesh box_between(Vec3d lo, Vec3d hi) {
-  geom::Mesh m = box(lo, sub(hi, lo));
+  geom::Mesh m = box(lo, geom::sub(hi, lo));
   for (int i = 0; i < 8; ++i) m.positions[i] = {(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]};
+  return m;
+}
+
+/// m with every triangle's orientation reversed (inward faces for a box).
+inline geom::Mesh flipped(geom::Mesh m) {
+  for (geom::Tri& t : m.triangles) std::swap(t[1], t[2]);
   return m;
 }
 
@@ -66,25 +66,17 @@ inline geom::Mesh transformed(const geom::Mesh& m, const std::array<Vec3d, 3>& R
 /// The unit cube [0,1]^3 moved by `offset`.
 inline geom::Mesh unit_cube(Vec3d offset = {0, 0, 0}) { return box(offset, {1, 1, 1}); }
 
-/// A closed icosphere: the icosahedron subdivided `levels` times, projected
-/// on the unit sphere (20·4^levels outward triangles).
-inline geom::Mesh icosphere(int levels) {
-  geom::Mesh m;
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
-  for (Vec3d& p : m.positions) p = mul(p, 1 / norm(p));
+/// m with every triangle split in four `levels` times (orientation kept),
+/// each new vertex the edge midpoint projected on the unit sphere.
+inline geom::Mesh subdivided_on_sphere(geom::Mesh m, int levels) {
   for (int l = 0; l < levels; ++l) {
     std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
     auto midpoint = [&](uint32_t a, uint32_t b) {
       auto key = std::minmax(a, b);
       auto it = mid.find(key);
       if (it != mid.end()) return it->second;
-      Vec3d p = mul(add(m.positions[a], m.positions[b]), 0.5);
-      m.positions.push_back(mul(p, 1 / norm(p)));
+      Vec3d p = geom::scale(geom::add(m.positions[a], m.positions[b]), 0.5);
+      m.positions.push_back(geom::scale(p, 1 / geom::norm(p)));
       return mid[key] = uint32_t(m.positions.size() - 1);
     };
     std::vector<geom::Tri> next;
@@ -98,6 +90,20 @@ inline geom::Mesh icosphere(int levels) {
     m.triangles = std::move(next);
   }
   return m;
+}
+
+/// A closed icosphere: the icosahedron subdivided `levels` times, projected
+/// on the unit sphere (20·4^levels outward triangles).
+inline geom::Mesh icosphere(int levels) {
+  geom::Mesh m;
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  for (Vec3d& p : m.positions) p = geom::scale(p, 1 / geom::norm(p));
+  return subdivided_on_sphere(std::move(m), levels);
 }
 
 }  // namespace test_meshes

@@ -1,5 +1,5 @@
 #pragma once
-// Brute-force references for the 2D validity tests, written independently of
+// Brute-force references for the validity tests, written independently of
 // libgeom/validity (law of sines and acos instead of its closed forms).
 #include <algorithm>
 #include <cmath>
@@ -8,31 +8,35 @@
 #include <vector>
 
 #include "geom/mesh.h"
+#include "geom/validity.h"
+#include "geom/vec.h"
 
 namespace validity_bf {
 
 using geom::Vec2d;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-inline double len(const Vec2d& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1]); }
-inline Vec2d lerp(const Vec2d& a, const Vec2d& b, double l) {
-  return {a[0] + l * (b[0] - a[0]), a[1] + l * (b[1] - a[1])};
+/// sqrt(a·a), in 2D as in 3D (geom::norm is hypot in 2D).
+template <class V>
+double len(const V& a) {
+  return std::sqrt(geom::dot(a, a));
 }
 
 /// ∠MVS by acos (a different formula from the library's atan2).
-inline double bf_angle(const Vec2d& m, const Vec2d& s, const Vec2d& v) {
-  Vec2d p{m[0] - v[0], m[1] - v[1]}, q{s[0] - v[0], s[1] - v[1]};
-  double c = (p[0] * q[0] + p[1] * q[1]) / (len(p) * len(q));
-  return std::acos(std::clamp(c, -1.0, 1.0));
+template <class V>
+double bf_angle(const V& m, const V& s, const V& v) {
+  const V p = geom::sub(m, v), q = geom::sub(s, v);
+  return std::acos(std::clamp(geom::dot(p, q) / (len(p) * len(q)), -1.0, 1.0));
 }
 
 /// Single-viewpoint extent by the law of sines in triangle (V, M, S):
 /// |MS| / sin Θ = |VM| / sin(φ − Θ), φ = ∠(M − V, d); 0 when M = V.
-inline double bf_tv(const Vec2d& m, const Vec2d& v, const Vec2d& d, double theta) {
-  Vec2d w{m[0] - v[0], m[1] - v[1]};
-  double r = len(w);
+template <class V>
+double bf_tv(const V& m, const V& v, const V& d, double theta) {
+  const V w = geom::sub(m, v);
+  const double r = len(w);
   if (r == 0) return 0;
-  double phi = std::acos(std::clamp((w[0] * d[0] + w[1] * d[1]) / r, -1.0, 1.0));
+  const double phi = std::acos(std::clamp(geom::dot(w, d) / r, -1.0, 1.0));
   if (phi <= theta) return kInf;
   return r * std::sin(theta) / std::sin(phi - theta);
 }
@@ -61,6 +65,39 @@ inline double bf_min(const std::function<double(double)>& f, int n = 4000, int i
       if (f(x) < best) best = f(x), best_x = x;
   }
   if (arg) *arg = best_x;
+  return best;
+}
+
+/// f(a, b) for every segment of a 2D viewcell's boundary: its segments and
+/// its polygons' edges.
+template <class F>
+void for_each_edge(const geom::Viewcell2& cell, F f) {
+  for (const auto& s : cell.segments) f(s[0], s[1]);
+  for (const auto& p : cell.polygons)
+    for (size_t i = 0; i < p.size(); ++i) f(p[i], p[(i + 1) % p.size()]);
+}
+
+/// Point extent of M along d: the least single-viewpoint extent over the
+/// viewcell's points and edges, each edge sampled by bf_min(n, iterations).
+/// (M inside a filled polygon, where the extent is 0, is not covered.)
+inline double bf_extent(const geom::Viewcell2& cell, const Vec2d& m, const Vec2d& d, double theta, int n = 4000,
+                        int iterations = 120) {
+  double best = kInf;
+  for (const Vec2d& v : cell.points) best = std::min(best, bf_tv(m, v, d, theta));
+  for_each_edge(cell, [&](const Vec2d& a, const Vec2d& b) {
+    best = std::min(best, bf_min([&](double l) { return bf_tv(m, geom::lerp(a, b, l), d, theta); }, n, iterations));
+  });
+  return best;
+}
+
+/// Simplification error of moving M to S: the largest ∠MVS over the
+/// viewcell's points and edges.
+inline double bf_error(const geom::Viewcell2& cell, const Vec2d& m, const Vec2d& s) {
+  double best = 0;
+  for (const Vec2d& v : cell.points) best = std::max(best, bf_angle(m, s, v));
+  for_each_edge(cell, [&](const Vec2d& a, const Vec2d& b) {
+    best = std::max(best, -bf_min([&](double l) { return -bf_angle(m, s, geom::lerp(a, b, l)); }));
+  });
   return best;
 }
 

@@ -20,15 +20,7 @@
 namespace {
 
 using geom::Vec3d;
-using test_meshes::add;
-using test_meshes::cross;
-using test_meshes::dot;
 using test_meshes::icosphere;
-using test_meshes::mul;
-using test_meshes::norm;
-using test_meshes::sub;
-
-
 
 // Topology counted directly from the indices.
 struct Topology {
@@ -61,24 +53,24 @@ Topology topology(const geom::Mesh& m) {
 // Distance from p to triangle abc (closest point by Voronoi regions,
 // Ericson, Real-Time Collision Detection 5.1.5).
 double point_triangle_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-  const Vec3d ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return norm(ap);
-  const Vec3d bp = sub(p, b);
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return norm(bp);
+  const Vec3d ab = geom::sub(b, a), ac = geom::sub(c, a), ap = geom::sub(p, a);
+  const double d1 = geom::dot(ab, ap), d2 = geom::dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return geom::norm(ap);
+  const Vec3d bp = geom::sub(p, b);
+  const double d3 = geom::dot(ab, bp), d4 = geom::dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return geom::norm(bp);
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return norm(sub(p, add(a, mul(ab, d1 / (d1 - d3)))));
-  const Vec3d cp = sub(p, c);
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return norm(cp);
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return geom::dist(p, geom::axpy(a, d1 / (d1 - d3), ab));
+  const Vec3d cp = geom::sub(p, c);
+  const double d5 = geom::dot(ab, cp), d6 = geom::dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return geom::norm(cp);
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return norm(sub(p, add(a, mul(ac, d2 / (d2 - d6)))));
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return geom::dist(p, geom::axpy(a, d2 / (d2 - d6), ac));
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return norm(sub(p, add(b, mul(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))))));
+    return geom::dist(p, geom::axpy(b, (d4 - d3) / ((d4 - d3) + (d5 - d6)), geom::sub(c, b)));
   const double denom = 1 / (va + vb + vc);
-  return norm(sub(p, add(a, add(mul(ab, vb * denom), mul(ac, vc * denom)))));
+  return geom::dist(p, geom::add(a, geom::add(geom::scale(ab, vb * denom), geom::scale(ac, vc * denom))));
 }
 
 // One-sided Hausdorff distance from `from` (vertices plus `samples`
@@ -91,8 +83,8 @@ double one_sided_hausdorff(const geom::Mesh& from, const geom::Mesh& to, int sam
   std::vector<double> cumulative;
   double total = 0;
   for (const geom::Tri& t : from.triangles) {
-    total += norm(cross(sub(from.positions[t[1]], from.positions[t[0]]),
-                        sub(from.positions[t[2]], from.positions[t[0]])));
+    total += geom::norm(geom::cross(geom::sub(from.positions[t[1]], from.positions[t[0]]),
+                                    geom::sub(from.positions[t[2]], from.positions[t[0]])));
     cumulative.push_back(total);
   }
   for (int i = 0; i < samples; ++i) {
@@ -102,8 +94,9 @@ double one_sided_hausdorff(const geom::Mesh& from, const geom::Mesh& to, int sam
     f = std::min(f, from.triangles.size() - 1);
     double r1 = std::sqrt(u(rng)), r2 = u(rng);
     const geom::Tri& t = from.triangles[f];
-    points.push_back(add(add(mul(from.positions[t[0]], 1 - r1), mul(from.positions[t[1]], r1 * (1 - r2))),
-                         mul(from.positions[t[2]], r1 * r2)));
+    points.push_back(geom::add(
+        geom::add(geom::scale(from.positions[t[0]], 1 - r1), geom::scale(from.positions[t[1]], r1 * (1 - r2))),
+        geom::scale(from.positions[t[2]], r1 * r2)));
   }
   double worst = 0;
   for (const Vec3d& p : points) {
@@ -153,7 +146,7 @@ TEST(Decimate, RealMeshToTenPercent) {
   for (const Vec3d& p : out.positions) EXPECT_TRUE(input_positions.count(p));
 
   geom::Box3 box = geom::bounding_box(*mesh);
-  const double diag = norm(sub(box.max, box.min));
+  const double diag = geom::dist(box.max, box.min);
   const double h = one_sided_hausdorff(*mesh, out, 2000, 4242);
   std::printf("decimate %s: %zu -> %zu triangles, one-sided Hausdorff %.3g of the bbox diagonal\n", "cad/spot.obj",
               mesh->triangles.size(), out.triangles.size(), h / diag);
@@ -161,18 +154,27 @@ TEST(Decimate, RealMeshToTenPercent) {
   EXPECT_GT(h, 0) << "a 10% decimation that changes nothing is suspicious";
 }
 
+// decimate(m) to `target`: refused by default as bad input with a message
+// holding every one of `message_parts`; returns the decimation that
+// allow_face_loss permits.
+geom::Result<geom::Decimated> refused_then_allowed(const geom::Mesh& m, size_t target,
+                                                   const std::vector<std::string>& message_parts) {
+  auto r = geom::decimate(m, {.target_triangles = target});
+  EXPECT_FALSE(r) << "decimation without allow_face_loss must refuse";
+  if (!r) {
+    EXPECT_EQ(r.status().error(), geom::Error::kBadInput);
+    for (const std::string& part : message_parts)
+      EXPECT_NE(r.status().message().find(part), std::string::npos) << r.status().message();
+  }
+  return geom::decimate(m, {.target_triangles = target, .allow_face_loss = true});
+}
+
 TEST(Decimate, NonManifoldInputIsRefusedByDefault) {
   // A cube with a fin: a third triangle on the edge (0, 1).
   geom::Mesh m = test_meshes::unit_cube();
   m.positions.push_back({0.5, -1, -1});
   m.triangles.push_back({0, 1, 8});
-  auto r = geom::decimate(m, {.target_triangles = 6});
-  ASSERT_FALSE(r);
-  EXPECT_EQ(r.status().error(), geom::Error::kBadInput);
-  EXPECT_NE(r.status().message().find("1 triangles would be cut off"), std::string::npos) << r.status().message();
-
-  geom::DecimateOptions allow{.target_triangles = 6, .allow_face_loss = true};
-  auto a = geom::decimate(m, allow);
+  auto a = refused_then_allowed(m, 6, {"1 triangles would be cut off"});
   ASSERT_TRUE(a) << a.status().to_string();
   EXPECT_EQ(a->stats.duplicated_faces, 1u);
   EXPECT_EQ(a->stats.duplicated_vertices, 3u);
@@ -189,19 +191,11 @@ TEST(Decimate, MisorientedAndDegenerateFacesAreCounted) {
   m.triangles.push_back(flipped);
   const size_t flipped_index = m.triangles.size() - 1;
   m.triangles.push_back({3, 3, 7});  // a repeated index
-  auto r = geom::decimate(m, {.target_triangles = 100});
-  ASSERT_FALSE(r);
-  EXPECT_EQ(r.status().error(), geom::Error::kBadInput);
-  EXPECT_NE(r.status().message().find("1 triangles would be cut off on duplicated vertices (non-manifold or "
-                                      "inconsistently oriented edges or vertices), the first is triangle " +
-                                      std::to_string(flipped_index)),
-            std::string::npos)
-      << r.status().message();
-  EXPECT_NE(r.status().message().find("1 triangles repeat a vertex index"), std::string::npos)
-      << r.status().message();
-
-  geom::DecimateOptions allow{.target_triangles = 100, .allow_face_loss = true};
-  auto a = geom::decimate(m, allow);
+  auto a = refused_then_allowed(m, 100,
+                                {"1 triangles would be cut off on duplicated vertices (non-manifold or "
+                                 "inconsistently oriented edges or vertices), the first is triangle " +
+                                     std::to_string(flipped_index),
+                                 "1 triangles repeat a vertex index"});
   ASSERT_TRUE(a) << a.status().to_string();
   EXPECT_EQ(a->stats.dropped_degenerate, 1u);
   EXPECT_EQ(a->stats.duplicated_faces, 1u);
@@ -217,7 +211,7 @@ TEST(Decimate, IcosphereKeepsItsShape) {
   EXPECT_EQ(topology(r->mesh).euler(r->mesh.triangles.size()), 2);
   // Every vertex stays on the sphere; the chordal error of ~500 triangles
   // on a unit sphere is well under 0.1.
-  for (const Vec3d& p : r->mesh.positions) EXPECT_NEAR(norm(p), 1.0, 1e-12);
+  for (const Vec3d& p : r->mesh.positions) EXPECT_NEAR(geom::norm(p), 1.0, 1e-12);
   EXPECT_LT(one_sided_hausdorff(m, r->mesh, 500, 7), 0.1);
 }
 

@@ -14,23 +14,17 @@
 #include <set>
 
 #include "geom/io.h"
+#include "test_meshes.h"
 #include "test_paths.h"
 
 namespace {
 
 using geom::Mesh;
 
-Mesh cube() {
-  Mesh m;
-  for (int i = 0; i < 8; ++i) m.positions.push_back({double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
-  // Outward counter-clockwise faces of the unit cube.
-  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  return m;
-}
+using test_meshes::unit_cube;  // outward counter-clockwise faces, two per side, the bottom first
 
 TEST(Diagnostics, UnitCubeIsClosedWithVolumeOne) {
-  auto d = geom::diagnose(cube());
+  auto d = geom::diagnose(unit_cube());
   EXPECT_EQ(d.vertices, 8u);
   EXPECT_EQ(d.triangles, 12u);
   EXPECT_EQ(d.edges, 18u);
@@ -46,7 +40,7 @@ TEST(Diagnostics, UnitCubeIsClosedWithVolumeOne) {
 }
 
 TEST(Diagnostics, FarFromOriginVolumeKeepsPrecision) {
-  Mesh m = cube();
+  Mesh m = unit_cube();
   for (auto& p : m.positions)
     for (double& c : p) c = c * 1e-3 + 1e6;
   auto d = geom::diagnose(m);
@@ -57,7 +51,7 @@ TEST(Diagnostics, FarFromOriginVolumeKeepsPrecision) {
 }
 
 TEST(Diagnostics, FlippedFaceIsInconsistent) {
-  Mesh m = cube();
+  Mesh m = unit_cube();
   std::swap(m.triangles[3][0], m.triangles[3][1]);
   auto d = geom::diagnose(m);
   EXPECT_FALSE(d.consistently_oriented);
@@ -66,7 +60,7 @@ TEST(Diagnostics, FlippedFaceIsInconsistent) {
 }
 
 TEST(Diagnostics, OpenCubeHasOneBoundaryLoop) {
-  Mesh m = cube();
+  Mesh m = unit_cube();
   m.triangles.erase(m.triangles.begin(), m.triangles.begin() + 2);  // remove the bottom
   auto d = geom::diagnose(m);
   EXPECT_EQ(d.boundary_edges, 4u);
@@ -108,7 +102,7 @@ TEST(Diagnostics, DegenerateDecidedExactly) {
 }
 
 TEST(Diagnostics, DuplicatesInAnyOrder) {
-  Mesh m = cube();
+  Mesh m = unit_cube();
   m.triangles.push_back({2, 1, 0});
   m.triangles.push_back({1, 0, 2});
   auto d = geom::diagnose(m);

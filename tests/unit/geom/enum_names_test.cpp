@@ -2,29 +2,18 @@
 // names round-trip, unknown names are refused with the choices listed.
 #include <gtest/gtest.h>
 
+#include "enum_checks.h"
 #include "geom/io.h"
 #include "geom/penumbra.h"
 #include "geom/watertight.h"
 
 namespace {
 
-template <class E, size_t N, class Parse>
-void round_trips(const geom::EnumName<E> (&table)[N], Parse parse) {
-  for (const auto& e : table) {
-    auto v = parse(e.name);
-    ASSERT_TRUE(v.is_ok()) << e.name;
-    EXPECT_EQ(*v, e.value);
-    EXPECT_STREQ(to_string(*v), e.name);
-  }
-  auto bad = parse("no-such-name");
-  ASSERT_FALSE(bad.is_ok());
-  EXPECT_EQ(bad.status().error(), geom::Error::kInvalidArgument);
-  EXPECT_NE(bad.status().message().find(table[N - 1].name), std::string::npos) << "the choices are listed";
-}
+using enum_checks::expect_round_trips;
 
 TEST(EnumNames, RoundTrip) {
-  round_trips(geom::kMeshFormatNames, geom::parse_mesh_format);
-  round_trips(geom::kRepairFallbackNames, geom::parse_repair_fallback);
+  expect_round_trips(geom::kMeshFormatNames, geom::parse_mesh_format);
+  expect_round_trips(geom::kRepairFallbackNames, geom::parse_repair_fallback);
   EXPECT_STREQ(geom::to_string(geom::MeshFormat::kAuto), "auto");
   EXPECT_EQ(geom::mesh_format_list(), "obj ply off stl gltf glb drc");
 }

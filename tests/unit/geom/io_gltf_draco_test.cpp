@@ -4,7 +4,6 @@
 // transforms on hand-written files with hand-computed positions, and
 // malformed inputs.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -23,6 +22,9 @@
 
 #include "geom/file_util.h"
 #include "geom/io.h"
+#include "geom/vec.h"
+#include "test_files.h"
+#include "test_names.h"
 #include "test_paths.h"
 
 namespace {
@@ -32,26 +34,7 @@ using geom::Error;
 using geom::Mesh;
 using geom::Vec3d;
 using json = nlohmann::json;
-
-// A fresh folder under /tmp, removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("viscell_gltf_test_" + std::to_string(::getpid()) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  size_t count() const { return size_t(std::distance(fs::directory_iterator(path_), fs::directory_iterator())); }
-
- private:
-  fs::path path_;
-};
+using testing_files::TempDir;
 
 // A bumpy n x n grid far from the origin, with unit normals, uvs, colors and
 // three materials over regions (plus triangles without material). The grid is
@@ -116,9 +99,8 @@ void expect_same_materials(const Mesh& a, const Mesh& b) {
   }
 }
 
-double norm3(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 double angle(const Vec3d& a, const Vec3d& b) {
-  const double c = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (norm3(a) * norm3(b));
+  const double c = geom::dot(a, b) / (geom::norm(a) * geom::norm(b));
   return std::acos(std::clamp(c, -1.0, 1.0));
 }
 
@@ -140,7 +122,7 @@ void check_gltf_round_trip(bool binary) {
   const Mesh m = make_mesh(binary ? 7 : 8);
   const std::string out = dir.file(binary ? "mesh.glb" : "mesh.gltf");
   ASSERT_TRUE(geom::write_mesh(out, m).is_ok());
-  EXPECT_EQ(dir.count(), 1u) << "the output must be a single file";
+  EXPECT_EQ(dir.entries().size(), 1u) << "the output must be a single file";
 
   auto r = geom::read_mesh(out);
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
@@ -441,7 +423,7 @@ TEST(GltfIo, BalloonSceneMatchesTheDataReadme) {
   EXPECT_EQ(r->positions.size(), 25027u);  // sum of the POSITION counts of the instanced primitives
   expect_box(*r, kBalloonMin, kBalloonMax, 1e-12);
   ASSERT_EQ(r->normals.size(), r->positions.size());
-  for (const Vec3d& n : r->normals) EXPECT_NEAR(norm3(n), 1.0, 1e-6);
+  for (const Vec3d& n : r->normals) EXPECT_NEAR(geom::norm(n), 1.0, 1e-6);
   EXPECT_EQ(r->uvs.size(), r->positions.size());
   expect_matches_json(*r, json_facts(path));
   EXPECT_EQ(r->materials[2].base_color_texture, "textures/RedBurnerSteel_baseColor.jpeg");
@@ -454,7 +436,7 @@ TEST(GltfIo, SmallPineSceneMatchesTheDataReadme) {
   EXPECT_EQ(r->triangles.size(), 1650u);  // data README
   EXPECT_EQ(r->positions.size(), 1404u);
   expect_box(*r, kPineMin, kPineMax, 1e-12 * 75);
-  for (const Vec3d& n : r->normals) EXPECT_NEAR(norm3(n), 1.0, 1e-6);  // renormalized after scale 0.01 * 100
+  for (const Vec3d& n : r->normals) EXPECT_NEAR(geom::norm(n), 1.0, 1e-6);  // renormalized after scale 0.01 * 100
   expect_matches_json(*r, json_facts(path));
 }
 
@@ -658,7 +640,7 @@ TEST(DracoIo, InvalidOptionsAreRejectedAndLeaveNoFile) {
   o = {};
   o.draco_uv_bits = -1;
   EXPECT_EQ(geom::write_mesh(dir.file("x.drc"), m, o).error(), Error::kInvalidArgument);
-  EXPECT_EQ(dir.count(), 0u);
+  EXPECT_EQ(dir.entries().size(), 0u);
 }
 
 TEST(GltfIo, PositionsOutsideFloat32AreRejected) {
@@ -667,7 +649,7 @@ TEST(GltfIo, PositionsOutsideFloat32AreRejected) {
   TempDir dir;
   EXPECT_EQ(geom::write_mesh(dir.file("x.glb"), m).error(), Error::kInvalidArgument);
   EXPECT_EQ(geom::write_mesh(dir.file("x.drc"), m).error(), Error::kInvalidArgument);
-  EXPECT_EQ(dir.count(), 0u);
+  EXPECT_EQ(dir.entries().size(), 0u);
 }
 
 // --------------------------------------------------------- malformed files
@@ -706,12 +688,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"bad_drc_random_bytes.drc", "Not a Draco file"},
                       BadCase{"bad_drc_empty.drc", "Failed to parse Draco header"},
                       BadCase{"bad_drc_point_cloud.drc", "point cloud"}),
-    [](const ::testing::TestParamInfo<BadCase>& info) {
-      std::string n = info.param.file;
-      for (char& c : n)
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      return n;
-    });
+    [](const ::testing::TestParamInfo<BadCase>& info) { return testing_names::identifier(info.param.file); });
 
 TEST(GltfIo, FormatMismatchIsBadInput) {
   // A .gltf read as GLB and a GLB read as .gltf.

@@ -7,17 +7,12 @@
 #include "geom/diagnostics.h"
 #include "geom/file_util.h"
 #include "geom/io.h"
+#include "test_files.h"
 #include "test_paths.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string temp_dir() {
-  fs::path p = fs::temp_directory_path() / ("viscell_obj_test_" + std::to_string(::getpid()));
-  fs::create_directories(p);
-  return p.string();
-}
 
 geom::Result<geom::Mesh> parse(const std::string& text) {
   return geom::parse_mesh(text, "mem.obj", geom::ReadOptions{});
@@ -81,10 +76,11 @@ TEST(ObjIo, RoundTripWithMaterialsColorsAndCornerUvs) {
   m->materials[0].base_color = {1, 0, 0, 1};
   m->materials[0].base_color_texture = "red.png";
   m->positions[3] = {0.1, 1.0 / 3.0, 1e-300};  // exact round trip of doubles
-  std::string dir = temp_dir();
-  ASSERT_TRUE(geom::write_mesh(dir + "/rt.obj", *m));
-  ASSERT_TRUE(fs::exists(dir + "/rt.mtl"));
-  auto r = geom::read_mesh(dir + "/rt.obj");
+  const testing_files::TempDir dir;
+  ASSERT_TRUE(dir.ok());
+  ASSERT_TRUE(geom::write_mesh(dir.file("rt.obj"), *m));
+  ASSERT_TRUE(fs::exists(dir.file("rt.mtl")));
+  auto r = geom::read_mesh(dir.file("rt.obj"));
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_EQ(r->positions, m->positions);
   EXPECT_EQ(r->triangles, m->triangles);
@@ -95,7 +91,6 @@ TEST(ObjIo, RoundTripWithMaterialsColorsAndCornerUvs) {
   EXPECT_EQ(r->materials[0].name, "red");
   EXPECT_EQ(r->materials[0].base_color_texture, "red.png");
   EXPECT_EQ(r->triangle_materials, (std::vector<int32_t>{0, 1}));
-  fs::remove_all(dir);
 }
 
 // precision <= 0 means the shortest exact text, as in the other text writers
@@ -104,12 +99,13 @@ TEST(ObjIo, PrecisionZeroOrNegativeWritesExactDoubles) {
   geom::Mesh m;
   m.positions = {{0.1, 1.0 / 3.0, 123456.789}, {1, 0, 0}, {0, 1, 0}};
   m.triangles = {{0, 1, 2}};
-  std::string dir = temp_dir();
+  const testing_files::TempDir dir;
+  ASSERT_TRUE(dir.ok());
   auto first_line = [&](int precision) {
     geom::WriteOptions wo;
     wo.precision = precision;
-    EXPECT_TRUE(geom::write_mesh(dir + "/p.obj", m, wo));
-    auto text = geom::read_file(dir + "/p.obj");
+    EXPECT_TRUE(geom::write_mesh(dir.file("p.obj"), m, wo));
+    auto text = geom::read_file(dir.file("p.obj"));
     EXPECT_TRUE(text);
     const std::string s = text ? *text : std::string();
     const size_t b = s.find("\nv ") + 1;
@@ -120,19 +116,16 @@ TEST(ObjIo, PrecisionZeroOrNegativeWritesExactDoubles) {
   EXPECT_EQ(first_line(-1), "v 0.1 0.3333333333333333 123456.789");
   EXPECT_EQ(first_line(4), "v 0.1 0.3333 1.235e+05");  // %.4g
   EXPECT_EQ(first_line(1), "v 0.1 0.3 1e+05");
-  fs::remove_all(dir);
 }
 
 TEST(ObjIo, FailedWriteLeavesNothing) {
   geom::Mesh empty_positions;
   empty_positions.triangles = {{0, 1, 2}};  // indices out of range: refused before writing
-  std::string dir = temp_dir();
-  EXPECT_FALSE(geom::write_mesh(dir + "/bad.obj", empty_positions));
-  EXPECT_FALSE(fs::exists(dir + "/bad.obj"));
-  size_t files = 0;
-  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
-  EXPECT_EQ(files, 0u);
-  fs::remove_all(dir);
+  const testing_files::TempDir dir;
+  ASSERT_TRUE(dir.ok());
+  EXPECT_FALSE(geom::write_mesh(dir.file("bad.obj"), empty_positions));
+  EXPECT_FALSE(fs::exists(dir.file("bad.obj")));
+  EXPECT_EQ(dir.entries(), std::vector<std::string>{});  // no file and no temporary either
 }
 
 TEST(ObjIo, RealMeshWithTextureCoordinates) {

@@ -9,47 +9,25 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "geom/file_util.h"
 #include "geom/io.h"
+#include "test_files.h"
 #include "test_paths.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using geom::Mesh;
-
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("viscell_plyoffstl_" + std::to_string(rd()) + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using testing_files::TempDir;
 
 geom::Result<Mesh> parse(const std::string& bytes, const std::string& name, bool allow_empty = false) {
   geom::ReadOptions o;
   o.allow_empty = allow_empty;
   return geom::parse_mesh(bytes, name, o);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
 // A mesh with awkward doubles (not representable in float, tiny, huge,
@@ -89,18 +67,30 @@ void expect_colors_near(const Mesh& got, const Mesh& want) {
 
 // ---------------------------------------------------------------- round trips
 
+// sample_mesh() written to a fresh file `name` with `wo`, and what comes
+// back: the file's bytes and the mesh read from it.
+struct RoundTrip {
+  Mesh written;
+  std::string bytes;
+  geom::Result<Mesh> read;
+};
+RoundTrip round_trip(const std::string& name, const geom::WriteOptions& wo = {}) {
+  TempDir dir;
+  const std::string path = dir.file(name);
+  RoundTrip t{sample_mesh(), {}, geom::Status(geom::Error::kIo, "not written")};
+  EXPECT_TRUE(geom::write_mesh(path, t.written, wo).is_ok());
+  t.bytes = testing_files::read_bytes(path);
+  t.read = geom::read_mesh(path);
+  return t;
+}
+
 class PlyIoRoundTrip : public ::testing::TestWithParam<bool> {};
 
 TEST_P(PlyIoRoundTrip, DoublesExactAttributesAtTheirWrittenPrecision) {
-  TempDir dir;
-  const Mesh m = sample_mesh();
   geom::WriteOptions wo;
   wo.binary = GetParam();
-  const std::string path = dir.file("m.ply");
-  ASSERT_TRUE(geom::write_mesh(path, m, wo).is_ok());
-  const std::string bytes = slurp(path);
+  const auto [m, bytes, r] = round_trip("m.ply", wo);
   EXPECT_NE(bytes.find(wo.binary ? "format binary_little_endian 1.0" : "format ascii 1.0"), std::string::npos);
-  auto r = geom::read_mesh(path);
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   expect_same_topology(*r, m);
   for (size_t i = 0; i < m.positions.size(); ++i) {
@@ -117,12 +107,8 @@ TEST_P(PlyIoRoundTrip, DoublesExactAttributesAtTheirWrittenPrecision) {
 INSTANTIATE_TEST_SUITE_P(AsciiAndBinary, PlyIoRoundTrip, ::testing::Bool());
 
 TEST(OffIoRoundTrip, ExactDoublesAndColorsAtPrecision17) {
-  TempDir dir;
-  const Mesh m = sample_mesh();
-  const std::string path = dir.file("m.off");
-  ASSERT_TRUE(geom::write_mesh(path, m).is_ok());
-  EXPECT_EQ(slurp(path).substr(0, 8), "STCNOFF\n");
-  auto r = geom::read_mesh(path);
+  const auto [m, bytes, r] = round_trip("m.off");
+  EXPECT_EQ(bytes.substr(0, 8), "STCNOFF\n");
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   expect_same_topology(*r, m);
   for (size_t i = 0; i < m.positions.size(); ++i) {
@@ -141,26 +127,21 @@ TEST(OffIoRoundTrip, LowerPrecisionRoundsCoordinates) {
   geom::WriteOptions wo;
   wo.precision = 4;
   ASSERT_TRUE(geom::write_mesh(dir.file("p.off"), m, wo).is_ok());
-  EXPECT_EQ(slurp(dir.file("p.off")), "OFF\n3 1 0\n0.1235 1 2\n3 4 5\n6 7 8.988\n3 0 1 2\n");
+  EXPECT_EQ(testing_files::read_bytes(dir.file("p.off")), "OFF\n3 1 0\n0.1235 1 2\n3 4 5\n6 7 8.988\n3 0 1 2\n");
 }
 
 class StlIoRoundTrip : public ::testing::TestWithParam<bool> {};
 
 TEST_P(StlIoRoundTrip, WeldsBackToTheSameVertices) {
-  TempDir dir;
-  const Mesh m = sample_mesh();
   geom::WriteOptions wo;
   wo.binary = GetParam();
-  const std::string path = dir.file("m.stl");
-  ASSERT_TRUE(geom::write_mesh(path, m, wo).is_ok());
-  const std::string bytes = slurp(path);
+  const auto [m, bytes, r] = round_trip("m.stl", wo);
   if (wo.binary) {
     EXPECT_EQ(bytes.size(), 84u + 50u * m.triangles.size());
     EXPECT_NE(bytes.substr(0, 5), "solid");
   } else {
     EXPECT_EQ(bytes.substr(0, 6), "solid ");
   }
-  auto r = geom::read_mesh(path);
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   expect_same_topology(*r, m);
   // Binary STL stores float32; ascii is written with 17 digits: exact.
@@ -179,7 +160,7 @@ TEST(StlIo, FacetNormalIsTheUnitNormalOfTheVertexOrder) {
   m.positions = {{0, 0, 0}, {2, 0, 0}, {0, 0, 3}};  // normal (0,-1,0) by the right-hand rule
   m.triangles = {{0, 1, 2}};
   ASSERT_TRUE(geom::write_mesh(dir.file("n.stl"), m).is_ok());
-  const std::string b = slurp(dir.file("n.stl"));
+  const std::string b = testing_files::read_bytes(dir.file("n.stl"));
   ASSERT_EQ(b.size(), 134u);
   float n[3];
   std::memcpy(n, b.data() + 84, 12);
@@ -462,17 +443,25 @@ INSTANTIATE_TEST_SUITE_P(
                       RealFile{"broken/heart.stl", 10000, 19602},  // binary, NaN facet normals
                       RealFile{"broken/cat_01.stl", 13258, 26614}));
 
-/// Offset of the first byte after "end_header\n".
-size_t body_offset(const std::string& b) { return b.find("end_header\n") + 11; }
+// A shared PLY file as read_mesh reads it and as bytes, with the offset of
+// its body (the first byte after "end_header\n").
+struct PlyFile {
+  geom::Result<Mesh> mesh;
+  std::string bytes;
+  size_t body;
+};
+PlyFile read_ply(const std::string& rel) {
+  const std::string path = testing_paths::shared(rel);
+  PlyFile f{geom::read_mesh(path), testing_files::read_bytes(path), 0};
+  f.body = f.bytes.find("end_header\n") + 11;
+  return f;
+}
 
 TEST(PlyIoRealFiles, CycloidalColorsMatchTheBytes) {
-  const std::string path = testing_paths::shared("broken/cycloidal.ply");
-  auto r = geom::read_mesh(path);
+  const auto [r, b, body] = read_ply("broken/cycloidal.ply");
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   ASSERT_EQ(r->colors.size(), r->positions.size());
   // Vertex record: float x y z, uchar red green blue alpha (16 bytes).
-  const std::string b = slurp(path);
-  const size_t body = body_offset(b);
   for (size_t i : {size_t(0), size_t(1), size_t(12345), r->positions.size() - 1}) {
     const char* rec = b.data() + body + 16 * i;
     float x;
@@ -484,12 +473,9 @@ TEST(PlyIoRealFiles, CycloidalColorsMatchTheBytes) {
 }
 
 TEST(PlyIoRealFiles, HorseNormalsMatchTheBytes) {
-  const std::string path = testing_paths::shared("scans/horse.ply");
-  auto r = geom::read_mesh(path);
+  const auto [r, b, body] = read_ply("scans/horse.ply");
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   ASSERT_EQ(r->normals.size(), r->positions.size());
-  const std::string b = slurp(path);
-  const size_t body = body_offset(b);
   for (size_t i : {size_t(0), size_t(777), r->positions.size() - 1}) {
     float v[6];
     std::memcpy(v, b.data() + body + 24 * i, 24);
@@ -507,11 +493,9 @@ TEST(PlyIoRealFiles, HorseNormalsMatchTheBytes) {
 }
 
 TEST(PlyIoRealFiles, BunnyTrimeshAsciiValues) {
-  auto r = geom::read_mesh(testing_paths::shared("broken/bunny-trimesh.ply"));
+  const auto [r, b, body] = read_ply("broken/bunny-trimesh.ply");
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   // Hand-read from the file: the first vertex line and a late one.
-  const std::string b = slurp(testing_paths::shared("broken/bunny-trimesh.ply"));
-  const size_t body = body_offset(b);
   const std::string first = b.substr(body, b.find('\n', body) - body);
   float x, y, z;  // `property float`: the reader rounds to float, as strtof does
   ASSERT_EQ(std::sscanf(first.c_str(), "%f %f %f", &x, &y, &z), 3);
@@ -642,7 +626,7 @@ TEST(PlyOffStlBadInput, RandomTruncationsNeverCrash) {
       geom::WriteOptions wo;
       wo.binary = bin;
       ASSERT_TRUE(geom::write_mesh(dir.file(name), m, wo).is_ok());
-      const std::string full = slurp(dir.file(name));
+      const std::string full = testing_files::read_bytes(dir.file(name));
       for (size_t n = 0; n + 1 < full.size(); ++n) {
         auto r = parse(full.substr(0, n), name);
         if (r.is_ok()) continue;

@@ -39,10 +39,9 @@ bool project(const geom::PlaneFrame& f, const Vec3d& s, const Vec3d& p, Vec2d* o
   return true;
 }
 
+// t0 + a·(t1 − t0) + b·(t2 − t0).
 Vec3d lerp3(const std::array<Vec3d, 3>& t, double a, double b) {
-  Vec3d r;
-  for (int k = 0; k < 3; ++k) r[k] = t[0][k] + a * (t[1][k] - t[0][k]) + b * (t[2][k] - t[0][k]);
-  return r;
+  return geom::axpy(geom::axpy(t[0], a, geom::sub(t[1], t[0])), b, geom::sub(t[2], t[0]));
 }
 
 Vec3d random_in_triangle(const std::array<Vec3d, 3>& t, std::mt19937_64& rng) {
@@ -66,17 +65,25 @@ Vec3d random_on_sphere(const Vec3d& c, double r, std::mt19937_64& rng) {
 // the tangent points S with (S - c) . (S - m) = 0, where the boundary of
 // the region comes from.
 Vec3d silhouette_point(const Vec3d& c, double r, const Vec3d& m, std::mt19937_64& rng) {
-  Vec3d dm{m[0] - c[0], m[1] - c[1], m[2] - c[2]};
-  const double d = std::sqrt(dm[0] * dm[0] + dm[1] * dm[1] + dm[2] * dm[2]);
+  Vec3d dm = geom::sub(m, c);
+  const double d = geom::norm(dm);
   for (double& x : dm) x /= d;
   Vec3d w = random_on_sphere({0, 0, 0}, 1, rng);
-  const double wd = w[0] * dm[0] + w[1] * dm[1] + w[2] * dm[2];
+  const double wd = geom::dot(w, dm);
   for (int k = 0; k < 3; ++k) w[k] -= wd * dm[k];
-  const double wl = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+  const double wl = geom::norm(w);
   const double cosb = r / d, sinb = std::sqrt(1 - cosb * cosb);
   Vec3d sp;
   for (int k = 0; k < 3; ++k) sp[k] = c[k] + r * (cosb * dm[k] + sinb * w[k] / wl);
   return sp;
+}
+
+// u² + w² for x = centre + u·axis1 + w·axis2 (1 on the ellipse's boundary).
+double ellipse_radius2(const geom::Ellipse2& e, const Vec2d& x) {
+  const Vec2d d = geom::sub(x, e.center);
+  const double u = geom::dot(d, e.axis1) / geom::dot(e.axis1, e.axis1);
+  const double w = geom::dot(d, e.axis2) / geom::dot(e.axis2, e.axis2);
+  return u * u + w * w;
 }
 
 // A random point of the triangle's boundary or a vertex.
@@ -84,10 +91,7 @@ Vec3d random_on_edges(const std::array<Vec3d, 3>& t, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> U(0, 1);
   const int e = static_cast<int>(rng() % 4);
   if (e == 3) return t[rng() % 3];
-  const double a = U(rng);
-  Vec3d r;
-  for (int k = 0; k < 3; ++k) r[k] = t[e][k] + a * (t[(e + 1) % 3][k] - t[e][k]);
-  return r;
+  return geom::lerp(t[e], t[(e + 1) % 3], U(rng));
 }
 
 // Brute-force support of the region in direction th: max over the region's
@@ -233,8 +237,7 @@ TEST(Penumbra, RectHullMatchesBruteForce) {
       const Vec3d& a = r->polygon[i];
       const Vec3d& b = r->polygon[(i + 1) % r->polygon.size()];
       EXPECT_NEAR(f.height(a), 0, 1e-12);
-      turn += (a[1] * b[2] - a[2] * b[1]) * c.recv.normal[0] + (a[2] * b[0] - a[0] * b[2]) * c.recv.normal[1] +
-              (a[0] * b[1] - a[1] * b[0]) * c.recv.normal[2];
+      turn += geom::dot(geom::cross(a, b), c.recv.normal);
     }
     EXPECT_GT(turn, 0);
   }
@@ -258,24 +261,10 @@ TEST(Penumbra, SphereEllipsesMatchConeGenerators) {
       EXPECT_NEAR(e.axis1[0] * e.axis2[0] + e.axis1[1] * e.axis2[1], 0, 1e-12);
       for (int s = 0; s < 50; ++s) {
         // A tangent point: S on the sphere with (S - C) . (S - M) = 0.
-        const Vec3d q = random_on_sphere(sl.center, 1, rng);
-        Vec3d dm{m[0] - sl.center[0], m[1] - sl.center[1], m[2] - sl.center[2]};
-        const double d = std::sqrt(dm[0] * dm[0] + dm[1] * dm[1] + dm[2] * dm[2]);
-        for (double& x : dm) x /= d;
-        Vec3d w{q[0] - sl.center[0], q[1] - sl.center[1], q[2] - sl.center[2]};
-        const double wd = w[0] * dm[0] + w[1] * dm[1] + w[2] * dm[2];
-        for (int k = 0; k < 3; ++k) w[k] -= wd * dm[k];
-        const double wl = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-        const double rr = sl.radius, cosb = rr / d, sinb = std::sqrt(1 - cosb * cosb);
-        Vec3d sp;
-        for (int k = 0; k < 3; ++k) sp[k] = sl.center[k] + rr * (cosb * dm[k] + sinb * w[k] / wl);
+        const Vec3d sp = silhouette_point(sl.center, sl.radius, m, rng);
         Vec2d x;
         ASSERT_TRUE(project(f, sp, m, &x));
-        const double dx = x[0] - e.center[0], dy = x[1] - e.center[1];
-        const double l1 = e.axis1[0] * e.axis1[0] + e.axis1[1] * e.axis1[1];
-        const double l2 = e.axis2[0] * e.axis2[0] + e.axis2[1] * e.axis2[1];
-        const double a = (dx * e.axis1[0] + dy * e.axis1[1]) / l1, b = (dx * e.axis2[0] + dy * e.axis2[1]) / l2;
-        EXPECT_NEAR(a * a + b * b, 1, 1e-9);
+        EXPECT_NEAR(ellipse_radius2(e, x), 1, 1e-9);
       }
     }
   }
@@ -294,29 +283,25 @@ TEST(Penumbra, ThesisEquivalentDiscGivesTheEllipse) {
   ASSERT_TRUE(r.has_value());
   for (int i = 0; i < 3; ++i) {
     const Vec3d& m = c.tri[i];
-    Vec3d ax{sl.center[0] - m[0], sl.center[1] - m[1], sl.center[2] - m[2]};
-    const double dist = std::sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+    Vec3d ax = geom::sub(sl.center, m);
+    const double dist = geom::norm(ax);
     for (double& x : ax) x /= dist;
     const double d = dist / sl.radius, b = d / std::sqrt(d * d - 1) * sl.radius;
     // An orthonormal pair across the axis.
     Vec3d e1 = std::abs(ax[0]) < 0.9 ? v3(1, 0, 0) : v3(0, 1, 0);
-    const double p = e1[0] * ax[0] + e1[1] * ax[1] + e1[2] * ax[2];
+    const double p = geom::dot(e1, ax);
     for (int k = 0; k < 3; ++k) e1[k] -= p * ax[k];
-    const double l = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+    const double l = geom::norm(e1);
     for (double& x : e1) x /= l;
-    const Vec3d e2{ax[1] * e1[2] - ax[2] * e1[1], ax[2] * e1[0] - ax[0] * e1[2], ax[0] * e1[1] - ax[1] * e1[0]};
+    const Vec3d e2 = geom::cross(ax, e1);
     const geom::Ellipse2& e = r->ellipses[i];
-    const double l1 = e.axis1[0] * e.axis1[0] + e.axis1[1] * e.axis1[1];
-    const double l2 = e.axis2[0] * e.axis2[0] + e.axis2[1] * e.axis2[1];
     for (int s = 0; s < 64; ++s) {
       const double t = 2 * geom::kPi * s / 64;
       Vec3d q;
       for (int k = 0; k < 3; ++k) q[k] = sl.center[k] + b * (std::cos(t) * e1[k] + std::sin(t) * e2[k]);
       Vec2d x;
       ASSERT_TRUE(project(f, q, m, &x));
-      const double dx = x[0] - e.center[0], dy = x[1] - e.center[1];
-      const double u = (dx * e.axis1[0] + dy * e.axis1[1]) / l1, w = (dx * e.axis2[0] + dy * e.axis2[1]) / l2;
-      EXPECT_NEAR(u * u + w * w, 1, 1e-9);
+      EXPECT_NEAR(ellipse_radius2(e, x), 1, 1e-9);
     }
   }
 }
@@ -452,8 +437,7 @@ TEST(Penumbra, EllipsoidByVirtualScaling) {
     Vec3d pu;
     for (int i = 0; i < 3; ++i) {
       const auto& a = e2.axes[i];
-      pu[i] = ((p[0] - e2.center[0]) * a[0] + (p[1] - e2.center[1]) * a[1] + (p[2] - e2.center[2]) * a[2]) /
-              (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+      pu[i] = geom::dot(geom::sub(p, e2.center), a) / geom::dot(a, a);
     }
     const Vec3d q = silhouette_point({0, 0, 0}, 1, pu, rng);
     Vec3d sp;
@@ -493,7 +477,7 @@ TEST(Penumbra, UmbraAgainstSegmentTests) {
         std::uniform_real_distribution<double> U(-1, 1);
         Vec3d q;
         do q = {U(rng), U(rng), U(rng)};
-        while (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] > 1);
+        while (geom::dot(q, q) > 1);
         ls.push_back({sph.center[0] + sph.radius * q[0], sph.center[1] + sph.radius * q[1],
                       sph.center[2] + sph.radius * q[2]});
       } else {

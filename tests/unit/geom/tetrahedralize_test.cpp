@@ -19,21 +19,14 @@
 namespace {
 
 using geom::Vec3d;
-using test_meshes::add;
-using test_meshes::cross;
-using test_meshes::dot;
-using test_meshes::icosphere;
-using test_meshes::mul;
-using test_meshes::norm;
-using test_meshes::sub;
 using test_meshes::box;
-
+using test_meshes::icosphere;
 
 // Signed enclosed volume by the divergence theorem (independent of TetGen).
 double surface_volume(const geom::Mesh& m) {
   double v = 0;
   for (const geom::Tri& t : m.triangles)
-    v += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
+    v += geom::dot(m.positions[t[0]], geom::cross(m.positions[t[1]], m.positions[t[2]]));
   return v / 6;
 }
 
@@ -82,13 +75,16 @@ void expect_valid(const geom::Mesh& surface, const geom::TetMesh& tm) {
 double radius_edge_ratio(const geom::TetMesh& tm, size_t i) {
   const auto& t = tm.tets[i];
   const Vec3d a = tm.points[t[0]];
-  const Vec3d b = sub(tm.points[t[1]], a), c = sub(tm.points[t[2]], a), d = sub(tm.points[t[3]], a);
+  const Vec3d b = geom::sub(tm.points[t[1]], a), c = geom::sub(tm.points[t[2]], a), d = geom::sub(tm.points[t[3]], a);
   // Circumcentre relative to a: solves 2 x.(b,c,d) = (|b|^2, |c|^2, |d|^2).
-  const double det = 2 * dot(b, cross(c, d));
-  Vec3d x = mul(add(add(mul(cross(c, d), dot(b, b)), mul(cross(d, b), dot(c, c))), mul(cross(b, c), dot(d, d))),
-                1 / det);
-  double shortest = std::min({norm(b), norm(c), norm(d), norm(sub(b, c)), norm(sub(c, d)), norm(sub(d, b))});
-  return norm(x) / shortest;
+  const double det = 2 * geom::dot(b, geom::cross(c, d));
+  Vec3d x = geom::scale(geom::add(geom::add(geom::scale(geom::cross(c, d), geom::dot(b, b)),
+                                            geom::scale(geom::cross(d, b), geom::dot(c, c))),
+                                  geom::scale(geom::cross(b, c), geom::dot(d, d))),
+                        1 / det);
+  double shortest =
+      std::min({geom::norm(b), geom::norm(c), geom::norm(d), geom::dist(b, c), geom::dist(c, d), geom::dist(d, b)});
+  return geom::norm(x) / shortest;
 }
 
 TEST(Tetrahedralize, CubeHasUnitVolumeAndKeepsItsFaces) {
@@ -210,12 +206,13 @@ size_t folded_edges(const geom::Mesh& m) {
   size_t folded = 0;
   auto normal = [&](size_t t) {
     const geom::Tri& f = m.triangles[t];
-    return cross(sub(m.positions[f[1]], m.positions[f[0]]), sub(m.positions[f[2]], m.positions[f[0]]));
+    return geom::cross(geom::sub(m.positions[f[1]], m.positions[f[0]]),
+                       geom::sub(m.positions[f[2]], m.positions[f[0]]));
   };
   for (const auto& [e, fs] : faces) {
     if (fs.size() != 2) continue;
     Vec3d a = normal(fs[0]), b = normal(fs[1]);
-    if (dot(a, b) < -(1 - 1e-9) * norm(a) * norm(b)) ++folded;
+    if (geom::dot(a, b) < -(1 - 1e-9) * geom::norm(a) * geom::norm(b)) ++folded;
   }
   return folded;
 }

@@ -16,39 +16,14 @@
 
 namespace {
 
+using geom::kPi;
 using geom::Vec2d;
+using geom::Viewcell2;
 using validity_bf::bf_angle;
-using validity_bf::bf_min;
+using validity_bf::bf_error;
+using validity_bf::bf_extent;
 using validity_bf::bf_tv;
 using validity_bf::kInf;
-using validity_bf::len;
-using validity_bf::lerp;
-using geom::Viewcell2;
-using geom::kPi;
-
-double bf_extent(const Viewcell2& cell, const Vec2d& m, const Vec2d& d, double theta) {
-  double best = kInf;
-  for (const Vec2d& v : cell.points) best = std::min(best, bf_tv(m, v, d, theta));
-  auto seg = [&](const Vec2d& a, const Vec2d& b) {
-    best = std::min(best, bf_min([&](double l) { return bf_tv(m, lerp(a, b, l), d, theta); }));
-  };
-  for (const auto& s : cell.segments) seg(s[0], s[1]);
-  for (const auto& p : cell.polygons)
-    for (size_t i = 0; i < p.size(); ++i) seg(p[i], p[(i + 1) % p.size()]);
-  return best;
-}
-
-double bf_error(const Viewcell2& cell, const Vec2d& m, const Vec2d& s) {
-  double best = 0;
-  for (const Vec2d& v : cell.points) best = std::max(best, bf_angle(m, s, v));
-  auto seg = [&](const Vec2d& a, const Vec2d& b) {
-    best = std::max(best, -bf_min([&](double l) { return -bf_angle(m, s, lerp(a, b, l)); }));
-  };
-  for (const auto& sg : cell.segments) seg(sg[0], sg[1]);
-  for (const auto& p : cell.polygons)
-    for (size_t i = 0; i < p.size(); ++i) seg(p[i], p[(i + 1) % p.size()]);
-  return best;
-}
 
 Vec2d rnd(std::mt19937_64& rng, double lo, double hi) {
   std::uniform_real_distribution<double> u(lo, hi);
@@ -81,6 +56,24 @@ Viewcell2 random_cell(std::mt19937_64& rng, int k) {
       return v;
     }
   }
+}
+
+/// The random extent query of `seed`: a viewcell of kind k, M ∈ [-1,1]²,
+/// Θ ∈ [0.5°, 50.5°] and a unit direction d (drawn in that order).
+struct ExtentCase {
+  Viewcell2 cell;
+  Vec2d m;
+  double th;
+  Vec2d d;
+};
+ExtentCase random_extent_case(uint64_t seed, int k) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  ExtentCase c{random_cell(rng, k), rnd(rng, -1, 1), 0, {}};
+  c.th = (0.5 + 50 * u(rng)) * kPi / 180;
+  const double g = 2 * kPi * u(rng);
+  c.d = {std::cos(g), std::sin(g)};
+  return c;
 }
 
 TEST(Validity2d, HandComputedLineAndPoint) {
@@ -126,13 +119,7 @@ TEST(Validity2d, ExtentsAgreeWithBruteForceAndExactPredicate) {
   for (int i = 0; i < 160; ++i) {
     const uint64_t seed = 1000 + uint64_t(i);
     SCOPED_TRACE("seed " + std::to_string(seed));
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    Viewcell2 cell = random_cell(rng, i % 4);
-    Vec2d m = rnd(rng, -1, 1);
-    const double th = (0.5 + 50 * u(rng)) * kPi / 180;
-    const double g = 2 * kPi * u(rng);
-    Vec2d d{std::cos(g), std::sin(g)};
+    const auto [cell, m, th, d] = random_extent_case(seed, i % 4);
     auto e = geom::validity_extent(cell, m, d, th);
     ASSERT_TRUE(e.is_ok()) << e.status().to_string();
     const double ref = bf_extent(cell, m, d, th);
@@ -243,13 +230,9 @@ TEST(Validity2d, MpfrPathAgreesWithDouble) {
   for (int i = 0; i < 60; ++i) {
     const uint64_t seed = 13000 + uint64_t(i);
     SCOPED_TRACE("seed " + std::to_string(seed));
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    Viewcell2 cell = random_cell(rng, i % 4);
-    Vec2d m = rnd(rng, -1, 1);
-    const double th = (0.5 + 50 * u(rng)) * kPi / 180, g = 2 * kPi * u(rng);
-    auto a = geom::validity_extent(cell, m, {std::cos(g), std::sin(g)}, th);
-    auto b = geom::validity_extent(cell, m, {std::cos(g), std::sin(g)}, th, mp);
+    const auto [cell, m, th, d] = random_extent_case(seed, i % 4);
+    auto a = geom::validity_extent(cell, m, d, th);
+    auto b = geom::validity_extent(cell, m, d, th, mp);
     ASSERT_EQ(a->bounded, b->bounded);
     if (a->t != 0) {
       EXPECT_EQ(b->precision_bits, 256);  // t = 0: M inside a polygon, exact

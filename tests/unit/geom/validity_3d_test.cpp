@@ -12,30 +12,21 @@
 
 #include "geom/validity.h"
 #include "geom/vec.h"
+#include "test_meshes.h"
+#include "validity_brute_force.h"
 
 namespace {
 
+using geom::kPi;
 using geom::Vec3d;
 using geom::Viewcell3;
-using geom::kPi;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using validity_bf::bf_angle;
+using validity_bf::bf_tv;
+using validity_bf::kInf;
+using validity_bf::len;
 
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double len(const Vec3d& a) { return std::sqrt(dot(a, a)); }
-Vec3d at(const Vec3d& m, double t, const Vec3d& d) { return {m[0] + t * d[0], m[1] + t * d[1], m[2] + t * d[2]}; }
-
-double bf_tv(const Vec3d& m, const Vec3d& v, const Vec3d& d, double theta) {
-  Vec3d w = sub(m, v);
-  double r = len(w);
-  double phi = std::acos(std::clamp(dot(w, d) / r, -1.0, 1.0));
-  if (phi <= theta) return kInf;
-  return r * std::sin(theta) / std::sin(phi - theta);
-}
-double bf_angle(const Vec3d& m, const Vec3d& s, const Vec3d& v) {
-  Vec3d p = sub(m, v), q = sub(s, v);
-  return std::acos(std::clamp(dot(p, q) / (len(p) * len(q)), -1.0, 1.0));
-}
+/// M + t·d.
+Vec3d at(const Vec3d& m, double t, const Vec3d& d) { return geom::axpy(m, t, d); }
 
 /// min of f(u, v) over the triangle u, v ≥ 0, u + v ≤ 1 (or the square
 /// [-R, R]² when `square`): a grid, then a compass search from the best
@@ -83,10 +74,9 @@ double bf_min2(const std::function<double(double, double)>& f, bool square, doub
   return best;
 }
 
+/// t0 + u·(t1 − t0) + v·(t2 − t0).
 Vec3d tri_point(const std::vector<Vec3d>& t, double u, double v) {
-  return {t[0][0] + u * (t[1][0] - t[0][0]) + v * (t[2][0] - t[0][0]),
-          t[0][1] + u * (t[1][1] - t[0][1]) + v * (t[2][1] - t[0][1]),
-          t[0][2] + u * (t[1][2] - t[0][2]) + v * (t[2][2] - t[0][2])};
+  return geom::axpy(geom::axpy(t[0], u, geom::sub(t[1], t[0])), v, geom::sub(t[2], t[0]));
 }
 
 Vec3d rnd(std::mt19937_64& rng, double lo, double hi) {
@@ -169,9 +159,7 @@ TEST(Validity3d, TriangleCertifiedAgainstBruteForce) {
     EXPECT_FALSE(*geom::is_valid_exact(cell, m, at(m, e->t_upper * (1 + 1e-12), d), th));
     // Where the max viewpoint lies: interior (plane's) or on an edge.
     Viewcell3 plane;
-    const Vec3d ea = sub(tri[1], tri[0]), eb = sub(tri[2], tri[0]);
-    plane.planes.push_back({tri[0], {ea[1] * eb[2] - ea[2] * eb[1], ea[2] * eb[0] - ea[0] * eb[2],
-                                     ea[0] * eb[1] - ea[1] * eb[0]}, false});
+    plane.planes.push_back({tri[0], geom::cross(geom::sub(tri[1], tri[0]), geom::sub(tri[2], tri[0])), false});
     auto pl = geom::validity_extent(plane, m, d, th);
     (std::fabs(pl->t - e->t) < 1e-12 * e->t ? inside : on_edge)++;
   }
@@ -181,11 +169,7 @@ TEST(Validity3d, TriangleCertifiedAgainstBruteForce) {
 }
 
 TEST(Validity3d, ClosedPolyhedronFromMesh) {
-  geom::Mesh cube;
-  for (int i = 0; i < 8; ++i) cube.positions.push_back({double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
-  cube.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                    {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  auto cell = geom::viewcell_from_mesh(cube);
+  auto cell = geom::viewcell_from_mesh(test_meshes::unit_cube());
   ASSERT_TRUE(cell.is_ok());
   EXPECT_TRUE(cell->closed);
   const double th = 0.05;
@@ -246,7 +230,7 @@ TEST(Validity3d, RegionMeshIsClosed) {
   ASSERT_TRUE(mesh.is_ok());
   EXPECT_EQ(mesh->positions.size(), 2u + 7u * 16u);
   EXPECT_EQ(mesh->triangles.size(), 2u * 16u * 7u);
-  for (const Vec3d& p : mesh->positions) EXPECT_LE(len(sub(p, {0, 0, -1})), 5 + 1e-12);
+  for (const Vec3d& p : mesh->positions) EXPECT_LE(geom::dist(p, {0, 0, -1}), 5 + 1e-12);
 }
 
 }  // namespace

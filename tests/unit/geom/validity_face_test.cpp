@@ -17,39 +17,28 @@
 
 namespace {
 
-using geom::Vec2d;
-using validity_bf::bf_angle;
-using validity_bf::bf_min;
-using validity_bf::bf_tv;
-using validity_bf::kInf;
-using validity_bf::len;
-using validity_bf::lerp;
-using geom::Viewcell2;
 using geom::kPi;
+using geom::lerp;
+using geom::Vec2d;
+using geom::Viewcell2;
+using validity_bf::bf_extent;
+using validity_bf::bf_min;
+using validity_bf::kInf;
 
-
-/// Point extent along d by sampling the viewcell (segments and points).
-double bf_extent(const Viewcell2& cell, const Vec2d& m, const Vec2d& d, double theta) {
-  double best = kInf;
-  for (const Vec2d& v : cell.points) best = std::min(best, bf_tv(m, v, d, theta));
-  for (const auto& s : cell.segments)
-    best = std::min(best, bf_min([&](double l) { return bf_tv(m, lerp(s[0], s[1], l), d, theta); }, 300, 80));
-  return best;
-}
-
-/// min over the face of ⟨P, n⟩ + t(P): the highest valid offset.
+/// min over the face of ⟨P, n⟩ + t(P): the highest valid offset (300
+/// samples and 80 refinement steps, on the face and on each viewcell edge).
 double bf_upper(const Viewcell2& cell, const Vec2d& a, const Vec2d& b, const Vec2d& n, double theta) {
   return bf_min(
       [&](double al) {
         Vec2d p = lerp(a, b, al);
-        return p[0] * n[0] + p[1] * n[1] + bf_extent(cell, p, n, theta);
+        return geom::dot(p, n) + bf_extent(cell, p, n, theta, 300, 80);
       },
       300, 80);
 }
 
 Vec2d project(const Vec2d& p, const Vec2d& n, double o) {
-  double k = o - (p[0] * n[0] + p[1] * n[1]);
-  return {p[0] + k * n[0], p[1] + k * n[1]};
+  const double k = o - geom::dot(p, n);
+  return geom::add(p, geom::scale(n, k));
 }
 
 /// Every sampled face point projected on the line ⟨X,n⟩ = o is valid (exact).

@@ -8,40 +8,24 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
+#include <string>
 
 #include "geom/diagnostics.h"
-#include <cstring>
+#include "test_meshes.h"
 
 namespace {
 
 using geom::Mesh;
 using geom::Vec3d;
-
-// Axis-aligned box as 12 outward triangles (8 shared vertices).
-Mesh box(Vec3d lo, Vec3d hi, bool inward = false) {
-  Mesh m;
-  for (int i = 0; i < 8; ++i) m.positions.push_back({i & 1 ? hi[0] : lo[0], i & 2 ? hi[1] : lo[1], i & 4 ? hi[2] : lo[2]});
-  const uint32_t q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& f : q) {
-    m.triangles.push_back({f[0], f[1], f[2]});
-    m.triangles.push_back({f[0], f[2], f[3]});
-  }
-  if (inward)
-    for (auto& t : m.triangles) std::swap(t[1], t[2]);
-  return m;
-}
-
-Mesh append(Mesh a, const Mesh& b) {
-  const uint32_t off = uint32_t(a.positions.size());
-  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
-  for (auto t : b.triangles) a.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
-  return a;
-}
+using test_meshes::append;
+using test_meshes::box_between;
+using test_meshes::flipped;
 
 // A unit cube with a square sheet at x = 0.5 inside it, not touching it.
 Mesh inner_wall() {
-  Mesh m = box({0, 0, 0}, {1, 1, 1});
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
   const uint32_t b = uint32_t(m.positions.size());
   m.positions.push_back({0.5, 0.01, 0.01});
   m.positions.push_back({0.5, 0.99, 0.01});
@@ -62,7 +46,7 @@ geom::RepairOptions fast_options() {
 TEST(ParityVoxelize, BoxMatchesAnalyticInsideOnEveryAxis) {
   // Bounds off the voxel-centre lattice, so the analytic strict test is exact.
   const Vec3d lo{0.1037, 0.2113, 0.3071}, hi{1.3019, 0.9131, 1.1093};
-  auto g = geom::parity_voxelize(box(lo, hi), 24);
+  auto g = geom::parity_voxelize(box_between(lo, hi), 24);
   ASSERT_TRUE(g) << g.status().to_string();
   size_t inside = 0;
   for (int k = 0; k < g->nz; ++k)
@@ -84,12 +68,14 @@ TEST(ParityVoxelize, BoxMatchesAnalyticInsideOnEveryAxis) {
 // perturbation must count each shared edge once.
 TEST(ParityVoxelize, ColumnsThroughSharedEdgesAndVertices) {
   // bbox [0,1]^3 at resolution 2: h = 0.5, centres at -0.25, 0.25, 0.75,
-  // 1.25; the face diagonals x = y pass through the columns (0.25, 0.25).
-  auto g = geom::parity_voxelize(box({0, 0, 0}, {1, 1, 1}), 2);
+  // 1.25; the face diagonals (x + y = 1 on the z faces, y + z = 1 and
+  // x + z = 1 on the others) pass through the columns (0.25, 0.75), (0.75, 0.25).
+  auto g = geom::parity_voxelize(box_between({0, 0, 0}, {1, 1, 1}), 2);
   ASSERT_TRUE(g);
   EXPECT_EQ(g->nx, 4);
-  // Skewed box whose edges pass exactly through voxel-centre columns.
-  Mesh m = box({-0.25, -0.25, -0.25}, {0.75, 0.75, 0.75});
+  // bbox [-0.25, 0.75]^3 at resolution 4: centres at -0.375 + 0.25 k, so the
+  // face diagonals (coordinate sums 0.5) pass exactly through voxel-centre columns.
+  Mesh m = box_between({-0.25, -0.25, -0.25}, {0.75, 0.75, 0.75});
   auto g2 = geom::parity_voxelize(m, 4);
   ASSERT_TRUE(g2);
   for (const auto* gg : {&*g, &*g2})
@@ -101,11 +87,12 @@ TEST(ParityVoxelize, ColumnsThroughSharedEdgesAndVertices) {
 
 TEST(ParityVoxelize, RejectsBadArguments) {
   EXPECT_EQ(geom::parity_voxelize(Mesh{}, 8).status().error(), geom::Error::kBadInput);
-  EXPECT_EQ(geom::parity_voxelize(box({0, 0, 0}, {1, 1, 1}), 0).status().error(), geom::Error::kInvalidArgument);
+  EXPECT_EQ(geom::parity_voxelize(box_between({0, 0, 0}, {1, 1, 1}), 0).status().error(),
+            geom::Error::kInvalidArgument);
 }
 
 TEST(WindingNumber, KnownValuesForACube) {
-  Mesh m = box({0, 0, 0}, {1, 1, 1});
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
   EXPECT_NEAR(geom::generalized_winding_number(m, {0.5, 0.3, 0.7}), 1.0, 1e-12);
   EXPECT_NEAR(geom::generalized_winding_number(m, {1.5, 0.3, 0.7}), 0.0, 1e-12);
   // One face alone: the centre sees it under 1/6 of the full solid angle.
@@ -114,18 +101,20 @@ TEST(WindingNumber, KnownValuesForACube) {
 }
 
 TEST(CheckWatertight, PerfectCubeAndNestedShell) {
-  auto r = geom::check_watertight(box({0, 0, 0}, {1, 1, 1}));
+  auto r = geom::check_watertight(box_between({0, 0, 0}, {1, 1, 1}));
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->watertight());
   EXPECT_TRUE(r->defects().empty());
   // A box in a box with the inner one inward: a cavity, watertight.
-  Mesh nested = append(box({0, 0, 0}, {1, 1, 1}), box({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}, true));
+  Mesh nested = box_between({0, 0, 0}, {1, 1, 1});
+  append(nested, flipped(box_between({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75})));
   auto n = geom::check_watertight(nested);
   ASSERT_TRUE(n);
   EXPECT_TRUE(n->watertight());
   EXPECT_NEAR(*n->diag.volume, 1.0 - 0.125, 1e-12);
   // Inner box outward too: winding 2 inside it, not "bounding a volume".
-  Mesh wrong = append(box({0, 0, 0}, {1, 1, 1}), box({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}));
+  Mesh wrong = box_between({0, 0, 0}, {1, 1, 1});
+  append(wrong, box_between({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}));
   auto w = geom::check_watertight(wrong);
   ASSERT_TRUE(w);
   EXPECT_FALSE(w->watertight());
@@ -134,9 +123,9 @@ TEST(CheckWatertight, PerfectCubeAndNestedShell) {
 }
 
 TEST(CheckWatertight, LocatesHoleFlipAndInnerWall) {
-  Mesh m = box({0, 0, 0}, {1, 1, 1});
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
   m.triangles.erase(m.triangles.begin() + 1);  // one triangle of the z = 0 face
-  std::swap(m.triangles[4][1], m.triangles[4][2]);  // a flipped face on y = 1
+  std::swap(m.triangles[4][1], m.triangles[4][2]);  // a flipped triangle on y = 0
   auto r = geom::check_watertight(m);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->diag.boundary_loops, 1u);
@@ -156,7 +145,7 @@ TEST(CheckWatertight, LocatesHoleFlipAndInnerWall) {
 }
 
 TEST(CheckWatertight, DegenerateKindsAndSelfIntersections) {
-  Mesh m = box({0, 0, 0}, {1, 1, 1});
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
   const uint32_t b = uint32_t(m.positions.size());
   m.positions.push_back({3, 0, 0});
   m.positions.push_back({4, 0, 0});
@@ -171,7 +160,8 @@ TEST(CheckWatertight, DegenerateKindsAndSelfIntersections) {
   EXPECT_EQ(r->zero_area_triangles, 1u);
   EXPECT_EQ(r->needle_triangles, 1u);
   // Two overlapping boxes: every reported pair joins the two boxes.
-  Mesh two = append(box({0, 0, 0}, {1, 1, 1}), box({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5}));
+  Mesh two = box_between({0, 0, 0}, {1, 1, 1});
+  append(two, box_between({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5}));
   auto s = geom::check_watertight(two);
   ASSERT_TRUE(s);
   EXPECT_GT(s->self_intersecting_pairs, 0u);
@@ -183,7 +173,7 @@ TEST(CheckWatertight, DegenerateKindsAndSelfIntersections) {
 }
 
 TEST(RepairWatertight, PerfectMeshUnchangedBitForBit) {
-  Mesh m = box({1e6 + 0.001, 1e6, 1e6}, {1e6 + 0.002, 1e6 + 0.001, 1e6 + 0.003});  // far offset, tiny features
+  Mesh m = box_between({1e6 + 0.001, 1e6, 1e6}, {1e6 + 0.002, 1e6 + 0.001, 1e6 + 0.003});  // far offset, tiny features
   m.uvs.resize(m.positions.size(), {0.25, 0.5});
   auto r = geom::repair_watertight(m, fast_options());
   ASSERT_TRUE(r) << r.status().to_string();
@@ -206,7 +196,7 @@ TEST(RepairWatertight, EmptyMeshIsBadInput) {
 }
 
 TEST(RepairWatertight, FillsHoleFixesFlipAndCarriesAttributes) {
-  Mesh m = box({0, 0, 0}, {1, 1, 1});
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
   m.triangle_materials.resize(12);
   for (int f = 0; f < 12; ++f) m.triangle_materials[f] = f / 2;  // one material per face
   m.corner_uvs.resize(36);
@@ -246,7 +236,7 @@ TEST(RepairWatertight, FillsHoleFixesFlipAndCarriesAttributes) {
   }
   EXPECT_EQ(matched, 11u);
   // New triangles take a neighbour's material: the hole borders the faces
-  // z = 0 (id 0), y = 0 (id 2) and x = 1 (id 5).
+  // z = 0 (id 0), y = 1 (id 3) and x = 1 (id 5).
   for (size_t f = 0; f < r->mesh.triangles.size(); ++f) {
     const int mid = r->mesh.triangle_materials[f];
     EXPECT_TRUE(mid >= 0 && mid < 6);
@@ -256,7 +246,7 @@ TEST(RepairWatertight, FillsHoleFixesFlipAndCarriesAttributes) {
 
 TEST(RepairWatertight, InwardSoupOfSeparateTriangles) {
   // STL-like: every triangle with its own three vertices, all inward.
-  Mesh b = box({0, 0, 0}, {2, 1, 1}, /*inward=*/true);
+  Mesh b = flipped(box_between({0, 0, 0}, {2, 1, 1}));
   Mesh soup;
   for (const auto& t : b.triangles) {
     const uint32_t o = uint32_t(soup.positions.size());
@@ -273,7 +263,8 @@ TEST(RepairWatertight, InwardSoupOfSeparateTriangles) {
 
 TEST(RepairWatertight, NestedShellKeptAsCavity) {
   // Both shells outward: orientation must flip the inner one, keep both.
-  Mesh m = append(box({0, 0, 0}, {1, 1, 1}), box({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}));
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
+  append(m, box_between({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}));
   auto r = geom::repair_watertight(m, fast_options());
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_TRUE(r->verify.passed());
@@ -306,16 +297,25 @@ TEST(RepairWatertight, OpenSheetNeedsAFallback) {
   EXPECT_GT(*w->hausdorff_out_to_in, 0.0);
 }
 
-TEST(RepairWatertight, VoteFallbackResolvesInnerWall) {
-  Mesh m = inner_wall();
+// repair_watertight(m) by `fallback` alone (no hole filling: filling the
+// border of an open sheet would leave a flat double wall) at resolution 12;
+// the result must say it used `name` and pass its verification.
+geom::Result<geom::RepairResult> repaired_by(const Mesh& m, geom::RepairFallback fallback, const std::string& name) {
   auto o = fast_options();
-  o.fill_holes_max_edges = 0;  // filling the sheet's border would leave a flat double wall
-  o.fallback = geom::RepairFallback::kVote;
+  o.fill_holes_max_edges = 0;
+  o.fallback = fallback;
   o.resolution = 12;
   auto r = geom::repair_watertight(m, o);
+  if (r) {
+    EXPECT_EQ(r->fallback_used, name);
+    EXPECT_TRUE(r->verify.passed());
+  }
+  return r;
+}
+
+TEST(RepairWatertight, VoteFallbackResolvesInnerWall) {
+  auto r = repaired_by(inner_wall(), geom::RepairFallback::kVote, "vote");
   ASSERT_TRUE(r) << r.status().to_string();
-  EXPECT_EQ(r->fallback_used, "vote");
-  EXPECT_TRUE(r->verify.passed());
   // The vote keeps the whole cube: marching tetrahedra between voxel
   // centres loses at most about one voxel layer per face.
   EXPECT_NEAR(*r->volume_after, 1.0, 6 * (1.0 / 12));
@@ -328,23 +328,16 @@ TEST(RepairWatertight, VoteFallbackResolvesInnerWall) {
 }
 
 TEST(RepairWatertight, WindingFallbackOnAHoledCube) {
-  Mesh m = box({0, 0, 0}, {1, 1, 1});
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
   m.triangles.erase(m.triangles.begin(), m.triangles.begin() + 2);  // the z = 0 face is open
-  auto o = fast_options();
-  o.fill_holes_max_edges = 0;
-  o.fallback = geom::RepairFallback::kWinding;
-  o.resolution = 12;
-  auto r = geom::repair_watertight(m, o);
+  auto r = repaired_by(m, geom::RepairFallback::kWinding, "winding");
   ASSERT_TRUE(r) << r.status().to_string();
-  EXPECT_EQ(r->fallback_used, "winding");
-  EXPECT_TRUE(r->verify.passed());
   EXPECT_NEAR(*r->volume_after, 1.0, 6 * (1.0 / 12));
 }
 
 TEST(RepairWatertight, ShellsTouchingAtAVertex) {
-  Mesh a = box({0, 0, 0}, {1, 1, 1});
-  Mesh b = box({1, 1, 1}, {2, 2, 2});
-  Mesh m = append(a, b);
+  Mesh m = box_between({0, 0, 0}, {1, 1, 1});
+  append(m, box_between({1, 1, 1}, {2, 2, 2}));
   // Weld b's corner 0 onto a's corner 7 (both at (1,1,1)): a non-manifold vertex.
   for (auto& t : m.triangles)
     for (auto& v : t)

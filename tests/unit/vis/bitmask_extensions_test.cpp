@@ -11,20 +11,22 @@
 #include <utility>
 
 #include "bitmask_brute_force.h"
+#include "geom/vec.h"
 #include "test_meshes.h"
 #include "vis/bitmask.h"
+#include "visibility_scenes.h"
 
 namespace {
 
+using bitmask_brute_force::hidden_count;
 using bitmask_brute_force::same_bits;
 using bitmask_brute_force::triangle_soup;
 using geom::Vec3d;
-using test_meshes::add;
-using test_meshes::mul;
-using test_meshes::sub;
 using vis::Patch;
 using vis::SourceSample;
 using vis::VisibilityOptions;
+using visibility_scenes::kRec;  // normal +z
+using visibility_scenes::kSrc;  // unit square: sample (u, v) is the point (u, v, 0)
 
 std::vector<SourceSample> samples(vis::SamplePattern p, int n, uint64_t seed) {
   auto s = vis::make_source_samples(p, n, seed);
@@ -39,12 +41,6 @@ vis::HiddenMap compute(const geom::Mesh& m, const Patch& src, const std::vector<
   return h ? *h : vis::HiddenMap{};
 }
 
-size_t popcount(const vis::HiddenMap& h) {
-  size_t c = 0;
-  for (uint64_t w : h.bits) c += size_t(std::popcount(w));
-  return c;
-}
-
 // Exact method vs the brute force, both region bounds; `what` names the case
 // in the failure. Every scene here hides some pairs but not all.
 void expect_exact(const geom::Mesh& m, const Patch& src, const std::vector<SourceSample>& smp, const Patch& rec,
@@ -53,8 +49,8 @@ void expect_exact(const geom::Mesh& m, const Patch& src, const std::vector<Sourc
   o.method = vis::BitmaskMethod::kExact;
   const vis::PairPoints pts(src, smp, rec, W, H, o);
   const vis::HiddenMap ref = bitmask_brute_force::hidden_map(m, pts, smp.size(), W, H);
-  EXPECT_GT(popcount(ref), 0u);
-  EXPECT_LT(popcount(ref), size_t(W) * size_t(H) * smp.size());
+  EXPECT_GT(hidden_count(ref), 0u);
+  EXPECT_LT(hidden_count(ref), size_t(W) * size_t(H) * smp.size());
   for (auto bound : {vis::RegionBound::kAabb, vis::RegionBound::kHull}) {
     o.bound = bound;
     EXPECT_TRUE(same_bits(compute(m, src, smp, rec, W, H, o), ref, &pts))
@@ -70,7 +66,7 @@ geom::Mesh shaft_triangles(std::mt19937_64& rng, const Patch& src, const Patch& 
   std::vector<std::array<Vec3d, 3>> tris;
   for (int k = 0; k < count; ++k) {
     const Vec3d s = src.at(U(rng), U(rng)), r = rec.at(U(rng), U(rng));
-    const Vec3d c = add(s, mul(sub(r, s), T(rng)));
+    const Vec3d c = geom::lerp(s, r, T(rng));
     std::array<Vec3d, 3> t;
     for (auto& v : t) v = {c[0] + size * D(rng), c[1] + size * D(rng), c[2] + size * D(rng)};
     tris.push_back(t);
@@ -78,9 +74,7 @@ geom::Mesh shaft_triangles(std::mt19937_64& rng, const Patch& src, const Patch& 
   return triangle_soup(tris);
 }
 
-const Patch kSrc{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};            // unit square: sample (u, v) is the point (u, v, 0)
-const Patch kRec{{-0.5, -0.5, 2}, {2, 0, 0}, {0, 2, 0}};      // normal +z
-const Patch kAbove{{0, 0, 2}, {1, 0, 0}, {0, 1, 0}};          // the source's shaft is the box [0,1]² × [0,2]
+const Patch kAbove{{0, 0, 2}, {1, 0, 0}, {0, 1, 0}};  // the source's shaft is the box [0,1]² × [0,2]
 
 // ---------------------------------------------------------------- PairPoints
 
@@ -159,8 +153,8 @@ TEST(BitmaskHeightField, TexelsLiftedAlongTheUnitNormal) {
   o.receiver_heights = heights;
   const auto smp = samples(vis::SamplePattern::kGrid, 4, 1);
   const vis::PairPoints p(kSrc, smp, rec, 6, 5, o);
-  const Vec3d n = test_meshes::cross(rec.u, rec.v);
-  const Vec3d nh = mul(n, 1 / test_meshes::norm(n));
+  const Vec3d n = geom::cross(rec.u, rec.v);
+  const Vec3d nh = geom::scale(n, 1 / geom::norm(n));
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(p.receiver_normal()[k], nh[k], 1e-15);
   EXPECT_DOUBLE_EQ(p.min_height(), -4.1);
   EXPECT_DOUBLE_EQ(p.max_height(), 0.37 * 29 - 4.1);
@@ -201,8 +195,8 @@ TEST(BitmaskDecorrelation, ExactEqualsBruteForceOverPairPoints) {
     const auto dec = bitmask_brute_force::hidden_map(m, src, smp, rec, 13, 11, o);
     const auto fixed = bitmask_brute_force::hidden_map(m, src, smp, rec, 13, 11, {});
     EXPECT_GT(bitmask_brute_force::count_differences(dec, fixed), 0u);
-    EXPECT_GT(popcount(dec), 0u);
-    EXPECT_LT(popcount(dec), size_t(13 * 11) * smp.size());
+    EXPECT_GT(hidden_count(dec), 0u);
+    EXPECT_LT(hidden_count(dec), size_t(13 * 11) * smp.size());
   }
 }
 
@@ -222,13 +216,13 @@ TEST(BitmaskDecorrelation, SamplesPushedOffTheSourceStillCount) {
     o.decorrelate = true;
     o.decorrelation_seed = seed;
     const auto ref = bitmask_brute_force::hidden_map(m, kSrc, smp, kAbove, 12, 12, o);
-    EXPECT_GT(popcount(ref), 20u) << "the scene must hide translated samples";
+    EXPECT_GT(hidden_count(ref), 20u) << "the scene must hide translated samples";
     for (bool shaft : {true, false}) {
       o.shaft_culling = shaft;
       expect_exact(m, kSrc, smp, kAbove, 12, 12, o, "seed " + std::to_string(seed) + (shaft ? " shaft" : " no shaft"));
     }
     // Without decorrelation nothing is hidden: every triangle lies outside the shaft.
-    EXPECT_EQ(popcount(bitmask_brute_force::hidden_map(m, kSrc, smp, kAbove, 12, 12, {})), 0u);
+    EXPECT_EQ(hidden_count(bitmask_brute_force::hidden_map(m, kSrc, smp, kAbove, 12, 12, {})), 0u);
   }
 }
 
@@ -253,7 +247,7 @@ TEST(BitmaskDecorrelation, TranslationsUpToTheFullOffset) {
     for (int x = 0; x < 24; ++x) near_full += std::fabs(pts.offset(x, y)[0]) > 0.975 * h;
   ASSERT_GT(near_full, 3) << "the seed must give some offsets near ±h";
   const auto ref = bitmask_brute_force::hidden_map(m, pts, smp.size(), 24, 24);
-  EXPECT_GT(popcount(ref), 3u);
+  EXPECT_GT(hidden_count(ref), 3u);
   for (bool shaft : {true, false}) {
     o.shaft_culling = shaft;
     expect_exact(m, kSrc, smp, kAbove, 24, 24, o, shaft ? "shaft culling" : "no culling");
@@ -314,9 +308,9 @@ TEST(BitmaskDecorrelation, EdgesThroughTranslatedSamples) {
     for (int k = 0; k < 10; ++k) {
       const int x = (k * 4) % W, y = (k * 3) % H, i = (k * 7) % 25;
       const Vec3d S = pts.sample(size_t(i), x, y);
-      const Vec3d lo = sub(S, d), hi = add(S, d);
-      if (sub(hi, d) != S || add(lo, d) != S) continue;  // not exact: skip (rare)
-      tris.push_back({lo, hi, add(S, {0.1 * (k % 3) - 0.1, 0.25, 0.5})});
+      const Vec3d lo = geom::sub(S, d), hi = geom::add(S, d);
+      if (geom::sub(hi, d) != S || geom::add(lo, d) != S) continue;  // not exact: skip (rare)
+      tris.push_back({lo, hi, geom::add(S, {0.1 * (k % 3) - 0.1, 0.25, 0.5})});
       touched.push_back({x, y, i});
     }
     ASSERT_GE(touched.size(), 8u);
@@ -353,11 +347,11 @@ TEST(BitmaskDecorrelation, SameBitsForAnyThreadCountAndBandRows) {
           const auto h = compute(m, kSrc, smp, kRec, 45, 37, o, &st);
           if (first.bits.empty()) {
             first = h;
-            EXPECT_GT(popcount(first), 0u);
+            EXPECT_GT(hidden_count(first), 0u);
             continue;
           }
           EXPECT_TRUE(same_bits(h, first, nullptr, "this run", "first run")) << threads << " threads, band " << band;
-          EXPECT_EQ(st.hidden_bits, popcount(first));
+          EXPECT_EQ(st.hidden_bits, hidden_count(first));
         }
       }
     }
@@ -396,7 +390,7 @@ TEST(BitmaskDecorrelation, HoughCloseToExact) {
     o.hough_theta = o.hough_r = 512;
     const auto hough = compute(m, kSrc, smp, kRec, 48, 48, o);
     rates[dec] = double(bitmask_brute_force::count_differences(hough, ex)) / pairs;
-    EXPECT_GT(popcount(ex), size_t(pairs / 20));
+    EXPECT_GT(hidden_count(ex), size_t(pairs / 20));
   }
   RecordProperty("hough512_mismatch_fixed", std::to_string(rates[0]));
   RecordProperty("hough512_mismatch_decorrelated", std::to_string(rates[1]));
@@ -439,8 +433,9 @@ TEST(BitmaskHeightField, RandomAndSmoothHeightsMatchBruteForce) {
     const Vec3d r = pts.texel(5, 4);
     const std::vector<std::array<Vec3d, 3>> more{
         {rec.at(0.3, 0.3), rec.at(0.9, 0.35), rec.at(0.5, 0.95)},
-        {r, add(r, {0.3, 0.05, -0.4}), add(r, {-0.1, 0.3, -0.5})},
-        {add(pts.texel(9, 7), {0, 0, -1e-9}), add(pts.texel(9, 7), {0.2, 0, -0.3}), add(pts.texel(9, 7), {0, 0.2, -0.3})},
+        {r, geom::add(r, {0.3, 0.05, -0.4}), geom::add(r, {-0.1, 0.3, -0.5})},
+        {geom::add(pts.texel(9, 7), {0, 0, -1e-9}), geom::add(pts.texel(9, 7), {0.2, 0, -0.3}),
+         geom::add(pts.texel(9, 7), {0, 0.2, -0.3})},
     };
     for (const auto& t : more) {
       const auto b = uint32_t(m.positions.size());
@@ -483,7 +478,7 @@ TEST(BitmaskHeightField, HeightsThroughTheSourcePlane) {
     o.decorrelate = dec;
     o.decorrelation_seed = 4;
     expect_exact(m, kSrc, smp, rec, W, H, o, dec ? "decorrelated" : "fixed");
-    EXPECT_GT(popcount(bitmask_brute_force::hidden_map(m, kSrc, smp, rec, W, H, o)), 100u);
+    EXPECT_GT(hidden_count(bitmask_brute_force::hidden_map(m, kSrc, smp, rec, W, H, o)), 100u);
   }
 }
 
@@ -513,7 +508,7 @@ TEST(BitmaskHeightField, ZeroHeightsEqualThePlanarResult) {
       o.method = method;
       o.decorrelate = dec;
       const auto planar = compute(m, kSrc, smp, kRec, 20, 17, o);
-      EXPECT_GT(popcount(planar), 0u);
+      EXPECT_GT(hidden_count(planar), 0u);
       for (const auto* z : {&zeros, &negative_zeros}) {
         o.receiver_heights = *z;
         EXPECT_TRUE(same_bits(compute(m, kSrc, smp, kRec, 20, 17, o), planar, nullptr, "zero heights", "planar"));
@@ -540,15 +535,15 @@ TEST(BitmaskOrientation, SwappingSourceAndReceiverTransposesTheMap) {
       const Vec3d s = a.at(g[5][0], g[5][1]), r = b.at((2 + 0.5) / n, (1 + 0.5) / n);
       for (const Vec3d& p : {s, r}) {
         const auto base = uint32_t(m.positions.size());
-        m.positions.insert(m.positions.end(), {p, add(p, {0.3, 0.1, 0.2}), add(p, {-0.1, 0.25, 0.3})});
+        m.positions.insert(m.positions.end(), {p, geom::add(p, {0.3, 0.1, 0.2}), geom::add(p, {-0.1, 0.25, 0.3})});
         m.triangles.push_back({base, base + 1, base + 2});
       }
     }
     const auto g = samples(vis::SamplePattern::kGrid, n * n, 1);
     const auto fwd = compute(m, a, g, b, n, n, {});
     const auto back = compute(m, b, g, a, n, n, {});
-    EXPECT_GT(popcount(fwd), 0u);
-    EXPECT_EQ(popcount(fwd), popcount(back));
+    EXPECT_GT(hidden_count(fwd), 0u);
+    EXPECT_EQ(hidden_count(fwd), hidden_count(back));
     int shown = 0;
     for (int ty = 0; ty < n; ++ty)
       for (int tx = 0; tx < n; ++tx)

@@ -5,40 +5,30 @@
 // exact segment-triangle predicate.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <bit>
 #include <cmath>
 #include <cstdlib>
-#include <filesystem>
 #include <random>
 #include <sstream>
 
 #include "geom/predicates.h"
+#include "test_files.h"
 #include "vis/bitmask.h"
 #include "vis/bitmask_rays.h"
 #include "vis/bitmask_sources.h"
 #include "vis/image_io.h"
+#include "visibility_scenes.h"
 
 namespace {
 
 using geom::Vec3d;
+using testing_files::process_dir;
 using vis::Patch;
 using vis::SourceSample;
+using visibility_scenes::grid;
+using visibility_scenes::kSrc;
 
-std::string tmp(const std::string& name) {
-  static const std::filesystem::path d = [] {
-    auto p = std::filesystem::temp_directory_path() / ("viscell_bitmask_sources_" + std::to_string(getpid()));
-    std::filesystem::create_directories(p);
-    return p;
-  }();
-  return (d / name).string();
-}
-
-std::vector<SourceSample> grid(int n) { return *vis::make_source_samples(vis::SamplePattern::kGrid, n, 1); }
-
-const Patch kSrc{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-const Patch kRec{{0, 0, 2}, {1, 0, 0}, {0, 1, 0}};
+const Patch kRec{{0, 0, 2}, {1, 0, 0}, {0, 1, 0}};  // right above the source (not visibility_scenes::kRec)
 
 // Two triangles covering x ∈ [-10, 0.4], y ∈ [-10, 10] at z = 1: the segment
 // (sx, ·, 0) → (rx, ·, 2) crosses z = 1 at x = (sx + rx)/2, hidden iff ≤ 0.4.
@@ -54,8 +44,8 @@ TEST(SourceMask, KeepsTheSamplesOverPositivePixelsByHand) {
   vis::PngImage img;
   img.width = 4, img.height = 2, img.channels = 1;
   img.pixels = {1, 0, 0, 0, /* row 1 */ 0, 0, 0.5f, 1};
-  ASSERT_TRUE(vis::write_png(tmp("mask.png"), img));
-  auto mask = vis::read_source_mask(tmp("mask.png"));
+  ASSERT_TRUE(vis::write_png(process_dir().file("mask.png"), img));
+  auto mask = vis::read_source_mask(process_dir().file("mask.png"));
   ASSERT_TRUE(mask) << mask.status().message();
   // Grid 4 × 4 at u, v ∈ {1/8, 3/8, 5/8, 7/8}: column floor(4u), row floor(2v).
   auto kept = vis::samples_inside_mask(grid(16), *mask);
@@ -75,8 +65,8 @@ TEST(SourceMask, AnyPngChannelAndTheExrChannelRule) {
   vis::PngImage img;
   img.width = 3, img.height = 1, img.channels = 4;
   img.pixels = {0, 0, 0, 0, 0, 0, 0, 1, 0, 1, 0, 0};
-  ASSERT_TRUE(vis::write_png(tmp("rgba.png"), img));
-  auto m = vis::read_source_mask(tmp("rgba.png"));
+  ASSERT_TRUE(vis::write_png(process_dir().file("rgba.png"), img));
+  auto m = vis::read_source_mask(process_dir().file("rgba.png"));
   ASSERT_TRUE(m);
   EXPECT_EQ(m->pixels, (std::vector<float>{0, 1, 1}));
   // EXR with R, G, B, A: the mask is A.
@@ -86,8 +76,8 @@ TEST(SourceMask, AnyPngChannelAndTheExrChannelRule) {
   e.add_channel("G", vis::PixelType::kFloat).f = {1, 1};
   e.add_channel("B", vis::PixelType::kFloat).f = {1, 1};
   e.add_channel("A", vis::PixelType::kHalf).f = {0, 0.5f};
-  ASSERT_TRUE(vis::write_exr(tmp("rgba.exr"), e));
-  auto me = vis::read_source_mask(tmp("rgba.exr"));
+  ASSERT_TRUE(vis::write_exr(process_dir().file("rgba.exr"), e));
+  auto me = vis::read_source_mask(process_dir().file("rgba.exr"));
   ASSERT_TRUE(me) << me.status().message();
   EXPECT_EQ(me->pixels, (std::vector<float>{0, 0.5f}));
   // R and G only: no rule applies.
@@ -95,8 +85,8 @@ TEST(SourceMask, AnyPngChannelAndTheExrChannelRule) {
   rg.width = 1, rg.height = 1;
   rg.add_channel("R", vis::PixelType::kFloat).f = {1};
   rg.add_channel("G", vis::PixelType::kFloat).f = {1};
-  ASSERT_TRUE(vis::write_exr(tmp("rg.exr"), rg));
-  auto bad = vis::read_source_mask(tmp("rg.exr"));
+  ASSERT_TRUE(vis::write_exr(process_dir().file("rg.exr"), rg));
+  auto bad = vis::read_source_mask(process_dir().file("rg.exr"));
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.status().error(), geom::Error::kBadInput);
   EXPECT_NE(bad.status().to_string().find("rg.exr"), std::string::npos) << bad.status().to_string();
@@ -106,8 +96,8 @@ TEST(SourceMask, EmptyMissingAndNonFiniteAreErrorsNamingTheFile) {
   vis::PngImage img;
   img.width = 2, img.height = 2, img.channels = 1;
   img.pixels = {0, 0, 0, 1};  // only pixel (1, 1): u, v ≥ ½
-  ASSERT_TRUE(vis::write_png(tmp("corner.png"), img));
-  auto mask = vis::read_source_mask(tmp("corner.png"));
+  ASSERT_TRUE(vis::write_png(process_dir().file("corner.png"), img));
+  auto mask = vis::read_source_mask(process_dir().file("corner.png"));
   ASSERT_TRUE(mask);
   // One sample at (0.25, 0.25): outside.
   const std::vector<SourceSample> one{{0.25, 0.25}};
@@ -115,15 +105,15 @@ TEST(SourceMask, EmptyMissingAndNonFiniteAreErrorsNamingTheFile) {
   ASSERT_FALSE(none);
   EXPECT_EQ(none.status().error(), geom::Error::kBadInput);
   EXPECT_NE(none.status().to_string().find("corner.png"), std::string::npos);
-  auto missing = vis::read_source_mask(tmp("nope.png"));
+  auto missing = vis::read_source_mask(process_dir().file("nope.png"));
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.status().to_string().find("nope.png"), std::string::npos);
-  EXPECT_EQ(vis::read_source_mask(tmp("mask.txt")).status().error(), geom::Error::kInvalidArgument);
+  EXPECT_EQ(vis::read_source_mask(process_dir().file("mask.txt")).status().error(), geom::Error::kInvalidArgument);
   vis::Image e;
   e.width = 2, e.height = 1;
   e.add_channel("Y", vis::PixelType::kFloat).f = {1, std::nanf("")};
-  ASSERT_TRUE(vis::write_exr(tmp("nan.exr"), e));
-  auto nan = vis::read_source_mask(tmp("nan.exr"));
+  ASSERT_TRUE(vis::write_exr(process_dir().file("nan.exr"), e));
+  auto nan = vis::read_source_mask(process_dir().file("nan.exr"));
   ASSERT_FALSE(nan);
   EXPECT_NE(nan.status().to_string().find("pixel (1, 0)"), std::string::npos) << nan.status().to_string();
 }
@@ -139,8 +129,8 @@ vis::Image four_colours() {
 }
 
 TEST(SourceTexture, GroupsByColourInFirstSampleOrder) {
-  ASSERT_TRUE(vis::write_exr(tmp("four.exr"), four_colours()));
-  auto tex = vis::read_source_texture(tmp("four.exr"));
+  ASSERT_TRUE(vis::write_exr(process_dir().file("four.exr"), four_colours()));
+  auto tex = vis::read_source_texture(process_dir().file("four.exr"));
   ASSERT_TRUE(tex) << tex.status().message();
   const auto s = grid(16);  // index b·4 + a; quadrant (floor(a/2), floor(b/2))
   const vis::ColorGroups g = vis::group_samples_by_color(s, *tex);
@@ -164,22 +154,22 @@ TEST(SourceTexture, GroupsByColourInFirstSampleOrder) {
   // PNG grey + alpha: alpha ignored, grey copied to R, G, B.
   vis::PngImage ga;
   ga.width = 1, ga.height = 1, ga.channels = 2, ga.pixels = {1, 0};
-  ASSERT_TRUE(vis::write_png(tmp("ga.png"), ga));
-  auto t2 = vis::read_source_texture(tmp("ga.png"));
+  ASSERT_TRUE(vis::write_png(process_dir().file("ga.png"), ga));
+  auto t2 = vis::read_source_texture(process_dir().file("ga.png"));
   ASSERT_TRUE(t2);
   EXPECT_EQ(t2->pixels, (std::vector<float>{1, 1, 1}));
   // A negative colour is bad input naming the file.
   vis::Image neg = four_colours();
   neg.find("G")->f[3] = -1;
-  ASSERT_TRUE(vis::write_exr(tmp("neg.exr"), neg));
-  auto t3 = vis::read_source_texture(tmp("neg.exr"));
+  ASSERT_TRUE(vis::write_exr(process_dir().file("neg.exr"), neg));
+  auto t3 = vis::read_source_texture(process_dir().file("neg.exr"));
   ASSERT_FALSE(t3);
   EXPECT_NE(t3.status().to_string().find("neg.exr"), std::string::npos);
 }
 
 TEST(SourceTexture, ColoredShadowOfAHalfPlaneByHand) {
-  ASSERT_TRUE(vis::write_exr(tmp("four.exr"), four_colours()));
-  auto tex = vis::read_source_texture(tmp("four.exr"));
+  ASSERT_TRUE(vis::write_exr(process_dir().file("four.exr"), four_colours()));
+  auto tex = vis::read_source_texture(process_dir().file("four.exr"));
   ASSERT_TRUE(tex);
   const auto s = grid(16);
   const vis::ColorGroups g = vis::group_samples_by_color(s, *tex);

@@ -7,24 +7,18 @@
 
 #include "bitmask_brute_force.h"
 #include "geom/vec.h"
+#include "test_meshes.h"
 #include "vis/bitmask.h"
+#include "visibility_scenes.h"
 
 namespace {
 
 using geom::Vec3d;
+using test_meshes::box_between;
 using vis::Patch;
-
-geom::Mesh box(Vec3d lo, Vec3d hi) {
-  geom::Mesh m;
-  for (int i = 0; i < 8; ++i) m.positions.push_back({i & 1 ? hi[0] : lo[0], i & 2 ? hi[1] : lo[1], i & 4 ? hi[2] : lo[2]});
-  // Outward, counter-clockwise.
-  const int f[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (auto& q : f) {
-    m.triangles.push_back({uint32_t(q[0]), uint32_t(q[1]), uint32_t(q[2])});
-    m.triangles.push_back({uint32_t(q[0]), uint32_t(q[2]), uint32_t(q[3])});
-  }
-  return m;
-}
+using visibility_scenes::grid;
+using visibility_scenes::kRec;
+using visibility_scenes::kSrc;
 
 // The brute-force reference: eq. 12.1 evaluated pair by pair (tests/support).
 vis::HiddenMap brute(const geom::Mesh& m, const Patch& src, const std::vector<vis::SourceSample>& smp,
@@ -32,11 +26,6 @@ vis::HiddenMap brute(const geom::Mesh& m, const Patch& src, const std::vector<vi
   return bitmask_brute_force::hidden_map(m, src, smp, rec, W, H);
 }
 size_t diff(const vis::HiddenMap& a, const vis::HiddenMap& b) { return bitmask_brute_force::count_differences(a, b); }
-
-std::vector<vis::SourceSample> grid(int n) { return *vis::make_source_samples(vis::SamplePattern::kGrid, n, 1); }
-
-const Patch kSrc{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-const Patch kRec{{-0.5, -0.5, 2}, {2, 0, 0}, {0, 2, 0}};
 
 TEST(BitmaskSamples, GridOrderAndPositions) {
   auto s = grid(16);
@@ -95,7 +84,7 @@ TEST(BitmaskHough, AngleWithinItsStatedErrorOfAtan2) {
 }
 
 TEST(BitmaskExact, BoxBetweenPatchesMatchesBruteForce) {
-  const geom::Mesh m = box({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3});
+  const geom::Mesh m = box_between({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3});
   const auto s = grid(16);
   const auto ref = brute(m, kSrc, s, kRec, 12, 10);
   for (int variant = 0; variant < 5; ++variant) {
@@ -123,7 +112,7 @@ TEST(BitmaskExact, BoxBetweenPatchesMatchesBruteForce) {
 }
 
 TEST(BitmaskExact, CullingCountsAndTighterHull) {
-  geom::Mesh m = box({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3});
+  geom::Mesh m = box_between({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3});
   // A triangle far outside the shaft (x > 5) and a zero-area one.
   const uint32_t b = uint32_t(m.positions.size());
   m.positions.insert(m.positions.end(), {{6, 0, 1}, {7, 0, 1}, {6, 1, 1}, {0.5, 0.5, 1}, {0.6, 0.5, 1}, {0.7, 0.5, 1}});
@@ -148,11 +137,8 @@ TEST(BitmaskExact, CullingCountsAndTighterHull) {
 TEST(BitmaskExact, OneSidedRegionsOfClosedCastersMatchBruteForce) {
   // Closed outward boxes straddling the source's normal cone: many triangle planes
   // cut the source, so their one-sided regions are smaller than the hulls.
-  geom::Mesh m = box({0.1, 0.2, 0.4}, {0.5, 0.5, 0.9});
-  const geom::Mesh m2 = box({0.55, 0.1, 1.1}, {0.9, 0.7, 1.5});
-  const uint32_t off = uint32_t(m.positions.size());
-  m.positions.insert(m.positions.end(), m2.positions.begin(), m2.positions.end());
-  for (auto t : m2.triangles) m.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+  geom::Mesh m = box_between({0.1, 0.2, 0.4}, {0.5, 0.5, 0.9});
+  test_meshes::append(m, box_between({0.55, 0.1, 1.1}, {0.9, 0.7, 1.5}));
   const auto s = grid(64);
   const Patch src{{-0.2, -0.1, 0}, {1.4, 0, 0.1}, {0, 1.2, 0}};
   for (auto method : {vis::BitmaskMethod::kExact, vis::BitmaskMethod::kHough}) {
@@ -244,7 +230,7 @@ TEST(BitmaskExact, RandomScenesTiltedFarFromOrigin) {
 }
 
 TEST(BitmaskHough, CloseToExactAndImprovesWithResolution) {
-  const geom::Mesh m = box({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3});
+  const geom::Mesh m = box_between({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3});
   const auto s = grid(64);
   auto ex = vis::compute_hidden_samples(m, kSrc, s, kRec, 24, 24);
   ASSERT_TRUE(ex);
@@ -265,7 +251,7 @@ TEST(BitmaskHough, CloseToExactAndImprovesWithResolution) {
 }
 
 TEST(BitmaskErrors, RejectsBadInput) {
-  const geom::Mesh m = box({0, 0, 1}, {1, 1, 1.5});
+  const geom::Mesh m = box_between({0, 0, 1}, {1, 1, 1.5});
   const auto s = grid(4);
   EXPECT_FALSE(vis::compute_hidden_samples(m, kSrc, s, kRec, 0, 4));
   EXPECT_FALSE(vis::compute_hidden_samples(m, {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, s, kRec, 4, 4));

@@ -6,47 +6,26 @@
 
 #include <Imath/half.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <random>
 
 #include "geom/file_util.h"
+#include "test_files.h"
+#include "test_names.h"
 #include "test_paths.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using geom::Error;
+using testing_files::TempDir;
 using vis::ExrCompression;
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() / ("viscell_image_io_" + std::to_string(::getpid()) + "_" + std::to_string(rd()));
-    fs::create_directories(dir_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
- private:
-  fs::path dir_;
-};
 
 uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
 
@@ -135,15 +114,15 @@ TEST(ExrTest, WriteAndReadFile) {
   img.height = 3;
   vis::ImageChannel& c = img.add_channel("S0", vis::PixelType::kUint);
   c.u = uint_patterns(12, 9);
-  const std::string path = tmp.path("x.exr");
+  const std::string path = tmp.file("x.exr");
   ASSERT_TRUE(vis::write_exr(path, img).is_ok());
   auto back = vis::read_exr(path);
   ASSERT_TRUE(back.is_ok()) << back.status().to_string();
   EXPECT_EQ(back->find("S0")->u, c.u);
   // A failed write leaves nothing behind.
-  geom::Status s = vis::write_exr(tmp.path("no/such/dir/y.exr"), img);
+  geom::Status s = vis::write_exr(tmp.file("no/such/dir/y.exr"), img);
   EXPECT_EQ(s.error(), Error::kIo);
-  EXPECT_FALSE(fs::exists(tmp.path("no/such/dir/y.exr")));
+  EXPECT_FALSE(fs::exists(tmp.file("no/such/dir/y.exr")));
 }
 
 TEST(ExrTest, HalfEveryBitPatternRoundTrips) {
@@ -314,7 +293,7 @@ TEST(SlicemapExrTest, OddChannelCountAndPrefix) {
   o.num_channels = 3;  // a depth of 96 cells
   o.prefix = "M";
   o.exr.compression = ExrCompression::kNone;
-  const std::string path = tmp.path("m.exr");
+  const std::string path = tmp.file("m.exr");
   ASSERT_TRUE(vis::write_slicemap_exr(path, w, h, wpc, bits.data(), o).is_ok());
   auto raw = vis::read_exr(path);
   ASSERT_TRUE(raw.is_ok());
@@ -457,16 +436,16 @@ TEST(PngTest, WriteFileAndLimits) {
   img.width = 2;
   img.height = 2;
   img.pixels = {0.0f, 0.25f, 0.5f, 1.0f};
-  ASSERT_TRUE(vis::write_png(tmp.path("a.png"), img).is_ok());
-  auto back = vis::read_png(tmp.path("a.png"));
+  ASSERT_TRUE(vis::write_png(tmp.file("a.png"), img).is_ok());
+  auto back = vis::read_png(tmp.file("a.png"));
   ASSERT_TRUE(back.is_ok());
   EXPECT_EQ(std::lround(back->pixels[1] * 255.0f), 64);
   vis::PngReadOptions o;
   o.max_pixels = 3;
-  EXPECT_EQ(vis::read_png(tmp.path("a.png"), o).status().error(), Error::kResourceLimit);
+  EXPECT_EQ(vis::read_png(tmp.file("a.png"), o).status().error(), Error::kResourceLimit);
   img.pixels.pop_back();
-  EXPECT_EQ(vis::write_png(tmp.path("b.png"), img).error(), Error::kInvalidArgument);
-  EXPECT_FALSE(fs::exists(tmp.path("b.png")));
+  EXPECT_EQ(vis::write_png(tmp.file("b.png"), img).error(), Error::kInvalidArgument);
+  EXPECT_FALSE(fs::exists(tmp.file("b.png")));
 }
 
 // ---------------------------------------------------------------- npy
@@ -550,21 +529,21 @@ TEST(NpyTest, BoolAndFiles) {
   a.shape = {2, 2};
   a.values = std::vector<uint8_t>{1, 0, 0, 1};
   a.is_bool = true;
-  ASSERT_TRUE(vis::write_npy(tmp.path("b.npy"), a).is_ok());
-  EXPECT_NE(slurp(tmp.path("b.npy")).find("'|b1'"), std::string::npos);
-  auto back = vis::read_npy(tmp.path("b.npy"));
+  ASSERT_TRUE(vis::write_npy(tmp.file("b.npy"), a).is_ok());
+  EXPECT_NE(testing_files::read_bytes(tmp.file("b.npy")).find("'|b1'"), std::string::npos);
+  auto back = vis::read_npy(tmp.file("b.npy"));
   ASSERT_TRUE(back.is_ok());
   EXPECT_TRUE(back->is_bool);
   EXPECT_EQ(*back->get<uint8_t>(), (std::vector<uint8_t>{1, 0, 0, 1}));
   a.values = std::vector<uint8_t>{1, 0, 2, 1};
-  EXPECT_EQ(vis::write_npy(tmp.path("c.npy"), a).error(), Error::kInvalidArgument);
-  EXPECT_FALSE(fs::exists(tmp.path("c.npy")));
+  EXPECT_EQ(vis::write_npy(tmp.file("c.npy"), a).error(), Error::kInvalidArgument);
+  EXPECT_FALSE(fs::exists(tmp.file("c.npy")));
   const std::vector<uint64_t> shape = {3};
   const std::vector<double> d = {1.0, -2.0, 0.5};
-  EXPECT_EQ(vis::write_npy<double>(tmp.path("d.npy"), shape, std::vector<double>{1.0}).error(),
+  EXPECT_EQ(vis::write_npy<double>(tmp.file("d.npy"), shape, std::vector<double>{1.0}).error(),
             Error::kInvalidArgument);
-  ASSERT_TRUE(vis::write_npy<double>(tmp.path("d.npy"), shape, d).is_ok());
-  EXPECT_EQ(*vis::read_npy(tmp.path("d.npy"))->get<double>(), d);
+  ASSERT_TRUE(vis::write_npy<double>(tmp.file("d.npy"), shape, d).is_ok());
+  EXPECT_EQ(*vis::read_npy(tmp.file("d.npy"))->get<double>(), d);
 }
 
 TEST(NpyTest, ReadsFilesWrittenByNumpy) {
@@ -698,9 +677,9 @@ TEST(BinvoxTest, NonCubicGridIsPaddedAndCroppedBack) {
   g.voxels[1] = 1;
   g.translate = {-0.1, 1e-3, 12.5};
   g.scale = 0.3;
-  const std::string path = tmp.path("g.binvox");
+  const std::string path = tmp.file("g.binvox");
   ASSERT_TRUE(vis::write_binvox(path, g).is_ok());
-  EXPECT_EQ(slurp(path).substr(0, 21), "#binvox 1\ndim 5 5 5\nt");
+  EXPECT_EQ(testing_files::read_bytes(path).substr(0, 21), "#binvox 1\ndim 5 5 5\nt");
   auto cube = vis::read_binvox(path);
   ASSERT_TRUE(cube.is_ok()) << cube.status().to_string();
   EXPECT_EQ(cube->dims, (std::array<int, 3>{5, 5, 5}));
@@ -769,7 +748,7 @@ TEST(MutatedInputTest, DecodersReturnStatusNeverCrash) {
   for (const char* f : {"ref_3x2_none.exr", "ref_tiled_5x3.exr", "ref_palette2_4x1.png", "ref_grey16_3x2.png",
                         "ref_u8_v2.npy", "ref_f4_be.npy"}) {
     const std::string path = testing_paths::data(std::string("images/") + f);
-    seeds.emplace_back(geom::lower_extension(path), slurp(path));
+    seeds.emplace_back(geom::lower_extension(path), testing_files::read_bytes(path));
   }
   {
     vis::VoxelGrid g;
@@ -851,11 +830,6 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"bad_binvox_overflow.binvox", "overflows the grid"},
                       BadCase{"bad_binvox_truncated.binvox", "truncated"},
                       BadCase{"bad_binvox_value.binvox", "neither 0 nor 1"}),
-    [](const ::testing::TestParamInfo<BadCase>& info) {
-      std::string n = info.param.file;
-      for (char& ch : n)
-        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-      return n;
-    });
+    [](const ::testing::TestParamInfo<BadCase>& info) { return testing_names::identifier(info.param.file); });
 
 }  // namespace

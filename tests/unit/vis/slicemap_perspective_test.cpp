@@ -12,33 +12,20 @@
 
 #include "vis/slicemap.h"
 #include "geom/vec.h"
+#include "test_meshes.h"
 
 namespace {
 
 using geom::Vec3d;
-
-geom::Mesh box(Vec3d lo, Vec3d hi) {
-  geom::Mesh m;
-  for (int i = 0; i < 8; ++i) m.positions.push_back({(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]});
-  const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                             {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  for (auto& t : f) m.triangles.push_back({t[0], t[1], t[2]});
-  return m;
-}
+using test_meshes::box_between;
 
 // A rotated copy (rotation about the axis (1, 2, 3) by `angle`) moved by t.
 geom::Mesh rotated(const geom::Mesh& m, double angle, Vec3d t) {
   const double n = std::sqrt(14.0), x = 1 / n, y = 2 / n, z = 3 / n, c = std::cos(angle), s = std::sin(angle);
-  const double R[3][3] = {{c + x * x * (1 - c), x * y * (1 - c) - z * s, x * z * (1 - c) + y * s},
-                          {y * x * (1 - c) + z * s, c + y * y * (1 - c), y * z * (1 - c) - x * s},
-                          {z * x * (1 - c) - y * s, z * y * (1 - c) + x * s, c + z * z * (1 - c)}};
-  geom::Mesh o = m;
-  for (auto& p : o.positions) {
-    Vec3d q;
-    for (int r = 0; r < 3; ++r) q[r] = R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2] + t[r];
-    p = q;
-  }
-  return o;
+  const std::array<Vec3d, 3> R{Vec3d{c + x * x * (1 - c), x * y * (1 - c) - z * s, x * z * (1 - c) + y * s},
+                               Vec3d{y * x * (1 - c) + z * s, c + y * y * (1 - c), y * z * (1 - c) - x * s},
+                               Vec3d{z * x * (1 - c) - y * s, z * y * (1 - c) + x * s, c + z * z * (1 - c)}};
+  return test_meshes::transformed(m, R, t);
 }
 
 // A UV sphere (its vertices on the sphere, so the mesh is convex).
@@ -73,11 +60,9 @@ double convex_distance(const geom::Mesh& m, const Vec3d& q, double* nearest_plan
   double worst = -1e300, nearest = 1e300;
   for (auto& t : m.triangles) {
     const Vec3d &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-    const Vec3d u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    const Vec3d n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    const double sc = n[0] * (cen[0] - a[0]) + n[1] * (cen[1] - a[1]) + n[2] * (cen[2] - a[2]) > 0 ? -1 : 1;
-    const double d = sc * (n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]) + n[2] * (q[2] - a[2])) / len;
+    const Vec3d n = geom::cross(geom::sub(b, a), geom::sub(c, a));
+    const double sc = geom::dot(n, geom::sub(cen, a)) > 0 ? -1 : 1;
+    const double d = sc * geom::dot(n, geom::sub(q, a)) / geom::norm(n);
     worst = std::max(worst, d);
     nearest = std::min(nearest, std::fabs(d));
   }
@@ -90,15 +75,15 @@ double convex_distance(const geom::Mesh& m, const Vec3d& q, double* nearest_plan
 // right, y down, z forward, vertical field of view, square pixels, slices
 // uniform in view depth.
 Vec3d cell_centre(const vis::GridSpec& g, int i, int j, int k) {
-  Vec3d f{g.target[0] - g.eye[0], g.target[1] - g.eye[1], g.target[2] - g.eye[2]};
+  Vec3d f = geom::sub(g.target, g.eye);
   const double fl = std::hypot(f[0], f[1], f[2]);
   for (double& c : f) c /= fl;
   Vec3d up = g.up;
   if (up == Vec3d{0, 0, 0}) up = std::fabs(f[2]) > 1 - 1e-9 ? Vec3d{0, 1, 0} : Vec3d{0, 0, 1};
-  Vec3d r{f[1] * up[2] - f[2] * up[1], f[2] * up[0] - f[0] * up[2], f[0] * up[1] - f[1] * up[0]};
+  Vec3d r = geom::cross(f, up);
   const double rl = std::hypot(r[0], r[1], r[2]);
   for (double& c : r) c /= rl;
-  const Vec3d d{f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]};
+  const Vec3d d = geom::cross(f, r);
   const double ty = std::tan(g.fov_deg * geom::kPi / 360), tx = ty * g.res[0] / g.res[1];
   const double depth = g.near + (k + 0.5) * (g.far - g.near) / g.res[2];
   const double a = tx * ((2.0 * i + 1) / g.res[0] - 1), b = ty * ((2.0 * j + 1) / g.res[1] - 1);
@@ -180,7 +165,7 @@ TEST(SlicemapPerspective, CameraConventionsByHand) {
   EXPECT_NEAR(fh.right[0], 1, 1e-15);   // -Z × +Y = +X
   EXPECT_NEAR(fh.down[1], -1, 1e-15);
   // Defaults of perspective_grid_around: the mesh's view-depth range.
-  auto cube = box({-1, -1, -1}, {1, 1, 1});
+  auto cube = box_between({-1, -1, -1}, {1, 1, 1});
   auto d = vis::perspective_grid_around(cube, {0, 0, 5}, {0, 0, 0}, {0, 0, 0}, 50, {8, 8, 8});
   ASSERT_TRUE(d.is_ok()) << d.status().to_string();
   EXPECT_DOUBLE_EQ(d->near, 4);
@@ -211,12 +196,12 @@ TEST(SlicemapPerspective, CubeAndSphereAgainstPointInConvex) {
     vis::GridSpec grid;
   };
   std::vector<Scene> scenes;
-  scenes.push_back({"rotated cube", rotated(box({-1, -1, -1}, {1, 1, 1}), 0.7, {0.1, 0.2, -0.1}),
+  scenes.push_back({"rotated cube", rotated(box_between({-1, -1, -1}, {1, 1, 1}), 0.7, {0.1, 0.2, -0.1}),
                     camera({3.1, -4.2, 2.3}, {0, 0, 0}, 40, {48, 40, 56}, 3.0, 7.8)});
   scenes.push_back({"sphere", sphere({0.2, -0.1, 0.3}, 1.2, 24, 12),
                     camera({-0.5, 4.5, 1.0}, {0.2, -0.1, 0.3}, 35, {44, 52, 40}, 2.9, 6.0)});
   // Seen from inside: every face straddles the eye plane or lies behind it.
-  scenes.push_back({"eye inside a box", rotated(box({-2, -1.5, -1}, {2, 1.5, 1}), 0.3, {0, 0, 0}),
+  scenes.push_back({"eye inside a box", rotated(box_between({-2, -1.5, -1}, {2, 1.5, 1}), 0.3, {0, 0, 0}),
                     camera({0.3, 0.2, 0.1}, {1, 0.5, -0.2}, 70, {40, 36, 48}, 0.05, 3.0)});
   for (auto& sc : scenes) {
     ASSERT_TRUE(vis::validate_grid(sc.grid).is_ok()) << sc.name;

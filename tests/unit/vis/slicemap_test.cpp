@@ -3,6 +3,8 @@
 // modes, bit-level identities between modes, thread and tile independence.
 #include "vis/slicemap.h"
 
+#include "geom/vec.h"
+#include "test_meshes.h"
 #include "vis/image_io.h"
 
 #include <gtest/gtest.h>
@@ -17,47 +19,13 @@ namespace {
 
 using geom::Vec3d;
 
-geom::Mesh box_mesh(Vec3d lo, Vec3d hi) {
-  geom::Mesh m;
-  for (int i = 0; i < 8; ++i) m.positions.push_back({(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]});
-  const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                             {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  for (auto& t : f) m.triangles.push_back({t[0], t[1], t[2]});
-  return m;
-}
-
-void append(geom::Mesh& a, const geom::Mesh& b) {
-  const uint32_t o = uint32_t(a.positions.size());
-  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
-  for (auto t : b.triangles) a.triangles.push_back({t[0] + o, t[1] + o, t[2] + o});
-}
-
-// Rotation matrix from three angles.
-std::array<Vec3d, 3> rotation(double a, double b, double c) {
-  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b), cc = std::cos(c), sc = std::sin(c);
-  return {Vec3d{cb * cc, -cb * sc, sb}, Vec3d{sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb},
-          Vec3d{-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb}};
-}
-
-geom::Mesh transformed(const geom::Mesh& m, const std::array<Vec3d, 3>& R, Vec3d t, double s = 1) {
-  geom::Mesh o = m;
-  for (auto& p : o.positions) {
-    Vec3d q;
-    for (int r = 0; r < 3; ++r) q[r] = s * (R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2]) + t[r];
-    p = q;
-  }
-  return o;
-}
-
 // Brute force for a convex closed mesh: +1 inside, 0 outside, -1 within `tol` of a face plane.
 int classify_convex(const geom::Mesh& m, const Vec3d& q, double tol) {
   int res = 1;
   for (auto& t : m.triangles) {
     const Vec3d &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-    const Vec3d u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    Vec3d n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    const double d = (n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]) + n[2] * (q[2] - a[2])) / len;
+    const Vec3d n = geom::cross(geom::sub(b, a), geom::sub(c, a));
+    const double d = geom::dot(n, geom::sub(q, a)) / geom::norm(n);
     if (std::fabs(d) <= tol) res = -1;
     else if (d > 0) return 0;  // outward normals (counter-clockwise faces)
   }
@@ -137,7 +105,7 @@ void check_convex_solid(const geom::Mesh& m, const vis::GridSpec& g, vis::Raster
 }
 
 TEST(Slicemap, AxisAlignedBoxSolidAllModes) {
-  auto m = box_mesh({0.13, 0.21, 0.37}, {0.71, 0.83, 0.64});
+  auto m = test_meshes::box_between({0.13, 0.21, 0.37}, {0.71, 0.83, 0.64});
   auto g = grid({0, 0, 0}, {1, 1, 1}, {20, 20, 20});
   for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
     SCOPED_TRACE(int(rules));
@@ -167,13 +135,13 @@ TEST(Slicemap, AxisAlignedBoxSolidAllModes) {
 }
 
 TEST(Slicemap, RotatedCubesGpuAndExact) {
-  auto cube = box_mesh({-1, -1, -1}, {1, 1, 1});
+  auto cube = test_meshes::box_between({-1, -1, -1}, {1, 1, 1});
   int gpu_mismatch_total = 0;
   for (int it = 0; it < 6; ++it) {
     std::mt19937_64 rng(300 + it);
     SCOPED_TRACE(it);
     std::uniform_real_distribution<double> A(0, 6.283);
-    auto m = transformed(cube, rotation(A(rng), A(rng), A(rng)), {0.03, -0.02, 0.01}, 0.8);
+    auto m = test_meshes::transformed(cube, test_meshes::rotation(A(rng), A(rng), A(rng)), {0.03, -0.02, 0.01}, 0.8);
     std::array<int, 3> res{24 + it, 20, 28 - it};  // non-cubic
     auto g = grid({-1.5, -1.5, -1.5}, {1.5, 1.5, 1.5}, res, it % 3);
     check_convex_solid(m, g, vis::RasterRules::kExact);
@@ -185,12 +153,12 @@ TEST(Slicemap, RotatedCubesGpuAndExact) {
 }
 
 TEST(Slicemap, FarFromOriginAndTiny) {
-  auto cube = box_mesh({-1, -1, -1}, {1, 1, 1});
-  auto R = rotation(0.3, 0.7, 1.1);
+  auto cube = test_meshes::box_between({-1, -1, -1}, {1, 1, 1});
+  auto R = test_meshes::rotation(0.3, 0.7, 1.1);
   for (double scale : {1e-5, 1.0}) {
     const Vec3d off = scale == 1.0 ? Vec3d{1e5, -2e5, 3e5} : Vec3d{0.001, 0.002, -0.003};
     SCOPED_TRACE(scale);
-    auto m = transformed(cube, R, off, 0.9 * scale);
+    auto m = test_meshes::transformed(cube, R, off, 0.9 * scale);
     auto g = grid({off[0] - 1.6 * scale, off[1] - 1.6 * scale, off[2] - 1.6 * scale},
                   {off[0] + 1.6 * scale, off[1] + 1.6 * scale, off[2] + 1.6 * scale}, {22, 22, 22});
     check_convex_solid(m, g, vis::RasterRules::kExact);
@@ -199,15 +167,15 @@ TEST(Slicemap, FarFromOriginAndTiny) {
 }
 
 TEST(Slicemap, NestedShellsHollowAndIntersectingSymmetricDifference) {
-  auto outer = box_mesh({0.1, 0.1, 0.1}, {0.9, 0.9, 0.9});
-  auto inner = box_mesh({0.3, 0.3, 0.3}, {0.7, 0.7, 0.7});
+  auto outer = test_meshes::box_between({0.1, 0.1, 0.1}, {0.9, 0.9, 0.9});
+  auto inner = test_meshes::box_between({0.3, 0.3, 0.3}, {0.7, 0.7, 0.7});
   geom::Mesh nested = outer;
-  append(nested, inner);
+  test_meshes::append(nested, inner);
   auto g = grid({0, 0, 0}, {1, 1, 1}, {10, 10, 10});
-  auto a = box_mesh({0.12, 0.12, 0.12}, {0.62, 0.62, 0.62});
-  auto b = box_mesh({0.38, 0.38, 0.38}, {0.88, 0.88, 0.88});
+  auto a = test_meshes::box_between({0.12, 0.12, 0.12}, {0.62, 0.62, 0.62});
+  auto b = test_meshes::box_between({0.38, 0.38, 0.38}, {0.88, 0.88, 0.88});
   geom::Mesh both = a;
-  append(both, b);
+  test_meshes::append(both, b);
   for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
     auto s = run(nested, g, vis::VoxelMode::kSolid, rules);
     auto sx = run(both, g, vis::VoxelMode::kSolid, rules);
@@ -228,7 +196,7 @@ TEST(Slicemap, NestedShellsHollowAndIntersectingSymmetricDifference) {
 // top-left rule on the projection).
 TEST(Slicemap, TiesAtCentresAndEdges) {
   // Box faces at voxel centres (0.25 = centre of cell 2 of 10 on [0.0, 1.0]... use 0.05 + 0.1k).
-  auto m = box_mesh({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75});
+  auto m = test_meshes::box_between({0.25, 0.25, 0.25}, {0.75, 0.75, 0.75});
   auto g = grid({0, 0, 0}, {1, 1, 1}, {10, 10, 10});
   for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
     auto s = run(m, g, vis::VoxelMode::kSolid, rules);
@@ -252,31 +220,8 @@ TEST(Slicemap, ThreeAxesAgreeOnWatertightMesh) {
   geom::Mesh m;
   m.positions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
   m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
-  for (int level = 0; level < 2; ++level) {
-    geom::Mesh n;
-    n.positions = m.positions;
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-    auto midpoint = [&](uint32_t a, uint32_t b) {
-      auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      Vec3d p;
-      for (int c = 0; c < 3; ++c) p[c] = 0.5 * (n.positions[a][c] + n.positions[b][c]);
-      const double l = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-      for (auto& c : p) c /= l;
-      n.positions.push_back(p);
-      return mid[key] = uint32_t(n.positions.size() - 1);
-    };
-    for (auto t : m.triangles) {
-      uint32_t a = midpoint(t[0], t[1]), b = midpoint(t[1], t[2]), c = midpoint(t[2], t[0]);
-      n.triangles.push_back({t[0], a, c});
-      n.triangles.push_back({a, t[1], b});
-      n.triangles.push_back({c, b, t[2]});
-      n.triangles.push_back({a, b, c});
-    }
-    m = n;
-  }
-  m = transformed(m, rotation(0.4, 1.3, 2.2), {0.011, 0.007, -0.013}, 0.93);
+  m = test_meshes::subdivided_on_sphere(m, 2);
+  m = test_meshes::transformed(m, test_meshes::rotation(0.4, 1.3, 2.2), {0.011, 0.007, -0.013}, 0.93);
   for (auto rules : {vis::RasterRules::kExact, vis::RasterRules::kGpu}) {
     auto gz = grid({-1, -1, -1}, {1, 1, 1}, {18, 22, 26}, 2);
     auto gx = gz, gy = gz;
@@ -406,7 +351,7 @@ TEST(Slicemap, GrazingTrianglesAndSlivers) {
 }
 
 TEST(Slicemap, LocalSlicingFillsColumnsBetweenNearAndFar) {
-  auto m = box_mesh({0.2, 0.2, 0.3}, {0.8, 0.8, 0.45});
+  auto m = test_meshes::box_between({0.2, 0.2, 0.3}, {0.8, 0.8, 0.45});
   auto g = grid({0, 0, 0}, {1, 1, 1}, {10, 10, 64});
   vis::VoxelizeOptions o;
   o.slicing = vis::Slicing::kLocal;
@@ -428,7 +373,7 @@ TEST(Slicemap, LocalSlicingFillsColumnsBetweenNearAndFar) {
 }
 
 TEST(Slicemap, GpuLayoutChannels) {
-  auto m = box_mesh({0.1, 0.1, 0.05}, {0.9, 0.9, 0.97});
+  auto m = test_meshes::box_between({0.1, 0.1, 0.05}, {0.9, 0.9, 0.97});
   auto g = grid({0, 0, 0}, {1, 1, 1}, {4, 3, 70});
   auto s = run(m, g, vis::VoxelMode::kSolid, vis::RasterRules::kGpu);
   for (bool skip : {false, true}) {
@@ -452,7 +397,7 @@ TEST(Slicemap, GpuLayoutChannels) {
 // The GPU layout written as UINT channels S0, S1, ... reads back through
 // image_io's independent slicemap reader as the same 64-bit words.
 TEST(Slicemap, GpuLayoutRoundTripsThroughImageIo) {
-  auto m = box_mesh({0.1, 0.2, 0.05}, {0.9, 0.7, 0.97});
+  auto m = test_meshes::box_between({0.1, 0.2, 0.05}, {0.9, 0.7, 0.97});
   auto g = grid({0, 0, 0}, {1, 1, 1}, {5, 3, 96});  // 3 channels: an odd multiple of 32
   auto s = run(m, g, vis::VoxelMode::kSolid, vis::RasterRules::kExact);
   vis::Image img;
@@ -472,7 +417,7 @@ TEST(Slicemap, GpuLayoutRoundTripsThroughImageIo) {
 }
 
 TEST(Slicemap, MemoryLimitAndBadArguments) {
-  auto m = box_mesh({0, 0, 0}, {1, 1, 1});
+  auto m = test_meshes::box_between({0, 0, 0}, {1, 1, 1});
   vis::VoxelizeOptions o;
   o.max_memory = 1 << 20;
   auto r = vis::voxelize(m, grid({0, 0, 0}, {1, 1, 1}, {1024, 1024, 1024}), o);

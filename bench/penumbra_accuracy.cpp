@@ -24,9 +24,9 @@
 
 namespace {
 
+using geom::Mp;
 using geom::Vec2d;
 using geom::Vec3d;
-using geom::Mp;
 using Mp3 = std::array<Mp, 3>;
 constexpr int kDirs = 1440;
 
@@ -43,8 +43,10 @@ struct Case {
 // MPFR support function of the region, sampled at kDirs directions.
 std::vector<Mp> mp_support(const Case& c, const geom::PlaneFrame& f) {
   const Mp3 o = mp3(f.origin), u = mp3(f.u), v = mp3(f.v), n = mp3(f.normal);
-  std::vector<std::array<Mp, 2>> pts;                // polygon light projections
-  struct El { Mp cx, cy, i11, i12, i22; };           // center, inverse form matrix
+  std::vector<std::array<Mp, 2>> pts;  // polygon light projections
+  struct El {
+    Mp cx, cy, i11, i12, i22;
+  };  // center, inverse form matrix
   std::vector<El> els;
   if (const auto* pl = std::get_if<geom::PolygonLight>(&c.light)) {
     for (const Vec3d& l : pl->vertices)
@@ -226,8 +228,8 @@ int main(int argc, char** argv) {
     }));
     rows.push_back(run(name("offset 1e7"), n, [&](std::mt19937_64& g) {
       const Vec3d off{1e7, -1e7, 1e7};
-      return Case{random_tri(g, 1.5, off), light({off[0], off[1], off[2] + 9}, 1),
-                  {off, {U(g, -.3, .3), U(g, -.3, .3), 1}}};
+      return Case{
+          random_tri(g, 1.5, off), light({off[0], off[1], off[2] + 9}, 1), {off, {U(g, -.3, .3), U(g, -.3, .3), 1}}};
     }));
   }
   std::printf("| case | samples | unbounded / skipped | worst rel. error | mean rel. error |\n");

@@ -56,9 +56,11 @@ int main(int argc, char** argv) {
     std::vector<std::string> bounds;
   };
   const std::vector<LightCase> cases = {
-      {"sphere r = 0.15 E", geom::SphereLight{c, 0.15 * ext},
+      {"sphere r = 0.15 E",
+       geom::SphereLight{c, 0.15 * ext},
        {"exact", "hull", "kgon:4", "kgon:6", "kgon:8", "kgon:16", "kgon:32", "aabb"}},
-      {"square 0.3 E", geom::rect_light({c[0] - 0.15 * ext, c[1] - 0.15 * ext, c[2]}, {0.3 * ext, 0, 0}, {0, 0.3 * ext, 0}),
+      {"square 0.3 E",
+       geom::rect_light({c[0] - 0.15 * ext, c[1] - 0.15 * ext, c[2]}, {0.3 * ext, 0, 0}, {0, 0.3 * ext, 0}),
        {"exact", "aabb"}},
   };
   for (const LightCase& lc : cases) {

@@ -19,17 +19,25 @@
 
 namespace {
 
-const char* kDefault[] = {
-    "broken/bunny-pymeshfix.ply", "broken/bunny-trimesh.ply", "broken/chair_model.obj",
-    "broken/cycloidal.ply",       "broken/ogre.obj",          "broken/lato000.ply",
-    "broken/conrod.stl",          "broken/cat_01.stl",        "broken/heart.stl",
-    "broken/mech-holes-shark.off", "broken/blobby-shuffled.off", "scans/stanford-bunny.obj",
-    "scans/horse.ply",            "scans/dragon_vrip_res4.ply", "scenes/office_chair.obj",
-    "cad/gears.stl",              "cad/spot.obj"};
+const char* kDefault[] = {"broken/bunny-pymeshfix.ply",
+                          "broken/bunny-trimesh.ply",
+                          "broken/chair_model.obj",
+                          "broken/cycloidal.ply",
+                          "broken/ogre.obj",
+                          "broken/lato000.ply",
+                          "broken/conrod.stl",
+                          "broken/cat_01.stl",
+                          "broken/heart.stl",
+                          "broken/mech-holes-shark.off",
+                          "broken/blobby-shuffled.off",
+                          "scans/stanford-bunny.obj",
+                          "scans/horse.ply",
+                          "scans/dragon_vrip_res4.ply",
+                          "scenes/office_chair.obj",
+                          "cad/gears.stl",
+                          "cad/spot.obj"};
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 std::string join(const std::vector<std::string>& v) {
   std::string s;
@@ -47,7 +55,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--fallback") && i + 1 < argc) {
       const std::string f = argv[++i];
-      fb = f == "vote" ? geom::RepairFallback::kVote
+      fb = f == "vote"      ? geom::RepairFallback::kVote
            : f == "winding" ? geom::RepairFallback::kWinding
            : f == "off"     ? geom::RepairFallback::kOff
                             : geom::RepairFallback::kAlphaWrap;
@@ -60,7 +68,9 @@ int main(int argc, char** argv) {
     }
   }
   if (meshes.empty()) meshes.assign(std::begin(kDefault), std::end(kDefault));
-  std::printf("| mesh | T in | defects found | steps that changed it | fallback | T out | checks | time s (slowest step) | Hausdorff / diag | volume in -> out |\n");
+  std::printf(
+      "| mesh | T in | defects found | steps that changed it | fallback | T out | checks | time s (slowest step) | "
+      "Hausdorff / diag | volume in -> out |\n");
   std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   size_t ok = 0, small = 0;
   std::vector<double> times, small_times;
@@ -91,8 +101,7 @@ int main(int argc, char** argv) {
     char slowest[96];
     if (slow && slow->ms > r->verify_ms)
       std::snprintf(slowest, sizeof slowest, "%s %.1f", slow->name.c_str(), slow->ms / 1000);
-    else
-      std::snprintf(slowest, sizeof slowest, "verify %.1f", r->verify_ms / 1000);
+    else std::snprintf(slowest, sizeof slowest, "verify %.1f", r->verify_ms / 1000);
     const geom::Box3 bb = geom::bounding_box(*m);
     const double diag = std::sqrt(std::pow(bb.max[0] - bb.min[0], 2) + std::pow(bb.max[1] - bb.min[1], 2) +
                                   std::pow(bb.max[2] - bb.min[2], 2));

@@ -19,9 +19,9 @@
 
 namespace {
 
+using geom::kPi;
 using geom::Vec2d;
 using geom::Vec3d;
-using geom::kPi;
 namespace study = geom::study;
 constexpr double kDeg = kPi / 180;
 
@@ -108,8 +108,9 @@ Vec2d rot(const Vec2d& v, double g) {
 
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 400;
-  std::printf("| case | samples | thesis form (double) | stable form (double) | automatic | MPFR fallbacks | "
-              "exact predicate agrees |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| case | samples | thesis form (double) | stable form (double) | automatic | MPFR fallbacks | "
+      "exact predicate agrees |\n|---|---|---|---|---|---|---|\n");
   std::mt19937_64 rng(12345);
   std::uniform_real_distribution<double> u(0, 1);
   auto rdir = [&] {
@@ -146,8 +147,7 @@ int main(int argc, char** argv) {
     print(pt);
     Row sg;
     sg.name = "segment viewcell, Θ = " + g(deg) + "°";
-    for (int i = 0; i < n; ++i)
-      segment_sample(sg, {u(rng) * 2 - 1, 0.5 + u(rng)}, {-1, 0}, {1, 0}, rdir(), th, false);
+    for (int i = 0; i < n; ++i) segment_sample(sg, {u(rng) * 2 - 1, 0.5 + u(rng)}, {-1, 0}, {1, 0}, rdir(), th, false);
     print(sg);
   }
 

@@ -22,9 +22,9 @@
 
 namespace {
 
+using geom::kPi;
 using geom::Vec2d;
 using geom::Vec3d;
-using geom::kPi;
 
 double seconds(const std::function<void()>& f) {
   auto t0 = std::chrono::steady_clock::now();
@@ -77,20 +77,19 @@ int main(int argc, char** argv) {
   double worst = 0;
   for (size_t i = 0; i < ref.size(); ++i)
     if (std::isfinite(ref[i])) worst = std::max(worst, (ref[i] - out[i]) / out[i]);
-  std::printf("    brute force exceeds the closed form by at most %.2e (relative; sampling only overestimates)\n", worst);
+  std::printf("    brute force exceeds the closed form by at most %.2e (relative; sampling only overestimates)\n",
+              worst);
   geom::ValidityOptions mp;
   mp.max_rel_error = 0;
   std::printf("  2D point extents, 256-bit MPFR path, 1 core: %.3g /s\n",
               rate(n / 20, 1, [&](size_t i) { out[i] = geom::validity_extent(seg, ms[i], ds[i], th, mp)->t; }));
   const Vec2d nrm{0, 1};
   for (int t : {1, 2})
-    std::printf("  2D face validity (both offsets), %d core(s): %.3g /s\n", t, rate(n / 10, t, [&](size_t i) {
-                  out[i] = geom::face_validity(seg, ms[i], ss[i], nrm, th)->upper;
-                }));
+    std::printf("  2D face validity (both offsets), %d core(s): %.3g /s\n", t,
+                rate(n / 10, t, [&](size_t i) { out[i] = geom::face_validity(seg, ms[i], ss[i], nrm, th)->upper; }));
   for (int t : {1, 2})
-    std::printf("  exact predicate (segment, Gmpq + Sturm), %d core(s): %.3g /s\n", t, rate(n / 20, t, [&](size_t i) {
-                  out[i] = *geom::is_valid_exact(seg, ms[i], ss[i], th);
-                }));
+    std::printf("  exact predicate (segment, Gmpq + Sturm), %d core(s): %.3g /s\n", t,
+                rate(n / 20, t, [&](size_t i) { out[i] = *geom::is_valid_exact(seg, ms[i], ss[i], th); }));
   geom::Viewcell3 tri;
   tri.polygons.push_back({{-1, -1, 0}, {1, -0.5, 0.1}, {0, 1.2, -0.1}});
   std::vector<Vec3d> m3(n), d3(n);
@@ -104,9 +103,8 @@ int main(int argc, char** argv) {
   geom::ValidityOptions nocert;
   nocert.certify = false;
   for (int t : {1, 2})
-    std::printf("  3D triangle extents, search only, %d core(s): %.3g /s\n", t, rate(n / 50, t, [&](size_t i) {
-                  out[i] = geom::validity_extent(tri, m3[i], d3[i], th, nocert)->t;
-                }));
+    std::printf("  3D triangle extents, search only, %d core(s): %.3g /s\n", t,
+                rate(n / 50, t, [&](size_t i) { out[i] = geom::validity_extent(tri, m3[i], d3[i], th, nocert)->t; }));
   for (int t : {1, 2})
     std::printf("  3D triangle extents, certified bracket (1e-12), %d core(s): %.3g /s\n", t,
                 rate(n / 200, t, [&](size_t i) { out[i] = geom::validity_extent(tri, m3[i], d3[i], th)->t; }));

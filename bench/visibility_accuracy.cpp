@@ -90,8 +90,8 @@ geom::Result<Run> timed(const visbench::VisibilityScene& scene, std::span<const 
   std::vector<double> times;
   for (int rep = 0; rep < reps; ++rep) {
     const auto t0 = Clock::now();
-    auto map = vis::compute_hidden_samples(scene.mesh, scene.source, samples, scene.receiver, res, res, options,
-                                           &run.stats);
+    auto map =
+        vis::compute_hidden_samples(scene.mesh, scene.source, samples, scene.receiver, res, res, options, &run.stats);
     times.push_back(ms_since(t0));
     if (!map) return map.status();
     run.map = std::move(*map);
@@ -145,15 +145,17 @@ int main(int argc, char** argv) {
   if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
   std::vector<visbench::VisibilityScene> scenes;
   visbench::CsvFile csv(nullptr, &std::fclose);
-  if (!visbench::load_scenes_and_csv(scene_list, data, csv_path,
-                                     "scene,triangles,samples,pattern,res,method,hough_res,bound,backface,reps,ms_media"
-                                     "n,ms_min,ms_max,table_ms,fragments,hidden_fraction,mismatches,pairs,mismatch_rate",
-                                     scenes, csv))
+  if (!visbench::load_scenes_and_csv(
+          scene_list, data, csv_path,
+          "scene,triangles,samples,pattern,res,method,hough_res,bound,backface,reps,ms_media"
+          "n,ms_min,ms_max,table_ms,fragments,hidden_fraction,mismatches,pairs,mismatch_rate",
+          scenes, csv))
     return 2;
 
-  std::printf("receiver %d^2, one-sided hulls + back-face culling on closed scenes, hulls otherwise, "
-              "median of %d rep(s), threads %s\n",
-              res, reps, threads > 0 ? std::to_string(threads).c_str() : "all");
+  std::printf(
+      "receiver %d^2, one-sided hulls + back-face culling on closed scenes, hulls otherwise, "
+      "median of %d rep(s), threads %s\n",
+      res, reps, threads > 0 ? std::to_string(threads).c_str() : "all");
   std::printf("%-7s %7s %-8s %-12s %10s %9s %12s %8s %12s %10s\n", "scene", "samples", "pattern", "method", "ms",
               "table_ms", "fragments", "hidden", "mismatches", "rate");
   for (const visbench::VisibilityScene& scene : scenes) {
@@ -190,7 +192,8 @@ int main(int argc, char** argv) {
         if (csv)
           std::fprintf(csv.get(), "%s,%zu,%d,%s,%d,%s,%d,%s,%d,%d,%.3f,%.3f,%.3f,%.3f,%llu,%.6f,%llu,%llu,%.6e\n",
                        scene.name.c_str(), scene.mesh.num_triangles(), n, visbench::bench_pattern_name(n), res, method,
-                       table, scene.backface_valid ? "hull-one-sided" : "hull", scene.backface_valid ? 1 : 0, reps, run.ms_median, run.ms_min, run.ms_max, table_time,
+                       table, scene.backface_valid ? "hull-one-sided" : "hull", scene.backface_valid ? 1 : 0, reps,
+                       run.ms_median, run.ms_min, run.ms_max, table_time,
                        static_cast<unsigned long long>(run.stats.fragments), hidden,
                        static_cast<unsigned long long>(mismatches), static_cast<unsigned long long>(pairs), rate);
       };

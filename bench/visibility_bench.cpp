@@ -184,10 +184,11 @@ int main(int argc, char** argv) {
   if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
   std::vector<visbench::VisibilityScene> scenes;
   visbench::CsvFile csv(nullptr, &std::fclose);
-  if (!visbench::load_scenes_and_csv(scene_list, data, csv_path,
-                                     "scene,triangles,samples,pattern,res,hough_res,method,threads,reps,ms_median,ms_mi"
-                                     "n,ms_max,mrays_per_s,fragments,culled_backface,embree_over_ours,mismatch_vs_embree",
-                                     scenes, csv))
+  if (!visbench::load_scenes_and_csv(
+          scene_list, data, csv_path,
+          "scene,triangles,samples,pattern,res,hough_res,method,threads,reps,ms_median,ms_mi"
+          "n,ms_max,mrays_per_s,fragments,culled_backface,embree_over_ours,mismatch_vs_embree",
+          scenes, csv))
     return 2;
 
   std::printf("receiver %d^2, hough table %d^2, median of %d rep(s), threads %s\n", res, hough, reps,
@@ -203,19 +204,19 @@ int main(int argc, char** argv) {
     // The one-sided hull needs back-face culling (closed casters).
     if (hough_on) {
       variants.push_back({"hough aabb", vis::BitmaskMethod::kHough, vis::RegionBound::kAabb, false});
-      variants.push_back({std::string("hough") + bf, vis::BitmaskMethod::kHough, vis::RegionBound::kHull,
-                          scene.backface_valid});
+      variants.push_back(
+          {std::string("hough") + bf, vis::BitmaskMethod::kHough, vis::RegionBound::kHull, scene.backface_valid});
       if (scene.backface_valid)
-        variants.push_back({"hough 1-sided+backface", vis::BitmaskMethod::kHough, vis::RegionBound::kHullOneSided,
-                            true});
+        variants.push_back(
+            {"hough 1-sided+backface", vis::BitmaskMethod::kHough, vis::RegionBound::kHullOneSided, true});
     }
     if (exact) {
       variants.push_back({"exact aabb", vis::BitmaskMethod::kExact, vis::RegionBound::kAabb, false});
-      variants.push_back({std::string("exact") + bf, vis::BitmaskMethod::kExact, vis::RegionBound::kHull,
-                          scene.backface_valid});
+      variants.push_back(
+          {std::string("exact") + bf, vis::BitmaskMethod::kExact, vis::RegionBound::kHull, scene.backface_valid});
       if (scene.backface_valid)
-        variants.push_back({"exact 1-sided+backface", vis::BitmaskMethod::kExact, vis::RegionBound::kHullOneSided,
-                            true});
+        variants.push_back(
+            {"exact 1-sided+backface", vis::BitmaskMethod::kExact, vis::RegionBound::kHullOneSided, true});
     }
     for (int n : counts) {
       auto samples = visbench::bench_samples(n);
@@ -258,8 +259,8 @@ int main(int argc, char** argv) {
         std::vector<uint64_t> bits;
         for (int rep = 0; rep < reps; ++rep) {
           const auto t0 = Clock::now();
-          auto hidden = vis::compute_hidden_samples(scene.mesh, scene.source, *samples, scene.receiver, res, res, o,
-                                                    &stats);
+          auto hidden =
+              vis::compute_hidden_samples(scene.mesh, scene.source, *samples, scene.receiver, res, res, o, &stats);
           times.push_back(ms_since(t0));
           if (!hidden) {
             std::fprintf(stderr, "error: %s: %s\n", v.name.c_str(), hidden.status().to_string().c_str());
@@ -271,7 +272,8 @@ int main(int argc, char** argv) {
         std::string ratio = "-", mismatch = "-";
         if (embree) {
           uint64_t differ = 0;
-          for (size_t k = 0; k < bits.size(); ++k) differ += static_cast<uint64_t>(std::popcount(bits[k] ^ ref.bits[k]));
+          for (size_t k = 0; k < bits.size(); ++k)
+            differ += static_cast<uint64_t>(std::popcount(bits[k] ^ ref.bits[k]));
           char buf[32];
           std::snprintf(buf, sizeof buf, "%.2f", ref.time.median / t.median);
           ratio = buf;

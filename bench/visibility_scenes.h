@@ -40,9 +40,9 @@
 // generated); it is false for the pine.
 #include <cmath>
 #include <cstdint>
-#include <random>
 #include <cstdio>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -90,8 +90,8 @@ inline void add_box(geom::Mesh& m, const geom::Vec3d& lo, const geom::Vec3d& hi)
     for (const geom::Tri& t : {t0, t1}) {
       m.triangles.push_back(t);
       const geom::Vec3d &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-      volume6 += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-                 a[2] * (b[0] * c[1] - b[1] * c[0]);
+      volume6 +=
+          a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
     }
   }
   VISCELL_CHECK(volume6 > 0);
@@ -208,7 +208,7 @@ inline std::vector<std::string> expand_scene_list(const std::string& list) {
 
 /// The scenes of a --scene list ("all" or names), loaded; the first error stops.
 inline geom::Result<std::vector<VisibilityScene>> load_visibility_scenes(const std::string& list,
-                                                                      const std::string& data_dir) {
+                                                                         const std::string& data_dir) {
   std::vector<VisibilityScene> scenes;
   for (const std::string& name : expand_scene_list(list)) {
     auto s = load_visibility_scene(name, data_dir);

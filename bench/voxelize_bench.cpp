@@ -241,7 +241,8 @@ int main(int argc, char** argv) {
     else if (a == "--threads" && i + 1 < argc) threads = std::stoi(argv[++i]);
     else if (a == "--no-errors") errors = false;
     else {
-      std::fprintf(stderr, "usage: voxelize_bench [--data DIR] [--res 256,512,1024] [--reps N] [--threads N] [--no-errors]\n");
+      std::fprintf(stderr,
+                   "usage: voxelize_bench [--data DIR] [--res 256,512,1024] [--reps N] [--threads N] [--no-errors]\n");
       return 1;
     }
   }
@@ -268,11 +269,15 @@ int main(int argc, char** argv) {
     const char* name;
     const geom::Mesh* mesh;
   };
-  const Scene scenes[] = {{"bunny-closed", &*bunny}, {"dragon", &*dragon}, {"5 dragons, 1/5 of grid", &five},
+  const Scene scenes[] = {{"bunny-closed", &*bunny},
+                          {"dragon", &*dragon},
+                          {"5 dragons, 1/5 of grid", &five},
                           {"5 dragons, filling", &five_full}};
 
   std::printf("threads %d\n\n", nthreads);
-  std::printf("| scene | res | triangles | ours ms | fragments/s | voxels/s | peak MiB | occupied cols | Embree ms (build + rays) | Embree / ours | floor ms (alloc+zero 1t, pass) | ours / floor | parity diff |\n");
+  std::printf(
+      "| scene | res | triangles | ours ms | fragments/s | voxels/s | peak MiB | occupied cols | Embree ms (build + "
+      "rays) | Embree / ours | floor ms (alloc+zero 1t, pass) | ours / floor | parity diff |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::vector<std::pair<std::string, double>> five_cost;
   for (int res : resolutions) {
@@ -289,21 +294,26 @@ int main(int argc, char** argv) {
       const uint64_t diff = count_diff(sm->data(), best.bits.data(), sm->word_count());
       Floor f = floor_of(g);
       const double floor_ms = f.alloc_zero_1t_ms + f.pass_ms;
-      std::printf("| %s | %d³ | %zu | %.1f | %.3g | %.3g | %.0f | %llu | %.1f (%.1f + %.1f) | %.2f | %.1f (%.1f + %.1f) | %.2f | %llu |\n",
-                  s.name, res, s.mesh->num_triangles(), o.ms, double(o.st.fragments) / (o.ms * 1e-3),
-                  double(g.voxel_count()) / (o.ms * 1e-3), o.peak, (unsigned long long)o.st.occupied_columns,
-                  best.total_ms, best.build_ms, best.rays_ms, best.total_ms / o.ms, floor_ms, f.alloc_zero_1t_ms,
-                  f.pass_ms, o.ms / floor_ms, (unsigned long long)diff);
+      std::printf(
+          "| %s | %d³ | %zu | %.1f | %.3g | %.3g | %.0f | %llu | %.1f (%.1f + %.1f) | %.2f | %.1f (%.1f + %.1f) | %.2f "
+          "| %llu |\n",
+          s.name, res, s.mesh->num_triangles(), o.ms, double(o.st.fragments) / (o.ms * 1e-3),
+          double(g.voxel_count()) / (o.ms * 1e-3), o.peak, (unsigned long long)o.st.occupied_columns, best.total_ms,
+          best.build_ms, best.rays_ms, best.total_ms / o.ms, floor_ms, f.alloc_zero_1t_ms, f.pass_ms, o.ms / floor_ms,
+          (unsigned long long)diff);
       std::fflush(stdout);
-      if (std::string(s.name).rfind("5 dragons", 0) == 0) five_cost.push_back({std::to_string(res) + " " + s.name, o.ms});
+      if (std::string(s.name).rfind("5 dragons", 0) == 0)
+        five_cost.push_back({std::to_string(res) + " " + s.name, o.ms});
     }
   }
   std::printf("\n");
   for (size_t i = 0; i + 1 < five_cost.size(); i += 2)
-    std::printf("%s: separated / filling = %.2f\n", five_cost[i].first.c_str(), five_cost[i].second / five_cost[i + 1].second);
+    std::printf("%s: separated / filling = %.2f\n", five_cost[i].first.c_str(),
+                five_cost[i].second / five_cost[i + 1].second);
 
   if (errors) {
-    std::printf("\n| mesh | res | gpu ms | gpu voxels ≠ exact | exact ms | exact fallbacks |\n|---|---|---|---|---|---|\n");
+    std::printf(
+        "\n| mesh | res | gpu ms | gpu voxels ≠ exact | exact ms | exact fallbacks |\n|---|---|---|---|---|---|\n");
     for (const Scene& s : {scenes[0], scenes[1]})
       for (int res : resolutions) {
         vis::GridSpec g = vis::grid_around(*s.mesh, {res, res, res}, 2);

@@ -13,7 +13,7 @@ BUILD_TYPE=${BUILD_TYPE:-Release}
 JOBS=${JOBS:-$(nproc)}
 
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git clang-format
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libembree-dev libopenexr-dev libimath-dev libtet1.5-dev tetgen libdraco-dev draco libopenmesh-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libfmt-dev

@@ -89,8 +89,7 @@ bool same_file(const std::string& a, const std::string& b) {
   return std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec) && std::filesystem::equivalent(a, b, ec);
 }
 
-Run::Run(std::string command, const CommonOptions& common)
-    : command_(std::move(command)), common_(common) {
+Run::Run(std::string command, const CommonOptions& common) : command_(std::move(command)), common_(common) {
   report_["command"] = command_;
   report_["version"] = VISCELL_VERSION;
   report_["inputs"] = nlohmann::json::array();
@@ -121,24 +120,24 @@ void Run::add_timing(const std::string& stage, double ms) {
 
 geom::Status Run::check_memory(uint64_t bytes, const std::string& what) const {
   if (memory_limit_ == 0 || bytes <= memory_limit_) return geom::Status::ok();
-  return geom::Status(geom::Error::kResourceLimit,
-                      what + " needs an estimated " + std::to_string(bytes >> 20) + " MiB, over the --max-memory limit of " +
-                          std::to_string(memory_limit_ >> 20) + " MiB");
+  return geom::Status(geom::Error::kResourceLimit, what + " needs an estimated " + std::to_string(bytes >> 20) +
+                                                       " MiB, over the --max-memory limit of " +
+                                                       std::to_string(memory_limit_ >> 20) + " MiB");
 }
 
 void Run::progress(double fraction, const std::string& stage) {
   if (common_.quiet || !isatty(STDERR_FILENO)) return;
   int w = 30, filled = int(fraction * w + 0.5);
-  std::fprintf(stderr, "\r%-12s [%.*s%*s] %3d%%", stage.c_str(), filled, "##############################",
-               w - filled, "", int(fraction * 100 + 0.5));
+  std::fprintf(stderr, "\r%-12s [%.*s%*s] %3d%%", stage.c_str(), filled, "##############################", w - filled,
+               "", int(fraction * 100 + 0.5));
   if (fraction >= 1.0) std::fprintf(stderr, "\n");
   progress_shown_ = fraction < 1.0;
 }
 
 const geom::Progress* Run::progress_sink() {
   if (!progress_sink_)
-    progress_sink_ = std::make_unique<geom::Progress>(
-        [this](double f, const std::string& stage) { progress(f, stage); });
+    progress_sink_ =
+        std::make_unique<geom::Progress>([this](double f, const std::string& stage) { progress(f, stage); });
   return progress_sink_.get();
 }
 
@@ -200,8 +199,7 @@ nlohmann::json Run::finish(const CLI::App& app) {
   if (progress_shown_) std::fprintf(stderr, "\n");
   nlohmann::json params = collect_params(app);
   report_["params"] = params;
-  report_["timings_ms"]["total"] =
-      clock_.ms();
+  report_["timings_ms"]["total"] = clock_.ms();
   return report_;
 }
 

@@ -6,13 +6,12 @@
 // commands.cpp. main.cpp parses the command line with CLI11, then calls
 // `execute()` inside one catch block (`--developer-debug` turns it off).
 
+#include <CLI/CLI.hpp>
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "geom/progress.h"
 #include "geom/status.h"

@@ -22,7 +22,8 @@ class ConvertCommand : public Command {
     app.add_option("--draco-level", wo_.draco_level, "Draco compression level, 0 (fast) to 10 (small)")
         ->check(CLI::Range(0, 10))
         ->capture_default_str();
-    app.add_option("--quantize-position-bits", wo_.draco_position_bits, "Draco position quantization bits, 0 = lossless")
+    app.add_option("--quantize-position-bits", wo_.draco_position_bits,
+                   "Draco position quantization bits, 0 = lossless")
         ->check(CLI::Range(0, 30))
         ->capture_default_str();
     app.add_option("--quantize-normal-bits", wo_.draco_normal_bits, "Draco normal quantization bits, 0 = lossless")

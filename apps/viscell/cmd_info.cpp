@@ -14,9 +14,7 @@ class InfoCommand : public Command {
   const char* summary() const override {
     return "counts, bounding box, components, boundary / non-manifold edges, orientation, closed?, volume";
   }
-  void add_options(CLI::App& app) override {
-    add_mesh_input(app, "mesh", path_, in_format_);
-  }
+  void add_options(CLI::App& app) override { add_mesh_input(app, "mesh", path_, in_format_); }
   int execute(Run& run) override {
     auto mesh = read_input_mesh(run, path_, in_format_, /*allow_empty=*/false);
     if (!mesh) return fail(mesh.status());
@@ -43,8 +41,12 @@ class InfoCommand : public Command {
     r["closed"] = d.closed;
     r["area"] = d.area;
     r["volume"] = d.volume ? nlohmann::json(*d.volume) : nlohmann::json(nullptr);
-    r["attributes"] = {{"normals", !mesh->normals.empty() ? "vertex" : !mesh->corner_normals.empty() ? "corner" : "none"},
-                       {"uvs", !mesh->uvs.empty() ? "vertex" : !mesh->corner_uvs.empty() ? "corner" : "none"},
+    r["attributes"] = {{"normals", !mesh->normals.empty()          ? "vertex"
+                                   : !mesh->corner_normals.empty() ? "corner"
+                                                                   : "none"},
+                       {"uvs", !mesh->uvs.empty()          ? "vertex"
+                               : !mesh->corner_uvs.empty() ? "corner"
+                                                           : "none"},
                        {"colors", !mesh->colors.empty() ? "vertex" : "none"},
                        {"materials", mesh->materials.size()}};
     if (!run.common().json) {

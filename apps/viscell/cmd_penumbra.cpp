@@ -172,13 +172,15 @@ class PenumbraCommand : public Command {
     } else if (!disc_.empty()) {
       if (!(disc_[6] > 0) || !(std::hypot(disc_[3], disc_[4], disc_[5]) > 0))
         return fail(geom::Status(geom::Error::kInvalidArgument, "--light-disc needs R > 0 and a non-zero normal"));
-      light = geom::disc_light({disc_[0], disc_[1], disc_[2]}, {disc_[3], disc_[4], disc_[5]}, disc_[6], disc_segments_);
+      light =
+          geom::disc_light({disc_[0], disc_[1], disc_[2]}, {disc_[3], disc_[4], disc_[5]}, disc_[6], disc_segments_);
     } else if (!sphere_.empty()) {
       light = geom::SphereLight{{sphere_[0], sphere_[1], sphere_[2]}, sphere_[3]};
     } else {
       const auto& e = ellipsoid_;
-      light = geom::EllipsoidLight{{e[0], e[1], e[2]}, {geom::Vec3d{e[3], e[4], e[5]}, geom::Vec3d{e[6], e[7], e[8]},
-                                                         geom::Vec3d{e[9], e[10], e[11]}}};
+      light = geom::EllipsoidLight{
+          {e[0], e[1], e[2]},
+          {geom::Vec3d{e[3], e[4], e[5]}, geom::Vec3d{e[6], e[7], e[8]}, geom::Vec3d{e[9], e[10], e[11]}}};
     }
     auto mesh = read_input_mesh(run, path_, in_format_, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());

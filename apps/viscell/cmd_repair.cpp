@@ -143,10 +143,9 @@ class RepairCommand : public Command {
                    {"failed", v.failures()}};
     r["change"] = {{"hausdorff_in_to_out", opt(res->hausdorff_in_to_out)},
                    {"hausdorff_out_to_in", opt(res->hausdorff_out_to_in)},
-                   {"hausdorff",
-                    res->hausdorff_in_to_out && res->hausdorff_out_to_in
-                        ? nlohmann::json(std::max(*res->hausdorff_in_to_out, *res->hausdorff_out_to_in))
-                        : nlohmann::json(nullptr)},
+                   {"hausdorff", res->hausdorff_in_to_out && res->hausdorff_out_to_in
+                                     ? nlohmann::json(std::max(*res->hausdorff_in_to_out, *res->hausdorff_out_to_in))
+                                     : nlohmann::json(nullptr)},
                    {"volume_before", opt(res->volume_before)},
                    {"volume_after", opt(res->volume_after)},
                    {"vertices", res->mesh.num_vertices()},
@@ -183,7 +182,8 @@ class RepairCommand : public Command {
     const auto& d = w.diag;
     nlohmann::json sites = nlohmann::json::array();
     for (const auto& s : w.sites)
-      sites.push_back({{"kind", s.kind}, {"point", s.point}, {"element", s.element}, {"other", s.other}, {"size", s.size}});
+      sites.push_back(
+          {{"kind", s.kind}, {"point", s.point}, {"element", s.element}, {"other", s.other}, {"size", s.size}});
     return {{"vertices", d.vertices},
             {"triangles", d.triangles},
             {"components", d.components},

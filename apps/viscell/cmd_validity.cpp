@@ -10,10 +10,10 @@
 #include <sstream>
 
 #include "cli.h"
-#include "geom/vec.h"
 #include "geom/file_util.h"
 #include "geom/io.h"
 #include "geom/validity.h"
+#include "geom/vec.h"
 #include "mesh_input.h"
 #include "svg_canvas.h"
 
@@ -67,10 +67,12 @@ class ValidityCommand : public Command {
   void add_options(CLI::App& app) override {
     app.add_option("--point", point_, "mesh point M: X Y (2D) or X Y Z (3D); repeat for several")->expected(-2);
     app.add_option("--viewcell-segment", segs_, "2D segment viewcell X0 Y0 X1 Y1 (repeatable)")->expected(-4);
-    app.add_option("--viewcell", viewcell_path_,
-                   "viewcell file: a 2D closed polygon ('x y' per line) or a 3D mesh (" + geom::mesh_format_list() + ")");
+    app.add_option(
+        "--viewcell", viewcell_path_,
+        "viewcell file: a 2D closed polygon ('x y' per line) or a 3D mesh (" + geom::mesh_format_list() + ")");
     app.add_option("--viewpoint", viewpoints_, "a single viewpoint X Y [Z] (repeatable)")->expected(-2);
-    app.add_option("--halfspace", halfspaces_, "3D half-space viewcell PX PY PZ NX NY NZ (the side n points to, repeatable)")
+    app.add_option("--halfspace", halfspaces_,
+                   "3D half-space viewcell PX PY PZ NX NY NZ (the side n points to, repeatable)")
         ->expected(-6);
     app.add_option("--plane", planes_, "3D plane viewcell PX PY PZ NX NY NZ (repeatable)")->expected(-6);
     add_in_format_option(app, in_format_);
@@ -107,8 +109,10 @@ class ValidityCommand : public Command {
       return usage("give at least one of --direction, --test, --region, --face, --mapping");
     if (point_.empty() && (!dir_.empty() || !test_.empty() || region_n_))
       return usage("--direction, --test and --region need --point");
-    if (!svg_.empty() && (!region_n_ || dim3_)) return usage("--svg draws 2D regions: it needs --region N and a 2D viewcell");
-    if (!out_.empty() && (!region_n_ || !dim3_)) return usage("--out writes a 3D region mesh: it needs --region N and a 3D viewcell");
+    if (!svg_.empty() && (!region_n_ || dim3_))
+      return usage("--svg draws 2D regions: it needs --region N and a 2D viewcell");
+    if (!out_.empty() && (!region_n_ || !dim3_))
+      return usage("--out writes a 3D region mesh: it needs --region N and a 3D viewcell");
     if (!face_.empty() && (dim3_ || normal_.size() != 2)) return usage("--face is 2D and needs --normal NX NY");
     {
       StageTimer t(run, "viewcell");
@@ -144,9 +148,8 @@ class ValidityCommand : public Command {
       cell2_.polygons.push_back(poly->polygons[0]);
     }
     if (cell2_.empty()) return usage("no viewcell: give --viewcell-segment, --viewcell or --viewpoint");
-    run.report()["viewcell"] = {{"points", cell2_.points.size()},
-                                {"segments", cell2_.segments.size()},
-                                {"polygons", cell2_.polygons.size()}};
+    run.report()["viewcell"] = {
+        {"points", cell2_.points.size()}, {"segments", cell2_.segments.size()}, {"polygons", cell2_.polygons.size()}};
     return 0;
   }
 
@@ -156,7 +159,8 @@ class ValidityCommand : public Command {
       cell3_.points.push_back({viewpoints_[i], viewpoints_[i + 1], viewpoints_[i + 2]});
     for (size_t i = 0; i < halfspaces_.size(); i += 6)
       cell3_.planes.push_back({{halfspaces_[i], halfspaces_[i + 1], halfspaces_[i + 2]},
-                               {halfspaces_[i + 3], halfspaces_[i + 4], halfspaces_[i + 5]}, true});
+                               {halfspaces_[i + 3], halfspaces_[i + 4], halfspaces_[i + 5]},
+                               true});
     for (size_t i = 0; i < planes_.size(); i += 6)
       cell3_.planes.push_back(
           {{planes_[i], planes_[i + 1], planes_[i + 2]}, {planes_[i + 3], planes_[i + 4], planes_[i + 5]}, false});
@@ -340,7 +344,9 @@ class ValidityCommand : public Command {
       const double clip = auto_clip(all);
       auto mesh = geom::region_mesh(cell3_, ms[0], theta_, region_n_, clip, opts_);
       if (!mesh) return fail(mesh.status());
-      r["region"] = {{"latitudes", region_n_}, {"clip_radius", clip}, {"vertices", mesh->num_vertices()},
+      r["region"] = {{"latitudes", region_n_},
+                     {"clip_radius", clip},
+                     {"vertices", mesh->num_vertices()},
                      {"triangles", mesh->num_triangles()}};
       if (!out_.empty()) {
         geom::WriteOptions wo;

@@ -186,11 +186,11 @@ void report_visibility_problem(const VisibilityArgs& a, const VisibilityProblem&
   if (p.options.decorrelate)
     r["decorrelation"] = {{"seed", p.options.decorrelation_seed}, {"max_offset", points.max_offset()}};
   if (!p.heights.empty())
-    r["receiver_height"] = {{"file", a.receiver_height},
-                            {"min", points.min_height()},
-                            {"max", points.max_height()},
-                            {"normal", {points.receiver_normal()[0], points.receiver_normal()[1],
-                                        points.receiver_normal()[2]}}};
+    r["receiver_height"] = {
+        {"file", a.receiver_height},
+        {"min", points.min_height()},
+        {"max", points.max_height()},
+        {"normal", {points.receiver_normal()[0], points.receiver_normal()[1], points.receiver_normal()[2]}}};
 }
 
 namespace {
@@ -223,8 +223,8 @@ class VisibilityCommand : public Command {
                       : o == out_shadow_ ? (ext == "exr" || ext == "png")
                                          : ext == "ply";
       if (!ok) return fail(geom::Status(geom::Error::kInvalidArgument, "'" + o + "': unsupported output extension"));
-      for (const std::string& in : {args_.mesh_path, args_.source_mask, args_.source_texture, args_.receiver_height,
-                                    args_.pattern})
+      for (const std::string& in :
+           {args_.mesh_path, args_.source_mask, args_.source_texture, args_.receiver_height, args_.pattern})
         if (!in.empty() && in != "-" && same_file(in, o))
           return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'"));
     }
@@ -243,8 +243,8 @@ class VisibilityCommand : public Command {
     p.options.progress = run.progress_sink();
     auto map = [&] {
       StageTimer t(run, "visibility");
-      return vis::compute_hidden_samples(*mesh, p.sample_patch, p.samples, p.texel_patch, p.width, p.height,
-                                         p.options, &st);
+      return vis::compute_hidden_samples(*mesh, p.sample_patch, p.samples, p.texel_patch, p.width, p.height, p.options,
+                                         &st);
     }();
     if (!map) return fail(map.status());
     if (!out_hidden_.empty()) {

@@ -39,9 +39,9 @@ struct VisibilityProblem {
   int width = 0, height = 0;
   /// The effective samples (after --source-mask), in the sample patch's (u, v).
   std::vector<vis::SourceSample> samples;
-  size_t pattern_samples = 0;  ///< samples of the pattern before the mask
+  size_t pattern_samples = 0;              ///< samples of the pattern before the mask
   std::optional<vis::ColorGroups> colors;  ///< with --source-texture
-  std::vector<double> heights;               ///< with --receiver-height: W·H, texel (x, y) at y·W + x
+  std::vector<double> heights;             ///< with --receiver-height: W·H, texel (x, y) at y·W + x
   vis::VisibilityOptions options;
 
   /// The ends of every pair (valid while this problem lives).

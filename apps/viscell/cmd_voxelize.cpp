@@ -1,12 +1,12 @@
 // `viscell voxelize MESH`: slicemap voxelization (surface, solid,
 // conservative) to .npy, .binvox or .exr (the GPU slicemap layout).
 #include "cmd_voxelize.h"
-#include "geom/vec.h"
 
 #include <cmath>
 #include <cstdio>
 
 #include "geom/file_util.h"
+#include "geom/vec.h"
 #include "mesh_input.h"
 #include "vis/image_io.h"
 
@@ -17,7 +17,9 @@ void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
   app.add_option("--res", a.res, "grid resolution: N, or NX NY NZ")->expected(1, 3)->capture_default_str();
   app.add_option("--bbox", a.bbox, "grid box XMIN YMIN ZMIN XMAX YMAX ZMAX (default: the mesh's bounding box)")
       ->expected(6);
-  app.add_option("--axis", a.axis, "column axis")->check(CLI::IsMember(geom::enum_names(vis::kAxisNames)))->capture_default_str();
+  app.add_option("--axis", a.axis, "column axis")
+      ->check(CLI::IsMember(geom::enum_names(vis::kAxisNames)))
+      ->capture_default_str();
   app.add_option("--mode", a.mode, "surface | solid | conservative-surface | conservative-solid | interior")
       ->check(CLI::IsMember(geom::enum_names(vis::kVoxelModeNames)))
       ->capture_default_str();
@@ -36,7 +38,8 @@ void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
   app.add_option("--fov-deg", a.fov_deg, "perspective grid: vertical field of view in degrees, in (0, 180)");
   app.add_option("--near", a.near,
                  "perspective grid: view depth of the first slice's near side (default: the mesh's nearest vertex)");
-  app.add_option("--far", a.far, "perspective grid: view depth of the last slice's far side (default: the farthest vertex)");
+  app.add_option("--far", a.far,
+                 "perspective grid: view depth of the last slice's far side (default: the farthest vertex)");
 }
 
 geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh, vis::GridSpec& grid,
@@ -45,7 +48,8 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
     return geom::Status(geom::Error::kInvalidArgument, "--res takes N or NX NY NZ");
   std::array<int, 3> res = a.res.size() == 1 ? std::array<int, 3>{a.res[0], a.res[0], a.res[0]}
                                              : std::array<int, 3>{a.res[0], a.res[1], a.res[2]};
-  const bool persp = !a.eye.empty() || !a.target.empty() || a.fov_deg != 0 || !a.up.empty() || a.near != 0 || a.far != 0;
+  const bool persp =
+      !a.eye.empty() || !a.target.empty() || a.fov_deg != 0 || !a.up.empty() || a.near != 0 || a.far != 0;
   if (persp) {
     if (a.eye.empty() || a.target.empty() || a.fov_deg == 0)
       return geom::Status(geom::Error::kInvalidArgument,
@@ -85,8 +89,8 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
   return geom::Status::ok();
 }
 
-void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options,
-                         const vis::VoxelizeStats& st, nlohmann::json& r) {
+void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options, const vis::VoxelizeStats& st,
+                         nlohmann::json& r) {
   r["grid"] = grid_json(grid);
   r["mode"] = vis::to_string(options.mode);
   r["rules"] = vis::to_string(options.rules);
@@ -112,8 +116,8 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
             {"eye", g.eye},
             {"target", g.target},
             {"up", (g.up[0] != 0 || g.up[1] != 0 || g.up[2] != 0) ? g.up
-                   : std::fabs(f.forward[2]) > 1 - 1e-9                ? geom::Vec3d{0, 1, 0}
-                                                                       : geom::Vec3d{0, 0, 1}},
+                   : std::fabs(f.forward[2]) > 1 - 1e-9           ? geom::Vec3d{0, 1, 0}
+                                                                  : geom::Vec3d{0, 0, 1}},
             {"fov_deg", g.fov_deg},
             {"fov_rad", g.fov_deg * geom::kPi / 180},
             {"near", g.near},
@@ -139,8 +143,9 @@ geom::Status check_output_path(const std::string& path, bool perspective) {
   if (ext != "npy" && ext != "binvox" && ext != "exr")
     return geom::Status(geom::Error::kInvalidArgument, "--out '" + path + "': expected a .npy, .binvox or .exr file");
   if (ext == "binvox" && perspective)
-    return geom::Status(geom::Error::kInvalidArgument,
-                        "--out '" + path + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr");
+    return geom::Status(
+        geom::Error::kInvalidArgument,
+        "--out '" + path + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr");
   return geom::Status::ok();
 }
 
@@ -171,7 +176,8 @@ geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool 
     img.width = s.width();
     img.height = s.height();
     auto ch = s.gpu_channels(skip_32nd_bit);
-    for (size_t c = 0; c < ch.size(); ++c) img.add_channel("S" + std::to_string(c), vis::PixelType::kUint).u = std::move(ch[c]);
+    for (size_t c = 0; c < ch.size(); ++c)
+      img.add_channel("S" + std::to_string(c), vis::PixelType::kUint).u = std::move(ch[c]);
     if (s.slicing() == vis::Slicing::kLocal) {
       // Per-column near / far depth in world units along the axis (NaN: empty column).
       const double w0 = g.perspective ? g.near : g.min[g.axis], dw = g.cell_size(g.axis);
@@ -213,8 +219,9 @@ class VoxelizeCommand : public Command {
       size_t behind = 0;
       for (const auto& p : mesh->positions) behind += f.to_camera(p)[2] <= 0;
       if (behind > 0)
-        run.warn(std::to_string(behind) + " vertices lie at or behind the eye plane: triangles are clipped at view depth " +
-                 "near/1024 (the results are those of the rays from the eye; near = " + std::to_string(grid.near) + ")");
+        run.warn(
+            std::to_string(behind) + " vertices lie at or behind the eye plane: triangles are clipped at view depth " +
+            "near/1024 (the results are those of the rays from the eye; near = " + std::to_string(grid.near) + ")");
     }
     // The estimate, checked before anything is allocated (exit 4); output
     // buffers (.npy dense bytes) are included.
@@ -239,8 +246,9 @@ class VoxelizeCommand : public Command {
     if (!run.common().json && !run.common().quiet)
       std::printf("%s: %s %s voxelization %dx%dx%d (%s): %llu set voxels, %llu occupied columns, %llu fragments\n",
                   args_.mesh_path.c_str(), args_.rules.c_str(), args_.mode.c_str(), grid.res[0], grid.res[1],
-                  grid.res[2], grid.perspective ? "perspective" : ("axis " + args_.axis).c_str(), (unsigned long long)st.set_voxels,
-                  (unsigned long long)st.occupied_columns, (unsigned long long)st.fragments);
+                  grid.res[2], grid.perspective ? "perspective" : ("axis " + args_.axis).c_str(),
+                  (unsigned long long)st.set_voxels, (unsigned long long)st.occupied_columns,
+                  (unsigned long long)st.fragments);
     return kExitOk;
   }
 

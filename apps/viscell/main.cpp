@@ -17,7 +17,8 @@ void add_common_options(CLI::App& app, cli::CommonOptions& c) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--seed", c.seed, "seed of every random choice")->capture_default_str();
-  app.add_option("--max-memory", c.max_memory, "refuse (exit 4) work whose estimated memory exceeds this: bytes, K/M/G, or % of RAM")
+  app.add_option("--max-memory", c.max_memory,
+                 "refuse (exit 4) work whose estimated memory exceeds this: bytes, K/M/G, or % of RAM")
       ->capture_default_str();
   app.add_flag("--developer-debug", c.developer_debug, "let exceptions escape (for debugging)");
 }
@@ -32,9 +33,10 @@ std::string usage_footer() {
 
 int main(int argc, char** argv) {
   auto commands = cli::make_commands();
-  CLI::App app{"viscell: geometry preprocessing and visibility (validity regions, slicemap voxelization,\n"
-               "bitmask visibility, penumbra regions, watertightness repair), checked against Embree\n"
-               "and exact predicates."};
+  CLI::App app{
+      "viscell: geometry preprocessing and visibility (validity regions, slicemap voxelization,\n"
+      "bitmask visibility, penumbra regions, watertightness repair), checked against Embree\n"
+      "and exact predicates."};
   app.footer(usage_footer());
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", std::string("viscell ") + VISCELL_VERSION);

@@ -20,8 +20,8 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
     return geom::Status(geom::Error::kInvalidArgument, "reading standard input needs --in-format");
   } else if (geom::format_from_path(path) == geom::MeshFormat::kAuto) {
     return geom::Status(geom::Error::kBadInput,
-                        "unknown mesh format '." + geom::lower_extension(path) + "' (supported: " +
-                            geom::mesh_format_list() + "; --in-format overrides)",
+                        "unknown mesh format '." + geom::lower_extension(path) +
+                            "' (supported: " + geom::mesh_format_list() + "; --in-format overrides)",
                         geom::FileLoc{path});
   }
   // The file is held in memory while parsed; the mesh takes about as much

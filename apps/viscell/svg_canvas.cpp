@@ -77,8 +77,8 @@ Radii radii(const geom::Vec2d& a1, const geom::Vec2d& a2, double scale) {
 void SvgCanvas::ellipse(const geom::Vec2d& c, const geom::Vec2d& a1, const geom::Vec2d& a2, const SvgStyle& style) {
   const Radii r = radii(a1, a2, scale_);
   body_ << "<ellipse cx=\"" << px(c[0]) << "\" cy=\"" << py(c[1]) << "\" rx=\"" << r.rx << "\" ry=\"" << r.ry
-        << "\" transform=\"rotate(" << r.rot << " " << px(c[0]) << " " << py(c[1]) << ")\" "
-        << style_attributes(style) << "/>\n";
+        << "\" transform=\"rotate(" << r.rot << " " << px(c[0]) << " " << py(c[1]) << ")\" " << style_attributes(style)
+        << "/>\n";
 }
 
 void SvgCanvas::path_start(const geom::Vec2d& p) {

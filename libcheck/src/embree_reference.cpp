@@ -141,7 +141,6 @@ struct EmbreeReference::Impl {
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   }
-
 };
 
 EmbreeReference::EmbreeReference(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -184,8 +183,7 @@ geom::Result<EmbreeReference> EmbreeReference::build(const geom::Mesh& mesh, con
     return geom::Status(geom::Error::kUnsupported,
                         "this Embree library culls back faces; the reference needs both faces of every triangle");
   if (rtcGetDeviceProperty(impl->device, RTC_DEVICE_PROPERTY_FILTER_FUNCTION_SUPPORTED) == 0)
-    return geom::Status(geom::Error::kUnsupported,
-                        "this Embree library has no filter functions; all_hits needs them");
+    return geom::Status(geom::Error::kUnsupported, "this Embree library has no filter functions; all_hits needs them");
 
   impl->scene = rtcNewScene(impl->device);
   if (!impl->scene) return impl->error_since(0);
@@ -300,9 +298,9 @@ std::vector<RayHit> EmbreeReference::all_hits(const geom::Vec3d& origin, const g
   std::sort(hits.begin(), hits.end(), [](const RayHit& a, const RayHit& b) {
     return a.triangle != b.triangle ? a.triangle < b.triangle : a.t < b.t;
   });
-  hits.erase(std::unique(hits.begin(), hits.end(),
-                         [](const RayHit& a, const RayHit& b) { return a.triangle == b.triangle; }),
-             hits.end());
+  hits.erase(
+      std::unique(hits.begin(), hits.end(), [](const RayHit& a, const RayHit& b) { return a.triangle == b.triangle; }),
+      hits.end());
   std::sort(hits.begin(), hits.end(),
             [](const RayHit& a, const RayHit& b) { return a.t != b.t ? a.t < b.t : a.triangle < b.triangle; });
   return hits;
@@ -323,7 +321,8 @@ void EmbreeReference::hit_distances(const geom::Vec3d& origin, const geom::Vec3d
 geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_rays(std::span<const RayQuery> rays) const {
   for (size_t i = 0; i < rays.size(); ++i) {
     const RayQuery& q = rays[i];
-    if (!geom::is_finite(q.origin) || !geom::is_finite(q.dir) || std::isnan(q.tfar) || !(q.tnear >= 0) || !(q.tnear <= q.tfar))
+    if (!geom::is_finite(q.origin) || !geom::is_finite(q.dir) || std::isnan(q.tfar) || !(q.tnear >= 0) ||
+        !(q.tnear <= q.tfar))
       return geom::Status(geom::Error::kInvalidArgument,
                           "ray " + std::to_string(i) + " has a non-finite origin or direction or a bad t range");
   }
@@ -382,8 +381,8 @@ geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_rays(std::span<cons
   return out;
 }
 
-geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_segments(std::span<const Segment> segments,
-                                                                      double s_begin, double s_end) const {
+geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_segments(std::span<const Segment> segments, double s_begin,
+                                                                      double s_end) const {
   if (!(s_begin >= 0) || !(s_begin <= s_end) || !std::isfinite(s_end))
     return geom::Status(geom::Error::kInvalidArgument, "occluded_segments needs 0 <= s_begin <= s_end");
   std::vector<RayQuery> rays(segments.size());

@@ -24,8 +24,7 @@ double default_pair_tolerance(const geom::Mesh& mesh, const vis::PairPoints& poi
   return 1e-5 * scale;
 }
 
-geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom::Mesh& mesh,
-                                                                     const vis::HiddenMap& ours,
+geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom::Mesh& mesh, const vis::HiddenMap& ours,
                                                                      const vis::PairPoints& points,
                                                                      const VisibilityCheckOptions& options) {
   const int W = points.width(), H = points.height();

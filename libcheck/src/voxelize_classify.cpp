@@ -176,10 +176,13 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
           c.edge_dist = 1e300;
           bool near_box = false;
           for (int k = 0; k < np; ++k) {
-            const double x0 = std::min({pc[k][0][0], pc[k][1][0], pc[k][2][0]}), x1 = std::max({pc[k][0][0], pc[k][1][0], pc[k][2][0]});
-            const double y0 = std::min({pc[k][0][1], pc[k][1][1], pc[k][2][1]}), y1 = std::max({pc[k][0][1], pc[k][1][1], pc[k][2][1]});
+            const double x0 = std::min({pc[k][0][0], pc[k][1][0], pc[k][2][0]}),
+                         x1 = std::max({pc[k][0][0], pc[k][1][0], pc[k][2][0]});
+            const double y0 = std::min({pc[k][0][1], pc[k][1][1], pc[k][2][1]}),
+                         y1 = std::max({pc[k][0][1], pc[k][1][1], pc[k][2][1]});
             near_box = near_box || !(cx < x0 - slack || cx > x1 + slack || cy < y0 - slack || cy > y1 + slack);
-            for (int i = 0; i < 3; ++i) c.edge_dist = std::min(c.edge_dist, seg_dist(cx, cy, pc[k][i], pc[k][(i + 1) % 3]));
+            for (int i = 0; i < 3; ++i)
+              c.edge_dist = std::min(c.edge_dist, seg_dist(cx, cy, pc[k][i], pc[k][(i + 1) % 3]));
           }
           if (!near_box) continue;
           if (o != 0) {
@@ -231,8 +234,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
           for (int i = 0; i < 3 && in; ++i) {
             const Vec3d& a = c.p[i];
             const Vec3d& b = c.p[(i + 1) % 3];
-            const int s = orient2d_at({a[0], a[1]}, {b[0], b[1]}, ax[0], 2 * int64_t(u) + 1, ax[1],
-                                              2 * int64_t(v) + 1);
+            const int s = orient2d_at({a[0], a[1]}, {b[0], b[1]}, ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1);
             const bool top_left = b[1] < a[1] || (b[1] == a[1] && b[0] > a[0]);
             in = s > 0 || (s == 0 && top_left);
           }
@@ -251,29 +253,29 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
       }
       auto behind = [&](const Candidate& c, int64_t h) {  // ax_w(h) <= crossing
         if (persp) return persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, h) <= 0;
-        return orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
-                                   ax[2], h) <= 0;
+        return orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1, ax[2], h) <= 0;
       };
       std::fill(truth.begin(), truth.end(), 0);
       for (const Candidate& c : cands) {
         if (!c.covers) continue;
         if (mode == VoxelMode::kSolid) {
           // Toggle the prefix of centres at or before the crossing (exactly).
-          int64_t m = c.plane_ok ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(c.depth + 0.5, -1.0, N + 1.0))), 0, N)
-                                 : N / 2;
+          int64_t m = c.plane_ok
+                          ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(c.depth + 0.5, -1.0, N + 1.0))), 0, N)
+                          : N / 2;
           while (m > 0 && !behind(c, 2 * (m - 1) + 1)) --m;
           while (m < N && behind(c, 2 * m + 1)) ++m;
           for (int64_t k = 0; k < m; ++k) truth[k] ^= 1;
         } else {
-          int64_t k = c.plane_ok ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(c.depth, -1.0, N + 1.0))), 0, N - 1)
-                                 : 0;
+          int64_t k =
+              c.plane_ok ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(c.depth, -1.0, N + 1.0))), 0, N - 1) : 0;
           while (k > 0 && !behind(c, 2 * k)) --k;
           while (k < N - 1 && behind(c, 2 * (k + 1))) ++k;
           if (!behind(c, 2 * k)) continue;
           const int far_side =
               persp ? persp_depth(ecam, c.p[0], c.p[1], c.p[2], 2 * int64_t(u) + 1, 2 * int64_t(v) + 1, 2 * int64_t(N))
-                    : orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1,
-                                          ax[2], 2 * int64_t(N));
+                    : orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1, ax[2],
+                                  2 * int64_t(N));
           if (k == N - 1 && far_side < 0) continue;
           truth[k] = 1;
         }

@@ -134,8 +134,7 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
     for (int a = 0; a < 3; ++a) c[a] = 0.5 * (d.bbox.min[a] + d.bbox.max[a]);
   double area = 0, vol = 0;
   for (const Tri& t : mesh.triangles) {
-    const Vec3d p0 = sub(mesh.positions[t[0]], c), p1 = sub(mesh.positions[t[1]], c),
-                p2 = sub(mesh.positions[t[2]], c);
+    const Vec3d p0 = sub(mesh.positions[t[0]], c), p1 = sub(mesh.positions[t[1]], c), p2 = sub(mesh.positions[t[2]], c);
     const Vec3d n = cross(sub(p1, p0), sub(p2, p0));
     area += 0.5 * std::sqrt(dot(n, n));
     vol += dot(p0, cross(p1, p2)) / 6.0;

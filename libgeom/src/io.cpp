@@ -27,8 +27,7 @@ Status validate_mesh(const Mesh& m, const std::string& path) {
   const FileLoc loc{path};
   for (size_t i = 0; i < m.positions.size(); ++i)
     for (double c : m.positions[i])
-      if (!std::isfinite(c))
-        return bad_input("vertex " + std::to_string(i) + " has a non-finite coordinate", loc);
+      if (!std::isfinite(c)) return bad_input("vertex " + std::to_string(i) + " has a non-finite coordinate", loc);
   const size_t nv = m.positions.size(), nt = m.triangles.size();
   for (size_t t = 0; t < nt; ++t)
     for (uint32_t v : m.triangles[t])
@@ -37,8 +36,7 @@ Status validate_mesh(const Mesh& m, const std::string& path) {
                              std::to_string(nv) + " vertices",
                          loc);
   auto sized = [&](size_t got, size_t want, const char* what) -> Status {
-    if (got != 0 && got != want)
-      return Status(Error::kInternal, std::string(what) + " array has the wrong size", loc);
+    if (got != 0 && got != want) return Status(Error::kInternal, std::string(what) + " array has the wrong size", loc);
     return Status::ok();
   };
   VISCELL_RETURN_IF_ERROR(sized(m.normals.size(), nv, "normal"));
@@ -48,8 +46,7 @@ Status validate_mesh(const Mesh& m, const std::string& path) {
   VISCELL_RETURN_IF_ERROR(sized(m.corner_uvs.size(), 3 * nt, "corner uv"));
   VISCELL_RETURN_IF_ERROR(sized(m.triangle_materials.size(), nt, "material id"));
   for (int32_t id : m.triangle_materials)
-    if (id < -1 || id >= int32_t(m.materials.size()))
-      return Status(Error::kInternal, "material id out of range", loc);
+    if (id < -1 || id >= int32_t(m.materials.size())) return Status(Error::kInternal, "material id out of range", loc);
   return Status::ok();
 }
 
@@ -65,9 +62,9 @@ Status check_float32_positions(const Mesh& m, const char* why) {
 
 Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const ReadOptions& o) {
   MeshFormat f = o.format == MeshFormat::kAuto ? format_from_path(path) : o.format;
-  Result<Mesh> r = Status(Error::kUnsupported,
-                          "unknown mesh format: none was given and the extension is none of " + mesh_format_list(),
-                          FileLoc{path});
+  Result<Mesh> r =
+      Status(Error::kUnsupported,
+             "unknown mesh format: none was given and the extension is none of " + mesh_format_list(), FileLoc{path});
   switch (f) {
     case MeshFormat::kObj: r = detail::parse_obj(bytes, path); break;
     case MeshFormat::kPly: r = detail::parse_ply(bytes, path); break;

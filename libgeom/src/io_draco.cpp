@@ -61,9 +61,9 @@ int add_float_attribute(draco::Mesh* dm, draco::GeometryAttribute::Type type, in
 
 Status check_bits(int bits, const char* what) {
   if (bits < 0 || bits > 30)
-    return Status(Error::kInvalidArgument,
-                  std::string("Draco ") + what + " quantization bits must be 0 (none) to 30, got " +
-                      std::to_string(bits));
+    return Status(
+        Error::kInvalidArgument,
+        std::string("Draco ") + what + " quantization bits must be 0 (none) to 30, got " + std::to_string(bits));
   return Status::ok();
 }
 
@@ -170,20 +170,24 @@ Result<Mesh> parse_drc(const std::string& bytes, const std::string& path) {
       vertex_of_point[p] = it->second;
       if (!fresh) continue;
       double v[4] = {0, 0, 0, 1};
-      if (!read_value(*pos, pi, 3, v)) return bad_input("Draco: cannot read POSITION of point " + std::to_string(p), loc);
+      if (!read_value(*pos, pi, 3, v))
+        return bad_input("Draco: cannot read POSITION of point " + std::to_string(p), loc);
       m.positions.push_back({v[0], v[1], v[2]});
       if (nrm) {
-        if (!read_value(*nrm, pi, 3, v)) return bad_input("Draco: cannot read NORMAL of point " + std::to_string(p), loc);
+        if (!read_value(*nrm, pi, 3, v))
+          return bad_input("Draco: cannot read NORMAL of point " + std::to_string(p), loc);
         m.normals.push_back({v[0], v[1], v[2]});
       }
       if (uv) {
-        if (!read_value(*uv, pi, 2, v)) return bad_input("Draco: cannot read TEX_COORD of point " + std::to_string(p), loc);
+        if (!read_value(*uv, pi, 2, v))
+          return bad_input("Draco: cannot read TEX_COORD of point " + std::to_string(p), loc);
         m.uvs.push_back({v[0], v[1]});
       }
       if (col) {
         v[3] = 1;
         const int nc = col->num_components();
-        if (!read_value(*col, pi, nc, v)) return bad_input("Draco: cannot read COLOR of point " + std::to_string(p), loc);
+        if (!read_value(*col, pi, nc, v))
+          return bad_input("Draco: cannot read COLOR of point " + std::to_string(p), loc);
         if (col->data_type() != draco::DT_FLOAT32 && col->data_type() != draco::DT_FLOAT64 && !col->normalized())
           for (int k = 0; k < nc; ++k) v[k] /= integer_type_max(col->data_type());
         m.colors.push_back({float(v[0]), float(v[1]), float(v[2]), nc == 4 ? float(v[3]) : 1.f});
@@ -285,8 +289,8 @@ Result<Encoded> encode_drc(const Mesh& in, const WriteOptions& o) {
         auto sub = std::make_unique<draco::Metadata>();
         // Empty strings cannot be read back from Draco metadata: omit them.
         if (!mat.name.empty()) sub->AddEntryString("name", mat.name);
-        sub->AddEntryDoubleArray("base_color", {mat.base_color[0], mat.base_color[1], mat.base_color[2],
-                                                mat.base_color[3]});
+        sub->AddEntryDoubleArray("base_color",
+                                 {mat.base_color[0], mat.base_color[1], mat.base_color[2], mat.base_color[3]});
         if (!mat.base_color_texture.empty()) sub->AddEntryString("base_color_texture", mat.base_color_texture);
         md->AddSubMetadata("material_" + std::to_string(i), std::move(sub));
       }

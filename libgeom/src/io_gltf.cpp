@@ -72,10 +72,22 @@ Mat4 local_matrix(const tinygltf::Node& n) {
   if (n.rotation.size() == 4) {
     const double x = n.rotation[0], y = n.rotation[1], z = n.rotation[2], w = n.rotation[3];
     // Column-major rotation matrix of the unit quaternion (x, y, z, w).
-    r = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),     0,
-         2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),     0,
-         2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y), 0,
-         0,                       0,                       0,                       1};
+    r = {1 - 2 * (y * y + z * z),
+         2 * (x * y + z * w),
+         2 * (x * z - y * w),
+         0,
+         2 * (x * y - z * w),
+         1 - 2 * (x * x + z * z),
+         2 * (y * z + x * w),
+         0,
+         2 * (x * z + y * w),
+         2 * (y * z - x * w),
+         1 - 2 * (x * x + y * y),
+         0,
+         0,
+         0,
+         0,
+         1};
   }
   if (n.scale.size() == 3)
     for (int i = 0; i < 3; ++i) s[i * 5] = n.scale[i];
@@ -107,10 +119,8 @@ std::string join_lines(std::string s) {
   std::string out;
   for (char ch : s) {
     if (ch == '\r') continue;
-    if (ch == '\n')
-      out += "; ";
-    else
-      out += ch;
+    if (ch == '\n') out += "; ";
+    else out += ch;
   }
   return out;
 }
@@ -119,7 +129,7 @@ bool is_image_path(const std::string& p) {
   std::string ext = std::filesystem::path(p).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   static const char* const kImage[] = {".png", ".jpg", ".jpeg", ".ktx", ".ktx2", ".webp", ".dds", ".basis",
-                                       ".gif", ".bmp",  ".tga", ".hdr",  ".exr",  ".tif",  ".tiff"};
+                                       ".gif", ".bmp", ".tga",  ".hdr", ".exr",  ".tif",  ".tiff"};
   for (const char* e : kImage)
     if (ext == e) return true;
   return false;
@@ -199,8 +209,7 @@ class Reader {
   // count; `allowed_ncomp` is a bitmask of acceptable counts (bit n = n).
   Status read_accessor(int index, const std::string& what, unsigned allowed_ncomp, bool allow_int,
                        std::vector<double>* out, int* ncomp, size_t* count) const;
-  Status view_range(int view, const std::string& what, const unsigned char** data, size_t* size,
-                    size_t* stride) const;
+  Status view_range(int view, const std::string& what, const unsigned char** data, size_t* size, size_t* stride) const;
   Status add_node_mesh(int node, const Mat4& world);
   Status add_primitive(int node, int mesh, int prim_index, const Mat4& world, double det,
                        const std::array<double, 9>& cof);
@@ -268,8 +277,7 @@ Status Reader::read_accessor(int index, const std::string& what, unsigned allowe
   const tinygltf::Accessor& a = model_.accessors[size_t(index)];
   const std::string name = "accessor " + std::to_string(index) + " (" + what + ")";
   const int ncomp = tinygltf::GetNumComponentsInType(uint32_t(a.type));
-  if (ncomp < 1 || ncomp > 4 || !(allowed_ncomp & (1u << ncomp)))
-    return fail(name + " has an unexpected type");
+  if (ncomp < 1 || ncomp > 4 || !(allowed_ncomp & (1u << ncomp))) return fail(name + " has an unexpected type");
   const int csize = tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType));
   const bool is_float = a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
   if (csize <= 0 || csize == 8 || (!is_float && !allow_int && !a.normalized))
@@ -293,7 +301,8 @@ Status Reader::read_accessor(int index, const std::string& what, unsigned allowe
     out->resize(count * size_t(ncomp));
     for (size_t i = 0; i < count; ++i) {
       const unsigned char* p = data + a.byteOffset + i * stride;
-      for (int c = 0; c < ncomp; ++c) (*out)[i * size_t(ncomp) + size_t(c)] = component(p + c * csize, a.componentType, a.normalized);
+      for (int c = 0; c < ncomp; ++c)
+        (*out)[i * size_t(ncomp) + size_t(c)] = component(p + c * csize, a.componentType, a.normalized);
     }
   } else {
     // No bufferView: zeros (then usually sparse). Bound the size by the data
@@ -429,8 +438,7 @@ Status Reader::add_primitive(int node, int mesh, int prim_index, const Mat4& wor
     return fail(where + " has an unknown mode " + std::to_string(mode));
   if (prim.extensions.count("KHR_draco_mesh_compression"))
     return Status(Error::kUnsupported,
-                  "glTF: " + where + " is Draco-compressed (KHR_draco_mesh_compression), which is not supported",
-                  loc_);
+                  "glTF: " + where + " is Draco-compressed (KHR_draco_mesh_compression), which is not supported", loc_);
   if (prim.material < -1 || prim.material >= int(model_.materials.size()))
     return fail(where + " refers to material " + std::to_string(prim.material) + ", which does not exist");
 
@@ -464,8 +472,7 @@ Status Reader::add_primitive(int node, int mesh, int prim_index, const Mat4& wor
     for (size_t i = 0; i < n; ++i) {
       if (v[i] >= double(block.count))
         return fail("index " + std::to_string(uint64_t(v[i])) + " at position " + std::to_string(i) +
-                    " of the indices of " + where + " is out of range (" + std::to_string(block.count) +
-                    " vertices)");
+                    " of the indices of " + where + " is out of range (" + std::to_string(block.count) + " vertices)");
       idx[i] = uint32_t(v[i]);
     }
   } else {
@@ -482,9 +489,8 @@ Status Reader::add_primitive(int node, int mesh, int prim_index, const Mat4& wor
     // Strips and fans as the glTF spec defines them; their degenerate
     // triangles only stitch the strip and are dropped.
     for (size_t i = 0; i + 2 < idx.size(); ++i) {
-      Tri t = mode == TINYGLTF_MODE_TRIANGLE_STRIP
-                  ? Tri{idx[i], idx[i + 1 + i % 2], idx[i + 2 - i % 2]}
-                  : Tri{idx[i + 1], idx[i + 2], idx[0]};
+      Tri t = mode == TINYGLTF_MODE_TRIANGLE_STRIP ? Tri{idx[i], idx[i + 1 + i % 2], idx[i + 2 - i % 2]}
+                                                   : Tri{idx[i + 1], idx[i + 2], idx[0]};
       if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) tris.push_back(t);
     }
   }
@@ -537,8 +543,7 @@ Result<Mesh> Reader::run() {
   std::vector<int> roots;
   if (!model_.scenes.empty()) {
     const int s = model_.defaultScene >= 0 ? model_.defaultScene : 0;
-    if (size_t(s) >= model_.scenes.size())
-      return fail("the default scene " + std::to_string(s) + " does not exist");
+    if (size_t(s) >= model_.scenes.size()) return fail("the default scene " + std::to_string(s) + " does not exist");
     roots = model_.scenes[size_t(s)].nodes;
   } else {
     // No scene: every node without a parent is a root.

@@ -217,13 +217,13 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
                              std::to_string(m.positions.size()) + " vertices)",
                          loc);
       if (c.vt >= int64_t(vts.size()))
-        return bad_input("texture index " + std::to_string(c.vt + 1) + " out of range (" +
-                             std::to_string(vts.size()) + " texture coordinates)",
+        return bad_input("texture index " + std::to_string(c.vt + 1) + " out of range (" + std::to_string(vts.size()) +
+                             " texture coordinates)",
                          loc);
       if (c.vn >= int64_t(vns.size()))
-        return bad_input("normal index " + std::to_string(c.vn + 1) + " out of range (" +
-                             std::to_string(vns.size()) + " normals)",
-                         loc);
+        return bad_input(
+            "normal index " + std::to_string(c.vn + 1) + " out of range (" + std::to_string(vns.size()) + " normals)",
+            loc);
       m.triangles[t][k] = uint32_t(c.v);
       has_vt |= c.vt >= 0;
       has_vn |= c.vn >= 0;

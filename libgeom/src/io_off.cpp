@@ -65,8 +65,7 @@ Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
   (void)sc.next_token(tok);
   Keyword kw;
   if (!parse_keyword(tok, kw))
-    return sc.error("not an OFF file (expected a keyword such as OFF, COFF or NOFF, found " +
-                    quoted(tok) + ")");
+    return sc.error("not an OFF file (expected a keyword such as OFF, COFF or NOFF, found " + quoted(tok) + ")");
   // The remaining header values (dimension for nOFF, then the counts) may
   // follow on the keyword's line or on the next lines.
   auto header_int = [&](const char* what, int64_t& v) -> Status {

@@ -104,7 +104,6 @@ struct Element {
 
 enum class Encoding { kNone, kAscii, kLittle, kBig };
 
-
 // Binary body reader: every read checks the bytes left first.
 class BinarySource {
  public:
@@ -147,8 +146,7 @@ class BinarySource {
 
   /// Skips `count` records of `size` bytes each (elements of scalars only).
   Status skip_records(uint64_t count, size_t size, const Element& e) {
-    if (size && count > (s_.size() - pos_) / size)
-      return truncated(e, static_cast<int64_t>((s_.size() - pos_) / size));
+    if (size && count > (s_.size() - pos_) / size) return truncated(e, static_cast<int64_t>((s_.size() - pos_) / size));
     pos_ += count * size;
     return Status::ok();
   }
@@ -194,8 +192,7 @@ class AsciiSource {
 
   Status scalar(PlyType t, double& out, const Element& e, int64_t) {
     std::string_view tok;
-    if (!sc_.next_token(tok))
-      return sc_.error("fewer values on the line than element '" + e.name + "' declares");
+    if (!sc_.next_token(tok)) return sc_.error("fewer values on the line than element '" + e.name + "' declares");
     if (!is_float_type(t)) {
       int64_t i;
       if (TextScanner::to_int64(tok, i)) {
@@ -271,15 +268,33 @@ Status read_element(Source& src, const Element& e, Body& body, bool has_normals,
           case Role::kX: body.positions[i][0] = v; break;
           case Role::kY: body.positions[i][1] = v; break;
           case Role::kZ: body.positions[i][2] = v; break;
-          case Role::kNx: if (has_normals) body.normals[i][0] = v; break;
-          case Role::kNy: if (has_normals) body.normals[i][1] = v; break;
-          case Role::kNz: if (has_normals) body.normals[i][2] = v; break;
-          case Role::kU: if (has_uvs) body.uvs[i][0] = v; break;
-          case Role::kV: if (has_uvs) body.uvs[i][1] = v; break;
-          case Role::kR: if (has_colors) body.colors[i][0] = static_cast<float>(v / color_scale(p.type)); break;
-          case Role::kG: if (has_colors) body.colors[i][1] = static_cast<float>(v / color_scale(p.type)); break;
-          case Role::kB: if (has_colors) body.colors[i][2] = static_cast<float>(v / color_scale(p.type)); break;
-          case Role::kA: if (has_colors && has_alpha) body.colors[i][3] = static_cast<float>(v / color_scale(p.type)); break;
+          case Role::kNx:
+            if (has_normals) body.normals[i][0] = v;
+            break;
+          case Role::kNy:
+            if (has_normals) body.normals[i][1] = v;
+            break;
+          case Role::kNz:
+            if (has_normals) body.normals[i][2] = v;
+            break;
+          case Role::kU:
+            if (has_uvs) body.uvs[i][0] = v;
+            break;
+          case Role::kV:
+            if (has_uvs) body.uvs[i][1] = v;
+            break;
+          case Role::kR:
+            if (has_colors) body.colors[i][0] = static_cast<float>(v / color_scale(p.type));
+            break;
+          case Role::kG:
+            if (has_colors) body.colors[i][1] = static_cast<float>(v / color_scale(p.type));
+            break;
+          case Role::kB:
+            if (has_colors) body.colors[i][2] = static_cast<float>(v / color_scale(p.type));
+            break;
+          case Role::kA:
+            if (has_colors && has_alpha) body.colors[i][3] = static_cast<float>(v / color_scale(p.type));
+            break;
           default: break;
         }
         continue;
@@ -287,8 +302,8 @@ Status read_element(Source& src, const Element& e, Body& body, bool has_normals,
       double cnt = 0;
       VISCELL_RETURN_IF_ERROR(src.scalar(p.count_type, cnt, e, r));
       if (cnt < 0)
-        return bad_input("negative list count " + std::to_string(static_cast<int64_t>(cnt)) + " in element '" +
-                             e.name + "' record " + std::to_string(r),
+        return bad_input("negative list count " + std::to_string(static_cast<int64_t>(cnt)) + " in element '" + e.name +
+                             "' record " + std::to_string(r),
                          src.record_loc());
       const uint64_t n = static_cast<uint64_t>(cnt);
       if (p.role == Role::kIndices && e.kind == ElementKind::kFace) {
@@ -447,8 +462,8 @@ Result<Mesh> parse_ply(const std::string& bytes, const std::string& path) {
       e.name = std::string(name);
       e.count = c;
       e.line = sc.line_number();
-      e.kind = name == "vertex" ? ElementKind::kVertex
-               : name == "face" ? ElementKind::kFace
+      e.kind = name == "vertex"      ? ElementKind::kVertex
+               : name == "face"      ? ElementKind::kFace
                : name == "tristrips" ? ElementKind::kStrips
                                      : ElementKind::kOther;
       for (const Element& o : elements)

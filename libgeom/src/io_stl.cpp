@@ -86,7 +86,6 @@ bool starts_with_solid(const std::string& s) {
          (s.size() - i == 5 || std::string_view(" \t\r\n").find(s[i + 5]) != std::string_view::npos);
 }
 
-
 Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uint32_t count) {
   Mesh m;
   m.triangles.resize(count);
@@ -99,9 +98,9 @@ Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uin
         const size_t off = rec + 12 + 12 * size_t(k) + 4 * size_t(a);
         p[a] = load_f32_le(bytes.data() + off);
         if (!std::isfinite(p[a]))
-          return bad_input("triangle " + std::to_string(t) + " vertex " + std::to_string(k) +
-                               " has a non-finite coordinate",
-                           FileLoc{path, 0, static_cast<int64_t>(off)});
+          return bad_input(
+              "triangle " + std::to_string(t) + " vertex " + std::to_string(k) + " has a non-finite coordinate",
+              FileLoc{path, 0, static_cast<int64_t>(off)});
       }
       m.triangles[t][k] = weld.add(p, m.positions);
     }
@@ -121,14 +120,12 @@ Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
   };
   auto expect = [&](const char* word) -> Status {
     if (!next(tok)) return sc.error(std::string("unexpected end of file: expected '") + word + "'");
-    if (!iequals(tok, word))
-      return sc.error(std::string("expected '") + word + "', found " + quoted(tok));
+    if (!iequals(tok, word)) return sc.error(std::string("expected '") + word + "', found " + quoted(tok));
     return Status::ok();
   };
   auto number = [&](double& v, const char* what) -> Status {
     if (!next(tok)) return sc.error(std::string("unexpected end of file: expected ") + what);
-    if (!TextScanner::to_double(tok, v))
-      return sc.error(quoted(tok) + " is not a number (" + what + ")");
+    if (!TextScanner::to_double(tok, v)) return sc.error(quoted(tok) + " is not a number (" + what + ")");
     return Status::ok();
   };
 
@@ -148,13 +145,11 @@ Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
       if (!sc.next_line(0)) break;
       (void)sc.next_token(tok);
       if (!iequals(tok, "solid"))
-        return sc.error("expected 'solid' or the end of the file after 'endsolid', found " +
-                        quoted(tok));
+        return sc.error("expected 'solid' or the end of the file after 'endsolid', found " + quoted(tok));
       sc.next_line(0);
       continue;
     }
-    if (!iequals(tok, "facet"))
-      return sc.error("expected 'facet' or 'endsolid', found " + quoted(tok));
+    if (!iequals(tok, "facet")) return sc.error("expected 'facet' or 'endsolid', found " + quoted(tok));
     VISCELL_RETURN_IF_ERROR(expect("normal"));
     double n;
     for (int a = 0; a < 3; ++a) VISCELL_RETURN_IF_ERROR(number(n, "a normal coordinate"));
@@ -164,8 +159,7 @@ Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
     for (;;) {
       if (!next(tok)) return sc.error("unexpected end of file: expected 'vertex' or 'endloop'");
       if (iequals(tok, "endloop")) break;
-      if (!iequals(tok, "vertex"))
-        return sc.error("expected 'vertex' or 'endloop', found " + quoted(tok));
+      if (!iequals(tok, "vertex")) return sc.error("expected 'vertex' or 'endloop', found " + quoted(tok));
       Vec3d p;
       for (int a = 0; a < 3; ++a) VISCELL_RETURN_IF_ERROR(number(p[a], "a vertex coordinate"));
       if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))

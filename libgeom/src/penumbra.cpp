@@ -17,7 +17,6 @@
 
 namespace geom {
 
-
 Vec2d PlaneFrame::to_2d(const Vec3d& p) const {
   const Vec3d d = sub(p, origin);
   return {dot(d, u), dot(d, v)};
@@ -350,7 +349,8 @@ Result<PenumbraRegions> compute_penumbra(const Mesh& mesh, const Light& light, c
   const Progress* progress = options.progress;
   VISCELL_RETURN_IF_ERROR(validate_light(light));
   const double nl = norm(receiver.normal);
-  if (!(nl > 0) || !std::isfinite(nl)) return Status(Error::kInvalidArgument, "receiver normal must be finite and non-zero");
+  if (!(nl > 0) || !std::isfinite(nl))
+    return Status(Error::kInvalidArgument, "receiver normal must be finite and non-zero");
   for (double c : receiver.point)
     if (!std::isfinite(c)) return Status(Error::kInvalidArgument, "receiver point must be finite");
   if (options.bound == PenumbraBound::kKgon && options.kgon_sides < 3)

@@ -8,7 +8,6 @@
 
 namespace geom {
 
-
 PolygonLight rect_light(const Vec3d& corner, const Vec3d& u, const Vec3d& v) {
   return PolygonLight{{corner, add(corner, u), add(add(corner, u), v), add(corner, v)}};
 }

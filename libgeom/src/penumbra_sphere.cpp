@@ -25,7 +25,6 @@
 
 namespace geom::detail {
 
-
 namespace {
 
 constexpr double kTwoPi = 6.283185307179586476925286766559;
@@ -127,8 +126,7 @@ double norm2_minus_sq(const Vec3d& v, const Vec3d& lo, double r) {
 // distance r, and the tangent points relative to a (sa = S - a, computed
 // without the cancellation of c - r nu - a for large spheres). False when
 // the line meets the ball.
-bool edge_tangent_planes(const Vec3d& a, const Vec3d& b, const Vec3d& c, double r, Vec3d nu[2],
-                         Vec3d* sa = nullptr) {
+bool edge_tangent_planes(const Vec3d& a, const Vec3d& b, const Vec3d& c, double r, Vec3d nu[2], Vec3d* sa = nullptr) {
   const Vec3d ab = sub(b, a);
   const double l = norm(ab);
   if (!(l > 0)) return false;

@@ -139,8 +139,8 @@ Extent2 segment_extent_auto(const Vec2d& m, const Vec2d& a, const Vec2d& b, cons
   if (total_err(cd) > o.max_rel_error) return from_mp(detail::mp_segment_extent2(m, a, b, dir, theta));
   return to_extent(cd);
 }
-Extent2 viewpoint_extent_auto(const Vec2d& m, const Vec2d& v, const Vec2d& dir, const Vec2d& d, double theta,
-                              double s, double c, const ValidityOptions& o) {
+Extent2 viewpoint_extent_auto(const Vec2d& m, const Vec2d& v, const Vec2d& dir, const Vec2d& d, double theta, double s,
+                              double c, const ValidityOptions& o) {
   Cand cd = viewpoint_cand(m, v, d, s, c);
   if (total_err(cd) > o.max_rel_error) return from_mp(detail::mp_viewpoint_extent2(m, v, dir, theta));
   return to_extent(cd);

@@ -20,7 +20,6 @@ namespace {
 constexpr double kEps = 0x1p-53;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-
 Status check_cell(const Viewcell3& cell) {
   if (cell.empty()) return Status(Error::kInvalidArgument, "empty viewcell");
   for (const Vec3d& p : cell.points)
@@ -89,8 +88,8 @@ void viewpoint_part(Best& best, const Vec3d& m, const Vec3d& v, const Vec3d& dir
 }
 
 /// Plane: exact closed form (h from a dot product: absolute error ~ε|M−P|).
-void plane_part(Best& best, const Vec3d& m, const Viewcell3::Plane& pl, const Vec3d& dir, const Vec3d& d,
-                double theta, double s, double c, const ValidityOptions& o) {
+void plane_part(Best& best, const Vec3d& m, const Viewcell3::Plane& pl, const Vec3d& dir, const Vec3d& d, double theta,
+                double s, double c, const ValidityOptions& o) {
   const Vec3d nu = axpy({0, 0, 0}, 1 / norm(pl.normal), pl.normal);
   const double h = dot(sub(m, pl.point), nu);
   if (pl.halfspace && h >= 0) {  // M in the half-space

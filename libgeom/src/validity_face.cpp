@@ -24,7 +24,6 @@
 namespace geom {
 namespace {
 
-
 void add_single(std::vector<double>& cand, const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n, double s,
                 double c) {
   double buf[9];

@@ -24,8 +24,7 @@ Status for_each_row(const std::string& text, const std::string& path, size_t n, 
       if (!std::isfinite(v[k])) return sc.error("non-finite coordinate " + detail::quoted(tok));
       ++k;
     }
-    if (k != n)
-      return sc.error("expected " + std::to_string(n) + " numbers (" + what + "), got " + std::to_string(k));
+    if (k != n) return sc.error("expected " + std::to_string(n) + " numbers (" + what + "), got " + std::to_string(k));
     row(v, sc.line_number());
   }
   return Status::ok();

@@ -72,8 +72,7 @@ double face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d& e,
   return value;
 }
 
-double mpfr_face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n,
-                                      double theta) {
+double mpfr_face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n, double theta) {
   double alpha = 0;
   return detail::mp_face_single_viewpoint_min(a, b, e, n, theta, &alpha);
 }
@@ -82,8 +81,7 @@ bool exact_valid_viewpoint_at(const Vec2d& m, const Vec2d& d, double t, const Ve
   return detail::exact_valid_viewpoint2(m, detail::ExactS2{m, d, t}, v, theta);
 }
 
-bool exact_valid_segment_at(const Vec2d& m, const Vec2d& d, double t, const Vec2d& a, const Vec2d& b,
-                            double theta) {
+bool exact_valid_segment_at(const Vec2d& m, const Vec2d& d, double t, const Vec2d& a, const Vec2d& b, double theta) {
   return detail::exact_valid_segment2(m, detail::ExactS2{m, d, t}, a, b, theta);
 }
 

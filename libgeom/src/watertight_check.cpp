@@ -9,11 +9,11 @@
 #include <map>
 #include <unordered_map>
 
+#include "geom/predicates.h"
 #include "geom/stopwatch.h"
 #include "geom/tetrahedralize.h"
 #include "geom/vec.h"
 #include "geom/watertight.h"
-#include "geom/predicates.h"
 #include "internal/repair_bridge.h"
 #include "internal/repair_field.h"
 #include "internal/union_find.h"
@@ -153,7 +153,8 @@ double outermost_volume(const Mesh& m) {
       const Vec3d &a = m.positions[m.triangles[f][0]], &b = m.positions[m.triangles[f][1]],
                   &c = m.positions[m.triangles[f][2]];
       vol += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-              a[2] * (b[0] * c[1] - b[1] * c[0])) / 6;
+              a[2] * (b[0] * c[1] - b[1] * c[0])) /
+             6;
     }
     Mesh rest;
     rest.positions = m.positions;
@@ -293,9 +294,9 @@ Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& 
     for (const auto& [key, u] : edges)
       if (u.count == 1) ++loop_edges[loops.find(uint32_t(key >> 32))];
     std::vector<std::pair<uint32_t, size_t>> ls(loop_edges.begin(), loop_edges.end());
-    std::sort(ls.begin(), ls.end(), [](auto& x, auto& y) { return x.second != y.second ? x.second > y.second : x.first < y.first; });
-    for (const auto& [root, n] : ls)
-      add_site(r, per_kind, cap, {"boundary_loop", mesh.positions[root], root, -1, n});
+    std::sort(ls.begin(), ls.end(),
+              [](auto& x, auto& y) { return x.second != y.second ? x.second > y.second : x.first < y.first; });
+    for (const auto& [root, n] : ls) add_site(r, per_kind, cap, {"boundary_loop", mesh.positions[root], root, -1, n});
   }
   {
     // A vertex whose corners form more than one fan, or on a non-manifold edge.
@@ -305,10 +306,8 @@ Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& 
       for (int k = 0; k < 3; ++k) {
         const uint32_t v = mesh.triangles[f][k];
         const int64_t root = corners.find(f * 3 + k);
-        if (first_root[v] < 0)
-          first_root[v] = root;
-        else if (first_root[v] != root)
-          nm[v] = 1;
+        if (first_root[v] < 0) first_root[v] = root;
+        else if (first_root[v] != root) nm[v] = 1;
       }
     for (uint32_t v = 0; v < mesh.positions.size(); ++v)
       if (nm[v] || on_nm_edge[v]) add_site(r, per_kind, cap, {"non_manifold_vertex", mesh.positions[v], v, -1, 1});

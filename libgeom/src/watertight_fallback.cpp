@@ -69,10 +69,8 @@ Status field_surface(const RepairState& st, const Mesh& base, RepairStep& s, Sou
   auto g = parity_voxelize(base, o.resolution, 1 / kPi);
   if (!g) return g.status();
   std::vector<float> f;
-  if (o.fallback == RepairFallback::kVote)
-    f = vote_field(*g, s);
-  else
-    VISCELL_RETURN_IF_ERROR(winding_field(st, base, *g, s, &f));
+  if (o.fallback == RepairFallback::kVote) f = vote_field(*g, s);
+  else VISCELL_RETURN_IF_ERROR(winding_field(st, base, *g, s, &f));
   // The padding layer is outside the bounding box: keep it outside.
   for (int k = 0; k < g->nz; ++k)
     for (int j = 0; j < g->ny; ++j)
@@ -90,10 +88,8 @@ Status field_surface(const RepairState& st, const Mesh& base, RepairStep& s, Sou
 Status run_fallback(const RepairState& st, const Mesh& base, RepairStep& s, Mesh* out) {
   s.applied = s.changed = true;
   Soup surface;
-  if (st.o.fallback == RepairFallback::kAlphaWrap)
-    VISCELL_RETURN_IF_ERROR(alpha_wrap(st, base, s, &surface));
-  else
-    VISCELL_RETURN_IF_ERROR(field_surface(st, base, s, &surface));
+  if (st.o.fallback == RepairFallback::kAlphaWrap) VISCELL_RETURN_IF_ERROR(alpha_wrap(st, base, s, &surface));
+  else VISCELL_RETURN_IF_ERROR(field_surface(st, base, s, &surface));
   Mesh fm;
   fm.positions = std::move(surface.points);
   fm.triangles = std::move(surface.tris);

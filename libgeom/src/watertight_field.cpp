@@ -40,10 +40,8 @@ Soup marching_tetrahedra(const ParityVoxels& g, const std::vector<float>& f) {
   // Emits triangle (x, y, z) with its normal pointing along `away`.
   auto emit = [&](uint32_t x, uint32_t y, uint32_t z, const Vec3d& away) {
     const Vec3d n = cross(sub(out.points[y], out.points[x]), sub(out.points[z], out.points[x]));
-    if (dot(n, away) >= 0)
-      out.tris.push_back({x, y, z});
-    else
-      out.tris.push_back({x, z, y});
+    if (dot(n, away) >= 0) out.tris.push_back({x, y, z});
+    else out.tris.push_back({x, z, y});
   };
   // Kuhn split: the 6 paths from corner 000 to 111 through the axis permutations.
   static const int kPerm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};

@@ -131,22 +131,21 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
   st.tri_of = index_triangles(mesh, st.rep);
   VISCELL_RETURN_IF_ERROR(run_step(st, res, "remove_degenerate", needed && o.remove_degenerate, remove_degenerate));
   if (st.w.tris.empty()) return Status(Error::kBadInput, "every triangle of the mesh is degenerate");
-  VISCELL_RETURN_IF_ERROR(
-      run_step(st, res, "repair_and_orient_soup", needed && o.soup_repair, repair_and_orient_soup));
+  VISCELL_RETURN_IF_ERROR(run_step(st, res, "repair_and_orient_soup", needed && o.soup_repair, repair_and_orient_soup));
   // The halfedge steps below need a polygon mesh; decided once, here.
   st.is_mesh = is_polygon_mesh(st.w.tris);
   const bool open = st.diagnose_work().boundary_edges > 0;
   VISCELL_RETURN_IF_ERROR(
       run_step(st, res, "stitch_borders", needed && o.stitch && st.is_mesh && open, stitch_borders));
-  VISCELL_RETURN_IF_ERROR(run_step(st, res, "split_non_manifold_vertices",
-                                   needed && o.split_non_manifold && st.is_mesh &&
-                                       st.diagnose_work().non_manifold_vertices > 0,
-                                   split_non_manifold));
+  VISCELL_RETURN_IF_ERROR(
+      run_step(st, res, "split_non_manifold_vertices",
+               needed && o.split_non_manifold && st.is_mesh && st.diagnose_work().non_manifold_vertices > 0,
+               split_non_manifold));
   const MeshDiagnostics d = st.diagnose_work();
-  VISCELL_RETURN_IF_ERROR(run_step(st, res, "fill_holes",
-                                   needed && o.fill_holes_max_edges > 0 && st.is_mesh && d.boundary_edges > 0 &&
-                                       d.non_manifold_vertices == 0,
-                                   fill_holes));
+  VISCELL_RETURN_IF_ERROR(run_step(
+      st, res, "fill_holes",
+      needed && o.fill_holes_max_edges > 0 && st.is_mesh && d.boundary_edges > 0 && d.non_manifold_vertices == 0,
+      fill_holes));
   VISCELL_RETURN_IF_ERROR(count_self_intersections(st));
   VISCELL_RETURN_IF_ERROR(run_step(st, res, "remove_self_intersections",
                                    needed && o.remove_self_intersections && st.si > 0 && st.is_mesh,

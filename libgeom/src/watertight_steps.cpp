@@ -4,6 +4,8 @@
 // self-intersection removal, orientation to bound a volume), each kept only
 // as far as it helps.
 // Based on: CGAL Polygon Mesh Processing (the bridges of internal/repair_*).
+#include "internal/watertight_steps.h"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -12,7 +14,6 @@
 #include <unordered_map>
 
 #include "geom/vec.h"
-#include "internal/watertight_steps.h"
 
 namespace geom::detail {
 namespace {
@@ -142,8 +143,9 @@ Status fill_holes(RepairState& st, RepairStep& s) {
                 "), the hole filling is cubic in the hole size";
   if (fs->failed) s.detail += "; " + std::to_string(fs->failed) + " failed";
   if (fs->sheets)
-    s.detail += "; " + std::to_string(fs->sheets) +
-                " skipped: the whole border of a sheet without interior vertices (filling would make a flat double layer)";
+    s.detail +=
+        "; " + std::to_string(fs->sheets) +
+        " skipped: the whole border of a sheet without interior vertices (filling would make a flat double layer)";
   if (fs->filled) {
     adopt(st.w, std::move(soup), st.tri_of);
     s.changed = true;

@@ -15,10 +15,10 @@
 namespace vis {
 namespace {
 
-using geom::Vec3d;
 using detail::cross;
 using detail::dot;
 using detail::sub;
+using geom::Vec3d;
 void set_bit(uint64_t* m, size_t i) { m[i >> 6] |= uint64_t(1) << (i & 63); }
 
 }  // namespace
@@ -112,8 +112,8 @@ std::vector<float> shadow_from_hidden(const HiddenMap& map) {
 }
 
 geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Patch& source,
-                                               std::span<const SourceSample> samples, const Patch& receiver,
-                                               int width, int height, const VisibilityOptions& options,
+                                               std::span<const SourceSample> samples, const Patch& receiver, int width,
+                                               int height, const VisibilityOptions& options,
                                                VisibilityStats* stats_out) {
   if (geom::Status s = validate(mesh, source, samples, receiver, width, height, options); !s) return s;
   const PairPoints points(source, samples, receiver, width, height, options);
@@ -275,8 +275,9 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
 
 uint64_t estimate_visibility_bytes(int width, int height, size_t samples, const VisibilityOptions& options) {
   const uint64_t words = (samples + 63) / 64, texels = uint64_t(width) * uint64_t(height);
-  const uint64_t table =
-      options.method == BitmaskMethod::kHough ? uint64_t(options.hough_theta) * uint64_t(options.hough_r) * words * 8 : 0;
+  const uint64_t table = options.method == BitmaskMethod::kHough
+                             ? uint64_t(options.hough_theta) * uint64_t(options.hough_r) * words * 8
+                             : 0;
   return texels * words * 8 * 2 + samples * 64 + table;
 }
 

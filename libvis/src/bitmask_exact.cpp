@@ -44,9 +44,8 @@ bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array
   double eb[3];
   edge_planes(c, j, R, e, eb);
   const Vec3d& V2 = j.v[2];
-  const int sigma =
-      e[0].sign(V2, e[0].bound({std::fabs(V2[0] - R[0]), std::fabs(V2[1] - R[1]), std::fabs(V2[2] - R[2])}),
-                st.exact_fallbacks);
+  const int sigma = e[0].sign(
+      V2, e[0].bound({std::fabs(V2[0] - R[0]), std::fabs(V2[1] - R[1]), std::fabs(V2[2] - R[2])}), st.exact_fallbacks);
   if (sigma == 0) return false;
 
   // The edge functions g_k(u, v) = σ·ñ_k·(C + uU + vV − R), inside where all ≥ 0,
@@ -136,8 +135,8 @@ bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array
 }
 
 /// Any fragment: the closed segment–triangle test per sample.
-void exact_general(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off,
-                   uint64_t* out, BandStats& st) {
+void exact_general(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off, uint64_t* out,
+                   BandStats& st) {
   const int s2 = j.plane.sign(
       R, j.plane.bound({std::fabs(R[0] - j.v[0][0]), std::fabs(R[1] - j.v[0][1]), std::fabs(R[2] - j.v[0][2])}),
       st.exact_fallbacks);
@@ -159,7 +158,11 @@ void exact_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
       const size_t i = size_t(w) * 64 + size_t(bit);
       const Vec3d S = c.decorrelate ? c.source.at(c.samples[i][0] + off[0], c.samples[i][1] + off[1]) : c.S[i];
       int ss;
-      if (!c.decorrelate) ss = j.uniform_side != 0 ? j.uniform_side : (j.zero[size_t(w)] >> bit & 1) ? 0 : (j.pos[size_t(w)] >> bit & 1) ? 1 : -1;
+      if (!c.decorrelate)
+        ss = j.uniform_side != 0              ? j.uniform_side
+             : (j.zero[size_t(w)] >> bit & 1) ? 0
+             : (j.pos[size_t(w)] >> bit & 1)  ? 1
+                                              : -1;
       else ss = j.plane.sign(S, side_bound, st.exact_fallbacks);
       if (ss != 0 && ss == s2) continue;  // both strictly on one side
       bool hit;

@@ -65,9 +65,9 @@ inline double fast_angle(double y, double x) {
   // Odd least-squares fit of atan on [0, 1] (degree 19), max error 9.8e-10.
   const double t2 = t * t;
   double p = -0.0015164540495979928;
-  for (double c : {0.00960658345070571, -0.028581931502924096, 0.05514476855874313, -0.08222729238211453,
-                   0.10882237728787417, -0.14248418599284485, 0.19996626041671015, -0.333331947387065,
-                   0.999999984127783})
+  for (double c :
+       {0.00960658345070571, -0.028581931502924096, 0.05514476855874313, -0.08222729238211453, 0.10882237728787417,
+        -0.14248418599284485, 0.19996626041671015, -0.333331947387065, 0.999999984127783})
     p = p * t2 + c;
   double a = p * t;
   const double swap = ay > ax, neg_x = x < 0;
@@ -203,8 +203,7 @@ bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::a
 }
 
 // General fragment: clip to the slab 0 ≤ h ≤ h(R), backproject, look up each edge.
-void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off,
-                   uint64_t* mask) {
+void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off, uint64_t* mask) {
   const double hr = c.height(R);
   if (!(hr > 0)) return std::fill(mask, mask + c.words, 0);
   const double hcap = hr * (1 - 1e-9);
@@ -243,8 +242,8 @@ void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
   for (int k = 0; k < np; ++k) {
     const double t = hr / (hr - hp[size_t(k)]);
     const Vec3d& X = poly[size_t(k)];
-    const Vec3d d = sub({R[0] + t * (X[0] - R[0]), R[1] + t * (X[1] - R[1]), R[2] + t * (X[2] - R[2])},
-                        c.source.corner);
+    const Vec3d d =
+        sub({R[0] + t * (X[0] - R[0]), R[1] + t * (X[1] - R[1]), R[2] + t * (X[2] - R[2])}, c.source.corner);
     q[size_t(k)] = {dot(cross(d, c.source.v), c.ns) / c.nss - 0.5 - off[0],
                     dot(cross(c.source.u, d), c.ns) / c.nss - 0.5 - off[1]};
   }
@@ -265,7 +264,6 @@ void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
     c.table->and_line(dy, -dx, dy * a[0] - dx * a[1], mask, 0, c.words - 1);
   }
 }
-
 
 // Scales edge k's coefficients by a power of two (exact) so that their
 // squares in r_bin neither overflow nor underflow.
@@ -290,8 +288,7 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
   if (affine) {
     L0 = edge_lines(c, j, c.points->texel(xa, y));
     const EdgeLines L1 = edge_lines(c, j, c.points->texel(xa + 1, y));
-    for (int k = 0; k < 3; ++k)
-      dL.a[k] = L1.a[k] - L0.a[k], dL.b[k] = L1.b[k] - L0.b[k], dL.g[k] = L1.g[k] - L0.g[k];
+    for (int k = 0; k < 3; ++k) dL.a[k] = L1.a[k] - L0.a[k], dL.b[k] = L1.b[k] - L0.b[k], dL.g[k] = L1.g[k] - L0.g[k];
     dL.orient = L1.orient - L0.orient, dL.hr = L1.hr - L0.hr, dL.qr = L1.qr - L0.qr;
     normalize(L0, &dL);
   }

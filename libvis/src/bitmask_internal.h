@@ -60,8 +60,8 @@ struct Region {
 };
 /// one_sided: project from the source clipped to the closed back side of the
 /// triangle's plane (grown by a margin) instead of the whole source.
-Region influence_region(const Patch& source, const Patch& receiver, int width, int height,
-                        const PairPoints& points, const std::array<Vec3d, 3>& tri, bool one_sided = false);
+Region influence_region(const Patch& source, const Patch& receiver, int width, int height, const PairPoints& points,
+                        const std::array<Vec3d, 3>& tri, bool one_sided = false);
 
 /// Texel columns [x0, x1] of row y whose centres may lie in the region
 /// (x0 > x1 when none), clipped to [0, width).
@@ -109,7 +109,7 @@ struct FilteredPlane {
 /// (word, bits) entries.
 struct SampleCell {
   double ulo = 1, uhi = 0, vlo = 1, vhi = 0;
-  uint32_t first = 0, count = 0;     ///< entries in Context::cell_words / cell_bits
+  uint32_t first = 0, count = 0;    ///< entries in Context::cell_words / cell_bits
   uint32_t sfirst = 0, scount = 0;  ///< samples in Context::cell_u / cell_v / cell_index
 };
 
@@ -135,13 +135,13 @@ struct Context {
   std::span<const SourceSample> samples;
   size_t N = 0;
   int words = 0;
-  Words full;                           ///< the mask of all N samples
-  std::vector<Vec3d> S;                 ///< sample points without offset
+  Words full;                            ///< the mask of all N samples
+  std::vector<Vec3d> S;                  ///< sample points without offset
   std::array<double, 3> smin{}, smax{};  ///< bounds of every effective sample point
-  Vec3d ns{0, 0, 1};                    ///< U × V of the source
-  double nss = 1;                       ///< |ns|²
-  double side = 1;                      ///< +1 or −1: the receiver's side of the source plane along ns
-  double scale = 1;                     ///< patch_scale
+  Vec3d ns{0, 0, 1};                     ///< U × V of the source
+  double nss = 1;                        ///< |ns|²
+  double side = 1;                       ///< +1 or −1: the receiver's side of the source plane along ns
+  double scale = 1;                      ///< patch_scale
   bool decorrelate = false;
   // kExact: the sample cells.
   int G = 1;

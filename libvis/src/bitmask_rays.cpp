@@ -71,9 +71,11 @@ std::string encode_rays_ply(const std::vector<UnblockedRay>& rays) {
   std::string s =
       "ply\nformat ascii 1.0\n"
       "comment viscell unblocked rays: edge k joins vertex 2k (the sample's end) and 2k+1 (the texel's end)\n"
-      "element vertex " + std::to_string(2 * rays.size()) +
+      "element vertex " +
+      std::to_string(2 * rays.size()) +
       "\nproperty double x\nproperty double y\nproperty double z\n"
-      "element edge " + std::to_string(rays.size()) +
+      "element edge " +
+      std::to_string(rays.size()) +
       "\nproperty int vertex1\nproperty int vertex2\nproperty int texel_x\nproperty int texel_y\nproperty int sample\n"
       "end_header\n";
   char line[128];

@@ -60,7 +60,7 @@ Shaft make_shaft(const Patch& source, const Patch& receiver, const PairPoints& p
           if (h < -sh.margin) ++neg;
         }
         if (pos > 0 && neg > 0) continue;  // not a facet
-        if (pos == 0 && neg == 0) {         // all coplanar: a flat shaft, both sides are facets
+        if (pos == 0 && neg == 0) {        // all coplanar: a flat shaft, both sides are facets
           sh.planes.push_back({n, d});
           sh.planes.push_back({{-n[0], -n[1], -n[2]}, -d});
           continue;
@@ -107,8 +107,8 @@ std::vector<Vec3d> clip_source(const std::array<Vec3d, 4>& quad, const Vec3d& n,
 }
 }  // namespace
 
-Region influence_region(const Patch& source, const Patch& receiver, int width, int height,
-                        const PairPoints& points, const std::array<Vec3d, 3>& tri, bool one_sided) {
+Region influence_region(const Patch& source, const Patch& receiver, int width, int height, const PairPoints& points,
+                        const std::array<Vec3d, 3>& tri, bool one_sided) {
   Region r;
   const double scale = std::max(patch_scale(source, receiver, points), 1e-300);
   Vec3d n = points.receiver_normal();

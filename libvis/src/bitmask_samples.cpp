@@ -87,8 +87,7 @@ geom::Result<std::vector<SourceSample>> read_source_samples(const std::string& p
       return geom::Status(geom::Error::kBadInput,
                           path + ":" + std::to_string(lineno) + ": sample coordinates must lie in [0, 1]");
     s.push_back({u, v});
-    if (s.size() > (size_t(1) << 20))
-      return geom::Status(geom::Error::kBadInput, path + ": more than 2^20 samples");
+    if (s.size() > (size_t(1) << 20)) return geom::Status(geom::Error::kBadInput, path + ": more than 2^20 samples");
   }
   if (s.empty()) return geom::Status(geom::Error::kBadInput, path + ": no samples");
   return s;

@@ -81,13 +81,11 @@ geom::Result<SourcePicture> read_source_mask(const std::string& path) {
     if (!exr) return exr.status();
     const ImageChannel* ch = named_or_only(*exr, {"Y", "V", "A"});
     if (!ch)
-      return bad(path, "a source mask needs a channel Y, V or A, or a single channel (it has " + channel_list(*exr) +
-                           ")");
+      return bad(path,
+                 "a source mask needs a channel Y, V or A, or a single channel (it has " + channel_list(*exr) + ")");
     out.width = exr->width, out.height = exr->height;
-    if (ch->type == PixelType::kUint)
-      out.pixels.assign(ch->u.begin(), ch->u.end());  // u > 0 iff float(u) > 0
-    else
-      out.pixels = ch->f;
+    if (ch->type == PixelType::kUint) out.pixels.assign(ch->u.begin(), ch->u.end());  // u > 0 iff float(u) > 0
+    else out.pixels = ch->f;
   }
   for (size_t k = 0; k < out.pixels.size(); ++k)
     if (!std::isfinite(out.pixels[k]))
@@ -119,8 +117,10 @@ geom::Result<SourcePicture> read_source_texture(const std::string& path) {
     if (!(rgb[0] && rgb[1] && rgb[2])) {
       const ImageChannel* g = named_or_only(*exr, {"Y", "V"});
       if (!g)
-        return bad(path, "a source texture needs channels R, G and B, or a grey channel Y or V, or a single channel "
-                         "(it has " + channel_list(*exr) + ")");
+        return bad(path,
+                   "a source texture needs channels R, G and B, or a grey channel Y or V, or a single channel "
+                   "(it has " +
+                       channel_list(*exr) + ")");
       rgb[0] = rgb[1] = rgb[2] = g;
     }
     for (const ImageChannel* c : rgb)
@@ -144,8 +144,8 @@ geom::Result<std::vector<SourceSample>> samples_inside_mask(std::span<const Sour
   for (const SourceSample& s : samples)
     if (*mask.at(s) > 0) kept.push_back(s);
   if (kept.empty())
-    return bad(mask.name, "none of the " + std::to_string(samples.size()) +
-                              " source samples lies where the source mask is > 0");
+    return bad(mask.name,
+               "none of the " + std::to_string(samples.size()) + " source samples lies where the source mask is > 0");
   return kept;
 }
 

@@ -23,8 +23,7 @@ NT det2(const NT& ax, const NT& ay, const NT& bx, const NT& by, const NT& cx, co
 }
 
 template <class NT>
-NT det3(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const NT& qx, const NT& qy,
-        const NT& qz) {
+NT det3(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const NT& qx, const NT& qy, const NT& qz) {
   const NT ax = NT(p1[0]) - NT(p0[0]), ay = NT(p1[1]) - NT(p0[1]), az = NT(p1[2]) - NT(p0[2]);
   const NT bx = NT(p2[0]) - NT(p0[0]), by = NT(p2[1]) - NT(p0[1]), bz = NT(p2[2]) - NT(p0[2]);
   const NT cx = qx - NT(p0[0]), cy = qy - NT(p0[1]), cz = qz - NT(p0[2]);
@@ -54,8 +53,8 @@ int orient2d_at(const geom::Vec2d& a, const geom::Vec2d& b, const ExactAxis& u, 
   return sign_of(det2(Q(a[0]), Q(a[1]), Q(b[0]), Q(b[1]), at<Q>(u, hu), at<Q>(v, hv)));
 }
 
-int orient3d_at(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const ExactAxis& u,
-                int64_t hu, const ExactAxis& v, int64_t hv, const ExactAxis& w, int64_t hw) {
+int orient3d_at(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const ExactAxis& u, int64_t hu,
+                const ExactAxis& v, int64_t hv, const ExactAxis& w, int64_t hw) {
   {
     CGAL::Protect_FPU_rounding<true> guard;
     int s = sign_of(det3<IA>(p0, p1, p2, at<IA>(u, hu), at<IA>(v, hv), at<IA>(w, hw)));
@@ -146,8 +145,8 @@ int persp_edge_dir(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec
   return sign_of(edge_dir_nt<Q>(cam, a, b, comp));
 }
 
-int persp_depth(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c,
-                int64_t hx, int64_t hy, int64_t hd) {
+int persp_depth(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c, int64_t hx,
+                int64_t hy, int64_t hd) {
   {
     CGAL::Protect_FPU_rounding<true> guard;
     int s = sign_of(depth_nt<IA>(cam, a, b, c, hx, hy, hd));

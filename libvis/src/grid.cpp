@@ -1,5 +1,5 @@
-// Voxel grids: validation, voxel centres, image <-> voxel indices, perspective camera frames (SPEC.md "Voxel grids", "Cameras").
-// Based on: thesis ch. 7 §3.2 (perspective grids: slices uniform in view depth).
+// Voxel grids: validation, voxel centres, image <-> voxel indices, perspective camera frames (SPEC.md "Voxel grids",
+// "Cameras"). Based on: thesis ch. 7 §3.2 (perspective grids: slices uniform in view depth).
 #include "vis/grid.h"
 
 #include <algorithm>
@@ -92,16 +92,18 @@ geom::Status validate_grid(const GridSpec& g) {
     static const char* pn[3] = {"width", "height", "slices"};
     for (int a = 0; a < 3; ++a)
       if (g.res[a] < 1 || g.res[a] > kMaxViewportSide)
-        return geom::Status(geom::Error::kInvalidArgument, std::string("perspective grid ") + pn[a] +
-                                                               " must be in [1, 1048576], got " + std::to_string(g.res[a]));
+        return geom::Status(
+            geom::Error::kInvalidArgument,
+            std::string("perspective grid ") + pn[a] + " must be in [1, 1048576], got " + std::to_string(g.res[a]));
     if (g.axis != 2) return geom::Status(geom::Error::kInvalidArgument, "a perspective grid has axis 2 (slices)");
     if (!geom::is_finite(g.eye) || !geom::is_finite(g.target) || !geom::is_finite(g.up))
       return geom::Status(geom::Error::kInvalidArgument, "perspective grid: eye, target and up must be finite");
     const geom::Vec3d d{g.target[0] - g.eye[0], g.target[1] - g.eye[1], g.target[2] - g.eye[2]};
     if (!(norm(d) > 0)) return geom::Status(geom::Error::kInvalidArgument, "perspective grid: eye and target coincide");
     if (!(g.fov_deg > 0 && g.fov_deg < 180))
-      return geom::Status(geom::Error::kInvalidArgument,
-                          "perspective grid: the vertical field of view must be in (0, 180) degrees, got " + std::to_string(g.fov_deg));
+      return geom::Status(
+          geom::Error::kInvalidArgument,
+          "perspective grid: the vertical field of view must be in (0, 180) degrees, got " + std::to_string(g.fov_deg));
     if (!(g.up[0] == 0 && g.up[1] == 0 && g.up[2] == 0) && !(norm(cross(d, g.up)) > 1e-12 * norm(d) * norm(g.up)))
       return geom::Status(geom::Error::kInvalidArgument, "perspective grid: up is parallel to the view direction");
     if (!std::isfinite(g.near) || !std::isfinite(g.far) || !(g.near > 0) || !(g.near < g.far))
@@ -164,8 +166,9 @@ geom::Result<GridSpec> perspective_grid_around(const geom::Mesh& mesh, const geo
   if (!(far > 0)) {
     if (!(zmax > 0))
       return geom::Status(geom::Error::kInvalidArgument,
-                          mesh.positions.empty() ? "perspective grid: an empty mesh has no depth range; give near and far depths"
-                                                 : "perspective grid: the whole mesh lies at or behind the eye");
+                          mesh.positions.empty()
+                              ? "perspective grid: an empty mesh has no depth range; give near and far depths"
+                              : "perspective grid: the whole mesh lies at or behind the eye");
     far = zmax;
   }
   if (!(near > 0)) near = zmin > 0 ? std::min(zmin, far) : far / 1024;

@@ -73,8 +73,8 @@ Result<std::string> encode_binvox(const VoxelGrid& grid) {
                                                std::to_string(count));
   for (size_t n = 0; n < grid.voxels.size(); ++n)
     if (grid.voxels[n] > 1)
-      return Status(Error::kInvalidArgument, "voxel " + std::to_string(n) + " holds " +
-                                                 std::to_string(grid.voxels[n]) + "; binvox voxels are 0 or 1");
+      return Status(Error::kInvalidArgument, "voxel " + std::to_string(n) + " holds " + std::to_string(grid.voxels[n]) +
+                                                 "; binvox voxels are 0 or 1");
   for (double t : grid.translate)
     if (!std::isfinite(t)) return Status(Error::kInvalidArgument, "binvox translate must be finite");
   if (!std::isfinite(grid.scale)) return Status(Error::kInvalidArgument, "binvox scale must be finite");
@@ -83,10 +83,9 @@ Result<std::string> encode_binvox(const VoxelGrid& grid) {
     return Status(Error::kResourceLimit, "padding " + voxel_text(nx, ny, nz) + " to a binvox cube of dim " +
                                              std::to_string(dim) + " needs too many voxels");
 
-  std::string out = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " +
-                    std::to_string(dim) + "\ntranslate " + number_text(grid.translate[0]) + " " +
-                    number_text(grid.translate[1]) + " " + number_text(grid.translate[2]) + "\nscale " +
-                    number_text(grid.scale) + "\ndata\n";
+  std::string out = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " + std::to_string(dim) +
+                    "\ntranslate " + number_text(grid.translate[0]) + " " + number_text(grid.translate[1]) + " " +
+                    number_text(grid.translate[2]) + "\nscale " + number_text(grid.scale) + "\ndata\n";
   uint8_t value = 0;
   unsigned run = 0;
   auto push = [&](uint8_t v) {
@@ -194,10 +193,9 @@ Result<VoxelGrid> decode_binvox(const std::string& bytes, const std::string& nam
   if (crop) {
     for (int a = 0; a < 3; ++a)
       if (options.crop_to[size_t(a)] < 1 || uint64_t(options.crop_to[size_t(a)]) > dim)
-        return Status(Error::kInvalidArgument, "crop dims " +
-                                                   voxel_text(options.crop_to[0], options.crop_to[1],
-                                                              options.crop_to[2]) +
-                                                   " must lie in 1.." + std::to_string(dim),
+        return Status(Error::kInvalidArgument,
+                      "crop dims " + voxel_text(options.crop_to[0], options.crop_to[1], options.crop_to[2]) +
+                          " must lie in 1.." + std::to_string(dim),
                       FileLoc{name});
     out_dims = options.crop_to;
   }
@@ -209,15 +207,14 @@ Result<VoxelGrid> decode_binvox(const std::string& bytes, const std::string& nam
   size_t p = data_at;
   while (n < total) {
     if (bytes.size() - p < 2)
-      return bad_byte("truncated run-length data: " + std::to_string(n) + " of " + std::to_string(total) +
-                          " voxels decoded",
-                      p);
+      return bad_byte(
+          "truncated run-length data: " + std::to_string(n) + " of " + std::to_string(total) + " voxels decoded", p);
     const uint8_t value = uint8_t(bytes[p]), count = uint8_t(bytes[p + 1]);
     if (value > 1) return bad_byte("run value " + std::to_string(value) + " is neither 0 nor 1", p);
     if (count == 0) return bad_byte("run of length 0", p + 1);
     if (count > total - n)
-      return bad_byte("run of " + std::to_string(count) + " voxels overflows the grid at voxel " +
-                          std::to_string(n) + " of " + std::to_string(total),
+      return bad_byte("run of " + std::to_string(count) + " voxels overflows the grid at voxel " + std::to_string(n) +
+                          " of " + std::to_string(total),
                       p);
     if (value) {
       for (uint64_t m = n; m < n + count; ++m) {

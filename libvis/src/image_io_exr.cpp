@@ -1,13 +1,13 @@
 // OpenEXR reading and writing through in-memory streams, and the slicemap /
 // bitmask packing into 32-bit UINT channels (SPEC.md "Voxel grids").
+#include <Iex.h>
+#include <ImathBox.h>
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
-#include <Iex.h>
-#include <ImathBox.h>
 #include <half.h>
 
 #include <algorithm>
@@ -46,10 +46,8 @@ ImageChannel& Image::add_channel(std::string name, PixelType type) {
   c.name = std::move(name);
   c.type = type;
   size_t n = size_t(width) * size_t(height);
-  if (type == PixelType::kUint)
-    c.u.assign(n, 0u);
-  else
-    c.f.assign(n, 0.0f);
+  if (type == PixelType::kUint) c.u.assign(n, 0u);
+  else c.f.assign(n, 0.0f);
   return c;
 }
 
@@ -124,10 +122,16 @@ struct ExrHeaderFacts {
 // Scanlines per chunk of each compression method (OpenEXR file layout).
 int lines_per_chunk(int compression) {
   switch (compression) {
-    case 0: case 1: case 2: return 1;    // NONE, RLE, ZIPS
-    case 3: case 5: return 16;           // ZIP, PXR24
-    case 4: case 6: case 7: case 8: return 32;  // PIZ, B44, B44A, DWAA
-    case 9: return 256;                  // DWAB
+    case 0:
+    case 1:
+    case 2: return 1;  // NONE, RLE, ZIPS
+    case 3:
+    case 5: return 16;  // ZIP, PXR24
+    case 4:
+    case 6:
+    case 7:
+    case 8: return 32;   // PIZ, B44, B44A, DWAA
+    case 9: return 256;  // DWAB
     default: return 0;
   }
 }
@@ -142,10 +146,12 @@ uint64_t max_compression_ratio(int compression) {
   switch (compression) {
     case 0: return 1;
     case 1: return 128;
-    case 2: case 3: return 1100;
+    case 2:
+    case 3: return 1100;
     case 4: return 4096;
     case 5: return 2200;
-    case 6: case 7: return 16;
+    case 6:
+    case 7: return 16;
     default: return uint64_t(1) << 17;
   }
 }
@@ -153,9 +159,7 @@ uint64_t max_compression_ratio(int compression) {
 // Walks the single-part header with bounds checks so that sizes claimed by
 // the file are compared with the bytes present before anything is allocated.
 Status walk_exr_header(const std::string& b, const std::string& name, ExrHeaderFacts& facts) {
-  auto bad = [&](const std::string& msg, size_t at) {
-    return geom::bad_input(msg, FileLoc{name, 0, int64_t(at)});
-  };
+  auto bad = [&](const std::string& msg, size_t at) { return geom::bad_input(msg, FileLoc{name, 0, int64_t(at)}); };
   if (b.size() < 8 || le_i32(b, 0) != 20000630) return bad("not an OpenEXR file (bad magic number)", 0);
   int32_t version = le_i32(b, 4);
   if ((version & 0xff) != 2) return bad("unsupported OpenEXR version " + std::to_string(version & 0xff), 4);
@@ -231,8 +235,9 @@ Status walk_exr_header(const std::string& b, const std::string& name, ExrHeaderF
         if (type < 0 || type > 2)
           return bad("channel '" + ch_name + "' has unknown pixel type " + std::to_string(type), p);
         if (xs != 1 || ys != 1)
-          return Status(Error::kUnsupported, "channel '" + ch_name + "' is subsampled (" + std::to_string(xs) +
-                                                 "x" + std::to_string(ys) + "); only full-resolution channels are supported",
+          return Status(Error::kUnsupported,
+                        "channel '" + ch_name + "' is subsampled (" + std::to_string(xs) + "x" + std::to_string(ys) +
+                            "); only full-resolution channels are supported",
                         FileLoc{name, 0, int64_t(p + 8)});
         p += 16;
         ++facts.channel_count;
@@ -247,8 +252,7 @@ Status walk_exr_header(const std::string& b, const std::string& name, ExrHeaderF
   if (!have_channels) return bad("header has no 'channels' attribute", 8);
   if (!have_compression) return bad("header has no 'compression' attribute", 8);
   if (facts.tiled && !have_tiles) return bad("tiled file without a 'tiles' attribute", 8);
-  if (facts.x_max < facts.x_min || facts.y_max < facts.y_min)
-    return bad("empty or inverted data window", 8);
+  if (facts.x_max < facts.x_min || facts.y_max < facts.y_min) return bad("empty or inverted data window", 8);
   if (facts.tiled && (facts.tile_w == 0 || facts.tile_h == 0)) return bad("tile size of 0", 8);
   return Status::ok();
 }
@@ -282,8 +286,7 @@ Status invalid(const std::string& msg) { return Status(Error::kInvalidArgument, 
 
 Result<std::string> encode_exr(const Image& image, const ExrWriteOptions& options) {
   if (image.width < 1 || image.height < 1)
-    return invalid("EXR image size " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                   " is empty");
+    return invalid("EXR image size " + std::to_string(image.width) + "x" + std::to_string(image.height) + " is empty");
   if (image.channels.empty()) return invalid("EXR image has no channel");
   const size_t n = size_t(image.width) * size_t(image.height);
   for (size_t i = 0; i < image.channels.size(); ++i) {
@@ -309,8 +312,8 @@ Result<std::string> encode_exr(const Image& image, const ExrWriteOptions& option
         fb.insert(c.name, Imf::Slice(Imf::UINT, reinterpret_cast<char*>(const_cast<uint32_t*>(c.u.data())),
                                      sizeof(uint32_t), sizeof(uint32_t) * size_t(image.width)));
       } else if (c.type == PixelType::kFloat) {
-        fb.insert(c.name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(c.f.data())),
-                                     sizeof(float), sizeof(float) * size_t(image.width)));
+        fb.insert(c.name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(c.f.data())), sizeof(float),
+                                     sizeof(float) * size_t(image.width)));
       } else {
         std::vector<half>& h = halves.emplace_back(n);
         for (size_t i = 0; i < n; ++i) h[i] = half(c.f[i]);
@@ -361,14 +364,13 @@ Result<Image> decode_exr(const std::string& bytes, const std::string& name, cons
   const uint64_t min_size = uint64_t(facts.header_end) + chunks * (8 + chunk_header);
   if (uint64_t(bytes.size()) < min_size)
     return geom::bad_input("header claims a " + std::to_string(w) + "x" + std::to_string(h) + " image in " +
-                               std::to_string(chunks) + " chunks, which needs at least " +
-                               std::to_string(min_size) + " bytes, but the file has " +
-                               std::to_string(bytes.size()),
+                               std::to_string(chunks) + " chunks, which needs at least " + std::to_string(min_size) +
+                               " bytes, but the file has " + std::to_string(bytes.size()),
                            FileLoc{name, 0, int64_t(facts.header_end)});
   // The claim is compared with what the file's bytes can decode to (an overflow is a huge claim).
   uint64_t claimed = 0, decodable = 0;
-  const bool claim_overflows = __builtin_mul_overflow(w, h, &claimed) ||
-                               __builtin_mul_overflow(claimed, facts.bytes_per_pixel, &claimed);
+  const bool claim_overflows =
+      __builtin_mul_overflow(w, h, &claimed) || __builtin_mul_overflow(claimed, facts.bytes_per_pixel, &claimed);
   if (__builtin_mul_overflow(uint64_t(bytes.size()), detail::max_compression_ratio(facts.compression), &decodable))
     decodable = std::numeric_limits<uint64_t>::max() - 4096;
   decodable += 4096;
@@ -407,10 +409,11 @@ Result<Image> decode_exr(const std::string& bytes, const std::string& name, cons
       const Imf::Channel& ch = it.channel();
       if (ch.xSampling != 1 || ch.ySampling != 1)
         return Status(Error::kUnsupported, std::string("channel '") + it.name() + "' is subsampled", FileLoc{name});
-      PixelType t = ch.type == Imf::UINT ? PixelType::kUint : ch.type == Imf::HALF ? PixelType::kHalf : PixelType::kFloat;
+      PixelType t = ch.type == Imf::UINT   ? PixelType::kUint
+                    : ch.type == Imf::HALF ? PixelType::kHalf
+                                           : PixelType::kFloat;
       ImageChannel& c = img.add_channel(it.name(), t);
-      if (t == PixelType::kUint)
-        fb.insert(it.name(), Imf::Slice::Make(Imf::UINT, c.u.data(), dw, sizeof(uint32_t)));
+      if (t == PixelType::kUint) fb.insert(it.name(), Imf::Slice::Make(Imf::UINT, c.u.data(), dw, sizeof(uint32_t)));
       else  // HALF is converted to float by OpenEXR, exactly
         fb.insert(it.name(), Imf::Slice::Make(Imf::FLOAT, c.f.data(), dw, sizeof(float)));
     }
@@ -444,8 +447,8 @@ Result<std::string> encode_slicemap_exr(int width, int height, int words_per_col
   const int nc = options.num_channels == 0 ? full : options.num_channels;
   if (nc != full && nc != full - 1)
     return invalid("num_channels " + std::to_string(options.num_channels) + " does not fit " +
-                   std::to_string(words_per_column) + " words per column (use " + std::to_string(full - 1) +
-                   " or " + std::to_string(full) + ")");
+                   std::to_string(words_per_column) + " words per column (use " + std::to_string(full - 1) + " or " +
+                   std::to_string(full) + ")");
   const size_t n = size_t(width) * size_t(height);
   const size_t wpc = size_t(words_per_column);
   if (nc == full - 1)
@@ -466,8 +469,8 @@ Result<std::string> encode_slicemap_exr(int width, int height, int words_per_col
   return encode_exr(img, options.exr);
 }
 
-Status write_slicemap_exr(const std::string& path, int width, int height, int words_per_column,
-                          const uint64_t* bits, const SlicemapExrOptions& options) {
+Status write_slicemap_exr(const std::string& path, int width, int height, int words_per_column, const uint64_t* bits,
+                          const SlicemapExrOptions& options) {
   Result<std::string> bytes = encode_slicemap_exr(width, height, words_per_column, bits, options);
   if (!bytes) {
     Status s = bytes.status();
@@ -492,9 +495,9 @@ Result<PackedBits> decode_slicemap_exr(const std::string& bytes, const std::stri
     by_index[idx] = &c;
   }
   if (by_index.empty() || by_index.begin()->first != 0)
-    return geom::bad_input("no UINT channel '" + prefix + "0' (slicemap channels are " + prefix + "0, " + prefix +
-                               "1, ...)",
-                           FileLoc{name});
+    return geom::bad_input(
+        "no UINT channel '" + prefix + "0' (slicemap channels are " + prefix + "0, " + prefix + "1, ...)",
+        FileLoc{name});
   const int nc = int(by_index.size());
   if (by_index.rbegin()->first != nc - 1) {
     int missing = 0;

@@ -76,8 +76,7 @@ class HeaderParser {
       skip_ws();
       if (key == "descr") {
         if (have_descr) return error_at("repeated key 'descr'", key_at);
-        if (pos_ < end_ && b_[pos_] == '[')
-          return error("unsupported dtype: structured arrays are not supported");
+        if (pos_ < end_ && b_[pos_] == '[') return error("unsupported dtype: structured arrays are not supported");
         VISCELL_RETURN_IF_ERROR(parse_string(descr));
         have_descr = true;
       } else if (key == "fortran_order") {
@@ -229,15 +228,14 @@ Result<std::string> encode_impl(std::span<const uint64_t> shape, std::span<const
   if (!checked_size(shape, 1, count) || !checked_size(shape, sizeof(T), bytes))
     return Status(Error::kInvalidArgument, "array shape " + shape_text(shape) + " overflows");
   if (values.size() != count)
-    return Status(Error::kInvalidArgument, "array of shape " + shape_text(shape) + " needs " +
-                                               std::to_string(count) + " values, got " +
-                                               std::to_string(values.size()));
+    return Status(Error::kInvalidArgument, "array of shape " + shape_text(shape) + " needs " + std::to_string(count) +
+                                               " values, got " + std::to_string(values.size()));
   if constexpr (std::same_as<T, uint8_t>) {
     if (as_bool)
       for (size_t i = 0; i < values.size(); ++i)
         if (values[i] > 1)
-          return Status(Error::kInvalidArgument, "bool array holds " + std::to_string(values[i]) + " at element " +
-                                                     std::to_string(i));
+          return Status(Error::kInvalidArgument,
+                        "bool array holds " + std::to_string(values[i]) + " at element " + std::to_string(i));
   }
   std::string dict = std::string("{'descr': '") + (as_bool ? "|b1" : descr_of<T>()) +
                      "', 'fortran_order': False, 'shape': " + shape_text(shape) + ", }";
@@ -308,8 +306,7 @@ Result<NpyArray> decode_npy(const std::string& bytes, const std::string& name) {
   VISCELL_RETURN_IF_ERROR(parser.parse(descr, fortran, shape));
   DTypeInfo dt{};
   if (!parse_descr(descr, dt))
-    return bad("unsupported dtype '" + descr + "' (supported: |u1 |b1 <u4 <u8 <f4 <f8 and >u4 >u8 >f4 >f8)",
-               header_at);
+    return bad("unsupported dtype '" + descr + "' (supported: |u1 |b1 <u4 <u8 <f4 <f8 and >u4 >u8 >f4 >f8)", header_at);
   if (fortran) return bad("fortran order not supported (save the array in C order)", header_at);
   uint64_t need = 0;
   if (!checked_size(shape, dt.item, need))
@@ -375,8 +372,8 @@ Status write_npy(const std::string& path, const NpyArray& array) {
   return geom::write_file_atomic(path, *bytes);
 }
 
-#define VIS_NPY_INSTANTIATE(T)                                                                        \
-  template Result<std::string> encode_npy<T>(std::span<const uint64_t>, std::span<const T>);       \
+#define VIS_NPY_INSTANTIATE(T)                                                               \
+  template Result<std::string> encode_npy<T>(std::span<const uint64_t>, std::span<const T>); \
   template Status write_npy<T>(const std::string&, std::span<const uint64_t>, std::span<const T>);
 VIS_NPY_INSTANTIATE(uint8_t)
 VIS_NPY_INSTANTIATE(uint32_t)

@@ -9,8 +9,7 @@ namespace vis {
 
 SetupResult setup_triangle(const std::array<geom::Vec3d, 3>& v, TriangleSetup& t) {
   for (const auto& p : v)
-    if (!(std::fabs(p[0]) <= kMaxPixelCoordinate) || !(std::fabs(p[1]) <= kMaxPixelCoordinate) ||
-        !std::isfinite(p[2]))
+    if (!(std::fabs(p[0]) <= kMaxPixelCoordinate) || !(std::fabs(p[1]) <= kMaxPixelCoordinate) || !std::isfinite(p[2]))
       return SetupResult::kOutOfRange;
   std::array<int64_t, 3> X, Y;
   std::array<double, 3> Z;

@@ -22,11 +22,11 @@
 namespace vis {
 namespace {
 
+using detail::slicemap::is_conservative;
 using detail::slicemap::Job;
+using detail::slicemap::run_tile;
 using detail::slicemap::Tile;
 using detail::slicemap::TileCounts;
-using detail::slicemap::is_conservative;
-using detail::slicemap::run_tile;
 using detail::slicemap::tri_grid;
 using geom::Vec3d;
 
@@ -44,7 +44,7 @@ uint64_t estimate_voxelize_bytes(const GridSpec& grid, const VoxelizeOptions& op
                                  size_t triangles) {
   const uint64_t cols = uint64_t(grid.width()) * uint64_t(grid.height());
   const uint64_t words = (uint64_t(grid.depth()) + 63) / 64;
-  uint64_t b = cols * words * 8;                                           // the bits
+  uint64_t b = cols * words * 8;                                                  // the bits
   b += uint64_t(vertices) * 24 * (options.rules == RasterRules::kExact ? 2 : 1);  // grid-space vertices
   if (grid.perspective) b += uint64_t(vertices) * 24;                             // camera coordinates
   b += uint64_t(triangles) * 16;  // (tile, triangle) pairs and ids, a few tiles per triangle
@@ -71,8 +71,7 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
                         "tile size " + std::to_string(options.tile_size) + " must be in [0, 2^20] (0 = automatic)");
   for (const auto& t : mesh.triangles)
     for (uint32_t i : t)
-      if (i >= mesh.positions.size())
-        return geom::Status(geom::Error::kInvalidArgument, "triangle index out of range");
+      if (i >= mesh.positions.size()) return geom::Status(geom::Error::kInvalidArgument, "triangle index out of range");
   VoxelizeStats st;
   st.triangles = mesh.triangles.size();
   st.estimated_bytes = estimate_voxelize_bytes(grid, options, mesh.positions.size(), mesh.triangles.size());
@@ -282,23 +281,23 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
       options.progress->report(double(g) / double(groups), "voxelize");
     }
     const int64_t t_begin = ntiles * g / groups, t_end = ntiles * (g + 1) / groups;
-  tbb::parallel_for(tbb::blocked_range<int64_t>(t_begin, t_end, 1), [&](const tbb::blocked_range<int64_t>& r) {
-    Tile& tile = tiles.local();
-    for (int64_t ti = r.begin(); ti < r.end(); ++ti) {
-      const size_t cnt = offset[ti + 1] - offset[ti];
-      if (cnt == 0) continue;
-      const int tx = int(ti % job.tiles_x), ty = int(ti / job.tiles_x);
-      tile.x0 = tx * job.T;
-      tile.y0 = ty * job.T;
-      tile.x1 = std::min(job.W, tile.x0 + job.T) - 1;
-      tile.y1 = std::min(job.H, tile.y0 + job.T) - 1;
-      tile.tw = tile.x1 - tile.x0 + 1;
-      tile.bits = out.data();
-      tile.W = job.W;
-      tile.words = job.words;
-      run_tile(job, tile, ids.data() + offset[ti], cnt, out, counts[ti]);
-    }
-  });
+    tbb::parallel_for(tbb::blocked_range<int64_t>(t_begin, t_end, 1), [&](const tbb::blocked_range<int64_t>& r) {
+      Tile& tile = tiles.local();
+      for (int64_t ti = r.begin(); ti < r.end(); ++ti) {
+        const size_t cnt = offset[ti + 1] - offset[ti];
+        if (cnt == 0) continue;
+        const int tx = int(ti % job.tiles_x), ty = int(ti / job.tiles_x);
+        tile.x0 = tx * job.T;
+        tile.y0 = ty * job.T;
+        tile.x1 = std::min(job.W, tile.x0 + job.T) - 1;
+        tile.y1 = std::min(job.H, tile.y0 + job.T) - 1;
+        tile.tw = tile.x1 - tile.x0 + 1;
+        tile.bits = out.data();
+        tile.W = job.W;
+        tile.words = job.words;
+        run_tile(job, tile, ids.data() + offset[ti], cnt, out, counts[ti]);
+      }
+    });
   }
   if (options.progress) options.progress->report(1.0, "voxelize");
   st.ms_raster = clock.lap_ms();

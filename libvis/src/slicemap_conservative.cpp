@@ -42,8 +42,8 @@ inline void exact_conservative(const Job& job, const Tile& tile, uint32_t t, Fn&
   for (int64_t y = y0; y <= y1; ++y)
     for (int64_t x = x0; x <= x1; ++x) {
       // Closed boxes overlap.
-      if (compare_at(umax, au, 2 * x) < 0 || compare_at(umin, au, 2 * x + 2) > 0 ||
-          compare_at(vmax, av, 2 * y) < 0 || compare_at(vmin, av, 2 * y + 2) > 0)
+      if (compare_at(umax, au, 2 * x) < 0 || compare_at(umin, au, 2 * x + 2) > 0 || compare_at(vmax, av, 2 * y) < 0 ||
+          compare_at(vmin, av, 2 * y + 2) > 0)
         continue;
       bool in = true;
       if (e.orientation != 0) {

@@ -42,15 +42,14 @@ inline double cmag_of(const ExactTri& e) {
 
 // Exact "w(h) <= crossing depth at the centre of (x, y)" (positive orientation).
 inline bool exact_at_or_before(const Job& job, const ExactTri& e, int x, int y, int64_t h) {
-  return orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * int64_t(x) + 1, job.ax[1], 2 * int64_t(y) + 1,
-                     job.ax[2], h) <= 0;
+  return orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * int64_t(x) + 1, job.ax[1], 2 * int64_t(y) + 1, job.ax[2],
+                     h) <= 0;
 }
 
 // Calls fn(x, y, m_or_cell) for each exact fragment: for solid, m = number of
 // centres at or before the crossing; for surface, the cell (or skips).
 template <class Fn>
-inline void exact_fragments(const Job& job, const Tile& tile, uint32_t t, bool surface, uint64_t& fallbacks,
-                            Fn&& fn) {
+inline void exact_fragments(const Job& job, const Tile& tile, uint32_t t, bool surface, uint64_t& fallbacks, Fn&& fn) {
   const ExactTri e = exact_tri(job, t);
   if (e.orientation == 0) return;
   double umin = e.g[0][0], umax = umin, vmin = e.g[0][1], vmax = vmin;
@@ -79,16 +78,15 @@ inline void exact_fragments(const Job& job, const Tile& tile, uint32_t t, bool s
         while (m < n && exact_at_or_before(job, e, int(x), int(y), 2 * m + 1)) ++m;
         fn(int(x), int(y), m);
       } else {
-        int64_t k = std::isfinite(tz) ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(tz, -1.0, double(n)))), 0,
-                                                            n - 1)
-                                      : 0;
+        int64_t k =
+            std::isfinite(tz) ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(tz, -1.0, double(n)))), 0, n - 1) : 0;
         while (k > 0 && !exact_at_or_before(job, e, int(x), int(y), 2 * k)) --k;
         while (k < n - 1 && exact_at_or_before(job, e, int(x), int(y), 2 * (k + 1))) ++k;
         if (!exact_at_or_before(job, e, int(x), int(y), 2 * k)) continue;  // before the near plane
         if (k == n - 1) {
           // Beyond the far plane unless the crossing is at or before it.
-          const int s = orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * x + 1, job.ax[1], 2 * y + 1,
-                                    job.ax[2], 2 * int64_t(n));
+          const int s = orient3d_at(e.p[0], e.p[1], e.p[2], job.ax[0], 2 * x + 1, job.ax[1], 2 * y + 1, job.ax[2],
+                                    2 * int64_t(n));
           if (s < 0) continue;
         }
         fn(int(x), int(y), k);
@@ -156,9 +154,7 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
       if (!in) continue;
       const double nQ = geom::dot(n, Q);
       const double tz = nQ != 0 ? job.cam.slice_of(1.0 / (nA / nQ)) : 0.5 * N;
-      auto before = [&](int64_t h) {
-        return persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, h) <= 0;
-      };
+      auto before = [&](int64_t h) { return persp_depth(job.ecam, P[0], P[1], P[2], 2 * x + 1, 2 * y + 1, h) <= 0; };
       if (!surface) {
         int64_t m = prefix_count(tz, N);
         if (m < 0) m = N / 2;
@@ -166,9 +162,8 @@ inline void exact_fragments_persp(const Job& job, const Tile& tile, uint32_t t, 
         while (m < N && before(2 * m + 1)) ++m;
         fn(int(x), int(y), m);
       } else {
-        int64_t k = std::isfinite(tz) ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(tz, -1.0, double(N)))), 0,
-                                                            N - 1)
-                                      : 0;
+        int64_t k =
+            std::isfinite(tz) ? std::clamp<int64_t>(int64_t(std::floor(std::clamp(tz, -1.0, double(N)))), 0, N - 1) : 0;
         while (k > 0 && !before(2 * k)) --k;
         while (k < N - 1 && before(2 * (k + 1))) ++k;
         if (!before(2 * k)) continue;  // before the near plane

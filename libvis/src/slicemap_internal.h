@@ -82,10 +82,10 @@ struct Job {
   bool persp = false;
   PerspectiveCamera cam;
   ExactCamera ecam;
-  std::vector<Vec3d> c;                     // camera coordinates per vertex
-  uint32_t nt = 0;                          // mesh triangles; ids >= nt are clipped pieces (gpu rules)
-  std::vector<std::array<Vec3d, 3>> extra;  // clipped pieces, projected
-  std::vector<uint32_t> clipped;            // sorted ids of the triangles crossing the clip plane
+  std::vector<Vec3d> c;                            // camera coordinates per vertex
+  uint32_t nt = 0;                                 // mesh triangles; ids >= nt are clipped pieces (gpu rules)
+  std::vector<std::array<Vec3d, 3>> extra;         // clipped pieces, projected
+  std::vector<uint32_t> clipped;                   // sorted ids of the triangles crossing the clip plane
   std::vector<std::array<double, 4>> clipped_box;  // their projected pixel bounds (exact rules)
   // Slice coordinate of a fragment's depth attribute.
   double slice(double d) const { return persp ? cam.slice_of(d) : d; }

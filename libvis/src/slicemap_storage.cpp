@@ -1,8 +1,7 @@
 // Slicemap storage: the column words (calloc, or mmap with 2 MiB pages for
 // large grids), voxel lookup, the set-bit count, dense and GPU-channel exports.
 // Based on: thesis ch. 7 §3.1 (grid encoding), §3.6 (the 32nd-bit variant).
-#include "vis/slicemap.h"
-
+#include <sys/mman.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -11,9 +10,8 @@
 #include <limits>
 #include <new>
 
-#include <sys/mman.h>
-
 #include "slicemap_internal.h"
+#include "vis/slicemap.h"
 
 namespace vis {
 
@@ -37,7 +35,8 @@ Slicemap::Slicemap(const GridSpec& grid, Slicing slicing)
     if (base == MAP_FAILED) throw std::bad_alloc();
     const uintptr_t aligned = (reinterpret_cast<uintptr_t>(base) + kHuge - 1) & ~uintptr_t(kHuge - 1);
     madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
-    bits_ = std::unique_ptr<uint64_t[], detail::BitsDeleter>(reinterpret_cast<uint64_t*>(aligned), detail::BitsDeleter{base, len});
+    bits_ = std::unique_ptr<uint64_t[], detail::BitsDeleter>(reinterpret_cast<uint64_t*>(aligned),
+                                                             detail::BitsDeleter{base, len});
   } else {
     bits_.reset(static_cast<uint64_t*>(std::calloc(bytes / sizeof(uint64_t), sizeof(uint64_t))));
     if (!bits_) throw std::bad_alloc();

@@ -54,8 +54,7 @@ CommandResult viscell(const std::vector<std::string>& args) {
 void expect_one_error_line(const CommandResult& r, const std::string& name) {
   ASSERT_FALSE(r.err.empty()) << "no message on stderr";
   const size_t nl = r.err.find('\n');
-  EXPECT_TRUE(nl == std::string::npos || nl == r.err.size() - 1)
-      << "stderr has more than one line:\n" << r.err;
+  EXPECT_TRUE(nl == std::string::npos || nl == r.err.size() - 1) << "stderr has more than one line:\n" << r.err;
   EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << "stderr does not start with 'error: ': " << r.err;
   EXPECT_NE(r.err.find(name), std::string::npos) << "the message does not name '" << name << "': " << r.err;
 }

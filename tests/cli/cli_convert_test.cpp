@@ -114,8 +114,7 @@ std::string case_name(const Case& c) {
 /// bbox is `bbox`.
 double coordinate_tolerance(const Target& t, const Source& s, const json& bbox, double x) {
   switch (t.loss) {
-    case Loss::kExact:
-      return 0;
+    case Loss::kExact: return 0;
     case Loss::kFloat32:
       // Round to nearest float32: |fl(x) - x| <= 2^-24 |x|.
       return s.float32_positions ? 0 : std::ldexp(std::fabs(x), -24);
@@ -123,8 +122,7 @@ double coordinate_tolerance(const Target& t, const Source& s, const json& bbox, 
       // Draco: one step over the largest extent in 2^bits - 1 steps; the
       // decoder reconstructs in float32, hence the extra rounding.
       double range = 0;
-      for (int a = 0; a < 3; ++a)
-        range = std::max(range, bbox["max"][a].get<double>() - bbox["min"][a].get<double>());
+      for (int a = 0; a < 3; ++a) range = std::max(range, bbox["max"][a].get<double>() - bbox["min"][a].get<double>());
       return range / (std::ldexp(1.0, t.bits) - 1) + std::ldexp(std::fabs(x), -23);
     }
   }

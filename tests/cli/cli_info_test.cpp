@@ -78,9 +78,8 @@ void expect_matches_reference(const json& got, const json& want) {
   std::vector<std::string> skip = want.value("triangulation_dependent", std::vector<std::string>{});
   auto skipped = [&](const std::string& k) { return std::find(skip.begin(), skip.end(), k) != skip.end(); };
   const json tol = want.value("tolerance", json::object());
-  for (const char* k : {"vertices", "triangles", "components", "boundary_edges", "boundary_loops",
-                        "non_manifold_edges", "non_manifold_vertices", "degenerate_triangles",
-                        "duplicate_triangles"}) {
+  for (const char* k : {"vertices", "triangles", "components", "boundary_edges", "boundary_loops", "non_manifold_edges",
+                        "non_manifold_vertices", "degenerate_triangles", "duplicate_triangles"}) {
     if (skipped(k)) continue;
     ASSERT_TRUE(got.contains(k) && got[k].is_number_integer()) << k << " missing or not an integer";
     EXPECT_EQ(got[k].get<int64_t>(), want[k].get<int64_t>()) << k;
@@ -113,8 +112,8 @@ void expect_matches_reference(const json& got, const json& want) {
   if (!skipped("volume")) {
     ASSERT_TRUE(got.contains("volume"));
     if (want["volume"].is_null()) {
-      EXPECT_TRUE(got["volume"].is_null()) << "volume should be null (not closed, or inconsistently oriented), got "
-                                           << got["volume"];
+      EXPECT_TRUE(got["volume"].is_null())
+          << "volume should be null (not closed, or inconsistently oriented), got " << got["volume"];
     } else {
       ASSERT_TRUE(got["volume"].is_number()) << "volume: " << got["volume"];
       const double g = got["volume"].get<double>(), w = want["volume"].get<double>();

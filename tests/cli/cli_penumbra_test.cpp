@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "run_command.h"
-#include "test_files.h"
 #include "geom/io.h"
 #include "geom/vec.h"
+#include "run_command.h"
+#include "test_files.h"
 #include "test_paths.h"
 
 namespace {
@@ -41,8 +41,9 @@ TEST(CliPenumbra, RectLightJsonAreaAndConventions) {
   ASSERT_TRUE(d.ok());
   const std::string mesh = write_obj(d, "t.obj", "v 0 0 1\nv 1 0 1\nv 0 1 1\nf 1 2 3\n");
   const std::string out = d.file("r.json");
-  const CommandResult r = viscell({"penumbra", mesh, "--light-rect", "0", "0", "2", "1", "0", "0", "0", "1", "0",
-                                   "--receiver-plane", "0", "0", "0", "0", "0", "1", "--out", out, "--json"});
+  const CommandResult r = viscell({"penumbra", mesh,    "--light-rect",     "0", "0", "2", "1", "0", "0", "0",
+                                   "1",        "0",     "--receiver-plane", "0", "0", "0", "0", "0", "1", "--out",
+                                   out,        "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.describe();
   const json rep = json::parse(r.out, nullptr, false);
   ASSERT_TRUE(rep.is_object());
@@ -74,8 +75,8 @@ TEST(CliPenumbra, SphereDegenerateTriangleAndSvg) {
   TempDir d;
   ASSERT_TRUE(d.ok());
   const std::string mesh = write_obj(d, "p.obj", "v 0 0 1\nv 0 0 1\nv 0 0 1\nv 1 0 1\nv 0 1 1\nf 1 2 3\nf 1 4 5\n");
-  const CommandResult r = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0",
-                                   "0", "0", "0", "0", "1", "--json", "--quiet"});
+  const CommandResult r = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0", "0",
+                                   "0", "0", "0", "1", "--json", "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.describe();
   const json rep = json::parse(r.out, nullptr, false);
   ASSERT_TRUE(rep.is_object());
@@ -84,8 +85,8 @@ TEST(CliPenumbra, SphereDegenerateTriangleAndSvg) {
   EXPECT_TRUE(rep["regions"][1].contains("arcs"));
   EXPECT_GT(rep["regions"][1]["area"].get<double>(), geom::kPi / 15);
   const std::string svg = d.file("r.svg");
-  const CommandResult s = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0",
-                                   "0", "0", "0", "0", "1", "--umbra", "--out", svg, "--quiet"});
+  const CommandResult s = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0", "0",
+                                   "0", "0", "0", "1", "--umbra", "--out", svg, "--quiet"});
   ASSERT_EQ(s.exit_code, 0) << s.describe();
   const std::string text = testing_files::read_bytes(svg);
   EXPECT_EQ(text.rfind("<?xml", 0), 0u);
@@ -98,7 +99,8 @@ TEST(CliPenumbra, SphereDegenerateTriangleAndSvg) {
 TEST(CliPenumbra, ObjOutputAndBounds) {
   TempDir d;
   ASSERT_TRUE(d.ok());
-  const std::string mesh = write_obj(d, "t.obj", "v 0 0 1\nv 1 0 1\nv 0 1 1\nv 0 0 9\nv 1 0 9\nv 0 1 9\nf 1 2 3\nf 4 5 6\n");
+  const std::string mesh =
+      write_obj(d, "t.obj", "v 0 0 1\nv 1 0 1\nv 0 1 1\nv 0 0 9\nv 1 0 9\nv 0 1 9\nf 1 2 3\nf 4 5 6\n");
   // Nested: kgon:4 contains kgon:16 contains the exact region; so does the AABB.
   double prev = 1e300, aabb = 0;
   for (const char* b : {"kgon:4", "kgon:16", "exact", "aabb"}) {
@@ -121,8 +123,9 @@ TEST(CliPenumbra, ObjOutputAndBounds) {
   // area is the regions' total area, for OBJ and PLY alike.
   for (const char* ext : {"obj", "ply"}) {
     const std::string out = d.file(std::string("r.") + ext);
-    const CommandResult r = viscell({"penumbra", mesh, "--light-rect", "0", "0", "2", "1", "0", "0", "0", "1", "0",
-                                     "--receiver-plane", "0", "0", "0", "0", "0", "1", "--out", out, "--json"});
+    const CommandResult r = viscell({"penumbra", mesh,    "--light-rect",     "0", "0", "2", "1", "0", "0", "0",
+                                     "1",        "0",     "--receiver-plane", "0", "0", "0", "0", "0", "1", "--out",
+                                     out,        "--json"});
     ASSERT_EQ(r.exit_code, 0) << r.describe();
     auto m = geom::read_mesh(out);
     ASSERT_TRUE(m.is_ok()) << m.status().to_string();
@@ -151,8 +154,8 @@ TEST(CliPenumbra, Errors) {
                "1", "--out", out});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_EQ(d.entries(), std::vector<std::string>{"t.obj"});
-  r = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0", "0", "0", "0", "0",
-               "1", "--bound", "kgon:2"});
+  r = viscell({"penumbra", mesh, "--light-sphere", "0", "0", "5", "1", "--receiver-plane", "0", "0", "0", "0", "0", "1",
+               "--bound", "kgon:2"});
   EXPECT_EQ(r.exit_code, 1) << r.describe();
 }
 

@@ -31,8 +31,15 @@ struct Out {
 };
 
 Out repair(const std::string& rel, const std::string& out, std::vector<std::string> extra = {}) {
-  std::vector<std::string> argv{testing_paths::viscell(), "repair", testing_paths::data("degenerate/" + rel), out,
-                                "--json", "--check-resolution", "16", "--hausdorff-samples", "5000"};
+  std::vector<std::string> argv{testing_paths::viscell(),
+                                "repair",
+                                testing_paths::data("degenerate/" + rel),
+                                out,
+                                "--json",
+                                "--check-resolution",
+                                "16",
+                                "--hausdorff-samples",
+                                "5000"};
   argv.insert(argv.end(), extra.begin(), extra.end());
   Out o;
   o.r = testing_cmd::run_command(argv, testing_cmd::with_timeout(120));

@@ -9,17 +9,17 @@
 #include <string>
 #include <vector>
 
+#include "geom/vec.h"
 #include "run_command.h"
 #include "test_files.h"
-#include "geom/vec.h"
 #include "test_paths.h"
 
 namespace {
 
+using geom::kPi;
 using nlohmann::json;
 using testing_cmd::CommandResult;
 using testing_cmd::run_command;
-using geom::kPi;
 
 json run_json(const std::vector<std::string>& args, CommandResult& r) {
   std::vector<std::string> argv{testing_paths::viscell(), "validity"};
@@ -51,9 +51,9 @@ TEST(CliValidity, ExtentAndTest2d) {
 
 TEST(CliValidity, InvalidTestExits3AndUnboundedIsNull) {
   CommandResult r;
-  json j = run_json({"--point", "0", "2", "--viewpoint", "0", "0", "--theta-deg", "5", "--direction", "0", "1",
-                     "--test", "1", "2"},
-                    r);
+  json j = run_json(
+      {"--point", "0", "2", "--viewpoint", "0", "0", "--theta-deg", "5", "--direction", "0", "1", "--test", "1", "2"},
+      r);
   EXPECT_EQ(r.exit_code, 3) << r.describe();
   ASSERT_TRUE(j.is_object());
   EXPECT_TRUE(j["extent"].is_null());  // moving straight away from the only viewpoint
@@ -66,9 +66,10 @@ TEST(CliValidity, RegionSvgAndFace) {
   ASSERT_TRUE(dir.ok());
   const std::string svg = dir.file("r.svg");
   CommandResult r;
-  json j = run_json({"--point", "0", "2", "--point", "1.5", "1", "--viewcell-segment", "-1", "0", "1", "0",
-                     "--theta-deg", "8", "--region", "64", "--svg", svg, "--face", "-3", "1", "3", "1.5", "--normal",
-                     "0", "1"},
+  json j = run_json({"--point", "0",        "2", "--point", "1.5",         "1", "--viewcell-segment",
+                     "-1",      "0",        "1", "0",       "--theta-deg", "8", "--region",
+                     "64",      "--svg",    svg, "--face",  "-3",          "1", "3",
+                     "1.5",     "--normal", "0", "1"},
                     r);
   ASSERT_EQ(r.exit_code, 0) << r.describe();
   ASSERT_EQ(j["region"]["regions"].size(), 2u);
@@ -99,8 +100,8 @@ TEST(CliValidity, MappingReportsWorstPair) {
   EXPECT_NEAR(j["mapping"]["max_error"]["rad"].get<double>(), 2 * std::atan(0.15 / 2), 1e-13);
   // A malformed line names the file and the line.
   ASSERT_TRUE(testing_files::write_bytes(pairs, "0 2 0.01 2\n0 2 x 2\n"));
-  CommandResult bad = run_command({testing_paths::viscell(), "validity", "--mapping", pairs, "--viewcell-segment",
-                                   "-1", "0", "1", "0", "--theta-deg", "2"});
+  CommandResult bad = run_command({testing_paths::viscell(), "validity", "--mapping", pairs, "--viewcell-segment", "-1",
+                                   "0", "1", "0", "--theta-deg", "2"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find(pairs + ":2"), std::string::npos) << bad.err;
   EXPECT_TRUE(bad.out.empty());
@@ -110,8 +111,8 @@ TEST(CliValidity, ThreeDimensionalHalfspaceAndMesh) {
   testing_files::TempDir dir;
   const std::string obj = dir.file("region.obj");
   CommandResult r;
-  json j = run_json({"--point", "0", "0", "2", "--halfspace", "0", "0", "0", "0", "0", "-1", "--theta-deg", "10",
-                     "--direction", "1", "0", "0", "--region", "6", "--out", obj},
+  json j = run_json({"--point",     "0",  "0",           "2", "--halfspace", "0", "0",        "0", "0",     "0", "-1",
+                     "--theta-deg", "10", "--direction", "1", "0",           "0", "--region", "6", "--out", obj},
                     r);
   ASSERT_EQ(r.exit_code, 0) << r.describe();
   EXPECT_EQ(j["dimension"], 3);

@@ -39,9 +39,34 @@ std::string half_plane_obj() {
 std::vector<std::string> base(const std::string& cmd) {
   std::vector<std::string> a{testing_paths::viscell()};
   if (cmd == "check") a.push_back("check");
-  a.insert(a.end(), {"visibility", half_plane_obj(), "--source", "0", "0", "0", "1", "0", "0", "0", "1", "0",
-                     "--receiver", "0", "0", "2", "1", "0", "0", "0", "1", "0", "--receiver-res", "2", "1",
-                     "--samples", "4", "--json"});
+  a.insert(a.end(), {"visibility",
+                     half_plane_obj(),
+                     "--source",
+                     "0",
+                     "0",
+                     "0",
+                     "1",
+                     "0",
+                     "0",
+                     "0",
+                     "1",
+                     "0",
+                     "--receiver",
+                     "0",
+                     "0",
+                     "2",
+                     "1",
+                     "0",
+                     "0",
+                     "0",
+                     "1",
+                     "0",
+                     "--receiver-res",
+                     "2",
+                     "1",
+                     "--samples",
+                     "4",
+                     "--json"});
   return a;
 }
 
@@ -131,7 +156,7 @@ const vis::Patch kReceiver{{0, 0, 2}, {1, 0, 0}, {0, 1, 0}};
 // The half plane plus a tilted triangle, as a mesh for the brute force and as an .obj.
 geom::Mesh tilted_scene() {
   geom::Mesh m;
-  m.positions = {{-10, -10, 1}, {0.4, -10, 1}, {0.4, 10, 1}, {-10, 10, 1},
+  m.positions = {{-10, -10, 1},   {0.4, -10, 1},   {0.4, 10, 1},   {-10, 10, 1},
                  {0.5, 0.2, 0.8}, {0.9, 0.3, 1.2}, {0.7, 0.9, 1.0}};
   m.triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}};
   return m;
@@ -153,9 +178,34 @@ std::string tilted_obj() {
 std::vector<std::string> args(const std::string& cmd, const std::string& mesh, int samples, int w, int h) {
   std::vector<std::string> a{testing_paths::viscell()};
   if (cmd == "check") a.push_back("check");
-  a.insert(a.end(), {"visibility", mesh, "--source", "0", "0", "0", "1", "0", "0", "0", "1", "0", "--receiver",
-                     "0", "0", "2", "1", "0", "0", "0", "1", "0", "--receiver-res", std::to_string(w),
-                     std::to_string(h), "--samples", std::to_string(samples), "--json"});
+  a.insert(a.end(), {"visibility",
+                     mesh,
+                     "--source",
+                     "0",
+                     "0",
+                     "0",
+                     "1",
+                     "0",
+                     "0",
+                     "0",
+                     "1",
+                     "0",
+                     "--receiver",
+                     "0",
+                     "0",
+                     "2",
+                     "1",
+                     "0",
+                     "0",
+                     "0",
+                     "1",
+                     "0",
+                     "--receiver-res",
+                     std::to_string(w),
+                     std::to_string(h),
+                     "--samples",
+                     std::to_string(samples),
+                     "--json"});
   return a;
 }
 std::vector<std::string> operator+(std::vector<std::string> a, const std::vector<std::string>& b) {
@@ -287,9 +337,9 @@ TEST(CliVisibility, OutRaysAreUnblockedByBruteForceAndCountTheVisibleBits) {
   for (const int cap : {100000, 10}) {
     SCOPED_TRACE(cap);
     const std::string ply = process_dir().file("rays.ply");
-    auto r = run_command(args("visibility", tilted_obj(), N, W, H) +
-                         std::vector<std::string>{"--out-rays", ply, "--max-rays", std::to_string(cap),
-                                                  "--out-hidden", npy});
+    auto r = run_command(
+        args("visibility", tilted_obj(), N, W, H) +
+        std::vector<std::string>{"--out-rays", ply, "--max-rays", std::to_string(cap), "--out-hidden", npy});
     ASSERT_EQ(r.exit_code, 0) << r.describe();
     const json j = json::parse(r.out);
     std::vector<uint64_t> shape, data;
@@ -327,8 +377,8 @@ TEST(CliVisibility, SwapGivesTheTransposedHiddenMapBitForBit) {
   // doubles ((a+½)/n, (b+½)/n), so swapping the patches transposes (texel, sample).
   const int n = 4;
   const std::string plain = process_dir().file("plain.npy"), swapped = process_dir().file("swapped.npy");
-  auto r0 = run_command(args("visibility", tilted_obj(), n * n, n, n) +
-                        std::vector<std::string>{"--out-hidden", plain});
+  auto r0 =
+      run_command(args("visibility", tilted_obj(), n * n, n, n) + std::vector<std::string>{"--out-hidden", plain});
   ASSERT_EQ(r0.exit_code, 0) << r0.describe();
   EXPECT_EQ(json::parse(r0.out)["orientation"], "samples_on_source");
   auto r1 = run_command(args("visibility", tilted_obj(), n * n, n, n) +
@@ -438,8 +488,8 @@ TEST(CliVisibility, DecorrelationIsDeterministicAndAgreesWithEmbree) {
   EXPECT_EQ(testing_files::read_bytes(a), testing_files::read_bytes(b));
   EXPECT_NE(testing_files::read_bytes(a), testing_files::read_bytes(flat));  // the offsets change some pairs
   for (const char* seed : {"5", "6"}) {
-    auto c = run_command(args("check", tilted_obj(), 16, 8, 6) +
-                         std::vector<std::string>{"--decorrelate", "--seed", seed});
+    auto c =
+        run_command(args("check", tilted_obj(), 16, 8, 6) + std::vector<std::string>{"--decorrelate", "--seed", seed});
     ASSERT_EQ(c.exit_code, 0) << c.describe();
     EXPECT_EQ(json::parse(c.out)["classes"]["ours_wrong"], 0);
   }
@@ -455,10 +505,8 @@ TEST(CliVisibility, BadSourceAndHeightFilesExit2NamingTheFile) {
   const std::string garbage = process_dir().file("garbage_texture.png");
   testing_files::write_bytes(garbage, "not a png");
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
-      {{"--source-mask", empty}, "black_mask.png"},
-      {{"--source-mask", missing}, "no_such_mask.png"},
-      {{"--source-texture", garbage}, "garbage_texture.png"},
-      {{"--receiver-height", small}, "small_heights.exr"},
+      {{"--source-mask", empty}, "black_mask.png"},           {{"--source-mask", missing}, "no_such_mask.png"},
+      {{"--source-texture", garbage}, "garbage_texture.png"}, {{"--receiver-height", small}, "small_heights.exr"},
       {{"--receiver-height", missing_h}, "no_heights.exr"},
   };
   for (const auto& [extra, name] : cases) {

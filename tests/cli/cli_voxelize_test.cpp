@@ -87,7 +87,8 @@ TEST(CliVoxelize, AxesRulesAndFormats) {
         SCOPED_TRACE(axis + " " + rules + " " + ext);
         auto args = base(mesh);
         const std::string out = process_dir().file("box_" + axis + rules + "." + ext);
-        for (std::string a : std::vector<std::string>{"--res", "16", "--axis", axis, "--rules", rules, "--json", "--out", out})
+        for (std::string a :
+             std::vector<std::string>{"--res", "16", "--axis", axis, "--rules", rules, "--json", "--out", out})
           args.push_back(a);
         auto r = run_command(args);
         ASSERT_EQ(r.exit_code, 0) << r.describe();
@@ -112,7 +113,8 @@ TEST(CliVoxelize, ModesAndLocalSlicing) {
   for (std::string mode : {"surface", "conservative-surface", "conservative-solid", "interior"})
     for (std::string slicing : {"uniform", "local"}) {
       auto args = base(mesh);
-      for (std::string a : std::vector<std::string>{"--res", "12", "--mode", mode, "--slicing", slicing, "--json"}) args.push_back(a);
+      for (std::string a : std::vector<std::string>{"--res", "12", "--mode", mode, "--slicing", slicing, "--json"})
+        args.push_back(a);
       auto r = run_command(args);
       ASSERT_EQ(r.exit_code, 0) << mode << " " << slicing << " " << r.describe();
       json j = json::parse(r.out);
@@ -137,18 +139,37 @@ TEST(CliVoxelize, ExitStatuses) {
   auto bad_out = run_command({testing_paths::viscell(), "voxelize", mesh, "--out", process_dir().file("x.txt")});
   EXPECT_EQ(bad_out.exit_code, 1) << bad_out.describe();
   // A perspective grid needs --eye, --target and --fov-deg; --bbox / --axis and .binvox do not apply.
-  auto persp = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0"});
+  auto persp =
+      run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0"});
   EXPECT_EQ(persp.exit_code, 1) << persp.describe();
   EXPECT_NE(persp.err.find("--fov-deg"), std::string::npos) << persp.err;
-  auto pbox = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0",
-                           "--fov-deg", "40", "--bbox", "0", "0", "0", "1", "1", "1"});
+  auto pbox = run_command({testing_paths::viscell(),
+                           "voxelize",
+                           mesh,
+                           "--eye",
+                           "0",
+                           "0",
+                           "5",
+                           "--target",
+                           "0",
+                           "0",
+                           "0",
+                           "--fov-deg",
+                           "40",
+                           "--bbox",
+                           "0",
+                           "0",
+                           "0",
+                           "1",
+                           "1",
+                           "1"});
   EXPECT_EQ(pbox.exit_code, 1) << pbox.describe();
   auto pbin = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4",
                            "0.5", "0", "--fov-deg", "40", "--out", process_dir().file("p.binvox")});
   EXPECT_EQ(pbin.exit_code, 1) << pbin.describe();
   EXPECT_FALSE(std::filesystem::exists(process_dir().file("p.binvox")));
-  auto behind = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4", "0.5",
-                             "9", "--fov-deg", "40"});
+  auto behind = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4",
+                             "0.5", "9", "--fov-deg", "40"});
   EXPECT_EQ(behind.exit_code, 1) << behind.describe();
   EXPECT_NE(behind.err.find("behind the eye"), std::string::npos) << behind.err;
 }
@@ -157,8 +178,26 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
   const std::string mesh = box_obj();
   const std::string out = process_dir().file("persp.npy");
   // Looking along +Z from below the box: default up +Y, right = +Z × +Y = −X.
-  auto r = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
-                        "0.5", "--fov-deg", "30", "--res", "20", "16", "24", "--json", "--out", out});
+  auto r = run_command({testing_paths::viscell(),
+                        "voxelize",
+                        mesh,
+                        "--eye",
+                        "0.42",
+                        "0.52",
+                        "-2",
+                        "--target",
+                        "0.42",
+                        "0.52",
+                        "0.5",
+                        "--fov-deg",
+                        "30",
+                        "--res",
+                        "20",
+                        "16",
+                        "24",
+                        "--json",
+                        "--out",
+                        out});
   ASSERT_EQ(r.exit_code, 0) << r.describe();
   json j = json::parse(r.out);
   EXPECT_EQ(j["grid"]["type"], "perspective");
@@ -182,9 +221,32 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
   // Column (10, 8) looks at the box's centre region: every slice is set.
   for (int k = 0; k < 24; ++k) EXPECT_EQ(data[(size_t(10) * 16 + 8) * 24 + k], 1) << k;
   // Explicit --near/--far, --up, and the exr output.
-  auto e = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
-                        "0.5", "--up", "1", "0", "0", "--fov-deg", "30", "--near", "2", "--far", "3", "--res", "16",
-                        "--json", "--out", process_dir().file("persp.exr")});
+  auto e = run_command({testing_paths::viscell(),
+                        "voxelize",
+                        mesh,
+                        "--eye",
+                        "0.42",
+                        "0.52",
+                        "-2",
+                        "--target",
+                        "0.42",
+                        "0.52",
+                        "0.5",
+                        "--up",
+                        "1",
+                        "0",
+                        "0",
+                        "--fov-deg",
+                        "30",
+                        "--near",
+                        "2",
+                        "--far",
+                        "3",
+                        "--res",
+                        "16",
+                        "--json",
+                        "--out",
+                        process_dir().file("persp.exr")});
   ASSERT_EQ(e.exit_code, 0) << e.describe();
   json je = json::parse(e.out);
   EXPECT_EQ(je["grid"]["near"].get<double>(), 2.0);
@@ -195,9 +257,27 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
 
 TEST(CliCheckVoxelize, PerspectiveRealMeshNoOursWrong) {
   for (std::string rules : {"gpu", "exact"}) {
-    auto r = run_command({testing_paths::viscell(), "check", "voxelize", testing_paths::shared("cad/spot.obj"), "--eye", "2",
-                          "-3", "1.5", "--target", "0", "0", "0.3", "--fov-deg", "35", "--res", "48", "40", "56", "--rules",
-                          rules, "--json"});
+    auto r = run_command({testing_paths::viscell(),
+                          "check",
+                          "voxelize",
+                          testing_paths::shared("cad/spot.obj"),
+                          "--eye",
+                          "2",
+                          "-3",
+                          "1.5",
+                          "--target",
+                          "0",
+                          "0",
+                          "0.3",
+                          "--fov-deg",
+                          "35",
+                          "--res",
+                          "48",
+                          "40",
+                          "56",
+                          "--rules",
+                          rules,
+                          "--json"});
     ASSERT_EQ(r.exit_code, 0) << r.describe();
     json j = json::parse(r.out);
     EXPECT_EQ(j["classes"]["ours_wrong"].get<uint64_t>(), 0u);

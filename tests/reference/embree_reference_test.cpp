@@ -192,7 +192,8 @@ TEST(EmbreeReference, CubeMatchesBruteForce) {
 
 TEST(EmbreeReference, TetrahedronMatchesBruteForce) {
   geom::Mesh tet = tetrahedron();
-  for (auto q : {check::EmbreeBuildQuality::kLow, check::EmbreeBuildQuality::kMedium, check::EmbreeBuildQuality::kHigh}) {
+  for (auto q :
+       {check::EmbreeBuildQuality::kLow, check::EmbreeBuildQuality::kMedium, check::EmbreeBuildQuality::kHigh}) {
     check::EmbreeOptions o;
     o.quality = q;
     auto ref = check::EmbreeReference::build(tet, o);

@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "check/embree_reference.h"
-#include "geom/vec.h"
 #include "geom/io.h"
 #include "geom/penumbra.h"
+#include "geom/vec.h"
 #include "test_paths.h"
 
 namespace {
@@ -208,8 +208,7 @@ std::optional<Vec3d> witness_polygon(const Vec3d& x, const std::array<Vec3d, 3>&
   for (const Vec3d& p : v) poly.push_back(to2(p));
   auto signed_area = [](const std::vector<std::array<LD, 2>>& q) {
     LD a = 0;
-    for (size_t i = 0; i < q.size(); ++i)
-      a += q[i][0] * q[(i + 1) % q.size()][1] - q[(i + 1) % q.size()][0] * q[i][1];
+    for (size_t i = 0; i < q.size(); ++i) a += q[i][0] * q[(i + 1) % q.size()][1] - q[(i + 1) % q.size()][0] * q[i][1];
     return a / 2;
   };
   if (signed_area(tri2) < 0) std::reverse(tri2.begin(), tri2.end());
@@ -293,8 +292,8 @@ struct Stats {
 // its centroid by that fraction first, and violations are counted, not
 // reported.
 void check_region(const std::array<Vec3d, 3>& tri, const geom::Light& light, const geom::ReceiverPlane& rp,
-                  const geom::PenumbraOptions& opt, bool check_tight, const std::vector<Vec3d>& samples,
-                  Stats& st, double shrink = 0) {
+                  const geom::PenumbraOptions& opt, bool check_tight, const std::vector<Vec3d>& samples, Stats& st,
+                  double shrink = 0) {
   geom::Mesh m;
   m.positions = {tri[0], tri[1], tri[2]};
   m.triangles = {{0, 1, 2}};
@@ -330,7 +329,7 @@ void check_region(const std::array<Vec3d, 3>& tri, const geom::Light& light, con
       ++st.violations;
       if (shrink == 0)
         ADD_FAILURE() << "outside point hides a light sample: x = " << segs[i].a[0] << " " << segs[i].a[1] << " "
-                    << segs[i].a[2];
+                      << segs[i].a[2];
     }
   }
   if (!check_tight) return;
@@ -425,15 +424,15 @@ void run_tris(const geom::Light& light, const geom::ReceiverPlane& rp, const std
     if (tight && b == "exact") {
       EXPECT_GT(st.witnesses, 0);
     }
-    std::printf("[penumbra-ref] %s %s: %ld segments, %ld embree hits, %ld violations; %ld inside points, %ld "
-                "witnesses\n",
-                geom::light_kind(light), b.c_str(), st.segments, st.embree_hits, st.violations, st.inside_points,
-                st.witnesses);
+    std::printf(
+        "[penumbra-ref] %s %s: %ld segments, %ld embree hits, %ld violations; %ld inside points, %ld "
+        "witnesses\n",
+        geom::light_kind(light), b.c_str(), st.segments, st.embree_hits, st.violations, st.inside_points, st.witnesses);
   }
 }
 
-void run_case(const geom::Light& light, const geom::ReceiverPlane& rp, const Vec3d& offset, uint64_t seed,
-              int n_real, int n_random, const std::vector<std::string>& bounds, int samples = 2048) {
+void run_case(const geom::Light& light, const geom::ReceiverPlane& rp, const Vec3d& offset, uint64_t seed, int n_real,
+              int n_random, const std::vector<std::string>& bounds, int samples = 2048) {
   run_tris(light, rp, test_triangles(n_real, n_random, seed, offset), bounds, samples);
 }
 
@@ -452,10 +451,10 @@ TEST(PenumbraReference, NegativeControlShrunkRegion) {
 // through the light's center.
 TEST(PenumbraReference, StiffCases) {
   const std::vector<std::array<Vec3d, 3>> tris = {
-      {Vec3d{0, 0, 8 - 1e-6}, Vec3d{1, 0.2, 6}, Vec3d{-0.5, 1, 5}},                 // near the sphere
-      {Vec3d{-1, 0, 4}, Vec3d{1, 0, 5}, Vec3d{3, 0, 4.5}},                           // plane y = 0 through C
-      {Vec3d{-1, -1, 4}, Vec3d{1, 1, 4.5}, Vec3d{0, 0, 4.25}},                       // a segment
-      {Vec3d{0.5, 0.5, 4}, Vec3d{0.5, 0.5, 4}, Vec3d{0.5, 0.5, 4}},                  // a point
+      {Vec3d{0, 0, 8 - 1e-6}, Vec3d{1, 0.2, 6}, Vec3d{-0.5, 1, 5}},  // near the sphere
+      {Vec3d{-1, 0, 4}, Vec3d{1, 0, 5}, Vec3d{3, 0, 4.5}},           // plane y = 0 through C
+      {Vec3d{-1, -1, 4}, Vec3d{1, 1, 4.5}, Vec3d{0, 0, 4.25}},       // a segment
+      {Vec3d{0.5, 0.5, 4}, Vec3d{0.5, 0.5, 4}, Vec3d{0.5, 0.5, 4}},  // a point
   };
   run_tris(geom::SphereLight{{0, 0, 9}, 1}, {{0, 0, 0}, {0, 0, 1}}, {tris[1]}, {"exact", "kgon:6"});
   // Conservative only: near-tangency is beyond the test's witness
@@ -499,8 +498,8 @@ TEST(PenumbraReference, SphereLightHullAndKgonVariants) {
 
 TEST(PenumbraReference, EllipsoidLight) {
   const double c = std::cos(0.5), s = std::sin(0.5);
-  const geom::Light l = geom::EllipsoidLight{{0, 0.2, 9}, {Vec3d{2 * c, 2 * s, 0}, Vec3d{-0.6 * s, 0.6 * c, 0},
-                                                           Vec3d{0, 0, 0.4}}};
+  const geom::Light l =
+      geom::EllipsoidLight{{0, 0.2, 9}, {Vec3d{2 * c, 2 * s, 0}, Vec3d{-0.6 * s, 0.6 * c, 0}, Vec3d{0, 0, 0.4}}};
   run_case(l, {{0, 0, 0}, {0.1, 0.1, 1}}, {0, 0, 0}, 5, 4, 8, {"exact", "kgon:8"});
 }
 

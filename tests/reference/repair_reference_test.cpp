@@ -30,11 +30,15 @@ geom::Result<geom::RepairResult> repaired(const std::string& rel, geom::Mesh& m,
   m = load(rel);
   if (m.empty()) return geom::Status(geom::Error::kIo, "no mesh read from " + rel);
   auto r = geom::repair_watertight(m, o);
-  if (r) EXPECT_TRUE(r->verify.passed()) << rel << ": " << r->verify.tetgen_message;
+  if (r) {
+    EXPECT_TRUE(r->verify.passed()) << rel << ": " << r->verify.tetgen_message;
+  }
   return r;
 }
 
-bool has(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+bool has(const std::vector<std::string>& v, const std::string& x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
 
 // README: 223 / 0 / 1, holes of the scan. Repaired by hole filling alone.
 TEST(RepairReference, StanfordBunnyHolesFilled) {

@@ -49,7 +49,7 @@ struct Scene {
   Patch source, receiver;
   std::vector<SourceSample> samples;
   int width = 8, height = 8;
-  bool closed = false;  // closed outward casters with both patches outside: back-face culling is valid
+  bool closed = false;             // closed outward casters with both patches outside: back-face culling is valid
   double height_amplitude = 0.05;  // of the random heights in Mode::kHeights
 };
 
@@ -86,8 +86,8 @@ vis::HiddenMap expect_all_variants(const Scene& sc, Mode mode, const std::string
           EXPECT_TRUE(h) << h.status().message();
           if (!h) continue;
           EXPECT_TRUE(same_bits(*h, ref, &pts))
-              << "shaft " << shaft << ", bound " << bound_name(bound)
-              << ", early_out " << early << ", backface " << backface << ", band_rows " << o.band_rows;
+              << "shaft " << shaft << ", bound " << bound_name(bound) << ", early_out " << early << ", backface "
+              << backface << ", band_rows " << o.band_rows;
         }
   return ref;
 }
@@ -110,23 +110,25 @@ TEST(VisibilityStiff, TrianglesOnTouchingAndCrossingThePlanes) {
   Scene sc;
   sc.source = kSrc, sc.receiver = kRec, sc.samples = grid(16), sc.width = sc.height = 16;
   sc.mesh = triangle_soup(Tris{
-      {{{0, 0, 0}, {0.75, 0, 0}, {0, 0.75, 0}}},           // in the source plane; samples on its edge x + y = 0.75
-      {{{1.2, 0, 0}, {2, 0, 0}, {1.2, 1, 0}}},             // in the source plane, beside the source: hides nothing
+      {{{0, 0, 0}, {0.75, 0, 0}, {0, 0.75, 0}}},              // in the source plane; samples on its edge x + y = 0.75
+      {{{1.2, 0, 0}, {2, 0, 0}, {1.2, 1, 0}}},                // in the source plane, beside the source: hides nothing
       {{{0.3, 0.875, 0}, {0.9, 0.875, 0}, {0.6, 1.2, 0.5}}},  // an edge in the source plane through three samples
       {{{0.375, 0.375, -0.5}, {0.9, 0.2, 0.4}, {0.6, 0.9, 0.3}}},  // crossing the source plane
-      {{{0.0625, 0.0625, 2}, {1, 0, 2}, {0, 1, 2}}},       // in the receiver plane, a vertex on a texel centre
-      {{{0.2, 0.2, 1.5}, {0.9, 0.3, 2.5}, {0.4, 0.9, 2.2}}},  // crossing the receiver plane
-      {{{0.5625, 0.5625, 2}, {0.8, 0.5, 1.5}, {0.6, 0.9, 1.6}}},  // touching a texel centre from below
-      {{{0.2, 0.2, -1}, {0.8, 0.3, -0.1}, {0.5, 0.9, -0.5}}},     // behind the source
-      {{{0.2, 0.2, 2.1}, {0.8, 0.3, 3}, {0.5, 0.9, 2.5}}},        // beyond the receiver
-      {{{0.3, -0.2, -1}, {0.7, 1.2, 3}, {-0.6, 0.4, 1}}},         // through both planes
+      {{{0.0625, 0.0625, 2}, {1, 0, 2}, {0, 1, 2}}},               // in the receiver plane, a vertex on a texel centre
+      {{{0.2, 0.2, 1.5}, {0.9, 0.3, 2.5}, {0.4, 0.9, 2.2}}},       // crossing the receiver plane
+      {{{0.5625, 0.5625, 2}, {0.8, 0.5, 1.5}, {0.6, 0.9, 1.6}}},   // touching a texel centre from below
+      {{{0.2, 0.2, -1}, {0.8, 0.3, -0.1}, {0.5, 0.9, -0.5}}},      // behind the source
+      {{{0.2, 0.2, 2.1}, {0.8, 0.3, 3}, {0.5, 0.9, 2.5}}},         // beyond the receiver
+      {{{0.3, -0.2, -1}, {0.7, 1.2, 3}, {-0.6, 0.4, 1}}},          // through both planes
       // Just between the planes (one denormal above the source, one ulp below the receiver),
       // and one denormal below the source: the edge of any "strictly between" fast path.
       {{{0.3, 0.3, std::numeric_limits<double>::denorm_min()}, {0.9, 0.35, 0.5}, {0.4, 0.8, std::nextafter(2.0, 0.0)}}},
       {{{0.1, 0.6, -std::numeric_limits<double>::denorm_min()}, {0.7, 0.6, 1e-300}, {0.4, 0.95, 1.0}}},
       // Just beyond the receiver (the segments' lines meet them, the segments do not):
       // one ulp, 1e-12 and 1e-7 relative above it, each over part of the receiver.
-      {{{-0.5, -0.5, std::nextafter(2.0, 3.0)}, {0.3, -0.5, std::nextafter(2.0, 3.0)}, {-0.5, 0.3, std::nextafter(2.0, 3.0)}}},
+      {{{-0.5, -0.5, std::nextafter(2.0, 3.0)},
+        {0.3, -0.5, std::nextafter(2.0, 3.0)},
+        {-0.5, 0.3, std::nextafter(2.0, 3.0)}}},
       {{{1.5, -0.5, 2 * (1 + 1e-12)}, {1.5, 0.3, 2 * (1 + 1e-12)}, {0.7, -0.5, 2 * (1 + 1e-12)}}},
       {{{1.5, 1.5, 2 * (1 + 1e-7)}, {0.7, 1.5, 2 * (1 + 1e-7)}, {1.5, 0.7, 2 * (1 + 1e-7)}}},
   });
@@ -163,16 +165,17 @@ TEST(VisibilityStiff, EdgesAndVerticesThroughSamplePoints) {
         {{lerp(sample(0.125, 0.125), texel(1, 6), 0.75), lerp(sample(0.875, 0.125), texel(1, 6), 0.75),
           lerp(sample(0.875, 0.875), texel(1, 6), 0.75)}},  // close to the receiver: a small triangle
         {{lerp(sample(-0.5, 0.25), texel(6, 6), 0.5), lerp(sample(1.5, 0.25), texel(6, 6), 0.5),
-          lerp(sample(0.5, 2), texel(6, 6), 0.5)}},  // backprojection larger than the source; an edge on the row v = 0.25
+          lerp(sample(0.5, 2), texel(6, 6),
+               0.5)}},  // backprojection larger than the source; an edge on the row v = 0.25
     };
     sc.mesh = triangle_soup(exact_tris);
     const std::string what = "exact edges, L = " + std::to_string(L);
     const vis::HiddenMap ref = expect_all_variants(sc, Mode::kPlain, what);
-    EXPECT_TRUE(ref.hidden(3, 4, index(0, 0)));         // a vertex sample
-    EXPECT_TRUE(ref.hidden(3, 4, index(1, 0.5)));       // a vertex sample
-    EXPECT_TRUE(ref.hidden(5, 2, index(0.5, 0.625)));   // on the edge u = 0.5
-    EXPECT_TRUE(ref.hidden(6, 6, index(0, 0.25)));      // on the edge v = 0.25
-    EXPECT_TRUE(ref.hidden(1, 6, index(0.5, 0.125)));   // on the edge v = 0.125 of the small triangle
+    EXPECT_TRUE(ref.hidden(3, 4, index(0, 0)));                   // a vertex sample
+    EXPECT_TRUE(ref.hidden(3, 4, index(1, 0.5)));                 // a vertex sample
+    EXPECT_TRUE(ref.hidden(5, 2, index(0.5, 0.625)));             // on the edge u = 0.5
+    EXPECT_TRUE(ref.hidden(6, 6, index(0, 0.25)));                // on the edge v = 0.25
+    EXPECT_TRUE(ref.hidden(1, 6, index(0.5, 0.125)));             // on the edge v = 0.125 of the small triangle
     EXPECT_FALSE(ref.hidden(1, 6, index(0.5, 0.125 - 1.0 / L)));  // just outside it
     expect_all_variants(sc, Mode::kDecorrelated, what);
     expect_all_variants(sc, Mode::kHeights, what);
@@ -361,7 +364,8 @@ TEST(VisibilityStiff, FarFromTheOrigin) {
                    {2.4, 0.2 * D(rng), 0.3 * D(rng)},
                    {0.1 * D(rng), 2.3, 0.3 * D(rng)}};
     sc.width = 11, sc.height = 9;
-    sc.samples = *vis::make_source_samples(seed % 2 ? vis::SamplePattern::kGrid : vis::SamplePattern::kJitter, 36, seed);
+    sc.samples =
+        *vis::make_source_samples(seed % 2 ? vis::SamplePattern::kGrid : vis::SamplePattern::kJitter, 36, seed);
     Tris tris;
     for (int k = 0; k < 12; ++k) {
       const Vec3d s = sc.source.at((D(rng) + 1) / 2, (D(rng) + 1) / 2);
@@ -398,12 +402,12 @@ TEST(VisibilityStiff, NearlyParallelToTheShaftAndGrazing) {
   const double up = std::nextafter(0.5, 1.0);
   const Vec3d s = sc.source.at(0.3, 0.5), r = sc.receiver.at(6.5 / 9, 3.5 / 7);
   sc.mesh = triangle_soup(Tris{
-      {{{0.5, -1, 0.3}, {up, 2, 0.6}, {0.5, 0.5, 1.8}}},            // within one ulp of the plane x = 0.5
+      {{{0.5, -1, 0.3}, {up, 2, 0.6}, {0.5, 0.5, 1.8}}},                   // within one ulp of the plane x = 0.5
       {{{0.5 + 1e-12, -1, 0.2}, {0.5 - 1e-12, 2, 0.4}, {0.5, 0.3, 1.9}}},  // tilted 1e-12 about it
-      {{{0, 0, 2 - 1e-12}, {1, 0, 2 + 1e-12}, {0, 1, 2}}},          // grazing the receiver plane
-      {{{0.2, 0.2, 1e-13}, {0.9, 0.1, 1e-13}, {0.4, 0.9, -1e-13}}},  // grazing the source plane
+      {{{0, 0, 2 - 1e-12}, {1, 0, 2 + 1e-12}, {0, 1, 2}}},                 // grazing the receiver plane
+      {{{0.2, 0.2, 1e-13}, {0.9, 0.1, 1e-13}, {0.4, 0.9, -1e-13}}},        // grazing the source plane
       {{lerp(s, r, 0.25), lerp(s, r, 0.75), geom::add(lerp(s, r, 0.5), {0.1, 0.2, 0})}},  // an edge on a segment
-      {{{0.1, 0.1, 1}, {0.9, 0.9, 1}, {0.5, std::nextafter(0.5, 1.0), 1}}},        // a needle along x = y
+      {{{0.1, 0.1, 1}, {0.9, 0.9, 1}, {0.5, std::nextafter(0.5, 1.0), 1}}},               // a needle along x = y
   });
   expect_scene(sc, "parallel and grazing");
 }
@@ -419,10 +423,12 @@ TEST(VisibilityStiff, ReceiverCrossingTheSourcePlane) {
   sc.samples = grid(16);
   sc.samples.push_back({0.25, 0});
   sc.mesh = triangle_soup(Tris{
-      {{{0.1, -0.3, -0.2}, {0.9, -0.2, 0.3}, {0.5, 0.4, 0.1}}},   // across the source plane at its side v = 0
-      {{{0.2, 0.2, 0.5}, {0.8, 0.3, 0.6}, {0.5, 0.9, 0.7}}},      // above the source
-      {{{0.2, -0.4, -0.3}, {0.8, -0.3, -0.3}, {0.5, -0.2, -0.6}}},  // behind the source plane, under the receiver's low part
-      {{{0.25, 0, 0}, {0.3, -0.1, 0.1}, {0.1, -0.1, 0.2}}},       // a vertex on the zero-length segment's point
+      {{{0.1, -0.3, -0.2}, {0.9, -0.2, 0.3}, {0.5, 0.4, 0.1}}},  // across the source plane at its side v = 0
+      {{{0.2, 0.2, 0.5}, {0.8, 0.3, 0.6}, {0.5, 0.9, 0.7}}},     // above the source
+      {{{0.2, -0.4, -0.3},
+        {0.8, -0.3, -0.3},
+        {0.5, -0.2, -0.6}}},                                 // behind the source plane, under the receiver's low part
+      {{{0.25, 0, 0}, {0.3, -0.1, 0.1}, {0.1, -0.1, 0.2}}},  // a vertex on the zero-length segment's point
   });
   const vis::HiddenMap ref = expect_all_variants(sc, Mode::kPlain, "crossing receiver");
   EXPECT_EQ(sc.receiver.at(2.5 / 10, 2.5 / 10), sc.source.at(0.25, 0));

@@ -111,8 +111,9 @@ void report_tally(const Tally& t, size_t min_hidden, size_t min_umbra) {
   testing::Test::RecordProperty("triangles", t.triangles);
   testing::Test::RecordProperty("hidden_texels", int(t.hidden_texels));
   testing::Test::RecordProperty("umbra_texels", int(t.umbra_texels));
-  testing::Test::RecordProperty("bounded_unbounded_empty", std::to_string(t.bounded) + " " +
-                                                                std::to_string(t.unbounded) + " " + std::to_string(t.empty));
+  testing::Test::RecordProperty(
+      "bounded_unbounded_empty",
+      std::to_string(t.bounded) + " " + std::to_string(t.unbounded) + " " + std::to_string(t.empty));
   // Not vacuous: texels in penumbrae, in umbrae and outside the regions.
   EXPECT_GE(t.hidden_texels, min_hidden);
   EXPECT_GE(t.umbra_texels, min_umbra);

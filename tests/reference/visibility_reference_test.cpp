@@ -24,8 +24,8 @@ using vis::Patch;
 struct Compared : check::VisibilityCheckCounts {
   uint64_t ours_hidden = 0;
 };
-Compared compare(const geom::Mesh& m, const Patch& src, const std::vector<vis::SourceSample>& smp,
-                                     const Patch& rec, int W, int H, const vis::VisibilityOptions& o = {}) {
+Compared compare(const geom::Mesh& m, const Patch& src, const std::vector<vis::SourceSample>& smp, const Patch& rec,
+                 int W, int H, const vis::VisibilityOptions& o = {}) {
   auto ours = vis::compute_hidden_samples(m, src, smp, rec, W, H, o);
   EXPECT_TRUE(ours) << ours.status().message();
   if (!ours) return {};
@@ -75,7 +75,8 @@ TEST(VisibilityReference, SpotBetweenPatchesFarFromOrigin) {
   vis::VisibilityOptions o;
   o.backface_culling = true;  // spot is closed and consistently oriented
   o.bound = vis::RegionBound::kHull;
-  const Compared c = compare(*mesh, src, *vis::make_source_samples(vis::SamplePattern::kPoisson, 64, 7), rec, 24, 24, o);
+  const Compared c =
+      compare(*mesh, src, *vis::make_source_samples(vis::SamplePattern::kPoisson, 64, 7), rec, 24, 24, o);
   EXPECT_EQ(c.ours_wrong, 0u);
   EXPECT_GT(c.ours_hidden, c.pairs / 20);
   EXPECT_EQ(c.embree_wrong_elsewhere, 0u);

@@ -26,8 +26,8 @@ using test_meshes::rotation;
 using test_meshes::transformed;
 
 // Our voxelization, then the same comparison `viscell check voxelize` makes.
-check::VoxelCheckCounts compare_with_embree(const geom::Mesh& mesh, const vis::GridSpec& grid,
-                                            vis::RasterRules rules, vis::VoxelMode mode = vis::VoxelMode::kSolid) {
+check::VoxelCheckCounts compare_with_embree(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::RasterRules rules,
+                                            vis::VoxelMode mode = vis::VoxelMode::kSolid) {
   vis::VoxelizeOptions o;
   o.rules = rules;
   o.mode = mode;
@@ -62,8 +62,9 @@ vis::GridSpec padded_grid(const geom::Mesh& m, std::array<int, 3> res, int axis,
 TEST(VoxelizeReference, GeneratedScenes) {
   auto cube = box_between({-1, -1, -1}, {1, 1, 1});
   std::vector<std::pair<std::string, geom::Mesh>> scenes;
-  for (int i = 0; i < 3; ++i) scenes.push_back({"rotated cube " + std::to_string(i),
-                                                transformed(cube, rotation(0.3 + i, 0.7 * i, 1.1 + 0.5 * i), {0, 0, 0}, 1)});
+  for (int i = 0; i < 3; ++i)
+    scenes.push_back({"rotated cube " + std::to_string(i),
+                      transformed(cube, rotation(0.3 + i, 0.7 * i, 1.1 + 0.5 * i), {0, 0, 0}, 1)});
   geom::Mesh nested = box_between({-1, -1, -1}, {1, 1, 1});
   append(nested, transformed(cube, rotation(0.2, 0.3, 0.4), {0.05, 0, 0}, 0.5));
   scenes.push_back({"nested shells", nested});
@@ -119,7 +120,8 @@ TEST_P(RealMeshes, EmbreeParityThreeAxesAndGpuVsExact) {
       SCOPED_TRACE(std::string(rm.path) + " axis " + std::to_string(axis) + " rules " + std::to_string(int(rules)));
       auto c = compare_with_embree(*mesh, g, rules);
       expect_clean(c, rm.path);
-      RecordProperty(std::string("disagreements_axis") + std::to_string(axis) + (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact"),
+      RecordProperty(std::string("disagreements_axis") + std::to_string(axis) +
+                         (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact"),
                      int(c.disagreements));
     }
     vis::VoxelizeOptions ex;
@@ -155,7 +157,9 @@ TEST_P(RealMeshes, EmbreeParityThreeAxesAndGpuVsExact) {
           if (vis::setup_triangle(q, st) != vis::SetupResult::kOk) continue;
           bool cov = false;
           vis::for_each_covered_pixel(st, u, u, v, v, [&](int, int) { cov = true; });
-          if (cov) crossings.push_back({vis::depth_at_pixel(st, u, v), (std::fabs(st.plane.gx) + std::fabs(st.plane.gy) + 1) * (2.0 / 256)});
+          if (cov)
+            crossings.push_back(
+                {vis::depth_at_pixel(st, u, v), (std::fabs(st.plane.gx) + std::fabs(st.plane.gy) + 1) * (2.0 / 256)});
         }
         for (int k = 0; k < g.depth(); ++k) {
           if (sg->cell(u, v, k) == se->cell(u, v, k)) continue;
@@ -163,8 +167,8 @@ TEST_P(RealMeshes, EmbreeParityThreeAxesAndGpuVsExact) {
           if (edge <= 2.0 / 256) continue;
           bool near = false;
           for (auto& [d, tol] : crossings) near = near || std::fabs(d - (k + 0.5)) <= tol;
-          EXPECT_TRUE(near) << "gpu/exact difference away from edges and surface at column " << u << " " << v << " cell " << k
-                            << " (edge distance " << edge << " px)";
+          EXPECT_TRUE(near) << "gpu/exact difference away from edges and surface at column " << u << " " << v
+                            << " cell " << k << " (edge distance " << edge << " px)";
         }
       }
     RecordProperty("gpu_vs_exact_voxels", differ);
@@ -211,7 +215,8 @@ TEST(VoxelizeReference, PerspectiveRealAndGeneratedScenes) {
   ASSERT_TRUE(gc.is_ok());
   cases.push_back({"eye inside intersecting cubes", inter, *gc});
   auto far = transformed(cube, rotation(0.4, 0.5, 0.6), {1e5, 2e5, -1e5}, 1);
-  auto gf = vis::perspective_grid_around(far, {1e5 + 3, 2e5 - 4, -1e5 + 2}, {1e5, 2e5, -1e5}, {0, 0, 0}, 40, {48, 48, 48});
+  auto gf =
+      vis::perspective_grid_around(far, {1e5 + 3, 2e5 - 4, -1e5 + 2}, {1e5, 2e5, -1e5}, {0, 0, 0}, 40, {48, 48, 48});
   ASSERT_TRUE(gf.is_ok());
   cases.push_back({"far 1e5", far, *gf});
   auto tiny = transformed(cube, rotation(0.4, 0.5, 0.6), {1e-5, 0, 0}, 1e-5);
@@ -230,7 +235,8 @@ TEST(VoxelizeReference, PerspectiveRealAndGeneratedScenes) {
       if (rules == vis::RasterRules::kExact) {
         EXPECT_EQ(r.gpu_snapping, 0u);
       }
-      RecordProperty(cs.name + (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact") + "_disagreements", int(r.disagreements));
+      RecordProperty(cs.name + (rules == vis::RasterRules::kGpu ? "_gpu" : "_exact") + "_disagreements",
+                     int(r.disagreements));
       auto s = compare_with_embree(cs.mesh, cs.grid, rules, vis::VoxelMode::kSurface);
       expect_clean(s, cs.name + " surface");
     }

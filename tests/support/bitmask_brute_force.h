@@ -59,7 +59,8 @@ inline vis::HiddenMap hidden_map(const geom::Mesh& mesh, const vis::PairPoints& 
         const Vec3d s = pts.sample(i, x, y);
         for (const Tri& t : tris) {
           bool apart = false;
-          for (int k = 0; k < 3 && !apart; ++k) apart = std::max(s[k], r[k]) < t.lo[k] || std::min(s[k], r[k]) > t.hi[k];
+          for (int k = 0; k < 3 && !apart; ++k)
+            apart = std::max(s[k], r[k]) < t.lo[k] || std::min(s[k], r[k]) > t.hi[k];
           if (!apart && geom::segment_meets_triangle(s, r, t.a, t.b, t.c)) {
             map.texel(x, y)[i >> 6] |= uint64_t(1) << (i & 63);
             break;

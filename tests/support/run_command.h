@@ -43,8 +43,8 @@ struct CommandResult {
 };
 
 struct CommandOptions {
-  double timeout_s = 120;  ///< wall-clock limit
-  std::string stdin_data;  ///< written to the child's stdin, which is then closed
+  double timeout_s = 120;              ///< wall-clock limit
+  std::string stdin_data;              ///< written to the child's stdin, which is then closed
   std::vector<std::string> extra_env;  ///< "NAME=value" entries added to the environment
 };
 
@@ -101,7 +101,8 @@ inline CommandResult run_command(const std::vector<std::string>& argv, const Com
   }
 
   // A child that exits without reading its stdin must not kill us with SIGPIPE.
-  struct sigaction ign {}, old_pipe {};
+  struct sigaction ign {
+  }, old_pipe{};
   ign.sa_handler = SIG_IGN;
   sigaction(SIGPIPE, &ign, &old_pipe);
 
@@ -119,7 +120,8 @@ inline CommandResult run_command(const std::vector<std::string>& argv, const Com
       std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int64_t>(opt.timeout_s * 1000));
   char buf[65536];
   while (fds[0] >= 0 || fds[1] >= 0 || in_fd >= 0) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       r.timed_out = true;
       kill(pid, SIGKILL);

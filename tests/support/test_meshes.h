@@ -28,7 +28,8 @@ inline geom::Mesh box(Vec3d lo, Vec3d size) {
 /// coordinates (lo + (hi − lo) may round).
 inline geom::Mesh box_between(Vec3d lo, Vec3d hi) {
   geom::Mesh m = box(lo, geom::sub(hi, lo));
-  for (int i = 0; i < 8; ++i) m.positions[i] = {(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]};
+  for (int i = 0; i < 8; ++i)
+    m.positions[i] = {(i & 1) ? hi[0] : lo[0], (i & 2) ? hi[1] : lo[1], (i & 4) ? hi[2] : lo[2]};
   return m;
 }
 
@@ -47,7 +48,8 @@ inline void append(geom::Mesh& a, const geom::Mesh& b) {
 
 /// The rotation matrix of the angles (a, b, c) about x, y and z.
 inline std::array<Vec3d, 3> rotation(double a, double b, double c) {
-  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b), cc = std::cos(c), sc = std::sin(c);
+  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b), cc = std::cos(c),
+               sc = std::sin(c);
   return {Vec3d{cb * cc, -cb * sc, sb}, Vec3d{sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb},
           Vec3d{-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb}};
 }
@@ -97,11 +99,11 @@ inline geom::Mesh subdivided_on_sphere(geom::Mesh m, int levels) {
 inline geom::Mesh icosphere(int levels) {
   geom::Mesh m;
   const double t = (1 + std::sqrt(5.0)) / 2;
-  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+  m.positions = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  m.triangles = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
                  {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+                 {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (Vec3d& p : m.positions) p = geom::scale(p, 1 / geom::norm(p));
   return subdivided_on_sphere(std::move(m), levels);
 }

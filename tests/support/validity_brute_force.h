@@ -56,9 +56,17 @@ inline double bf_min(const std::function<double(double)>& f, int n = 4000, int i
     double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = f(x1), f2 = f(x2);
     for (int it = 0; it < iterations; ++it) {
       if (f1 < f2) {
-        b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = f(x1);
+        b = x2;
+        x2 = x1;
+        f2 = f1;
+        x1 = b - g * (b - a);
+        f1 = f(x1);
       } else {
-        a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = f(x2);
+        a = x1;
+        x1 = x2;
+        f1 = f2;
+        x2 = a + g * (b - a);
+        f2 = f(x2);
       }
     }
     for (double x : {a, b, x1, x2, double(i) / n})

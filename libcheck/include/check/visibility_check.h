@@ -25,8 +25,8 @@ namespace check {
 /// Classification of a (sample, texel) pair where a reference (Embree)
 /// disagrees with our answer.
 enum class PairClass {
-  kReferenceWrongAtEdge,     ///< the exact answer is ours; the segment passes within `tolerance` of an edge or vertex
-  kTie,                      ///< ours is right and the segment touches a triangle exactly (endpoint on it, coplanar, through an edge)
+  kReferenceWrongAtEdge,  ///< the exact answer is ours; the segment passes within `tolerance` of an edge or vertex
+  kTie,  ///< ours is right and the segment touches a triangle exactly (endpoint on it, coplanar, through an edge)
   kReferenceWrongElsewhere,  ///< ours is right, nothing degenerate nearby
   kOursWrong,                ///< the exact answer differs from ours
 };
@@ -75,8 +75,7 @@ struct VisibilityCheckCounts {
 /// Compares `ours` (computed for `points`' pairs) with Embree on `mesh`.
 /// Errors: kInvalidArgument when the map's size differs from the points';
 /// Embree errors as kInternal.
-geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom::Mesh& mesh,
-                                                                     const vis::HiddenMap& ours,
+geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom::Mesh& mesh, const vis::HiddenMap& ours,
                                                                      const vis::PairPoints& points,
                                                                      const VisibilityCheckOptions& options = {});
 

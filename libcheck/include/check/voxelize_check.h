@@ -66,8 +66,8 @@ struct VoxelCheckCounts {
   /// distance (1/512 pixel, doubled for rounding) of a projected edge, or of
   /// the surface in depth.
   uint64_t gpu_snapping = 0;
-  uint64_t ours_wrong = 0;          ///< ours differs from the exact truth for no such reason
-  uint64_t exact_vs_embree = 0;     ///< voxels where the exact truth != reference (diagnostic)
+  uint64_t ours_wrong = 0;       ///< ours differs from the exact truth for no such reason
+  uint64_t exact_vs_embree = 0;  ///< voxels where the exact truth != reference (diagnostic)
   /// Up to 20 voxels (i, j, k) classified ours_wrong, for the report.
   std::vector<std::array<int, 3>> ours_wrong_examples;
 };

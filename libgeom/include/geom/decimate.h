@@ -75,16 +75,12 @@ struct DecimateStats {
   bool reached_target = false;
 };
 
-struct Decimated {
-  Mesh mesh;
-  DecimateStats stats;
-};
-
 /// Decimates `mesh`. Errors: kInvalidArgument (no stopping criterion,
 /// max_normal_deviation out of range, NaN error bound, an index out of
 /// range, a non-finite coordinate); kBadInput when the import loses or
 /// duplicates faces and `allow_face_loss` is false (the message gives the
-/// counts); kInternal for an OpenMesh exception. O(T log T) time.
-Result<Decimated> decimate(const Mesh& mesh, const DecimateOptions& options = {});
+/// counts); kInternal for an OpenMesh exception. O(T log T) time. The
+/// counts go to `stats` when given (also when the import is refused).
+Result<Mesh> decimate(const Mesh& mesh, const DecimateOptions& options = {}, DecimateStats* stats = nullptr);
 
 }  // namespace geom

@@ -47,8 +47,8 @@ struct ReadOptions {
 
 struct WriteOptions {
   MeshFormat format = MeshFormat::kAuto;
-  bool binary = true;          ///< PLY and STL: binary (true) or ASCII
-  int draco_level = 7;         ///< Draco compression level 0..10 (speed = 10 - level)
+  bool binary = true;            ///< PLY and STL: binary (true) or ASCII
+  int draco_level = 7;           ///< Draco compression level 0..10 (speed = 10 - level)
   int draco_position_bits = 14;  ///< quantization bits, 0 = lossless floats
   int draco_normal_bits = 10;
   int draco_uv_bits = 12;
@@ -64,8 +64,7 @@ Result<Mesh> read_mesh(const std::string& path, const ReadOptions& options = {})
 
 /// Parses a mesh from bytes already in memory; `path` is used for messages
 /// and to resolve relative references (MTL files, glTF buffers).
-Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path,
-                        const ReadOptions& options);
+Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const ReadOptions& options);
 
 /// Writes `mesh` to `path` atomically. OBJ writes a sibling `.mtl` when the
 /// mesh has materials.

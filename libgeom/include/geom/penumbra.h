@@ -190,8 +190,8 @@ struct PenumbraRegions {
   /// One entry per triangle whose region meets the receiver, in triangle
   /// order.
   std::vector<PenumbraRegion> regions;
-  size_t empty_triangles = 0;      ///< triangles with an empty region
-  size_t unbounded_regions = 0;    ///< entries with `unbounded`
+  size_t empty_triangles = 0;    ///< triangles with an empty region
+  size_t unbounded_regions = 0;  ///< entries with `unbounded`
 };
 
 /// The regions of every triangle of `mesh`. Runs in parallel (TBB) over

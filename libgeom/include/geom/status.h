@@ -19,14 +19,14 @@ namespace geom {
 /// kBadInput -> 2, kResourceLimit -> 4, kCheckFailed -> 3, the rest -> 2/1.
 enum class Error {
   kOk = 0,
-  kBadInput,       ///< malformed or unsupported input data
-  kIo,             ///< the file could not be opened, read or written
-  kUnsupported,    ///< a valid request this build cannot serve
-  kInvalidArgument,///< a caller-supplied option is out of range
-  kResourceLimit,  ///< a memory or size limit would be exceeded
-  kCheckFailed,    ///< a verification found mismatches
-  kInternal,       ///< a bridged library failed unexpectedly
-  kCancelled,      ///< the caller cancelled through geom::Progress
+  kBadInput,         ///< malformed or unsupported input data
+  kIo,               ///< the file could not be opened, read or written
+  kUnsupported,      ///< a valid request this build cannot serve
+  kInvalidArgument,  ///< a caller-supplied option is out of range
+  kResourceLimit,    ///< a memory or size limit would be exceeded
+  kCheckFailed,      ///< a verification found mismatches
+  kInternal,         ///< a bridged library failed unexpectedly
+  kCancelled,        ///< the caller cancelled through geom::Progress
 };
 
 const char* error_name(Error e);
@@ -119,12 +119,12 @@ void check_op(const A& a, const B& b, Op op, const char* expr, const char* file,
 }  // namespace detail
 }  // namespace geom
 
-#define VISCELL_CHECK(cond) \
-  ((cond) ? (void)0 : ::geom::check_failed(#cond, __FILE__, __LINE__))
+#define VISCELL_CHECK(cond) ((cond) ? (void)0 : ::geom::check_failed(#cond, __FILE__, __LINE__))
 /// Invariants between two values (always on): on failure both are printed,
 /// as meshoptimizer and pbrt-v4 assert their preconditions.
-#define VISCELL_CHECK_OP(a, b, op) \
-  ::geom::detail::check_op((a), (b), [](const auto& x, const auto& y) { return x op y; }, #a " " #op " " #b, __FILE__, __LINE__)
+#define VISCELL_CHECK_OP(a, b, op)                                                                                     \
+  ::geom::detail::check_op((a), (b), [](const auto& x, const auto& y) { return x op y; }, #a " " #op " " #b, __FILE__, \
+                           __LINE__)
 #define VISCELL_CHECK_EQ(a, b) VISCELL_CHECK_OP(a, b, ==)
 #define VISCELL_CHECK_NE(a, b) VISCELL_CHECK_OP(a, b, !=)
 #define VISCELL_CHECK_LT(a, b) VISCELL_CHECK_OP(a, b, <)
@@ -136,8 +136,8 @@ void check_op(const A& a, const B& b, Op op, const char* expr, const char* file,
 #else
 #define VISCELL_DCHECK(cond) VISCELL_CHECK(cond)
 #endif
-#define VISCELL_RETURN_IF_ERROR(expr)          \
-  do {                                         \
-    ::geom::Status _st = (expr);               \
-    if (!_st.is_ok()) return _st;              \
+#define VISCELL_RETURN_IF_ERROR(expr) \
+  do {                                \
+    ::geom::Status _st = (expr);      \
+    if (!_st.is_ok()) return _st;     \
   } while (0)

@@ -9,7 +9,9 @@ namespace geom {
 class Stopwatch {
  public:
   /// Milliseconds since construction or the last lap.
-  double ms() const { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count(); }
+  double ms() const {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count();
+  }
   /// ms(), then starts the next lap.
   double lap_ms() {
     const auto now = std::chrono::steady_clock::now();

@@ -60,9 +60,21 @@ struct Viewcell2 {
   /// Closed simple polygons (either orientation), filled. At least 3 vertices.
   std::vector<std::vector<Vec2d>> polygons;
 
-  static Viewcell2 point(const Vec2d& v) { Viewcell2 c; c.points.push_back(v); return c; }
-  static Viewcell2 segment(const Vec2d& a, const Vec2d& b) { Viewcell2 c; c.segments.push_back({a, b}); return c; }
-  static Viewcell2 polygon(std::vector<Vec2d> p) { Viewcell2 c; c.polygons.push_back(std::move(p)); return c; }
+  static Viewcell2 point(const Vec2d& v) {
+    Viewcell2 c;
+    c.points.push_back(v);
+    return c;
+  }
+  static Viewcell2 segment(const Vec2d& a, const Vec2d& b) {
+    Viewcell2 c;
+    c.segments.push_back({a, b});
+    return c;
+  }
+  static Viewcell2 polygon(std::vector<Vec2d> p) {
+    Viewcell2 c;
+    c.polygons.push_back(std::move(p));
+    return c;
+  }
   bool empty() const { return points.empty() && segments.empty() && polygons.empty(); }
 };
 
@@ -122,10 +134,10 @@ struct ValidityOptions {
 
 /// A validity extent with its max viewpoint.
 struct Extent2 {
-  bool bounded = false;         ///< false: the region is unbounded along d
+  bool bounded = false;                                ///< false: the region is unbounded along d
   double t = std::numeric_limits<double>::infinity();  ///< distance M → boundary
-  Vec2d max_viewpoint{0, 0};    ///< meaningful when bounded
-  int precision_bits = 53;      ///< 53 (double) or 256 (MPFR fallback)
+  Vec2d max_viewpoint{0, 0};                           ///< meaningful when bounded
+  int precision_bits = 53;                             ///< 53 (double) or 256 (MPFR fallback)
 };
 
 /// Extent of the validity region of `m` along `dir` (any length > 0).
@@ -139,7 +151,7 @@ Result<Extent2> validity_extent(const Viewcell2& cell, const Vec2d& m, const Vec
 
 /// e_𝒱(M, S) with the viewpoint that attains it.
 struct Error2 {
-  double angle = 0;             ///< radians, in [0, π]
+  double angle = 0;  ///< radians, in [0, π]
   Vec2d max_viewpoint{0, 0};
 };
 /// Closed form: per segment the circles through M and S tangent to its line
@@ -169,7 +181,7 @@ Result<std::array<LineMaxViewpoint, 2>> line_max_viewpoints(const Vec2d& a, cons
 
 /// The validity region's boundary sampled in `n` directions 2πk/n.
 struct RegionSample2 {
-  double angle = 0;     ///< direction angle (radians)
+  double angle = 0;  ///< direction angle (radians)
   Extent2 extent;
 };
 Result<std::vector<RegionSample2>> sample_region(const Viewcell2& cell, const Vec2d& m, double theta, int n,

@@ -82,8 +82,7 @@ double mpfr_circle_t(double m2, double d1, double d2, double theta, int k);
 /// candidate is unbounded.
 double face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n, double theta);
 /// The same at 256 bits, `n` (any length) normalized at 256 bits.
-double mpfr_face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n,
-                                      double theta);
+double mpfr_face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2d& e, const Vec2d& n, double theta);
 
 // ------------------------------------------------------------ exact predicate
 
@@ -93,7 +92,6 @@ double mpfr_face_single_viewpoint_min(const Vec2d& a, const Vec2d& b, const Vec2
 /// a double point; a study at t(1 ± δ) along a ray needs S exact.
 bool exact_valid_viewpoint_at(const Vec2d& m, const Vec2d& d, double t, const Vec2d& v, double theta);
 /// The same for the segment viewcell [a, b].
-bool exact_valid_segment_at(const Vec2d& m, const Vec2d& d, double t, const Vec2d& a, const Vec2d& b,
-                            double theta);
+bool exact_valid_segment_at(const Vec2d& m, const Vec2d& d, double t, const Vec2d& a, const Vec2d& b, double theta);
 
 }  // namespace geom::study

@@ -30,7 +30,9 @@ inline Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b
 inline Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 inline Vec3d scale(const Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
 /// a + k·b.
-inline Vec3d axpy(const Vec3d& a, double k, const Vec3d& b) { return {a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]}; }
+inline Vec3d axpy(const Vec3d& a, double k, const Vec3d& b) {
+  return {a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]};
+}
 inline double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 inline Vec3d cross(const Vec3d& a, const Vec3d& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
@@ -43,7 +45,9 @@ inline double dist(const Vec3d& a, const Vec3d& b) { return norm(sub(a, b)); }
 inline Vec3d normalized(const Vec3d& a) { return scale(a, 1 / norm(a)); }
 /// a + l·(b − a).
 inline Vec3d lerp(const Vec3d& a, const Vec3d& b, double l) { return axpy(a, l, sub(b, a)); }
-inline Vec3d midpoint(const Vec3d& a, const Vec3d& b) { return {(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2}; }
+inline Vec3d midpoint(const Vec3d& a, const Vec3d& b) {
+  return {(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2};
+}
 inline bool is_finite(const Vec3d& a) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
 
 /// A unit vector perpendicular to the unit vector n, chosen deterministically
@@ -66,6 +70,8 @@ inline double dot(const Vec2d& a, const Vec2d& b) { return a[0] * b[0] + a[1] * 
 inline double cross(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 /// hypot(a_x, a_y): no overflow for huge coordinates.
 inline double norm(const Vec2d& a) { return std::hypot(a[0], a[1]); }
-inline Vec2d lerp(const Vec2d& a, const Vec2d& b, double l) { return {a[0] + l * (b[0] - a[0]), a[1] + l * (b[1] - a[1])}; }
+inline Vec2d lerp(const Vec2d& a, const Vec2d& b, double l) {
+  return {a[0] + l * (b[0] - a[0]), a[1] + l * (b[1] - a[1])};
+}
 
 }  // namespace geom

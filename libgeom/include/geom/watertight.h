@@ -123,17 +123,17 @@ struct CheckOptions {
 };
 
 struct WatertightReport {
-  MeshDiagnostics diag;                 ///< topology (diagnostics.h)
-  size_t duplicate_vertices = 0;        ///< vertices at exactly the position of an earlier one
-  size_t zero_area_triangles = 0;       ///< repeated index or exactly collinear corners
+  MeshDiagnostics diag;            ///< topology (diagnostics.h)
+  size_t duplicate_vertices = 0;   ///< vertices at exactly the position of an earlier one
+  size_t zero_area_triangles = 0;  ///< repeated index or exactly collinear corners
   size_t needle_triangles = 0;
   size_t cap_triangles = 0;
-  bool inward = false;                  ///< closed, oriented, negative volume
+  bool inward = false;  ///< closed, oriented, negative volume
   bool self_intersections_checked = false;
   size_t self_intersecting_pairs = 0;
-  int voxel_resolution = 0;             ///< 0 when not checked
-  size_t voxel_disagreements = 0;       ///< voxels where the three axes do not agree
-  size_t winding_violations = 0;        ///< voxels with a winding outside {0,1} or != parity on some axis
+  int voxel_resolution = 0;        ///< 0 when not checked
+  size_t voxel_disagreements = 0;  ///< voxels where the three axes do not agree
+  size_t winding_violations = 0;   ///< voxels with a winding outside {0,1} or != parity on some axis
   std::vector<DefectSite> sites;
   /// Closed, 2-manifold, consistently oriented outward, no degenerate face,
   /// no self-intersection (when checked), voxels agree (when checked).
@@ -148,16 +148,16 @@ struct WatertightReport {
 Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& options = {});
 
 struct VerifyOptions {
-  bool tetgen = true;         ///< run TetGen (the costliest check). Default true.
-  int voxel_resolution = 64;  ///< 0 skips the voxel checks. Default 64.
+  bool tetgen = true;              ///< run TetGen (the costliest check). Default true.
+  int voxel_resolution = 64;       ///< 0 skips the voxel checks. Default 64.
   double volume_tolerance = 1e-6;  ///< relative tet-volume vs mesh-volume tolerance
 };
 
 struct VerifyReport {
   bool closed = false, manifold = false, no_degenerate = false, oriented = false, outward = false;
   bool self_intersection_free = false;
-  bool voxels_agree = false;   ///< true also when skipped (voxel_resolution == 0)
-  bool tetgen_ok = false;      ///< true also when skipped
+  bool voxels_agree = false;  ///< true also when skipped (voxel_resolution == 0)
+  bool tetgen_ok = false;     ///< true also when skipped
   bool tetgen_run = false;
   size_t tets = 0;
   double tet_volume = 0, mesh_volume = 0;

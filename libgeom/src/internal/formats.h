@@ -22,7 +22,7 @@ Result<Mesh> parse_drc(const std::string& bytes, const std::string& path);
 /// An encoded file plus, for OBJ, the sibling MTL (empty when none).
 struct Encoded {
   std::string bytes;
-  std::string sidecar_name;   ///< file name next to the output (e.g. "x.mtl")
+  std::string sidecar_name;  ///< file name next to the output (e.g. "x.mtl")
   std::string sidecar_bytes;
 };
 

@@ -14,10 +14,9 @@ namespace geom::detail {
 /// shortest text that reads back as exactly `x`.
 inline void append_number(std::string& out, double x, int precision) {
   char buf[64];
-  const std::to_chars_result r =
-      precision <= 0 || precision >= 17
-          ? std::to_chars(buf, buf + sizeof buf, x)
-          : std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, precision);
+  const std::to_chars_result r = precision <= 0 || precision >= 17
+                                     ? std::to_chars(buf, buf + sizeof buf, x)
+                                     : std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, precision);
   out.append(buf, r.ptr);
 }
 

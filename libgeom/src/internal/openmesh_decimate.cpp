@@ -65,10 +65,9 @@ class OmerrMute {
   }
 };
 
-Result<Decimated> run(const Mesh& in, const DecimateOptions& o) {
+Result<Mesh> run(const Mesh& in, const DecimateOptions& o, DecimateStats& st) {
   OmerrMute mute;
-  Decimated result;
-  DecimateStats& st = result.stats;
+  Mesh result;
   st.input_triangles = in.triangles.size();
   const size_t nv = in.positions.size();
 
@@ -92,13 +91,12 @@ Result<Decimated> run(const Mesh& in, const DecimateOptions& o) {
         if (first_degenerate < 0) first_degenerate = int64_t(t);
         continue;
       }
-      OMesh::FaceHandle fh = om.add_face(OMesh::VertexHandle(int(f[0])), OMesh::VertexHandle(int(f[1])),
-                                         OMesh::VertexHandle(int(f[2])));
+      OMesh::FaceHandle fh =
+          om.add_face(OMesh::VertexHandle(int(f[0])), OMesh::VertexHandle(int(f[1])), OMesh::VertexHandle(int(f[2])));
       if (!fh.is_valid()) refused_index.push_back(t);
     }
     if (!o.allow_face_loss && (st.dropped_degenerate > 0 || !refused_index.empty())) {
-      std::string msg = "OpenMesh's TriMesh cannot hold this mesh as given: " +
-                        std::to_string(refused_index.size()) +
+      std::string msg = "OpenMesh's TriMesh cannot hold this mesh as given: " + std::to_string(refused_index.size()) +
                         " triangles would be cut off on duplicated vertices (non-manifold or inconsistently "
                         "oriented edges or vertices)";
       if (!refused_index.empty()) msg += ", the first is triangle " + std::to_string(refused_index[0]);
@@ -119,10 +117,8 @@ Result<Decimated> run(const Mesh& in, const DecimateOptions& o) {
       }
       st.duplicated_vertices += 3;
       OMesh::FaceHandle fh = om.add_face(v[0], v[1], v[2]);
-      if (fh.is_valid())
-        ++st.duplicated_faces;
-      else
-        ++st.dropped_faces;
+      if (fh.is_valid()) ++st.duplicated_faces;
+      else ++st.dropped_faces;
     }
   }
   om.update_face_normals();
@@ -131,10 +127,8 @@ Result<Decimated> run(const Mesh& in, const DecimateOptions& o) {
   Decimater dec(om);
   OpenMesh::Decimater::ModQuadricT<OMesh>::Handle quadric;
   dec.add(quadric);
-  if (std::isfinite(o.max_quadric_error))
-    dec.module(quadric).set_max_err(o.max_quadric_error, /*binary=*/false);
-  else
-    dec.module(quadric).unset_max_err();
+  if (std::isfinite(o.max_quadric_error)) dec.module(quadric).set_max_err(o.max_quadric_error, /*binary=*/false);
+  else dec.module(quadric).unset_max_err();
   OpenMesh::Decimater::ModNormalFlippingT<OMesh>::Handle flips;
   if (o.prevent_normal_flips) {
     dec.add(flips);
@@ -155,23 +149,23 @@ Result<Decimated> run(const Mesh& in, const DecimateOptions& o) {
     if (remap[i] == 0) {
       remap[i] = next++;
       const OMesh::Point& p = om.point(OMesh::VertexHandle(int(i)));
-      result.mesh.positions.push_back({p[0], p[1], p[2]});
+      result.positions.push_back({p[0], p[1], p[2]});
     }
   for (OMesh::FaceHandle fh : om.faces()) {
     if (om.status(fh).deleted()) continue;
     Tri t{};
     int k = 0;
     for (OMesh::VertexHandle vh : om.fv_range(fh)) t[k++] = remap[size_t(vh.idx())];
-    result.mesh.triangles.push_back(t);
+    result.triangles.push_back(t);
   }
-  st.output_triangles = result.mesh.triangles.size();
+  st.output_triangles = result.triangles.size();
   st.reached_target = o.target_triangles > 0 && st.output_triangles <= o.target_triangles;
   return result;
 }
 
 }  // namespace
 
-Result<Decimated> decimate(const Mesh& mesh, const DecimateOptions& o) {
+Result<Mesh> decimate(const Mesh& mesh, const DecimateOptions& o, DecimateStats* stats) {
   if (o.target_triangles == 0 && !std::isfinite(o.max_quadric_error))
     return Status(Error::kInvalidArgument, "decimate needs a triangle target or a finite error bound");
   if (std::isnan(o.max_quadric_error) || o.max_quadric_error < 0)
@@ -188,11 +182,13 @@ Result<Decimated> decimate(const Mesh& mesh, const DecimateOptions& o) {
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (uint32_t v : mesh.triangles[t])
       if (v >= nv)
-        return Status(Error::kInvalidArgument, "triangle " + std::to_string(t) + " uses vertex " +
-                                                   std::to_string(v) + " but there are " + std::to_string(nv) +
-                                                   " vertices");
+        return Status(Error::kInvalidArgument, "triangle " + std::to_string(t) + " uses vertex " + std::to_string(v) +
+                                                   " but there are " + std::to_string(nv) + " vertices");
   try {
-    return run(mesh, o);
+    DecimateStats st;
+    auto out = run(mesh, o, st);
+    if (stats) *stats = st;
+    return out;
   } catch (const std::bad_alloc&) {
     return Status(Error::kResourceLimit, "out of memory while decimating");
   } catch (const std::exception& e) {

@@ -23,5 +23,4 @@ std::vector<Vec2d> convex_hull_exact(const std::vector<Vec2d>& points) {
   return hull;
 }
 
-
 }  // namespace geom::detail

@@ -14,5 +14,4 @@ namespace geom::detail {
 /// (1 point for coincident inputs, 2 for collinear ones, none for none).
 std::vector<Vec2d> convex_hull_exact(const std::vector<Vec2d>& points);
 
-
 }  // namespace geom::detail

@@ -35,11 +35,11 @@ std::vector<Vec2d> merge_convex_hulls(const std::vector<std::vector<Vec2d>>& pol
 struct SphereResult {
   bool unbounded = false;
   bool kgon_unbounded = false;
-  std::vector<Ellipse2> ellipses;          // one per occluder vertex
+  std::vector<Ellipse2> ellipses;                      // one per occluder vertex
   std::vector<std::array<Vec2d, 2>> bitangent_points;  // tangent points of the edge planes
   std::vector<std::array<uint32_t, 2>> bitangent_vertices;
-  std::vector<std::vector<Vec2d>> kgons;   // per vertex, in convex order
-  std::vector<Vec2d> umbra;                // counter-clockwise, empty if none
+  std::vector<std::vector<Vec2d>> kgons;  // per vertex, in convex order
+  std::vector<Vec2d> umbra;               // counter-clockwise, empty if none
 };
 
 /// The region of the clipped occluder `occ` for the sphere light, filled

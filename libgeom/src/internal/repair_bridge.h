@@ -49,7 +49,7 @@ Status orient_soup_to_bound_volume(Soup& soup, bool* changed);
 /// intersect only if they overlap beyond it). At most `max_pairs` returned,
 /// `total` gets the full count.
 Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
-                                                                            size_t* total);
+                                                                           size_t* total);
 
 /// PMP::experimental::remove_self_intersections on the (polygon-mesh) soup,
 /// stopped (through its visitor) after `time_limit_s` seconds. `resolved` is
@@ -59,11 +59,11 @@ Status remove_soup_self_intersections(Soup& soup, double time_limit_s, bool* res
 // --- repair_holes.cpp ---
 
 struct HoleFillStats {
-  size_t holes = 0;          ///< border cycles found
-  size_t filled = 0;         ///< cycles triangulated
-  size_t refused = 0;        ///< cycles longer than max_edges (left open)
-  size_t failed = 0;         ///< cycles CGAL could not triangulate
-  size_t sheets = 0;         ///< cycles that are the whole border of a sheet without interior vertices (skipped)
+  size_t holes = 0;    ///< border cycles found
+  size_t filled = 0;   ///< cycles triangulated
+  size_t refused = 0;  ///< cycles longer than max_edges (left open)
+  size_t failed = 0;   ///< cycles CGAL could not triangulate
+  size_t sheets = 0;   ///< cycles that are the whole border of a sheet without interior vertices (skipped)
   size_t largest_refused = 0;
   size_t new_vertices = 0;
   size_t new_triangles = 0;

@@ -8,9 +8,9 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/polygon_mesh_to_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
-#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Surface_mesh.h>
 
@@ -46,7 +46,8 @@ Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges) {
     std::vector<std::vector<std::size_t>> polys;
     for (const auto& t : soup.tris) polys.push_back({t[0], t[1], t[2]});
     if (!PMP::is_polygon_soup_a_polygon_mesh(polys))
-      return Status(Error::kInternal, "hole filling needs a polygon mesh: orient the soup and split non-manifold vertices first");
+      return Status(Error::kInternal,
+                    "hole filling needs a polygon mesh: orient the soup and split non-manifold vertices first");
     SM m;
     PMP::polygon_soup_to_polygon_mesh(pts, polys, m);
     std::vector<SM::Halfedge_index> cycles;
@@ -83,16 +84,14 @@ Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges) {
       bool ok = true;
       auto np = PMP::parameters::use_delaunay_triangulation(true).do_not_use_cubic_algorithm(n > kCubicLimit);
 #ifdef VISCELL_REPAIR_FAIR
-      ok = std::get<0>(PMP::triangulate_refine_and_fair_hole(m, h, std::back_inserter(faces),
-                                                             std::back_inserter(verts), np));
+      ok = std::get<0>(
+          PMP::triangulate_refine_and_fair_hole(m, h, std::back_inserter(faces), std::back_inserter(verts), np));
 #else
       PMP::triangulate_and_refine_hole(m, h, std::back_inserter(faces), std::back_inserter(verts), np);
 #endif
       if (faces.empty()) ok = false;
-      if (ok)
-        ++st.filled;
-      else
-        ++st.failed;
+      if (ok) ++st.filled;
+      else ++st.failed;
     }
     st.new_vertices = m.number_of_vertices() - v0;
     st.new_triangles = m.number_of_faces() - f0;

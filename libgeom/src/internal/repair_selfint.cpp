@@ -84,7 +84,7 @@ struct DeadlineVisitor : PMP::experimental::Remove_self_intersection_default_vis
 }  // namespace
 
 Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
-                                                                            size_t* total) {
+                                                                           size_t* total) {
   try {
     // Weld by exact coordinates: two shells touching at a vertex through
     // separate copies of it share that vertex, not intersect there.
@@ -136,8 +136,8 @@ Status remove_soup_self_intersections(Soup& soup, double time_limit_s, bool* res
     PMP::polygon_soup_to_polygon_mesh(pts, polys, m);
     bool hit = false;
     DeadlineVisitor vis;
-    vis.end = std::chrono::steady_clock::now() +
-              std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(time_limit_s));
+    vis.end = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                     std::chrono::duration<double>(time_limit_s));
     vis.hit = &hit;
     const bool ok = PMP::experimental::remove_self_intersections(m, PMP::parameters::visitor(vis));
     m.collect_garbage();

@@ -60,7 +60,8 @@ Status soup_repair_and_orient(Soup& soup, bool* changed, std::string* detail) {
     const size_t np1 = pts.size(), nf1 = polys.size();
     const bool no_dup = PMP::orient_polygon_soup(pts, polys);
     Soup out = from_soup(pts, polys);
-    *changed = np0 != np1 || nf0 != nf1 || !no_dup || !same_triangles(out.tris, soup.tris) || out.points.size() != soup.points.size();
+    *changed = np0 != np1 || nf0 != nf1 || !no_dup || !same_triangles(out.tris, soup.tris) ||
+               out.points.size() != soup.points.size();
     *detail = "repair_polygon_soup: " + std::to_string(np0 - np1) + " points and " + std::to_string(nf0 - nf1) +
               " polygons removed; orient_polygon_soup: " +
               (no_dup ? std::string("oriented without duplicating points")

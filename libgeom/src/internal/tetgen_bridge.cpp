@@ -41,8 +41,7 @@ Status tetgen_error(int code) {
                     "TetGen found a very small input feature (a feature below its tolerance, e.g. almost "
                     "coincident vertices or a needle triangle)");
     case 5: return Status(Error::kBadInput, "TetGen found two very close (almost coplanar and overlapping) facets");
-    case 10:
-      return Status(Error::kBadInput, "TetGen rejected the input (an input error, e.g. duplicated faces)");
+    case 10: return Status(Error::kBadInput, "TetGen rejected the input (an input error, e.g. duplicated faces)");
     default: return Status(Error::kInternal, "TetGen failed with code " + std::to_string(code));
   }
 }
@@ -162,9 +161,8 @@ Result<TetMesh> tetrahedralize(const Mesh& surface, const TetOptions& o) {
     const Tri& f = surface.triangles[t];
     for (uint32_t v : f)
       if (v >= nv)
-        return Status(Error::kInvalidArgument, "triangle " + std::to_string(t) + " uses vertex " +
-                                                   std::to_string(v) + " but there are " + std::to_string(nv) +
-                                                   " vertices");
+        return Status(Error::kInvalidArgument, "triangle " + std::to_string(t) + " uses vertex " + std::to_string(v) +
+                                                   " but there are " + std::to_string(nv) + " vertices");
     if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2])
       return Status(Error::kBadInput, "triangle " + std::to_string(t) + " repeats a vertex index");
   }

@@ -222,8 +222,8 @@ bool on_segment(const QV<D>& x, const QV<D>& a, const QV<D>& b) {
 /// ∠MVS ≤ Θ' for every V = A + λE, λ ∈ [lo, hi] (possibly infinite), given
 /// that M and S are not on that set.
 template <size_t D>
-bool valid_on_line_part(const QV<D>& m, const QV<D>& s, const QV<D>& a, const QV<D>& e, const Q& c2,
-                        const Q* lo, const Q* hi) {
+bool valid_on_line_part(const QV<D>& m, const QV<D>& s, const QV<D>& a, const QV<D>& e, const Q& c2, const Q* lo,
+                        const Q* hi) {
   QV<D> p0 = qsub(m, a), q0 = qsub(s, a);
   const Q pe = qdot(p0, e), qe = qdot(q0, e), ee = qdot(e, e);
   Poly A{qdot(p0, q0), -(pe + qe), ee};
@@ -406,7 +406,8 @@ bool exact_valid_polygon3(const Vec3d& m, const ExactS3& s, const std::vector<Ve
   return valid_on_line_part(qm, qs, f, l, c2, &lo, &hi);
 }
 
-bool exact_valid_plane3(const Vec3d& m, const ExactS3& s, const Vec3d& p, const Vec3d& n, bool halfspace, double theta) {
+bool exact_valid_plane3(const Vec3d& m, const ExactS3& s, const Vec3d& p, const Vec3d& n, bool halfspace,
+                        double theta) {
   QV<3> qm = qv(m), qs = exact_s3(s), qp = qv(p), qn = qv(n);
   if (qequal(qm, qs)) return true;
   const int sm = sgn(qdot(qsub(qm, qp), qn)), ss = sgn(qdot(qsub(qs, qp), qn));
@@ -432,7 +433,7 @@ bool exact_inside_polyhedron(const Vec3d& p, const std::vector<std::vector<Vec3d
   }
   // Ray parity; a ray through an edge, a vertex or in a face's plane is
   // ambiguous: try another direction (finitely many are bad).
-  static const double kDirs[][3] = {{0.5773, 0.3141, 0.7536}, {-0.2718, 0.8414, 0.4667}, {0.6931, -0.5772, 0.4321},
+  static const double kDirs[][3] = {{0.5773, 0.3141, 0.7536},  {-0.2718, 0.8414, 0.4667},  {0.6931, -0.5772, 0.4321},
                                     {0.1234, 0.2345, -0.9642}, {-0.7071, -0.3333, 0.6234}, {0.9, 0.05, -0.43}};
   for (const auto& dd : kDirs) {
     QV<3> r{Q(dd[0]), Q(dd[1]), Q(dd[2])};

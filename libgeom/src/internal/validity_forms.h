@@ -75,8 +75,7 @@ struct FormExtent {
 /// is ≤ 0 (V in the cone of half-angle Θ around −d behind M). Equals the
 /// law of sines t = |w| sin Θ / sin(φ − Θ), φ = ∠(M − V, d).
 template <class T, size_t D>
-FormExtent<T, D> viewpoint_extent(const Vt<T, D>& m, const Vt<T, D>& v, const Vt<T, D>& d, const T& s,
-                                  const T& c) {
+FormExtent<T, D> viewpoint_extent(const Vt<T, D>& m, const Vt<T, D>& v, const Vt<T, D>& d, const T& s, const T& c) {
   FormExtent<T, D> r;
   r.viewpoint = v;
   Vt<T, D> w = vsub(v, m);
@@ -175,8 +174,8 @@ SegmentFrame<T> segment_frame(const Vt<T, 2>& m, const Vt<T, 2>& a, const Vt<T, 
 /// tangent point falls inside the segment, else the extremities (thesis:
 /// "if V_l ∉ 𝒱_S then V_s is an extremity").
 template <class T>
-FormExtent<T, 2> segment_extent(const Vt<T, 2>& m, const Vt<T, 2>& a, const Vt<T, 2>& b, const Vt<T, 2>& d,
-                                const T& s, const T& c) {
+FormExtent<T, 2> segment_extent(const Vt<T, 2>& m, const Vt<T, 2>& a, const Vt<T, 2>& b, const Vt<T, 2>& d, const T& s,
+                                const T& c) {
   FormExtent<T, 2> best = viewpoint_extent<T, 2>(m, a, d, s, c);
   FormExtent<T, 2> eb = viewpoint_extent<T, 2>(m, b, d, s, c);
   if (eb.bounded && (!best.bounded || eb.t < best.t)) best = eb;
@@ -203,8 +202,8 @@ bool abs_less(const T& a, const T& b) {
 /// the plane spanned by n and d through M, rotated around n. Only the deeper
 /// circle (k = −1 with d1 = |d_p| ≥ 0) matters; the extent is always bounded.
 template <class T>
-FormExtent<T, 3> plane_extent(const Vt<T, 3>& m, const Vt<T, 3>& p, const Vt<T, 3>& n, const Vt<T, 3>& d,
-                              const T& s, const T& c) {
+FormExtent<T, 3> plane_extent(const Vt<T, 3>& m, const Vt<T, 3>& p, const Vt<T, 3>& n, const Vt<T, 3>& d, const T& s,
+                              const T& c) {
   FormExtent<T, 3> r;
   Vt<T, 3> nu = vnormalized(n);
   T h = vdot(vsub(m, p), nu);
@@ -279,8 +278,8 @@ int face_single_viewpoint_candidates(const Vt<T, 2>& a, const Vt<T, 2>& b, const
 
 /// min over α ∈ [0,1] of g(α) for one viewpoint; false when unbounded.
 template <class T>
-bool face_single_viewpoint_min(const Vt<T, 2>& a, const Vt<T, 2>& b, const Vt<T, 2>& e, const Vt<T, 2>& n,
-                               const T& s, const T& c, T* value, T* alpha) {
+bool face_single_viewpoint_min(const Vt<T, 2>& a, const Vt<T, 2>& b, const Vt<T, 2>& e, const Vt<T, 2>& n, const T& s,
+                               const T& c, T* value, T* alpha) {
   T cands[9];
   const int nc = face_single_viewpoint_candidates(a, b, e, n, s, c, cands);
   Vt<T, 2> f = vsub(b, a);

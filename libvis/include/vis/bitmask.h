@@ -61,8 +61,7 @@ struct Patch {
   geom::Vec3d v{0, 1, 0};
   /// The double point (corner + s·u) + t·v.
   geom::Vec3d at(double s, double t) const {
-    return {(corner[0] + s * u[0]) + t * v[0], (corner[1] + s * u[1]) + t * v[1],
-            (corner[2] + s * u[2]) + t * v[2]};
+    return {(corner[0] + s * u[0]) + t * v[0], (corner[1] + s * u[1]) + t * v[1], (corner[2] + s * u[2]) + t * v[2]};
   }
 };
 
@@ -105,7 +104,7 @@ std::vector<float> shadow_from_hidden(const HiddenMap& map);
 
 enum class BitmaskMethod { kExact, kHough };
 inline constexpr geom::EnumName<BitmaskMethod> kBitmaskMethodNames[] = {{BitmaskMethod::kExact, "exact"},
-                                                                       {BitmaskMethod::kHough, "hough"}};
+                                                                        {BitmaskMethod::kHough, "hough"}};
 inline geom::Result<BitmaskMethod> parse_bitmask_method(std::string_view name) {
   return geom::parse_enum(kBitmaskMethodNames, name, "visibility method");
 }
@@ -169,8 +168,8 @@ struct VisibilityOptions {
 /// validated there; here they are taken as given).
 class PairPoints {
  public:
-  PairPoints(const Patch& source, std::span<const SourceSample> samples, const Patch& receiver, int width,
-             int height, const VisibilityOptions& options);
+  PairPoints(const Patch& source, std::span<const SourceSample> samples, const Patch& receiver, int width, int height,
+             const VisibilityOptions& options);
   /// R_j = receiver.at((x + 0.5)/W, (y + 0.5)/H); on a height field then
   /// R_j + h_j·n̂, componentwise one IEEE multiply and one add.
   geom::Vec3d texel(int x, int y) const;
@@ -207,22 +206,22 @@ class PairPoints {
 };
 
 struct VisibilityStats {
-  uint64_t triangles = 0;          ///< in the mesh
-  uint64_t culled_degenerate = 0;  ///< zero-area triangles ignored
-  uint64_t culled_shaft = 0;       ///< outside the shaft
-  uint64_t culled_backface = 0;    ///< front-facing for the whole source
-  uint64_t unbounded_regions = 0;  ///< triangles near the source plane: region = whole receiver
-  uint64_t processed_triangles = 0;  ///< triangles rasterized
-  uint64_t region_texels = 0;      ///< texels of the rasterized regions (before early-out)
-  uint64_t early_out_fragments = 0;  ///< fragments skipped on a full mask
-  uint64_t fragments = 0;          ///< fragments evaluated
-  uint64_t backprojection_misses = 0;     ///< kExact fragments whose backprojection misses the source
+  uint64_t triangles = 0;              ///< in the mesh
+  uint64_t culled_degenerate = 0;      ///< zero-area triangles ignored
+  uint64_t culled_shaft = 0;           ///< outside the shaft
+  uint64_t culled_backface = 0;        ///< front-facing for the whole source
+  uint64_t unbounded_regions = 0;      ///< triangles near the source plane: region = whole receiver
+  uint64_t processed_triangles = 0;    ///< triangles rasterized
+  uint64_t region_texels = 0;          ///< texels of the rasterized regions (before early-out)
+  uint64_t early_out_fragments = 0;    ///< fragments skipped on a full mask
+  uint64_t fragments = 0;              ///< fragments evaluated
+  uint64_t backprojection_misses = 0;  ///< kExact fragments whose backprojection misses the source
   /// Fragments of triangles well inside the slab between the source plane and
   /// the texel's point parallel to it (the fast path: no clipping; kExact
   /// classifies whole sample cells by the three backprojected edges).
   uint64_t slab_fragments = 0;
-  uint64_t exact_fallbacks = 0;    ///< orientation signs the double filter left to CGAL
-  uint64_t hidden_bits = 0;        ///< set bits of the result
+  uint64_t exact_fallbacks = 0;  ///< orientation signs the double filter left to CGAL
+  uint64_t hidden_bits = 0;      ///< set bits of the result
 };
 
 /// Bytes compute_hidden_samples allocates for this problem (the map and its
@@ -238,8 +237,8 @@ uint64_t estimate_visibility_bytes(int width, int height, size_t samples, const 
 /// decorrelation or a height field, B_j is about PairPoints' points. Time O(T + fragments · N / 64) for kHough, O(T +
 /// fragments · N) for kExact; memory O(W · H · N / 64).
 geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Patch& source,
-                                               std::span<const SourceSample> samples, const Patch& receiver,
-                                               int width, int height, const VisibilityOptions& options = {},
+                                               std::span<const SourceSample> samples, const Patch& receiver, int width,
+                                               int height, const VisibilityOptions& options = {},
                                                VisibilityStats* stats = nullptr);
 
 /// The texture of bitmasks (§3.4): texel (i, k) holds the samples p (in the

@@ -23,8 +23,8 @@ struct UnblockedRay {
 };
 
 struct UnblockedRays {
-  uint64_t total = 0;               ///< unblocked pairs in the map: W·H·N − hidden bits
-  std::vector<UnblockedRay> rays;   ///< the selected ones, in (texel row-major, sample) order
+  uint64_t total = 0;              ///< unblocked pairs in the map: W·H·N − hidden bits
+  std::vector<UnblockedRay> rays;  ///< the selected ones, in (texel row-major, sample) order
 };
 
 /// Selects min(total, max_rays) unblocked pairs with an even stride over the

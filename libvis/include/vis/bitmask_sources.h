@@ -62,8 +62,8 @@ geom::Result<std::vector<SourceSample>> samples_inside_mask(std::span<const Sour
 /// One colour of a textured source and the samples that carry it.
 struct ColorGroup {
   std::array<float, 3> color{0, 0, 0};
-  uint64_t count = 0;              ///< samples in the group
-  std::vector<uint64_t> members;   ///< `words` words, bit i set iff sample i has this colour
+  uint64_t count = 0;             ///< samples in the group
+  std::vector<uint64_t> members;  ///< `words` words, bit i set iff sample i has this colour
 };
 
 /// Samples grouped by colour: every sample is in exactly one group.

@@ -25,8 +25,8 @@ int orient2d_at(const geom::Vec2d& a, const geom::Vec2d& b, const ExactAxis& u, 
                 int64_t hv);
 
 /// Sign of ((p1 − p0) × (p2 − p0)) · (q − p0) with q = (u(hu), v(hv), w(hw)), exactly.
-int orient3d_at(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const ExactAxis& u,
-                int64_t hu, const ExactAxis& v, int64_t hv, const ExactAxis& w, int64_t hw);
+int orient3d_at(const geom::Vec3d& p0, const geom::Vec3d& p1, const geom::Vec3d& p2, const ExactAxis& u, int64_t hu,
+                const ExactAxis& v, int64_t hv, const ExactAxis& w, int64_t hw);
 
 /// Sign of x − ax(h), exactly.
 int compare_at(double x, const ExactAxis& ax, int64_t h);
@@ -51,8 +51,8 @@ int persp_edge(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& 
 int persp_edge_dir(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, int comp);
 
 /// Sign of n · (d(hd) · Q(hx, hy) − A), n = (B − A) × (C − A), exactly.
-int persp_depth(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c,
-                int64_t hx, int64_t hy, int64_t hd);
+int persp_depth(const ExactCamera& cam, const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c, int64_t hx,
+                int64_t hy, int64_t hd);
 
 /// The double nearest (about) to ax(h), for first guesses only.
 inline double approx_at(const ExactAxis& ax, int64_t h) {

@@ -89,9 +89,9 @@ struct GridSpec {
   /// Perspective grid (frustum cells); then the fields below apply and `min`, `max` do not.
   bool perspective = false;
   geom::Vec3d eye{0, 0, 0}, target{0, 0, 1};
-  geom::Vec3d up{0, 0, 0};  ///< zero: +Z, or +Y when the view is along Z
-  double fov_deg = 60;      ///< vertical field of view, in (0, 180)
-  double near = 0, far = 0; ///< view-depth range divided into the slices, 0 < near < far
+  geom::Vec3d up{0, 0, 0};   ///< zero: +Z, or +Y when the view is along Z
+  double fov_deg = 60;       ///< vertical field of view, in (0, 180)
+  double near = 0, far = 0;  ///< view-depth range divided into the slices, 0 < near < far
 
   int u_axis() const { return (axis + 1) % 3; }
   int v_axis() const { return (axis + 2) % 3; }

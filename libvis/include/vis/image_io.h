@@ -54,7 +54,7 @@ struct ImageChannel {
   std::string name;
   PixelType type = PixelType::kFloat;
   std::vector<uint32_t> u;  ///< kUint samples
-  std::vector<float> f;     ///< kHalf / kFloat samples (kHalf: written rounded to nearest even, |v| ≥ 65520 → ±inf)
+  std::vector<float> f;  ///< kHalf / kFloat samples (kHalf: written rounded to nearest even, |v| ≥ 65520 → ±inf)
 };
 
 /// A flat (non-deep), single-part EXR image: the data window only.
@@ -117,8 +117,7 @@ geom::Status write_exr(const std::string& path, const Image& image, const ExrWri
 /// the buffer on some corrupt chunks otherwise).
 /// Errors: kBadInput, kUnsupported (deep, multi-part, subsampled channels),
 /// kResourceLimit.
-geom::Result<Image> decode_exr(const std::string& bytes, const std::string& name,
-                               const ExrReadOptions& options = {});
+geom::Result<Image> decode_exr(const std::string& bytes, const std::string& name, const ExrReadOptions& options = {});
 /// `geom::read_file(path)` + `decode_exr`.
 geom::Result<Image> read_exr(const std::string& path, const ExrReadOptions& options = {});
 
@@ -157,8 +156,8 @@ struct SlicemapExrOptions {
 /// `num_channels`, or bits set in a dropped high half; kIo.
 geom::Status write_slicemap_exr(const std::string& path, int width, int height, int words_per_column,
                                 const uint64_t* bits, const SlicemapExrOptions& options = {});
-geom::Result<std::string> encode_slicemap_exr(int width, int height, int words_per_column,
-                                              const uint64_t* bits, const SlicemapExrOptions& options = {});
+geom::Result<std::string> encode_slicemap_exr(int width, int height, int words_per_column, const uint64_t* bits,
+                                              const SlicemapExrOptions& options = {});
 
 /// Reads channels `<prefix>0 … <prefix>(n−1)` (other channels are ignored)
 /// back into words: `words_per_column = ceil(n / 2)`; a missing high half
@@ -168,8 +167,7 @@ geom::Result<std::string> encode_slicemap_exr(int width, int height, int words_p
 geom::Result<PackedBits> read_slicemap_exr(const std::string& path, const std::string& prefix = "S",
                                            const ExrReadOptions& options = {});
 geom::Result<PackedBits> decode_slicemap_exr(const std::string& bytes, const std::string& name,
-                                             const std::string& prefix = "S",
-                                             const ExrReadOptions& options = {});
+                                             const std::string& prefix = "S", const ExrReadOptions& options = {});
 
 // ---------------------------------------------------------------------------
 // PNG (previews)
@@ -217,9 +215,9 @@ struct FalseColorOptions {
 /// index = min(255, floor(t · 256)) (matplotlib's rule, so t = 0 gives the
 /// first entry and t = 1 the last); ±inf clamp like finite values.
 geom::Result<std::string> encode_false_color_png(int width, int height, std::span<const float> values,
-                                                  const FalseColorOptions& options = {});
-geom::Status write_false_color_png(const std::string& path, int width, int height,
-                                    std::span<const float> values, const FalseColorOptions& options = {});
+                                                 const FalseColorOptions& options = {});
+geom::Status write_false_color_png(const std::string& path, int width, int height, std::span<const float> values,
+                                   const FalseColorOptions& options = {});
 
 struct PngReadOptions {
   uint64_t max_pixels = uint64_t(1) << 30;  ///< width * height above this → kResourceLimit
@@ -246,13 +244,13 @@ enum class NpyDType { kUint8, kUint32, kUint64, kFloat32, kFloat64 };
 
 template <class T>
 concept NpyScalar = std::same_as<T, uint8_t> || std::same_as<T, uint32_t> || std::same_as<T, uint64_t> ||
-                    std::same_as<T, float> || std::same_as<T, double>;
+    std::same_as<T, float> || std::same_as<T, double>;
 
 /// An n-dimensional C-order array. `values` holds prod(shape) elements
 /// (1 for shape {} — a 0-d array).
 struct NpyArray {
-  using Data = std::variant<std::vector<uint8_t>, std::vector<uint32_t>, std::vector<uint64_t>,
-                            std::vector<float>, std::vector<double>>;
+  using Data = std::variant<std::vector<uint8_t>, std::vector<uint32_t>, std::vector<uint64_t>, std::vector<float>,
+                            std::vector<double>>;
   std::vector<uint64_t> shape;
   Data values;
   /// The file's dtype was bool ('|b1'; values are 0 or 1). When writing, a
@@ -263,7 +261,9 @@ struct NpyArray {
   uint64_t element_count() const;
   /// The values as T, or nullptr when the dtype is another.
   template <NpyScalar T>
-  const std::vector<T>* get() const { return std::get_if<std::vector<T>>(&values); }
+  const std::vector<T>* get() const {
+    return std::get_if<std::vector<T>>(&values);
+  }
 };
 
 struct NpyReadOptions {

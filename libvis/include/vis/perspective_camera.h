@@ -18,8 +18,8 @@ struct PerspectiveCamera {
   PerspectiveFrame f;
   int W = 1, H = 1, N = 1;
   double near = 1, far = 2;
-  double kx = 1, ky = 1;     // pixels per unit of c_x / c_z, c_y / c_z
-  double inv_slice = 1;      // slices per unit of view depth
+  double kx = 1, ky = 1;       // pixels per unit of c_x / c_z, c_y / c_z
+  double inv_slice = 1;        // slices per unit of view depth
   double clip_z = 1.0 / 1024;  // the plane triangles are clipped against
 
   explicit PerspectiveCamera(const GridSpec& g = GridSpec()) : f(g.frame()) {
@@ -56,8 +56,8 @@ struct PerspectiveCamera {
   }
   /// Ray direction Q of the centre of pixel (x, y) (camera coordinates, approximate).
   geom::Vec3d ray(int x, int y) const {
-    return {-f.sx + double(2 * int64_t(x) + 1) * (f.sx / double(W)), -f.sy + double(2 * int64_t(y) + 1) * (f.sy / double(H)),
-            1.0};
+    return {-f.sx + double(2 * int64_t(x) + 1) * (f.sx / double(W)),
+            -f.sy + double(2 * int64_t(y) + 1) * (f.sy / double(H)), 1.0};
   }
 };
 

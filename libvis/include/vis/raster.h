@@ -79,7 +79,7 @@ enum class RasterRules {
   kExact,  ///< the same rules decided exactly on the unsnapped input coordinates
 };
 inline constexpr geom::EnumName<RasterRules> kRasterRulesNames[] = {{RasterRules::kGpu, "gpu"},
-                                                                   {RasterRules::kExact, "exact"}};
+                                                                    {RasterRules::kExact, "exact"}};
 inline geom::Result<RasterRules> parse_raster_rules(std::string_view name) {
   return geom::parse_enum(kRasterRulesNames, name, "raster rules");
 }
@@ -129,9 +129,9 @@ struct TriangleSetup {
 
 /// Result of `setup_triangle`.
 enum class SetupResult {
-  kOk,        ///< rasterize it
-  kZeroArea,  ///< snapped area is zero: nothing is produced (conservative: a segment or a point)
-  kOutOfRange ///< a coordinate is not finite or beyond ±kMaxPixelCoordinate: refused
+  kOk,         ///< rasterize it
+  kZeroArea,   ///< snapped area is zero: nothing is produced (conservative: a segment or a point)
+  kOutOfRange  ///< a coordinate is not finite or beyond ±kMaxPixelCoordinate: refused
 };
 
 /// Snaps and sets up one triangle (x, y in pixels, z in depth units).
@@ -144,8 +144,7 @@ inline bool is_top_left(Int128 a, Int128 b) { return a > 0 || (a == 0 && b > 0);
 
 namespace detail {
 template <class I>
-inline void for_each_sample_impl(const TriangleSetup& t, int64_t x0, int64_t x1, int64_t y0, int64_t y1,
-                                 auto&& fn) {
+inline void for_each_sample_impl(const TriangleSetup& t, int64_t x0, int64_t x1, int64_t y0, int64_t y1, auto&& fn) {
   const I a0 = I(t.a[0]), a1 = I(t.a[1]), a2 = I(t.a[2]);
   const I b0 = I(t.b[0]), b1 = I(t.b[1]), b2 = I(t.b[2]);
   const I s0 = a0 * kSubPixelScale, s1 = a1 * kSubPixelScale, s2 = a2 * kSubPixelScale;

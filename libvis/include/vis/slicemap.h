@@ -103,9 +103,9 @@ inline geom::Result<Slicing> parse_slicing(std::string_view name) {
 inline const char* to_string(Slicing s) { return geom::enum_name(kSlicingNames, s); }
 
 struct VoxelizeOptions {
-  VoxelMode mode = VoxelMode::kSolid;          ///< default solid
-  RasterRules rules = RasterRules::kGpu;       ///< default gpu
-  Slicing slicing = Slicing::kUniform;         ///< default uniform
+  VoxelMode mode = VoxelMode::kSolid;     ///< default solid
+  RasterRules rules = RasterRules::kGpu;  ///< default gpu
+  Slicing slicing = Slicing::kUniform;    ///< default uniform
   /// Tile side in columns (0 = automatic: about 256 KiB of bits per tile).
   int tile_size = 0;
   /// Refuse (kResourceLimit, before allocating) when the estimate exceeds

@@ -126,14 +126,15 @@ TEST(Decimate, RealMeshToTenPercent) {
 
   geom::DecimateOptions o;
   o.target_triangles = mesh->triangles.size() / 10;
-  auto r = geom::decimate(*mesh, o);
+  geom::DecimateStats st;
+  auto r = geom::decimate(*mesh, o, &st);
   ASSERT_TRUE(r) << r.status().to_string();
-  const geom::Mesh& out = r->mesh;
+  const geom::Mesh& out = *r;
   EXPECT_NEAR(double(out.triangles.size()), double(o.target_triangles), 2.0);
-  EXPECT_EQ(r->stats.output_triangles, out.triangles.size());
-  EXPECT_TRUE(r->stats.reached_target);
-  EXPECT_EQ(r->stats.duplicated_faces + r->stats.dropped_degenerate + r->stats.dropped_faces, 0u);
-  EXPECT_GT(r->stats.collapses, 0u);
+  EXPECT_EQ(st.output_triangles, out.triangles.size());
+  EXPECT_TRUE(st.reached_target);
+  EXPECT_EQ(st.duplicated_faces + st.dropped_degenerate + st.dropped_faces, 0u);
+  EXPECT_GT(st.collapses, 0u);
 
   const Topology out_top = topology(out);
   EXPECT_TRUE(out_top.closed()) << out_top.boundary << " boundary, " << out_top.non_manifold << " non-manifold, "
@@ -156,9 +157,10 @@ TEST(Decimate, RealMeshToTenPercent) {
 
 // decimate(m) to `target`: refused by default as bad input with a message
 // holding every one of `message_parts`; returns the decimation that
-// allow_face_loss permits.
-geom::Result<geom::Decimated> refused_then_allowed(const geom::Mesh& m, size_t target,
-                                                   const std::vector<std::string>& message_parts) {
+// allow_face_loss permits, its counts in `stats`.
+geom::Result<geom::Mesh> refused_then_allowed(const geom::Mesh& m, size_t target,
+                                              const std::vector<std::string>& message_parts,
+                                              geom::DecimateStats& stats) {
   auto r = geom::decimate(m, {.target_triangles = target});
   EXPECT_FALSE(r) << "decimation without allow_face_loss must refuse";
   if (!r) {
@@ -166,7 +168,7 @@ geom::Result<geom::Decimated> refused_then_allowed(const geom::Mesh& m, size_t t
     for (const std::string& part : message_parts)
       EXPECT_NE(r.status().message().find(part), std::string::npos) << r.status().message();
   }
-  return geom::decimate(m, {.target_triangles = target, .allow_face_loss = true});
+  return geom::decimate(m, {.target_triangles = target, .allow_face_loss = true}, &stats);
 }
 
 TEST(Decimate, NonManifoldInputIsRefusedByDefault) {
@@ -174,12 +176,13 @@ TEST(Decimate, NonManifoldInputIsRefusedByDefault) {
   geom::Mesh m = test_meshes::unit_cube();
   m.positions.push_back({0.5, -1, -1});
   m.triangles.push_back({0, 1, 8});
-  auto a = refused_then_allowed(m, 6, {"1 triangles would be cut off"});
+  geom::DecimateStats st;
+  auto a = refused_then_allowed(m, 6, {"1 triangles would be cut off"}, st);
   ASSERT_TRUE(a) << a.status().to_string();
-  EXPECT_EQ(a->stats.duplicated_faces, 1u);
-  EXPECT_EQ(a->stats.duplicated_vertices, 3u);
-  EXPECT_EQ(a->stats.dropped_faces, 0u);
-  EXPECT_EQ(a->stats.input_triangles, 13u);
+  EXPECT_EQ(st.duplicated_faces, 1u);
+  EXPECT_EQ(st.duplicated_vertices, 3u);
+  EXPECT_EQ(st.dropped_faces, 0u);
+  EXPECT_EQ(st.input_triangles, 13u);
 }
 
 TEST(Decimate, MisorientedAndDegenerateFacesAreCounted) {
@@ -191,28 +194,30 @@ TEST(Decimate, MisorientedAndDegenerateFacesAreCounted) {
   m.triangles.push_back(flipped);
   const size_t flipped_index = m.triangles.size() - 1;
   m.triangles.push_back({3, 3, 7});  // a repeated index
+  geom::DecimateStats st;
   auto a = refused_then_allowed(m, 100,
                                 {"1 triangles would be cut off on duplicated vertices (non-manifold or "
                                  "inconsistently oriented edges or vertices), the first is triangle " +
                                      std::to_string(flipped_index),
-                                 "1 triangles repeat a vertex index"});
+                                 "1 triangles repeat a vertex index"},
+                                st);
   ASSERT_TRUE(a) << a.status().to_string();
-  EXPECT_EQ(a->stats.dropped_degenerate, 1u);
-  EXPECT_EQ(a->stats.duplicated_faces, 1u);
-  EXPECT_EQ(a->stats.duplicated_vertices, 3u);
+  EXPECT_EQ(st.dropped_degenerate, 1u);
+  EXPECT_EQ(st.duplicated_faces, 1u);
+  EXPECT_EQ(st.duplicated_vertices, 3u);
 }
 
 TEST(Decimate, IcosphereKeepsItsShape) {
   geom::Mesh m = icosphere(4);  // 5120 triangles on the unit sphere
   auto r = geom::decimate(m, {.target_triangles = 500});
   ASSERT_TRUE(r) << r.status().to_string();
-  EXPECT_NEAR(double(r->mesh.triangles.size()), 500.0, 2.0);
-  EXPECT_TRUE(topology(r->mesh).closed());
-  EXPECT_EQ(topology(r->mesh).euler(r->mesh.triangles.size()), 2);
+  EXPECT_NEAR(double(r->triangles.size()), 500.0, 2.0);
+  EXPECT_TRUE(topology(*r).closed());
+  EXPECT_EQ(topology(*r).euler(r->triangles.size()), 2);
   // Every vertex stays on the sphere; the chordal error of ~500 triangles
   // on a unit sphere is well under 0.1.
-  for (const Vec3d& p : r->mesh.positions) EXPECT_NEAR(geom::norm(p), 1.0, 1e-12);
-  EXPECT_LT(one_sided_hausdorff(m, r->mesh, 500, 7), 0.1);
+  for (const Vec3d& p : r->positions) EXPECT_NEAR(geom::norm(p), 1.0, 1e-12);
+  EXPECT_LT(one_sided_hausdorff(m, *r, 500, 7), 0.1);
 }
 
 TEST(Decimate, ErrorBoundStopsCollapses) {
@@ -222,18 +227,19 @@ TEST(Decimate, ErrorBoundStopsCollapses) {
   geom::DecimateOptions o;
   o.target_triangles = 40;
   o.max_quadric_error = 0;
-  auto r = geom::decimate(m, o);
+  geom::DecimateStats st;
+  auto r = geom::decimate(m, o, &st);
   ASSERT_TRUE(r) << r.status().to_string();
-  EXPECT_EQ(r->mesh.triangles.size(), m.triangles.size());
-  EXPECT_EQ(r->stats.collapses, 0u);
-  EXPECT_FALSE(r->stats.reached_target);
+  EXPECT_EQ(r->triangles.size(), m.triangles.size());
+  EXPECT_EQ(st.collapses, 0u);
+  EXPECT_FALSE(st.reached_target);
   // A generous bound with no face target decimates until the bound bites.
   geom::DecimateOptions b;
   b.max_quadric_error = 1e-3;
   auto rb = geom::decimate(m, b);
   ASSERT_TRUE(rb) << rb.status().to_string();
-  EXPECT_LT(rb->mesh.triangles.size(), m.triangles.size());
-  EXPECT_GT(rb->mesh.triangles.size(), 4u);
+  EXPECT_LT(rb->triangles.size(), m.triangles.size());
+  EXPECT_GT(rb->triangles.size(), 4u);
 }
 
 TEST(Decimate, InvalidOptionsAndInputs) {
@@ -252,10 +258,11 @@ TEST(Decimate, InvalidOptionsAndInputs) {
   ASSERT_FALSE(r);
   EXPECT_EQ(r.status().error(), geom::Error::kInvalidArgument);
   // A target at or above the current count leaves the mesh as it is.
-  auto same = geom::decimate(test_meshes::unit_cube(), {.target_triangles = 100});
+  geom::DecimateStats same_st;
+  auto same = geom::decimate(test_meshes::unit_cube(), {.target_triangles = 100}, &same_st);
   ASSERT_TRUE(same);
-  EXPECT_EQ(same->mesh.triangles.size(), 12u);
-  EXPECT_EQ(same->stats.collapses, 0u);
+  EXPECT_EQ(same->triangles.size(), 12u);
+  EXPECT_EQ(same_st.collapses, 0u);
 }
 
 }  // namespace

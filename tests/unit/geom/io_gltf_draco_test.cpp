@@ -50,7 +50,8 @@ Mesh make_mesh(unsigned seed, int n = 12) {
       const double z = 0.7 * std::sin(0.5 * x) * std::cos(0.3 * y);
       m.positions.push_back({offset[0] + x, offset[1] + y, offset[2] + z});
       // Normal of the height field z(x, y): (-dz/dx, -dz/dy, 1), normalized.
-      const double dx = 0.35 * std::cos(0.5 * x) * std::cos(0.3 * y), dy = -0.21 * std::sin(0.5 * x) * std::sin(0.3 * y);
+      const double dx = 0.35 * std::cos(0.5 * x) * std::cos(0.3 * y),
+                   dy = -0.21 * std::sin(0.5 * x) * std::sin(0.3 * y);
       const double len = std::sqrt(dx * dx + dy * dy + 1);
       m.normals.push_back({-dx / len, -dy / len, 1 / len});
       m.uvs.push_back({double(i) / (n - 1) + 0.01 * jitter(rng), double(j) / (n - 1) + 0.01 * jitter(rng)});
@@ -132,7 +133,8 @@ void check_gltf_round_trip(bool binary) {
   ASSERT_EQ(g.uvs.size(), m.uvs.size());
   ASSERT_EQ(g.colors.size(), m.colors.size());
   for (size_t i = 0; i < m.positions.size(); ++i) {
-    for (int a = 0; a < 3; ++a) EXPECT_LE(std::fabs(g.positions[i][a] - m.positions[i][a]), kF32 * std::fabs(m.positions[i][a]));
+    for (int a = 0; a < 3; ++a)
+      EXPECT_LE(std::fabs(g.positions[i][a] - m.positions[i][a]), kF32 * std::fabs(m.positions[i][a]));
     EXPECT_LT(angle(g.normals[i], m.normals[i]), 1e-6);
     for (int a = 0; a < 2; ++a) EXPECT_LE(std::fabs(g.uvs[i][a] - m.uvs[i][a]), 2 * kF32);
     EXPECT_EQ(g.colors[i], m.colors[i]);  // floats stored as floats
@@ -229,7 +231,8 @@ TEST(GltfIo, NodeTransformsApplyToPositionsNormalsAndWinding) {
   // Normals by the inverse transpose: (0.6,0.8,0) -> S^-1 (0.3, 0.2667, 0) ->
   // R (-0.2667, 0.3, 0) ~ (-8, 9, 0)/sqrt(145); mirror: (-0.6, 0.8, 0).
   const double s145 = std::sqrt(145.0);
-  const std::vector<Vec3d> want_n = {{0, 0, 1}, {-8 / s145, 9 / s145, 0}, {0, 0, 1}, {0, 0, 1}, {-0.6, 0.8, 0}, {0, 0, 1}};
+  const std::vector<Vec3d> want_n = {{0, 0, 1}, {-8 / s145, 9 / s145, 0}, {0, 0, 1},
+                                     {0, 0, 1}, {-0.6, 0.8, 0},           {0, 0, 1}};
   ASSERT_EQ(r->normals.size(), want_n.size());
   for (size_t i = 0; i < want_n.size(); ++i)
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(r->normals[i][a], want_n[i][a], 1e-7) << i;
@@ -280,15 +283,22 @@ TEST(GltfIo, SignedIntegerTexcoords) {
   put(uv16, sizeof uv16);
   const int8_t raw8[6] = {-128, 5, 3, -4, 0, 0};
   put(raw8, sizeof raw8);
-  json doc = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}},
-              {"nodes", {{{"mesh", 0}}}}, {"buffers", {{{"byteLength", bin.size()}}}}};
+  json doc = {{"asset", {{"version", "2.0"}}},
+              {"scene", 0},
+              {"scenes", {{{"nodes", {0}}}}},
+              {"nodes", {{{"mesh", 0}}}},
+              {"buffers", {{{"byteLength", bin.size()}}}}};
   doc["bufferViews"] = {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
                         {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 6}},
                         {{"buffer", 0}, {"byteOffset", 44}, {"byteLength", 12}},
                         {{"buffer", 0}, {"byteOffset", 56}, {"byteLength", 6}}};
   doc["accessors"] = {
-      {{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
-       {"min", {0, 0, 0}}, {"max", {1, 1, 0}}},
+      {{"bufferView", 0},
+       {"componentType", 5126},
+       {"count", 3},
+       {"type", "VEC3"},
+       {"min", {0, 0, 0}},
+       {"max", {1, 1, 0}}},
       {{"bufferView", 1}, {"componentType", 5120}, {"normalized", true}, {"count", 3}, {"type", "VEC2"}},
       {{"bufferView", 2}, {"componentType", 5122}, {"normalized", true}, {"count", 3}, {"type", "VEC2"}},
       {{"bufferView", 3}, {"componentType", 5120}, {"count", 3}, {"type", "VEC2"}}};
@@ -299,9 +309,12 @@ TEST(GltfIo, SignedIntegerTexcoords) {
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   ASSERT_EQ(r->uvs.size(), 9u);
   // glTF's v is flipped to a bottom-left origin: v' = 1 - v.
-  const std::vector<geom::Vec2d> want = {{-1, 0},    {-64 / 127.0, 1},     {1 / 127.0, 2},  // normalized BYTE
-                                         {-1, 0},    {16384 / 32767.0, 2}, {0, 2},          // normalized SHORT
-                                         {-128, -4}, {3, 5},               {0, 1}};         // BYTE
+  const std::vector<geom::Vec2d> want = {{-1, 0},        {-64 / 127.0, 1},
+                                         {1 / 127.0, 2},  // normalized BYTE
+                                         {-1, 0},        {16384 / 32767.0, 2},
+                                         {0, 2},  // normalized SHORT
+                                         {-128, -4},     {3, 5},
+                                         {0, 1}};  // BYTE
   EXPECT_EQ(r->uvs, want);
 }
 
@@ -316,8 +329,8 @@ TEST(GltfIo, StripsFansSparseColorsAndMissingAttributes) {
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   const Mesh& m = *r;
   ASSERT_EQ(m.positions.size(), 13u);
-  const std::vector<geom::Tri> want = {{0, 1, 2}, {1, 3, 2},     // strip: {v_i, v_(i+1+i%2), v_(i+2-i%2)}
-                                       {1, 3, 0}, {3, 2, 0},     // fan: {v_(i+1), v_(i+2), v_0}
+  const std::vector<geom::Tri> want = {{0, 1, 2}, {1, 3, 2},  // strip: {v_i, v_(i+1+i%2), v_(i+2-i%2)}
+                                       {1, 3, 0}, {3, 2, 0},  // fan: {v_(i+1), v_(i+2), v_0}
                                        {4, 5, 6}, {9, 8, 7}, {10, 11, 12}};
   EXPECT_EQ(m.triangles, want);
   EXPECT_EQ(m.triangle_materials, (std::vector<int32_t>{-1, -1, -1, -1, 0, 1, -1}));
@@ -370,8 +383,9 @@ JsonFacts json_facts(const std::string& path) {
     stack.pop_back();
     if (node.contains("mesh"))
       for (const json& p : j["meshes"][node["mesh"].get<int>()]["primitives"]) {
-        const size_t n = p.contains("indices") ? j["accessors"][p["indices"].get<int>()]["count"].get<size_t>()
-                                               : j["accessors"][p["attributes"]["POSITION"].get<int>()]["count"].get<size_t>();
+        const size_t n = p.contains("indices")
+                             ? j["accessors"][p["indices"].get<int>()]["count"].get<size_t>()
+                             : j["accessors"][p["attributes"]["POSITION"].get<int>()]["count"].get<size_t>();
         f.triangles_per_material[p.value("material", -1)] += n / 3;
       }
     if (node.contains("children"))
@@ -496,11 +510,15 @@ DracoBounds draco_bounds(const Mesh& m, const geom::WriteOptions& o) {
   double mag = 0;
   for (const Vec3d& p : m.positions)
     for (double c : p) mag = std::max(mag, std::fabs(c));
-  auto q = [](double r, int bits, double mag) { return bits == 0 ? kF32 * mag : 0.5 * r / ((1 << bits) - 1) + 4 * kF32 * mag; };
+  auto q = [](double r, int bits, double mag) {
+    return bits == 0 ? kF32 * mag : 0.5 * r / ((1 << bits) - 1) + 4 * kF32 * mag;
+  };
   DracoBounds b;
-  b.position = q(range([&](size_t i, int c) { return m.positions[i][c]; }, m.positions.size(), 3), o.draco_position_bits, mag);
+  b.position =
+      q(range([&](size_t i, int c) { return m.positions[i][c]; }, m.positions.size(), 3), o.draco_position_bits, mag);
   b.uv = q(range([&](size_t i, int c) { return m.uvs[i][c]; }, m.uvs.size(), 2), o.draco_uv_bits, 1.0);
-  b.color = q(range([&](size_t i, int c) { return double(m.colors[i][c]); }, m.colors.size(), 4), o.draco_color_bits, 1.0);
+  b.color =
+      q(range([&](size_t i, int c) { return double(m.colors[i][c]); }, m.colors.size(), 4), o.draco_color_bits, 1.0);
   b.normal_rad = o.draco_normal_bits == 0 ? 1e-6 : 3 * (2.0 / ((1 << o.draco_normal_bits) - 1)) / std::sqrt(2.0) + 1e-6;
   return b;
 }
@@ -532,7 +550,8 @@ DracoResult check_draco(const Mesh& m, const geom::WriteOptions& o) {
   EXPECT_EQ(d.normals.size(), d.positions.size());
   EXPECT_EQ(d.uvs.size(), d.positions.size());
   EXPECT_EQ(d.colors.size(), d.positions.size());
-  if (d.normals.size() != d.positions.size() || d.uvs.size() != d.positions.size() || d.colors.size() != d.positions.size())
+  if (d.normals.size() != d.positions.size() || d.uvs.size() != d.positions.size() ||
+      d.colors.size() != d.positions.size())
     return res;
   std::vector<uint32_t> match(d.positions.size());
   for (size_t i = 0; i < d.positions.size(); ++i) {
@@ -622,7 +641,8 @@ TEST(DracoIo, MeshWithoutOptionalAttributes) {
   EXPECT_EQ(r->positions.size(), 4u);
   EXPECT_EQ(r->triangles.size(), 4u);
   // Unit-cube coordinates are on the 14-bit grid: exact.
-  std::set<std::array<double, 3>> a(m.positions.begin(), m.positions.end()), b(r->positions.begin(), r->positions.end());
+  std::set<std::array<double, 3>> a(m.positions.begin(), m.positions.end()),
+      b(r->positions.begin(), r->positions.end());
   EXPECT_EQ(a, b);
 }
 

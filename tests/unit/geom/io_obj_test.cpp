@@ -30,8 +30,9 @@ TEST(ObjIo, NegativeAndSlashIndices) {
 
 TEST(ObjIo, SeamsBecomeCornerAttributes) {
   // Two triangles sharing edge 1-2 with different uvs on each side.
-  auto m = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 0.5 0.5\n"
-                 "f 1/1 2/2 3/3\nf 2/4 4/2 3/1\n");
+  auto m = parse(
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 0.5 0.5\n"
+      "f 1/1 2/2 3/3\nf 2/4 4/2 3/1\n");
   ASSERT_TRUE(m) << m.status().to_string();
   EXPECT_TRUE(m->uvs.empty());
   ASSERT_EQ(m->corner_uvs.size(), 6u);
@@ -70,8 +71,9 @@ TEST(ObjIo, ErrorsNameTheLine) {
 }
 
 TEST(ObjIo, RoundTripWithMaterialsColorsAndCornerUvs) {
-  auto m = parse("v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 1 1 0 1 1 1\nvt 0 0\nvt 1 0\nvt 0 1\nvt 0.25 0.75\n"
-                 "usemtl red\nf 1/1 2/2 3/3\nusemtl blue\nf 2/4 4/2 3/1\n");
+  auto m = parse(
+      "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 1 1 0 1 1 1\nvt 0 0\nvt 1 0\nvt 0 1\nvt 0.25 0.75\n"
+      "usemtl red\nf 1/1 2/2 3/3\nusemtl blue\nf 2/4 4/2 3/1\n");
   ASSERT_TRUE(m) << m.status().to_string();
   m->materials[0].base_color = {1, 0, 0, 1};
   m->materials[0].base_color_texture = "red.png";

@@ -36,17 +36,20 @@ geom::Result<Mesh> parse(const std::string& bytes, const std::string& name, bool
 // welding gives the same numbering) and no two float32-equal positions.
 Mesh sample_mesh() {
   Mesh m;
-  m.positions = {{0.1, 0.2, 0.3},           {1.0 / 3.0, -2.0 / 7.0, 1e-300},
-                 {12345678.123456789, -0.0, 5.5}, {-1e15 + 0.5, 2.718281828459045, 3.141592653589793},
-                 {7.0, 8.0, -9.25},          {0.30000000000000004, 1e-7, -4.9e-324}};
+  m.positions = {{0.1, 0.2, 0.3},
+                 {1.0 / 3.0, -2.0 / 7.0, 1e-300},
+                 {12345678.123456789, -0.0, 5.5},
+                 {-1e15 + 0.5, 2.718281828459045, 3.141592653589793},
+                 {7.0, 8.0, -9.25},
+                 {0.30000000000000004, 1e-7, -4.9e-324}};
   m.triangles = {{0, 1, 2}, {0, 2, 3}, {3, 2, 4}, {4, 5, 3}};
   for (size_t i = 0; i < m.positions.size(); ++i) {
     const double t = 0.37 * double(i) + 0.1;
     m.normals.push_back({std::cos(t), std::sin(t) * 0.6, std::sin(t) * 0.8});
     m.uvs.push_back({t / 3.0, 1.0 - t / 7.0});
     const int k = int(37 * i + 11) % 256;
-    m.colors.push_back({float(k / 255.0), float((255 - k) / 255.0), float((k * 7 % 256) / 255.0),
-                        float((200 + i) / 255.0)});
+    m.colors.push_back(
+        {float(k / 255.0), float((255 - k) / 255.0), float((k * 7 % 256) / 255.0), float((200 + i) / 255.0)});
   }
   return m;
 }
@@ -234,23 +237,47 @@ std::string hand_made_ply(bool big) {
         "property ushort quality\n"
         "end_header\n";
   // camera: 2 records with lists of 3 and 0 items.
-  b.put(float(35.0f)); b.put(uint8_t(3)); b.put(int16_t(-1)); b.put(int16_t(2)); b.put(int16_t(-3)); b.put(int8_t(-7));
-  b.put(float(50.0f)); b.put(uint8_t(0)); b.put(int8_t(1));
+  b.put(float(35.0f));
+  b.put(uint8_t(3));
+  b.put(int16_t(-1));
+  b.put(int16_t(2));
+  b.put(int16_t(-3));
+  b.put(int8_t(-7));
+  b.put(float(50.0f));
+  b.put(uint8_t(0));
+  b.put(int8_t(1));
   // faces: a triangle and a convex quad.
-  b.put(uint8_t(9)); b.put(uint8_t(3)); b.put(uint32_t(0)); b.put(uint32_t(1)); b.put(uint32_t(2));
-  b.put(uint16_t(1)); b.put(0.5);
-  b.put(uint8_t(0)); b.put(uint8_t(4)); b.put(uint32_t(1)); b.put(uint32_t(3)); b.put(uint32_t(4)); b.put(uint32_t(2));
+  b.put(uint8_t(9));
+  b.put(uint8_t(3));
+  b.put(uint32_t(0));
+  b.put(uint32_t(1));
+  b.put(uint32_t(2));
+  b.put(uint16_t(1));
+  b.put(0.5);
+  b.put(uint8_t(0));
+  b.put(uint8_t(4));
+  b.put(uint32_t(1));
+  b.put(uint32_t(3));
+  b.put(uint32_t(4));
+  b.put(uint32_t(2));
   b.put(uint16_t(0));
   const double xs[5] = {0.1, 1.0, 0.0, 2.0, 1.5};
   const float ys[5] = {0.0f, 0.0f, 1.0f, 0.25f, 1.0f};
   const int16_t zs[5] = {-32768, 0, 0, 0, 0};
   for (int i = 0; i < 5; ++i) {
-    b.put(xs[i]); b.put(ys[i]); b.put(zs[i]);
+    b.put(xs[i]);
+    b.put(ys[i]);
+    b.put(zs[i]);
     b.put(int32_t(i % 3));
     for (int k = 0; k < i % 3; ++k) b.put(int32_t(1000 + k));
-    b.put(0.0f); b.put(0.0f); b.put(1.0f);
-    b.put(uint8_t(51 * i)); b.put(uint8_t(255)); b.put(uint8_t(0));
-    b.put(float(i) / 4.0f); b.put(1.0f - float(i) / 8.0f);
+    b.put(0.0f);
+    b.put(0.0f);
+    b.put(1.0f);
+    b.put(uint8_t(51 * i));
+    b.put(uint8_t(255));
+    b.put(uint8_t(0));
+    b.put(float(i) / 4.0f);
+    b.put(1.0f - float(i) / 8.0f);
     b.put(uint16_t(65535));
   }
   return b.s;
@@ -358,8 +385,7 @@ TEST(OffIo, VariantsCommentsAndPolygons) {
 }
 
 TEST(OffIo, CoffIntegerAndFloatColorsAndNoff) {
-  const std::string s =
-      "COFF\n3 1 0\n0 0 0 255 0 51 255\n1 0 0 0.5 0.25 1.0 1.0\n0 1 0 0 0 255\n3 0 1 2\n";
+  const std::string s = "COFF\n3 1 0\n0 0 0 255 0 51 255\n1 0 0 0.5 0.25 1.0 1.0\n0 1 0 0 0 255\n3 0 1 2\n";
   auto r = parse(s, "c.off");
   ASSERT_TRUE(r.is_ok()) << r.status().to_string();
   ASSERT_EQ(r->colors.size(), 3u);
@@ -429,17 +455,17 @@ TEST_P(PlyOffStlRealFiles, Counts) {
 INSTANTIATE_TEST_SUITE_P(
     SharedData, PlyOffStlRealFiles,
     ::testing::Values(RealFile{"broken/bunny-pymeshfix.ply", 50000, 99785},
-                      RealFile{"broken/lato000.ply", 44461, 86766},     // camera element before vertex
-                      RealFile{"broken/cycloidal.ply", 21384, 43368},   // colors
-                      RealFile{"scans/horse.ply", 48485, 96966},        // normals
+                      RealFile{"broken/lato000.ply", 44461, 86766},       // camera element before vertex
+                      RealFile{"broken/cycloidal.ply", 21384, 43368},     // colors
+                      RealFile{"scans/horse.ply", 48485, 96966},          // normals
                       RealFile{"broken/bunny-trimesh.ply", 8171, 16301},  // ascii, extra properties
-                      RealFile{"scans/igea.ply", 134345, 268686},       // tristrips
+                      RealFile{"scans/igea.ply", 134345, 268686},         // tristrips
                       RealFile{"scans/dragon_vrip_res4.ply", 5205, 11102},
                       RealFile{"scans/bunny-closed.off", 37706, 75408},
                       RealFile{"broken/blobby-shuffled.off", 2027, 4050},  // CGAL header comments
                       RealFile{"broken/mech-holes-shark.off", 5246, 10192},
-                      RealFile{"cad/gears.stl", 3944, 7880},     // ascii
-                      RealFile{"broken/conrod.stl", 3223, 6442},  // binary
+                      RealFile{"cad/gears.stl", 3944, 7880},       // ascii
+                      RealFile{"broken/conrod.stl", 3223, 6442},   // binary
                       RealFile{"broken/heart.stl", 10000, 19602},  // binary, NaN facet normals
                       RealFile{"broken/cat_01.stl", 13258, 26614}));
 
@@ -548,8 +574,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"bad_ply_nan.ply", ":11", "vertex 1 has a non-finite coordinate"},
         BadFile{"bad_ply_inf.ply", ": byte 193", "vertex 2 has a non-finite coordinate"},
         BadFile{"bad_ply_utf8.ply", ":11", "0xff is not UTF-8"},
-        BadFile{"bad_ply_utf8_header.ply", ":3", "0xe9 is not UTF-8"},
-        BadFile{"bad_ply_empty.ply", "", "no triangle"},
+        BadFile{"bad_ply_utf8_header.ply", ":3", "0xe9 is not UTF-8"}, BadFile{"bad_ply_empty.ply", "", "no triangle"},
         BadFile{"bad_ply_no_z.ply", ":3", "lacks one of the properties x, y, z"},
         BadFile{"bad_ply_bad_type.ply", ":4", "unknown PLY type 'float128'"},
         BadFile{"bad_ply_extra_values.ply", ":11", "more values"},
@@ -563,15 +588,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"bad_off_index_range.off", ":6", "uses vertex 3"},
         BadFile{"bad_off_nan.off", ":4", "vertex 1 has a non-finite coordinate"},
         BadFile{"bad_off_inf.off", ":4", "vertex 2 has a non-finite coordinate"},
-        BadFile{"bad_off_utf8.off", ":4", "0xc0 is not UTF-8"},
-        BadFile{"bad_off_empty.off", "", "no triangle"},
+        BadFile{"bad_off_utf8.off", ":4", "0xc0 is not UTF-8"}, BadFile{"bad_off_empty.off", "", "no triangle"},
         BadFile{"bad_off_non_number.off", ":4", "'zero' is not a number"},
         BadFile{"bad_off_coff_no_color.off", ":4", "vertex 1 has 3 values"},
         BadFile{"bad_stl_size_mismatch.stl", ": byte 80", "1000 triangles"},
         BadFile{"bad_stl_solid_header_mismatch.stl", ": byte 80", "but the file has 184 bytes"},
         BadFile{"bad_stl_nan_binary.stl", ": byte 174", "triangle 1 vertex 2 has a non-finite coordinate"},
-        BadFile{"bad_stl_empty.stl", "", "no triangle"},
-        BadFile{"bad_stl_tiny.stl", ": byte 0", "not an STL file"},
+        BadFile{"bad_stl_empty.stl", "", "no triangle"}, BadFile{"bad_stl_tiny.stl", ": byte 0", "not an STL file"},
         BadFile{"bad_stl_facet2.stl", ":6", "facet with 2 vertices"},
         BadFile{"bad_stl_non_number.stl", ":5", "'zero' is not a number"},
         BadFile{"bad_stl_inf_ascii.stl", ":5", "non-finite coordinate"},
@@ -612,8 +635,9 @@ TEST(PlyOffStlBadInput, HugeCountIsRefusedBeforeAllocating) {
   auto r = parse(s, "huge.ply");
   ASSERT_FALSE(r.is_ok());
   EXPECT_EQ(r.status().error(), geom::Error::kBadInput);
-  EXPECT_EQ(r.status().to_string(), "huge.ply:3: element 'vertex' claims 4000000000 records of at least 24 bytes "
-                                    "each, but only 200 bytes are left in the file");
+  EXPECT_EQ(r.status().to_string(),
+            "huge.ply:3: element 'vertex' claims 4000000000 records of at least 24 bytes "
+            "each, but only 200 bytes are left in the file");
 }
 
 TEST(PlyOffStlBadInput, RandomTruncationsNeverCrash) {

@@ -3,7 +3,6 @@
 // construction), brute-force hulls and support functions, cone generators
 // of the projected ellipses, and segment-triangle tests for the umbra.
 #include "geom/penumbra.h"
-#include "geom/vec.h"
 
 #include <gtest/gtest.h>
 
@@ -11,6 +10,8 @@
 #include <cmath>
 #include <random>
 #include <vector>
+
+#include "geom/vec.h"
 
 namespace {
 
@@ -192,7 +193,8 @@ TEST(Penumbra, FrameIsRightHandedAndCanonical) {
   EXPECT_EQ(f.u, v3(1, 0, 0));
   EXPECT_EQ(f.v, v3(0, 1, 0));
   const auto g = frame_of({{1, 2, 3}, {1, 2, 3}});
-  const Vec3d c{g.u[1] * g.v[2] - g.u[2] * g.v[1], g.u[2] * g.v[0] - g.u[0] * g.v[2], g.u[0] * g.v[1] - g.u[1] * g.v[0]};
+  const Vec3d c{g.u[1] * g.v[2] - g.u[2] * g.v[1], g.u[2] * g.v[0] - g.u[0] * g.v[2],
+                g.u[0] * g.v[1] - g.u[1] * g.v[0]};
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(c[k], g.normal[k], 1e-15);
 }
 
@@ -322,8 +324,8 @@ TEST(Penumbra, SphereExactMatchesBruteForce) {
     for (int s = 0; s < 6000; ++s) {
       Vec2d x;
       const Vec3d p = s % 2 == 0 ? random_on_edges(c.tri, rng) : random_in_triangle(c.tri, rng);
-      const Vec3d sp = s % 2 == 0 ? silhouette_point(sl.center, sl.radius, p, rng)
-                                  : random_on_sphere(sl.center, sl.radius, rng);
+      const Vec3d sp =
+          s % 2 == 0 ? silhouette_point(sl.center, sl.radius, p, rng) : random_on_sphere(sl.center, sl.radius, rng);
       ASSERT_TRUE(project(f, sp, p, &x));
       samples.push_back(x);
       EXPECT_TRUE(geom::region_contains(*r, x));
@@ -478,8 +480,8 @@ TEST(Penumbra, UmbraAgainstSegmentTests) {
         Vec3d q;
         do q = {U(rng), U(rng), U(rng)};
         while (geom::dot(q, q) > 1);
-        ls.push_back({sph.center[0] + sph.radius * q[0], sph.center[1] + sph.radius * q[1],
-                      sph.center[2] + sph.radius * q[2]});
+        ls.push_back(
+            {sph.center[0] + sph.radius * q[0], sph.center[1] + sph.radius * q[1], sph.center[2] + sph.radius * q[2]});
       } else {
         const auto& v = rect.vertices;
         std::uniform_real_distribution<double> U(0, 1);

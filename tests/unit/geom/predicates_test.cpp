@@ -5,9 +5,8 @@
 // filter's products), and the segment–triangle predicate's degenerate cases.
 #include "geom/predicates.h"
 
-#include <gtest/gtest.h>
-
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
@@ -110,8 +109,8 @@ TEST(Predicates, CollinearAndSegmentTriangle) {
   EXPECT_TRUE(geom::segment_meets_triangle({0.5, 0.5, -1}, {0.5, 0.5, 1}, a, b, c));
   EXPECT_TRUE(geom::segment_meets_triangle({0, 0, -1}, {0, 0, 1}, a, b, c));
   EXPECT_TRUE(geom::segment_meets_triangle({0.2, 0.2, 0}, {0.2, 0.2, 1}, a, b, c));
-  EXPECT_FALSE(geom::segment_meets_triangle({0.5, std::nextafter(0.5, 1.0), -1}, {0.5, std::nextafter(0.5, 1.0), 1},
-                                            a, b, c));
+  EXPECT_FALSE(
+      geom::segment_meets_triangle({0.5, std::nextafter(0.5, 1.0), -1}, {0.5, std::nextafter(0.5, 1.0), 1}, a, b, c));
   EXPECT_FALSE(geom::segment_meets_triangle({0.2, 0.2, std::nextafter(0.0, 1.0)}, {0.2, 0.2, 1}, a, b, c));
   // Coplanar segment crossing the triangle; a degenerate (collinear) triangle is its segment; a point segment.
   EXPECT_TRUE(geom::segment_meets_triangle({-1, 0.1, 0}, {2, 0.1, 0}, a, b, c));

@@ -215,8 +215,8 @@ TEST(Validity2d, LineMaxViewpointClassification) {
     for (const auto& c : *r)
       if (c.kind == geom::LineMaxViewpoint::Kind::kContour) best = std::min(best, c.t);
     Vec2d u2{(b[0] - a[0]) * 1e3, (b[1] - a[1]) * 1e3};
-    auto e = geom::validity_extent(Viewcell2::segment({a[0] - u2[0], a[1] - u2[1]}, {a[0] + u2[0], a[1] + u2[1]}), m,
-                                   d, th);
+    auto e =
+        geom::validity_extent(Viewcell2::segment({a[0] - u2[0], a[1] - u2[1]}, {a[0] + u2[0], a[1] + u2[1]}), m, d, th);
     ASSERT_TRUE(e->bounded);
     EXPECT_NEAR(e->t, best, 1e-9 * best);
   }

@@ -57,8 +57,9 @@ TEST(ValidityFace, AgreesWithBruteForceAndExactPredicate) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(0, 1);
-    Viewcell2 cell = (i % 3 == 0) ? Viewcell2::point({u(rng) * 4 - 2, -1 - u(rng)})
-                                  : Viewcell2::segment({-3 * u(rng) - 0.5, -1 - u(rng)}, {3 * u(rng) + 0.5, -1 - u(rng)});
+    Viewcell2 cell = (i % 3 == 0)
+                         ? Viewcell2::point({u(rng) * 4 - 2, -1 - u(rng)})
+                         : Viewcell2::segment({-3 * u(rng) - 0.5, -1 - u(rng)}, {3 * u(rng) + 0.5, -1 - u(rng)});
     if (i % 3 == 2) cell.segments.push_back({Vec2d{-4, -3}, Vec2d{-2, 3}});
     Vec2d a{u(rng) * 4 - 2, 1 + u(rng) * 2}, b{u(rng) * 4 - 2, 1 + u(rng) * 2};
     double g = kPi / 2 + (u(rng) - 0.5) * 1.2;  // mostly upwards

@@ -52,7 +52,8 @@ TEST(ParityVoxelize, BoxMatchesAnalyticInsideOnEveryAxis) {
   for (int k = 0; k < g->nz; ++k)
     for (int j = 0; j < g->ny; ++j)
       for (int i = 0; i < g->nx; ++i) {
-        const Vec3d c{g->origin[0] + (i + 0.5) * g->h, g->origin[1] + (j + 0.5) * g->h, g->origin[2] + (k + 0.5) * g->h};
+        const Vec3d c{g->origin[0] + (i + 0.5) * g->h, g->origin[1] + (j + 0.5) * g->h,
+                      g->origin[2] + (k + 0.5) * g->h};
         const bool in = c[0] > lo[0] && c[0] < hi[0] && c[1] > lo[1] && c[1] < hi[1] && c[2] > lo[2] && c[2] < hi[2];
         const size_t v = i + size_t(g->nx) * (j + size_t(g->ny) * k);
         inside += in;
@@ -124,7 +125,7 @@ TEST(CheckWatertight, PerfectCubeAndNestedShell) {
 
 TEST(CheckWatertight, LocatesHoleFlipAndInnerWall) {
   Mesh m = box_between({0, 0, 0}, {1, 1, 1});
-  m.triangles.erase(m.triangles.begin() + 1);  // one triangle of the z = 0 face
+  m.triangles.erase(m.triangles.begin() + 1);       // one triangle of the z = 0 face
   std::swap(m.triangles[4][1], m.triangles[4][2]);  // a flipped triangle on y = 0
   auto r = geom::check_watertight(m);
   ASSERT_TRUE(r);
@@ -181,8 +182,7 @@ TEST(RepairWatertight, PerfectMeshUnchangedBitForBit) {
   EXPECT_TRUE(r->verify.passed()) << r->verify.failures().size();
   ASSERT_EQ(r->mesh.positions.size(), m.positions.size());
   for (size_t i = 0; i < m.positions.size(); ++i)
-    for (int a = 0; a < 3; ++a)
-      EXPECT_EQ(std::memcmp(&r->mesh.positions[i][a], &m.positions[i][a], sizeof(double)), 0);
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(std::memcmp(&r->mesh.positions[i][a], &m.positions[i][a], sizeof(double)), 0);
   EXPECT_EQ(r->mesh.triangles, m.triangles);
   EXPECT_EQ(r->mesh.uvs, m.uvs);
   EXPECT_EQ(r->verify.tets > 0, true);

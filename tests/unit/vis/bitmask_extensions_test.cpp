@@ -43,8 +43,8 @@ vis::HiddenMap compute(const geom::Mesh& m, const Patch& src, const std::vector<
 
 // Exact method vs the brute force, both region bounds; `what` names the case
 // in the failure. Every scene here hides some pairs but not all.
-void expect_exact(const geom::Mesh& m, const Patch& src, const std::vector<SourceSample>& smp, const Patch& rec,
-                  int W, int H, VisibilityOptions o, const std::string& what) {
+void expect_exact(const geom::Mesh& m, const Patch& src, const std::vector<SourceSample>& smp, const Patch& rec, int W,
+                  int H, VisibilityOptions o, const std::string& what) {
   SCOPED_TRACE(what);
   o.method = vis::BitmaskMethod::kExact;
   const vis::PairPoints pts(src, smp, rec, W, H, o);
@@ -103,7 +103,8 @@ TEST(BitmaskDecorrelation, OffsetsDeterministicBoundedAndDifferentPerTexel) {
         sum += d[0] + d[1], sum_abs += std::fabs(d[0]) + std::fabs(d[1]);
         sum_uv += d[0] * d[1], sum_uu += d[0] * d[0], sum_vv += d[1] * d[1];
         // The definition of the decorrelated sample point (on the unit square: (u + du, v + dv, 0)).
-        for (size_t i = 0; i < smp.size(); i += 37) EXPECT_EQ(p.sample(i, x, y), kSrc.at(smp[i][0] + d[0], smp[i][1] + d[1]));
+        for (size_t i = 0; i < smp.size(); i += 37)
+          EXPECT_EQ(p.sample(i, x, y), kSrc.at(smp[i][0] + d[0], smp[i][1] + d[1]));
       }
     // 53 random bits per component: 1024 texels give 1024 distinct values (a collision has probability ~1e-10).
     EXPECT_EQ(du_seen.size(), 1024u);
@@ -138,8 +139,8 @@ TEST(BitmaskDecorrelation, OffFixedAndGridSamplesStayOnTheSource) {
           for (size_t i : {size_t(0), g.size() - 1, g.size() / 2}) {
             const Vec3d s = p.sample(i, x, y);
             ASSERT_TRUE(s[0] >= 0 && s[0] <= 1 && s[1] >= 0 && s[1] <= 1)
-                << "n " << n << " seed " << seed << " texel " << x << "," << y << " sample " << i << ": "
-                << s[0] << " " << s[1];
+                << "n " << n << " seed " << seed << " texel " << x << "," << y << " sample " << i << ": " << s[0] << " "
+                << s[1];
           }
     }
   }
@@ -181,7 +182,8 @@ TEST(BitmaskDecorrelation, ExactEqualsBruteForceOverPairPoints) {
   for (uint64_t seed = 0; seed < 12; ++seed) {
     std::mt19937_64 rng(700 + seed);
     std::uniform_real_distribution<double> D(-1, 1);
-    const Patch src{{D(rng) * 0.1, D(rng) * 0.1, 0}, {1, 0.1 * D(rng), 0.1 * D(rng)}, {0.1 * D(rng), 0.8, 0.2 * D(rng)}};
+    const Patch src{
+        {D(rng) * 0.1, D(rng) * 0.1, 0}, {1, 0.1 * D(rng), 0.1 * D(rng)}, {0.1 * D(rng), 0.8, 0.2 * D(rng)}};
     const Patch rec{{-0.6, -0.6, 1.8 + 0.1 * D(rng)}, {2.2, 0, 0.2 * D(rng)}, {0.1 * D(rng), 2.1, 0.3 * D(rng)}};
     const geom::Mesh m = shaft_triangles(rng, src, rec, 14, 0.2);
     const Pattern& pat = patterns[seed % 4];
@@ -207,9 +209,9 @@ TEST(BitmaskDecorrelation, SamplesPushedOffTheSourceStillCount) {
   // influence regions may be built from the source's corners alone.
   const std::vector<SourceSample> smp{{1, 0.5}, {0, 0.5}, {0.5, 1}, {1, 1}};
   const geom::Mesh m = triangle_soup({
-      {{{1.001, -0.5, 0.004}, {1.3, -0.5, 0.004}, {1.15, 1.6, 0.006}}},   // beside the source, x > 1
-      {{{-0.3, 0.2, 0.01}, {-0.002, 0.2, 0.01}, {-0.15, 0.9, 0.01}}},     // x < 0
-      {{{-0.2, 1.002, 0.02}, {1.2, 1.002, 0.02}, {0.5, 1.25, 0.03}}},     // y > 1
+      {{{1.001, -0.5, 0.004}, {1.3, -0.5, 0.004}, {1.15, 1.6, 0.006}}},  // beside the source, x > 1
+      {{{-0.3, 0.2, 0.01}, {-0.002, 0.2, 0.01}, {-0.15, 0.9, 0.01}}},    // x < 0
+      {{{-0.2, 1.002, 0.02}, {1.2, 1.002, 0.02}, {0.5, 1.25, 0.03}}},    // y > 1
   });
   for (uint64_t seed : {5u, 6u, 7u}) {
     VisibilityOptions o;
@@ -231,7 +233,8 @@ TEST(BitmaskDecorrelation, TranslationsUpToTheFullOffset) {
   // 1 + 0.97 h ≤ x ≤ 1 + h + 1e-3 just above the source plane: only texels whose
   // offset is within 3% of h see them. A culling or region bound built with
   // a smaller translation than h, or none, misses them.
-  const std::vector<SourceSample> smp{{1, 0.1}, {1, 0.3}, {1, 0.5}, {1, 0.7}, {1, 0.9}, {0.5, 0.5}, {0, 0.5}, {0.5, 0}, {0.5, 1}};
+  const std::vector<SourceSample> smp{{1, 0.1},   {1, 0.3}, {1, 0.5}, {1, 0.7}, {1, 0.9},
+                                      {0.5, 0.5}, {0, 0.5}, {0.5, 0}, {0.5, 1}};
   const double h = 0.5 / 3;  // N = 9
   const geom::Mesh m = triangle_soup({
       {{{1 + 0.97 * h, -0.5, 1e-4}, {1 + h + 1e-3, -0.5, 1e-4}, {1 + h + 1e-3, 1.5, 1e-4}}},
@@ -283,8 +286,9 @@ TEST(BitmaskExactCells, ManySamplesMatchBruteForce) {
       o.decorrelate = dec;
       o.decorrelation_seed = seed;
       o.early_out = seed % 2 == 0;
-      expect_exact(m, src, smp, kRec, k.W, k.H, o,
-                   std::to_string(k.n) + " samples, seed " + std::to_string(1200 + seed) + (dec ? ", decorrelated" : ""));
+      expect_exact(
+          m, src, smp, kRec, k.W, k.H, o,
+          std::to_string(k.n) + " samples, seed " + std::to_string(1200 + seed) + (dec ? ", decorrelated" : ""));
     }
   }
 }
@@ -370,9 +374,9 @@ TEST(BitmaskDecorrelation, HoughCloseToExact) {
   // A box, triangles between the patches and triangles crossing the receiver's
   // and the source's planes (the clipped, general backprojection).
   geom::Mesh m = test_meshes::box({0.2, 0.3, 0.8}, {0.5, 0.3, 0.5});
-  for (const geom::Mesh& extra : {shaft_triangles(rng, kSrc, kRec, 12, 0.25),
-                                  shaft_triangles(rng, kSrc, kRec, 6, 0.3, 0.9, 1.0),
-                                  shaft_triangles(rng, kSrc, kRec, 3, 0.3, 0.0, 0.05)})
+  for (const geom::Mesh& extra :
+       {shaft_triangles(rng, kSrc, kRec, 12, 0.25), shaft_triangles(rng, kSrc, kRec, 6, 0.3, 0.9, 1.0),
+        shaft_triangles(rng, kSrc, kRec, 3, 0.3, 0.0, 0.05)})
     for (const auto& t : extra.triangles) {
       const auto b = uint32_t(m.positions.size());
       for (int k = 0; k < 3; ++k) m.positions.push_back(extra.positions[t[size_t(k)]]);
@@ -503,7 +507,8 @@ TEST(BitmaskHeightField, ZeroHeightsEqualThePlanarResult) {
   const std::vector<double> zeros(size_t(20) * 17, 0.0), negative_zeros(size_t(20) * 17, -0.0);
   for (auto method : {vis::BitmaskMethod::kExact, vis::BitmaskMethod::kHough})
     for (bool dec : {false, true}) {
-      SCOPED_TRACE(std::string(method == vis::BitmaskMethod::kExact ? "exact" : "hough") + (dec ? " decorrelated" : ""));
+      SCOPED_TRACE(std::string(method == vis::BitmaskMethod::kExact ? "exact" : "hough") +
+                   (dec ? " decorrelated" : ""));
       VisibilityOptions o;
       o.method = method;
       o.decorrelate = dec;
@@ -527,8 +532,11 @@ TEST(BitmaskOrientation, SwappingSourceAndReceiverTransposesTheMap) {
     SCOPED_TRACE("seed " + std::to_string(900 + seed) + ", n " + std::to_string(n));
     std::mt19937_64 rng(900 + seed);
     std::uniform_real_distribution<double> D(-1, 1);
-    const Patch a{{D(rng) * 0.2, D(rng) * 0.2, 0.1 * D(rng)}, {0.7, 0.1 * D(rng), 0.1 * D(rng)}, {0.1 * D(rng), 0.6, 0.1 * D(rng)}};
-    const Patch b{{-0.8, -0.7, 1.5 + 0.2 * D(rng)}, {2.1, 0.2 * D(rng), 0.3 * D(rng)}, {0.2 * D(rng), 1.9, 0.2 * D(rng)}};
+    const Patch a{{D(rng) * 0.2, D(rng) * 0.2, 0.1 * D(rng)},
+                  {0.7, 0.1 * D(rng), 0.1 * D(rng)},
+                  {0.1 * D(rng), 0.6, 0.1 * D(rng)}};
+    const Patch b{
+        {-0.8, -0.7, 1.5 + 0.2 * D(rng)}, {2.1, 0.2 * D(rng), 0.3 * D(rng)}, {0.2 * D(rng), 1.9, 0.2 * D(rng)}};
     geom::Mesh m = shaft_triangles(rng, a, b, 16, 0.25, 0.05, 0.95);
     if (seed % 4 == 2) {  // a triangle through a texel point and one through a sample point
       const auto g = samples(vis::SamplePattern::kGrid, n * n, 1);

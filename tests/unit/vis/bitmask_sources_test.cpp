@@ -3,6 +3,8 @@
 // colour groups read off the pictures by hand, shadows of a half-plane
 // occluder computed by hand, rays re-checked by brute force with CGAL's
 // exact segment-triangle predicate.
+#include "vis/bitmask_sources.h"
+
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -15,7 +17,6 @@
 #include "test_files.h"
 #include "vis/bitmask.h"
 #include "vis/bitmask_rays.h"
-#include "vis/bitmask_sources.h"
 #include "vis/image_io.h"
 #include "visibility_scenes.h"
 
@@ -56,7 +57,7 @@ TEST(SourceMask, KeepsTheSamplesOverPositivePixelsByHand) {
   // The borders: u = 1 and v = 1 fall in the last column / row, u = v = 0 in the first.
   EXPECT_EQ(*mask->at({1.0, 1.0}), 1.0f);
   EXPECT_EQ(*mask->at({0.0, 0.0}), 1.0f);
-  EXPECT_EQ(*mask->at({0.25, 0.0}), 0.0f);  // column 1
+  EXPECT_EQ(*mask->at({0.25, 0.0}), 0.0f);    // column 1
   EXPECT_EQ(*mask->at({0.2499, 0.5}), 0.0f);  // row 1, column 0
 }
 

@@ -1,5 +1,7 @@
 // Bitmask visibility sampling against a brute force over every (sample,
 // texel, triangle) with CGAL's exact segment-triangle predicate.
+#include "vis/bitmask.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include "bitmask_brute_force.h"
 #include "geom/vec.h"
 #include "test_meshes.h"
-#include "vis/bitmask.h"
 #include "visibility_scenes.h"
 
 namespace {
@@ -21,8 +22,8 @@ using visibility_scenes::kRec;
 using visibility_scenes::kSrc;
 
 // The brute-force reference: eq. 12.1 evaluated pair by pair (tests/support).
-vis::HiddenMap brute(const geom::Mesh& m, const Patch& src, const std::vector<vis::SourceSample>& smp,
-                     const Patch& rec, int W, int H) {
+vis::HiddenMap brute(const geom::Mesh& m, const Patch& src, const std::vector<vis::SourceSample>& smp, const Patch& rec,
+                     int W, int H) {
   return bitmask_brute_force::hidden_map(m, src, smp, rec, W, H);
 }
 size_t diff(const vis::HiddenMap& a, const vis::HiddenMap& b) { return bitmask_brute_force::count_differences(a, b); }
@@ -177,15 +178,15 @@ TEST(BitmaskExact, EdgesAndVerticesThroughSamples) {
   auto h = vis::compute_hidden_samples(m, kSrc, s, rec, 2, 2);
   ASSERT_TRUE(h);
   EXPECT_EQ(diff(*h, ref), 0u);
-  EXPECT_TRUE(ref.hidden(1, 0, 0));  // through the edge x = 0.5: closed triangles hide it
-  EXPECT_TRUE(ref.hidden(1, 1, 0));  // through the vertex (0.5, 0.5, 1)
+  EXPECT_TRUE(ref.hidden(1, 0, 0));   // through the edge x = 0.5: closed triangles hide it
+  EXPECT_TRUE(ref.hidden(1, 1, 0));   // through the vertex (0.5, 0.5, 1)
   EXPECT_TRUE(ref.hidden(0, 0, 0));   // (0.25, 0.25, 1) lies on the edge y = x of the second triangle
   EXPECT_FALSE(ref.hidden(0, 1, 2));  // (0.25, 0.75, 1) misses both
 }
 
 TEST(BitmaskExact, TrianglesCrossingAndTouchingThePlanes) {
   geom::Mesh m;
-  m.positions = {{0.2, 0.2, -0.5}, {0.8, 0.4, 0.7}, {0.3, 0.9, 0.4},  // crosses the source plane
+  m.positions = {{0.2, 0.2, -0.5}, {0.8, 0.4, 0.7}, {0.3, 0.9, 0.4},   // crosses the source plane
                  {0.0, 0.0, 2.0},  {1.0, 0.5, 2.0}, {0.2, 1.4, 1.0},   // touches the receiver plane
                  {0.5, 0.5, 0.0},  {0.9, 0.5, 0.0}, {0.5, 0.9, 0.5}};  // a vertex in the source plane
   m.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
@@ -207,14 +208,15 @@ TEST(BitmaskExact, RandomScenesTiltedFarFromOrigin) {
     SCOPED_TRACE(100 + it);
     std::uniform_real_distribution<double> U(-1, 1);
     const double off = it % 2 ? 1e5 : 0;
-    const Patch src{{off + U(rng) * 0.1, U(rng) * 0.1, -1}, {1.2, 0.1 * U(rng), 0.2 * U(rng)},
-                    {0.1 * U(rng), 0.9, 0.3 * U(rng)}};
-    const Patch rec{{off - 1, -1, 1.5 + 0.2 * U(rng)}, {2.5, 0.2 * U(rng), 0.3 * U(rng)},
-                    {0.1 * U(rng), 2.2, 0.5 * U(rng)}};
+    const Patch src{
+        {off + U(rng) * 0.1, U(rng) * 0.1, -1}, {1.2, 0.1 * U(rng), 0.2 * U(rng)}, {0.1 * U(rng), 0.9, 0.3 * U(rng)}};
+    const Patch rec{
+        {off - 1, -1, 1.5 + 0.2 * U(rng)}, {2.5, 0.2 * U(rng), 0.3 * U(rng)}, {0.1 * U(rng), 2.2, 0.5 * U(rng)}};
     geom::Mesh m;
     for (int t = 0; t < 12; ++t) {
       const Vec3d c{off + U(rng) * 0.8, U(rng) * 0.8, U(rng) * 1.2};
-      for (int k = 0; k < 3; ++k) m.positions.push_back({c[0] + 0.4 * U(rng), c[1] + 0.4 * U(rng), c[2] + 0.4 * U(rng)});
+      for (int k = 0; k < 3; ++k)
+        m.positions.push_back({c[0] + 0.4 * U(rng), c[1] + 0.4 * U(rng), c[2] + 0.4 * U(rng)});
       m.triangles.push_back({uint32_t(3 * t), uint32_t(3 * t + 1), uint32_t(3 * t + 2)});
     }
     const auto s = *vis::make_source_samples(vis::SamplePattern::kJitter, 36, it);

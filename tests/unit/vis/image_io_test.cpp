@@ -33,7 +33,7 @@ uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
 
 double half_value(uint16_t h) {
   const int e = (h >> 10) & 31, m = h & 1023;
-  double v = e == 0 ? std::ldexp(double(m), -24)
+  double v = e == 0    ? std::ldexp(double(m), -24)
              : e == 31 ? (m ? std::numeric_limits<double>::quiet_NaN() : std::numeric_limits<double>::infinity())
                        : std::ldexp(double(1024 + m), e - 25);
   return (h & 0x8000) ? -v : v;
@@ -84,9 +84,15 @@ TEST(ExrTest, UintAndFloatRoundTripBitExact) {
     std::reverse(b.u.begin(), b.u.end());
     vis::ImageChannel& f = img.add_channel("F", vis::PixelType::kFloat);
     std::mt19937_64 rng(3);
-    const float specials[] = {0.0f, -0.0f, 1.0f, -1.0f, std::numeric_limits<float>::infinity(),
-                              -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::denorm_min(),
-                              std::numeric_limits<float>::max(), std::bit_cast<float>(0x7fc01234u)};
+    const float specials[] = {0.0f,
+                              -0.0f,
+                              1.0f,
+                              -1.0f,
+                              std::numeric_limits<float>::infinity(),
+                              -std::numeric_limits<float>::infinity(),
+                              std::numeric_limits<float>::denorm_min(),
+                              std::numeric_limits<float>::max(),
+                              std::bit_cast<float>(0x7fc01234u)};
     for (size_t i = 0; i < n; ++i)
       f.f[i] = i < std::size(specials) ? specials[i] : std::bit_cast<float>(uint32_t(rng()));
     auto bytes = vis::encode_exr(img, {comp});
@@ -140,18 +146,17 @@ TEST(ExrTest, HalfEveryBitPatternRoundTrips) {
     ASSERT_NE(g, nullptr);
     EXPECT_EQ(g->type, vis::PixelType::kHalf);
     for (uint32_t p = 0; p < 65536; ++p) {
-      if (std::isnan(h.f[p]))
-        ASSERT_TRUE(std::isnan(g->f[p])) << p;
-      else
-        ASSERT_EQ(float_bits(g->f[p]), float_bits(h.f[p])) << std::hex << p;
+      if (std::isnan(h.f[p])) ASSERT_TRUE(std::isnan(g->f[p])) << p;
+      else ASSERT_EQ(float_bits(g->f[p]), float_bits(h.f[p])) << std::hex << p;
     }
   }
 }
 
 TEST(ExrTest, HalfRoundingMatchesReferenceAndImath) {
-  std::vector<float> v = {1.0f + 0x1p-11f,  1.0f + 3 * 0x1p-11f, 65504.0f, 65519.99f, 65520.0f, 1e9f,
-                          0x1p-25f,         0x1.8p-25f,          0x1p-26f, 3 * 0x1p-25f, 1e-8f, -2.5e-5f,
-                          1.0f / 3.0f,      -0.1f,               0.0f,     -0.0f, 6.1035156e-5f, 6.097555e-5f};
+  std::vector<float> v = {
+      1.0f + 0x1p-11f, 1.0f + 3 * 0x1p-11f, 65504.0f, 65519.99f, 65520.0f,    1e9f,  0x1p-25f, 0x1.8p-25f,
+      0x1p-26f,        3 * 0x1p-25f,        1e-8f,    -2.5e-5f,  1.0f / 3.0f, -0.1f, 0.0f,     -0.0f,
+      6.1035156e-5f,   6.097555e-5f};
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<float> u(-70000.0f, 70000.0f);
   std::uniform_real_distribution<float> e(-30.0f, 17.0f);
@@ -171,10 +176,10 @@ TEST(ExrTest, HalfRoundingMatchesReferenceAndImath) {
     ASSERT_EQ(float_bits(got[i]), float_bits(want));
     ASSERT_EQ(float_bits(got[i]), float_bits(float(half(v[i]))));
   }
-  EXPECT_EQ(got[0], 1.0f);                    // tie, to even
-  EXPECT_EQ(got[1], 1.0f + 4 * 0x1p-11f);     // tie, to even (up)
-  EXPECT_TRUE(std::isinf(got[4]));            // 65520 rounds to infinity
-  EXPECT_EQ(got[12], 0.333251953125f);        // 0x3555
+  EXPECT_EQ(got[0], 1.0f);                 // tie, to even
+  EXPECT_EQ(got[1], 1.0f + 4 * 0x1p-11f);  // tie, to even (up)
+  EXPECT_TRUE(std::isinf(got[4]));         // 65520 rounds to infinity
+  EXPECT_EQ(got[12], 0.333251953125f);     // 0x3555
 }
 
 TEST(ExrTest, ReadsHandBuiltReferenceFile) {
@@ -304,7 +309,7 @@ TEST(SlicemapExrTest, OddChannelCountAndPrefix) {
   EXPECT_EQ(back->words_per_column, 2);
   EXPECT_EQ(back->bits, bits);
   EXPECT_EQ(vis::read_slicemap_exr(path).status().error(), Error::kBadInput);  // no S0
-  bits[1] |= 1ull << 40;  // a bit in the dropped half
+  bits[1] |= 1ull << 40;                                                       // a bit in the dropped half
   EXPECT_EQ(vis::encode_slicemap_exr(w, h, wpc, bits.data(), o).status().error(), Error::kInvalidArgument);
   o.num_channels = 5;
   EXPECT_EQ(vis::encode_slicemap_exr(w, h, wpc, bits.data(), o).status().error(), Error::kInvalidArgument);
@@ -364,8 +369,9 @@ TEST(PngTest, ClampingAndNaN) {
   vis::PngImage img;
   img.width = 6;
   img.height = 1;
-  img.pixels = {-1.0f, 2.0f, std::nanf(""), std::numeric_limits<float>::infinity(),
-                -std::numeric_limits<float>::infinity(), 0.5f};
+  img.pixels = {
+      -1.0f, 2.0f, std::nanf(""), std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+      0.5f};
   auto bytes = vis::encode_png(img);
   ASSERT_TRUE(bytes.is_ok());
   auto back = vis::decode_png(*bytes, "mem.png");
@@ -454,12 +460,9 @@ template <class T>
 std::vector<T> random_values(size_t n, std::mt19937_64& rng) {
   std::vector<T> v(n);
   for (T& x : v) {
-    if constexpr (std::is_same_v<T, float>)
-      x = std::bit_cast<float>(uint32_t(rng()));
-    else if constexpr (std::is_same_v<T, double>)
-      x = std::bit_cast<double>(rng());
-    else
-      x = T(rng());
+    if constexpr (std::is_same_v<T, float>) x = std::bit_cast<float>(uint32_t(rng()));
+    else if constexpr (std::is_same_v<T, double>) x = std::bit_cast<double>(rng());
+    else x = T(rng());
   }
   return v;
 }
@@ -766,10 +769,8 @@ TEST(MutatedInputTest, DecodersReturnStatusNeverCrash) {
       const int flips = 1 + int(rng() % 4);
       for (int f = 0; f < flips && !b.empty(); ++f) {
         const size_t at = rng() % b.size();
-        if (rng() % 2)
-          b[at] = char(b[at] ^ char(1u << (rng() % 8)));
-        else
-          b[at] = char(rng());
+        if (rng() % 2) b[at] = char(b[at] ^ char(1u << (rng() % 8)));
+        else b[at] = char(rng());
       }
       geom::Status s = ext == "npy"   ? vis::decode_npy(b, "m.npy").status()
                        : ext == "exr" ? vis::decode_exr(b, "m.exr").status()
@@ -818,15 +819,13 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"bad_npy_huge_shape.npy", "needs 8000000000000000 bytes"},
                       BadCase{"bad_npy_fortran.npy", "fortran order not supported"},
                       BadCase{"bad_npy_dtype.npy", "unsupported dtype '<c8'"},
-                      BadCase{"bad_npy_header.npy", "no 'shape' key"},
-                      BadCase{"bad_exr_magic.exr", "bad magic"}, BadCase{"bad_exr_truncated.exr", "OpenEXR"},
-                      BadCase{"bad_exr_huge.exr", "100000x100000 image"},
+                      BadCase{"bad_npy_header.npy", "no 'shape' key"}, BadCase{"bad_exr_magic.exr", "bad magic"},
+                      BadCase{"bad_exr_truncated.exr", "OpenEXR"}, BadCase{"bad_exr_huge.exr", "100000x100000 image"},
                       BadCase{"bad_exr_attr_size.exr", "claims 2147483647 bytes"},
                       BadCase{"bad_exr_zip_claim.exr", "more pixel data than its compression method can decode"},
                       BadCase{"bad_png_huge.png", "100000x100000 pixels, more than the"},
-                      BadCase{"bad_png_signature.png", "bad signature"},
-                      BadCase{"bad_png_truncated.png", "libpng"}, BadCase{"bad_png_crc.png", "CRC"},
-                      BadCase{"bad_binvox_magic.binvox", "not a binvox file"},
+                      BadCase{"bad_png_signature.png", "bad signature"}, BadCase{"bad_png_truncated.png", "libpng"},
+                      BadCase{"bad_png_crc.png", "CRC"}, BadCase{"bad_binvox_magic.binvox", "not a binvox file"},
                       BadCase{"bad_binvox_overflow.binvox", "overflows the grid"},
                       BadCase{"bad_binvox_truncated.binvox", "truncated"},
                       BadCase{"bad_binvox_value.binvox", "neither 0 nor 1"}),

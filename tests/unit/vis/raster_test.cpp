@@ -1,13 +1,14 @@
 // Tests of vis/raster.h against hand-computed cases and independent brute
 // force (integer lexicographic perturbation, segment/box intersection).
 #include "vis/raster.h"
-#include "geom/vec.h"
 
 #include <gtest/gtest.h>
 
 #include <map>
 #include <random>
 #include <set>
+
+#include "geom/vec.h"
 
 namespace {
 
@@ -284,7 +285,8 @@ bool segments_meet(Int128 ax, Int128 ay, Int128 bx, Int128 by, Int128 cx, Int128
 }
 bool ref_conservative(const Tri& t, int x, int y) {
   Int128 X[3], Y[3];
-  for (int i = 0; i < 3; ++i) X[i] = Int128(std::nearbyint(t[i][0] * 256)), Y[i] = Int128(std::nearbyint(t[i][1] * 256));
+  for (int i = 0; i < 3; ++i)
+    X[i] = Int128(std::nearbyint(t[i][0] * 256)), Y[i] = Int128(std::nearbyint(t[i][1] * 256));
   const Int128 x0 = Int128(x) * 256, x1 = x0 + 256, y0 = Int128(y) * 256, y1 = y0 + 256;
   for (int i = 0; i < 3; ++i)
     if (X[i] >= x0 && X[i] <= x1 && Y[i] >= y0 && Y[i] <= y1) return true;

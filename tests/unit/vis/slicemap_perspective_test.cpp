@@ -10,9 +10,9 @@
 #include <cstring>
 #include <random>
 
-#include "vis/slicemap.h"
 #include "geom/vec.h"
 #include "test_meshes.h"
+#include "vis/slicemap.h"
 
 namespace {
 
@@ -36,7 +36,8 @@ geom::Mesh sphere(Vec3d c, double r, int nu, int nv) {
   for (int j = 1; j < nv; ++j)
     for (int i = 0; i < nu; ++i) {
       const double th = pi * j / nv, ph = 2 * pi * i / nu;
-      m.positions.push_back({c[0] + r * std::sin(th) * std::cos(ph), c[1] + r * std::sin(th) * std::sin(ph), c[2] + r * std::cos(th)});
+      m.positions.push_back(
+          {c[0] + r * std::sin(th) * std::cos(ph), c[1] + r * std::sin(th) * std::sin(ph), c[2] + r * std::cos(th)});
     }
   m.positions.push_back({c[0], c[1], c[2] - r});
   const uint32_t south = uint32_t(m.positions.size() - 1);
@@ -162,7 +163,7 @@ TEST(SlicemapPerspective, CameraConventionsByHand) {
   // Looking along -Z: the default up becomes +Y.
   auto h = camera({0, 0, 5}, {0, 0, 0}, 60, {8, 8, 8}, 1, 2);
   const vis::PerspectiveFrame fh = h.frame();
-  EXPECT_NEAR(fh.right[0], 1, 1e-15);   // -Z × +Y = +X
+  EXPECT_NEAR(fh.right[0], 1, 1e-15);  // -Z × +Y = +X
   EXPECT_NEAR(fh.down[1], -1, 1e-15);
   // Defaults of perspective_grid_around: the mesh's view-depth range.
   auto cube = box_between({-1, -1, -1}, {1, 1, 1});
@@ -175,7 +176,8 @@ TEST(SlicemapPerspective, CameraConventionsByHand) {
   ASSERT_TRUE(around.is_ok());
   EXPECT_DOUBLE_EQ(around->far, 1.5);
   EXPECT_DOUBLE_EQ(around->near, 1.5 / 1024);  // vertices behind the eye
-  for (double fov : {0.0, 180.0, -3.0}) EXPECT_FALSE(vis::validate_grid(camera({0, 0, 5}, {0, 0, 0}, fov, {8, 8, 8}, 1, 2)).is_ok());
+  for (double fov : {0.0, 180.0, -3.0})
+    EXPECT_FALSE(vis::validate_grid(camera({0, 0, 5}, {0, 0, 0}, fov, {8, 8, 8}, 1, 2)).is_ok());
   EXPECT_FALSE(vis::validate_grid(camera({0, 0, 5}, {0, 0, 0}, 40, {8, 8, 8}, 2, 2)).is_ok());
   EXPECT_FALSE(vis::validate_grid(camera({0, 0, 5}, {0, 0, 5}, 40, {8, 8, 8}, 1, 2)).is_ok());
   auto par = camera({0, 0, 5}, {0, 0, 0}, 40, {8, 8, 8}, 1, 2);

@@ -3,10 +3,6 @@
 // modes, bit-level identities between modes, thread and tile independence.
 #include "vis/slicemap.h"
 
-#include "geom/vec.h"
-#include "test_meshes.h"
-#include "vis/image_io.h"
-
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
@@ -14,6 +10,10 @@
 #include <cstring>
 #include <map>
 #include <random>
+
+#include "geom/vec.h"
+#include "test_meshes.h"
+#include "vis/image_io.h"
 
 namespace {
 
@@ -56,7 +56,8 @@ vis::Slicemap run(const geom::Mesh& m, const vis::GridSpec& g, vis::VoxelMode mo
 // Exact rules: no mismatch away from ties. gpu rules: each mismatch's column
 // centre lies within snapping distance (2/256 pixel, generous for 1/512) of
 // a projected edge.
-void check_convex_solid(const geom::Mesh& m, const vis::GridSpec& g, vis::RasterRules rules, int* mismatches = nullptr) {
+void check_convex_solid(const geom::Mesh& m, const vis::GridSpec& g, vis::RasterRules rules,
+                        int* mismatches = nullptr) {
   auto sm = run(m, g, vis::VoxelMode::kSolid, rules);
   const double tol = 1e-9 * (1 + std::fabs(g.min[0]) + std::fabs(g.max[0]));
   int bad = 0, inside = 0;
@@ -95,7 +96,8 @@ void check_convex_solid(const geom::Mesh& m, const vis::GridSpec& g, vis::Raster
           vis::for_each_covered_pixel(st, im[0], im[0], im[1], im[1], [&](int, int) { covered = true; });
           if (!covered) continue;
           const double d = vis::depth_at_pixel(st, im[0], im[1]);
-          if (std::fabs(d - cz) <= (std::fabs(st.plane.gx) + std::fabs(st.plane.gy) + 1) * (2.0 / 256)) near_surface = true;
+          if (std::fabs(d - cz) <= (std::fabs(st.plane.gx) + std::fabs(st.plane.gy) + 1) * (2.0 / 256))
+            near_surface = true;
         }
         EXPECT_TRUE(near_surface) << "gpu mismatch away from an edge and the surface at " << i << " " << j << " " << k
                                   << " (edge distance " << best << " px)";
@@ -209,7 +211,7 @@ TEST(Slicemap, TiesAtCentresAndEdges) {
       for (int j = 0; j < 10; ++j)
         for (int k = 0; k < 10; ++k) {
           auto in = [](int q) { return q >= 2 && q <= 6; };  // centres 0.25 .. 0.65
-          const bool in_k = k >= 3 && k <= 7;                 // centres 0.35 .. 0.75
+          const bool in_k = k >= 3 && k <= 7;                // centres 0.35 .. 0.75
           EXPECT_EQ(s.voxel(i, j, k), in(i) && in(j) && in_k) << i << j << k << " rules " << int(rules);
         }
   }
@@ -308,7 +310,8 @@ TEST(Slicemap, SurfaceCellsOfAPlane) {
   // of column (i, j) is floor(z(centre) / dz) (gpu and exact agree here).
   geom::Mesh m;
   auto z = [](double x, double y) { return 0.3 + 0.2 * x + 0.1 * y; };
-  m.positions = {{-0.1, -0.1, z(-0.1, -0.1)}, {1.1, -0.1, z(1.1, -0.1)}, {-0.1, 1.1, z(-0.1, 1.1)}, {1.1, 1.1, z(1.1, 1.1)}};
+  m.positions = {
+      {-0.1, -0.1, z(-0.1, -0.1)}, {1.1, -0.1, z(1.1, -0.1)}, {-0.1, 1.1, z(-0.1, 1.1)}, {1.1, 1.1, z(1.1, 1.1)}};
   m.triangles = {{0, 1, 2}, {1, 3, 2}};
   auto g = grid({0, 0, 0}, {1, 1, 1}, {12, 12, 40});
   for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
@@ -382,8 +385,7 @@ TEST(Slicemap, GpuLayoutChannels) {
     ASSERT_EQ(int(ch.size()), (70 + per - 1) / per);
     for (int v = 0; v < 3; ++v)
       for (int u = 0; u < 4; ++u)
-        for (int k = 0; k < 70; ++k)
-          EXPECT_EQ(bool((ch[k / per][v * 4 + u] >> (k % per)) & 1), s.cell(u, v, k));
+        for (int k = 0; k < 70; ++k) EXPECT_EQ(bool((ch[k / per][v * 4 + u] >> (k % per)) & 1), s.cell(u, v, k));
     if (skip) {
       for (auto& c : ch)
         for (uint32_t w : c) EXPECT_EQ(w >> 31, 0u);

@@ -134,7 +134,19 @@ struct EmbreeReference::Impl {
     r.mask = 0xFFFFFFFFu;
     r.id = 0;
     r.flags = 0;
-  }  /// A ray as fill_ray, with no hit yet.
+  }  /// One rtcIntersect1 whose context filter (`filter`, reading `collector`,
+  /// whose first member is the RTCIntersectContext) sees and rejects every
+  /// candidate hit, so traversal visits them all.
+  template <class Collector>
+  void intersect_all(Collector& collector, RTCFilterFunctionN filter, const geom::Vec3d& origin, const geom::Vec3d& dir,
+                     double tnear, double tfar) const {
+    rtcInitIntersectContext(&collector.ctx);
+    collector.ctx.filter = filter;
+    RTCRayHit rh;
+    fill_ray_hit(origin, dir, tnear, tfar, rh);
+    rtcIntersect1(scene, &collector.ctx, &rh);
+  }
+  /// A ray as fill_ray, with no hit yet.
   void fill_ray_hit(const geom::Vec3d& origin, const geom::Vec3d& dir, double tnear, double tfar, RTCRayHit& rh) const {
     fill_ray(origin, dir, tnear, tfar, rh.ray);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
@@ -246,6 +258,12 @@ geom::Result<EmbreeReference> EmbreeReference::build(const geom::Mesh& mesh, con
   return EmbreeReference(std::move(impl));
 }
 
+geom::Result<EmbreeReference> EmbreeReference::build_recentered(const geom::Mesh& mesh) {
+  EmbreeOptions o;
+  o.recenter = true;
+  return build(mesh, o);
+}
+
 geom::Vec3d EmbreeReference::translation() const { return impl_->translation; }
 size_t EmbreeReference::num_triangles() const { return impl_->triangles; }
 
@@ -287,12 +305,8 @@ std::vector<RayHit> EmbreeReference::all_hits(const geom::Vec3d& origin, const g
   VISCELL_DCHECK(geom::is_finite(origin) && geom::is_finite(dir) && tnear >= 0 && tnear <= tfar);
   std::vector<RayHit> hits;
   HitCollector collector;
-  rtcInitIntersectContext(&collector.ctx);
-  collector.ctx.filter = &collect_and_reject;
   collector.hits = &hits;
-  RTCRayHit rh;
-  impl_->fill_ray_hit(origin, dir, tnear, tfar, rh);
-  rtcIntersect1(impl_->scene, &collector.ctx, &rh);
+  impl_->intersect_all(collector, &collect_and_reject, origin, dir, tnear, tfar);
   // Merge the repeats of one triangle (spatial splits reference a triangle
   // from several leaves), keeping its smallest t.
   std::sort(hits.begin(), hits.end(), [](const RayHit& a, const RayHit& b) {
@@ -310,12 +324,8 @@ void EmbreeReference::hit_distances(const geom::Vec3d& origin, const geom::Vec3d
                                     double tfar, double tnear) const {
   VISCELL_DCHECK(geom::is_finite(origin) && geom::is_finite(dir) && tnear >= 0 && tnear <= tfar);
   DistanceCollector collector;
-  rtcInitIntersectContext(&collector.ctx);
-  collector.ctx.filter = &collect_distance_and_reject;
   collector.out = &out;
-  RTCRayHit rh;
-  impl_->fill_ray_hit(origin, dir, tnear, tfar, rh);
-  rtcIntersect1(impl_->scene, &collector.ctx, &rh);
+  impl_->intersect_all(collector, &collect_distance_and_reject, origin, dir, tnear, tfar);
 }
 
 geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_rays(std::span<const RayQuery> rays) const {

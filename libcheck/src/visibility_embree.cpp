@@ -35,9 +35,7 @@ geom::Result<VisibilityCheckCounts> check_hidden_samples_with_embree(const geom:
   c.tolerance = options.tolerance > 0 ? options.tolerance : default_pair_tolerance(mesh, points);
   c.pairs = uint64_t(W) * uint64_t(H) * N;
   geom::Stopwatch clock;
-  EmbreeOptions eo;
-  eo.recenter = true;
-  auto ref = EmbreeReference::build(mesh, eo);
+  auto ref = EmbreeReference::build_recentered(mesh);
   if (!ref) return ref.status();
   c.ms_build = clock.lap_ms();
   std::vector<Segment> segs(size_t(W) * N);

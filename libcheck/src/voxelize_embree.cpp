@@ -51,9 +51,7 @@ geom::Result<VoxelizeCheck> check_voxelize_with_embree(const geom::Mesh& mesh, c
                                                        const VoxelCheckOptions& options) {
   VoxelizeCheck out;
   geom::Stopwatch clock;
-  EmbreeOptions eo;
-  eo.recenter = true;
-  auto ref = EmbreeReference::build(mesh, eo);
+  auto ref = EmbreeReference::build_recentered(mesh);
   if (!ref) return ref.status();
   out.ms_build = clock.lap_ms();
   auto counts = check_voxelization(mesh, ours, mode, rules, embree_column_rays(*ref, mesh, ours.grid()), options);

@@ -39,34 +39,12 @@ std::string half_plane_obj() {
 std::vector<std::string> base(const std::string& cmd) {
   std::vector<std::string> a{testing_paths::viscell()};
   if (cmd == "check") a.push_back("check");
-  a.insert(a.end(), {"visibility",
-                     half_plane_obj(),
-                     "--source",
-                     "0",
-                     "0",
-                     "0",
-                     "1",
-                     "0",
-                     "0",
-                     "0",
-                     "1",
-                     "0",
-                     "--receiver",
-                     "0",
-                     "0",
-                     "2",
-                     "1",
-                     "0",
-                     "0",
-                     "0",
-                     "1",
-                     "0",
-                     "--receiver-res",
-                     "2",
-                     "1",
-                     "--samples",
-                     "4",
-                     "--json"});
+  // Argument lists read as command lines:
+  // clang-format off
+  a.insert(a.end(), {"visibility", half_plane_obj(), "--source", "0", "0", "0", "1", "0", "0", "0", "1", "0",
+                     "--receiver", "0", "0", "2", "1", "0", "0", "0", "1", "0", "--receiver-res", "2", "1",
+                     "--samples", "4", "--json"});
+  // clang-format on
   return a;
 }
 
@@ -178,34 +156,12 @@ std::string tilted_obj() {
 std::vector<std::string> args(const std::string& cmd, const std::string& mesh, int samples, int w, int h) {
   std::vector<std::string> a{testing_paths::viscell()};
   if (cmd == "check") a.push_back("check");
-  a.insert(a.end(), {"visibility",
-                     mesh,
-                     "--source",
-                     "0",
-                     "0",
-                     "0",
-                     "1",
-                     "0",
-                     "0",
-                     "0",
-                     "1",
-                     "0",
-                     "--receiver",
-                     "0",
-                     "0",
-                     "2",
-                     "1",
-                     "0",
-                     "0",
-                     "0",
-                     "1",
-                     "0",
-                     "--receiver-res",
-                     std::to_string(w),
-                     std::to_string(h),
-                     "--samples",
-                     std::to_string(samples),
-                     "--json"});
+  // Argument lists read as command lines:
+  // clang-format off
+  a.insert(a.end(), {"visibility", mesh, "--source", "0", "0", "0", "1", "0", "0", "0", "1", "0", "--receiver",
+                     "0", "0", "2", "1", "0", "0", "0", "1", "0", "--receiver-res", std::to_string(w),
+                     std::to_string(h), "--samples", std::to_string(samples), "--json"});
+  // clang-format on
   return a;
 }
 std::vector<std::string> operator+(std::vector<std::string> a, const std::vector<std::string>& b) {

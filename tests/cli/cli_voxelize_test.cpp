@@ -143,26 +143,11 @@ TEST(CliVoxelize, ExitStatuses) {
       run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0"});
   EXPECT_EQ(persp.exit_code, 1) << persp.describe();
   EXPECT_NE(persp.err.find("--fov-deg"), std::string::npos) << persp.err;
-  auto pbox = run_command({testing_paths::viscell(),
-                           "voxelize",
-                           mesh,
-                           "--eye",
-                           "0",
-                           "0",
-                           "5",
-                           "--target",
-                           "0",
-                           "0",
-                           "0",
-                           "--fov-deg",
-                           "40",
-                           "--bbox",
-                           "0",
-                           "0",
-                           "0",
-                           "1",
-                           "1",
-                           "1"});
+  // Argument lists read as command lines:
+  // clang-format off
+  auto pbox = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0", "0", "5", "--target", "0", "0", "0",
+                           "--fov-deg", "40", "--bbox", "0", "0", "0", "1", "1", "1"});
+  // clang-format on
   EXPECT_EQ(pbox.exit_code, 1) << pbox.describe();
   auto pbin = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.4", "0.5", "5", "--target", "0.4",
                            "0.5", "0", "--fov-deg", "40", "--out", process_dir().file("p.binvox")});
@@ -178,26 +163,11 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
   const std::string mesh = box_obj();
   const std::string out = process_dir().file("persp.npy");
   // Looking along +Z from below the box: default up +Y, right = +Z × +Y = −X.
-  auto r = run_command({testing_paths::viscell(),
-                        "voxelize",
-                        mesh,
-                        "--eye",
-                        "0.42",
-                        "0.52",
-                        "-2",
-                        "--target",
-                        "0.42",
-                        "0.52",
-                        "0.5",
-                        "--fov-deg",
-                        "30",
-                        "--res",
-                        "20",
-                        "16",
-                        "24",
-                        "--json",
-                        "--out",
-                        out});
+  // Argument lists read as command lines:
+  // clang-format off
+  auto r = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
+                        "0.5", "--fov-deg", "30", "--res", "20", "16", "24", "--json", "--out", out});
+  // clang-format on
   ASSERT_EQ(r.exit_code, 0) << r.describe();
   json j = json::parse(r.out);
   EXPECT_EQ(j["grid"]["type"], "perspective");
@@ -221,32 +191,12 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
   // Column (10, 8) looks at the box's centre region: every slice is set.
   for (int k = 0; k < 24; ++k) EXPECT_EQ(data[(size_t(10) * 16 + 8) * 24 + k], 1) << k;
   // Explicit --near/--far, --up, and the exr output.
-  auto e = run_command({testing_paths::viscell(),
-                        "voxelize",
-                        mesh,
-                        "--eye",
-                        "0.42",
-                        "0.52",
-                        "-2",
-                        "--target",
-                        "0.42",
-                        "0.52",
-                        "0.5",
-                        "--up",
-                        "1",
-                        "0",
-                        "0",
-                        "--fov-deg",
-                        "30",
-                        "--near",
-                        "2",
-                        "--far",
-                        "3",
-                        "--res",
-                        "16",
-                        "--json",
-                        "--out",
-                        process_dir().file("persp.exr")});
+  // Argument lists read as command lines:
+  // clang-format off
+  auto e = run_command({testing_paths::viscell(), "voxelize", mesh, "--eye", "0.42", "0.52", "-2", "--target", "0.42", "0.52",
+                        "0.5", "--up", "1", "0", "0", "--fov-deg", "30", "--near", "2", "--far", "3", "--res", "16",
+                        "--json", "--out", process_dir().file("persp.exr")});
+  // clang-format on
   ASSERT_EQ(e.exit_code, 0) << e.describe();
   json je = json::parse(e.out);
   EXPECT_EQ(je["grid"]["near"].get<double>(), 2.0);
@@ -257,27 +207,12 @@ TEST(CliVoxelize, PerspectiveGridNpyShapeAndDefaults) {
 
 TEST(CliCheckVoxelize, PerspectiveRealMeshNoOursWrong) {
   for (std::string rules : {"gpu", "exact"}) {
-    auto r = run_command({testing_paths::viscell(),
-                          "check",
-                          "voxelize",
-                          testing_paths::shared("cad/spot.obj"),
-                          "--eye",
-                          "2",
-                          "-3",
-                          "1.5",
-                          "--target",
-                          "0",
-                          "0",
-                          "0.3",
-                          "--fov-deg",
-                          "35",
-                          "--res",
-                          "48",
-                          "40",
-                          "56",
-                          "--rules",
-                          rules,
-                          "--json"});
+    // Argument lists read as command lines:
+    // clang-format off
+    auto r = run_command({testing_paths::viscell(), "check", "voxelize", testing_paths::shared("cad/spot.obj"), "--eye", "2",
+                          "-3", "1.5", "--target", "0", "0", "0.3", "--fov-deg", "35", "--res", "48", "40", "56", "--rules",
+                          rules, "--json"});
+    // clang-format on
     ASSERT_EQ(r.exit_code, 0) << r.describe();
     json j = json::parse(r.out);
     EXPECT_EQ(j["classes"]["ours_wrong"].get<uint64_t>(), 0u);

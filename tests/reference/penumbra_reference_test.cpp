@@ -309,9 +309,7 @@ void check_region(const std::array<Vec3d, 3>& tri, const geom::Light& light, con
   }
   const geom::PlaneFrame& f = res->frame;
   const Offsets o = offset_points(r, f, 6);
-  check::EmbreeOptions eo;
-  eo.recenter = true;
-  auto ref = check::EmbreeReference::build(m, eo);
+  auto ref = check::EmbreeReference::build_recentered(m);
   ASSERT_TRUE(ref.is_ok());
   std::vector<check::Segment> segs;
   segs.reserve(o.out.size() * samples.size());

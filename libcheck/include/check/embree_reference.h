@@ -111,6 +111,9 @@ class EmbreeReference {
   /// an Embree error (device creation, out of memory, ...). An empty mesh is
   /// accepted (every query then misses). O(T log T) time, O(T) memory.
   static geom::Result<EmbreeReference> build(const geom::Mesh& mesh, const EmbreeOptions& options = {});
+  /// build() recentred on the mesh's box (EmbreeOptions::recenter): the
+  /// reference every check builds, precise far from the origin.
+  static geom::Result<EmbreeReference> build_recentered(const geom::Mesh& mesh);
 
   EmbreeReference(EmbreeReference&&) noexcept;
   EmbreeReference& operator=(EmbreeReference&&) noexcept;

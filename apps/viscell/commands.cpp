@@ -11,12 +11,14 @@ std::unique_ptr<Command> make_check_command();
 std::unique_ptr<Command> make_repair_command();
 std::unique_ptr<Command> make_penumbra_command();
 std::unique_ptr<Command> make_visibility_command();
+std::unique_ptr<Command> make_simplify_command();
 
 std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
   c.push_back(make_info_command());
   c.push_back(make_convert_command());
   c.push_back(make_validity_command());
+  c.push_back(make_simplify_command());
   c.push_back(make_voxelize_command());
   c.push_back(make_check_command());
   c.push_back(make_repair_command());

@@ -13,6 +13,7 @@
 #include "internal/mpfr_eval.h"
 #include "internal/validity_exact.h"
 #include "internal/validity_forms.h"
+#include "internal/validity_plane.h"
 
 namespace geom {
 namespace {
@@ -323,6 +324,84 @@ Result<Extent3> validity_extent(const Viewcell3& cell, const Vec3d& m, const Vec
   return r;
 }
 
+double detail::plane_error(const Vec3d& m, const Vec3d& s, const Vec3d& point, const Vec3d& nu, bool halfspace,
+                           Vec3d* viewpoint) {
+  const double hm = dot(sub(m, point), nu), hs = dot(sub(s, point), nu);
+  if (m == s) {
+    *viewpoint = m;
+    return 0;
+  }
+  if ((halfspace && (hm >= 0 || hs >= 0)) || hm * hs <= 0) {
+    *viewpoint = (hm == hs) ? m : lerp(m, s, hm / (hm - hs));
+    return kPi;
+  }
+  // The bialy's plane of symmetry contains M, S and the normal: in it, the
+  // 2D line viewcell problem (circles through M and S tangent to the line).
+  const Vec3d f = axpy(m, -hm, nu);
+  Vec3d l = sub(s, m);
+  l = axpy(l, -dot(l, nu), nu);
+  if (norm(l) == 0) l = cross(nu, std::fabs(nu[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0});
+  l = axpy({0, 0, 0}, 1 / norm(l), l);
+  const double mh = std::fabs(hm), sh = std::fabs(hs), s1 = dot(sub(s, f), l);
+  const double A = sh - mh;
+  double xs[2];
+  int n = 0;
+  if (A == 0) {
+    xs[n++] = 0.5 * s1;
+  } else {
+    const double B = -mh * s1, C = -mh * (s1 * s1 + sh * sh) + sh * mh * mh;
+    const double R = std::sqrt(mh * sh) * std::hypot(s1, sh - mh);
+    const double q = B >= 0 ? B + R : B - R;
+    if (q != 0) xs[n++] = q / A, xs[n++] = C / q;
+  }
+  double best = 0;
+  *viewpoint = f;
+  for (int i = 0; i < n; ++i) {
+    const Vec3d v = axpy(f, xs[i], l);
+    const double a = angle_at(m, s, v);
+    if (a > best) best = a, *viewpoint = v;
+  }
+  return best;
+}
+
+double detail::polygon_error(const Vec3d& m, const Vec3d& s, const std::vector<Vec3d>& poly, Vec3d* viewpoint) {
+  ErrBest best;
+  Vec3d x;
+  if (segment_hits_polygon(m, s, poly, &x)) {
+    best.take(kPi, x);
+    *viewpoint = best.v;
+    return best.angle;
+  }
+  for (size_t i = 0; i < poly.size(); ++i) segment_error_numeric(best, m, s, poly[i], poly[(i + 1) % poly.size()]);
+  // Interior maxima lie on the chord cut by the plane through M, S and n.
+  const Vec3d n = newell(poly);
+  const double nn = dot(n, n);
+  if (nn == 0) {
+    *viewpoint = best.v;
+    return best.angle;
+  }
+  const Vec3d f = axpy(m, -dot(sub(m, poly[0]), n) / nn, n);
+  Vec3d l = sub(s, m);
+  l = axpy(l, -dot(l, n) / nn, n);
+  if (norm(l) == 0) l = sub(poly[1], poly[0]);
+  double lo = -kInf, hi = kInf;
+  bool miss = false;
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const Vec3d in = cross(n, sub(poly[(i + 1) % poly.size()], poly[i]));
+    const double k0 = dot(sub(f, poly[i]), in), k1 = dot(l, in);
+    if (k1 == 0) {
+      miss = miss || k0 < 0;
+      continue;
+    }
+    const double rr = -k0 / k1;
+    if (k1 > 0) lo = std::max(lo, rr);
+    else hi = std::min(hi, rr);
+  }
+  if (!miss && lo < hi) segment_error_numeric(best, m, s, axpy(f, lo, l), axpy(f, hi, l));
+  *viewpoint = best.v;
+  return best.angle;
+}
+
 Result<Error3> simplification_error(const Viewcell3& cell, const Vec3d& m, const Vec3d& s) {
   VISCELL_RETURN_IF_ERROR(check_cell(cell));
   if (!is_finite(m) || !is_finite(s)) return Status(Error::kInvalidArgument, "non-finite point");
@@ -335,62 +414,15 @@ Result<Error3> simplification_error(const Viewcell3& cell, const Vec3d& m, const
   ErrBest best;
   for (const Vec3d& v : cell.points) best.take(angle_at(m, s, v), v);
   for (const auto& pl : cell.planes) {
-    const Vec3d nu = axpy({0, 0, 0}, 1 / norm(pl.normal), pl.normal);
-    const double hm = dot(sub(m, pl.point), nu), hs = dot(sub(s, pl.point), nu);
-    if ((pl.halfspace && (hm >= 0 || hs >= 0)) || hm * hs <= 0) {
-      const Vec3d x = (hm == hs) ? m : lerp(m, s, hm / (hm - hs));
-      best.take(kPi, x);
-      continue;
-    }
-    // The bialy's plane of symmetry contains M, S and the normal: in it, the
-    // 2D line viewcell problem (circles through M and S tangent to the line).
-    const Vec3d f = axpy(m, -hm, nu);
-    Vec3d l = sub(s, m);
-    l = axpy(l, -dot(l, nu), nu);
-    if (norm(l) == 0) l = cross(nu, std::fabs(nu[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0});
-    l = axpy({0, 0, 0}, 1 / norm(l), l);
-    const double mh = std::fabs(hm), sh = std::fabs(hs), s1 = dot(sub(s, f), l);
-    const double A = sh - mh;
-    std::vector<double> xs;
-    if (A == 0) {
-      xs.push_back(0.5 * s1);
-    } else {
-      const double B = -mh * s1, C = -mh * (s1 * s1 + sh * sh) + sh * mh * mh;
-      const double R = std::sqrt(mh * sh) * std::hypot(s1, sh - mh);
-      const double q = B >= 0 ? B + R : B - R;
-      if (q != 0) xs = {q / A, C / q};
-    }
-    for (double x : xs) best.take(angle_at(m, s, axpy(f, x, l)), axpy(f, x, l));
+    Vec3d v;
+    const double a =
+        detail::plane_error(m, s, pl.point, axpy({0, 0, 0}, 1 / norm(pl.normal), pl.normal), pl.halfspace, &v);
+    best.take(a, v);
   }
   for (const auto& poly : cell.polygons) {
-    Vec3d x;
-    if (segment_hits_polygon(m, s, poly, &x)) {
-      best.take(kPi, x);
-      continue;
-    }
-    for (size_t i = 0; i < poly.size(); ++i) segment_error_numeric(best, m, s, poly[i], poly[(i + 1) % poly.size()]);
-    // Interior maxima lie on the chord cut by the plane through M, S and n.
-    const Vec3d n = newell(poly);
-    const double nn = dot(n, n);
-    if (nn == 0) continue;
-    const Vec3d f = axpy(m, -dot(sub(m, poly[0]), n) / nn, n);
-    Vec3d l = sub(s, m);
-    l = axpy(l, -dot(l, n) / nn, n);
-    if (norm(l) == 0) l = sub(poly[1], poly[0]);
-    double lo = -kInf, hi = kInf;
-    bool miss = false;
-    for (size_t i = 0; i < poly.size(); ++i) {
-      const Vec3d in = cross(n, sub(poly[(i + 1) % poly.size()], poly[i]));
-      const double k0 = dot(sub(f, poly[i]), in), k1 = dot(l, in);
-      if (k1 == 0) {
-        miss = miss || k0 < 0;
-        continue;
-      }
-      const double rr = -k0 / k1;
-      if (k1 > 0) lo = std::max(lo, rr);
-      else hi = std::min(hi, rr);
-    }
-    if (!miss && lo < hi) segment_error_numeric(best, m, s, axpy(f, lo, l), axpy(f, hi, l));
+    Vec3d v;
+    const double e = detail::polygon_error(m, s, poly, &v);
+    best.take(e, v);
   }
   out.angle = best.angle;
   out.max_viewpoint = best.v;

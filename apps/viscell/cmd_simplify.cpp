@@ -1,0 +1,409 @@
+// `viscell simplify IN...`: batch simplification, the view-dependent method
+// with its proven angular error beside QEM, OpenMesh and meshoptimizer, each
+// output measured by the same independent evaluation (check/simplify_check.h).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "check/simplify_check.h"
+#include "cli.h"
+#include "geom/io.h"
+#include "geom/simplify.h"
+#include "geom/stopwatch.h"
+#include "geom/vec.h"
+#include "mesh_input.h"
+
+namespace cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json deg_or_null(double rad) {
+  return std::isfinite(rad) ? nlohmann::json(geom::rad_to_deg(rad)) : nlohmann::json(nullptr);
+}
+nlohmann::json vec_json(const geom::Vec3d& v) { return {v[0], v[1], v[2]}; }
+
+// The smallest angle one pixel subtends in a W×H image of vertical field of view F (at the image border).
+double pixel_angle(double fov_rad, int w, int h) {
+  const double tv = std::tan(fov_rad / 2), th = tv * double(w) / double(h);
+  const double av = std::atan(tv) - std::atan(tv * (1 - 2.0 / h));
+  const double ah = std::atan(th) - std::atan(th * (1 - 2.0 / w));
+  return std::min(av, ah);
+}
+
+class SimplifyCommand : public Command {
+ public:
+  const char* name() const override { return "simplify"; }
+  const char* summary() const override {
+    return "batch simplification; --method vd proves the angular error seen from a viewcell <= theta";
+  }
+  void add_options(CLI::App& app) override {
+    app.add_option("inputs", inputs_, "meshes or folders of meshes (" + geom::mesh_format_list() + ")")->required();
+    add_in_format_option(app, in_format_);
+    app.add_option("--out", out_, "output mesh (one input)");
+    app.add_option("--out-dir", out_dir_, "output folder (several inputs or folders: their structure is kept)");
+    app.add_option("--out-format", out_format_, "output format (default: each input's own)")
+        ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
+    app.add_option("--method", method_name_,
+                   "vd (proven angular error from the viewcell), qem (the same collapses, no view test), "
+                   "openmesh (OpenMesh's decimater), meshopt (meshoptimizer); default: vd with a viewcell, else qem")
+        ->check(CLI::IsMember(geom::enum_names(geom::kSimplifyMethodNames)));
+    app.add_option("--viewcell", viewcell_path_, "viewcell mesh: planar polygons or a closed polyhedron");
+    app.add_option("--halfspace", halfspaces_, "half-space viewcell PX PY PZ NX NY NZ (the side n points to)")
+        ->expected(-6);
+    app.add_option("--plane", planes_, "plane viewcell PX PY PZ NX NY NZ")->expected(-6);
+    app.add_option("--eye", eye_, "a single viewpoint X Y Z (repeatable)")->expected(-3);
+    app.add_option("--theta-deg", theta_deg_, "the error bound in degrees, in (0, 90)");
+    app.add_option("--pixels", pixels_, "the bound in pixels of a --fov-deg/--res camera (instead of --theta-deg)");
+    app.add_option("--fov-deg", fov_deg_, "vertical field of view for --pixels");
+    app.add_option("--res", res_, "image size W H for --pixels")->expected(2);
+    app.add_option("--target-triangles", target_, "stop at this many triangles");
+    app.add_option("--ratio", ratio_, "stop at this fraction of each input's triangles, in (0, 1]");
+    app.add_option("--out-mapping", mapping_out_,
+                   "vd, one input: the image of each input vertex, 'mx my mz sx sy sz' per line in input order");
+    app.add_option("--max-subdivision", opts_.max_subdivision,
+                   "vd with points or polygons: subdivisions of a piece before a collapse counts as undecided")
+        ->check(CLI::Range(0, 8))
+        ->capture_default_str();
+    app.add_option("--samples", samples_, "evaluation: original surface points measured (0: no evaluation)")
+        ->capture_default_str();
+    app.add_option("--viewpoint-density", density_, "evaluation: viewpoints per polygon edge and plane ring")
+        ->check(CLI::Range(2, 256))
+        ->capture_default_str();
+    app.add_flag("--evaluate", evaluate_,
+                 "measure a given simplification instead: inputs ORIG SIMPLIFIED, with a viewcell");
+  }
+
+  int execute(Run& run) override {
+    if (auto s = build_viewcell(run); !s) return fail(s);
+    if (auto s = resolve_theta(); !s) return fail(s);
+    if (evaluate_) return execute_evaluate(run);
+    return execute_batch(run);
+  }
+
+ private:
+  geom::Status build_viewcell(Run& run) {
+    if (halfspaces_.size() % 6 || planes_.size() % 6 || eye_.size() % 3)
+      return geom::Status(geom::Error::kInvalidArgument, "--halfspace and --plane take 6 numbers each, --eye 3");
+    auto add_planes = [&](const std::vector<double>& v, bool half) {
+      for (size_t i = 0; i < v.size(); i += 6) {
+        geom::Viewcell3::Plane p{{v[i], v[i + 1], v[i + 2]}, {v[i + 3], v[i + 4], v[i + 5]}, half};
+        if (!(geom::norm(p.normal) > 0)) return false;
+        cell_.planes.push_back(p);
+      }
+      return true;
+    };
+    if (!add_planes(halfspaces_, true) || !add_planes(planes_, false))
+      return geom::Status(geom::Error::kInvalidArgument, "a plane's normal must not be zero");
+    for (size_t i = 0; i < eye_.size(); i += 3) cell_.points.push_back({eye_[i], eye_[i + 1], eye_[i + 2]});
+    if (!viewcell_path_.empty()) {
+      auto mesh = read_input_mesh(run, viewcell_path_, "", false);
+      if (!mesh) return for_flag("--viewcell", mesh.status());
+      auto c = geom::viewcell_from_mesh(*mesh);
+      if (!c) return for_flag("--viewcell", c.status());
+      cell_.polygons = c->polygons;
+      cell_.closed = c->closed;
+    }
+    run.report()["viewcell"] = {{"points", cell_.points.size()},
+                                {"planes", cell_.planes.size()},
+                                {"polygons", cell_.polygons.size()},
+                                {"closed", cell_.closed}};
+    return {};
+  }
+
+  geom::Status resolve_theta() {
+    if (pixels_ > 0) {
+      if (theta_deg_ > 0) return geom::Status(geom::Error::kInvalidArgument, "give --theta-deg or --pixels, not both");
+      if (!(fov_deg_ > 0 && fov_deg_ < 180) || res_.size() != 2 || res_[0] < 2 || res_[1] < 2)
+        return geom::Status(geom::Error::kInvalidArgument, "--pixels needs --fov-deg in (0, 180) and --res W H (>= 2)");
+      opts_.theta = pixels_ * pixel_angle(geom::deg_to_rad(fov_deg_), res_[0], res_[1]);
+      theta_deg_ = geom::rad_to_deg(opts_.theta);
+    } else if (theta_deg_ != 0) {
+      if (!(theta_deg_ > 0 && theta_deg_ < 90))
+        return geom::Status(geom::Error::kInvalidArgument, "--theta-deg must lie in (0, 90)");
+      opts_.theta = geom::deg_to_rad(theta_deg_);
+    }
+    if (opts_.theta >= geom::kPi / 2)
+      return geom::Status(geom::Error::kInvalidArgument, "the bound must be < 90 degrees");
+    return {};
+  }
+
+  // Files to simplify, each with the path of its output (relative structure kept under --out-dir).
+  geom::Status collect(std::vector<std::pair<std::string, std::string>>& jobs) {
+    const bool several = inputs_.size() > 1 || (inputs_.size() == 1 && fs::is_directory(inputs_[0]));
+    if (several && out_dir_.empty())
+      return geom::Status(geom::Error::kInvalidArgument, "several inputs or a folder need --out-dir");
+    if (!out_.empty() && !out_dir_.empty())
+      return geom::Status(geom::Error::kInvalidArgument, "give --out or --out-dir, not both");
+    auto out_name = [&](fs::path rel) {
+      if (!out_format_.empty()) rel.replace_extension("." + out_format_);
+      return (fs::path(out_dir_) / rel).string();
+    };
+    for (const std::string& in : inputs_) {
+      std::error_code ec;
+      if (fs::is_directory(in, ec)) {
+        std::vector<fs::path> files;
+        for (auto it = fs::recursive_directory_iterator(in, ec); !ec && it != fs::recursive_directory_iterator();
+             it.increment(ec))
+          if (it->is_regular_file() && geom::format_from_path(it->path().string()) != geom::MeshFormat::kAuto)
+            files.push_back(it->path());
+        std::sort(files.begin(), files.end());
+        for (const auto& f : files) jobs.push_back({f.string(), out_name(fs::relative(f, in))});
+      } else if (!out_.empty()) {
+        jobs.push_back({in, out_});
+      } else {
+        jobs.push_back({in, out_dir_.empty() ? "" : out_name(fs::path(in).filename())});
+      }
+    }
+    if (jobs.empty()) return geom::Status(geom::Error::kBadInput, "no mesh found in the inputs");
+    return {};
+  }
+
+  int execute_batch(Run& run) {
+    if (!method_name_.empty()) {
+      auto m = geom::parse_simplify_method(method_name_);
+      if (!m) return fail(for_flag("--method", m.status()));
+      opts_.method = *m;
+    } else {
+      opts_.method = cell_.empty() ? geom::SimplifyMethod::kQem : geom::SimplifyMethod::kVd;
+      if (cell_.empty()) run.warn("no viewcell given: method qem, no angular error is proven or measured");
+    }
+    if (opts_.method == geom::SimplifyMethod::kVd && cell_.empty())
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               "method vd needs a viewcell: --viewcell, --halfspace, --plane or --eye"));
+    if (ratio_ != 0 && !(ratio_ > 0 && ratio_ <= 1))
+      return fail(geom::Status(geom::Error::kInvalidArgument, "--ratio must lie in (0, 1]"));
+    if (ratio_ != 0 && target_ != 0)
+      return fail(geom::Status(geom::Error::kInvalidArgument, "give --target-triangles or --ratio, not both"));
+    if (opts_.theta == 0 && target_ == 0 && ratio_ == 0)
+      return fail(
+          geom::Status(geom::Error::kInvalidArgument,
+                       "nothing says where to stop: give --theta-deg (or --pixels), --target-triangles or --ratio"));
+    if (opts_.theta > 0 && opts_.method != geom::SimplifyMethod::kVd && target_ == 0 && ratio_ == 0)
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               std::string("method ") + geom::to_string(opts_.method) +
+                                   " cannot stop at an angle: give --target-triangles or --ratio"));
+    std::vector<std::pair<std::string, std::string>> jobs;
+    if (auto s = collect(jobs); !s) return fail(s);
+    if (!mapping_out_.empty() && (jobs.size() != 1 || opts_.method != geom::SimplifyMethod::kVd))
+      return fail(geom::Status(geom::Error::kInvalidArgument, "--out-mapping needs method vd and one input"));
+    opts_.progress = run.progress_sink();
+    auto& rows = run.report()["assets"] = nlohmann::json::array();
+    run.report()["method"] = geom::to_string(opts_.method);
+    run.report()["theta_deg"] = opts_.theta > 0 ? nlohmann::json(theta_deg_) : nlohmann::json(nullptr);
+    size_t failed = 0, violated = 0;
+    for (const auto& [in, out] : jobs) {
+      nlohmann::json row = {{"input", in}, {"output", out.empty() ? nlohmann::json(nullptr) : nlohmann::json(out)}};
+      geom::Status s = simplify_one(run, in, out, row, &violated);
+      if (!s) {
+        ++failed;
+        row["error"] = s.to_string();
+        print_error(in + ": " + s.to_string());
+      }
+      rows.push_back(row);
+    }
+    run.report()["failed"] = failed;
+    run.report()["guarantee_violations"] = violated;
+    if (!run.common().json && !run.common().quiet) print_table(rows);
+    if (violated) print_error(std::to_string(violated) + " output(s) measured above the proven bound");
+    return failed || violated ? kExitCheckFailed : kExitOk;
+  }
+
+  geom::Status simplify_one(Run& run, const std::string& in, const std::string& out, nlohmann::json& row,
+                            size_t* violated) {
+    auto mesh = read_input_mesh(run, in, in_format_, false);
+    if (!mesh) return mesh.status();
+    geom::SimplifyOptions o = opts_;
+    if (ratio_ > 0) o.target_triangles = std::max<size_t>(1, size_t(std::ceil(ratio_ * double(mesh->num_triangles()))));
+    else o.target_triangles = target_;
+    geom::SimplifyStats st;
+    geom::Stopwatch clock;
+    auto res = geom::simplify(*mesh, cell_, o, &st);
+    const double ms = clock.ms();
+    if (!res) return res.status();
+    run.add_timing("simplify", ms);
+    row["triangles_in"] = st.input_triangles;
+    row["triangles_out"] = st.output_triangles;
+    row["time_ms"] = ms;
+    row["proven_error_deg"] = deg_or_null(st.proven_error);
+    row["reached_target"] = st.reached_target;
+    row["stats"] = {{"collapses", st.collapses},
+                    {"evaluated", st.evaluated},
+                    {"refused_topology", st.refused_topology},
+                    {"refused_fold", st.refused_fold},
+                    {"refused_error", st.refused_error},
+                    {"refused_undecided", st.refused_undecided},
+                    {"corners_double", st.corners_double},
+                    {"corners_exact", st.corners_exact},
+                    {"pieces_distance", st.pieces_distance},
+                    {"pieces_halfspace", st.pieces_halfspace},
+                    {"pieces_subdivided", st.pieces_subdivided},
+                    {"pieces", st.pieces}};
+    if (o.target_triangles && !st.reached_target && opts_.method != geom::SimplifyMethod::kVd)
+      run.warn(in + ": stopped at " + std::to_string(st.output_triangles) + " triangles, above the target " +
+               std::to_string(o.target_triangles) + " (no collapse left that keeps the mesh manifold)");
+    if (samples_ > 0 && !cell_.empty()) {
+      StageTimer t(run, "evaluate");
+      geom::Stopwatch ec;
+      const geom::Box3 box = geom::bounding_box(*mesh);
+      const auto viewpoints = check::sample_viewpoints(cell_, box.min, box.max, density_);
+      auto closest = check::closest_point_images(*mesh, res->mesh, samples_, run.common().seed);
+      if (!closest) return closest.status();
+      const auto ev_closest = check::evaluate_images(*closest, cell_, viewpoints, nullptr);
+      check::SimplifyEvaluation ev = ev_closest;
+      if (!res->pieces.empty()) {
+        ev = check::evaluate_images(mapping_samples(*res), cell_, viewpoints, &res->mesh);
+        row["max_image_offset"] = ev.max_image_offset;
+      }
+      row["measured_error_deg"] = geom::rad_to_deg(ev.max_error);
+      row["measured_with"] = res->pieces.empty() ? "closest point" : "the simplification function";
+      row["worst_viewpoint"] = vec_json(ev.worst_viewpoint);
+      row["worst_point"] = vec_json(ev.worst_point);
+      row["worst_image"] = vec_json(ev.worst_image);
+      row["closed_form_error_deg"] = geom::rad_to_deg(ev.closed_form_max_error);
+      row["measured_error_closest_deg"] = geom::rad_to_deg(ev_closest.max_error);
+      row["evaluated_pairs"] = ev.pairs;
+      row["viewpoints"] = ev.viewpoints;
+      row["evaluate_ms"] = ec.ms();
+      if (opts_.method == geom::SimplifyMethod::kVd && opts_.theta > 0 &&
+          std::max(ev.max_error, ev.closed_form_max_error) > opts_.theta * (1 + 1e-9)) {
+        ++*violated;
+        row["guarantee_violated"] = true;
+      }
+    } else {
+      row["measured_error_deg"] = nullptr;
+      row["worst_viewpoint"] = nullptr;
+    }
+    if (!out.empty()) {
+      StageTimer t(run, "write");
+      geom::WriteOptions wo;
+      wo.format = out_format_.empty() ? geom::format_from_path(out) : *geom::parse_mesh_format(out_format_);
+      if (wo.format == geom::MeshFormat::kAuto)
+        return geom::Status(geom::Error::kInvalidArgument, "cannot tell the output format of '" + out + "'");
+      if (same_file(in, out)) return geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input");
+      std::error_code ec;
+      if (fs::path(out).has_parent_path()) fs::create_directories(fs::path(out).parent_path(), ec);
+      if (auto s = geom::write_mesh(out, res->mesh, wo); !s) return s;
+      run.add_output(out, geom::to_string(wo.format));
+    }
+    if (!mapping_out_.empty()) return write_mapping(run, *mesh, *res);
+    return {};
+  }
+
+  // The simplification function sampled at every piece's corners and centroid (evenly thinned to --samples).
+  check::PointImages mapping_samples(const geom::SimplifyResult& r) const {
+    check::PointImages all;
+    for (const auto& p : r.pieces) {
+      geom::Vec3d cp{0, 0, 0}, cq{0, 0, 0};
+      for (size_t i = 0; i < p.points.size(); ++i) {
+        all.points.push_back(p.points[i]);
+        all.images.push_back(p.images[i]);
+        cp = geom::axpy(cp, 1.0 / double(p.points.size()), p.points[i]);
+        cq = geom::axpy(cq, 1.0 / double(p.points.size()), p.images[i]);
+      }
+      all.points.push_back(cp);
+      all.images.push_back(cq);
+    }
+    if (all.points.size() <= samples_) return all;
+    check::PointImages kept;
+    for (size_t i = 0; i < samples_; ++i) {
+      const size_t k = i * all.points.size() / samples_;
+      kept.points.push_back(all.points[k]);
+      kept.images.push_back(all.images[k]);
+    }
+    return kept;
+  }
+
+  geom::Status write_mapping(Run& run, const geom::Mesh& input, const geom::SimplifyResult& r) {
+    // The simplifier worked on the per-vertex view; every copy of a position has the same image.
+    geom::Mesh storage;
+    const geom::Mesh& view = geom::per_vertex_view(input, storage);
+    std::map<geom::Vec3d, geom::Vec3d> image_of;
+    for (size_t v = 0; v < view.positions.size() && v < r.vertex_images.size(); ++v)
+      image_of.emplace(view.positions[v], r.vertex_images[v]);
+    std::FILE* f = std::fopen(mapping_out_.c_str(), "w");
+    if (!f) return geom::Status(geom::Error::kIo, "cannot write '" + mapping_out_ + "'");
+    std::fprintf(f, "# viscell simplify: image of each input vertex on the simplified surface\n# mx my mz sx sy sz\n");
+    for (const geom::Vec3d& p : input.positions) {
+      auto it = image_of.find(p);
+      const geom::Vec3d s = it == image_of.end() ? p : it->second;
+      std::fprintf(f, "%.17g %.17g %.17g %.17g %.17g %.17g\n", p[0], p[1], p[2], s[0], s[1], s[2]);
+    }
+    if (std::fclose(f) != 0) return geom::Status(geom::Error::kIo, "cannot write '" + mapping_out_ + "'");
+    run.add_output(mapping_out_, "mapping");
+    return {};
+  }
+
+  int execute_evaluate(Run& run) {
+    if (inputs_.size() != 2)
+      return fail(geom::Status(geom::Error::kInvalidArgument, "--evaluate takes ORIG SIMPLIFIED"));
+    if (cell_.empty())
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               "--evaluate needs a viewcell (--viewcell, --halfspace, --plane, --eye)"));
+    auto orig = read_input_mesh(run, inputs_[0], in_format_, false);
+    if (!orig) return fail(orig.status());
+    auto simp = read_input_mesh(run, inputs_[1], in_format_, false);
+    if (!simp) return fail(simp.status());
+    StageTimer t(run, "evaluate");
+    const geom::Box3 box = geom::bounding_box(*orig);
+    const auto viewpoints = check::sample_viewpoints(cell_, box.min, box.max, density_);
+    auto pairs = check::closest_point_images(*orig, *simp, std::max<size_t>(samples_, 1), run.common().seed);
+    if (!pairs) return fail(pairs.status());
+    const auto ev = check::evaluate_images(*pairs, cell_, viewpoints, nullptr);
+    auto& r = run.report();
+    r["triangles_in"] = orig->num_triangles();
+    r["triangles_out"] = simp->num_triangles();
+    r["measured_error_deg"] = geom::rad_to_deg(ev.max_error);
+    r["measured_with"] = "closest point";
+    r["worst_viewpoint"] = vec_json(ev.worst_viewpoint);
+    r["worst_point"] = vec_json(ev.worst_point);
+    r["worst_image"] = vec_json(ev.worst_image);
+    r["closed_form_error_deg"] = geom::rad_to_deg(ev.closed_form_max_error);
+    r["evaluated_pairs"] = ev.pairs;
+    r["viewpoints"] = ev.viewpoints;
+    const bool over = opts_.theta > 0 && ev.max_error > opts_.theta;
+    if (opts_.theta > 0) r["within_theta"] = !over;
+    if (!run.common().json && !run.common().quiet)
+      std::printf(
+          "measured error %.6g deg (closed form over the same pairs %.6g deg) over %zu points x %zu viewpoints\n",
+          geom::rad_to_deg(ev.max_error), geom::rad_to_deg(ev.closed_form_max_error), ev.pairs, ev.viewpoints);
+    return over ? kExitCheckFailed : kExitOk;
+  }
+
+  static void print_table(const nlohmann::json& rows) {
+    std::printf("%-40s %10s %10s %12s %12s %10s\n", "asset", "tris in", "tris out", "proven deg", "measured deg", "ms");
+    for (const auto& r : rows) {
+      if (r.contains("error")) {
+        std::printf("%-40s failed: %s\n", r["input"].get<std::string>().c_str(), r["error"].get<std::string>().c_str());
+        continue;
+      }
+      auto num = [](const nlohmann::json& j) {
+        return j.is_null() ? std::string("-") : std::to_string(j.get<double>());
+      };
+      std::printf("%-40s %10zu %10zu %12s %12s %10.1f\n", r["input"].get<std::string>().c_str(),
+                  r["triangles_in"].get<size_t>(), r["triangles_out"].get<size_t>(), num(r["proven_error_deg"]).c_str(),
+                  num(r["measured_error_deg"]).c_str(), r["time_ms"].get<double>());
+    }
+  }
+
+  std::vector<std::string> inputs_;
+  std::string in_format_, out_, out_dir_, out_format_, method_name_, viewcell_path_, mapping_out_;
+  std::vector<double> halfspaces_, planes_, eye_;
+  std::vector<int> res_;
+  double theta_deg_ = 0, pixels_ = 0, fov_deg_ = 0, ratio_ = 0;
+  size_t target_ = 0, samples_ = 10000;
+  int density_ = 24;
+  bool evaluate_ = false;
+  geom::Viewcell3 cell_;
+  geom::SimplifyOptions opts_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> make_simplify_command() { return std::make_unique<SimplifyCommand>(); }
+
+}  // namespace cli

@@ -1,0 +1,141 @@
+#pragma once
+/// Edge-collapse simplification whose angular error seen from a viewcell is
+/// proven ≤ Θ (thesis ch. 5: "applicable for any edge-collapse algorithm if
+/// a simplification function can be defined"), and the plain QEM it builds on.
+///
+/// Collapse order: Garland–Heckbert quadrics (area-weighted face planes),
+/// optimal placement (the quadric's minimiser, else the best of the ends and
+/// the midpoint). A collapse must keep the mesh manifold (link condition),
+/// must not fold a triangle, and never moves a vertex on a boundary, on a
+/// non-manifold edge or between two materials: those stay where they are, so
+/// boundaries, attribute seams (split into boundaries by `split_corners`) and
+/// material borders are kept exactly.
+///
+/// The simplification function (method vd). Every point of the original
+/// surface is mapped to a point of the simplified surface, piecewise affinely:
+/// the original surface is cut into convex pieces, each with an affine map
+/// onto one current triangle (successive mapping, Cohen et al. 1998). A
+/// collapse changes only the star of the collapsed edge; the old and new
+/// stars share their outline and are both projected one-to-one onto a plane
+/// (the area-weighted normal of the star; the collapse is refused when a
+/// triangle would fold in that projection), and each piece of the old star is
+/// cut along the new triangles there and lifted onto them.
+///
+/// The decision. A collapse is accepted when every new piece is proven to
+/// stay within Θ (for every viewpoint of the viewcell, the angle between the
+/// directions to an original point and to its image is ≤ Θ):
+///  - planes and half-spaces: exact from the piece's corners. The viewcell is
+///    invariant under homotheties centred on its plane, so the validity
+///    region of a point at height h is M + h·K with K convex; an affine piece
+///    whose corners are valid is therefore valid everywhere (the thesis'
+///    "extents vary linearly" for hyperplane viewcells). Each corner is
+///    decided by the double closed form with a relative margin, and by the
+///    exact predicate (`is_valid_exact`) inside the margin.
+///  - points and polygons (a closed polyhedron's volume included): a bound.
+///    First the distance bound asin(max |image − point| / distance to the
+///    viewcell); then a half-space that contains the viewcell and not the
+///    piece (e_viewcell ≤ e_halfspace, exact as above); then the corners'
+///    errors plus asin(δ/d) terms for the points between them (angles obey
+///    the triangle inequality), subdividing the piece up to
+///    `max_subdivision` times. A collapse none of these proves is refused as
+///    undecided. The polygon corners' errors come from the numerical
+///    maximisation of `simplification_error` (~1e-12 rad), taken with a
+///    `kPolygonMargin` margin.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "geom/enum_names.h"
+#include "geom/mesh.h"
+#include "geom/progress.h"
+#include "geom/status.h"
+#include "geom/validity.h"
+
+namespace geom {
+
+enum class SimplifyMethod {
+  kVd,        ///< view-dependent: every collapse proven within Θ from the viewcell
+  kQem,       ///< the same collapses without the view test
+  kOpenMesh,  ///< OpenMesh's decimater (geom::decimate)
+  kMeshopt,   ///< meshoptimizer's meshopt_simplify
+};
+
+inline constexpr EnumName<SimplifyMethod> kSimplifyMethodNames[] = {{SimplifyMethod::kVd, "vd"},
+                                                                    {SimplifyMethod::kQem, "qem"},
+                                                                    {SimplifyMethod::kOpenMesh, "openmesh"},
+                                                                    {SimplifyMethod::kMeshopt, "meshopt"}};
+inline Result<SimplifyMethod> parse_simplify_method(std::string_view name) {
+  return parse_enum(kSimplifyMethodNames, name, "simplification method");
+}
+inline const char* to_string(SimplifyMethod m) { return enum_name(kSimplifyMethodNames, m); }
+
+/// Margin added to the numerically maximised corner errors of polygon viewcells.
+inline constexpr double kPolygonMargin = 1e-9;
+
+struct SimplifyOptions {
+  SimplifyMethod method = SimplifyMethod::kVd;
+  /// Θ in radians, in (0, π/2); 0 = none. vd: the proven bound (required
+  /// unless a size target is given, then the error is only reported).
+  double theta = 0;
+  /// Stop at this many triangles (0 = as far as the other rules allow).
+  size_t target_triangles = 0;
+  /// vd, points and polygon viewcells: at most this many 4-way subdivisions of
+  /// a piece before a collapse is refused as undecided.
+  int max_subdivision = 3;
+  /// meshopt: the target error relative to the mesh extent (its own unit).
+  double meshopt_error = 1e-2;
+  /// Progress ("simplify", in collapses) and cancellation; nullptr = none.
+  const Progress* progress = nullptr;
+};
+
+/// How the collapses were decided (vd) and why the others were refused.
+struct SimplifyStats {
+  size_t input_triangles = 0, output_triangles = 0;
+  size_t collapses = 0;
+  size_t evaluated = 0;          ///< collapses tested (accepted + refused)
+  size_t refused_topology = 0;   ///< link condition, locked vertices, degenerate result
+  size_t refused_fold = 0;       ///< a triangle folds in the star's projection
+  size_t refused_error = 0;      ///< proven (or, for planes, decided) to exceed Θ
+  size_t refused_undecided = 0;  ///< no bound proved it within Θ
+  /// Piece corners or pieces decided by each path (vd).
+  size_t corners_double = 0;     ///< plane closed form, outside the margin
+  size_t corners_exact = 0;      ///< plane: inside the margin, exact predicate
+  size_t pieces_distance = 0;    ///< proven by the distance bound
+  size_t pieces_halfspace = 0;   ///< proven by a separating half-space
+  size_t pieces_subdivided = 0;  ///< proven by corner errors + asin(δ/d), after subdivision
+  size_t pieces = 0;             ///< pieces of the final mapping
+  bool reached_target = false;
+  /// vd: the largest error bound over the final pieces (radians), NaN when
+  /// nothing is proven (other methods, or no viewcell).
+  double proven_error = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// One piece of the simplification function: a convex polygon of the
+/// original surface and its affine image on simplified triangle `triangle`.
+struct MappedPiece {
+  uint32_t original_triangle = 0;
+  uint32_t triangle = 0;      ///< index into the output mesh's triangles
+  std::vector<Vec3d> points;  ///< corners on the original surface
+  std::vector<Vec3d> images;  ///< their images, on the output triangle
+};
+
+struct SimplifyResult {
+  Mesh mesh;
+  /// vd: the image of each input vertex (input order), on the output surface;
+  /// empty for the other methods.
+  std::vector<Vec3d> vertex_images;
+  /// vd: the whole simplification function; empty for the other methods.
+  std::vector<MappedPiece> pieces;
+};
+
+/// Simplifies `mesh` with `options.method`. `viewcell` is used by vd only
+/// (and must then be non-empty). Errors: kInvalidArgument (no stopping rule,
+/// Θ out of range, vd without a viewcell, non-finite coordinates, index out of
+/// range), kCancelled, kBadInput (openmesh: an import that loses faces).
+Result<SimplifyResult> simplify(const Mesh& mesh, const Viewcell3& viewcell, const SimplifyOptions& options,
+                                SimplifyStats* stats = nullptr);
+
+}  // namespace geom

@@ -1,0 +1,306 @@
+// Proves pieces of a simplification function within Θ (see simplify.h "The decision").
+
+#include "internal/simplify_certify.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "geom/vec.h"
+#include "internal/validity_exact.h"
+#include "internal/validity_plane.h"
+
+namespace geom::detail {
+namespace {
+
+// Relative margin around Θ inside which a plane corner goes to the exact predicate.
+constexpr double kPlaneMargin = 1e-7;
+// Distances enter asin(δ/d) as lower bounds: shrink them by more than their rounding.
+constexpr double kDistanceShrink = 1 - 1e-12;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Vec3d newell_normal(const std::vector<Vec3d>& p) {
+  Vec3d n{0, 0, 0};
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Vec3d& a = p[i];
+    const Vec3d& b = p[(i + 1) % p.size()];
+    n[0] += (a[1] - b[1]) * (a[2] + b[2]);
+    n[1] += (a[2] - b[2]) * (a[0] + b[0]);
+    n[2] += (a[0] - b[0]) * (a[1] + b[1]);
+  }
+  const double l = norm(n);
+  return l > 0 ? Vec3d{n[0] / l, n[1] / l, n[2] / l} : Vec3d{0, 0, 0};
+}
+
+double point_segment_distance(const Vec3d& x, const Vec3d& a, const Vec3d& b) {
+  const Vec3d ab = sub(b, a);
+  const double l2 = dot(ab, ab);
+  double t = l2 > 0 ? dot(sub(x, a), ab) / l2 : 0;
+  t = std::clamp(t, 0.0, 1.0);
+  return norm(sub(x, axpy(a, t, ab)));
+}
+
+// Closest distance between segments [p0, p1] and [q0, q1] (Ericson, Real-Time Collision Detection 5.1.9).
+double segment_segment_distance(const Vec3d& p0, const Vec3d& p1, const Vec3d& q0, const Vec3d& q1) {
+  const Vec3d d1 = sub(p1, p0), d2 = sub(q1, q0), r = sub(p0, q0);
+  const double a = dot(d1, d1), e = dot(d2, d2), f = dot(d2, r);
+  double s = 0, t = 0;
+  if (a == 0 && e == 0) return norm(r);
+  if (a == 0) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = dot(d1, r);
+    if (e == 0) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = dot(d1, d2), den = a * e - b * b;
+      s = den > 0 ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) t = 0, s = std::clamp(-c / a, 0.0, 1.0);
+      else if (t > 1) t = 1, s = std::clamp((b - c) / a, 0.0, 1.0);
+    }
+  }
+  return norm(sub(axpy(p0, s, d1), axpy(q0, t, d2)));
+}
+
+bool inside_convex(const std::vector<Vec3d>& poly, const Vec3d& n, const Vec3d& x) {
+  for (size_t i = 0; i < poly.size(); ++i)
+    if (dot(cross(sub(poly[(i + 1) % poly.size()], poly[i]), sub(x, poly[i])), n) < 0) return false;
+  return true;
+}
+
+// Distance from x to the convex polygon (n its unit normal, or 0 for a degenerate one).
+double point_polygon_distance(const Vec3d& x, const std::vector<Vec3d>& poly, const Vec3d& n) {
+  if (poly.size() == 1) return norm(sub(x, poly[0]));
+  if (dot(n, n) > 0) {
+    const double h = dot(sub(x, poly[0]), n);
+    if (inside_convex(poly, n, axpy(x, -h, n))) return std::fabs(h);
+  }
+  double d = kInf;
+  for (size_t i = 0; i < poly.size(); ++i)
+    d = std::min(d, point_segment_distance(x, poly[i], poly[(i + 1) % poly.size()]));
+  return d;
+}
+
+bool segment_crosses_polygon(const Vec3d& a, const Vec3d& b, const std::vector<Vec3d>& poly, const Vec3d& n) {
+  if (dot(n, n) == 0) return false;
+  const double ha = dot(sub(a, poly[0]), n), hb = dot(sub(b, poly[0]), n);
+  if ((ha > 0 && hb > 0) || (ha < 0 && hb < 0) || ha == hb) return false;
+  return inside_convex(poly, n, lerp(a, b, ha / (ha - hb)));
+}
+
+// Distance between two convex polygons (0 when they meet).
+double polygon_distance(const std::vector<Vec3d>& a, const Vec3d& na, const std::vector<Vec3d>& b, const Vec3d& nb) {
+  double d = kInf;
+  for (const Vec3d& x : a) d = std::min(d, point_polygon_distance(x, b, nb));
+  for (const Vec3d& x : b) d = std::min(d, point_polygon_distance(x, a, na));
+  for (size_t i = 0; i < a.size(); ++i) {
+    const Vec3d &a0 = a[i], &a1 = a[(i + 1) % a.size()];
+    if (segment_crosses_polygon(a0, a1, b, nb)) return 0;
+    for (size_t j = 0; j < b.size(); ++j)
+      d = std::min(d, segment_segment_distance(a0, a1, b[j], b[(j + 1) % b.size()]));
+  }
+  for (size_t j = 0; j < b.size(); ++j)
+    if (segment_crosses_polygon(b[j], b[(j + 1) % b.size()], a, na)) return 0;
+  return d;
+}
+
+double max_displacement(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q) {
+  double r = 0;
+  for (size_t i = 0; i < p.size(); ++i) r = std::max(r, norm(sub(q[i], p[i])));
+  return r;
+}
+
+Vec3d centroid(const std::vector<Vec3d>& p) {
+  Vec3d c{0, 0, 0};
+  for (const Vec3d& x : p) c = axpy(c, 1.0 / double(p.size()), x);
+  return c;
+}
+
+}  // namespace
+
+PieceCertifier::PieceCertifier(const Viewcell3& cell, double theta, int max_subdivision)
+    : points_(cell.points), closed_(cell.closed), theta_(theta), max_subdivision_(max_subdivision) {
+  for (const auto& pl : cell.planes)
+    planes_.push_back({pl.point, axpy({0, 0, 0}, 1 / norm(pl.normal), pl.normal), pl.halfspace});
+  for (const auto& poly : cell.polygons) polygons_.push_back({poly, newell_normal(poly)});
+  if (closed_) closed_polys_ = cell.polygons;
+  size_t n = 0;
+  cell_centroid_ = {0, 0, 0};
+  for (const auto& poly : cell.polygons)
+    for (const Vec3d& v : poly) cell_centroid_ = add(cell_centroid_, v), ++n;
+  if (n) cell_centroid_ = axpy({0, 0, 0}, 1.0 / double(n), cell_centroid_);
+  cell_lo_ = {kInf, kInf, kInf};
+  cell_hi_ = {-kInf, -kInf, -kInf};
+  for (const auto& poly : cell.polygons)
+    for (const Vec3d& v : poly)
+      for (int k = 0; k < 3; ++k)
+        cell_lo_[size_t(k)] = std::min(cell_lo_[size_t(k)], v[size_t(k)]),
+        cell_hi_[size_t(k)] = std::max(cell_hi_[size_t(k)], v[size_t(k)]);
+}
+
+double PieceCertifier::plane_bound(const Plane& pl, const std::vector<Vec3d>& p, const std::vector<Vec3d>& q,
+                                   SimplifyStats& st, bool* invalid) const {
+  // The homothety argument needs the whole piece strictly on one side.
+  int side = 0;
+  for (const Vec3d& x : p) {
+    const double h = dot(sub(x, pl.point), pl.normal);
+    const int s = h > 0 ? 1 : (h < 0 ? -1 : 0);
+    if (s == 0 || (side != 0 && s != side)) return *invalid = true, kPi;
+    side = s;
+  }
+  double bound = 0;
+  bool exact_valid = false;
+  for (size_t i = 0; i < p.size(); ++i) {
+    Vec3d v;
+    const double e = plane_error(p[i], q[i], pl.point, pl.normal, pl.halfspace, &v);
+    if (theta_ > 0 && e > theta_ * (1 - kPlaneMargin) && e < theta_ * (1 + kPlaneMargin) && e < kPi) {
+      ++st.corners_exact;
+      ExactS3 es;
+      es.base = q[i];
+      if (!exact_valid_plane3(p[i], es, pl.point, pl.normal, pl.halfspace, theta_)) return *invalid = true, e;
+      exact_valid = true;
+    } else {
+      ++st.corners_double;
+      if (theta_ > 0 && e > theta_) return *invalid = true, e;
+    }
+    bound = std::max(bound, e);
+  }
+  // Decided exactly within Θ: the bound is Θ (up to the one rounding of Θ, see validity.h).
+  if (exact_valid) bound = std::min(bound, theta_);
+  return bound;
+}
+
+double PieceCertifier::subdivided(const Vec3d p[3], const Vec3d q[3], const Vec3d* point, const Polygon* poly,
+                                  int depth, bool* invalid) const {
+  double err[3], dp[3], dq[3];
+  for (int j = 0; j < 3; ++j) {
+    Vec3d v;
+    if (point) {
+      const Vec3d a = sub(p[j], *point), b = sub(q[j], *point);
+      err[j] = (dot(a, a) == 0 || dot(b, b) == 0) ? kPi : std::atan2(norm(cross(a, b)), dot(a, b));
+      dp[j] = norm(a) * kDistanceShrink;
+      dq[j] = norm(b) * kDistanceShrink;
+    } else {
+      err[j] = polygon_error(p[j], q[j], poly->corners, &v);
+      if (err[j] < kPi) err[j] += kPolygonMargin;
+      dp[j] = point_polygon_distance(p[j], poly->corners, poly->normal) * kDistanceShrink;
+      dq[j] = point_polygon_distance(q[j], poly->corners, poly->normal) * kDistanceShrink;
+    }
+    // A corner seen beyond Θ (a lower bound of the true maximum) decides "invalid".
+    if (theta_ > 0 && err[j] - (point ? 0 : kPolygonMargin) > theta_) return *invalid = true, err[j];
+  }
+  double bound = kPi;
+  for (int j = 0; j < 3; ++j) {
+    double dl = 0, dl_img = 0;
+    for (int k = 0; k < 3; ++k) {
+      dl = std::max(dl, norm(sub(p[k], p[j])));
+      dl_img = std::max(dl_img, norm(sub(q[k], q[j])));
+    }
+    if (!(dl < dp[j] && dl_img < dq[j])) continue;
+    bound = std::min(bound, err[j] + std::asin(dl / dp[j]) + std::asin(dl_img / dq[j]));
+  }
+  if (theta_ == 0 || bound <= theta_ || depth >= max_subdivision_) return bound;
+  const Vec3d pm[3] = {lerp(p[0], p[1], 0.5), lerp(p[1], p[2], 0.5), lerp(p[2], p[0], 0.5)};
+  const Vec3d qm[3] = {lerp(q[0], q[1], 0.5), lerp(q[1], q[2], 0.5), lerp(q[2], q[0], 0.5)};
+  const Vec3d children_p[4][3] = {
+      {p[0], pm[0], pm[2]}, {pm[0], p[1], pm[1]}, {pm[2], pm[1], p[2]}, {pm[0], pm[1], pm[2]}};
+  const Vec3d children_q[4][3] = {
+      {q[0], qm[0], qm[2]}, {qm[0], q[1], qm[1]}, {qm[2], qm[1], q[2]}, {qm[0], qm[1], qm[2]}};
+  double worst = 0;
+  for (int c = 0; c < 4; ++c) {
+    worst = std::max(worst, subdivided(children_p[c], children_q[c], point, poly, depth + 1, invalid));
+    if (worst > theta_) return worst;
+  }
+  return worst;
+}
+
+double PieceCertifier::corner_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, const Vec3d* point,
+                                    SimplifyStats& st, bool* invalid) const {
+  const Vec3d np = newell_normal(p);
+  // 1. Distance: |image − point| ≤ r everywhere on the piece (convexity), seen from ≥ d.
+  const double r = max_displacement(p, q);
+  double d = kInf;
+  if (point) {
+    d = point_polygon_distance(*point, p, np);
+  } else {
+    for (const Polygon& poly : polygons_) d = std::min(d, polygon_distance(p, np, poly.corners, poly.normal));
+  }
+  d *= kDistanceShrink;
+  double best = kPi;
+  if (r < d) best = std::asin(r / d);
+  if (theta_ > 0 && best <= theta_) return ++st.pieces_distance, best;
+  // 2. Polygons: a half-space that holds all of them and not the piece: e ≤ e_halfspace, exact from the corners.
+  if (!point && !polygons_.empty()) {
+    const Vec3d n0 = sub(centroid(p), cell_centroid_);
+    const double l = norm(n0);
+    if (l > 0) {
+      const Vec3d n = axpy({0, 0, 0}, 1 / l, n0);
+      Vec3d support = polygons_[0].corners[0];
+      for (const Polygon& poly : polygons_)
+        for (const Vec3d& v : poly.corners)
+          if (dot(v, n) > dot(support, n)) support = v;
+      const double s = dot(support, n);
+      bool outside = true;
+      for (size_t i = 0; i < p.size() && outside; ++i) outside = dot(p[i], n) > s && dot(q[i], n) > s;
+      if (outside) {
+        double e = 0;
+        for (size_t i = 0; i < p.size(); ++i) {
+          Vec3d v;
+          e = std::max(e, plane_error(p[i], q[i], support, axpy({0, 0, 0}, -1, n), true, &v));
+        }
+        // Rounding of the closed form: count the relaxation only with the plane margin to spare.
+        best = std::min(best, e * (1 + kPlaneMargin));
+        if (theta_ > 0 && best <= theta_) return ++st.pieces_halfspace, best;
+      }
+    }
+  }
+  // 3. Corner errors plus asin(δ/d) for the points between them, subdivided (per polygon).
+  double worst = 0;
+  const size_t parts = point ? 1 : polygons_.size();
+  for (size_t part = 0; part < parts; ++part) {
+    for (size_t k = 1; k + 1 < p.size(); ++k) {
+      const Vec3d tp[3] = {p[0], p[k], p[k + 1]}, tq[3] = {q[0], q[k], q[k + 1]};
+      worst = std::max(worst, subdivided(tp, tq, point, point ? nullptr : &polygons_[part],
+                                         theta_ > 0 ? 0 : max_subdivision_, invalid));
+      if (theta_ > 0 && worst > theta_) break;
+    }
+    if (theta_ > 0 && worst > theta_) break;
+  }
+  if (worst < best) {
+    best = worst;
+    if (theta_ > 0 && best <= theta_) ++st.pieces_subdivided;
+  }
+  return best;
+}
+
+PieceCertifier::Verdict PieceCertifier::certify(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q,
+                                                SimplifyStats& st) const {
+  Verdict v;
+  bool invalid = false;
+  auto take = [&](double b) {
+    v.bound = std::max(v.bound, b);
+    return !(theta_ > 0 && v.bound > theta_);
+  };
+  bool ok = true;
+  if (closed_) {
+    // A piece that meets no face lies wholly inside or outside the volume: one corner decides.
+    auto inside = [&](const Vec3d& x) {
+      for (int k = 0; k < 3; ++k)
+        if (x[size_t(k)] < cell_lo_[size_t(k)] || x[size_t(k)] > cell_hi_[size_t(k)]) return false;
+      return exact_inside_polyhedron(x, closed_polys_);
+    };
+    if (inside(p[0]) || inside(q[0])) {
+      ok = take(kPi);
+      invalid = true;
+    }
+  }
+  for (size_t i = 0; ok && i < planes_.size(); ++i) ok = take(plane_bound(planes_[i], p, q, st, &invalid));
+  for (size_t i = 0; ok && i < points_.size(); ++i) ok = take(corner_bound(p, q, &points_[i], st, &invalid));
+  if (ok && !polygons_.empty()) take(corner_bound(p, q, nullptr, st, &invalid));
+  v.proven = theta_ > 0 ? v.bound <= theta_ : v.bound < kPi;
+  v.invalid = invalid && !v.proven;
+  return v;
+}
+
+}  // namespace geom::detail

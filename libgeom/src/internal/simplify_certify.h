@@ -1,0 +1,55 @@
+#pragma once
+// Proves that an affine piece of a simplification function stays within Θ of
+// the original as seen from every viewpoint of a 3D viewcell (geom/simplify.h
+// explains the paths: exact corners for planes, bounds for points/polygons).
+
+#include <vector>
+
+#include "geom/mesh.h"
+#include "geom/simplify.h"
+#include "geom/validity.h"
+
+namespace geom::detail {
+
+class PieceCertifier {
+ public:
+  /// theta = 0: no bound to prove; `bound` then returns the error bound only.
+  PieceCertifier(const Viewcell3& cell, double theta, int max_subdivision);
+
+  struct Verdict {
+    double bound = 0;      ///< an upper bound of the piece's error (radians), π when unbounded
+    bool proven = true;    ///< theta > 0: bound ≤ theta
+    bool invalid = false;  ///< theta > 0: the piece is known to exceed theta (not merely unproven)
+  };
+  /// The convex piece with corners p[i] (original) and their images q[i].
+  Verdict certify(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& stats) const;
+
+ private:
+  struct Plane {
+    Vec3d point, normal;  // unit normal
+    bool halfspace;
+  };
+  struct Polygon {
+    std::vector<Vec3d> corners;
+    Vec3d normal;  // unit
+  };
+  // Each part's bound; returns π when nothing proves it (and sets *invalid when a corner is known to exceed Θ).
+  double plane_bound(const Plane& pl, const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& st,
+                     bool* invalid) const;
+  // A point part (`point`), or all polygons together (nullptr).
+  double corner_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, const Vec3d* point, SimplifyStats& st,
+                      bool* invalid) const;
+  double subdivided(const Vec3d p[3], const Vec3d q[3], const Vec3d* point, const Polygon* poly, int depth,
+                    bool* invalid) const;
+
+  std::vector<Plane> planes_;
+  std::vector<Vec3d> points_;
+  std::vector<Polygon> polygons_;
+  Vec3d cell_centroid_{0, 0, 0}, cell_lo_{0, 0, 0}, cell_hi_{0, 0, 0};
+  bool closed_ = false;
+  std::vector<std::vector<Vec3d>> closed_polys_;
+  double theta_ = 0;
+  int max_subdivision_ = 0;
+};
+
+}  // namespace geom::detail

@@ -1,0 +1,691 @@
+// Edge collapses in quadric order, with the successive mapping and its proof
+// for method vd (geom/simplify.h describes the rules).
+
+#include "internal/simplify_collapse.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <queue>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "geom/vec.h"
+#include "internal/simplify_certify.h"
+#include "internal/union_find.h"
+
+namespace geom::detail {
+namespace {
+
+// Relative tolerances of the star's projection: folds (times its 2D extent squared) and the
+// bounding-box pruning of pieces (times its extent; pruning only, the cut itself is exact-consistent).
+constexpr double kFoldTolerance = 1e-12;
+constexpr double kPruneMargin = 1e-9;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Quadric {
+  // Symmetric 3x3 A (xx xy xz yy yz zz), b, c: q(v) = vᵀAv + 2bᵀv + c.
+  double a[6] = {0, 0, 0, 0, 0, 0}, b[3] = {0, 0, 0}, c = 0;
+  void add_plane(const Vec3d& n, double d, double w) {
+    a[0] += w * n[0] * n[0], a[1] += w * n[0] * n[1], a[2] += w * n[0] * n[2];
+    a[3] += w * n[1] * n[1], a[4] += w * n[1] * n[2], a[5] += w * n[2] * n[2];
+    for (int i = 0; i < 3; ++i) b[i] += w * d * n[size_t(i)];
+    c += w * d * d;
+  }
+  Quadric& operator+=(const Quadric& o) {
+    for (int i = 0; i < 6; ++i) a[i] += o.a[i];
+    for (int i = 0; i < 3; ++i) b[i] += o.b[i];
+    c += o.c;
+    return *this;
+  }
+  double eval(const Vec3d& v) const {
+    const double x = v[0], y = v[1], z = v[2];
+    return a[0] * x * x + 2 * a[1] * x * y + 2 * a[2] * x * z + a[3] * y * y + 2 * a[4] * y * z + a[5] * z * z +
+           2 * (b[0] * x + b[1] * y + b[2] * z) + c;
+  }
+  // The minimiser, when A is well conditioned.
+  bool minimiser(Vec3d* v) const {
+    const double m00 = a[0], m01 = a[1], m02 = a[2], m11 = a[3], m12 = a[4], m22 = a[5];
+    const double c00 = m11 * m22 - m12 * m12, c01 = m02 * m12 - m01 * m22, c02 = m01 * m12 - m02 * m11;
+    const double det = m00 * c00 + m01 * c01 + m02 * c02;
+    const double scale = std::fabs(m00) + std::fabs(m11) + std::fabs(m22);
+    if (!(std::fabs(det) > 1e-9 * scale * scale * scale)) return false;
+    const double c11 = m00 * m22 - m02 * m02, c12 = m01 * m02 - m00 * m12, c22 = m00 * m11 - m01 * m01;
+    const double r0 = -b[0], r1 = -b[1], r2 = -b[2];
+    *v = {(c00 * r0 + c01 * r1 + c02 * r2) / det, (c01 * r0 + c11 * r1 + c12 * r2) / det,
+          (c02 * r0 + c12 * r1 + c22 * r2) / det};
+    return is_finite(*v);
+  }
+};
+
+struct Corner {
+  Vec3d p;  // on the original surface
+  Vec3d q;  // its image, on the current triangle
+};
+struct Piece {
+  uint32_t original = 0;
+  double bound = 0;
+  std::vector<Corner> corners;
+};
+
+struct Candidate {
+  double cost;
+  uint32_t a, b;  // a is kept (the locked end when there is one)
+  uint32_t version_a, version_b;
+  Vec3d c;
+  bool operator>(const Candidate& o) const { return cost > o.cost; }
+};
+
+// 2D frame of a star's projection.
+struct Frame {
+  Vec3d o, u, w;
+  Vec2d to2(const Vec3d& x) const { return {dot(sub(x, o), u), dot(sub(x, o), w)}; }
+};
+double orient2(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
+  return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+}
+
+// Clamped barycentric coordinates of x in (a, b, c) (ccw, non-degenerate).
+std::array<double, 3> barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec2d& x) {
+  const double area = orient2(a, b, c);
+  std::array<double, 3> l = {orient2(b, c, x) / area, orient2(c, a, x) / area, orient2(a, b, x) / area};
+  for (double& v : l) v = std::max(v, 0.0);
+  const double s = l[0] + l[1] + l[2];
+  if (s > 0)
+    for (double& v : l) v /= s;
+  else l = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+  return l;
+}
+double min_barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec2d& x) {
+  const double area = orient2(a, b, c);
+  return std::min({orient2(b, c, x) / area, orient2(c, a, x) / area, orient2(a, b, x) / area});
+}
+
+class Collapser {
+ public:
+  Collapser(const Mesh& mesh, const CollapseOptions& o, SimplifyStats& st) : in_(mesh), o_(o), st_(st) {
+    if (o.cell) certifier_.emplace(*o.cell, o.theta, o.max_subdivision);
+  }
+
+  Result<SimplifyResult> run() {
+    setup();
+    const size_t start = alive_tris_;
+    size_t since_report = 0;
+    while (!heap_.empty() && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles)) {
+      const Candidate e = heap_.top();
+      heap_.pop();
+      if (!vertex_alive_[e.a] || !vertex_alive_[e.b] || version_[e.a] != e.version_a || version_[e.b] != e.version_b)
+        continue;
+      ++st_.evaluated;
+      try_collapse(e);
+      if (++since_report >= 4096) {
+        since_report = 0;
+        if (o_.progress) {
+          if (o_.progress->cancelled()) return Status(Error::kCancelled, "simplify cancelled");
+          const double goal = double(start - std::min(start, o_.target_triangles));
+          o_.progress->report(goal > 0 ? double(start - alive_tris_) / goal : 0, "simplify");
+        }
+      }
+    }
+    st_.reached_target = o_.target_triangles > 0 && alive_tris_ <= o_.target_triangles;
+    return output();
+  }
+
+ private:
+  void setup() {
+    pos_ = in_.positions;
+    tris_ = in_.triangles;
+    const size_t nv = pos_.size(), nt = tris_.size();
+    tri_alive_.assign(nt, 1);
+    touched_.assign(nt, 0);
+    vertex_alive_.assign(nv, 1);
+    locked_.assign(nv, 0);
+    version_.assign(nv, 0);
+    vtris_.assign(nv, {});
+    quadric_.assign(nv, {});
+    alive_tris_ = 0;
+    for (uint32_t t = 0; t < nt; ++t) {
+      const Tri& f = tris_[t];
+      if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) {
+        tri_alive_[t] = 0;  // no area by its indices: nothing to map
+        continue;
+      }
+      ++alive_tris_;
+      for (uint32_t v : f) vtris_[v].push_back(t);
+      const Vec3d n = cross(sub(pos_[f[1]], pos_[f[0]]), sub(pos_[f[2]], pos_[f[0]]));
+      const double l = norm(n);
+      if (l > 0) {
+        const Vec3d un = axpy({0, 0, 0}, 1 / l, n);
+        for (uint32_t v : f) quadric_[v].add_plane(un, -dot(un, pos_[f[0]]), 0.5 * l);
+      }
+    }
+    for (uint32_t v = 0; v < nv; ++v)
+      if (vtris_[v].empty()) vertex_alive_[v] = 0;
+    lock_irregular_vertices();
+    if (o_.cell) {
+      pieces_.assign(nt, {});
+      tri_images_.assign(nt, {});
+      image_.resize(nv);
+      for (uint32_t v = 0; v < nv; ++v) {
+        image_[v] = pos_[v];
+        if (!vtris_[v].empty()) tri_images_[vtris_[v][0]].push_back(v);
+      }
+    }
+    st_.input_triangles = alive_tris_;
+    for (uint32_t v = 0; v < nv; ++v)
+      for (uint32_t w : neighbours(v))
+        if (w > v) push_candidate(v, w);
+  }
+
+  // Boundaries, non-manifold or inconsistently oriented edges, material borders and
+  // vertices whose triangles do not form one fan never move.
+  void lock_irregular_vertices() {
+    struct Edge {
+      uint32_t lo, hi, tri;
+      bool forward;
+    };
+    std::vector<Edge> edges;
+    for (uint32_t t = 0; t < tris_.size(); ++t) {
+      if (!tri_alive_[t]) continue;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = tris_[t][size_t(k)], b = tris_[t][size_t((k + 1) % 3)];
+        edges.push_back({std::min(a, b), std::max(a, b), t, a < b});
+      }
+    }
+    std::sort(edges.begin(), edges.end(),
+              [](const Edge& x, const Edge& y) { return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi; });
+    const bool materials = !in_.triangle_materials.empty();
+    for (size_t i = 0; i < edges.size();) {
+      size_t j = i;
+      while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
+      const bool regular =
+          j - i == 2 && edges[i].forward != edges[i + 1].forward &&
+          (!materials || in_.triangle_materials[edges[i].tri] == in_.triangle_materials[edges[i + 1].tri]);
+      if (!regular) locked_[edges[i].lo] = locked_[edges[i].hi] = 1;
+      i = j;
+    }
+    // One fan per vertex: its triangles connected through the edges at it (all regular here).
+    for (uint32_t v = 0; v < vtris_.size(); ++v) {
+      if (locked_[v] || vtris_[v].empty()) continue;
+      const std::vector<uint32_t>& f = vtris_[v];
+      UnionFind local(f.size());
+      for (size_t x = 0; x < f.size(); ++x)
+        for (size_t y = x + 1; y < f.size(); ++y)
+          if (shares_regular_edge_at(f[x], f[y], v)) local.unite(uint32_t(x), uint32_t(y));
+      size_t roots = 0;
+      for (size_t x = 0; x < f.size(); ++x) roots += local.find(uint32_t(x)) == x;
+      if (roots != 1) locked_[v] = 1;
+    }
+  }
+  bool shares_regular_edge_at(uint32_t t1, uint32_t t2, uint32_t v) const {
+    for (uint32_t w : tris_[t1])
+      if (w != v && std::find(tris_[t2].begin(), tris_[t2].end(), w) != tris_[t2].end()) return true;
+    return false;
+  }
+
+  void push_candidate(uint32_t a, uint32_t b) {
+    if (locked_[a] && locked_[b]) return;
+    if (locked_[b]) std::swap(a, b);
+    Quadric q = quadric_[a];
+    q += quadric_[b];
+    Vec3d c = pos_[a];
+    double cost = q.eval(c);
+    if (!locked_[a]) {
+      auto consider = [&](const Vec3d& x) {
+        const double k = q.eval(x);
+        if (k < cost) cost = k, c = x;
+      };
+      Vec3d opt;
+      if (q.minimiser(&opt)) consider(opt);
+      consider(pos_[b]);
+      consider(lerp(pos_[a], pos_[b], 0.5));
+    }
+    heap_.push({std::max(cost, 0.0), a, b, version_[a], version_[b], c});
+  }
+
+  std::vector<uint32_t> neighbours(uint32_t v) const {
+    std::vector<uint32_t> n;
+    for (uint32_t t : vtris_[v])
+      for (uint32_t w : tris_[t])
+        if (w != v) n.push_back(w);
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+    return n;
+  }
+
+  bool link_condition(uint32_t a, uint32_t b, std::vector<uint32_t>& shared) const {
+    shared.clear();
+    for (uint32_t t : vtris_[a])
+      if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
+    if (shared.size() != 2) return false;
+    const auto na = neighbours(a), nb = neighbours(b);
+    std::vector<uint32_t> common;
+    std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
+    std::vector<uint32_t> opposite;
+    for (uint32_t t : shared)
+      for (uint32_t w : tris_[t])
+        if (w != a && w != b) opposite.push_back(w);
+    std::sort(opposite.begin(), opposite.end());
+    return common == opposite;
+  }
+
+  void try_collapse(const Candidate& e) {
+    const uint32_t a = e.a, b = e.b;
+    std::vector<uint32_t> shared;
+    if (alive_tris_ <= 4 || !link_condition(a, b, shared)) {
+      ++st_.refused_topology;
+      return;
+    }
+    // The star: old triangles, and the new ones (b → a, a at c).
+    std::vector<uint32_t> old = vtris_[a];
+    for (uint32_t t : vtris_[b])
+      if (std::find(old.begin(), old.end(), t) == old.end()) old.push_back(t);
+    std::vector<uint32_t> kept;
+    for (uint32_t t : old)
+      if (std::find(shared.begin(), shared.end(), t) == shared.end()) kept.push_back(t);
+    auto new_corner = [&](uint32_t v) { return (v == a || v == b) ? e.c : pos_[v]; };
+    auto new_tri = [&](uint32_t t) {
+      Tri f = tris_[t];
+      for (uint32_t& v : f)
+        if (v == b) v = a;
+      return f;
+    };
+    // Projection onto a plane where the old and the new star are both one-to-one: tried with the
+    // old star's area-weighted normal, the new star's, and their sum.
+    Vec3d n_old{0, 0, 0}, n_new{0, 0, 0};
+    for (uint32_t t : old) {
+      const Tri& f = tris_[t];
+      n_old = add(n_old, cross(sub(pos_[f[1]], pos_[f[0]]), sub(pos_[f[2]], pos_[f[0]])));
+    }
+    for (uint32_t t : kept) {
+      const Tri f = new_tri(t);
+      const Vec3d p0 = new_corner(f[0]), p1 = new_corner(f[1]), p2 = new_corner(f[2]);
+      n_new = add(n_new, cross(sub(p1, p0), sub(p2, p0)));
+    }
+    double extent = norm(sub(e.c, pos_[a]));
+    for (uint32_t t : old)
+      for (uint32_t v : tris_[t]) extent = std::max(extent, norm(sub(pos_[v], pos_[a])));
+    const double area_tol = kFoldTolerance * extent * extent;
+    Frame fr;
+    std::vector<std::array<Vec2d, 3>> new2(kept.size());
+    auto one_to_one = [&](Vec3d n) {
+      const double nl = norm(n);
+      if (!(nl > 0)) return false;
+      n = axpy({0, 0, 0}, 1 / nl, n);
+      fr.o = pos_[a];
+      fr.u = cross(n, std::fabs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0});
+      fr.u = axpy({0, 0, 0}, 1 / norm(fr.u), fr.u);
+      fr.w = cross(n, fr.u);
+      for (uint32_t t : old) {
+        const Tri& f = tris_[t];
+        if (orient2(fr.to2(pos_[f[0]]), fr.to2(pos_[f[1]]), fr.to2(pos_[f[2]])) < -area_tol) return false;
+      }
+      for (size_t i = 0; i < kept.size(); ++i) {
+        const Tri f = new_tri(kept[i]);
+        for (int k = 0; k < 3; ++k) new2[i][size_t(k)] = fr.to2(new_corner(f[size_t(k)]));
+        if (!(orient2(new2[i][0], new2[i][1], new2[i][2]) > area_tol)) return false;
+      }
+      return true;
+    };
+    // Failing those, a direction seeing every old and new triangle from its front side, found by
+    // perceptron steps (Cohen et al. solve the same feasibility problem as a linear program).
+    auto perceptron = [&]() {
+      std::vector<Vec3d> normals;
+      auto unit_normal = [&](const Vec3d& p0, const Vec3d& p1, const Vec3d& p2) {
+        const Vec3d c = cross(sub(p1, p0), sub(p2, p0));
+        const double l = norm(c);
+        if (l > 0) normals.push_back(axpy({0, 0, 0}, 1 / l, c));
+      };
+      for (uint32_t t : old) unit_normal(pos_[tris_[t][0]], pos_[tris_[t][1]], pos_[tris_[t][2]]);
+      for (uint32_t t : kept) {
+        const Tri f = new_tri(t);
+        unit_normal(new_corner(f[0]), new_corner(f[1]), new_corner(f[2]));
+      }
+      Vec3d n = add(n_old, n_new);
+      const double l = norm(n);
+      n = l > 0 ? axpy({0, 0, 0}, 1 / l, n) : normals.front();
+      for (int it = 0; it < 64; ++it) {
+        const Vec3d* worst = nullptr;
+        double worst_dot = 1e-3;
+        for (const Vec3d& m : normals)
+          if (dot(m, n) < worst_dot) worst_dot = dot(m, n), worst = &m;
+        if (!worst) return one_to_one(n);
+        n = add(n, axpy({0, 0, 0}, 0.5, *worst));
+        n = axpy({0, 0, 0}, 1 / norm(n), n);
+      }
+      return false;
+    };
+    if (!o_.cell) {
+      // No mapping to keep (qem): only refuse triangles that flip or vanish.
+      for (uint32_t t : kept) {
+        const Tri& f = tris_[t];
+        const Tri g = new_tri(t);
+        const Vec3d n0 = cross(sub(pos_[f[1]], pos_[f[0]]), sub(pos_[f[2]], pos_[f[0]]));
+        const Vec3d n1 = cross(sub(new_corner(g[1]), new_corner(g[0])), sub(new_corner(g[2]), new_corner(g[0])));
+        if (!(dot(n0, n1) > 0) || !(norm(n1) > area_tol)) {
+          ++st_.refused_fold;
+          return;
+        }
+      }
+    } else if (!one_to_one(n_old) && !one_to_one(n_new) && !one_to_one(add(n_old, n_new)) && !perceptron()) {
+      ++st_.refused_fold;
+      return;
+    }
+    std::vector<std::vector<Piece>> new_pieces(kept.size());
+    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces)) return;
+
+    // Attributes of the moved vertex: interpolated on the old surface at its projection.
+    if (!locked_[a] && o_.cell) interpolate_attributes(a, old, e.c, fr);
+    else if (!locked_[a]) interpolate_attributes_nearest(a, old, e.c);
+    if (o_.cell) move_images(old, kept, new2, new_tri, new_corner, fr);
+    // Commit.
+    pos_[a] = e.c;
+    for (uint32_t t : shared) {
+      tri_alive_[t] = 0;
+      --alive_tris_;
+      for (uint32_t v : tris_[t]) {
+        auto& l = vtris_[v];
+        l.erase(std::remove(l.begin(), l.end(), t), l.end());
+      }
+      if (o_.cell) pieces_[t].clear(), pieces_[t].shrink_to_fit();
+    }
+    for (uint32_t t : vtris_[b]) {
+      for (uint32_t& v : tris_[t])
+        if (v == b) v = a;
+      vtris_[a].push_back(t);
+    }
+    vtris_[b].clear();
+    vertex_alive_[b] = 0;
+    quadric_[a] += quadric_[b];
+    ++version_[a];
+    if (o_.cell)
+      for (size_t i = 0; i < kept.size(); ++i) {
+        pieces_[kept[i]] = std::move(new_pieces[i]);
+        touched_[kept[i]] = 1;
+      }
+    ++st_.collapses;
+    // The stars of the edges around the ring changed too: re-queue them (refused ones get another try).
+    const auto ring = neighbours(a);
+    for (uint32_t w : ring) ++version_[w];
+    for (uint32_t w : ring) push_candidate(a, w);
+    for (uint32_t w : ring)
+      for (uint32_t x : neighbours(w))
+        if (x != a) push_candidate(w, x);
+  }
+
+  std::vector<Piece> pieces_of(uint32_t t) const {
+    if (touched_[t]) return pieces_[t];
+    Piece p;
+    p.original = t;
+    for (uint32_t v : in_.triangles[t]) p.corners.push_back({in_.positions[v], in_.positions[v]});
+    return {p};
+  }
+
+  // Is (a, b) an edge of another new triangle of the star than the i-th?
+  template <class NewTri>
+  static bool inner_edge(const std::vector<uint32_t>& kept, NewTri new_tri, size_t i, uint32_t a, uint32_t b) {
+    for (size_t j = 0; j < kept.size(); ++j) {
+      if (j == i) continue;
+      const Tri g = new_tri(kept[j]);
+      const bool has_a = g[0] == a || g[1] == a || g[2] == a, has_b = g[0] == b || g[1] == b || g[2] == b;
+      if (has_a && has_b) return true;
+    }
+    return false;
+  }
+
+  // Cuts the old star's pieces along the new triangles and proves them; false when refused.
+  template <class NewTri, class NewCorner>
+  bool map_star(const std::vector<uint32_t>& old, const std::vector<uint32_t>& kept, NewTri new_tri,
+                NewCorner new_corner, const std::vector<std::array<Vec2d, 3>>& new2, const Frame& fr, double margin,
+                std::vector<std::vector<Piece>>& out) {
+    struct Vert {
+      Vec3d p;
+      Vec2d x;
+    };
+    std::vector<Vert> poly, next;
+    std::vector<std::array<bool, 3>> inner(kept.size());
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const Tri f = new_tri(kept[i]);
+      for (int k = 0; k < 3; ++k)
+        inner[i][size_t(k)] = inner_edge(kept, new_tri, i, f[size_t(k)], f[size_t((k + 1) % 3)]);
+    }
+    for (uint32_t t : old) {
+      for (const Piece& piece : pieces_of(t)) {
+        Vec2d lo{kInf, kInf}, hi{-kInf, -kInf};
+        std::vector<Vert> base;
+        for (const Corner& c : piece.corners) {
+          const Vec2d x = fr.to2(c.q);
+          base.push_back({c.p, x});
+          for (int k = 0; k < 2; ++k)
+            lo[size_t(k)] = std::min(lo[size_t(k)], x[size_t(k)]),
+            hi[size_t(k)] = std::max(hi[size_t(k)], x[size_t(k)]);
+        }
+        for (size_t i = 0; i < kept.size(); ++i) {
+          const auto& tri = new2[i];
+          bool apart = false;
+          for (int k = 0; k < 2 && !apart; ++k) {
+            const double tlo = std::min({tri[0][size_t(k)], tri[1][size_t(k)], tri[2][size_t(k)]});
+            const double thi = std::max({tri[0][size_t(k)], tri[1][size_t(k)], tri[2][size_t(k)]});
+            apart = hi[size_t(k)] < tlo - margin || lo[size_t(k)] > thi + margin;
+          }
+          if (apart) continue;
+          poly = base;
+          // Sutherland–Hodgman against the star's inner edges only (the outline is the old star's too).
+          // Each inner edge is evaluated with its ends in one order from both sides, so the two
+          // triangles split a piece at bitwise the same points: the cut loses and duplicates nothing.
+          const Tri f = new_tri(kept[i]);
+          for (int k = 0; k < 3 && poly.size() >= 3; ++k) {
+            const uint32_t ia = f[size_t(k)], ib = f[size_t((k + 1) % 3)];
+            if (!inner[i][size_t(k)]) continue;
+            const bool forward = ia < ib;
+            const Vec2d& A = forward ? tri[size_t(k)] : tri[size_t((k + 1) % 3)];
+            const Vec2d& B = forward ? tri[size_t((k + 1) % 3)] : tri[size_t(k)];
+            auto side = [&](const Vec2d& x) { return forward ? orient2(A, B, x) : -orient2(A, B, x); };
+            next.clear();
+            for (size_t j = 0; j < poly.size(); ++j) {
+              const Vert& P = poly[j];
+              const Vert& Q = poly[(j + 1) % poly.size()];
+              const double sp = side(P.x), sq = side(Q.x);
+              if (sp >= 0) next.push_back(P);
+              if ((sp > 0 && sq < 0) || (sp < 0 && sq > 0)) {
+                // From either side the same s: the values only change sign.
+                const double s = sp / (sp - sq);
+                next.push_back({lerp(P.p, Q.p, s), {P.x[0] + s * (Q.x[0] - P.x[0]), P.x[1] + s * (Q.x[1] - P.x[1])}});
+              }
+            }
+            std::swap(poly, next);
+          }
+          if (poly.size() < 3) continue;
+          double area2 = 0;
+          for (size_t j = 0; j < poly.size(); ++j) {
+            const Vec2d& P = poly[j].x;
+            const Vec2d& Q = poly[(j + 1) % poly.size()].x;
+            area2 += P[0] * Q[1] - P[1] * Q[0];
+          }
+          if (!(area2 > 0)) continue;  // measure zero: its points are on the neighbours' closed pieces
+          Piece np;
+          np.original = piece.original;
+          const Vec3d v0 = new_corner(f[0]), v1 = new_corner(f[1]), v2 = new_corner(f[2]);
+          for (const Vert& vv : poly) {
+            const auto l = barycentric(tri[0], tri[1], tri[2], vv.x);
+            const Vec3d q = {l[0] * v0[0] + l[1] * v1[0] + l[2] * v2[0], l[0] * v0[1] + l[1] * v1[1] + l[2] * v2[1],
+                             l[0] * v0[2] + l[1] * v1[2] + l[2] * v2[2]};
+            if (!np.corners.empty() && np.corners.back().p == vv.p) continue;
+            np.corners.push_back({vv.p, q});
+          }
+          if (np.corners.size() >= 2 && np.corners.front().p == np.corners.back().p) np.corners.pop_back();
+          if (np.corners.size() < 3) continue;
+          out[i].push_back(std::move(np));
+        }
+      }
+    }
+    // Prove every new piece.
+    for (auto& list : out)
+      for (Piece& piece : list) {
+        std::vector<Vec3d> p, q;
+        for (const Corner& c : piece.corners) p.push_back(c.p), q.push_back(c.q);
+        const auto v = certifier_->certify(p, q, st_);
+        if (o_.theta > 0 && !v.proven) {
+          if (v.invalid) ++st_.refused_error;
+          else ++st_.refused_undecided;
+          return false;
+        }
+        piece.bound = v.bound;
+      }
+    return true;
+  }
+
+  template <class NewTri, class NewCorner>
+  void move_images(const std::vector<uint32_t>& old, const std::vector<uint32_t>& kept,
+                   const std::vector<std::array<Vec2d, 3>>& new2, NewTri new_tri, NewCorner new_corner,
+                   const Frame& fr) {
+    std::vector<uint32_t> moving;
+    for (uint32_t t : old) {
+      moving.insert(moving.end(), tri_images_[t].begin(), tri_images_[t].end());
+      tri_images_[t].clear();
+    }
+    for (uint32_t v : moving) {
+      const Vec2d x = fr.to2(image_[v]);
+      size_t best = 0;
+      double best_l = -kInf;
+      for (size_t i = 0; i < kept.size(); ++i) {
+        const double l = min_barycentric(new2[i][0], new2[i][1], new2[i][2], x);
+        if (l > best_l) best_l = l, best = i;
+      }
+      const auto l = barycentric(new2[best][0], new2[best][1], new2[best][2], x);
+      const Tri f = new_tri(kept[best]);
+      Vec3d q{0, 0, 0};
+      for (int k = 0; k < 3; ++k) q = axpy(q, l[size_t(k)], new_corner(f[size_t(k)]));
+      image_[v] = q;
+      tri_images_[kept[best]].push_back(v);
+    }
+  }
+
+  void interpolate_attributes(uint32_t a, const std::vector<uint32_t>& old, const Vec3d& c, const Frame& fr) {
+    if (in_.uvs.empty() && in_.normals.empty() && in_.colors.empty()) return;
+    if (uvs_.empty() && normals_.empty() && colors_.empty())
+      uvs_ = in_.uvs, normals_ = in_.normals, colors_ = in_.colors;
+    const Vec2d x = fr.to2(c);
+    uint32_t best = old[0];
+    double best_l = -kInf;
+    for (uint32_t t : old) {
+      const Tri& f = tris_[t];
+      const Vec2d a2 = fr.to2(pos_[f[0]]), b2 = fr.to2(pos_[f[1]]), c2 = fr.to2(pos_[f[2]]);
+      if (!(orient2(a2, b2, c2) > 0)) continue;
+      const double l = min_barycentric(a2, b2, c2, x);
+      if (l > best_l) best_l = l, best = t;
+    }
+    const Tri& f = tris_[best];
+    const auto l = barycentric(fr.to2(pos_[f[0]]), fr.to2(pos_[f[1]]), fr.to2(pos_[f[2]]), x);
+    if (!uvs_.empty()) {
+      Vec2d u{0, 0};
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 2; ++j) u[size_t(j)] += l[size_t(k)] * uvs_[f[size_t(k)]][size_t(j)];
+      uvs_[a] = u;
+    }
+    if (!normals_.empty()) {
+      Vec3d nn{0, 0, 0};
+      for (int k = 0; k < 3; ++k) nn = axpy(nn, l[size_t(k)], normals_[f[size_t(k)]]);
+      const double len = norm(nn);
+      if (len > 0) normals_[a] = axpy({0, 0, 0}, 1 / len, nn);
+    }
+    if (!colors_.empty()) {
+      Vec4f col{0, 0, 0, 0};
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 4; ++j) col[size_t(j)] += float(l[size_t(k)]) * colors_[f[size_t(k)]][size_t(j)];
+      colors_[a] = col;
+    }
+  }
+
+  // qem has no projection frame: the attributes of the old star's vertex nearest to c.
+  void interpolate_attributes_nearest(uint32_t a, const std::vector<uint32_t>& old, const Vec3d& c) {
+    if (in_.uvs.empty() && in_.normals.empty() && in_.colors.empty()) return;
+    if (uvs_.empty() && normals_.empty() && colors_.empty())
+      uvs_ = in_.uvs, normals_ = in_.normals, colors_ = in_.colors;
+    uint32_t best = a;
+    double best_d = kInf;
+    for (uint32_t t : old)
+      for (uint32_t v : tris_[t])
+        if (norm(sub(pos_[v], c)) < best_d) best_d = norm(sub(pos_[v], c)), best = v;
+    if (!uvs_.empty()) uvs_[a] = uvs_[best];
+    if (!normals_.empty()) normals_[a] = normals_[best];
+    if (!colors_.empty()) colors_[a] = colors_[best];
+  }
+
+  SimplifyResult output() {
+    if (uvs_.empty() && normals_.empty() && colors_.empty())
+      uvs_ = in_.uvs, normals_ = in_.normals, colors_ = in_.colors;
+    SimplifyResult r;
+    Mesh& m = r.mesh;
+    m.materials = in_.materials;
+    m.material_library = in_.material_library;
+    std::vector<uint32_t> remap(pos_.size(), UINT32_MAX), tri_remap(tris_.size(), UINT32_MAX);
+    for (uint32_t t = 0; t < tris_.size(); ++t) {
+      if (!tri_alive_[t]) continue;
+      Tri f = tris_[t];
+      for (uint32_t& v : f) {
+        if (remap[v] == UINT32_MAX) {
+          remap[v] = uint32_t(m.positions.size());
+          m.positions.push_back(pos_[v]);
+          if (!uvs_.empty()) m.uvs.push_back(uvs_[v]);
+          if (!normals_.empty()) m.normals.push_back(normals_[v]);
+          if (!colors_.empty()) m.colors.push_back(colors_[v]);
+        }
+        v = remap[v];
+      }
+      tri_remap[t] = uint32_t(m.triangles.size());
+      m.triangles.push_back(f);
+      if (!in_.triangle_materials.empty()) m.triangle_materials.push_back(in_.triangle_materials[t]);
+    }
+    st_.output_triangles = m.triangles.size();
+    if (o_.cell) {
+      double proven = 0;
+      for (uint32_t t = 0; t < tris_.size(); ++t) {
+        if (!tri_alive_[t]) continue;
+        for (const Piece& p : pieces_of(t)) {
+          MappedPiece mp;
+          mp.original_triangle = p.original;
+          mp.triangle = tri_remap[t];
+          for (const Corner& c : p.corners) mp.points.push_back(c.p), mp.images.push_back(c.q);
+          proven = std::max(proven, p.bound);
+          r.pieces.push_back(std::move(mp));
+        }
+      }
+      st_.pieces = r.pieces.size();
+      st_.proven_error = proven;
+      r.vertex_images = image_;
+    }
+    return r;
+  }
+
+  const Mesh& in_;
+  const CollapseOptions& o_;
+  SimplifyStats& st_;
+  std::optional<PieceCertifier> certifier_;
+  std::vector<Vec3d> pos_;
+  std::vector<Tri> tris_;
+  std::vector<char> tri_alive_, touched_, vertex_alive_, locked_;
+  std::vector<uint32_t> version_;
+  std::vector<std::vector<uint32_t>> vtris_;
+  std::vector<Quadric> quadric_;
+  std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> heap_;
+  size_t alive_tris_ = 0;
+  std::vector<std::vector<Piece>> pieces_;
+  std::vector<std::vector<uint32_t>> tri_images_;  // input vertices whose image lies on the triangle
+  std::vector<Vec3d> image_;
+  std::vector<Vec2d> uvs_;
+  std::vector<Vec3d> normals_;
+  std::vector<Vec4f> colors_;
+};
+
+}  // namespace
+
+Result<SimplifyResult> collapse_simplify(const Mesh& mesh, const CollapseOptions& options, SimplifyStats& stats) {
+  Collapser c(mesh, options, stats);
+  return c.run();
+}
+
+}  // namespace geom::detail

@@ -1,0 +1,22 @@
+#pragma once
+// The edge-collapse engine behind methods vd and qem (see geom/simplify.h).
+
+#include "geom/mesh.h"
+#include "geom/simplify.h"
+#include "geom/status.h"
+#include "geom/validity.h"
+
+namespace geom::detail {
+
+struct CollapseOptions {
+  double theta = 0;                 ///< vd with a bound: refuse what is not proven within it
+  size_t target_triangles = 0;      ///< 0 = none
+  const Viewcell3* cell = nullptr;  ///< non-null: track the mapping and prove (vd)
+  int max_subdivision = 3;
+  const Progress* progress = nullptr;
+};
+
+/// `mesh` has per-vertex attributes only (split_corners done by the caller).
+Result<SimplifyResult> collapse_simplify(const Mesh& mesh, const CollapseOptions& options, SimplifyStats& stats);
+
+}  // namespace geom::detail

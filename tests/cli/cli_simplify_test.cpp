@@ -1,0 +1,97 @@
+// CLI tests of `viscell simplify`: a batch over a folder keeps its structure,
+// reports one row per asset and exits 3 when one fails; vd's measured error
+// (the independent evaluation) stays within the proven bound; --out-mapping
+// lists every input vertex; --evaluate measures a given pair of meshes.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "run_command.h"
+#include "test_files.h"
+#include "test_paths.h"
+
+namespace {
+
+using nlohmann::json;
+using testing_cmd::CommandResult;
+using testing_cmd::run_command;
+namespace fs = std::filesystem;
+
+json run_json(const std::vector<std::string>& args, CommandResult& r) {
+  std::vector<std::string> argv{testing_paths::viscell(), "simplify"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  argv.push_back("--json");
+  r = run_command(argv);
+  return json::parse(r.out, nullptr, /*allow_exceptions=*/false);
+}
+
+TEST(CliSimplify, BatchFolderKeepsStructureAndReportsFailures) {
+  testing_files::TempDir in, out;
+  ASSERT_TRUE(in.ok() && out.ok());
+  fs::create_directories(in.path() + "/sub");
+  fs::copy_file(testing_paths::shared("cad/gears.stl"), in.path() + "/sub/gears.stl");
+  std::ofstream(in.path() + "/broken.obj") << "v 0 0 0\nf 1 2 3\n";
+  CommandResult r;
+  // Argument lists read as command lines:
+  // clang-format off
+  json j = run_json({in.path(), "--out-dir", out.path(), "--out-format", "ply", "--halfspace", "0", "0", "-100", "0", "0", "-1",
+                     "--theta-deg", "0.2", "--ratio", "0.5", "--samples", "2000"}, r);
+  // clang-format on
+  EXPECT_EQ(r.exit_code, 3) << r.describe();
+  ASSERT_TRUE(j.is_object()) << r.out;
+  ASSERT_EQ(j["assets"].size(), 2u);
+  EXPECT_EQ(j["failed"], 1);
+  const json& ok =
+      j["assets"][1]["input"].get<std::string>().find("gears") != std::string::npos ? j["assets"][1] : j["assets"][0];
+  EXPECT_TRUE(fs::exists(out.path() + "/sub/gears.ply"));
+  EXPECT_LT(ok["triangles_out"].get<size_t>(), ok["triangles_in"].get<size_t>());
+  ASSERT_TRUE(ok["proven_error_deg"].is_number());
+  EXPECT_LE(ok["proven_error_deg"].get<double>(), 0.2);
+  EXPECT_LE(ok["measured_error_deg"].get<double>(), ok["proven_error_deg"].get<double>() * (1 + 1e-9));
+  EXPECT_LE(ok["closed_form_error_deg"].get<double>(), 0.2 * (1 + 1e-9));
+  EXPECT_LT(ok["max_image_offset"].get<double>(), 1e-9);
+}
+
+TEST(CliSimplify, MappingFileAndEvaluate) {
+  testing_files::TempDir t;
+  ASSERT_TRUE(t.ok());
+  const std::string in = testing_paths::shared("cad/gears.stl");
+  CommandResult r;
+  // clang-format off
+  json j = run_json({in, "--out", t.file("g.obj"), "--eye", "0", "0", "-200", "--theta-deg", "0.3",
+                     "--ratio", "0.6", "--out-mapping", t.file("map.txt"), "--samples", "1000"}, r);
+  // clang-format on
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  std::ifstream f(t.file("map.txt"));
+  std::string line;
+  size_t lines = 0;
+  while (std::getline(f, line))
+    if (!line.empty() && line[0] != '#') ++lines;
+  CommandResult info;
+  json ji = json::parse(run_command({testing_paths::viscell(), "info", in, "--json"}).out);
+  EXPECT_EQ(lines, ji["vertices"].get<size_t>());
+  // The evaluation of the written pair with closest points: within Θ as well here.
+  json je = run_json({"--evaluate", in, t.file("g.obj"), "--eye", "0", "0", "-200", "--theta-deg", "0.3"}, r);
+  EXPECT_EQ(r.exit_code, 0) << r.describe();
+  EXPECT_LE(je["measured_error_deg"].get<double>(), 0.3);
+  EXPECT_GT(je["measured_error_deg"].get<double>(), 0.0);
+}
+
+TEST(CliSimplify, ClearErrors) {
+  CommandResult r;
+  const std::string in = testing_paths::shared("cad/gears.stl");
+  run_json({in, "--method", "vd", "--theta-deg", "0.1"}, r);
+  EXPECT_EQ(r.exit_code, 1) << r.describe();
+  EXPECT_NE(r.err.find("viewcell"), std::string::npos) << r.err;
+  run_json({in, "--eye", "0", "0", "5"}, r);
+  EXPECT_EQ(r.exit_code, 1) << r.describe();
+  EXPECT_NE(r.err.find("where to stop"), std::string::npos) << r.err;
+  run_json({in, "--method", "meshopt", "--eye", "0", "0", "5", "--theta-deg", "0.1"}, r);
+  EXPECT_EQ(r.exit_code, 1) << r.describe();
+}
+
+}  // namespace

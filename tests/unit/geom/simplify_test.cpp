@@ -1,0 +1,228 @@
+// Tests of geom::simplify. Method vd is rechecked point by point with the
+// exact predicate geom::is_valid_exact (rational arithmetic, independent of
+// the piece certification), its images are checked to lie on the output
+// triangles, and the pieces of every original triangle must cover it.
+#include "geom/simplify.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "geom/io.h"
+#include "geom/vec.h"
+#include "test_meshes.h"
+#include "test_paths.h"
+
+namespace {
+
+using geom::Vec3d;
+
+double triangle_area(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  return 0.5 * geom::norm(geom::cross(geom::sub(b, a), geom::sub(c, a)));
+}
+double polygon_area(const std::vector<Vec3d>& p) {
+  double a = 0;
+  for (size_t k = 1; k + 1 < p.size(); ++k) a += triangle_area(p[0], p[k], p[k + 1]);
+  return a;
+}
+// Distance from x to triangle (a, b, c), brute force over the plane and the edges.
+double point_triangle_distance(const Vec3d& x, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const Vec3d n = geom::cross(geom::sub(b, a), geom::sub(c, a));
+  const double nn = geom::dot(n, n);
+  auto seg = [&](const Vec3d& p, const Vec3d& q) {
+    const Vec3d d = geom::sub(q, p);
+    const double t = std::clamp(geom::dot(geom::sub(x, p), d) / std::max(geom::dot(d, d), 1e-300), 0.0, 1.0);
+    return geom::norm(geom::sub(x, geom::axpy(p, t, d)));
+  };
+  double best = std::min({seg(a, b), seg(b, c), seg(c, a)});
+  if (nn > 0) {
+    const Vec3d f = geom::axpy(x, -geom::dot(geom::sub(x, a), n) / nn, n);
+    const double u = geom::dot(geom::cross(geom::sub(b, a), geom::sub(f, a)), n);
+    const double v = geom::dot(geom::cross(geom::sub(c, b), geom::sub(f, b)), n);
+    const double w = geom::dot(geom::cross(geom::sub(a, c), geom::sub(f, c)), n);
+    if (u >= 0 && v >= 0 && w >= 0) best = std::min(best, geom::norm(geom::sub(x, f)));
+  }
+  return best;
+}
+
+struct Checked {
+  size_t points = 0, invalid = 0;
+  double max_offset = 0, worst_coverage = 0;
+};
+
+// Every piece: corners, centroid and seeded random points inside, decided exactly.
+Checked recheck(const geom::Mesh& in, const geom::SimplifyResult& r, const geom::Viewcell3& cell, double theta,
+                size_t max_points) {
+  Checked c;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uni(0, 1);
+  const size_t stride = std::max<size_t>(1, r.pieces.size() * 6 / max_points);
+  std::map<uint32_t, double> covered;
+  for (size_t i = 0; i < r.pieces.size(); ++i) {
+    const auto& p = r.pieces[i];
+    covered[p.original_triangle] += polygon_area(p.points);
+    const geom::Tri& t = r.mesh.triangles[p.triangle];
+    for (const Vec3d& q : p.images)
+      c.max_offset = std::max(c.max_offset, point_triangle_distance(q, r.mesh.positions[t[0]], r.mesh.positions[t[1]],
+                                                                    r.mesh.positions[t[2]]));
+    if (i % stride) continue;
+    std::vector<std::pair<Vec3d, Vec3d>> pts;
+    for (size_t k = 0; k < p.points.size(); ++k) pts.push_back({p.points[k], p.images[k]});
+    for (int s = 0; s < 2; ++s) {
+      // A random point of the fan triangle (0, k, k+1), mapped by the same weights.
+      const size_t k = 1 + size_t(uni(rng) * double(p.points.size() - 2)) % (p.points.size() - 2);
+      double a = uni(rng), b = uni(rng);
+      if (a + b > 1) a = 1 - a, b = 1 - b;
+      auto mix = [&](const std::vector<Vec3d>& v) {
+        return geom::axpy(geom::axpy(geom::axpy({0, 0, 0}, 1 - a - b, v[0]), a, v[k]), b, v[k + 1]);
+      };
+      pts.push_back({mix(p.points), mix(p.images)});
+    }
+    for (const auto& [m, s] : pts) {
+      ++c.points;
+      auto v = geom::is_valid_exact(cell, m, s, theta);
+      if (!v || !*v) ++c.invalid;
+    }
+  }
+  for (uint32_t t = 0; t < in.triangles.size(); ++t) {
+    const auto& f = in.triangles[t];
+    const double area = triangle_area(in.positions[f[0]], in.positions[f[1]], in.positions[f[2]]);
+    if (area == 0) continue;
+    c.worst_coverage = std::max(c.worst_coverage, std::fabs(covered[t] - area) / area);
+  }
+  return c;
+}
+
+struct Case {
+  const char* name;
+  geom::Viewcell3 cell;
+  double theta_deg;
+  size_t recheck_points;  // the exact predicate costs ~1 ms per point for a plane, ~30 ms for a box
+};
+
+std::vector<Case> viewcells() {
+  std::vector<Case> cases;
+  geom::Viewcell3 half;
+  half.planes.push_back({{0, 0, -6}, {0, 0, -1}, true});
+  cases.push_back({"halfspace", half, 0.5, 1500});
+  geom::Viewcell3 eye;
+  eye.points.push_back({0.3, -0.2, -4});
+  cases.push_back({"eye", eye, 0.5, 6000});
+  auto box = geom::viewcell_from_mesh(test_meshes::box({-0.5, -0.5, -7}, {1, 1, 1}));
+  cases.push_back({"box", *box, 1.0, 200});
+  return cases;
+}
+
+TEST(Simplify, VdIsValidEverywhereOnASphere) {
+  const geom::Mesh sphere = test_meshes::icosphere(2);
+  for (const Case& k : viewcells()) {
+    SCOPED_TRACE(k.name);
+    geom::SimplifyOptions o;
+    o.theta = geom::deg_to_rad(k.theta_deg);
+    geom::SimplifyStats st;
+    auto r = geom::simplify(sphere, k.cell, o, &st);
+    ASSERT_TRUE(r) << r.status().to_string();
+    EXPECT_LT(st.output_triangles, sphere.num_triangles());
+    EXPECT_GT(st.refused_error + st.refused_undecided, 0u) << "the bound never bit: the test proves little";
+    EXPECT_LE(st.proven_error, o.theta);
+    const Checked c = recheck(sphere, *r, k.cell, o.theta, k.recheck_points);
+    EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
+    EXPECT_LT(c.max_offset, 1e-12);
+    EXPECT_LT(c.worst_coverage, 1e-6);
+    ASSERT_EQ(r->vertex_images.size(), sphere.positions.size());
+  }
+}
+
+TEST(Simplify, VdOnARealClosedMeshStaysClosedAndValid) {
+  auto mesh = geom::read_mesh(testing_paths::shared("cad/gears.stl"));
+  ASSERT_TRUE(mesh) << mesh.status().to_string();
+  // The gears scaled into the unit box, a half-space viewcell below.
+  const geom::Box3 b = geom::bounding_box(*mesh);
+  const double s = 1 / std::max({b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]});
+  for (Vec3d& p : mesh->positions)
+    for (int k = 0; k < 3; ++k) p[size_t(k)] = (p[size_t(k)] - b.min[size_t(k)]) * s;
+  geom::Viewcell3 half;
+  half.planes.push_back({{0, 0, -3}, {0.2, 0.1, -1}, true});
+  geom::SimplifyOptions o;
+  o.theta = geom::deg_to_rad(0.2);
+  o.target_triangles = 3000;
+  geom::SimplifyStats st;
+  auto r = geom::simplify(*mesh, half, o, &st);
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_LT(st.output_triangles, mesh->num_triangles());
+  const Checked c = recheck(*mesh, *r, half, o.theta, 1500);
+  EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
+  EXPECT_LT(c.max_offset, 1e-12);
+  EXPECT_LT(c.worst_coverage, 1e-6);
+  // Closed stays closed: every edge has exactly two triangles.
+  std::map<std::pair<uint32_t, uint32_t>, int> edges;
+  for (const auto& f : r->mesh.triangles)
+    for (int k = 0; k < 3; ++k) ++edges[std::minmax(f[size_t(k)], f[size_t((k + 1) % 3)])];
+  for (const auto& [e, n] : edges) ASSERT_EQ(n, 2);
+}
+
+TEST(Simplify, BoundariesStayWhereTheyAre) {
+  // A flat grid: its border vertices must all survive, unmoved.
+  geom::Mesh grid;
+  const int n = 12;
+  for (int y = 0; y <= n; ++y)
+    for (int x = 0; x <= n; ++x) grid.positions.push_back({x / double(n), y / double(n), 0});
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const uint32_t v = uint32_t(y * (n + 1) + x);
+      grid.triangles.push_back({v, v + 1, v + uint32_t(n) + 2});
+      grid.triangles.push_back({v, v + uint32_t(n) + 2, v + uint32_t(n) + 1});
+    }
+  for (auto method : {geom::SimplifyMethod::kVd, geom::SimplifyMethod::kQem}) {
+    geom::Viewcell3 eye;
+    eye.points.push_back({0.5, 0.5, 3});
+    geom::SimplifyOptions o;
+    o.method = method;
+    o.theta = geom::deg_to_rad(1);
+    o.target_triangles = 10;
+    auto r = geom::simplify(grid, eye, o);
+    ASSERT_TRUE(r);
+    EXPECT_LT(r->mesh.num_triangles(), grid.num_triangles());
+    for (const Vec3d& p : grid.positions) {
+      const bool border = p[0] == 0 || p[0] == 1 || p[1] == 0 || p[1] == 1;
+      if (!border) continue;
+      EXPECT_NE(std::find(r->mesh.positions.begin(), r->mesh.positions.end(), p), r->mesh.positions.end());
+    }
+  }
+}
+
+TEST(Simplify, BaselinesReachTheirTarget) {
+  const geom::Mesh sphere = test_meshes::icosphere(4);
+  for (auto method : {geom::SimplifyMethod::kQem, geom::SimplifyMethod::kOpenMesh, geom::SimplifyMethod::kMeshopt}) {
+    geom::SimplifyOptions o;
+    o.method = method;
+    o.target_triangles = 500;
+    geom::SimplifyStats st;
+    auto r = geom::simplify(sphere, geom::Viewcell3{}, o, &st);
+    ASSERT_TRUE(r) << geom::to_string(method);
+    EXPECT_LE(r->mesh.num_triangles(), 500u) << geom::to_string(method);
+    EXPECT_GE(r->mesh.num_triangles(), 400u) << geom::to_string(method);
+    EXPECT_TRUE(std::isnan(st.proven_error));
+  }
+}
+
+TEST(Simplify, RefusesWhatItCannotDo) {
+  const geom::Mesh sphere = test_meshes::icosphere(1);
+  geom::SimplifyOptions o;
+  EXPECT_EQ(geom::simplify(sphere, geom::Viewcell3{}, o).status().error(), geom::Error::kInvalidArgument);
+  o.theta = 0.01;
+  EXPECT_EQ(geom::simplify(sphere, geom::Viewcell3{}, o).status().error(), geom::Error::kInvalidArgument);
+  geom::Viewcell3 eye;
+  eye.points.push_back({0, 0, 5});
+  o.theta = 2;  // ≥ π/2
+  EXPECT_EQ(geom::simplify(sphere, eye, o).status().error(), geom::Error::kInvalidArgument);
+  geom::Mesh bad = sphere;
+  bad.positions[0][0] = std::nan("");
+  o.theta = 0.01;
+  EXPECT_EQ(geom::simplify(bad, eye, o).status().error(), geom::Error::kInvalidArgument);
+}
+
+}  // namespace

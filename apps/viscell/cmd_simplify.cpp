@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 nlohmann::json deg_or_null(double rad) {
   return std::isfinite(rad) ? nlohmann::json(geom::rad_to_deg(rad)) : nlohmann::json(nullptr);
 }
-nlohmann::json vec_json(const geom::Vec3d& v) { return {v[0], v[1], v[2]}; }
+nlohmann::json point_json(const geom::Vec3d& v) { return {v[0], v[1], v[2]}; }
 
 // The smallest angle one pixel subtends in a W×H image of vertical field of view F (at the image border).
 double pixel_angle(double fov_rad, int w, int h) {
@@ -261,9 +261,9 @@ class SimplifyCommand : public Command {
       }
       row["measured_error_deg"] = geom::rad_to_deg(ev.max_error);
       row["measured_with"] = res->pieces.empty() ? "closest point" : "the simplification function";
-      row["worst_viewpoint"] = vec_json(ev.worst_viewpoint);
-      row["worst_point"] = vec_json(ev.worst_point);
-      row["worst_image"] = vec_json(ev.worst_image);
+      row["worst_viewpoint"] = point_json(ev.worst_viewpoint);
+      row["worst_point"] = point_json(ev.worst_point);
+      row["worst_image"] = point_json(ev.worst_image);
       row["closed_form_error_deg"] = geom::rad_to_deg(ev.closed_form_max_error);
       row["measured_error_closest_deg"] = geom::rad_to_deg(ev_closest.max_error);
       row["evaluated_pairs"] = ev.pairs;
@@ -359,9 +359,9 @@ class SimplifyCommand : public Command {
     r["triangles_out"] = simp->num_triangles();
     r["measured_error_deg"] = geom::rad_to_deg(ev.max_error);
     r["measured_with"] = "closest point";
-    r["worst_viewpoint"] = vec_json(ev.worst_viewpoint);
-    r["worst_point"] = vec_json(ev.worst_point);
-    r["worst_image"] = vec_json(ev.worst_image);
+    r["worst_viewpoint"] = point_json(ev.worst_viewpoint);
+    r["worst_point"] = point_json(ev.worst_point);
+    r["worst_image"] = point_json(ev.worst_image);
     r["closed_form_error_deg"] = geom::rad_to_deg(ev.closed_form_max_error);
     r["evaluated_pairs"] = ev.pairs;
     r["viewpoints"] = ev.viewpoints;

@@ -416,12 +416,16 @@ class Collapser {
         if (x != a) push_candidate(w, x);
   }
 
-  std::vector<Piece> pieces_of(uint32_t t) const {
+  // The pieces on triangle t: its own list once touched, else the identity on the input triangle.
+  const std::vector<Piece>& pieces_of(uint32_t t) {
     if (touched_[t]) return pieces_[t];
-    Piece p;
+    identity_.resize(1);
+    Piece& p = identity_[0];
     p.original = t;
+    p.bound = 0;
+    p.corners.clear();
     for (uint32_t v : in_.triangles[t]) p.corners.push_back({in_.positions[v], in_.positions[v]});
-    return {p};
+    return identity_;
   }
 
   // Is (a, b) an edge of another new triangle of the star than the i-th?
@@ -445,7 +449,7 @@ class Collapser {
       Vec3d p;
       Vec2d x;
     };
-    std::vector<Vert> poly, next;
+    std::vector<Vert> poly, next, base;
     std::vector<std::array<bool, 3>> inner(kept.size());
     for (size_t i = 0; i < kept.size(); ++i) {
       const Tri f = new_tri(kept[i]);
@@ -455,7 +459,7 @@ class Collapser {
     for (uint32_t t : old) {
       for (const Piece& piece : pieces_of(t)) {
         Vec2d lo{kInf, kInf}, hi{-kInf, -kInf};
-        std::vector<Vert> base;
+        base.clear();
         for (const Corner& c : piece.corners) {
           const Vec2d x = fr.to2(c.q);
           base.push_back({c.p, x});
@@ -525,9 +529,10 @@ class Collapser {
     // Prove every new piece.
     for (auto& list : out)
       for (Piece& piece : list) {
-        std::vector<Vec3d> p, q;
-        for (const Corner& c : piece.corners) p.push_back(c.p), q.push_back(c.q);
-        const auto v = certifier_->certify(p, q, st_);
+        scratch_p_.clear();
+        scratch_q_.clear();
+        for (const Corner& c : piece.corners) scratch_p_.push_back(c.p), scratch_q_.push_back(c.q);
+        const auto v = certifier_->certify(scratch_p_, scratch_q_, st_);
         if (o_.theta > 0 && !v.proven) {
           if (v.invalid) ++st_.refused_error;
           else ++st_.refused_undecided;
@@ -674,6 +679,8 @@ class Collapser {
   std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> heap_;
   size_t alive_tris_ = 0;
   std::vector<std::vector<Piece>> pieces_;
+  std::vector<Piece> identity_;                     // scratch of pieces_of
+  std::vector<Vec3d> scratch_p_, scratch_q_;        // scratch of the certification
   std::vector<std::vector<uint32_t>> tri_images_;  // input vertices whose image lies on the triangle
   std::vector<Vec3d> image_;
   std::vector<Vec2d> uvs_;

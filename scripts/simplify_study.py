@@ -1,0 +1,165 @@
+#!/usr/bin/python3
+"""Simplification study: vd against qem, openmesh and meshopt at equal triangle
+count, each output measured by the same independent evaluation
+(`viscell simplify`'s measured_error_deg). Writes docs/simplify_study.md (the
+tables docs/ACCURACY.md and docs/BENCHMARKS.md quote), docs/simplify_study.csv
+and docs/simplify_error_vs_triangles.svg.
+
+  /usr/bin/python3 scripts/simplify_study.py [--quick]
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+V = os.path.join(ROOT, "build", "viscell")
+DATA = os.path.join(ROOT, "..", "shared", "data")
+DOCS = os.path.join(ROOT, "docs")
+
+
+def city(path, n=10):
+    """About 4,000 triangles of boxes on a grid (the thesis' city-like test): 2 per face, bases open."""
+    import random
+    rnd = random.Random(1)
+    v, f = [], []
+    for i in range(n):
+        for j in range(n):
+            x0, y0 = i * 3.0, j * 3.0
+            h = rnd.uniform(1, 8)
+            # Each building: 4 walls subdivided in 4 rows + a roof, so some collapses are possible.
+            rows = 4
+            base = len(v)
+            corners = [(x0, y0), (x0 + 2, y0), (x0 + 2, y0 + 2), (x0, y0 + 2)]
+            for r in range(rows + 1):
+                for (cx, cy) in corners:
+                    v.append((cx, cy, h * r / rows))
+            for r in range(rows):
+                for k in range(4):
+                    a = base + r * 4 + k
+                    b = base + r * 4 + (k + 1) % 4
+                    c, d = a + 4, b + 4
+                    f += [(a, b, d), (a, d, c)]
+            top = base + rows * 4
+            f += [(top, top + 1, top + 2), (top, top + 2, top + 3)]
+    with open(path, "w") as out:
+        for p in v:
+            out.write("v %g %g %g\n" % p)
+        for t in f:
+            out.write("f %d %d %d\n" % (t[0] + 1, t[1] + 1, t[2] + 1))
+    return len(f)
+
+
+def run(args):
+    r = subprocess.run([V, "simplify"] + args + ["--json", "--quiet"], capture_output=True, text=True)
+    if not r.stdout.strip():
+        raise RuntimeError(r.stderr)
+    return json.loads(r.stdout)["assets"][0]
+
+
+def main():
+    quick = "--quick" in sys.argv
+    tmp = tempfile.mkdtemp()
+    city_path = os.path.join(tmp, "city.obj")
+    city(city_path)
+    box = os.path.join(tmp, "box.obj")
+    with open(box, "w") as out:
+        out.write("v -0.5 -0.5 -4\nv 0.5 -0.5 -4\nv 0.5 0.5 -4\nv -0.5 0.5 -4\n"
+                  "v -0.5 -0.5 -3\nv 0.5 -0.5 -3\nv 0.5 0.5 -3\nv -0.5 0.5 -3\n"
+                  "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+                  "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n")
+    # Meshes in the unit-ish range of spot/gears; the half-space is far below, the box close in front.
+    meshes = [("spot", os.path.join(DATA, "cad/spot.obj")), ("gears", os.path.join(DATA, "cad/gears.stl"))]
+    cells = [("half-space z<-20", ["--halfspace", "0", "0", "-20", "0", "0", "-1"]),
+             ("box 3 units away", ["--viewcell", box])]
+    thetas = [0.5] if quick else [0.1, 0.5]
+    rows = []
+    for mname, mpath in meshes:
+        for cname, cargs in cells:
+            for theta in thetas:
+                vd = run([mpath, "--method", "vd", "--theta-deg", str(theta), "--samples", "5000"] + cargs)
+                n = vd["triangles_out"]
+                rows.append((mname, cname, theta, "vd", vd))
+                for m in ["qem", "openmesh", "meshopt"]:
+                    r = run([mpath, "--method", m, "--target-triangles", str(n), "--samples", "5000"] + cargs)
+                    rows.append((mname, cname, theta, m, r))
+                print(mname, cname, theta, "done", file=sys.stderr)
+    # The city: half-space viewcell at the bottom, 0.1°.
+    city_rows = []
+    vd = run([city_path, "--method", "vd", "--theta-deg", "0.1", "--samples", "5000",
+              "--halfspace", "15", "-5", "0", "0", "-1", "0"])
+    city_rows.append(("vd", vd))
+    for m in ["qem", "openmesh", "meshopt"]:
+        city_rows.append((m, run([city_path, "--method", m, "--target-triangles", str(vd["triangles_out"]),
+                                  "--samples", "5000", "--halfspace", "15", "-5", "0", "0", "-1", "0"])))
+    # Throughput at ratio 0.1 on the dragon (no evaluation).
+    dragon = os.path.join(DATA, "scans/dragon_vrip.ply.gz")
+    thr = []
+    if not quick and os.path.exists(dragon):
+        for m in ["qem", "openmesh", "meshopt"]:
+            r = run([dragon, "--method", m, "--ratio", "0.1", "--samples", "0"])
+            thr.append((m, r))
+
+    def fmt(x, d=4):
+        return "-" if x is None else ("%.*g" % (d, x))
+
+    os.makedirs(DOCS, exist_ok=True)
+    with open(os.path.join(DOCS, "simplify_study.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["mesh", "viewcell", "theta_deg", "method", "triangles_in", "triangles_out", "proven_error_deg",
+                    "measured_error_deg", "measured_error_closest_deg", "time_ms"])
+        for mname, cname, theta, m, r in rows:
+            w.writerow([mname, cname, theta, m, r["triangles_in"], r["triangles_out"], r["proven_error_deg"],
+                        r["measured_error_deg"], r.get("measured_error_closest_deg"), r["time_ms"]])
+    md = ["# Simplification study (generated by scripts/simplify_study.py)", "",
+          "Each row: the vd output at Θ, then the baselines at vd's triangle count. `measured` is the independent",
+          "evaluation (vd: its own simplification function at every piece corner and centroid; the others: closest",
+          "points, the mapping most favourable to them), `closest` the closest-point figure for vd too.", "",
+          "| mesh | viewcell | Θ° | method | triangles | proven° | measured° | closest° | ms |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for mname, cname, theta, m, r in rows:
+        md.append("| %s | %s | %g | %s | %d → %d | %s | %s | %s | %.0f |" % (
+            mname, cname, theta, m, r["triangles_in"], r["triangles_out"], fmt(r["proven_error_deg"]),
+            fmt(r["measured_error_deg"]), fmt(r.get("measured_error_closest_deg")), r["time_ms"]))
+    md += ["", "City-like scene (%d triangles, 100 boxes), half-space viewcell at the side, Θ = 0.1°:" %
+           city_rows[0][1]["triangles_in"], "",
+           "| method | triangles out | proven° | measured° | ms |", "|---|---|---|---|---|"]
+    for m, r in city_rows:
+        md.append("| %s | %d | %s | %s | %.0f |" % (m, r["triangles_out"], fmt(r["proven_error_deg"]),
+                                                   fmt(r["measured_error_deg"]), r["time_ms"]))
+    if thr:
+        md += ["", "Throughput, dragon (%d triangles) at ratio 0.1:" % thr[0][1]["triangles_in"], "",
+               "| method | triangles out | ms | input triangles/s |", "|---|---|---|---|"]
+        for m, r in thr:
+            md.append("| %s | %d | %.0f | %.3g |" % (m, r["triangles_out"], r["time_ms"],
+                                                    r["triangles_in"] / (r["time_ms"] / 1000)))
+    with open(os.path.join(DOCS, "simplify_study.md"), "w") as f:
+        f.write("\n".join(md) + "\n")
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        colors = {"vd": "tab:blue", "qem": "tab:orange", "openmesh": "tab:green", "meshopt": "tab:red"}
+        for mname, cname, theta, m, r in rows:
+            ax.scatter(r["triangles_out"], r["measured_error_deg"], color=colors[m],
+                       marker="o" if cname.startswith("half") else "s", label=m)
+        h, l = ax.get_legend_handles_labels()
+        uniq = dict(zip(l, h))
+        ax.legend(uniq.values(), uniq.keys(), title="circles: half-space, squares: box")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("triangles out")
+        ax.set_ylabel("measured angular error (deg)")
+        ax.set_title("spot and gears: error seen from the viewcell at equal triangle count")
+        fig.tight_layout()
+        fig.savefig(os.path.join(DOCS, "simplify_error_vs_triangles.svg"))
+    except ImportError:
+        print("matplotlib missing: no plot", file=sys.stderr)
+    print("\n".join(md))
+
+
+if __name__ == "__main__":
+    main()

@@ -56,7 +56,10 @@ def run(args):
     r = subprocess.run([V, "simplify"] + args + ["--json", "--quiet"], capture_output=True, text=True)
     if not r.stdout.strip():
         raise RuntimeError(r.stderr)
-    return json.loads(r.stdout)["assets"][0]
+    a = json.loads(r.stdout)["assets"][0]
+    if "error" in a:
+        raise RuntimeError(" ".join(args) + ": " + a["error"])
+    return a
 
 
 def main():
@@ -95,9 +98,15 @@ def main():
         city_rows.append((m, run([city_path, "--method", m, "--target-triangles", str(vd["triangles_out"]),
                                   "--samples", "5000", "--halfspace", "15", "-5", "0", "0", "-1", "0"])))
     # Throughput at ratio 0.1 on the dragon (no evaluation).
-    dragon = os.path.join(DATA, "scans/dragon_vrip.ply.gz")
+    # The readers take no .gz (yet): decompress the dragon first.
+    dragon_gz = os.path.join(DATA, "scans/dragon_vrip.ply.gz")
+    dragon = os.path.join(tmp, "dragon_vrip.ply")
     thr = []
-    if not quick and os.path.exists(dragon):
+    if not quick and os.path.exists(dragon_gz):
+        import gzip
+        import shutil
+        with gzip.open(dragon_gz, "rb") as src, open(dragon, "wb") as dst:
+            shutil.copyfileobj(src, dst)
         for m in ["qem", "openmesh", "meshopt"]:
             r = run([dragon, "--method", m, "--ratio", "0.1", "--samples", "0"])
             thr.append((m, r))

@@ -69,6 +69,9 @@ class SimplifyCommand : public Command {
                    "vd with points or polygons: subdivisions of a piece before a collapse counts as undecided")
         ->check(CLI::Range(0, 8))
         ->capture_default_str();
+    app.add_option("--passes", opts_.passes, "vd with a bound: passes at theta/2^(passes-1), ..., theta/2, theta")
+        ->check(CLI::Range(1, 8))
+        ->capture_default_str();
     app.add_option("--samples", samples_, "evaluation: original surface points measured (0: no evaluation)")
         ->capture_default_str();
     app.add_option("--viewpoint-density", density_, "evaluation: viewpoints per polygon edge and plane ring")
@@ -202,7 +205,8 @@ class SimplifyCommand : public Command {
       if (!s) {
         ++failed;
         row["error"] = s.to_string();
-        print_error(in + ": " + s.to_string());
+        const std::string msg = s.to_string();
+        print_error(msg.rfind(in, 0) == 0 ? msg : in + ": " + msg);
       }
       rows.push_back(row);
     }

@@ -43,6 +43,7 @@ Result<SimplifyResult> simplify(const Mesh& input, const Viewcell3& viewcell, co
       co.target_triangles = options.target_triangles;
       co.cell = options.method == SimplifyMethod::kVd ? &viewcell : nullptr;
       co.max_subdivision = options.max_subdivision;
+      co.passes = options.passes;
       co.progress = options.progress;
       return detail::collapse_simplify(mesh, co, st);
     }

@@ -85,6 +85,10 @@ struct SimplifyOptions {
   /// vd, points and polygon viewcells: at most this many 4-way subdivisions of
   /// a piece before a collapse is refused as undecided.
   int max_subdivision = 3;
+  /// vd with Θ: collapse in passes at Θ/2^(passes−1), ..., Θ/2, Θ, each in
+  /// quadric order, so that the error budget spreads over the mesh. Default
+  /// 1: on spot at 0.5° three passes gave 574 triangles against 572 in twice the time.
+  int passes = 1;
   /// meshopt: the target error relative to the mesh extent (its own unit).
   double meshopt_error = 1e-2;
   /// Progress ("simplify", in collapses) and cancellation; nullptr = none.

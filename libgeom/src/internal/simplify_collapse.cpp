@@ -106,32 +106,50 @@ double min_barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec
 
 class Collapser {
  public:
-  Collapser(const Mesh& mesh, const CollapseOptions& o, SimplifyStats& st) : in_(mesh), o_(o), st_(st) {
-    if (o.cell) certifier_.emplace(*o.cell, o.theta, o.max_subdivision);
-  }
+  Collapser(const Mesh& mesh, const CollapseOptions& o, SimplifyStats& st) : in_(mesh), o_(o), st_(st) {}
 
   Result<SimplifyResult> run() {
     setup();
     const size_t start = alive_tris_;
     size_t since_report = 0;
-    while (!heap_.empty() && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles)) {
-      const Candidate e = heap_.top();
-      heap_.pop();
-      if (!vertex_alive_[e.a] || !vertex_alive_[e.b] || version_[e.a] != e.version_a || version_[e.b] != e.version_b)
-        continue;
-      ++st_.evaluated;
-      try_collapse(e);
-      if (++since_report >= 4096) {
-        since_report = 0;
-        if (o_.progress) {
-          if (o_.progress->cancelled()) return Status(Error::kCancelled, "simplify cancelled");
-          const double goal = double(start - std::min(start, o_.target_triangles));
-          o_.progress->report(goal > 0 ? double(start - alive_tris_) / goal : 0, "simplify");
+    // vd with a bound: passes at Θ/2^(k-1), ..., Θ/2, Θ, so that the error spreads over the mesh
+    // instead of the first collapses in quadric order spending all of it.
+    const int passes = (o_.cell && o_.theta > 0) ? std::max(1, o_.passes) : 1;
+    for (int pass = 0; pass < passes; ++pass) {
+      theta_ = o_.theta * std::ldexp(1.0, pass - (passes - 1));
+      if (o_.cell) certifier_.emplace(*o_.cell, theta_, o_.max_subdivision);
+      if (pass > 0) queue_all_edges();
+      while (!heap_.empty() && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles)) {
+        const Candidate e = heap_.top();
+        heap_.pop();
+        if (!vertex_alive_[e.a] || !vertex_alive_[e.b] || version_[e.a] != e.version_a || version_[e.b] != e.version_b)
+          continue;
+        ++st_.evaluated;
+        try_collapse(e);
+        if (++since_report >= 4096) {
+          since_report = 0;
+          if (o_.progress) {
+            if (o_.progress->cancelled()) return Status(Error::kCancelled, "simplify cancelled");
+            const double goal = double(start - std::min(start, o_.target_triangles));
+            o_.progress->report(goal > 0 ? double(start - alive_tris_) / goal : 0, "simplify");
+          }
         }
       }
     }
     st_.reached_target = o_.target_triangles > 0 && alive_tris_ <= o_.target_triangles;
     return output();
+  }
+
+  void queue_all_edges() {
+    heap_ = {};
+    for (uint32_t v = 0; v < pos_.size(); ++v) {
+      if (!vertex_alive_[v]) continue;
+      ++version_[v];
+    }
+    for (uint32_t v = 0; v < pos_.size(); ++v)
+      if (vertex_alive_[v])
+        for (uint32_t w : neighbours(v))
+          if (w > v) push_candidate(v, w);
   }
 
  private:
@@ -175,9 +193,7 @@ class Collapser {
       }
     }
     st_.input_triangles = alive_tris_;
-    for (uint32_t v = 0; v < nv; ++v)
-      for (uint32_t w : neighbours(v))
-        if (w > v) push_candidate(v, w);
+    queue_all_edges();
   }
 
   // Boundaries, non-manifold or inconsistently oriented edges, material borders and
@@ -533,7 +549,7 @@ class Collapser {
         scratch_q_.clear();
         for (const Corner& c : piece.corners) scratch_p_.push_back(c.p), scratch_q_.push_back(c.q);
         const auto v = certifier_->certify(scratch_p_, scratch_q_, st_);
-        if (o_.theta > 0 && !v.proven) {
+        if (theta_ > 0 && !v.proven) {
           if (v.invalid) ++st_.refused_error;
           else ++st_.refused_undecided;
           return false;
@@ -670,6 +686,7 @@ class Collapser {
   const CollapseOptions& o_;
   SimplifyStats& st_;
   std::optional<PieceCertifier> certifier_;
+  double theta_ = 0;  // this pass's bound
   std::vector<Vec3d> pos_;
   std::vector<Tri> tris_;
   std::vector<char> tri_alive_, touched_, vertex_alive_, locked_;
@@ -679,8 +696,8 @@ class Collapser {
   std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> heap_;
   size_t alive_tris_ = 0;
   std::vector<std::vector<Piece>> pieces_;
-  std::vector<Piece> identity_;                     // scratch of pieces_of
-  std::vector<Vec3d> scratch_p_, scratch_q_;        // scratch of the certification
+  std::vector<Piece> identity_;                    // scratch of pieces_of
+  std::vector<Vec3d> scratch_p_, scratch_q_;       // scratch of the certification
   std::vector<std::vector<uint32_t>> tri_images_;  // input vertices whose image lies on the triangle
   std::vector<Vec3d> image_;
   std::vector<Vec2d> uvs_;

@@ -5,7 +5,8 @@ count, each output measured by the same independent evaluation
 tables docs/ACCURACY.md and docs/BENCHMARKS.md quote), docs/simplify_study.csv
 and docs/simplify_error_vs_triangles.svg.
 
-  /usr/bin/python3 scripts/simplify_study.py [--quick]
+  /usr/bin/python3 scripts/simplify_study.py [--quick]   # runs everything (~15 min on 2 cores)
+  /usr/bin/python3 scripts/simplify_study.py --plot-only # the SVG again from the CSV
 """
 import csv
 import json
@@ -146,29 +147,58 @@ def main():
                                                     r["triangles_in"] / (r["time_ms"] / 1000)))
     with open(os.path.join(DOCS, "simplify_study.md"), "w") as f:
         f.write("\n".join(md) + "\n")
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        colors = {"vd": "tab:blue", "qem": "tab:orange", "openmesh": "tab:green", "meshopt": "tab:red"}
-        for mname, cname, theta, m, r in rows:
-            ax.scatter(r["triangles_out"], r["measured_error_deg"], color=colors[m],
-                       marker="o" if cname.startswith("half") else "s", label=m)
-        h, l = ax.get_legend_handles_labels()
-        uniq = dict(zip(l, h))
-        ax.legend(uniq.values(), uniq.keys(), title="circles: half-space, squares: box")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("triangles out")
-        ax.set_ylabel("measured angular error (deg)")
-        ax.set_title("spot and gears: error seen from the viewcell at equal triangle count")
-        fig.tight_layout()
-        fig.savefig(os.path.join(DOCS, "simplify_error_vs_triangles.svg"))
-    except ImportError:
-        print("matplotlib missing: no plot", file=sys.stderr)
+    plot_svg(os.path.join(DOCS, "simplify_study.csv"), os.path.join(DOCS, "simplify_error_vs_triangles.svg"))
     print("\n".join(md))
 
 
+def plot_svg(csv_path, svg_path):
+    """Measured error against triangles out, log-log, one colour per method (plain SVG, no matplotlib)."""
+    import math
+    rows = list(csv.DictReader(open(csv_path, newline="")))
+    colors = {"vd": "#1f77b4", "qem": "#ff7f0e", "openmesh": "#2ca02c", "meshopt": "#d62728"}
+    pts = [(float(r["triangles_out"]), float(r["measured_error_deg"]), r) for r in rows
+           if r["measured_error_deg"] not in ("", "None")]
+    W, H, L, R, T, B = 640, 420, 70, 150, 40, 50
+    xs = [math.log10(p[0]) for p in pts]
+    ys = [math.log10(p[1]) for p in pts]
+    x0, x1 = math.floor(min(xs) * 4) / 4, math.ceil(max(xs) * 4) / 4
+    y0, y1 = math.floor(min(ys)), math.ceil(max(ys))
+    sx = lambda v: L + (math.log10(v) - x0) / (x1 - x0) * (W - L - R)
+    sy = lambda v: H - B - (math.log10(v) - y0) / (y1 - y0) * (H - T - B)
+    out = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif" '
+           'font-size="12">' % (W, H), '<rect width="%d" height="%d" fill="#fff"/>' % (W, H),
+           '<text x="%d" y="22" text-anchor="middle" font-size="14">spot and gears: measured error from the '
+           'viewcell at equal triangle count</text>' % (W / 2)]
+    out.append('<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="#444"/>' % (L, T, W - L - R, H - T - B))
+    for e in range(int(y0), int(y1) + 1):
+        v = 10.0 ** e
+        out.append('<line x1="%d" x2="%d" y1="%.1f" y2="%.1f" stroke="#ddd"/>' % (L, W - R, sy(v), sy(v)))
+        out.append('<text x="%d" y="%.1f" text-anchor="end">%g°</text>' % (L - 6, sy(v) + 4, v))
+    for v in [500, 700, 1000, 1500, 2000, 3000, 5000]:
+        if x0 <= math.log10(v) <= x1:
+            out.append('<text x="%.1f" y="%d" text-anchor="middle">%d</text>' % (sx(v), H - B + 16, v))
+    out.append('<text x="%d" y="%d" text-anchor="middle">triangles out (log)</text>' % ((L + W - R) / 2, H - 12))
+    for n, e, r in pts:
+        c = colors.get(r["method"], "#666")
+        if r["viewcell"].startswith("half"):
+            out.append('<circle cx="%.1f" cy="%.1f" r="4" fill="%s"/>' % (sx(n), sy(e), c))
+        else:
+            out.append('<rect x="%.1f" y="%.1f" width="8" height="8" fill="none" stroke="%s" stroke-width="1.5"/>'
+                       % (sx(n) - 4, sy(e) - 4, c))
+    y = T + 10
+    for m, c in colors.items():
+        out.append('<circle cx="%d" cy="%d" r="4" fill="%s"/><text x="%d" y="%d">%s</text>'
+                   % (W - R + 16, y, c, W - R + 26, y + 4, m))
+        y += 18
+    out.append('<text x="%d" y="%d" font-size="11">dots: half-space</text>' % (W - R + 12, y + 8))
+    out.append('<text x="%d" y="%d" font-size="11">squares: box</text>' % (W - R + 12, y + 24))
+    out.append("</svg>")
+    with open(svg_path, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
 if __name__ == "__main__":
-    main()
+    if "--plot-only" in sys.argv:
+        plot_svg(os.path.join(DOCS, "simplify_study.csv"), os.path.join(DOCS, "simplify_error_vs_triangles.svg"))
+    else:
+        main()

@@ -43,10 +43,10 @@ class SimplifyCommand : public Command {
   }
   void add_options(CLI::App& app) override {
     app.footer(
-        "Boundaries, UV/normal seams and material borders never move; per-vertex attributes are interpolated "
-        "along the mapping; materials are kept. Every output is measured by the same independent evaluation "
-        "(sampled viewpoints x surface points; vd: its own mapping, others: closest points): see "
-        "measured_error_deg beside proven_error_deg in the JSON row of each asset.");
+        "Boundaries, UV/normal seams and material borders never move; per-vertex attributes are\n"
+        "interpolated along the mapping; materials are kept. Every output is measured by the same\n"
+        "independent evaluation (sampled viewpoints x surface points; vd: its own mapping, the others:\n"
+        "closest points): measured_error_deg beside proven_error_deg in each asset's JSON row.");
     app.add_option("inputs", inputs_, "meshes or folders of meshes (" + geom::mesh_format_list() + ")")->required();
     add_in_format_option(app, in_format_);
     app.add_option("--out", out_, "output mesh (one input)");

@@ -46,7 +46,9 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(commands[i]->name(), commands[i]->summary());
     commands[i]->add_options(*sub);
     add_common_options(*sub, common[i]);
-    sub->footer(usage_footer());
+    // A command's own footer (its notes) comes before the exit statuses.
+    const std::string own = sub->get_footer();
+    sub->footer(own.empty() ? usage_footer() : own + "\n\n" + usage_footer());
     subs.push_back(sub);
   }
   std::string help_topic;

@@ -81,6 +81,24 @@ TEST(CliSimplify, MappingFileAndEvaluate) {
   EXPECT_GT(je["measured_error_deg"].get<double>(), 0.0);
 }
 
+TEST(CliSimplify, SameBitsAnyThreadCount) {
+  testing_files::TempDir t;
+  ASSERT_TRUE(t.ok());
+  const std::string in = testing_paths::shared("cad/gears.stl");
+  std::vector<json> reports;
+  for (const char* threads : {"1", "2"}) {
+    CommandResult r;
+    // clang-format off
+    reports.push_back(run_json({in, "--out", t.file(std::string("g") + threads + ".ply"), "--eye", "0", "0", "-100",
+                                "--theta-deg", "0.3", "--ratio", "0.8", "--samples", "1000", "--threads", threads}, r));
+    // clang-format on
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+  }
+  EXPECT_EQ(testing_files::read_bytes(t.file("g1.ply")), testing_files::read_bytes(t.file("g2.ply")));
+  EXPECT_EQ(reports[0]["assets"][0]["measured_error_deg"], reports[1]["assets"][0]["measured_error_deg"]);
+  EXPECT_EQ(reports[0]["assets"][0]["proven_error_deg"], reports[1]["assets"][0]["proven_error_deg"]);
+}
+
 TEST(CliSimplify, ClearErrors) {
   CommandResult r;
   const std::string in = testing_paths::shared("cad/gears.stl");

@@ -130,8 +130,10 @@ class Collapser {
           since_report = 0;
           if (o_.progress) {
             if (o_.progress->cancelled()) return Status(Error::kCancelled, "simplify cancelled");
-            const double goal = double(start - std::min(start, o_.target_triangles));
-            o_.progress->report(goal > 0 ? double(start - alive_tris_) / goal : 0, "simplify");
+            // Without a size target the end is unknown: the fraction of triangles removed so far.
+            const double goal =
+                o_.target_triangles ? double(start - std::min(start, o_.target_triangles)) : double(start);
+            o_.progress->report(goal > 0 ? std::min(1.0, double(start - alive_tris_) / goal) : 0, "simplify");
           }
         }
       }

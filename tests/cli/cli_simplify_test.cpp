@@ -4,12 +4,15 @@
 // lists every input vertex; --evaluate measures a given pair of meshes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "geom/vec.h"
 #include "run_command.h"
 #include "test_files.h"
 #include "test_paths.h"
@@ -97,6 +100,28 @@ TEST(CliSimplify, SameBitsAnyThreadCount) {
   EXPECT_EQ(testing_files::read_bytes(t.file("g1.ply")), testing_files::read_bytes(t.file("g2.ply")));
   EXPECT_EQ(reports[0]["assets"][0]["measured_error_deg"], reports[1]["assets"][0]["measured_error_deg"]);
   EXPECT_EQ(reports[0]["assets"][0]["proven_error_deg"], reports[1]["assets"][0]["proven_error_deg"]);
+}
+
+TEST(CliSimplify, PixelsBecomeTheSmallestPixelAngle) {
+  // Brute force: every pixel of the centre row and column, its angular width from the eye.
+  const int w = 64, h = 48;
+  const double fov = 60 * geom::kPi / 180, t = std::tan(fov / 2);
+  double smallest = 1e9;
+  for (int y = 0; y < h; ++y) {
+    const double a = (2.0 * y / h - 1) * t, b = (2.0 * (y + 1) / h - 1) * t;
+    smallest = std::min(smallest, std::atan(b) - std::atan(a));
+  }
+  for (int x = 0; x < w; ++x) {
+    const double a = (2.0 * x / w - 1) * t * w / h, b = (2.0 * (x + 1) / w - 1) * t * w / h;
+    smallest = std::min(smallest, std::atan(b) - std::atan(a));
+  }
+  CommandResult r;
+  // clang-format off
+  json j = run_json({testing_paths::shared("cad/gears.stl"), "--eye", "0", "0", "-200", "--pixels", "2",
+                     "--fov-deg", "60", "--res", "64", "48", "--ratio", "0.9", "--samples", "0"}, r);
+  // clang-format on
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  EXPECT_NEAR(j["theta_deg"].get<double>(), 2 * smallest * 180 / geom::kPi, 1e-12);
 }
 
 TEST(CliSimplify, ClearErrors) {

@@ -200,6 +200,8 @@ class SimplifyCommand : public Command {
     if (!mapping_out_.empty() && (jobs.size() != 1 || opts_.method != geom::SimplifyMethod::kVd))
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out-mapping needs method vd and one input"));
     opts_.progress = run.progress_sink();
+    // The mapping is what grows: give it half of --max-memory (the rest is the meshes and the evaluation).
+    opts_.max_mapping_bytes = run.memory_limit() / 2;
     auto& rows = run.report()["assets"] = nlohmann::json::array();
     run.report()["method"] = geom::to_string(opts_.method);
     run.report()["theta_deg"] = opts_.theta > 0 ? nlohmann::json(theta_deg_) : nlohmann::json(nullptr);
@@ -252,6 +254,12 @@ class SimplifyCommand : public Command {
                     {"pieces_halfspace", st.pieces_halfspace},
                     {"pieces_subdivided", st.pieces_subdivided},
                     {"pieces", st.pieces}};
+    row["stopped_by_memory"] = st.stopped_by_memory;
+    row["mapping_bytes"] = st.mapping_bytes;
+    if (st.stopped_by_memory)
+      run.warn(in + ": stopped at " + std::to_string(st.output_triangles) +
+               " triangles: the simplification function reached half of --max-memory (" +
+               std::to_string(st.mapping_bytes >> 20) + " MiB); the output is proven, but not as far as theta allows");
     if (o.target_triangles && !st.reached_target && opts_.method != geom::SimplifyMethod::kVd)
       run.warn(in + ": stopped at " + std::to_string(st.output_triangles) + " triangles, above the target " +
                std::to_string(o.target_triangles) + " (no collapse left that keeps the mesh manifold)");

@@ -91,6 +91,11 @@ struct SimplifyOptions {
   int passes = 1;
   /// meshopt: the target error relative to the mesh extent (its own unit).
   double meshopt_error = 1e-2;
+  /// vd: the memory the simplification function may take. The pieces grow
+  /// with every collapse (see docs/BENCHMARKS.md); when the next collapse
+  /// would pass this, simplification stops there (the result is proven and
+  /// `SimplifyStats::stopped_by_memory` says so). 0 = no limit.
+  size_t max_mapping_bytes = 0;
   /// Progress ("simplify", in collapses) and cancellation; nullptr = none.
   const Progress* progress = nullptr;
 };
@@ -112,6 +117,8 @@ struct SimplifyStats {
   size_t pieces_subdivided = 0;  ///< proven by corner errors + asin(δ/d), after subdivision
   size_t pieces = 0;             ///< pieces of the final mapping
   bool reached_target = false;
+  bool stopped_by_memory = false;  ///< vd: stopped at max_mapping_bytes
+  size_t mapping_bytes = 0;        ///< vd: memory of the final mapping
   /// vd: the largest error bound over the final pieces (radians), NaN when
   /// nothing is proven (other methods, or no viewcell).
   double proven_error = std::numeric_limits<double>::quiet_NaN();

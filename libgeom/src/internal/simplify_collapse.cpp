@@ -119,7 +119,7 @@ class Collapser {
       theta_ = o_.theta * std::ldexp(1.0, pass - (passes - 1));
       if (o_.cell) certifier_.emplace(*o_.cell, theta_, o_.max_subdivision);
       if (pass > 0) queue_all_edges();
-      while (!heap_.empty() && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles)) {
+      while (!memory_stop_ && !heap_.empty() && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles)) {
         const Candidate e = heap_.top();
         heap_.pop();
         if (!vertex_alive_[e.a] || !vertex_alive_[e.b] || version_[e.a] != e.version_a || version_[e.b] != e.version_b)
@@ -139,6 +139,8 @@ class Collapser {
       }
     }
     st_.reached_target = o_.target_triangles > 0 && alive_tris_ <= o_.target_triangles;
+    st_.stopped_by_memory = memory_stop_;
+    st_.mapping_bytes = mapping_bytes_;
     return output();
   }
 
@@ -395,6 +397,16 @@ class Collapser {
     std::vector<std::vector<Piece>> new_pieces(kept.size());
     if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces)) return;
 
+    if (o_.cell && o_.max_mapping_bytes) {
+      // The mapping grows with every collapse: stop (the result so far is proven) before it outgrows the limit.
+      size_t freed = 0, added = 0;
+      for (uint32_t t : old) freed += touched_[t] ? bytes_of(pieces_[t]) : 0;
+      for (const auto& l : new_pieces) added += bytes_of(l);
+      if (mapping_bytes_ - std::min(mapping_bytes_, freed) + added > o_.max_mapping_bytes) {
+        memory_stop_ = true;
+        return;
+      }
+    }
     // Attributes of the moved vertex: interpolated on the old surface at its projection.
     if (!locked_[a] && o_.cell) interpolate_attributes(a, old, e.c, fr);
     else if (!locked_[a]) interpolate_attributes_nearest(a, old, e.c);
@@ -408,7 +420,11 @@ class Collapser {
         auto& l = vtris_[v];
         l.erase(std::remove(l.begin(), l.end(), t), l.end());
       }
-      if (o_.cell) pieces_[t].clear(), pieces_[t].shrink_to_fit();
+      if (o_.cell) {
+        mapping_bytes_ -= std::min(mapping_bytes_, bytes_of(pieces_[t]));
+        pieces_[t].clear();
+        pieces_[t].shrink_to_fit();
+      }
     }
     for (uint32_t t : vtris_[b]) {
       for (uint32_t& v : tris_[t])
@@ -421,6 +437,8 @@ class Collapser {
     ++version_[a];
     if (o_.cell)
       for (size_t i = 0; i < kept.size(); ++i) {
+        if (touched_[kept[i]]) mapping_bytes_ -= std::min(mapping_bytes_, bytes_of(pieces_[kept[i]]));
+        mapping_bytes_ += bytes_of(new_pieces[i]);
         pieces_[kept[i]] = std::move(new_pieces[i]);
         touched_[kept[i]] = 1;
       }
@@ -432,6 +450,12 @@ class Collapser {
     for (uint32_t w : ring)
       for (uint32_t x : neighbours(w))
         if (x != a) push_candidate(w, x);
+  }
+
+  static size_t bytes_of(const std::vector<Piece>& l) {
+    size_t b = l.capacity() * sizeof(Piece);
+    for (const Piece& p : l) b += p.corners.capacity() * sizeof(Corner);
+    return b;
   }
 
   // The pieces on triangle t: its own list once touched, else the identity on the input triangle.
@@ -688,7 +712,9 @@ class Collapser {
   const CollapseOptions& o_;
   SimplifyStats& st_;
   std::optional<PieceCertifier> certifier_;
-  double theta_ = 0;  // this pass's bound
+  double theta_ = 0;          // this pass's bound
+  size_t mapping_bytes_ = 0;  // pieces_ in memory
+  bool memory_stop_ = false;
   std::vector<Vec3d> pos_;
   std::vector<Tri> tris_;
   std::vector<char> tri_alive_, touched_, vertex_alive_, locked_;

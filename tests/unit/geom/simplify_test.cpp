@@ -164,6 +164,24 @@ TEST(Simplify, VdOnARealClosedMeshStaysClosedAndValid) {
   for (const auto& [e, n] : edges) ASSERT_EQ(n, 2);
 }
 
+TEST(Simplify, StopsBeforeTheMappingOutgrowsItsMemory) {
+  const geom::Mesh sphere = test_meshes::icosphere(3);
+  geom::Viewcell3 half;
+  half.planes.push_back({{0, 0, -6}, {0, 0, -1}, true});
+  geom::SimplifyOptions o;
+  o.theta = geom::deg_to_rad(0.5);
+  o.max_mapping_bytes = 400 << 10;
+  geom::SimplifyStats st;
+  auto r = geom::simplify(sphere, half, o, &st);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(st.stopped_by_memory);
+  EXPECT_LE(st.mapping_bytes, o.max_mapping_bytes);
+  EXPECT_LT(st.output_triangles, sphere.num_triangles());
+  const Checked c = recheck(sphere, *r, half, o.theta, 800);
+  EXPECT_EQ(c.invalid, 0u);
+  EXPECT_LT(c.worst_coverage, 1e-6);
+}
+
 TEST(Simplify, BoundariesStayWhereTheyAre) {
   // A flat grid: its border vertices must all survive, unmoved.
   geom::Mesh grid;

@@ -49,7 +49,7 @@ class SimplifyCommand : public Command {
         "closest points): measured_error_deg beside proven_error_deg in each asset's JSON row.");
     app.add_option("inputs", inputs_, "meshes or folders of meshes (" + geom::mesh_format_list() + ")")->required();
     add_in_format_option(app, in_format_);
-    app.add_option("--out", out_, "output mesh (one input)");
+    app.add_option("--out", out_, "output mesh (one input; default NAME.simplified.EXT in the working folder)");
     app.add_option("--out-dir", out_dir_, "output folder (several inputs or folders: their structure is kept)");
     app.add_option("--out-format", out_format_, "output format (default: each input's own)")
         ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
@@ -67,7 +67,8 @@ class SimplifyCommand : public Command {
     app.add_option("--fov-deg", fov_deg_, "vertical field of view for --pixels");
     app.add_option("--res", res_, "image size W H for --pixels")->expected(2);
     app.add_option("--target-triangles", target_, "stop at this many triangles");
-    app.add_option("--ratio", ratio_, "stop at this fraction of each input's triangles, in (0, 1]");
+    app.add_option("--ratio", ratio_,
+                   "stop at this fraction of each input's triangles, in (0, 1]; 0.5 when no other stop rule is given");
     app.add_option("--out-mapping", mapping_out_,
                    "vd, one input: the image of each input vertex, 'mx my mz sx sy sz' per line in input order");
     app.add_option("--max-subdivision", opts_.max_subdivision,
@@ -163,8 +164,15 @@ class SimplifyCommand : public Command {
         for (const auto& f : files) jobs.push_back({f.string(), out_name(fs::relative(f, in))});
       } else if (!out_.empty()) {
         jobs.push_back({in, out_});
+      } else if (!out_dir_.empty()) {
+        jobs.push_back({in, out_name(fs::path(in).filename())});
       } else {
-        jobs.push_back({in, out_dir_.empty() ? "" : out_name(fs::path(in).filename())});
+        // One input and no --out: NAME.simplified.EXT in the working folder (inputs may be read-only).
+        const fs::path name = fs::path(in).filename();
+        std::string ext = out_format_.empty() ? name.extension().string() : "." + out_format_;
+        if (geom::format_from_path(in) == geom::MeshFormat::kAuto) ext = ".ply";
+        jobs.push_back({in, name.stem().string() + ".simplified" + ext});
+        default_out_ = true;
       }
     }
     if (jobs.empty()) return geom::Status(geom::Error::kBadInput, "no mesh found in the inputs");
@@ -187,16 +195,18 @@ class SimplifyCommand : public Command {
       return fail(geom::Status(geom::Error::kInvalidArgument, "--ratio must lie in (0, 1]"));
     if (ratio_ != 0 && target_ != 0)
       return fail(geom::Status(geom::Error::kInvalidArgument, "give --target-triangles or --ratio, not both"));
-    if (opts_.theta == 0 && target_ == 0 && ratio_ == 0)
-      return fail(
-          geom::Status(geom::Error::kInvalidArgument,
-                       "nothing says where to stop: give --theta-deg (or --pixels), --target-triangles or --ratio"));
+    if (opts_.theta == 0 && target_ == 0 && ratio_ == 0) {
+      // No stop rule at all: halve every input, as other simplifiers' defaults do.
+      ratio_ = 0.5;
+      run.warn("no --theta-deg, --target-triangles or --ratio: simplifying to half the triangles (--ratio 0.5)");
+    }
     if (opts_.theta > 0 && opts_.method != geom::SimplifyMethod::kVd && target_ == 0 && ratio_ == 0)
       return fail(geom::Status(geom::Error::kInvalidArgument,
                                std::string("method ") + geom::to_string(opts_.method) +
                                    " cannot stop at an angle: give --target-triangles or --ratio"));
     std::vector<std::pair<std::string, std::string>> jobs;
     if (auto s = collect(jobs); !s) return fail(s);
+    if (default_out_) run.warn("no --out: writing " + jobs[0].second);
     if (!mapping_out_.empty() && (jobs.size() != 1 || opts_.method != geom::SimplifyMethod::kVd))
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out-mapping needs method vd and one input"));
     opts_.progress = run.progress_sink();
@@ -414,7 +424,7 @@ class SimplifyCommand : public Command {
   double theta_deg_ = 0, pixels_ = 0, fov_deg_ = 0, ratio_ = 0;
   size_t target_ = 0, samples_ = 10000;
   int density_ = 24;
-  bool evaluate_ = false;
+  bool evaluate_ = false, default_out_ = false;
   geom::Viewcell3 cell_;
   geom::SimplifyOptions opts_;
 };

@@ -16,6 +16,7 @@
 #include "internal/validity_plane.h"
 
 namespace geom {
+using detail::newell;
 namespace {
 
 constexpr double kEps = 0x1p-53;
@@ -38,18 +39,6 @@ Status check_cell(const Viewcell3& cell) {
 Status check_theta(double theta) {
   if (!(theta > 0 && theta < kPi / 2)) return Status(Error::kInvalidArgument, "theta must lie in (0, pi/2) radians");
   return Status::ok();
-}
-
-Vec3d newell(const std::vector<Vec3d>& p) {
-  Vec3d n{0, 0, 0};
-  for (size_t i = 0; i < p.size(); ++i) {
-    const Vec3d& a = p[i];
-    const Vec3d& b = p[(i + 1) % p.size()];
-    n[0] += (a[1] - b[1]) * (a[2] + b[2]);
-    n[1] += (a[2] - b[2]) * (a[0] + b[0]);
-    n[2] += (a[0] - b[0]) * (a[1] + b[1]);
-  }
-  return n;
 }
 
 bool inside_convex(const std::vector<Vec3d>& p, const Vec3d& n, const Vec3d& x) {
@@ -322,6 +311,18 @@ Result<Extent3> validity_extent(const Viewcell3& cell, const Vec3d& m, const Vec
   r.t_lower = r.t_upper = r.t;
   if (options.certify) certify(r, cell, m, d, theta, std::max(options.rel_tolerance, 4 * kEps));
   return r;
+}
+
+Vec3d detail::newell(const std::vector<Vec3d>& p) {
+  Vec3d n{0, 0, 0};
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Vec3d& a = p[i];
+    const Vec3d& b = p[(i + 1) % p.size()];
+    n[0] += (a[1] - b[1]) * (a[2] + b[2]);
+    n[1] += (a[2] - b[2]) * (a[0] + b[0]);
+    n[2] += (a[0] - b[0]) * (a[1] + b[1]);
+  }
+  return n;
 }
 
 double detail::plane_error(const Vec3d& m, const Vec3d& s, const Vec3d& point, const Vec3d& nu, bool halfspace,

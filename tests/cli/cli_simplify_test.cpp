@@ -130,9 +130,6 @@ TEST(CliSimplify, ClearErrors) {
   run_json({in, "--method", "vd", "--theta-deg", "0.1"}, r);
   EXPECT_EQ(r.exit_code, 1) << r.describe();
   EXPECT_NE(r.err.find("viewcell"), std::string::npos) << r.err;
-  run_json({in, "--eye", "0", "0", "5"}, r);
-  EXPECT_EQ(r.exit_code, 1) << r.describe();
-  EXPECT_NE(r.err.find("where to stop"), std::string::npos) << r.err;
   run_json({in, "--method", "meshopt", "--eye", "0", "0", "5", "--theta-deg", "0.1"}, r);
   EXPECT_EQ(r.exit_code, 1) << r.describe();
 }

@@ -19,15 +19,9 @@ constexpr double kPlaneMargin = 1e-7;
 constexpr double kDistanceShrink = 1 - 1e-12;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// Unit normal of a convex polygon (zero when degenerate).
 Vec3d newell_normal(const std::vector<Vec3d>& p) {
-  Vec3d n{0, 0, 0};
-  for (size_t i = 0; i < p.size(); ++i) {
-    const Vec3d& a = p[i];
-    const Vec3d& b = p[(i + 1) % p.size()];
-    n[0] += (a[1] - b[1]) * (a[2] + b[2]);
-    n[1] += (a[2] - b[2]) * (a[0] + b[0]);
-    n[2] += (a[0] - b[0]) * (a[1] + b[1]);
-  }
+  const Vec3d n = newell(p);
   const double l = norm(n);
   return l > 0 ? Vec3d{n[0] / l, n[1] / l, n[2] / l} : Vec3d{0, 0, 0};
 }

@@ -9,6 +9,8 @@
 
 namespace geom::detail {
 
+/// Newell's normal of a polygon (twice its vector area; zero when degenerate).
+Vec3d newell(const std::vector<Vec3d>& p);
 /// `nu` unit. Half-space: the viewpoints on the side nu points to. π (with
 /// the crossing point) when M or S is on or in the viewcell or [M, S] crosses it.
 double plane_error(const Vec3d& m, const Vec3d& s, const Vec3d& point, const Vec3d& nu, bool halfspace,

@@ -16,7 +16,7 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-V = os.path.join(ROOT, "build", "viscell")
+V = os.environ.get("VISCELL", os.path.join(ROOT, "build", "viscell"))  # a copy, to keep building meanwhile
 DATA = os.path.join(ROOT, "..", "shared", "data")
 DOCS = os.path.join(ROOT, "docs")
 

@@ -8,14 +8,13 @@
 #include <iterator>
 #include <limits>
 #include <optional>
-#include <queue>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "geom/vec.h"
+#include "internal/quad_heap.h"
 #include "internal/simplify_certify.h"
-#include "internal/union_find.h"
 
 namespace geom::detail {
 namespace {
@@ -72,11 +71,16 @@ struct Piece {
 };
 
 struct Candidate {
-  double cost;
   uint32_t a, b;  // a is kept (the locked end when there is one)
   uint32_t version_a, version_b;
   Vec3d c;
-  bool operator>(const Candidate& o) const { return cost > o.cost; }
+};
+// The queue holds only the cost and a slot of the candidate array: sifting a 16-byte entry
+// instead of the whole candidate is what keeps the queue's cache misses affordable.
+struct QueueEntry {
+  double cost;
+  uint32_t slot;
+  bool operator<(const QueueEntry& o) const { return cost < o.cost; }
 };
 
 // 2D frame of a star's projection.
@@ -120,12 +124,14 @@ class Collapser {
       if (o_.cell) certifier_.emplace(*o_.cell, theta_, o_.max_subdivision);
       if (pass > 0) queue_all_edges();
       while (!memory_stop_ && !heap_.empty() && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles)) {
-        const Candidate e = heap_.top();
+        const uint32_t slot = heap_.top().slot;
         heap_.pop();
+        const Candidate e = slots_[slot];
+        free_slots_.push_back(slot);
         if (!vertex_alive_[e.a] || !vertex_alive_[e.b] || version_[e.a] != e.version_a || version_[e.b] != e.version_b)
           continue;
         ++st_.evaluated;
-        try_collapse(e);
+        if (!try_collapse(e) && !memory_stop_) refused_[e.a] = refused_[e.b] = 1;
         if (++since_report >= 4096) {
           since_report = 0;
           if (o_.progress) {
@@ -145,15 +151,24 @@ class Collapser {
   }
 
   void queue_all_edges() {
-    heap_ = {};
+    heap_.clear();
+    slots_.clear();
+    free_slots_.clear();
+    std::fill(refused_.begin(), refused_.end(), 0);
     for (uint32_t v = 0; v < pos_.size(); ++v) {
       if (!vertex_alive_[v]) continue;
       ++version_[v];
     }
+    // Collected first, then heapified in linear time.
+    std::vector<QueueEntry> entries;
+    bulk_ = &entries;
+    std::vector<uint32_t> ring;
     for (uint32_t v = 0; v < pos_.size(); ++v)
       if (vertex_alive_[v])
-        for (uint32_t w : neighbours(v))
+        for (uint32_t w : neighbours(v, ring))
           if (w > v) push_candidate(v, w);
+    bulk_ = nullptr;
+    heap_.assign(std::move(entries));
   }
 
  private:
@@ -166,6 +181,7 @@ class Collapser {
     vertex_alive_.assign(nv, 1);
     locked_.assign(nv, 0);
     version_.assign(nv, 0);
+    refused_.assign(nv, 0);
     vtris_.assign(nv, {});
     quadric_.assign(nv, {});
     alive_tris_ = 0;
@@ -227,23 +243,30 @@ class Collapser {
       if (!regular) locked_[edges[i].lo] = locked_[edges[i].hi] = 1;
       i = j;
     }
-    // One fan per vertex: its triangles connected through the edges at it (all regular here).
+    // One fan per vertex. Its edges are regular and consistently oriented here, so each triangle
+    // at v has one successor around v (the triangle whose previous vertex is its next one): one
+    // fan when walking the successors visits every triangle before coming back.
+    std::vector<uint32_t> next, prev;
     for (uint32_t v = 0; v < vtris_.size(); ++v) {
       if (locked_[v] || vtris_[v].empty()) continue;
       const std::vector<uint32_t>& f = vtris_[v];
-      UnionFind local(f.size());
-      for (size_t x = 0; x < f.size(); ++x)
-        for (size_t y = x + 1; y < f.size(); ++y)
-          if (shares_regular_edge_at(f[x], f[y], v)) local.unite(uint32_t(x), uint32_t(y));
-      size_t roots = 0;
-      for (size_t x = 0; x < f.size(); ++x) roots += local.find(uint32_t(x)) == x;
-      if (roots != 1) locked_[v] = 1;
+      next.clear(), prev.clear();
+      for (uint32_t t : f) {
+        const Tri& g = tris_[t];
+        const int k = g[0] == v ? 0 : g[1] == v ? 1 : 2;
+        next.push_back(g[size_t((k + 1) % 3)]);
+        prev.push_back(g[size_t((k + 2) % 3)]);
+      }
+      size_t at = 0, steps = 0;
+      do {
+        const size_t from = at;
+        at = f.size();
+        for (size_t x = 0; x < f.size(); ++x)
+          if (prev[x] == next[from]) at = x;
+        ++steps;
+      } while (at < f.size() && at != 0 && steps <= f.size());
+      if (at != 0 || steps != f.size()) locked_[v] = 1;
     }
-  }
-  bool shares_regular_edge_at(uint32_t t1, uint32_t t2, uint32_t v) const {
-    for (uint32_t w : tris_[t1])
-      if (w != v && std::find(tris_[t2].begin(), tris_[t2].end(), w) != tris_[t2].end()) return true;
-    return false;
   }
 
   void push_candidate(uint32_t a, uint32_t b) {
@@ -263,11 +286,23 @@ class Collapser {
       consider(pos_[b]);
       consider(lerp(pos_[a], pos_[b], 0.5));
     }
-    heap_.push({std::max(cost, 0.0), a, b, version_[a], version_[b], c});
+    uint32_t slot;
+    if (!free_slots_.empty()) {
+      slot = free_slots_.back();
+      free_slots_.pop_back();
+      slots_[slot] = {a, b, version_[a], version_[b], c};
+    } else {
+      slot = uint32_t(slots_.size());
+      slots_.push_back({a, b, version_[a], version_[b], c});
+    }
+    const QueueEntry entry{std::max(cost, 0.0), slot};
+    if (bulk_) bulk_->push_back(entry);
+    else heap_.push(entry);
   }
 
-  std::vector<uint32_t> neighbours(uint32_t v) const {
-    std::vector<uint32_t> n;
+  // The vertices sharing a triangle with v, sorted, in n (returned for range loops).
+  const std::vector<uint32_t>& neighbours(uint32_t v, std::vector<uint32_t>& n) const {
+    n.clear();
     for (uint32_t t : vtris_[v])
       for (uint32_t w : tris_[t])
         if (w != v) n.push_back(w);
@@ -281,29 +316,43 @@ class Collapser {
     for (uint32_t t : vtris_[a])
       if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
     if (shared.size() != 2) return false;
-    const auto na = neighbours(a), nb = neighbours(b);
-    std::vector<uint32_t> common;
-    std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
-    std::vector<uint32_t> opposite;
+    const auto& na = neighbours(a, scratch_na_);
+    const auto& nb = neighbours(b, scratch_nb_);
+    std::array<uint32_t, 2> opposite{};
+    size_t k = 0;
     for (uint32_t t : shared)
       for (uint32_t w : tris_[t])
-        if (w != a && w != b) opposite.push_back(w);
-    std::sort(opposite.begin(), opposite.end());
-    return common == opposite;
+        if (w != a && w != b && k < 2) opposite[k++] = w;
+    if (k != 2) return false;
+    if (opposite[0] > opposite[1]) std::swap(opposite[0], opposite[1]);
+    // The common neighbours must be exactly the two opposite vertices.
+    size_t i = 0, j = 0, common = 0;
+    while (i < na.size() && j < nb.size()) {
+      if (na[i] < nb[j]) ++i;
+      else if (nb[j] < na[i]) ++j;
+      else {
+        if (common >= 2 || na[i] != opposite[common]) return false;
+        ++common, ++i, ++j;
+      }
+    }
+    return common == 2;
   }
 
-  void try_collapse(const Candidate& e) {
+  // True when the edge collapsed.
+  bool try_collapse(const Candidate& e) {
     const uint32_t a = e.a, b = e.b;
-    std::vector<uint32_t> shared;
+    std::vector<uint32_t>& shared = scratch_shared_;
     if (alive_tris_ <= 4 || !link_condition(a, b, shared)) {
       ++st_.refused_topology;
-      return;
+      return false;
     }
     // The star: old triangles, and the new ones (b → a, a at c).
-    std::vector<uint32_t> old = vtris_[a];
+    std::vector<uint32_t>& old = scratch_old_;
+    old = vtris_[a];
     for (uint32_t t : vtris_[b])
       if (std::find(old.begin(), old.end(), t) == old.end()) old.push_back(t);
-    std::vector<uint32_t> kept;
+    std::vector<uint32_t>& kept = scratch_kept_;
+    kept.clear();
     for (uint32_t t : old)
       if (std::find(shared.begin(), shared.end(), t) == shared.end()) kept.push_back(t);
     auto new_corner = [&](uint32_t v) { return (v == a || v == b) ? e.c : pos_[v]; };
@@ -387,15 +436,16 @@ class Collapser {
         const Vec3d n1 = cross(sub(new_corner(g[1]), new_corner(g[0])), sub(new_corner(g[2]), new_corner(g[0])));
         if (!(dot(n0, n1) > 0) || !(norm(n1) > area_tol)) {
           ++st_.refused_fold;
-          return;
+          return false;
         }
       }
     } else if (!one_to_one(n_old) && !one_to_one(n_new) && !one_to_one(add(n_old, n_new)) && !perceptron()) {
       ++st_.refused_fold;
-      return;
+      return false;
     }
     std::vector<std::vector<Piece>> new_pieces(kept.size());
-    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces)) return;
+    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces))
+      return false;
 
     if (o_.cell && o_.max_mapping_bytes) {
       // The mapping grows with every collapse: stop (the result so far is proven) before it outgrows the limit.
@@ -404,7 +454,7 @@ class Collapser {
       for (const auto& l : new_pieces) added += bytes_of(l);
       if (mapping_bytes_ - std::min(mapping_bytes_, freed) + added > o_.max_mapping_bytes) {
         memory_stop_ = true;
-        return;
+        return false;
       }
     }
     // Attributes of the moved vertex: interpolated on the old surface at its projection.
@@ -443,13 +493,20 @@ class Collapser {
         touched_[kept[i]] = 1;
       }
     ++st_.collapses;
-    // The stars of the edges around the ring changed too: re-queue them (refused ones get another try).
-    const auto ring = neighbours(a);
-    for (uint32_t w : ring) ++version_[w];
-    for (uint32_t w : ring) push_candidate(a, w);
+    // The edges at a have new costs. The other edges of the ring keep theirs (their quadrics and
+    // positions did not change) and are rechecked when popped; only those refused before, whose
+    // stars just changed, go back into the queue.
+    const auto& ring = neighbours(a, scratch_ring_);
+    std::vector<uint32_t>& retry = scratch_retry_;
+    retry.clear();
     for (uint32_t w : ring)
-      for (uint32_t x : neighbours(w))
+      if (refused_[w]) refused_[w] = 0, ++version_[w], retry.push_back(w);
+    refused_[a] = 0;
+    for (uint32_t w : ring) push_candidate(a, w);
+    for (uint32_t w : retry)
+      for (uint32_t x : neighbours(w, scratch_na_))
         if (x != a) push_candidate(w, x);
+    return true;
   }
 
   static size_t bytes_of(const std::vector<Piece>& l) {
@@ -719,9 +776,15 @@ class Collapser {
   std::vector<Tri> tris_;
   std::vector<char> tri_alive_, touched_, vertex_alive_, locked_;
   std::vector<uint32_t> version_;
+  std::vector<char> refused_;  // vertices with an edge refused since their star last changed
   std::vector<std::vector<uint32_t>> vtris_;
   std::vector<Quadric> quadric_;
-  std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> heap_;
+  QuadHeap<QueueEntry> heap_;
+  std::vector<Candidate> slots_;
+  mutable std::vector<uint32_t> scratch_na_, scratch_nb_;  // link_condition, retries
+  std::vector<uint32_t> scratch_ring_, scratch_retry_, scratch_shared_, scratch_old_, scratch_kept_;
+  std::vector<uint32_t> free_slots_;
+  std::vector<QueueEntry>* bulk_ = nullptr;  // where queue_all_edges collects the first entries
   size_t alive_tris_ = 0;
   std::vector<std::vector<Piece>> pieces_;
   std::vector<Piece> identity_;                    // scratch of pieces_of

@@ -53,8 +53,12 @@ def city(path, n=10):
     return len(f)
 
 
+OUT_DIR = tempfile.mkdtemp()  # the simplified meshes themselves are not kept
+
+
 def run(args):
-    r = subprocess.run([V, "simplify"] + args + ["--json", "--quiet"], capture_output=True, text=True)
+    r = subprocess.run([V, "simplify"] + args + ["--out-dir", OUT_DIR, "--json", "--quiet"],
+                       capture_output=True, text=True)
     if not r.stdout.strip():
         raise RuntimeError(r.stderr)
     a = json.loads(r.stdout)["assets"][0]

@@ -4,6 +4,7 @@
 #include <openssl/evp.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -105,10 +106,20 @@ void Run::add_input(const std::string& path, const std::string& bytes) {
 
 void Run::add_output(const std::string& path, const std::string& kind) {
   nlohmann::json o = {{"path", path}, {"kind", kind}};
-  // Hash what actually landed on disk, so a report identifies its outputs.
-  if (auto bytes = geom::read_file(path)) {
-    o["bytes"] = bytes->size();
-    o["sha256"] = sha256_hex(*bytes);
+  std::error_code ec;
+  const uint64_t size = std::filesystem::file_size(path, ec);
+  if (!ec) {
+    o["bytes"] = size;
+    // Hash what actually landed on disk, so a report identifies its outputs; SHA-256 runs at
+    // 130-260 MB/s on our machines, so a large output is left to the user to hash.
+    if (size <= kMaxHashedOutputBytes) {
+      const auto t0 = std::chrono::steady_clock::now();
+      if (auto bytes = geom::read_file(path)) o["sha256"] = sha256_hex(*bytes);
+      add_timing("hash", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    } else {
+      o["sha256"] = nullptr;
+      o["sha256_skipped"] = "larger than " + std::to_string(kMaxHashedOutputBytes >> 20) + " MiB: run sha256sum on it";
+    }
   }
   report_["outputs"].push_back(o);
 }

@@ -38,6 +38,7 @@ int exit_code_for(const geom::Status& s);
 struct CommonOptions {
   bool json = false;
   bool quiet = false;
+  bool fsync = false;
   int threads = 0;  ///< 0 = all cores
   uint64_t seed = 1;
   std::string max_memory = "75%";  ///< bytes, with K/M/G suffix, or a percentage of RAM
@@ -55,7 +56,9 @@ class Run {
   /// Records an input in the report (path, bytes, sha256).
   void add_input(const std::string& path, const std::string& bytes);
   /// Records an output file in the report (path, kind, bytes, sha256 of the written file).
+  /// Lists an output with its size and, up to kMaxHashedOutputBytes, its sha256 (stage "hash").
   void add_output(const std::string& path, const std::string& kind);
+  static constexpr uint64_t kMaxHashedOutputBytes = uint64_t(64) << 20;
   /// Adds `ms` to timings_ms[stage].
   void add_timing(const std::string& stage, double ms);
 

@@ -9,6 +9,7 @@
 #include "geom/vec.h"
 #include "mesh_input.h"
 #include "vis/image_io.h"
+#include "vis/slicemap_export.h"
 
 namespace cli {
 
@@ -150,26 +151,18 @@ geom::Status check_output_path(const std::string& path, bool perspective) {
 }
 
 // Writes a path accepted by check_output_path.
-geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool skip_32nd_bit, Run& run) {
+geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool skip_32nd_bit, bool npy_packed,
+                          Run& run) {
   const std::string ext = geom::lower_extension(path);
   const vis::GridSpec& g = s.grid();
-  if (ext == "npy") {
-    auto dense = s.to_dense();
-    const uint64_t shape[3] = {uint64_t(g.res[0]), uint64_t(g.res[1]), uint64_t(g.res[2])};
-    return vis::write_npy<uint8_t>(path, shape, dense);
-  }
+  if (ext == "npy") return vis::write_slicemap_npy(path, s, npy_packed);
   if (ext == "binvox") {
-    vis::VoxelGrid vg;
-    vg.dims = g.res;
-    vg.voxels = s.to_dense();
-    vg.translate = g.min;
     const int dim = std::max({g.res[0], g.res[1], g.res[2]});
-    vg.scale = dim * g.cell_size(0);
     const double h0 = g.cell_size(0);
     for (int a = 1; a < 3; ++a)
       if (std::fabs(g.cell_size(a) - h0) > 1e-9 * std::fabs(h0))
         run.warn("binvox assumes cubic voxels; this grid's cells are not cubic (scale uses dx)");
-    return vis::write_binvox(path, vg);
+    return vis::write_slicemap_binvox(path, s, g.min, dim * h0);
   }
   {  // exr
     vis::Image img;
@@ -202,6 +195,9 @@ class VoxelizeCommand : public Command {
     add_voxelize_options(app, args_);
     app.add_option("--out", out_, "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout)");
     app.add_flag("--skip-32nd-bit", skip32_, ".exr: 31 cells per 32-bit channel (ch. 7 §3.6 sidebox)");
+    app.add_flag("--npy-packed", npy_packed_,
+                 ".npy: 8 voxels per byte, uint8 (NX, NY, ceil(NZ/8)); numpy.unpackbits(a, axis=2, "
+                 "bitorder='little')[..., :NZ] is the dense grid");
   }
   int execute(Run& run) override {
     if (!out_.empty()) {
@@ -223,10 +219,11 @@ class VoxelizeCommand : public Command {
             std::to_string(behind) + " vertices lie at or behind the eye plane: triangles are clipped at view depth " +
             "near/1024 (the results are those of the rays from the eye; near = " + std::to_string(grid.near) + ")");
     }
-    // The estimate, checked before anything is allocated (exit 4); output
-    // buffers (.npy dense bytes) are included.
+    // The estimate, checked before anything is allocated (exit 4). The .npy and binvox writers
     uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());
-    if (!out_.empty() && geom::lower_extension(out_) != "exr") est += 2 * grid.voxel_count();
+    if (!out_.empty() && geom::lower_extension(out_) != "exr")
+      // stream from the words: a slab of 64 planes of 64-bit rows (8 bytes per NY·NZ) and two chunks.
+      est += 10 * uint64_t(grid.res[1]) * uint64_t(grid.res[2]) + (uint64_t(32) << 20);
     if (geom::Status s = run.check_memory(est, "voxelization"); !s) return fail(s);
     vis::VoxelizeStats st;
     opt.progress = run.progress_sink();
@@ -236,8 +233,10 @@ class VoxelizeCommand : public Command {
     run.add_timing("bin", st.ms_bin);
     run.add_timing("raster", st.ms_raster);
     if (!out_.empty()) {
-      StageTimer t(run, "write");
-      if (geom::Status s = write_output(out_, *sm, skip32_, run); !s) return fail(s);
+      {
+        StageTimer t(run, "write");
+        if (geom::Status s = write_output(out_, *sm, skip32_, npy_packed_, run); !s) return fail(s);
+      }
       run.add_output(out_, geom::lower_extension(out_));
     }
     auto& r = run.report();
@@ -256,6 +255,7 @@ class VoxelizeCommand : public Command {
   VoxelizeArgs args_;
   std::string out_;
   bool skip32_ = false;
+  bool npy_packed_ = false;
 };
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "cli.h"
+#include "geom/file_util.h"
 
 namespace {
 
@@ -20,6 +21,8 @@ void add_common_options(CLI::App& app, cli::CommonOptions& c) {
   app.add_option("--max-memory", c.max_memory,
                  "refuse (exit 4) work whose estimated memory exceeds this: bytes, K/M/G, or % of RAM")
       ->capture_default_str();
+  app.add_flag("--fsync", c.fsync,
+               "flush written files to the disk before renaming them into place (survives a power loss; slower)");
   app.add_flag("--developer-debug", c.developer_debug, "let exceptions escape (for debugging)");
 }
 
@@ -101,6 +104,7 @@ int main(int argc, char** argv) {
     auto limit = cli::parse_memory_size(c.max_memory);
     if (!limit) return cli::fail(limit.status());
     std::optional<tbb::global_control> threads;
+    geom::set_durable_writes(c.fsync);
     if (c.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, size_t(c.threads));
     cli::Run run(commands[i]->name(), c);
     auto body = [&]() -> int {

@@ -1,7 +1,11 @@
 // Whole-file reads and atomic writes (temporary file in the target folder, then rename).
 #include "geom/file_util.h"
 
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
 
 #include <cerrno>
 #include <cstdio>
@@ -12,6 +16,7 @@
 #include <iterator>
 #include <random>
 #include <sstream>
+#include <utility>
 
 namespace geom {
 
@@ -40,7 +45,14 @@ Result<std::string> read_file(const std::string& path, uint64_t max_bytes) {
   return data;
 }
 
-Status write_file_atomic(const std::string& path, const std::string& bytes) {
+namespace {
+std::atomic<bool> g_durable{false};
+}  // namespace
+
+void set_durable_writes(bool on) { g_durable = on; }
+bool durable_writes() { return g_durable; }
+
+Result<AtomicWriter> AtomicWriter::open(const std::string& path) {
   fs::path target(path);
   fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::random_device rd;
@@ -48,27 +60,81 @@ Status write_file_atomic(const std::string& path, const std::string& bytes) {
   std::string name(1, '.');
   name.append(target.filename().string()).append(".tmp").append(std::to_string(::getpid()));
   name.append("_").append(std::to_string(rd()));
-  fs::path tmp = dir / name;
-  {
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) return Status(Error::kIo, std::string("cannot create: ") + std::strerror(errno), FileLoc{path});
-    bool ok = bytes.empty() || std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-    ok = (std::fflush(f) == 0) && ok;
-    ok = (::fsync(::fileno(f)) == 0) && ok;
-    ok = (std::fclose(f) == 0) && ok;
-    if (!ok) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      return Status(Error::kIo, "write failed (disk full?)", FileLoc{path});
-    }
+  AtomicWriter w;
+  w.path_ = path;
+  w.tmp_ = (dir / name).string();
+  w.fd_ = ::open(w.tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (w.fd_ < 0) return Status(Error::kIo, std::string("cannot create: ") + std::strerror(errno), FileLoc{path});
+  return w;
+}
+
+AtomicWriter::AtomicWriter(AtomicWriter&& o) noexcept
+    : fd_(std::exchange(o.fd_, -1)), path_(std::move(o.path_)), tmp_(std::move(o.tmp_)), written_(o.written_) {}
+
+AtomicWriter& AtomicWriter::operator=(AtomicWriter&& o) noexcept {
+  if (this != &o) {
+    discard();
+    fd_ = std::exchange(o.fd_, -1);
+    path_ = std::move(o.path_);
+    tmp_ = std::move(o.tmp_);
+    written_ = o.written_;
   }
+  return *this;
+}
+
+AtomicWriter::~AtomicWriter() { discard(); }
+
+void AtomicWriter::discard() {
+  if (fd_ < 0) return;
+  ::close(fd_);
+  fd_ = -1;
   std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    return Status(Error::kIo, "cannot rename temporary file into place: " + ec.message(), FileLoc{path});
+  fs::remove(tmp_, ec);
+}
+
+Status AtomicWriter::write(const void* data, size_t size) {
+  if (fd_ < 0) return Status(Error::kIo, "write after a failed write or a commit", FileLoc{path_});
+  const char* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd_, p, std::min<size_t>(size, size_t(1) << 30));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = n < 0 ? std::strerror(errno) : "no progress";
+      discard();
+      return Status(Error::kIo, "write failed (disk full?): " + why, FileLoc{path_});
+    }
+    p += n, size -= size_t(n), written_ += uint64_t(n);
   }
   return Status::ok();
+}
+
+Status AtomicWriter::commit() {
+  if (fd_ < 0) return Status(Error::kIo, "commit after a failed write", FileLoc{path_});
+  if (g_durable && ::fsync(fd_) != 0) {
+    const std::string why = std::strerror(errno);
+    discard();
+    return Status(Error::kIo, "fsync failed: " + why, FileLoc{path_});
+  }
+  const int rc = ::close(std::exchange(fd_, -1));
+  std::error_code ec;
+  if (rc != 0) {
+    fs::remove(tmp_, ec);
+    return Status(Error::kIo, "write failed (disk full?)", FileLoc{path_});
+  }
+  fs::rename(tmp_, path_, ec);
+  if (ec) {
+    const std::string why = ec.message();
+    fs::remove(tmp_, ec);
+    return Status(Error::kIo, "cannot rename temporary file into place: " + why, FileLoc{path_});
+  }
+  return Status::ok();
+}
+
+Status write_file_atomic(const std::string& path, const std::string& bytes) {
+  Result<AtomicWriter> w = AtomicWriter::open(path);
+  if (!w) return w.status();
+  VISCELL_RETURN_IF_ERROR(w->write(bytes));
+  return w->commit();
 }
 
 std::string lower_extension(const std::string& path) {

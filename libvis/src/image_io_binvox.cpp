@@ -61,6 +61,12 @@ std::string voxel_text(int i, int j, int k) {
 
 }  // namespace
 
+std::string encode_binvox_header(int dim, const std::array<double, 3>& translate, double scale) {
+  return "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " + std::to_string(dim) +
+         "\ntranslate " + number_text(translate[0]) + " " + number_text(translate[1]) + " " +
+         number_text(translate[2]) + "\nscale " + number_text(scale) + "\ndata\n";
+}
+
 Result<std::string> encode_binvox(const VoxelGrid& grid) {
   const auto [nx, ny, nz] = grid.dims;
   for (int d : grid.dims)
@@ -83,9 +89,7 @@ Result<std::string> encode_binvox(const VoxelGrid& grid) {
     return Status(Error::kResourceLimit, "padding " + voxel_text(nx, ny, nz) + " to a binvox cube of dim " +
                                              std::to_string(dim) + " needs too many voxels");
 
-  std::string out = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " + std::to_string(dim) +
-                    "\ntranslate " + number_text(grid.translate[0]) + " " + number_text(grid.translate[1]) + " " +
-                    number_text(grid.translate[2]) + "\nscale " + number_text(grid.scale) + "\ndata\n";
+  std::string out = encode_binvox_header(int(dim), grid.translate, grid.scale);
   uint8_t value = 0;
   unsigned run = 0;
   auto push = [&](uint8_t v) {

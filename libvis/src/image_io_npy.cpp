@@ -222,6 +222,40 @@ constexpr const char* descr_of() {
   else return "<f8";
 }
 
+}  // namespace
+
+std::string encode_npy_header(std::string_view descr, std::span<const uint64_t> shape) {
+  std::string dict = "{'descr': '" + std::string(descr) + "', 'fortran_order': False, 'shape': " + shape_text(shape) +
+                     ", }";
+  // Pad with spaces and end with '\n' so that the data starts at a multiple of 64.
+  int version = 1;
+  size_t prefix = kMagicLen + 2 + 2;
+  size_t total = (prefix + dict.size() + 1 + 63) / 64 * 64;
+  if (total - prefix > 65535) {
+    version = 2;
+    prefix = kMagicLen + 2 + 4;
+    total = (prefix + dict.size() + 1 + 63) / 64 * 64;
+  }
+  const size_t hlen = total - prefix;
+  std::string out;
+  out.reserve(total);
+  out.append(kMagic, kMagicLen);
+  out += char(version);
+  out += char(0);
+  out += char(hlen & 0xff);
+  out += char((hlen >> 8) & 0xff);
+  if (version == 2) {
+    out += char((hlen >> 16) & 0xff);
+    out += char((hlen >> 24) & 0xff);
+  }
+  out += dict;
+  out.append(total - out.size() - 1, ' ');
+  out += '\n';
+  return out;
+}
+
+namespace {
+
 template <class T>
 Result<std::string> encode_impl(std::span<const uint64_t> shape, std::span<const T> values, bool as_bool) {
   uint64_t count = 0, bytes = 0;
@@ -237,33 +271,8 @@ Result<std::string> encode_impl(std::span<const uint64_t> shape, std::span<const
           return Status(Error::kInvalidArgument,
                         "bool array holds " + std::to_string(values[i]) + " at element " + std::to_string(i));
   }
-  std::string dict = std::string("{'descr': '") + (as_bool ? "|b1" : descr_of<T>()) +
-                     "', 'fortran_order': False, 'shape': " + shape_text(shape) + ", }";
-  // Pad with spaces and end with '\n' so that the data starts at a multiple of 64.
-  int version = 1;
-  size_t prefix = kMagicLen + 2 + 2;
-  size_t total = (prefix + dict.size() + 1 + 63) / 64 * 64;
-  if (total - prefix > 65535) {
-    version = 2;
-    prefix = kMagicLen + 2 + 4;
-    total = (prefix + dict.size() + 1 + 63) / 64 * 64;
-  }
-  const size_t hlen = total - prefix;
-  if (hlen > 0xffffffffu) return Status(Error::kInvalidArgument, "array has too many dimensions");
-  std::string out;
-  out.reserve(total + size_t(bytes));
-  out.append(kMagic, kMagicLen);
-  out += char(version);
-  out += char(0);
-  out += char(hlen & 0xff);
-  out += char((hlen >> 8) & 0xff);
-  if (version == 2) {
-    out += char((hlen >> 16) & 0xff);
-    out += char((hlen >> 24) & 0xff);
-  }
-  out += dict;
-  out.append(total - out.size() - 1, ' ');
-  out += '\n';
+  std::string out = encode_npy_header(as_bool ? "|b1" : descr_of<T>(), shape);
+  out.reserve(out.size() + size_t(bytes));
   const size_t data_at = out.size();
   out.resize(data_at + size_t(bytes));
   if (bytes) std::memcpy(out.data() + data_at, values.data(), size_t(bytes));

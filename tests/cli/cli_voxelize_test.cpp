@@ -238,3 +238,37 @@ TEST(CliCheckVoxelize, RealMeshNoOursWrong) {
 }
 
 }  // namespace
+
+namespace {
+
+// --npy-packed, unpacked by numpy itself as SPEC.md states it, against the hand count of the box.
+TEST(CliVoxelize, PackedNpyIsWhatNumpyUnpacks) {
+  const std::string python = "/usr/bin/python3";
+  if (run_command({python, "-c", "import numpy"}).exit_code != 0) GTEST_SKIP() << "no numpy for " << python;
+  const std::string mesh = box_obj();
+  const std::string packed = process_dir().file("box_packed.npy"), dense = process_dir().file("box_dense.npy");
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::string ax = std::string(1, "xyz"[axis]);
+    auto args = base(mesh);
+    for (std::string a : {"--res", "20", "16", "27", "--axis", ax.c_str(), "--npy-packed", "--out"}) args.push_back(a);
+    args.push_back(packed);
+    auto r = run_command(args);
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    const std::string script =
+        "import numpy as np, sys\n"
+        "a = np.load(sys.argv[1])\n"
+        "assert a.dtype == np.uint8 and a.shape == (20, 16, 4), (a.dtype, a.shape)\n"
+        "g = np.unpackbits(a, axis=2, bitorder='little')[..., :27]\n"
+        "i = [n for n in range(20) if 0.13 < (n + .5) / 20 < 0.71]\n"
+        "j = [n for n in range(16) if 0.21 < (n + .5) / 16 < 0.83]\n"
+        "k = [n for n in range(27) if 0.37 < (n + .5) / 27 < 0.64]\n"
+        "want = np.zeros((20, 16, 27), np.uint8)\n"
+        "want[np.ix_(i, j, k)] = 1\n"
+        "assert (g == want).all(), int((g != want).sum())\n"
+        "assert not np.unpackbits(a, axis=2, bitorder='little')[..., 27:].any()\n";
+    auto py = run_command({python, "-c", script, packed});
+    EXPECT_EQ(py.exit_code, 0) << "axis " << ax << ": " << py.describe();
+  }
+}
+
+}  // namespace

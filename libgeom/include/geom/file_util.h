@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "geom/status.h"
 
@@ -26,8 +27,44 @@ auto decode_file(const std::string& path, uint64_t max_bytes, Decode&& decode, c
   return decode(*bytes, path, args...);
 }
 
-/// Writes `bytes` to a temporary file in the folder of `path`, flushes it and
-/// renames it over `path`. On any failure the temporary is removed and
+/// A file written in pieces, atomically: the bytes go to a temporary file in
+/// the folder of `path`, and commit() renames it over `path` (after an fsync
+/// when durable writes are on). Destroyed without a commit, or after a failed
+/// write, the temporary is removed and `path` is untouched. Writes go straight
+/// to the file descriptor: callers hand over large blocks.
+class AtomicWriter {
+ public:
+  /// Creates the temporary. Errors: kIo naming `path`.
+  static Result<AtomicWriter> open(const std::string& path);
+  AtomicWriter(AtomicWriter&& o) noexcept;
+  AtomicWriter& operator=(AtomicWriter&& o) noexcept;
+  AtomicWriter(const AtomicWriter&) = delete;
+  AtomicWriter& operator=(const AtomicWriter&) = delete;
+  ~AtomicWriter();
+
+  Status write(const void* data, size_t size);
+  Status write(std::string_view bytes) { return write(bytes.data(), bytes.size()); }
+  /// Closes the temporary and renames it into place.
+  Status commit();
+  uint64_t bytes_written() const { return written_; }
+
+ private:
+  AtomicWriter() = default;
+  void discard();
+  int fd_ = -1;
+  std::string path_, tmp_;
+  uint64_t written_ = 0;
+};
+
+/// Whether AtomicWriter::commit (and so every writer) fsyncs before the
+/// rename. Off by default, as np.save and cp: the rename alone keeps readers
+/// from seeing a partial file; fsync adds that a power loss right after the
+/// command cannot lose it (docs/BENCHMARKS.md gives the cost).
+void set_durable_writes(bool on);
+bool durable_writes();
+
+/// Writes `bytes` to a temporary file in the folder of `path` and renames it
+/// over `path` (AtomicWriter). On any failure the temporary is removed and
 /// `path` is untouched.
 Status write_file_atomic(const std::string& path, const std::string& bytes);
 

@@ -290,6 +290,8 @@ geom::Result<NpyArray> read_npy(const std::string& path, const NpyReadOptions& o
 /// array holds a value other than 0/1.
 template <NpyScalar T>
 geom::Result<std::string> encode_npy(std::span<const uint64_t> shape, std::span<const T> values);
+/// The header alone (magic, version, padded dict), for writers that stream the data after it.
+std::string encode_npy_header(std::string_view descr, std::span<const uint64_t> shape);
 geom::Result<std::string> encode_npy(const NpyArray& array);
 
 template <NpyScalar T>
@@ -324,6 +326,8 @@ struct VoxelGrid {
 /// Errors: kInvalidArgument when a dim is < 1 or > 65535, voxels.size() is
 /// not NX·NY·NZ, or a voxel is neither 0 nor 1.
 geom::Result<std::string> encode_binvox(const VoxelGrid& grid);
+/// The text header up to and including "data\n" (numbers as encode_binvox writes them).
+std::string encode_binvox_header(int dim, const std::array<double, 3>& translate, double scale);
 geom::Status write_binvox(const std::string& path, const VoxelGrid& grid);
 
 struct BinvoxReadOptions {

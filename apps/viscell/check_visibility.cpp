@@ -67,9 +67,10 @@ class VisibilityCheckCommand : public Command {
       examples.push_back({{"texel", {e.x, e.y}}, {"sample", e.sample}, {"ours", e.ours}, {"embree", e.embree}});
     r["ours_wrong_examples"] = examples;
     if (c.embree_wrong_elsewhere > 0)
-      run.warn(std::to_string(c.embree_wrong_elsewhere) +
-               " pairs where Embree disagrees away from edges and ties: the exact truth sides with ours, but a "
-               "reference that errs there is suspect (report it with the input)");
+      run.warn("embree_wrong_elsewhere",
+               std::to_string(c.embree_wrong_elsewhere) +
+                   " pairs where Embree disagrees away from edges and ties: the exact truth sides with ours, but a "
+                   "reference that errs there is suspect (report it with the input)");
     if (p.options.method == vis::BitmaskMethod::kHough) {
       vis::VisibilityStats hs;
       auto h = [&] {

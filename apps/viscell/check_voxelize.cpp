@@ -59,9 +59,10 @@ class VoxelizeCheckCommand : public Command {
     r["exact_vs_embree"] = c.exact_vs_embree;
     r["ours_wrong_examples"] = c.ours_wrong_examples;
     if (c.embree_wrong_elsewhere > 0)
-      run.warn(std::to_string(c.embree_wrong_elsewhere) +
-               " voxels where Embree disagrees away from edges and ties: the exact truth sides with ours, but a "
-               "reference that errs there is suspect (report it with the input)");
+      run.warn("embree_wrong_elsewhere",
+               std::to_string(c.embree_wrong_elsewhere) +
+                   " voxels where Embree disagrees away from edges and ties: the exact truth sides with ours, but a "
+                   "reference that errs there is suspect (report it with the input)");
     if (!run.common().json && !run.common().quiet)
       std::printf(
           "%s: %llu voxels, %llu differ from Embree: %llu Embree wrong at an edge/vertex, %llu ties at a voxel "

@@ -96,6 +96,7 @@ Run::Run(std::string command, const CommonOptions& common) : command_(std::move(
   report_["inputs"] = nlohmann::json::array();
   report_["outputs"] = nlohmann::json::array();
   report_["timings_ms"] = nlohmann::json::object();
+  report_["warnings"] = nlohmann::json::array();
   auto lim = parse_memory_size(common_.max_memory);
   memory_limit_ = lim ? *lim : 0;
 }
@@ -152,10 +153,14 @@ const geom::Progress* Run::progress_sink() {
   return progress_sink_.get();
 }
 
-void Run::warn(const std::string& message) {
-  if (!common_.quiet) std::fprintf(stderr, "warning: %s\n", message.c_str());
-  report_["warnings"].push_back(message);
+void Run::warn(const std::string& code, const std::string& message, const geom::FileLoc& where) {
+  const std::string at = where.path.empty() ? std::string() : where.to_string();
+  if (!common_.quiet) std::fprintf(stderr, "warning: %s%s%s\n", at.c_str(), at.empty() ? "" : ": ", message.c_str());
+  report_["warnings"].push_back(
+      {{"code", code}, {"message", message}, {"location", at.empty() ? nlohmann::json() : nlohmann::json(at)}});
 }
+
+void Run::warn(const geom::Warning& w) { warn(w.code, w.message, w.location); }
 
 namespace {
 // A parameter value from CLI11's strings: numbers and booleans typed.

@@ -74,7 +74,10 @@ class Run {
   const geom::Progress* progress_sink();
 
   /// Warnings go to stderr as "warning: ..." and into the report.
-  void warn(const std::string& message);
+  /// `code` is a stable identifier, `where` the file and line or byte (empty: none);
+  /// the report's entry is {code, message, location} (location "path:line", or null).
+  void warn(const std::string& code, const std::string& message, const geom::FileLoc& where = {});
+  void warn(const geom::Warning& w);
 
   /// Fills params from the parsed options of `app`, timings_ms.total, and
   /// returns the finished report.

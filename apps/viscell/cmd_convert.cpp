@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli.h"
+#include "geom/file_util.h"
 #include "geom/io.h"
 #include "mesh_input.h"
 
@@ -14,7 +15,10 @@ class ConvertCommand : public Command {
   const char* summary() const override { return "convert a mesh between the mesh formats (--in-format lists them)"; }
   void add_options(CLI::App& app) override {
     add_mesh_input(app, "input", in_, in_format_);
-    app.add_option("output", out_, "output mesh; the format comes from its extension unless --out-format")->required();
+    app.add_option("output", out_,
+                   "output mesh; the format comes from its extension unless --out-format; - writes standard output "
+                   "(with --out-format; the report then goes to standard error)")
+        ->required();
     app.add_option("--out-format", out_format_, "output format, overriding the extension")
         ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
     auto* ascii = app.add_flag("--ascii", ascii_, "PLY and STL: write text");
@@ -53,6 +57,9 @@ class ConvertCommand : public Command {
       return fail(geom::Status(geom::Error::kInvalidArgument,
                                "cannot tell the output format of '" + out_ + "' (use --out-format)"));
     wo_.binary = !ascii_;
+    // "-": the mesh goes to standard output, the summary or report to standard error.
+    if (out_ == "-")
+      if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
     auto mesh = read_input_mesh(run, in_, in_format_, /*allow_empty=*/false);
     if (!mesh) return fail(mesh.status());
     {

@@ -186,7 +186,8 @@ class SimplifyCommand : public Command {
       opts_.method = *m;
     } else {
       opts_.method = cell_.empty() ? geom::SimplifyMethod::kQem : geom::SimplifyMethod::kVd;
-      if (cell_.empty()) run.warn("no viewcell given: method qem, no angular error is proven or measured");
+      if (cell_.empty())
+        run.warn("no_viewcell", "no viewcell given: method qem, no angular error is proven or measured");
     }
     if (opts_.method == geom::SimplifyMethod::kVd && cell_.empty())
       return fail(geom::Status(geom::Error::kInvalidArgument,
@@ -198,7 +199,8 @@ class SimplifyCommand : public Command {
     if (opts_.theta == 0 && target_ == 0 && ratio_ == 0) {
       // No stop rule at all: halve every input, as other simplifiers' defaults do.
       ratio_ = 0.5;
-      run.warn("no --theta-deg, --target-triangles or --ratio: simplifying to half the triangles (--ratio 0.5)");
+      run.warn("default_ratio",
+               "no --theta-deg, --target-triangles or --ratio: simplifying to half the triangles (--ratio 0.5)");
     }
     if (opts_.theta > 0 && opts_.method != geom::SimplifyMethod::kVd && target_ == 0 && ratio_ == 0)
       return fail(geom::Status(geom::Error::kInvalidArgument,
@@ -206,7 +208,7 @@ class SimplifyCommand : public Command {
                                    " cannot stop at an angle: give --target-triangles or --ratio"));
     std::vector<std::pair<std::string, std::string>> jobs;
     if (auto s = collect(jobs); !s) return fail(s);
-    if (default_out_) run.warn("no --out: writing " + jobs[0].second);
+    if (default_out_) run.warn("default_output", "no --out: writing " + jobs[0].second);
     if (!mapping_out_.empty() && (jobs.size() != 1 || opts_.method != geom::SimplifyMethod::kVd))
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out-mapping needs method vd and one input"));
     opts_.progress = run.progress_sink();
@@ -267,12 +269,14 @@ class SimplifyCommand : public Command {
     row["stopped_by_memory"] = st.stopped_by_memory;
     row["mapping_bytes"] = st.mapping_bytes;
     if (st.stopped_by_memory)
-      run.warn(in + ": stopped at " + std::to_string(st.output_triangles) +
-               " triangles: the simplification function reached half of --max-memory (" +
-               std::to_string(st.mapping_bytes >> 20) + " MiB); the output is proven, but not as far as theta allows");
+      run.warn("stopped_by_memory", in + ": stopped at " + std::to_string(st.output_triangles) +
+                                        " triangles: the simplification function reached half of --max-memory (" +
+                                        std::to_string(st.mapping_bytes >> 20) +
+                                        " MiB); the output is proven, but not as far as theta allows");
     if (o.target_triangles && !st.reached_target && opts_.method != geom::SimplifyMethod::kVd)
-      run.warn(in + ": stopped at " + std::to_string(st.output_triangles) + " triangles, above the target " +
-               std::to_string(o.target_triangles) + " (no collapse left that keeps the mesh manifold)");
+      run.warn("target_not_reached", in + ": stopped at " + std::to_string(st.output_triangles) +
+                                         " triangles, above the target " + std::to_string(o.target_triangles) +
+                                         " (no collapse left that keeps the mesh manifold)");
     if (samples_ > 0 && !cell_.empty()) {
       StageTimer t(run, "evaluate");
       geom::Stopwatch ec;

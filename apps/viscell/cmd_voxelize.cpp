@@ -161,7 +161,7 @@ geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool 
     const double h0 = g.cell_size(0);
     for (int a = 1; a < 3; ++a)
       if (std::fabs(g.cell_size(a) - h0) > 1e-9 * std::fabs(h0))
-        run.warn("binvox assumes cubic voxels; this grid's cells are not cubic (scale uses dx)");
+        run.warn("binvox_not_cubic", "binvox assumes cubic voxels; this grid's cells are not cubic (scale uses dx)");
     return vis::write_slicemap_binvox(path, s, g.min, dim * h0);
   }
   {  // exr
@@ -216,8 +216,9 @@ class VoxelizeCommand : public Command {
       for (const auto& p : mesh->positions) behind += f.to_camera(p)[2] <= 0;
       if (behind > 0)
         run.warn(
+            "vertices_behind_eye",
             std::to_string(behind) + " vertices lie at or behind the eye plane: triangles are clipped at view depth " +
-            "near/1024 (the results are those of the rays from the eye; near = " + std::to_string(grid.near) + ")");
+                "near/1024 (the results are those of the rays from the eye; near = " + std::to_string(grid.near) + ")");
     }
     // The estimate, checked before anything is allocated (exit 4). The .npy and binvox writers
     uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());

@@ -34,7 +34,11 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
   auto bytes = geom::read_file(path, ro.max_file_bytes);
   if (!bytes) return bytes.status();
   run.add_input(path, *bytes);
-  return geom::parse_mesh(*bytes, path == "-" ? "<stdin>" : path, ro);
+  std::vector<geom::Warning> warnings;
+  ro.warnings = &warnings;
+  auto mesh = geom::parse_mesh(*bytes, path == "-" ? "<stdin>" : path, ro);
+  for (const geom::Warning& w : warnings) run.warn(w);
+  return mesh;
 }
 
 void add_mesh_input(CLI::App& app, const std::string& name, std::string& path, std::string& in_format,

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <atomic>
-
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -47,12 +46,34 @@ Result<std::string> read_file(const std::string& path, uint64_t max_bytes) {
 
 namespace {
 std::atomic<bool> g_durable{false};
+int g_data_fd = -1;  // the original standard output, once reserved for "-" outputs
 }  // namespace
+
+Status reserve_stdout_for_data() {
+  if (g_data_fd >= 0) return Status::ok();
+  if (::isatty(STDOUT_FILENO))
+    return Status(Error::kInvalidArgument,
+                  "standard output is a terminal: data is not written to one (redirect it with > FILE or | "
+                  "COMMAND, or give a file name)");
+  std::fflush(stdout);
+  std::cout.flush();
+  g_data_fd = ::dup(STDOUT_FILENO);
+  if (g_data_fd < 0 || ::dup2(STDERR_FILENO, STDOUT_FILENO) < 0)
+    return Status(Error::kIo, std::string("cannot redirect standard output: ") + std::strerror(errno));
+  return Status::ok();
+}
 
 void set_durable_writes(bool on) { g_durable = on; }
 bool durable_writes() { return g_durable; }
 
 Result<AtomicWriter> AtomicWriter::open(const std::string& path) {
+  if (path == "-") {
+    VISCELL_RETURN_IF_ERROR(reserve_stdout_for_data());
+    AtomicWriter w;
+    w.path_ = path;
+    w.fd_ = g_data_fd;
+    return w;
+  }
   fs::path target(path);
   fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::random_device rd;
@@ -86,6 +107,10 @@ AtomicWriter::~AtomicWriter() { discard(); }
 
 void AtomicWriter::discard() {
   if (fd_ < 0) return;
+  if (tmp_.empty()) {  // standard output: what went out stays out; the stream stays open
+    fd_ = -1;
+    return;
+  }
   ::close(fd_);
   fd_ = -1;
   std::error_code ec;
@@ -110,6 +135,10 @@ Status AtomicWriter::write(const void* data, size_t size) {
 
 Status AtomicWriter::commit() {
   if (fd_ < 0) return Status(Error::kIo, "commit after a failed write", FileLoc{path_});
+  if (tmp_.empty()) {
+    fd_ = -1;
+    return Status::ok();
+  }
   if (g_durable && ::fsync(fd_) != 0) {
     const std::string why = std::strerror(errno);
     discard();

@@ -65,11 +65,12 @@ Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const
   Result<Mesh> r =
       Status(Error::kUnsupported,
              "unknown mesh format: none was given and the extension is none of " + mesh_format_list(), FileLoc{path});
+  std::vector<Warning> warnings;
   switch (f) {
-    case MeshFormat::kObj: r = detail::parse_obj(bytes, path); break;
-    case MeshFormat::kPly: r = detail::parse_ply(bytes, path); break;
+    case MeshFormat::kObj: r = detail::parse_obj(bytes, path, warnings); break;
+    case MeshFormat::kPly: r = detail::parse_ply(bytes, path, warnings); break;
     case MeshFormat::kOff: r = detail::parse_off(bytes, path); break;
-    case MeshFormat::kStl: r = detail::parse_stl(bytes, path); break;
+    case MeshFormat::kStl: r = detail::parse_stl(bytes, path, warnings); break;
     case MeshFormat::kGltf: r = detail::parse_gltf(bytes, path, false); break;
     case MeshFormat::kGlb: r = detail::parse_gltf(bytes, path, true); break;
     case MeshFormat::kDrc: r = detail::parse_drc(bytes, path); break;
@@ -78,6 +79,7 @@ Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const
   if (!r) return r;
   VISCELL_RETURN_IF_ERROR(detail::validate_mesh(*r, path));
   if (!o.allow_empty && r->triangles.empty()) return bad_input("the mesh has no triangle", FileLoc{path});
+  if (o.warnings) o.warnings->insert(o.warnings->end(), warnings.begin(), warnings.end());
   return r;
 }
 

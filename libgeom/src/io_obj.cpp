@@ -114,7 +114,7 @@ void read_mtl(const std::string& mtl_path, std::map<std::string, Material>& out)
 
 }  // namespace
 
-Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
+Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
   if (int64_t bad = first_invalid_utf8(bytes); bad >= 0)
     return bad_input("not a text file: invalid UTF-8 or NUL byte", FileLoc{path, 0, bad});
   Mesh m;
@@ -130,6 +130,8 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
   bool any_mat = false;
 
   TextScanner sc(bytes, path);
+  sc.set_line_continuation(true);
+  int64_t lines = 0, points = 0, first_skipped = 0;
   std::vector<Corner> poly;
   std::vector<Vec3d> poly_pts;
   std::vector<std::array<uint32_t, 3>> local;
@@ -200,10 +202,19 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
       m.material_library = name;
       std::filesystem::path p = std::filesystem::path(path).parent_path() / name;
       read_mtl(p.string(), mtl);
+    } else if (key == "l" || key == "p") {
+      // Polylines and points: not surfaces, counted and reported.
+      (key == "l" ? lines : points) += 1;
+      if (!first_skipped) first_skipped = sc.line_number();
     }
-    // Everything else (groups, smoothing groups, lines, points, free-form
-    // geometry, vendor extensions) carries nothing a triangle mesh keeps.
+    // Everything else (groups, smoothing groups, free-form geometry, vendor
+    // extensions) carries nothing a triangle mesh keeps.
   }
+  if (lines || points)
+    warnings.push_back({"obj_elements_skipped",
+                        std::to_string(lines) + " line ('l') and " + std::to_string(points) +
+                            " point ('p') elements skipped: they are not surfaces",
+                        FileLoc{path, first_skipped, -1}});
 
   const size_t nt = tri_line.size();
   m.triangles.resize(nt);
@@ -261,6 +272,11 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path) {
     for (Material& mat : m.materials) {
       auto it = mtl.find(mat.name);
       if (it != mtl.end()) mat = it->second;
+      else
+        warnings.push_back({"obj_missing_material",
+                            "material '" + mat.name + "' is used but no MTL file defines it" +
+                                (m.material_library.empty() ? " (there is no mtllib)" : ""),
+                            FileLoc{path}});
     }
   } else {
     m.triangle_materials.clear();
@@ -273,7 +289,7 @@ Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const Writ
   std::string& s = e.bytes;
   s.reserve(mesh.positions.size() * 60 + mesh.triangles.size() * 30);
   s += "# written by viscell\n";
-  if (!mesh.materials.empty()) {
+  if (!mesh.materials.empty() && path != "-") {  // a stream holds one file: no MTL beside it
     e.sidecar_name = std::filesystem::path(path).stem().string() + ".mtl";
     s += "mtllib " + e.sidecar_name + "\n";
     std::string& t = e.sidecar_bytes;

@@ -417,7 +417,20 @@ uint8_t to_u8(float c) {
 
 }  // namespace
 
-Result<Mesh> parse_ply(const std::string& bytes, const std::string& path) {
+Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
+  // CAD exporters write headers whose lines end in CR alone (Mac line ends), binary data after them:
+  // read such a header (and an ASCII body) as if its line ends were LF.
+  if (bytes.size() > 4 && bytes.compare(0, 4, "ply\r") == 0 && bytes[4] != '\n') {
+    const size_t end = bytes.find("end_header\r");
+    if (end != std::string::npos) {
+      std::string fixed = bytes;
+      const bool ascii = fixed.find("format ascii", 0) < end;
+      std::replace(fixed.begin(), ascii ? fixed.end() : fixed.begin() + std::ptrdiff_t(end + 11), '\r', '\n');
+      warnings.push_back(
+          {"ply_cr_line_ends", "the PLY header's lines end in CR alone; read as line ends", FileLoc{path, 1, -1}});
+      return parse_ply(fixed, path, warnings);
+    }
+  }
   auto at_line = [&](int64_t line) { return FileLoc{path, line, -1}; };
   if (bytes.compare(0, 3, "ply") != 0 || (bytes.size() > 3 && bytes[3] != '\n' && bytes[3] != '\r'))
     return bad_input("not a PLY file (the first line is not 'ply')", FileLoc{path, 1, 0});

@@ -15,6 +15,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <string_view>
 #include <unordered_map>
 #include <vector>
@@ -86,8 +87,23 @@ bool starts_with_solid(const std::string& s) {
          (s.size() - i == 5 || std::string_view(" \t\r\n").find(s[i + 5]) != std::string_view::npos);
 }
 
-Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uint32_t count) {
+// The 16-bit attribute of a facet as a colour, by the two conventions in use: VisCAM/SolidView
+// (bit 15 set: valid; red in bits 10-14, green 5-9, blue 0-4) and Materialise Magics, announced by
+// "COLOR=" in the header (bit 15 clear: valid; red in bits 0-4, blue in 10-14).
+std::optional<Vec4f> facet_color(uint16_t a, bool materialise) {
+  const bool valid = materialise ? !(a & 0x8000) : (a & 0x8000);
+  if (!valid) return std::nullopt;
+  const float hi = float((a >> 10) & 31) / 31.f, mid = float((a >> 5) & 31) / 31.f, lo = float(a & 31) / 31.f;
+  return materialise ? Vec4f{lo, mid, hi, 1.f} : Vec4f{hi, mid, lo, 1.f};
+}
+
+Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uint32_t count,
+                          std::vector<Warning>& warnings) {
   Mesh m;
+  const bool materialise = std::string_view(bytes).substr(0, 80).find("COLOR=") != std::string_view::npos;
+  std::vector<Vec4f> color_sum;
+  std::vector<uint32_t> color_count;
+  size_t colored = 0;
   m.triangles.resize(count);
   Welder weld(static_cast<size_t>(count) * 3 / 5 + 16);  // closed meshes have about half as many vertices as triangles
   for (uint32_t t = 0; t < count; ++t) {
@@ -104,6 +120,31 @@ Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uin
       }
       m.triangles[t][k] = weld.add(p, m.positions);
     }
+    const uint16_t attr = uint16_t(uint8_t(bytes[rec + 48]) | (uint16_t(uint8_t(bytes[rec + 49])) << 8));
+    if (const auto c = facet_color(attr, materialise)) {
+      ++colored;
+      color_sum.resize(m.positions.size(), {0, 0, 0, 0});
+      color_count.resize(m.positions.size(), 0);
+      for (uint32_t v : m.triangles[t]) {
+        for (int i = 0; i < 4; ++i) color_sum[v][size_t(i)] += (*c)[size_t(i)];
+        ++color_count[v];
+      }
+    }
+  }
+  if (colored > 0) {
+    // Facet colours become vertex colours: the mean over the coloured facets at each vertex.
+    color_sum.resize(m.positions.size(), {0, 0, 0, 0});
+    color_count.resize(m.positions.size(), 0);
+    m.colors.assign(m.positions.size(), {1.f, 1.f, 1.f, 1.f});
+    for (size_t v = 0; v < m.positions.size(); ++v)
+      if (color_count[v])
+        for (int i = 0; i < 4; ++i) m.colors[v][size_t(i)] = color_sum[v][size_t(i)] / float(color_count[v]);
+    warnings.push_back({"stl_facet_colors",
+                        std::to_string(colored) + " of " + std::to_string(count) + " facets carry a " +
+                            (materialise ? "Materialise" : "VisCAM/SolidView") +
+                            " colour in their attribute bytes: read as vertex colours (mean of the facets at each "
+                            "vertex)",
+                        FileLoc{path, 0, 84}});
   }
   return m;
 }
@@ -195,14 +236,29 @@ Vec3d facet_normal(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
 
 }  // namespace
 
-Result<Mesh> parse_stl(const std::string& bytes, const std::string& path) {
+Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
   const uint64_t size = bytes.size();
   if (size >= 84) {
     const uint32_t count = load_u32_le(bytes.data() + 80);
-    if (84 + 50 * uint64_t(count) == size) return parse_binary(bytes, path, count);
+    const uint64_t expected = 84 + 50 * uint64_t(count);
     // A binary count below 2^24 has a NUL byte; ascii text has none.
     const bool text_start = std::string_view(bytes).substr(0, 84).find('\0') == std::string_view::npos;
-    if (starts_with_solid(bytes) && text_start) return parse_ascii(bytes, path);
+    const bool solid = starts_with_solid(bytes);
+    // Some exporters append a few bytes (a newline, padding): fewer than a facet leave the count right.
+    const bool trailing = size > expected && size - expected < 50 && !(solid && text_start);
+    if (size == expected || trailing) {
+      if (trailing)
+        warnings.push_back({"stl_trailing_bytes",
+                            std::to_string(size - expected) + " bytes after the " + std::to_string(count) +
+                                " facets the header announces: ignored",
+                            FileLoc{path, 0, int64_t(expected)}});
+      if (solid)
+        warnings.push_back({"stl_binary_solid_header",
+                            "a binary STL whose header starts with 'solid' (the size decides: binary)",
+                            FileLoc{path, 0, 0}});
+      return parse_binary(bytes, path, count, warnings);
+    }
+    if (solid && text_start) return parse_ascii(bytes, path);
     return bad_input("binary STL: the header says " + std::to_string(count) + " triangles, which need 84 + 50 x " +
                          std::to_string(count) + " = " + std::to_string(84 + 50 * uint64_t(count)) +
                          " bytes, but the file has " + std::to_string(size) + " bytes",

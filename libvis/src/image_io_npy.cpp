@@ -225,8 +225,8 @@ constexpr const char* descr_of() {
 }  // namespace
 
 std::string encode_npy_header(std::string_view descr, std::span<const uint64_t> shape) {
-  std::string dict = "{'descr': '" + std::string(descr) + "', 'fortran_order': False, 'shape': " + shape_text(shape) +
-                     ", }";
+  std::string dict =
+      "{'descr': '" + std::string(descr) + "', 'fortran_order': False, 'shape': " + shape_text(shape) + ", }";
   // Pad with spaces and end with '\n' so that the data starts at a multiple of 64.
   int version = 1;
   size_t prefix = kMagicLen + 2 + 2;

@@ -145,7 +145,8 @@ Status write_slicemap_binvox(const std::string& path, const Slicemap& s, const s
   const auto& res = s.grid().res;
   const int nx = res[0], ny = res[1], nz = res[2];
   for (int d : res)
-    if (d > 65535) return Status(Error::kInvalidArgument, "binvox grid dims must be at most 65535", geom::FileLoc{path});
+    if (d > 65535)
+      return Status(Error::kInvalidArgument, "binvox grid dims must be at most 65535", geom::FileLoc{path});
   const int dim = std::max({nx, ny, nz});
   geom::Result<geom::AtomicWriter> w = geom::AtomicWriter::open(path);
   if (!w) return w.status();

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "geom/file_util.h"
 #include "run_command.h"
 #include "test_files.h"
 #include "test_names.h"
@@ -316,6 +317,51 @@ TEST(ConvertCli, OutputIsDeterministic) {
     ASSERT_EQ(viscell({"convert", testing_paths::shared("cad/spot.obj"), b, "--threads", "1"}).exit_code, 0);
     EXPECT_EQ(testing_cmd::sha256sum(a), testing_cmd::sha256sum(b));
   }
+}
+
+}  // namespace
+
+namespace {
+
+// "-" as output: the mesh on stdout, the report on stderr; the pipeline of SPEC.md runs.
+TEST(ConvertCli, StandardOutputPipeline) {
+  const std::string off = testing_paths::shared("scans/bunny-closed.off");
+  const std::string v = testing_paths::viscell();
+  const std::string report_path = testing_files::process_dir().file("convert_report.json");
+  auto r = testing_cmd::run_command({"/bin/sh", "-c",
+                                     "\"$0\" convert - - --in-format off --out-format ply --json < \"$1\" 2>\"$2\""
+                                     " | \"$0\" info - --in-format ply --json",
+                                     v, off, report_path});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const auto info = nlohmann::json::parse(r.out);
+  auto direct = testing_cmd::run_command({v, "info", off, "--json"});
+  ASSERT_EQ(direct.exit_code, 0) << direct.describe();
+  const auto want = nlohmann::json::parse(direct.out);
+  EXPECT_EQ(info["triangles"], want["triangles"]);
+  EXPECT_EQ(info["vertices"], want["vertices"]);
+  EXPECT_EQ(info["area"], want["area"]);
+  // Standard output carried only the mesh: the convert report went to stderr, whole.
+  auto report = geom::read_file(report_path);
+  ASSERT_TRUE(report);
+  const auto rep = nlohmann::json::parse(*report);
+  EXPECT_EQ(rep["command"], "convert");
+  EXPECT_EQ(rep["outputs"][0]["path"], "-");
+}
+
+// Data is never written to a terminal (a pseudo-terminal made by Python's pty module).
+TEST(ConvertCli, RefusesToWriteDataToATerminal) {
+  const std::string python = "/usr/bin/python3";
+  const std::string script =
+      "import os, pty, subprocess, sys\n"
+      "m, s = pty.openpty()\n"
+      "p = subprocess.run(sys.argv[1:], stdout=s, stderr=subprocess.PIPE)\n"
+      "os.close(s)\n"
+      "sys.stderr.write(p.stderr.decode())\n"
+      "sys.exit(p.returncode)\n";
+  auto r = testing_cmd::run_command({python, "-c", script, testing_paths::viscell(), "convert",
+                                     testing_paths::shared("scans/bunny-closed.off"), "-", "--out-format", "ply"});
+  EXPECT_EQ(r.exit_code, 1) << r.describe();
+  EXPECT_NE(r.err.find("terminal"), std::string::npos) << r.err;
 }
 
 }  // namespace

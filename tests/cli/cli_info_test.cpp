@@ -240,3 +240,29 @@ TEST(InfoCli, HelpGoesToStdout) {
 }
 
 }  // namespace
+
+namespace {
+
+// Warnings are part of the report: {code, message, location}, and on stderr without --json.
+TEST(CliInfo, ReaderWarningsAreInTheReport) {
+  const std::string file = testing_paths::data("tolerant/stl_trailing_bytes.stl");
+  auto r = testing_cmd::run_command({testing_paths::viscell(), "info", file, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["warnings"].size(), 1u) << j["warnings"].dump();
+  const auto& w = j["warnings"][0];
+  EXPECT_EQ(w["code"], "stl_trailing_bytes");
+  EXPECT_NE(w["message"].get<std::string>().find("3 bytes"), std::string::npos);
+  EXPECT_EQ(w["location"], file + ": byte 184");
+  auto human = testing_cmd::run_command({testing_paths::viscell(), "info", file});
+  ASSERT_EQ(human.exit_code, 0) << human.describe();
+  EXPECT_NE(human.err.find("warning: " + file + ": byte 184"), std::string::npos) << human.err;
+  // A clean file: an empty array, not a missing key.
+  auto clean = testing_cmd::run_command(
+      {testing_paths::viscell(), "info", testing_paths::data("tolerant/ply_crlf.ply"), "--json"});
+  ASSERT_EQ(clean.exit_code, 0) << clean.describe();
+  EXPECT_TRUE(nlohmann::json::parse(clean.out)["warnings"].is_array());
+  EXPECT_TRUE(nlohmann::json::parse(clean.out)["warnings"].empty());
+}
+
+}  // namespace

@@ -27,6 +27,12 @@ auto decode_file(const std::string& path, uint64_t max_bytes, Decode&& decode, c
   return decode(*bytes, path, args...);
 }
 
+/// Makes standard output the data stream of "-" outputs: what the process
+/// writes to standard output from now on (reports, summaries) goes to
+/// standard error instead (SPEC.md). Refuses (kInvalidArgument) when standard
+/// output is a terminal: data is never written to one. Safe to call again.
+Status reserve_stdout_for_data();
+
 /// A file written in pieces, atomically: the bytes go to a temporary file in
 /// the folder of `path`, and commit() renames it over `path` (after an fsync
 /// when durable writes are on). Destroyed without a commit, or after a failed
@@ -34,7 +40,8 @@ auto decode_file(const std::string& path, uint64_t max_bytes, Decode&& decode, c
 /// to the file descriptor: callers hand over large blocks.
 class AtomicWriter {
  public:
-  /// Creates the temporary. Errors: kIo naming `path`.
+  /// Creates the temporary. Errors: kIo naming `path`. "-" writes the data
+  /// stream of reserve_stdout_for_data (reserving it if needed) directly.
   static Result<AtomicWriter> open(const std::string& path);
   AtomicWriter(AtomicWriter&& o) noexcept;
   AtomicWriter& operator=(AtomicWriter&& o) noexcept;

@@ -43,6 +43,9 @@ struct ReadOptions {
   bool allow_empty = false;               ///< accept a mesh with no triangle
   /// Largest file accepted, in bytes (guards reading into memory).
   uint64_t max_file_bytes = uint64_t(16) << 30;
+  /// Where readers report what they tolerated (a CR-only PLY header, trailing
+  /// bytes after a binary STL, a material no MTL defines, ...); may be null.
+  std::vector<Warning>* warnings = nullptr;
 };
 
 struct WriteOptions {

@@ -40,6 +40,14 @@ struct FileLoc {
   std::string to_string() const;  ///< "path:line" or "path: byte N" or "path"
 };
 
+/// Something a reader tolerated or a command chose for the user: reported, not an error.
+/// `code` is a stable identifier (e.g. "stl_trailing_bytes"), `message` says what happened.
+struct Warning {
+  std::string code;
+  std::string message;
+  FileLoc location;
+};
+
 class [[nodiscard]] Status {
  public:
   Status() = default;

@@ -12,10 +12,10 @@
 
 namespace geom::detail {
 
-Result<Mesh> parse_obj(const std::string& bytes, const std::string& path);
-Result<Mesh> parse_ply(const std::string& bytes, const std::string& path);
+Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
+Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
 Result<Mesh> parse_off(const std::string& bytes, const std::string& path);
-Result<Mesh> parse_stl(const std::string& bytes, const std::string& path);
+Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
 Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary);
 Result<Mesh> parse_drc(const std::string& bytes, const std::string& path);
 

@@ -444,8 +444,7 @@ class Collapser {
       return false;
     }
     std::vector<std::vector<Piece>> new_pieces(kept.size());
-    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces))
-      return false;
+    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces)) return false;
 
     if (o_.cell && o_.max_mapping_bytes) {
       // The mapping grows with every collapse: stop (the result so far is proven) before it outgrows the limit.

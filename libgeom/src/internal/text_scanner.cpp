@@ -16,6 +16,28 @@ bool TextScanner::next_line(char comment) {
     std::string_view l(s_.data() + pos_, end - pos_);
     pos_ = end < s_.size() ? end + 1 : end;
     ++line_no_;
+    auto continued = [](std::string_view x) {
+      while (!x.empty() && x.back() == '\r') x.remove_suffix(1);
+      return !x.empty() && x.back() == '\\';
+    };
+    if (continuation_ && continued(l)) {
+      joined_.clear();
+      while (continued(l)) {
+        while (l.back() == '\r') l.remove_suffix(1);
+        joined_.append(l.substr(0, l.size() - 1)).push_back(' ');
+        if (pos_ >= s_.size()) {
+          l = {};
+          break;
+        }
+        end = s_.find('\n', pos_);
+        if (end == std::string::npos) end = s_.size();
+        l = std::string_view(s_.data() + pos_, end - pos_);
+        pos_ = end < s_.size() ? end + 1 : end;
+        ++line_no_;
+      }
+      joined_.append(l);
+      l = joined_;
+    }
     if (comment) {
       size_t c = l.find(comment);
       if (c != std::string_view::npos) l = l.substr(0, c);

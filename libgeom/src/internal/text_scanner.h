@@ -20,6 +20,8 @@ class TextScanner {
   /// Moves to the next line that is not empty; `comment` starts a comment to
   /// the end of line (0 = none). Returns false at end of file.
   bool next_line(char comment = '#');
+  /// A line ending in a backslash continues on the next one (OBJ); joined with a space.
+  void set_line_continuation(bool on) { continuation_ = on; }
   /// The current line, without the line break and without the comment.
   std::string_view line() const { return line_; }
   int64_t line_number() const { return line_no_; }
@@ -43,6 +45,8 @@ class TextScanner {
   int64_t line_no_ = 0;
   std::string_view line_;
   size_t tok_pos_ = 0;
+  bool continuation_ = false;
+  std::string joined_;  // a continued line, put together
 };
 
 /// 'tok' for messages, cut to 40 characters (built by appending: GCC 12

@@ -26,9 +26,11 @@
 #include <draco/mesh/mesh.h>
 #include <draco/metadata/geometry_metadata.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <new>
 #include <string>
@@ -227,6 +229,49 @@ Result<Mesh> parse_drc(const std::string& bytes, const std::string& path) {
     return Status(Error::kResourceLimit, "Draco: out of memory while decoding", loc);
   } catch (const std::exception& e) {
     return bad_input(std::string("Draco: ") + e.what(), loc);
+  }
+}
+
+Result<DracoPrimitive> decode_draco_primitive(const unsigned char* data, size_t size,
+                                              const std::map<std::string, int>& ids, const FileLoc& loc) {
+  try {
+    draco::DecoderBuffer buf;
+    buf.Init(reinterpret_cast<const char*>(data), size);
+    draco::Decoder decoder;
+    auto decoded = decoder.DecodeMeshFromBuffer(&buf);
+    if (!decoded.ok()) {
+      const std::string why = decoded.status().error_msg_string();
+      return bad_input("glTF Draco primitive: " + (why.empty() ? std::string("cannot be decoded") : why), loc);
+    }
+    const std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
+    if (!dm) return bad_input("glTF Draco primitive: cannot be decoded", loc);
+    DracoPrimitive out;
+    out.points = dm->num_points();
+    for (const auto& [name, id] : ids) {
+      const draco::PointAttribute* a = dm->GetAttributeByUniqueId(uint32_t(id));
+      if (!a)
+        return bad_input("glTF Draco primitive: attribute " + name + " has unique id " + std::to_string(id) +
+                             ", which the Draco data does not hold",
+                         loc);
+      DracoPrimitive::Attribute& dst = out.attributes[name];
+      dst.components = a->num_components();
+      dst.values.resize(size_t(out.points) * size_t(dst.components));
+      const bool integer = a->data_type() != draco::DT_FLOAT32 && a->data_type() != draco::DT_FLOAT64;
+      const double scale = integer && a->normalized() ? 1.0 / integer_type_max(a->data_type()) : 1.0;
+      for (uint32_t p = 0; p < out.points; ++p) {
+        double* v = dst.values.data() + size_t(p) * size_t(dst.components);
+        if (!read_value(*a, draco::PointIndex(p), dst.components, v))
+          return bad_input("glTF Draco primitive: cannot read " + name + " of point " + std::to_string(p), loc);
+        // Signed normalized integers: the most negative value clamps to -1, as glTF defines.
+        for (int c = 0; c < dst.components; ++c) v[c] = scale != 1.0 ? std::max(v[c] * scale, -1.0) : v[c];
+      }
+    }
+    out.indices.reserve(size_t(dm->num_faces()) * 3);
+    for (uint32_t f = 0; f < dm->num_faces(); ++f)
+      for (const draco::PointIndex& p : dm->face(draco::FaceIndex(f))) out.indices.push_back(p.value());
+    return out;
+  } catch (const std::bad_alloc&) {
+    return Status(Error::kResourceLimit, "out of memory while decoding a glTF Draco primitive", loc);
   }
 }
 

@@ -215,6 +215,14 @@ class Reader {
                        const std::array<double, 9>& cof);
   Status read_block(int mesh, int prim_index, const tinygltf::Primitive& prim, const Mat4& world, double det,
                     const std::array<double, 9>& cof, Block* block);
+  // A KHR_draco_mesh_compression primitive: its vertices appended (as read_block) and its indices.
+  Status read_draco(const std::string& where, const tinygltf::Value& ext, const Mat4& world, double det,
+                    const std::array<double, 9>& cof, Block* block, std::vector<uint32_t>* idx);
+  // Appends n vertices: positions (3 per vertex) and optional normals (3), uvs (2), colours
+  // (color_nc per vertex), transformed by the node's matrix.
+  Status append_vertices(size_t n, const std::vector<double>& pos, const std::vector<double>* nrm,
+                         const std::vector<double>* uv, const std::vector<double>* col, int color_nc, const Mat4& world,
+                         double det, const std::array<double, 9>& cof, Block* block);
 
   const tinygltf::Model& model_;
   FileLoc loc_;
@@ -358,17 +366,9 @@ const Vec3d kDefaultNormal{0, 0, 0};
 const Vec2d kDefaultUv{0, 0};
 const Vec4f kDefaultColor{1.f, 1.f, 1.f, 1.f};
 
-Status Reader::read_block(int mesh, int prim_index, const tinygltf::Primitive& prim, const Mat4& world, double det,
-                          const std::array<double, 9>& cof, Block* block) {
-  const std::string where = "mesh " + std::to_string(mesh) + " primitive " + std::to_string(prim_index);
-  auto attr = [&](const char* name) {
-    auto it = prim.attributes.find(name);
-    return it == prim.attributes.end() ? -1 : it->second;
-  };
-  std::vector<double> v;
-  int nc;
-  size_t n;
-  VISCELL_RETURN_IF_ERROR(read_accessor(attr("POSITION"), "POSITION of " + where, 1u << 3, true, &v, &nc, &n));
+Status Reader::append_vertices(size_t n, const std::vector<double>& v, const std::vector<double>* nrm,
+                               const std::vector<double>* uv, const std::vector<double>* col, int color_nc,
+                               const Mat4& world, double det, const std::array<double, 9>& cof, Block* block) {
   if (n > size_t(std::numeric_limits<uint32_t>::max()) - mesh_.positions.size())
     return Status(Error::kResourceLimit, "glTF: more than 2^32 vertices", loc_);
   const size_t base = mesh_.positions.size();
@@ -379,50 +379,110 @@ Status Reader::read_block(int mesh, int prim_index, const tinygltf::Primitive& p
     for (int r = 0; r < 3; ++r) p[r] = world[r] * x + world[4 + r] * y + world[8 + r] * z + world[12 + r];
     mesh_.positions.push_back(p);
   }
-
-  auto check_count = [&](size_t got, const char* what) -> Status {
-    if (got != n)
-      return fail(std::string(what) + " of " + where + " has " + std::to_string(got) + " elements but POSITION has " +
-                  std::to_string(n));
-    return Status::ok();
-  };
-
-  if (int id = attr("NORMAL"); id >= 0) {
-    size_t got;
-    VISCELL_RETURN_IF_ERROR(read_accessor(id, "NORMAL of " + where, 1u << 3, false, &v, &nc, &got));
-    VISCELL_RETURN_IF_ERROR(check_count(got, "NORMAL"));
+  if (nrm) {
     pad_to(&mesh_.normals, base, kDefaultNormal);
     const double sign = det < 0 ? -1.0 : 1.0;
+    const std::vector<double>& w = *nrm;
     for (size_t i = 0; i < n; ++i) {
       Vec3d q;
       for (int r = 0; r < 3; ++r)
-        q[r] = sign * (cof[r * 3] * v[3 * i] + cof[r * 3 + 1] * v[3 * i + 1] + cof[r * 3 + 2] * v[3 * i + 2]);
+        q[r] = sign * (cof[r * 3] * w[3 * i] + cof[r * 3 + 1] * w[3 * i + 1] + cof[r * 3 + 2] * w[3 * i + 2]);
       const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
       if (len > 0 && std::isfinite(len))
         for (double& c : q) c /= len;
       mesh_.normals.push_back(q);
     }
   }
-  if (int id = attr("TEXCOORD_0"); id >= 0) {
-    size_t got;
-    // Integer uvs that are not normalized are allowed by KHR_mesh_quantization.
-    VISCELL_RETURN_IF_ERROR(read_accessor(id, "TEXCOORD_0 of " + where, 1u << 2, true, &v, &nc, &got));
-    VISCELL_RETURN_IF_ERROR(check_count(got, "TEXCOORD_0"));
+  if (uv) {
     pad_to(&mesh_.uvs, base, kDefaultUv);
-    for (size_t i = 0; i < n; ++i) mesh_.uvs.push_back({v[2 * i], 1.0 - v[2 * i + 1]});
+    for (size_t i = 0; i < n; ++i) mesh_.uvs.push_back({(*uv)[2 * i], 1.0 - (*uv)[2 * i + 1]});
   }
-  if (int id = attr("COLOR_0"); id >= 0) {
-    size_t got;
-    VISCELL_RETURN_IF_ERROR(read_accessor(id, "COLOR_0 of " + where, (1u << 3) | (1u << 4), false, &v, &nc, &got));
-    VISCELL_RETURN_IF_ERROR(check_count(got, "COLOR_0"));
+  if (col) {
     pad_to(&mesh_.colors, base, kDefaultColor);
     for (size_t i = 0; i < n; ++i) {
-      const double* c = &v[i * size_t(nc)];
-      mesh_.colors.push_back({float(c[0]), float(c[1]), float(c[2]), nc == 4 ? float(c[3]) : 1.f});
+      const double* c = &(*col)[i * size_t(color_nc)];
+      mesh_.colors.push_back({float(c[0]), float(c[1]), float(c[2]), color_nc == 4 ? float(c[3]) : 1.f});
     }
   }
   block->base = uint32_t(base);
   block->count = uint32_t(n);
+  return Status::ok();
+}
+
+Status Reader::read_block(int mesh, int prim_index, const tinygltf::Primitive& prim, const Mat4& world, double det,
+                          const std::array<double, 9>& cof, Block* block) {
+  const std::string where = "mesh " + std::to_string(mesh) + " primitive " + std::to_string(prim_index);
+  auto attr = [&](const char* name) {
+    auto it = prim.attributes.find(name);
+    return it == prim.attributes.end() ? -1 : it->second;
+  };
+  std::vector<double> pos, nrm, uv, col;
+  int nc, color_nc = 4;
+  size_t n;
+  VISCELL_RETURN_IF_ERROR(read_accessor(attr("POSITION"), "POSITION of " + where, 1u << 3, true, &pos, &nc, &n));
+  auto check_count = [&](size_t got, const char* what) -> Status {
+    if (got != n)
+      return fail(std::string(what) + " of " + where + " has " + std::to_string(got) + " elements but POSITION has " +
+                  std::to_string(n));
+    return Status::ok();
+  };
+  size_t got;
+  const int in = attr("NORMAL"), it = attr("TEXCOORD_0"), ic = attr("COLOR_0");
+  if (in >= 0) {
+    VISCELL_RETURN_IF_ERROR(read_accessor(in, "NORMAL of " + where, 1u << 3, false, &nrm, &nc, &got));
+    VISCELL_RETURN_IF_ERROR(check_count(got, "NORMAL"));
+  }
+  if (it >= 0) {
+    // Integer uvs that are not normalized are allowed by KHR_mesh_quantization.
+    VISCELL_RETURN_IF_ERROR(read_accessor(it, "TEXCOORD_0 of " + where, 1u << 2, true, &uv, &nc, &got));
+    VISCELL_RETURN_IF_ERROR(check_count(got, "TEXCOORD_0"));
+  }
+  if (ic >= 0) {
+    VISCELL_RETURN_IF_ERROR(
+        read_accessor(ic, "COLOR_0 of " + where, (1u << 3) | (1u << 4), false, &col, &color_nc, &got));
+    VISCELL_RETURN_IF_ERROR(check_count(got, "COLOR_0"));
+  }
+  return append_vertices(n, pos, in >= 0 ? &nrm : nullptr, it >= 0 ? &uv : nullptr, ic >= 0 ? &col : nullptr, color_nc,
+                         world, det, cof, block);
+}
+
+Status Reader::read_draco(const std::string& where, const tinygltf::Value& ext, const Mat4& world, double det,
+                          const std::array<double, 9>& cof, Block* block, std::vector<uint32_t>* idx) {
+  if (!ext.IsObject() || !ext.Has("bufferView") || !ext.Get("bufferView").IsInt() || !ext.Has("attributes") ||
+      !ext.Get("attributes").IsObject())
+    return fail(where + ": KHR_draco_mesh_compression needs an integer 'bufferView' and an 'attributes' object");
+  std::map<std::string, int> ids;
+  const tinygltf::Value& attrs = ext.Get("attributes");
+  for (const std::string& key : attrs.Keys()) {
+    if (key != "POSITION" && key != "NORMAL" && key != "TEXCOORD_0" && key != "COLOR_0") continue;
+    if (!attrs.Get(key).IsInt()) return fail(where + ": Draco attribute " + key + " has no integer id");
+    ids[key] = attrs.Get(key).GetNumberAsInt();
+  }
+  if (!ids.count("POSITION")) return fail(where + " has no Draco POSITION attribute");
+  const unsigned char* data;
+  size_t size, stride;
+  VISCELL_RETURN_IF_ERROR(
+      view_range(ext.Get("bufferView").GetNumberAsInt(), "the Draco data of " + where, &data, &size, &stride));
+  Result<DracoPrimitive> d = decode_draco_primitive(data, size, ids, loc_);
+  if (!d) return d.status();
+  for (const auto& [name, a] : d->attributes) {
+    const int want = name == "TEXCOORD_0" ? 2 : 3;
+    if (a.components != want && !(name == "COLOR_0" && a.components == 4))
+      return fail(where + ": the Draco attribute " + name + " has " + std::to_string(a.components) +
+                  " components, not " + std::to_string(want));
+  }
+  auto values = [&](const char* name) -> const std::vector<double>* {
+    auto a = d->attributes.find(name);
+    return a == d->attributes.end() ? nullptr : &a->second.values;
+  };
+  const std::vector<double>* pos = values("POSITION");
+  const std::vector<double>* col = values("COLOR_0");
+  const int color_nc = col ? d->attributes["COLOR_0"].components : 4;
+  VISCELL_RETURN_IF_ERROR(
+      append_vertices(d->points, *pos, values("NORMAL"), values("TEXCOORD_0"), col, color_nc, world, det, cof, block));
+  for (uint32_t i : d->indices)
+    if (i >= d->points) return fail(where + ": a Draco face uses a point out of range");
+  *idx = std::move(d->indices);
   return Status::ok();
 }
 
@@ -436,9 +496,6 @@ Status Reader::add_primitive(int node, int mesh, int prim_index, const Mat4& wor
     return Status::ok();  // not surfaces
   if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN)
     return fail(where + " has an unknown mode " + std::to_string(mode));
-  if (prim.extensions.count("KHR_draco_mesh_compression"))
-    return Status(Error::kUnsupported,
-                  "glTF: " + where + " is Draco-compressed (KHR_draco_mesh_compression), which is not supported", loc_);
   if (prim.material < -1 || prim.material >= int(model_.materials.size()))
     return fail(where + " refers to material " + std::to_string(prim.material) + ", which does not exist");
 
@@ -446,20 +503,28 @@ Status Reader::add_primitive(int node, int mesh, int prim_index, const Mat4& wor
     auto it = prim.attributes.find(name);
     return it == prim.attributes.end() ? -1 : it->second;
   };
-  if (attr("POSITION") < 0) return fail(where + " has no POSITION attribute");
-  // Primitives of one node that share their vertex accessors (one primitive
-  // per material, as we write them) share their vertices too.
-  const auto key = std::make_tuple(node, attr("POSITION"), attr("NORMAL"), attr("TEXCOORD_0"), attr("COLOR_0"));
-  auto it = blocks_.find(key);
-  if (it == blocks_.end()) {
-    Block b;
-    VISCELL_RETURN_IF_ERROR(read_block(mesh, prim_index, prim, world, det, cof, &b));
-    it = blocks_.emplace(key, b).first;
-  }
-  const Block block = it->second;
-
+  Block block;
   std::vector<uint32_t> idx;
-  if (prim.indices >= 0) {
+  const auto draco = prim.extensions.find("KHR_draco_mesh_compression");
+  if (draco != prim.extensions.end()) {
+    // The accessors only describe what the Draco data decodes to.
+    VISCELL_RETURN_IF_ERROR(read_draco(where, draco->second, world, det, cof, &block, &idx));
+  } else {
+    if (attr("POSITION") < 0) return fail(where + " has no POSITION attribute");
+    // Primitives of one node that share their vertex accessors (one primitive
+    // per material, as we write them) share their vertices too.
+    const auto key = std::make_tuple(node, attr("POSITION"), attr("NORMAL"), attr("TEXCOORD_0"), attr("COLOR_0"));
+    auto it = blocks_.find(key);
+    if (it == blocks_.end()) {
+      Block b;
+      VISCELL_RETURN_IF_ERROR(read_block(mesh, prim_index, prim, world, det, cof, &b));
+      it = blocks_.emplace(key, b).first;
+    }
+    block = it->second;
+  }
+  if (draco != prim.extensions.end()) {
+    // read_draco gave the indices.
+  } else if (prim.indices >= 0) {
     std::vector<double> v;
     int nc;
     size_t n;
@@ -632,6 +697,56 @@ Status check_tinygltf_binding() {
 
 }  // namespace
 
+namespace {
+
+// tinygltf (built without its Draco support) rejects an indices accessor without a bufferView,
+// which is what a KHR_draco_mesh_compression primitive has: its faces are in the Draco data.
+// Drops "indices" from such primitives in the JSON; returns false when there is none.
+bool drop_draco_indices(std::string* json_text) {
+  auto j = nlohmann::json::parse(*json_text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("meshes") || !j["meshes"].is_array()) return false;
+  bool changed = false;
+  for (auto& mesh : j["meshes"])
+    if (mesh.is_object() && mesh.contains("primitives") && mesh["primitives"].is_array())
+      for (auto& prim : mesh["primitives"])
+        if (prim.is_object() && prim.contains("extensions") && prim["extensions"].is_object() &&
+            prim["extensions"].contains("KHR_draco_mesh_compression") && prim.contains("indices")) {
+          prim.erase("indices");
+          changed = true;
+        }
+  if (changed) *json_text = j.dump();
+  return changed;
+}
+
+// The same for a GLB: its JSON chunk rewritten, the container's lengths with it.
+bool drop_draco_indices_glb(std::string* glb) {
+  auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (int i = 0; i < 4; ++i) v |= uint32_t(uint8_t((*glb)[at + size_t(i)])) << (8 * i);
+    return v;
+  };
+  if (glb->size() < 20 || glb->compare(0, 4, "glTF") != 0 || glb->compare(16, 4, "JSON") != 0) return false;
+  const size_t json_len = u32(12);
+  if (json_len > glb->size() - 20) return false;
+  std::string json_text = glb->substr(20, json_len);
+  if (!drop_draco_indices(&json_text)) return false;
+  while (json_text.size() % 4) json_text += ' ';
+  std::string out = glb->substr(0, 12);
+  auto put = [&](size_t at, uint32_t v) {
+    for (int i = 0; i < 4; ++i) out[at + size_t(i)] = char((v >> (8 * i)) & 0xff);
+  };
+  out += std::string(8, '\0');
+  put(12, uint32_t(json_text.size()));
+  out.replace(16, 4, "JSON");
+  out += json_text;
+  out += glb->substr(20 + json_len);
+  put(8, uint32_t(out.size()));
+  *glb = std::move(out);
+  return true;
+}
+
+}  // namespace
+
 Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary) {
   const FileLoc loc{path};
   try {
@@ -647,11 +762,17 @@ Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool 
     const std::string base_dir = path == "<stdin>" ? std::string() : std::filesystem::path(path).parent_path().string();
     tinygltf::Model model;
     std::string err, warn;
+    std::string rewritten;
+    const std::string* input = &bytes;
+    if (bytes.find("KHR_draco_mesh_compression") != std::string::npos) {
+      rewritten = bytes;
+      if (binary ? drop_draco_indices_glb(&rewritten) : drop_draco_indices(&rewritten)) input = &rewritten;
+    }
     const bool ok =
-        binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
-                                             static_cast<unsigned int>(bytes.size()), base_dir)
-               : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
-                                            base_dir);
+        binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(input->data()),
+                                             static_cast<unsigned int>(input->size()), base_dir)
+               : loader.LoadASCIIFromString(&model, &err, &warn, input->data(),
+                                            static_cast<unsigned int>(input->size()), base_dir);
     if (!ok) {
       std::string why = join_lines(err.empty() ? warn : err);
       return bad_input(std::string(binary ? "GLB" : "glTF") + ": " + (why.empty() ? "cannot be parsed" : why), loc);

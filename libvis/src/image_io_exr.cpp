@@ -8,7 +8,9 @@
 #include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
+#include <ImfThreading.h>
 #include <half.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <charconv>
@@ -324,7 +326,11 @@ Result<std::string> encode_exr(const Image& image, const ExrWriteOptions& option
     detail::MemOStream os;
     {
       // The destructor writes the chunk offset table: keep it in this scope.
-      Imf::OutputFile out(os, header);
+      // Chunks compressed on the cores --threads allows (OpenEXR's own pool); the file is the same
+      // for any count.
+      const int threads = tbb::this_task_arena::max_concurrency();
+      if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
+      Imf::OutputFile out(os, header, threads > 1 ? threads : 0);
       out.setFrameBuffer(fb);
       out.writePixels(image.height);
     }

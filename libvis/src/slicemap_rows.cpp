@@ -11,6 +11,11 @@
 namespace vis::detail {
 
 void transpose_bits64(uint64_t a[64]) {
+  // Empty space and solid insides are most of a grid: all-zero and all-one blocks are their own
+  // transposes.
+  uint64_t any = 0, all = ~uint64_t(0);
+  for (int k = 0; k < 64; ++k) any |= a[k], all &= a[k];
+  if (any == 0 || all == ~uint64_t(0)) return;
   // Swap the off-diagonal blocks of halves, quarters, ... (Hacker's Delight 7-3, bit 0 first).
   uint64_t m = 0x00000000FFFFFFFFull;
   for (int j = 32; j != 0; j >>= 1, m ^= (m << j))
@@ -58,20 +63,26 @@ void RowSlab::fill(int x0) {
     return;
   }
   if (axis == order_[1]) {
-    // For each slow index and word of mid indices: 64 columns along fast, transposed.
-    const int mid_words = (n_mid_ + 63) / 64;
-    tbb::parallel_for(0, height * mid_words, [&](int task) {
-      const int xl = task / mid_words, mw = task % mid_words;
-      uint64_t g[64];
-      for (size_t fb = 0; fb < W; ++fb) {
-        for (int t = 0; t < 64; ++t) {
-          const int f = int(fb) * 64 + t;
-          g[t] = f < n_fast_ ? column_at(x0 + xl, 0, f)[mw] : 0;
+    // 64 columns along fast, their words transposed. Gathered with the slow index innermost:
+    // neighbouring slow indices are neighbouring columns in memory (the fast axis is not).
+    const int mid_words = std::min((n_mid_ + 63) / 64, s_.words_per_column());
+    tbb::parallel_for(size_t(0), W, [&](size_t fb) {
+      std::vector<uint64_t> g(size_t(height) * size_t(mid_words) * 64);  // g[xl][mw][t]
+      for (int t = 0; t < 64; ++t) {
+        const int f = int(fb) * 64 + t;
+        for (int xl = 0; xl < height; ++xl) {
+          uint64_t* dst = g.data() + size_t(xl) * size_t(mid_words) * 64 + size_t(t);
+          const uint64_t* col = f < n_fast_ ? column_at(x0 + xl, 0, f) : nullptr;
+          for (int mw = 0; mw < mid_words; ++mw) dst[size_t(mw) * 64] = col ? col[mw] : 0;
         }
-        transpose_bits64(g);
-        for (int b = 0; b < 64 && mw * 64 + b < n_mid_; ++b)
-          rows[(size_t(xl) * n_mid_ + size_t(mw * 64 + b)) * W + fb] = g[b];
       }
+      for (int xl = 0; xl < height; ++xl)
+        for (int mw = 0; mw < mid_words; ++mw) {
+          uint64_t* block = g.data() + (size_t(xl) * size_t(mid_words) + size_t(mw)) * 64;
+          transpose_bits64(block);
+          for (int b = 0; b < 64 && mw * 64 + b < n_mid_; ++b)
+            rows[(size_t(xl) * n_mid_ + size_t(mw * 64 + b)) * W + fb] = block[b];
+        }
     });
     return;
   }

@@ -4,7 +4,9 @@
 // offsets in messages are exact and header counts can be checked against the
 // bytes present before allocating.
 
+#include <map>
 #include <string>
+#include <vector>
 
 #include "geom/io.h"
 #include "geom/mesh.h"
@@ -18,6 +20,24 @@ Result<Mesh> parse_off(const std::string& bytes, const std::string& path);
 Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
 Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary);
 Result<Mesh> parse_drc(const std::string& bytes, const std::string& path);
+
+/// A KHR_draco_mesh_compression primitive decoded: per glTF attribute name
+/// (POSITION, NORMAL, TEXCOORD_0, COLOR_0, ...) the value of every point as
+/// `components` doubles each (normalized integers mapped to [0, 1] or [-1, 1]),
+/// and the faces as point indices, 3 per triangle.
+struct DracoPrimitive {
+  struct Attribute {
+    int components = 0;
+    std::vector<double> values;
+  };
+  uint32_t points = 0;
+  std::map<std::string, Attribute> attributes;
+  std::vector<uint32_t> indices;
+};
+/// Decodes `size` bytes at `data`; `ids` maps glTF attribute names to the
+/// Draco unique ids the extension gives. Errors: kBadInput naming `loc`.
+Result<DracoPrimitive> decode_draco_primitive(const unsigned char* data, size_t size,
+                                              const std::map<std::string, int>& ids, const FileLoc& loc);
 
 /// An encoded file plus, for OBJ, the sibling MTL (empty when none).
 struct Encoded {

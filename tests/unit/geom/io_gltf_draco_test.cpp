@@ -725,3 +725,88 @@ TEST(GltfIo, FormatMismatchIsBadInput) {
 }
 
 }  // namespace
+
+namespace {
+
+// Triangles as sorted corner positions (float32, as Draco stores them), each rotated to start at
+// its smallest corner so that Draco's corner rotation and face order do not matter.
+std::multiset<std::array<std::array<float, 3>, 3>> triangle_set(const geom::Mesh& m) {
+  std::multiset<std::array<std::array<float, 3>, 3>> out;
+  for (const auto& t : m.triangles) {
+    std::array<std::array<float, 3>, 3> c;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) c[size_t(k)][size_t(a)] = float(m.positions[t[size_t(k)]][size_t(a)]);
+    std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+    out.insert(c);
+  }
+  return out;
+}
+
+// KHR_draco_mesh_compression, with the Draco data made by another tool (Debian's draco_encoder,
+// lossless), in a glTF with an external buffer and in a GLB; checked against the OBJ it was made from.
+TEST(GltfDraco, ReadsPrimitivesCompressedByDracoEncoder) {
+  const std::string encoder = "/usr/bin/draco_encoder";
+  if (!std::filesystem::exists(encoder)) GTEST_SKIP() << "no " << encoder << " (Debian package draco)";
+  testing_files::TempDir dir;
+  ASSERT_TRUE(dir.ok());
+  const std::string obj = testing_paths::shared("cad/spot.obj"), drc = dir.file("spot.drc");
+  const std::string cmd = encoder + " -i '" + obj + "' -o '" + drc + "' -qp 0 -qt 0 > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto want = geom::read_mesh(obj);
+  ASSERT_TRUE(want);
+  auto drc_bytes = geom::read_file(drc);
+  ASSERT_TRUE(drc_bytes);
+
+  // draco_encoder numbers the attributes it reads from an OBJ: position 0, texture coordinate 1.
+  nlohmann::json j = {{"asset", {{"version", "2.0"}}},
+                      {"extensionsUsed", {"KHR_draco_mesh_compression"}},
+                      {"extensionsRequired", {"KHR_draco_mesh_compression"}},
+                      {"buffers", {{{"byteLength", drc_bytes->size()}, {"uri", "spot.drc"}}}},
+                      {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", drc_bytes->size()}}}},
+                      {"accessors",
+                       {{{"componentType", 5126}, {"count", 3229}, {"type", "VEC3"}},
+                        {{"componentType", 5126}, {"count", 3229}, {"type", "VEC2"}},
+                        {{"componentType", 5125}, {"count", 3 * want->triangles.size()}, {"type", "SCALAR"}}}},
+                      {"meshes",
+                       {{{"primitives",
+                          {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}},
+                            {"indices", 2},
+                            {"extensions",
+                             {{"KHR_draco_mesh_compression",
+                               {{"bufferView", 0}, {"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}}}}}}}}}}},
+                      {"nodes", {{{"mesh", 0}}}},
+                      {"scenes", {{{"nodes", {0}}}}},
+                      {"scene", 0}};
+  const std::string gltf = dir.file("spot.gltf");
+  ASSERT_TRUE(geom::write_file_atomic(gltf, j.dump()));
+  auto got = geom::read_mesh(gltf);
+  ASSERT_TRUE(got) << got.status().to_string();
+  EXPECT_EQ(triangle_set(*got), triangle_set(*want));
+  EXPECT_EQ(got->uvs.size(), got->positions.size()) << "TEXCOORD_0 decoded per vertex";
+
+  // The same as a GLB: the Draco data in the BIN chunk.
+  j["buffers"] = {{{"byteLength", drc_bytes->size()}}};
+  std::string json_text = j.dump();
+  while (json_text.size() % 4) json_text += ' ';
+  std::string bin = *drc_bytes;
+  while (bin.size() % 4) bin += '\0';
+  auto u32 = [](uint32_t v) { return std::string{char(v), char(v >> 8), char(v >> 16), char(v >> 24)}; };
+  const std::string glb = "glTF" + u32(2) + u32(uint32_t(12 + 8 + json_text.size() + 8 + bin.size())) +
+                          u32(uint32_t(json_text.size())) + "JSON" + json_text + u32(uint32_t(bin.size())) +
+                          std::string("BIN\0", 4) + bin;
+  ASSERT_TRUE(geom::write_file_atomic(dir.file("spot.glb"), glb));
+  auto from_glb = geom::read_mesh(dir.file("spot.glb"));
+  ASSERT_TRUE(from_glb) << from_glb.status().to_string();
+  EXPECT_EQ(triangle_set(*from_glb), triangle_set(*want));
+
+  // A Draco attribute id the data does not hold is an error naming the file, not a silent drop.
+  j["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["attributes"]["NORMAL"] = 7;
+  j["buffers"] = {{{"byteLength", drc_bytes->size()}, {"uri", "spot.drc"}}};
+  ASSERT_TRUE(geom::write_file_atomic(gltf, j.dump()));
+  auto bad = geom::read_mesh(gltf);
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.status().error(), geom::Error::kBadInput);
+  EXPECT_NE(bad.status().to_string().find("unique id 7"), std::string::npos) << bad.status().to_string();
+}
+
+}  // namespace

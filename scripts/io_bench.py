@@ -1,0 +1,131 @@
+#!/usr/bin/python3
+"""I/O benchmark (issue 13): viscell's grid writers and mesh readers against
+raw writing and reading of the same bytes on the same machine, in one run.
+
+For each output of `viscell voxelize dragon --res 1024 --mode solid`, the
+`write` stage of the JSON report (median of --repeat runs) next to writing the
+same number of bytes raw: numpy's np.save of an array of that size (for .npy,
+the same array shape) and a plain write() of a bytes object, no fsync, and
+dd with conv=fsync for the disk itself. Readers: the `read` stage of
+`viscell info` on the dragon as PLY (ascii, as distributed), binary PLY and
+OBJ, in MB/s, next to np.load of the 1 GiB array.
+
+Usage: /usr/bin/python3 scripts/io_bench.py [--repeat N] [--res R]
+Prints a Markdown table (docs/BENCHMARKS.md keeps the latest figures).
+"""
+import gzip
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+V = os.environ.get("VISCELL", os.path.join(ROOT, "build", "viscell"))
+DATA = os.path.join(ROOT, "..", "shared", "data")
+
+
+def arg(name, default):
+    return type(default)(sys.argv[sys.argv.index(name) + 1]) if name in sys.argv else default
+
+
+def viscell(args):
+    r = subprocess.run([V] + args + ["--json", "--quiet"], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(" ".join(args) + ": " + r.stderr)
+    return json.loads(r.stdout)
+
+
+def timed(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t) * 1000)
+    return statistics.median(times)
+
+
+def raw_write(path, data):
+    with open(path, "wb") as f:
+        f.write(data)
+
+
+def main():
+    repeat = arg("--repeat", 3)
+    res = arg("--res", 1024)
+    tmp = tempfile.mkdtemp(dir=os.environ.get("IO_BENCH_DIR"))
+    try:
+        dragon = os.path.join(tmp, "dragon.ply")
+        with gzip.open(os.path.join(DATA, "scans/dragon_vrip.ply.gz"), "rb") as src, open(dragon, "wb") as dst:
+            shutil.copyfileobj(src, dst)
+        rows = []
+        outputs = [("npy (uint8)", "d.npy", []), ("npy --npy-packed", "p.npy", ["--npy-packed"]),
+                   ("binvox", "d.binvox", []), ("exr (GPU layout)", "d.exr", []),
+                   ("npy (uint8) --fsync", "f.npy", ["--fsync"])]
+        for label, name, extra in outputs:
+            out = os.path.join(tmp, name)
+            ms = []
+            for _ in range(repeat):
+                rep = viscell(["voxelize", dragon, "--res", str(res), "--mode", "solid", "--out", out] + extra)
+                ms.append(rep["timings_ms"]["write"])
+            size = os.path.getsize(out)
+            blob = open(out, "rb").read()
+            if name.endswith(".npy"):
+                arr = np.load(out)
+                ref = timed(lambda: np.save(os.path.join(tmp, "ref.npy"), arr), repeat)
+                ref_name = "np.save"
+                del arr
+            else:
+                ref = timed(lambda: raw_write(os.path.join(tmp, "ref.bin"), blob), repeat)
+                ref_name = "write()"
+            del blob
+            rows.append((label, size, statistics.median(ms), ref_name, ref))
+            os.remove(out)
+        for f in ("ref.npy", "ref.bin"):
+            if os.path.exists(os.path.join(tmp, f)):
+                os.remove(os.path.join(tmp, f))
+        # The disk itself: 1 GiB through dd, without and with fsync.
+        dd = {}
+        for label, flags in (("dd", []), ("dd conv=fsync", ["conv=fsync"])):
+            target = os.path.join(tmp, "dd.bin")
+            dd[label] = timed(lambda: subprocess.run(["dd", "if=/dev/zero", "of=" + target, "bs=16M", "count=64"] +
+                                                     flags, capture_output=True, check=True), repeat)
+            os.remove(target)
+        # Readers.
+        readers = []
+        binary_ply = os.path.join(tmp, "dragon_bin.ply")
+        obj = os.path.join(tmp, "dragon.obj")
+        viscell(["convert", dragon, binary_ply])
+        viscell(["convert", dragon, obj, "--precision", "9"])
+        for label, path in (("PLY ascii (as distributed)", dragon), ("PLY binary", binary_ply), ("OBJ", obj)):
+            ms = statistics.median(viscell(["info", path])["timings_ms"]["read"] for _ in range(repeat))
+            readers.append((label, os.path.getsize(path), ms))
+        big = np.zeros((res, res, res), np.uint8)
+        np.save(os.path.join(tmp, "big.npy"), big)
+        del big
+        np_load = timed(lambda: np.load(os.path.join(tmp, "big.npy")), repeat)
+
+        print("| output of voxelize --res %d --mode solid | bytes | viscell write ms | raw write of the same bytes | "
+              "ms | ratio |" % res)
+        print("|---|---|---|---|---|---|")
+        for label, size, ms, ref_name, ref in rows:
+            print("| %s | %d | %.0f | %s | %.0f | %.2f |" % (label, size, ms, ref_name, ref, ms / ref))
+        for label, ms in dd.items():
+            print("| (disk) %s, 1 GiB | %d | - | - | %.0f | - |" % (label, 1 << 30, ms))
+        print()
+        print("| reader (viscell info, stage read) | bytes | ms | MB/s |")
+        print("|---|---|---|---|")
+        for label, size, ms in readers:
+            print("| %s | %d | %.0f | %.0f |" % (label, size, ms, size / 1e3 / ms))
+        print("| np.load of the 1 GiB uint8 array | %d | %.0f | %.0f |" % (1 << 30, np_load, (1 << 30) / 1e3 / np_load))
+    finally:
+        shutil.rmtree(tmp)
+
+
+if __name__ == "__main__":
+    main()

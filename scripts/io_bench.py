@@ -4,9 +4,9 @@ raw writing and reading of the same bytes on the same machine, in one run.
 
 For each output of `viscell voxelize dragon --res 1024 --mode solid`, the
 `write` stage of the JSON report (median of --repeat runs) next to writing the
-same number of bytes raw: numpy's np.save of an array of that size (for .npy,
-the same array shape) and a plain write() of a bytes object, no fsync, and
-dd with conv=fsync for the disk itself. Readers: the `read` stage of
+same bytes raw into a new file: numpy's np.save of the same array (.npy) or a
+plain write() of the file's bytes, no fsync; and dd of 1 GiB without and with
+conv=fsync for the disk itself. Readers: the `read` stage of
 `viscell info` on the dragon as PLY (ascii, as distributed), binary PLY and
 OBJ, in MB/s, next to np.load of the 1 GiB array.
 
@@ -41,9 +41,13 @@ def viscell(args):
     return json.loads(r.stdout)
 
 
-def timed(fn, repeat):
+def timed(fn, repeat, fresh=None):
+    """Median ms of fn(); with `fresh`, that file is removed before each run (a new file, as an
+    atomic writer makes one)."""
     times = []
     for _ in range(repeat):
+        if fresh and os.path.exists(fresh):
+            os.remove(fresh)
         t = time.perf_counter()
         fn()
         times.append((time.perf_counter() - t) * 1000)
@@ -77,11 +81,13 @@ def main():
             blob = open(out, "rb").read()
             if name.endswith(".npy"):
                 arr = np.load(out)
-                ref = timed(lambda: np.save(os.path.join(tmp, "ref.npy"), arr), repeat)
+                ref_path = os.path.join(tmp, "ref.npy")
+                ref = timed(lambda: np.save(ref_path, arr), repeat, fresh=ref_path)
                 ref_name = "np.save"
                 del arr
             else:
-                ref = timed(lambda: raw_write(os.path.join(tmp, "ref.bin"), blob), repeat)
+                ref_path = os.path.join(tmp, "ref.bin")
+                ref = timed(lambda: raw_write(ref_path, blob), repeat, fresh=ref_path)
                 ref_name = "write()"
             del blob
             rows.append((label, size, statistics.median(ms), ref_name, ref))

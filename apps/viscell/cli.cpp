@@ -101,8 +101,10 @@ Run::Run(std::string command, const CommonOptions& common) : command_(std::move(
   memory_limit_ = lim ? *lim : 0;
 }
 
-void Run::add_input(const std::string& path, const std::string& bytes) {
-  report_["inputs"].push_back({{"path", path}, {"bytes", bytes.size()}, {"sha256", sha256_hex(bytes)}});
+void Run::add_input(const std::string& path, const std::string& bytes) { add_input(path, bytes, sha256_hex(bytes)); }
+
+void Run::add_input(const std::string& path, const std::string& bytes, const std::string& sha256) {
+  report_["inputs"].push_back({{"path", path}, {"bytes", bytes.size()}, {"sha256", sha256}});
 }
 
 void Run::add_output(const std::string& path, const std::string& kind) {

@@ -55,6 +55,8 @@ class Run {
 
   /// Records an input in the report (path, bytes, sha256).
   void add_input(const std::string& path, const std::string& bytes);
+  /// The same with its sha256 already computed (read_input_mesh hashes while it parses).
+  void add_input(const std::string& path, const std::string& bytes, const std::string& sha256);
   /// Records an output file in the report (path, kind, bytes, sha256 of the written file).
   /// Lists an output with its size and, up to kMaxHashedOutputBytes, its sha256 (stage "hash").
   void add_output(const std::string& path, const std::string& kind);

@@ -1,5 +1,6 @@
 // `viscell convert IN OUT`: mesh format conversion.
 #include <cstdio>
+#include <vector>
 
 #include "cli.h"
 #include "geom/file_util.h"
@@ -23,22 +24,29 @@ class ConvertCommand : public Command {
         ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
     auto* ascii = app.add_flag("--ascii", ascii_, "PLY and STL: write text");
     app.add_flag("--binary", binary_, "PLY and STL: write binary (the default)")->excludes(ascii);
-    app.add_option("--draco-level", wo_.draco_level, "Draco compression level, 0 (fast) to 10 (small)")
-        ->check(CLI::Range(0, 10))
-        ->capture_default_str();
-    app.add_option("--quantize-position-bits", wo_.draco_position_bits,
-                   "Draco position quantization bits, 0 = lossless")
-        ->check(CLI::Range(0, 30))
-        ->capture_default_str();
-    app.add_option("--quantize-normal-bits", wo_.draco_normal_bits, "Draco normal quantization bits, 0 = lossless")
-        ->check(CLI::Range(0, 30))
-        ->capture_default_str();
-    app.add_option("--quantize-uv-bits", wo_.draco_uv_bits, "Draco texture-coordinate quantization bits, 0 = lossless")
-        ->check(CLI::Range(0, 30))
-        ->capture_default_str();
-    app.add_option("--quantize-color-bits", wo_.draco_color_bits, "Draco colour quantization bits, 0 = lossless")
-        ->check(CLI::Range(0, 30))
-        ->capture_default_str();
+    app.add_flag("--draco", draco_,
+                 "glTF/GLB: compress the primitives with KHR_draco_mesh_compression (implied by any --draco-level "
+                 "or --quantize-* option with a .gltf/.glb output)");
+    draco_opts_.push_back(
+        app.add_option("--draco-level", wo_.draco_level, "Draco compression level, 0 (fast) to 10 (small)")
+            ->check(CLI::Range(0, 10))
+            ->capture_default_str());
+    draco_opts_.push_back(app.add_option("--quantize-position-bits", wo_.draco_position_bits,
+                                         "Draco position quantization bits, 0 = lossless")
+                              ->check(CLI::Range(0, 30))
+                              ->capture_default_str());
+    draco_opts_.push_back(
+        app.add_option("--quantize-normal-bits", wo_.draco_normal_bits, "Draco normal quantization bits, 0 = lossless")
+            ->check(CLI::Range(0, 30))
+            ->capture_default_str());
+    draco_opts_.push_back(app.add_option("--quantize-uv-bits", wo_.draco_uv_bits,
+                                         "Draco texture-coordinate quantization bits, 0 = lossless")
+                              ->check(CLI::Range(0, 30))
+                              ->capture_default_str());
+    draco_opts_.push_back(
+        app.add_option("--quantize-color-bits", wo_.draco_color_bits, "Draco colour quantization bits, 0 = lossless")
+            ->check(CLI::Range(0, 30))
+            ->capture_default_str());
     app.add_option("--precision", wo_.precision, "significant digits in text formats (17 = exact doubles)")
         ->check(CLI::Range(1, 17))
         ->capture_default_str();
@@ -57,6 +65,13 @@ class ConvertCommand : public Command {
       return fail(geom::Status(geom::Error::kInvalidArgument,
                                "cannot tell the output format of '" + out_ + "' (use --out-format)"));
     wo_.binary = !ascii_;
+    if (wo_.format == geom::MeshFormat::kGltf || wo_.format == geom::MeshFormat::kGlb) {
+      wo_.gltf_draco = draco_;
+      for (const CLI::Option* opt : draco_opts_) wo_.gltf_draco |= opt->count() > 0;
+    } else if (draco_) {
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               "--draco compresses glTF/GLB outputs (for .drc it is the format)"));
+    }
     // "-": the mesh goes to standard output, the summary or report to standard error.
     if (out_ == "-")
       if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
@@ -81,6 +96,8 @@ class ConvertCommand : public Command {
   std::string in_, out_, in_format_, out_format_;
   bool ascii_ = false;
   bool binary_ = false;
+  bool draco_ = false;
+  std::vector<const CLI::Option*> draco_opts_;  // any given: Draco-compressed glTF
   geom::WriteOptions wo_;
 };
 

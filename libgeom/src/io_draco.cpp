@@ -275,7 +275,9 @@ Result<DracoPrimitive> decode_draco_primitive(const unsigned char* data, size_t 
   }
 }
 
-Result<Encoded> encode_drc(const Mesh& in, const WriteOptions& o) {
+Result<Encoded> encode_drc(const Mesh& in, const WriteOptions& o) { return encode_drc(in, o, nullptr); }
+
+Result<Encoded> encode_drc(const Mesh& in, const WriteOptions& o, std::map<std::string, int>* gltf_ids) {
   if (o.draco_level < 0 || o.draco_level > 10)
     return Status(Error::kInvalidArgument,
                   "Draco compression level must be 0 to 10, got " + std::to_string(o.draco_level));
@@ -347,23 +349,26 @@ Result<Encoded> encode_drc(const Mesh& in, const WriteOptions& o) {
     values.reserve(nv * 3);
     for (const Vec3d& p : m.positions)
       for (double c : p) values.push_back(float(c));
-    add_float_attribute(&dm, draco::GeometryAttribute::POSITION, 3, values, vertex_of_point);
+    auto record = [&](const char* name, int id) {
+      if (gltf_ids) (*gltf_ids)[name] = int(dm.attribute(id)->unique_id());
+    };
+    record("POSITION", add_float_attribute(&dm, draco::GeometryAttribute::POSITION, 3, values, vertex_of_point));
     if (!m.normals.empty()) {
       values.clear();
       for (const Vec3d& n : m.normals)
         for (double c : n) values.push_back(float(c));
-      add_float_attribute(&dm, draco::GeometryAttribute::NORMAL, 3, values, vertex_of_point);
+      record("NORMAL", add_float_attribute(&dm, draco::GeometryAttribute::NORMAL, 3, values, vertex_of_point));
     }
     if (!m.uvs.empty()) {
       values.clear();
       for (const Vec2d& uv : m.uvs)
         for (double c : uv) values.push_back(float(c));
-      add_float_attribute(&dm, draco::GeometryAttribute::TEX_COORD, 2, values, vertex_of_point);
+      record("TEXCOORD_0", add_float_attribute(&dm, draco::GeometryAttribute::TEX_COORD, 2, values, vertex_of_point));
     }
     if (!m.colors.empty()) {
       values.clear();
       for (const Vec4f& c : m.colors) values.insert(values.end(), c.begin(), c.end());
-      add_float_attribute(&dm, draco::GeometryAttribute::COLOR, 4, values, vertex_of_point);
+      record("COLOR_0", add_float_attribute(&dm, draco::GeometryAttribute::COLOR, 4, values, vertex_of_point));
     }
     if (with_mat) {
       draco::GeometryAttribute ga;

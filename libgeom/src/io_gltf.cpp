@@ -785,8 +785,80 @@ Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool 
   }
 }
 
+namespace {
+
+// KHR_draco_mesh_compression: one primitive per material used, each its own Draco buffer of the
+// vertices its triangles use; the accessors only describe what the data decodes to.
+Status add_draco_primitives(const Mesh& m, const WriteOptions& o, std::string* bin, nlohmann::ordered_json* views,
+                            nlohmann::ordered_json* accessors, nlohmann::ordered_json* prims) {
+  using json = nlohmann::ordered_json;
+  std::map<int32_t, std::vector<uint32_t>> groups;
+  for (size_t t = 0; t < m.triangles.size(); ++t)
+    groups[m.triangle_materials.empty() ? -1 : m.triangle_materials[t]].push_back(uint32_t(t));
+  for (const auto& [mat, tris] : groups) {
+    Mesh sub;
+    std::vector<uint32_t> local(m.positions.size(), std::numeric_limits<uint32_t>::max());
+    for (uint32_t t : tris) {
+      Tri f;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = m.triangles[t][size_t(k)];
+        if (local[v] == std::numeric_limits<uint32_t>::max()) {
+          local[v] = uint32_t(sub.positions.size());
+          sub.positions.push_back(m.positions[v]);
+          if (!m.normals.empty()) {
+            const Vec3d& n = m.normals[v];
+            const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            sub.normals.push_back(len > 0 && std::isfinite(len) ? Vec3d{n[0] / len, n[1] / len, n[2] / len} : n);
+          }
+          if (!m.uvs.empty()) sub.uvs.push_back({m.uvs[v][0], 1.0 - m.uvs[v][1]});  // top-left uv origin
+          if (!m.colors.empty()) sub.colors.push_back(m.colors[v]);
+        }
+        f[size_t(k)] = local[v];
+      }
+      sub.triangles.push_back(f);
+    }
+    std::map<std::string, int> ids;
+    Result<Encoded> drc = encode_drc(sub, o, &ids);
+    if (!drc) return drc.status();
+    while (bin->size() % 4) *bin += '\0';
+    const size_t off = bin->size();
+    *bin += drc->bytes;
+    views->push_back({{"buffer", 0}, {"byteOffset", off}, {"byteLength", drc->bytes.size()}});
+    json attributes = json::object();
+    auto describe = [&](const char* name, int component_type, size_t count, const char* type) {
+      accessors->push_back({{"componentType", component_type}, {"count", count}, {"type", type}});
+      attributes[name] = int(accessors->size()) - 1;
+    };
+    std::array<double, 3> lo, hi;
+    lo.fill(std::numeric_limits<double>::infinity());
+    hi.fill(-std::numeric_limits<double>::infinity());
+    for (const Vec3d& p : sub.positions)
+      for (int a = 0; a < 3; ++a)
+        lo[a] = std::min(lo[a], double(float(p[a]))), hi[a] = std::max(hi[a], double(float(p[a])));
+    describe("POSITION", 5126, sub.positions.size(), "VEC3");
+    accessors->back()["min"] = lo;
+    accessors->back()["max"] = hi;
+    if (!sub.normals.empty()) describe("NORMAL", 5126, sub.positions.size(), "VEC3");
+    if (!sub.uvs.empty()) describe("TEXCOORD_0", 5126, sub.positions.size(), "VEC2");
+    if (!sub.colors.empty()) describe("COLOR_0", 5126, sub.positions.size(), "VEC4");
+    accessors->push_back({{"componentType", 5125}, {"count", 3 * sub.triangles.size()}, {"type", "SCALAR"}});
+    json p;
+    p["attributes"] = attributes;
+    p["indices"] = int(accessors->size()) - 1;
+    if (mat >= 0) p["material"] = mat;
+    p["mode"] = 4;
+    json ext_attributes = json::object();
+    for (const auto& [name, id] : ids) ext_attributes[name] = id;
+    p["extensions"] = {
+        {"KHR_draco_mesh_compression", {{"bufferView", int(views->size()) - 1}, {"attributes", ext_attributes}}}};
+    prims->push_back(p);
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
 Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) {
-  (void)o;
   Mesh split;
   const Mesh& m = per_vertex_view(in, split);
   const size_t nv = m.positions.size(), nt = m.triangles.size();
@@ -843,64 +915,70 @@ Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) 
       return int(accessors.size()) - 1;
     };
 
-    {  // POSITION with the min/max glTF requires, of the stored float values
-      const size_t off = bin.size();
-      std::array<double, 3> lo, hi;
-      lo.fill(std::numeric_limits<double>::infinity());
-      hi.fill(-std::numeric_limits<double>::infinity());
-      for (const Vec3d& p : m.positions)
-        for (int a = 0; a < 3; ++a) {
-          const float f = float(p[a]);
-          put_f32(&bin, f);
-          lo[a] = std::min(lo[a], double(f));
-          hi[a] = std::max(hi[a], double(f));
-        }
-      const int acc = add_accessor(add_view(off, 34962), 5126, nv, "VEC3");
-      accessors[size_t(acc)]["min"] = lo;
-      accessors[size_t(acc)]["max"] = hi;
-      attributes["POSITION"] = acc;
-    }
-    if (!m.normals.empty()) {
-      const size_t off = bin.size();
-      for (const Vec3d& n : m.normals) {
-        const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        // glTF wants unit normals; a zero (unknown) normal stays zero.
-        for (double c : n) put_f32(&bin, float(len > 0 && std::isfinite(len) ? c / len : c));
-      }
-      attributes["NORMAL"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC3");
-    }
-    if (!m.uvs.empty()) {
-      const size_t off = bin.size();
-      for (const Vec2d& uv : m.uvs) {
-        put_f32(&bin, float(uv[0]));
-        put_f32(&bin, float(1.0 - uv[1]));  // top-left uv origin
-      }
-      attributes["TEXCOORD_0"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC2");
-    }
-    if (!m.colors.empty()) {
-      const size_t off = bin.size();
-      for (const Vec4f& c : m.colors)
-        for (float f : c) put_f32(&bin, f);
-      attributes["COLOR_0"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC4");
-    }
-
-    // One primitive per material used (no material first), sharing the vertices.
-    std::map<int32_t, std::vector<uint32_t>> groups;
-    for (size_t t = 0; t < nt; ++t) {
-      const int32_t mat = m.triangle_materials.empty() ? -1 : m.triangle_materials[t];
-      std::vector<uint32_t>& g = groups[mat];
-      g.insert(g.end(), m.triangles[t].begin(), m.triangles[t].end());
-    }
     json prims = json::array();
-    for (const auto& [mat, idx] : groups) {
-      const size_t off = bin.size();
-      for (uint32_t i : idx) put_u32(&bin, i);
-      json p;
-      p["attributes"] = attributes;
-      p["indices"] = add_accessor(add_view(off, 34963), 5125, idx.size(), "SCALAR");
-      if (mat >= 0) p["material"] = mat;
-      p["mode"] = 4;
-      prims.push_back(p);
+    if (o.gltf_draco) {
+      VISCELL_RETURN_IF_ERROR(add_draco_primitives(m, o, &bin, &views, &accessors, &prims));
+      doc["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+      doc["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+    } else {
+      {  // POSITION with the min/max glTF requires, of the stored float values
+        const size_t off = bin.size();
+        std::array<double, 3> lo, hi;
+        lo.fill(std::numeric_limits<double>::infinity());
+        hi.fill(-std::numeric_limits<double>::infinity());
+        for (const Vec3d& p : m.positions)
+          for (int a = 0; a < 3; ++a) {
+            const float f = float(p[a]);
+            put_f32(&bin, f);
+            lo[a] = std::min(lo[a], double(f));
+            hi[a] = std::max(hi[a], double(f));
+          }
+        const int acc = add_accessor(add_view(off, 34962), 5126, nv, "VEC3");
+        accessors[size_t(acc)]["min"] = lo;
+        accessors[size_t(acc)]["max"] = hi;
+        attributes["POSITION"] = acc;
+      }
+      if (!m.normals.empty()) {
+        const size_t off = bin.size();
+        for (const Vec3d& n : m.normals) {
+          const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+          // glTF wants unit normals; a zero (unknown) normal stays zero.
+          for (double c : n) put_f32(&bin, float(len > 0 && std::isfinite(len) ? c / len : c));
+        }
+        attributes["NORMAL"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC3");
+      }
+      if (!m.uvs.empty()) {
+        const size_t off = bin.size();
+        for (const Vec2d& uv : m.uvs) {
+          put_f32(&bin, float(uv[0]));
+          put_f32(&bin, float(1.0 - uv[1]));  // top-left uv origin
+        }
+        attributes["TEXCOORD_0"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC2");
+      }
+      if (!m.colors.empty()) {
+        const size_t off = bin.size();
+        for (const Vec4f& c : m.colors)
+          for (float f : c) put_f32(&bin, f);
+        attributes["COLOR_0"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC4");
+      }
+
+      // One primitive per material used (no material first), sharing the vertices.
+      std::map<int32_t, std::vector<uint32_t>> groups;
+      for (size_t t = 0; t < nt; ++t) {
+        const int32_t mat = m.triangle_materials.empty() ? -1 : m.triangle_materials[t];
+        std::vector<uint32_t>& g = groups[mat];
+        g.insert(g.end(), m.triangles[t].begin(), m.triangles[t].end());
+      }
+      for (const auto& [mat, idx] : groups) {
+        const size_t off = bin.size();
+        for (uint32_t i : idx) put_u32(&bin, i);
+        json p;
+        p["attributes"] = attributes;
+        p["indices"] = add_accessor(add_view(off, 34963), 5125, idx.size(), "SCALAR");
+        if (mat >= 0) p["material"] = mat;
+        p["mode"] = 4;
+        prims.push_back(p);
+      }
     }
     doc["meshes"] = json::array({{{"primitives", prims}}});
     doc["nodes"] = json::array({{{"mesh", 0}}});

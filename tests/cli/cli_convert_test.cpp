@@ -365,3 +365,26 @@ TEST(ConvertCli, RefusesToWriteDataToATerminal) {
 }
 
 }  // namespace
+
+namespace {
+
+// A Draco option with a glTF output compresses it (it used to be ignored); without one it does not.
+TEST(ConvertCli, DracoLevelCompressesGlb) {
+  const std::string in = testing_paths::shared("cad/spot.obj");
+  const std::string plain = testing_files::process_dir().file("plain.glb");
+  const std::string draco = testing_files::process_dir().file("draco.glb");
+  auto a = testing_cmd::run_command({testing_paths::viscell(), "convert", in, plain, "--quiet"});
+  auto b = testing_cmd::run_command({testing_paths::viscell(), "convert", in, draco, "--draco-level", "7", "--quiet"});
+  ASSERT_EQ(a.exit_code, 0) << a.describe();
+  ASSERT_EQ(b.exit_code, 0) << b.describe();
+  const auto pa = geom::read_file(plain), pb = geom::read_file(draco);
+  ASSERT_TRUE(pa && pb);
+  EXPECT_EQ(pa->find("KHR_draco_mesh_compression"), std::string::npos);
+  EXPECT_NE(pb->find("KHR_draco_mesh_compression"), std::string::npos);
+  EXPECT_LT(pb->size(), pa->size() / 4);
+  auto info = testing_cmd::run_command({testing_paths::viscell(), "info", draco, "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.describe();
+  EXPECT_EQ(nlohmann::json::parse(info.out)["triangles"], 5856);
+}
+
+}  // namespace

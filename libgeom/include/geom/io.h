@@ -56,6 +56,9 @@ struct WriteOptions {
   int draco_normal_bits = 10;
   int draco_uv_bits = 12;
   int draco_color_bits = 8;
+  /// glTF / GLB: compress every primitive with KHR_draco_mesh_compression (the
+  /// draco_* options above), as asset pipelines ship glTF.
+  bool gltf_draco = false;
   /// Significant digits of positions in the text formats (OBJ, OFF, ascii PLY
   /// and STL; in OBJ and OFF of normals and uvs too), as printf's %g; <= 0 or
   /// >= 17 writes the shortest text that reads back as the exact double.

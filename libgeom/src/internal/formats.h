@@ -53,6 +53,9 @@ Result<Encoded> encode_off(const Mesh& mesh, const WriteOptions& o);
 Result<Encoded> encode_stl(const Mesh& mesh, const WriteOptions& o);
 Result<Encoded> encode_gltf(const Mesh& mesh, bool binary, const WriteOptions& o);
 Result<Encoded> encode_drc(const Mesh& mesh, const WriteOptions& o);
+/// encode_drc, also giving the Draco unique id of each attribute under its glTF
+/// name (POSITION, NORMAL, TEXCOORD_0, COLOR_0), for KHR_draco_mesh_compression.
+Result<Encoded> encode_drc(const Mesh& mesh, const WriteOptions& o, std::map<std::string, int>* gltf_ids);
 
 /// Checks what every parser must guarantee of its result: finite positions,
 /// indices in range, attribute arrays of the right sizes, material ids in

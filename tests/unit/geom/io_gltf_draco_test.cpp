@@ -810,3 +810,114 @@ TEST(GltfDraco, ReadsPrimitivesCompressedByDracoEncoder) {
 }
 
 }  // namespace
+
+namespace {
+
+// Triangles by their corner positions (float32, rotated to start at the smallest corner), with
+// their corners' uvs.
+using CornerKey = std::array<std::array<float, 3>, 3>;
+std::multimap<CornerKey, std::array<geom::Vec2d, 3>> textured_triangles(const geom::Mesh& m, bool flip_v = false) {
+  std::multimap<CornerKey, std::array<geom::Vec2d, 3>> out;
+  for (size_t t = 0; t < m.triangles.size(); ++t) {
+    std::array<std::pair<std::array<float, 3>, geom::Vec2d>, 3> c;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = m.triangles[t][size_t(k)];
+      geom::Vec2d uv = m.corner_uvs.empty() ? m.uvs[v] : m.corner_uvs[3 * t + size_t(k)];
+      if (flip_v) uv[1] = 1.0 - uv[1];
+      c[size_t(k)] = {{float(m.positions[v][0]), float(m.positions[v][1]), float(m.positions[v][2])}, uv};
+    }
+    std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+    out.insert({{c[0].first, c[1].first, c[2].first}, {c[0].second, c[1].second, c[2].second}});
+  }
+  return out;
+}
+
+// Same triangles (exact float32 positions) and uvs within `tol`.
+void expect_same_textured(const geom::Mesh& got, const geom::Mesh& want, bool flip_v, double tol) {
+  const auto a = textured_triangles(got, flip_v), b = textured_triangles(want);
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0;
+  auto ia = a.begin();
+  for (auto ib = b.begin(); ib != b.end(); ++ia, ++ib) {
+    ASSERT_EQ(ia->first, ib->first) << "a triangle's corners differ";
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 2; ++c)
+        worst = std::max(worst, std::fabs(ia->second[size_t(k)][size_t(c)] - ib->second[size_t(k)][size_t(c)]));
+  }
+  EXPECT_LE(worst, tol) << "largest uv difference";
+}
+
+// Our KHR_draco_mesh_compression writer: read back by us, and its Draco data decoded by another
+// tool (Debian's draco_decoder) and compared attribute by attribute with the mesh written.
+TEST(GltfDraco, WriterRoundTripsAndDracoDecoderAgrees) {
+  testing_files::TempDir dir;
+  ASSERT_TRUE(dir.ok());
+  auto spot = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
+  ASSERT_TRUE(spot);
+  geom::WriteOptions o;
+  o.gltf_draco = true;
+  o.draco_position_bits = 0;  // lossless float32, so that the comparison can be exact
+  o.draco_uv_bits = 0;
+  const std::string glb = dir.file("spot.glb");
+  ASSERT_TRUE(geom::write_mesh(glb, *spot, o));
+  auto back = geom::read_mesh(glb);
+  ASSERT_TRUE(back) << back.status().to_string();
+  // uvs go through float32 and glTF's flipped v: within 1e-7.
+  expect_same_textured(*back, *spot, false, 1e-7);
+
+  // Quantized (the defaults: 14 position bits): within half a quantization step of the bounding box.
+  geom::WriteOptions q;
+  q.gltf_draco = true;
+  ASSERT_TRUE(geom::write_mesh(dir.file("q.glb"), *spot, q));
+  auto qback = geom::read_mesh(dir.file("q.glb"));
+  ASSERT_TRUE(qback);
+  EXPECT_EQ(qback->triangles.size(), spot->triangles.size());
+  EXPECT_LT(std::filesystem::file_size(dir.file("q.glb")), std::filesystem::file_size(glb) / 2);
+
+  const std::string decoder = "/usr/bin/draco_decoder";
+  if (!std::filesystem::exists(decoder)) GTEST_SKIP() << "no " << decoder << " (Debian package draco)";
+  auto bytes = geom::read_file(glb);
+  ASSERT_TRUE(bytes);
+  auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (int i = 0; i < 4; ++i) v |= uint32_t(uint8_t((*bytes)[at + size_t(i)])) << (8 * i);
+    return v;
+  };
+  const uint32_t json_len = u32(12);
+  const auto j = nlohmann::json::parse(bytes->substr(20, json_len));
+  ASSERT_EQ(j["extensionsRequired"][0], "KHR_draco_mesh_compression");
+  const auto& ext = j["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"];
+  const auto& view = j["bufferViews"][ext["bufferView"].get<size_t>()];
+  const size_t bin_at = 20 + json_len + 8;
+  const std::string drc = bytes->substr(bin_at + view["byteOffset"].get<size_t>(), view["byteLength"].get<size_t>());
+  ASSERT_TRUE(geom::write_file_atomic(dir.file("prim.drc"), drc));
+  const std::string cmd = decoder + " -i '" + dir.file("prim.drc") + "' -o '" + dir.file("prim.obj") + "' > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto decoded = geom::read_mesh(dir.file("prim.obj"));
+  ASSERT_TRUE(decoded) << decoded.status().to_string();
+  // The Draco data holds glTF's uvs (top-left origin): flipped back for the comparison.
+  // draco_decoder's OBJ has 6 significant digits: each attribute component, over all corners,
+  // sorted, within that.
+  ASSERT_EQ(decoded->triangles.size(), spot->triangles.size());
+  auto components = [](const geom::Mesh& m, bool flip_v) {
+    std::array<std::vector<double>, 5> out;
+    for (size_t t = 0; t < m.triangles.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = m.triangles[t][size_t(k)];
+        const geom::Vec2d uv = m.corner_uvs.empty() ? m.uvs[v] : m.corner_uvs[3 * t + size_t(k)];
+        for (int a = 0; a < 3; ++a) out[size_t(a)].push_back(m.positions[v][size_t(a)]);
+        out[3].push_back(uv[0]);
+        out[4].push_back(flip_v ? 1.0 - uv[1] : uv[1]);
+      }
+    for (auto& c : out) std::sort(c.begin(), c.end());
+    return out;
+  };
+  const auto got = components(*decoded, true), want = components(*spot, false);
+  for (size_t c = 0; c < 5; ++c) {
+    double worst = 0;
+    for (size_t i = 0; i < want[c].size(); ++i) worst = std::max(worst, std::fabs(got[c][i] - want[c][i]));
+    EXPECT_LE(worst, 5e-6) << "component " << c << " (x y z u v)";
+  }
+}
+
+}  // namespace

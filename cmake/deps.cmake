@@ -15,6 +15,7 @@ find_package(TinyGLTF REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(PNG REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # TetGen has no CMake config in Debian: find the header and libtet, define TETLIBRARY.
 find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)

@@ -9,4 +9,4 @@ target_link_libraries(geom
   # different copy of tinygltf under the same symbol names, and the first
   # library on the link line wins (io_gltf.cpp checks it at run time).
   PRIVATE TinyGLTF::TinyGLTF CGAL::CGAL Eigen3::Eigen OpenMeshCore OpenMeshTools draco::draco tetgen::tetgen
-          nlohmann_json::nlohmann_json TBB::tbb meshoptimizer::meshoptimizer)
+          nlohmann_json::nlohmann_json TBB::tbb meshoptimizer::meshoptimizer ZLIB::ZLIB)

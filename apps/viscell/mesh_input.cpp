@@ -48,7 +48,10 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
 
 void add_mesh_input(CLI::App& app, const std::string& name, std::string& path, std::string& in_format,
                     const std::string& what) {
-  app.add_option(name, path, what + " (" + geom::mesh_format_list() + "; - for standard input)")->required();
+  app.add_option(
+         name, path,
+         what + " (" + geom::mesh_format_list() + ", also gzip-compressed as NAME.EXT.gz; - for standard input)")
+      ->required();
   add_in_format_option(app, in_format);
 }
 

@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <atomic>
@@ -20,6 +21,61 @@
 namespace geom {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+bool has_gz_suffix(const std::string& path) {
+  return path.size() > 3 &&
+         (path.compare(path.size() - 3, 3, ".gz") == 0 || path.compare(path.size() - 3, 3, ".GZ") == 0);
+}
+
+Result<std::string> gunzip(const std::string& gz, const std::string& path, uint64_t max_bytes) {
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK)
+    return Status(Error::kInternal, "zlib: cannot start inflating", FileLoc{path});
+  std::string out;
+  // gzip's trailer holds the size mod 2^32: a first guess for the allocation.
+  if (gz.size() >= 4) {
+    uint32_t isize = 0;
+    for (int i = 0; i < 4; ++i) isize |= uint32_t(uint8_t(gz[gz.size() - 4 + size_t(i)])) << (8 * i);
+    out.reserve(std::min<uint64_t>(isize, max_bytes));
+  }
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(gz.data()));
+  size_t in_left = gz.size();
+  char buf[1 << 16];
+  int rc = Z_OK;
+  while (true) {
+    if (zs.avail_in == 0 && in_left > 0) {
+      zs.avail_in = uInt(std::min<size_t>(in_left, size_t(1) << 30));
+      in_left -= zs.avail_in;
+    }
+    zs.next_out = reinterpret_cast<Bytef*>(buf);
+    zs.avail_out = sizeof buf;
+    rc = inflate(&zs, Z_NO_FLUSH);
+    out.append(buf, sizeof buf - zs.avail_out);
+    if (out.size() > max_bytes) {
+      inflateEnd(&zs);
+      return Status(Error::kResourceLimit,
+                    "decompressed, the file exceeds the limit of " + std::to_string(max_bytes) + " bytes",
+                    FileLoc{path});
+    }
+    if (rc == Z_STREAM_END) {
+      if (zs.avail_in == 0 && in_left == 0) break;
+      inflateReset(&zs);  // another gzip member follows
+      continue;
+    }
+    if (rc != Z_OK && rc != Z_BUF_ERROR) break;
+    if (rc == Z_BUF_ERROR && zs.avail_in == 0 && in_left == 0) break;  // truncated
+  }
+  const int64_t at = int64_t(zs.total_in);
+  inflateEnd(&zs);
+  if (rc != Z_STREAM_END)
+    return Status(Error::kBadInput, std::string("gzip data is ") + (rc == Z_BUF_ERROR ? "truncated" : "corrupt"),
+                  FileLoc{path, 0, at});
+  return out;
+}
+
+}  // namespace
 
 Result<std::string> read_file(const std::string& path, uint64_t max_bytes) {
   if (path == "-") {
@@ -41,6 +97,7 @@ Result<std::string> read_file(const std::string& path, uint64_t max_bytes) {
   in.seekg(0);
   std::string data(static_cast<size_t>(size), '\0');
   if (size > 0 && !in.read(data.data(), size)) return Status(Error::kIo, "read failed", FileLoc{path});
+  if (has_gz_suffix(path)) return gunzip(data, path, max_bytes);
   return data;
 }
 

@@ -18,7 +18,10 @@ std::string mesh_format_list() {
 }
 
 MeshFormat format_from_path(const std::string& path) {
-  auto f = parse_mesh_format(lower_extension(path));
+  std::string ext = lower_extension(path);
+  // NAME.ply.gz: read_file decompresses it; the format is the one before ".gz".
+  if (ext == "gz") ext = lower_extension(path.substr(0, path.size() - 3));
+  auto f = parse_mesh_format(ext);
   return f ? *f : MeshFormat::kAuto;
 }
 

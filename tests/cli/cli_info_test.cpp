@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "geom/file_util.h"
 #include "run_command.h"
 #include "test_files.h"
 #include "test_names.h"
@@ -263,6 +264,45 @@ TEST(CliInfo, ReaderWarningsAreInTheReport) {
   ASSERT_EQ(clean.exit_code, 0) << clean.describe();
   EXPECT_TRUE(nlohmann::json::parse(clean.out)["warnings"].is_array());
   EXPECT_TRUE(nlohmann::json::parse(clean.out)["warnings"].empty());
+}
+
+}  // namespace
+
+namespace {
+
+// NAME.EXT.gz is read decompressed (by zlib), as gzip -c writes it, concatenated members too;
+// broken gzip data is bad input naming the file.
+TEST(CliInfo, ReadsGzipCompressedInputs) {
+  const std::string off = testing_paths::shared("scans/bunny-closed.off");
+  const std::string gz = testing_files::process_dir().file("bunny.off.gz");
+  const std::string two = testing_files::process_dir().file("two_members.off.gz");
+  // Two members: the OFF's first 1000 bytes, then the rest.
+  auto z =
+      testing_cmd::run_command({"/bin/sh", "-c",
+                                "gzip -c \"$0\" > \"$1\" && (head -c 1000 \"$0\" | gzip -c; tail -c +1001 \"$0\" | "
+                                "gzip -c) > \"$2\"",
+                                off, gz, two});
+  ASSERT_EQ(z.exit_code, 0) << z.describe();
+  auto plain = testing_cmd::run_command({testing_paths::viscell(), "info", off, "--json"});
+  ASSERT_EQ(plain.exit_code, 0) << plain.describe();
+  const auto want = nlohmann::json::parse(plain.out);
+  for (const std::string& f : {gz, two}) {
+    auto r = testing_cmd::run_command({testing_paths::viscell(), "info", f, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    const auto got = nlohmann::json::parse(r.out);
+    EXPECT_EQ(got["triangles"], want["triangles"]) << f;
+    EXPECT_EQ(got["area"], want["area"]) << f;
+    EXPECT_EQ(got["inputs"][0]["sha256"], want["inputs"][0]["sha256"]) << "the hash is of the decompressed bytes";
+  }
+  // Truncated and corrupt gzip data.
+  auto bytes = geom::read_file(off);
+  ASSERT_TRUE(bytes);
+  const std::string cut = testing_files::process_dir().file("cut.off.gz");
+  auto c = testing_cmd::run_command({"/bin/sh", "-c", "head -c 20000 \"$0\" > \"$1\"", gz, cut});
+  ASSERT_EQ(c.exit_code, 0);
+  auto r = testing_cmd::run_command({testing_paths::viscell(), "info", cut});
+  EXPECT_EQ(r.exit_code, 2) << r.describe();
+  EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -13,8 +13,10 @@ namespace geom {
 /// The default largest file read whole.
 inline constexpr uint64_t kMaxFileBytes = uint64_t(16) << 30;
 
-/// Reads a whole file ("-" = standard input). Fails with kIo when it cannot
-/// be opened and kResourceLimit when it is larger than `max_bytes`.
+/// Reads a whole file ("-" = standard input); a path ending in ".gz" is
+/// decompressed (gzip, concatenated members too). Fails with kIo when it
+/// cannot be opened, kBadInput when its gzip data is broken, and
+/// kResourceLimit when it (decompressed) is larger than `max_bytes`.
 Result<std::string> read_file(const std::string& path, uint64_t max_bytes = kMaxFileBytes);
 
 /// Reads `path` whole and returns decode(bytes, path, args...): the read_X

@@ -2,7 +2,7 @@
 #include "mesh_input.h"
 
 #include <filesystem>
-#include <thread>
+#include <future>
 
 #include "geom/file_util.h"
 
@@ -35,13 +35,12 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
   auto bytes = geom::read_file(path, ro.max_file_bytes);
   if (!bytes) return bytes.status();
   // SHA-256 runs at 130-260 MB/s: hashed on another thread while the file is parsed.
-  std::string sha;
-  std::thread hasher([&] { sha = sha256_hex(*bytes); });
+  // (a future: joined even if parsing throws)
+  auto hasher = std::async(std::launch::async, [&] { return sha256_hex(*bytes); });
   std::vector<geom::Warning> warnings;
   ro.warnings = &warnings;
   auto mesh = geom::parse_mesh(*bytes, path == "-" ? "<stdin>" : path, ro);
-  hasher.join();
-  run.add_input(path, *bytes, sha);
+  run.add_input(path, *bytes, hasher.get());
   for (const geom::Warning& w : warnings) run.warn(w);
   return mesh;
 }

@@ -139,8 +139,9 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
 namespace {
 
 // The output formats, checked before any work is done.
-geom::Status check_output_path(const std::string& path, bool perspective) {
-  const std::string ext = geom::lower_extension(path);
+geom::Status check_output_path(const std::string& path, const std::string& ext, bool perspective) {
+  if (path == "-" && ext.empty())
+    return geom::Status(geom::Error::kInvalidArgument, "--out -: standard output needs --out-format npy|binvox|exr");
   if (ext != "npy" && ext != "binvox" && ext != "exr")
     return geom::Status(geom::Error::kInvalidArgument, "--out '" + path + "': expected a .npy, .binvox or .exr file");
   if (ext == "binvox" && perspective)
@@ -151,9 +152,8 @@ geom::Status check_output_path(const std::string& path, bool perspective) {
 }
 
 // Writes a path accepted by check_output_path.
-geom::Status write_output(const std::string& path, const vis::Slicemap& s, bool skip_32nd_bit, bool npy_packed,
-                          Run& run) {
-  const std::string ext = geom::lower_extension(path);
+geom::Status write_output(const std::string& path, const std::string& ext, const vis::Slicemap& s, bool skip_32nd_bit,
+                          bool npy_packed, Run& run) {
   const vis::GridSpec& g = s.grid();
   if (ext == "npy") return vis::write_slicemap_npy(path, s, npy_packed);
   if (ext == "binvox") {
@@ -193,15 +193,22 @@ class VoxelizeCommand : public Command {
   const char* summary() const override { return "slicemap voxelization (surface, solid, conservative)"; }
   void add_options(CLI::App& app) override {
     add_voxelize_options(app, args_);
-    app.add_option("--out", out_, "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout)");
+    app.add_option("--out", out_,
+                   "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout); - = standard output "
+                   "(with --out-format; the report then goes to standard error)");
+    app.add_option("--out-format", out_format_, "output format, overriding the extension")
+        ->check(CLI::IsMember({"npy", "binvox", "exr"}));
     app.add_flag("--skip-32nd-bit", skip32_, ".exr: 31 cells per 32-bit channel (ch. 7 §3.6 sidebox)");
     app.add_flag("--npy-packed", npy_packed_,
                  ".npy: 8 voxels per byte, uint8 (NX, NY, ceil(NZ/8)); numpy.unpackbits(a, axis=2, "
                  "bitorder='little')[..., :NZ] is the dense grid");
   }
   int execute(Run& run) override {
+    const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
     if (!out_.empty()) {
-      if (geom::Status s = check_output_path(out_, !args_.eye.empty()); !s) return fail(s);
+      if (geom::Status s = check_output_path(out_, ext, !args_.eye.empty()); !s) return fail(s);
+      if (out_ == "-")
+        if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
       if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
         return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
     }
@@ -222,7 +229,7 @@ class VoxelizeCommand : public Command {
     }
     // The estimate, checked before anything is allocated (exit 4). The .npy and binvox writers
     uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());
-    if (!out_.empty() && geom::lower_extension(out_) != "exr")
+    if (!out_.empty() && ext != "exr")
       // stream from the words: a slab of 64 planes of 64-bit rows (8 bytes per NY·NZ) and two chunks.
       est += 10 * uint64_t(grid.res[1]) * uint64_t(grid.res[2]) + (uint64_t(32) << 20);
     if (geom::Status s = run.check_memory(est, "voxelization"); !s) return fail(s);
@@ -236,9 +243,9 @@ class VoxelizeCommand : public Command {
     if (!out_.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_output(out_, *sm, skip32_, npy_packed_, run); !s) return fail(s);
+        if (geom::Status s = write_output(out_, ext, *sm, skip32_, npy_packed_, run); !s) return fail(s);
       }
-      run.add_output(out_, geom::lower_extension(out_));
+      run.add_output(out_, ext);
     }
     auto& r = run.report();
     report_voxelization(grid, opt, st, r);
@@ -257,6 +264,7 @@ class VoxelizeCommand : public Command {
   std::string out_;
   bool skip32_ = false;
   bool npy_packed_ = false;
+  std::string out_format_;
 };
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "geom/file_util.h"
 #include "geom/io.h"
 #include "run_command.h"
 #include "test_files.h"
@@ -269,6 +270,31 @@ TEST(CliVoxelize, PackedNpyIsWhatNumpyUnpacks) {
     auto py = run_command({python, "-c", script, packed});
     EXPECT_EQ(py.exit_code, 0) << "axis " << ax << ": " << py.describe();
   }
+}
+
+}  // namespace
+
+namespace {
+
+// --out - streams the grid to standard output (numpy reads it from a pipe); the report goes to stderr.
+TEST(CliVoxelize, StandardOutputPipeline) {
+  const std::string python = "/usr/bin/python3";
+  if (run_command({python, "-c", "import numpy"}).exit_code != 0) GTEST_SKIP() << "no numpy for " << python;
+  const std::string report = process_dir().file("stdout_report.json");
+  auto r = run_command({"/bin/sh", "-c",
+                        "\"$0\" voxelize \"$1\" --bbox 0 0 0 1 1 1 --res 20 16 24 --out - --out-format npy --json "
+                        "2>\"$2\" | \"$3\" -c 'import numpy as np, sys, io; "
+                        "a = np.load(io.BytesIO(sys.stdin.buffer.read())); print(a.shape, int(a.sum()))'",
+                        testing_paths::viscell(), box_obj(), report, python});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  auto ii = inside_range(0.13, 0.71, 20), jj = inside_range(0.21, 0.83, 16), kk = inside_range(0.37, 0.64, 24);
+  EXPECT_EQ(r.out, "(20, 16, 24) " + std::to_string(ii.size() * jj.size() * kk.size()) + "\n");
+  auto rep = geom::read_file(report);
+  ASSERT_TRUE(rep);
+  EXPECT_EQ(json::parse(*rep)["set_voxels"].get<uint64_t>(), ii.size() * jj.size() * kk.size());
+  // Without --out-format, "-" has no format to give.
+  auto bad = run_command({testing_paths::viscell(), "voxelize", box_obj(), "--out", "-"});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
 }
 
 }  // namespace

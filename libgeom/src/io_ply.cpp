@@ -153,6 +153,33 @@ class BinarySource {
 
   FileLoc record_loc() const { return FileLoc{path_, 0, static_cast<int64_t>(record_)}; }
 
+  // Raw access for the fixed-layout fast paths of read_element.
+  const unsigned char* here() const { return reinterpret_cast<const unsigned char*>(s_.data()) + pos_; }
+  size_t left() const { return s_.size() - pos_; }
+  size_t offset() const { return pos_; }
+  void advance(size_t n) { pos_ += n; }
+  bool swapped() const { return swap_; }
+  FileLoc loc_at(size_t byte) const { return FileLoc{path_, 0, static_cast<int64_t>(byte)}; }
+  // One value of type t at p as a double (the file's byte order).
+  static double value(PlyType t, const unsigned char* p, bool swap) {
+    unsigned char b[8];
+    const size_t n = type_size(t);
+    std::memcpy(b, p, n);
+    if (swap) std::reverse(b, b + n);
+    switch (t) {
+      case PlyType::kInt8: return static_cast<int8_t>(b[0]);
+      case PlyType::kUint8: return b[0];
+      case PlyType::kInt16: return load<int16_t>(b);
+      case PlyType::kUint16: return load<uint16_t>(b);
+      case PlyType::kInt32: return load<int32_t>(b);
+      case PlyType::kUint32: return load<uint32_t>(b);
+      case PlyType::kFloat32: return load<float>(b);
+      case PlyType::kFloat64: return load<double>(b);
+      case PlyType::kInvalid: return 0;
+    }
+    return 0;
+  }
+
  private:
   template <class T>
   static T load(const unsigned char* b) {
@@ -235,6 +262,132 @@ struct Body {
   bool any_tex = false;
 };
 
+// Stores scalar v of vertex i under the property's role.
+inline void store_vertex_value(const Property& p, size_t i, double v, Body& body, bool has_normals, bool has_uvs,
+                               bool has_colors, bool has_alpha) {
+  switch (p.role) {
+    case Role::kX: body.positions[i][0] = v; break;
+    case Role::kY: body.positions[i][1] = v; break;
+    case Role::kZ: body.positions[i][2] = v; break;
+    case Role::kNx:
+      if (has_normals) body.normals[i][0] = v;
+      break;
+    case Role::kNy:
+      if (has_normals) body.normals[i][1] = v;
+      break;
+    case Role::kNz:
+      if (has_normals) body.normals[i][2] = v;
+      break;
+    case Role::kU:
+      if (has_uvs) body.uvs[i][0] = v;
+      break;
+    case Role::kV:
+      if (has_uvs) body.uvs[i][1] = v;
+      break;
+    case Role::kR:
+      if (has_colors) body.colors[i][0] = static_cast<float>(v / color_scale(p.type));
+      break;
+    case Role::kG:
+      if (has_colors) body.colors[i][1] = static_cast<float>(v / color_scale(p.type));
+      break;
+    case Role::kB:
+      if (has_colors) body.colors[i][2] = static_cast<float>(v / color_scale(p.type));
+      break;
+    case Role::kA:
+      if (has_colors && has_alpha) body.colors[i][3] = static_cast<float>(v / color_scale(p.type));
+      break;
+    default: break;
+  }
+}
+
+// Binary elements of a fixed layout without a Status per value: vertices of scalars, and faces of
+// one vertex index list among scalars. Returns false (nothing consumed) for any other layout or a
+// truncated element, which the general path then reads and reports.
+bool read_binary_fast(BinarySource& src, const Element& e, Body& body, bool has_normals, bool has_uvs, bool has_colors,
+                      bool has_alpha, Status* status) {
+  const bool swap = src.swapped();
+  const uint64_t nv = body.positions.size();
+  if (e.kind == ElementKind::kVertex) {
+    size_t size = 0;
+    std::vector<std::pair<size_t, const Property*>> used;
+    for (const Property& p : e.props) {
+      if (p.is_list) return false;
+      if (p.role != Role::kSkip) used.push_back({size, &p});
+      size += type_size(p.type);
+    }
+    if (size == 0 || uint64_t(e.count) > src.left() / size) return false;
+    const unsigned char* base = src.here();
+    const size_t start = src.offset();
+    for (int64_t r = 0; r < e.count; ++r) {
+      const unsigned char* rec = base + size_t(r) * size;
+      for (const auto& [off, p] : used)
+        store_vertex_value(*p, size_t(r), BinarySource::value(p->type, rec + off, swap), body, has_normals, has_uvs,
+                           has_colors, has_alpha);
+      const Vec3d& q = body.positions[size_t(r)];
+      if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
+        *status = bad_input("vertex " + std::to_string(r) + " has a non-finite coordinate",
+                            src.loc_at(start + size_t(r) * size));
+        return true;
+      }
+    }
+    src.advance(size_t(e.count) * size);
+    return true;
+  }
+  if (e.kind != ElementKind::kFace) return false;
+  const Property* list = nullptr;
+  for (const Property& p : e.props)
+    if (p.is_list) {
+      if (p.role != Role::kIndices || list) return false;  // texture lists and others: general path
+      list = &p;
+    }
+  if (!list) return false;
+  const unsigned char* p0 = src.here();
+  const unsigned char* end = p0 + src.left();
+  const unsigned char* at = p0;
+  const size_t start = src.offset();
+  const size_t count_size = type_size(list->count_type), item = type_size(list->type);
+  for (int64_t r = 0; r < e.count; ++r) {
+    const unsigned char* rec = at;
+    for (const Property& p : e.props) {
+      if (!p.is_list) {
+        if (size_t(end - at) < type_size(p.type)) return false;
+        at += type_size(p.type);
+        continue;
+      }
+      if (size_t(end - at) < count_size) return false;
+      const double cnt = BinarySource::value(p.count_type, at, swap);
+      at += count_size;
+      const FileLoc loc = src.loc_at(start + size_t(rec - p0));
+      if (cnt < 0) {
+        *status = bad_input("negative list count " + std::to_string(static_cast<int64_t>(cnt)) + " in element '" +
+                                e.name + "' record " + std::to_string(r),
+                            loc);
+        return true;
+      }
+      const uint64_t n = static_cast<uint64_t>(cnt);
+      if (n < 3) {
+        *status = bad_input("face with " + std::to_string(n) + " vertices (face " + std::to_string(r) + ")", loc);
+        return true;
+      }
+      if (n > size_t(end - at) / item) return false;
+      for (uint64_t k = 0; k < n; ++k, at += item) {
+        const double v = BinarySource::value(p.type, at, swap);
+        if (v < 0 || v >= static_cast<double>(nv)) {
+          *status = bad_input("face " + std::to_string(r) + " uses vertex " + std::to_string(static_cast<int64_t>(v)) +
+                                  " but there are " + std::to_string(nv) + " vertices",
+                              loc);
+          return true;
+        }
+        body.corners.push_back(static_cast<uint32_t>(v));
+      }
+      body.start.push_back(body.corners.size());
+    }
+    body.tex_ok = false;  // a face without texcoords clears it, as in the general path
+  }
+  src.advance(size_t(at - p0));
+  return true;
+}
+
 template <class Source>
 Status read_element(Source& src, const Element& e, Body& body, bool has_normals, bool has_uvs, bool has_colors,
                     bool has_alpha) {
@@ -247,6 +400,12 @@ Status read_element(Source& src, const Element& e, Body& body, bool has_normals,
       for (const Property& p : e.props) size += type_size(p.type);
       return src.skip_records(static_cast<uint64_t>(e.count), size, e);
     }
+    Status st = Status::ok();
+    // A truncated element is left to the general path; the lists it may have consumed are undone.
+    const size_t corners = body.corners.size(), starts = body.start.size();
+    if (read_binary_fast(src, e, body, has_normals, has_uvs, has_colors, has_alpha, &st)) return st;
+    body.corners.resize(corners);
+    body.start.resize(starts);
   }
   std::vector<double> tc;
   std::vector<int64_t> strip;
@@ -263,40 +422,7 @@ Status read_element(Source& src, const Element& e, Body& body, bool has_normals,
           continue;
         }
         VISCELL_RETURN_IF_ERROR(src.scalar(p.type, v, e, r));
-        const size_t i = static_cast<size_t>(r);
-        switch (p.role) {
-          case Role::kX: body.positions[i][0] = v; break;
-          case Role::kY: body.positions[i][1] = v; break;
-          case Role::kZ: body.positions[i][2] = v; break;
-          case Role::kNx:
-            if (has_normals) body.normals[i][0] = v;
-            break;
-          case Role::kNy:
-            if (has_normals) body.normals[i][1] = v;
-            break;
-          case Role::kNz:
-            if (has_normals) body.normals[i][2] = v;
-            break;
-          case Role::kU:
-            if (has_uvs) body.uvs[i][0] = v;
-            break;
-          case Role::kV:
-            if (has_uvs) body.uvs[i][1] = v;
-            break;
-          case Role::kR:
-            if (has_colors) body.colors[i][0] = static_cast<float>(v / color_scale(p.type));
-            break;
-          case Role::kG:
-            if (has_colors) body.colors[i][1] = static_cast<float>(v / color_scale(p.type));
-            break;
-          case Role::kB:
-            if (has_colors) body.colors[i][2] = static_cast<float>(v / color_scale(p.type));
-            break;
-          case Role::kA:
-            if (has_colors && has_alpha) body.colors[i][3] = static_cast<float>(v / color_scale(p.type));
-            break;
-          default: break;
-        }
+        store_vertex_value(p, static_cast<size_t>(r), v, body, has_normals, has_uvs, has_colors, has_alpha);
         continue;
       }
       double cnt = 0;

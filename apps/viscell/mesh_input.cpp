@@ -2,6 +2,7 @@
 #include "mesh_input.h"
 
 #include <filesystem>
+#include <fstream>
 #include <future>
 
 #include "geom/file_util.h"
@@ -29,8 +30,16 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
   // again for binary formats and less for text: refuse early, before reading.
   std::error_code ec;
   if (path != "-") {
-    const auto size = std::filesystem::file_size(path, ec);
-    if (!ec) VISCELL_RETURN_IF_ERROR(run.check_memory(3 * uint64_t(size), "reading '" + path + "'"));
+    uint64_t size = std::filesystem::file_size(path, ec);
+    // A .gz is held compressed and decompressed: its trailer gives the size (mod 2^32).
+    if (!ec && size >= 4 && geom::lower_extension(path) == "gz") {
+      std::ifstream in(path, std::ios::binary);
+      unsigned char t[4] = {0, 0, 0, 0};
+      in.seekg(-4, std::ios::end);
+      if (in.read(reinterpret_cast<char*>(t), 4))
+        size += uint64_t(t[0]) | uint64_t(t[1]) << 8 | uint64_t(t[2]) << 16 | uint64_t(t[3]) << 24;
+    }
+    if (!ec) VISCELL_RETURN_IF_ERROR(run.check_memory(3 * size, "reading '" + path + "'"));
   }
   auto bytes = geom::read_file(path, ro.max_file_bytes);
   if (!bytes) return bytes.status();

@@ -159,9 +159,9 @@ geom::Status write_output(const std::string& path, const std::string& ext, const
   if (ext == "binvox") {
     const int dim = std::max({g.res[0], g.res[1], g.res[2]});
     const double h0 = g.cell_size(0);
-    for (int a = 1; a < 3; ++a)
-      if (std::fabs(g.cell_size(a) - h0) > 1e-9 * std::fabs(h0))
-        run.warn("binvox_not_cubic", "binvox assumes cubic voxels; this grid's cells are not cubic (scale uses dx)");
+    auto differs = [&](int a) { return std::fabs(g.cell_size(a) - h0) > 1e-9 * std::fabs(h0); };
+    if (differs(1) || differs(2))  // one warning, not one per axis
+      run.warn("binvox_not_cubic", "binvox assumes cubic voxels; this grid's cells are not cubic (scale uses dx)");
     return vis::write_slicemap_binvox(path, s, g.min, dim * h0);
   }
   {  // exr

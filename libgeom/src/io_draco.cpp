@@ -95,27 +95,35 @@ struct KeyHash {
   }
 };
 
+// A Draco triangle mesh from `size` bytes; `what` starts the messages ("Draco", ...).
+Result<std::unique_ptr<draco::Mesh>> decode_draco_mesh(const char* data, size_t size, const std::string& what,
+                                                       const FileLoc& loc) {
+  draco::DecoderBuffer buf;
+  buf.Init(data, size);
+  auto type = draco::Decoder::GetEncodedGeometryType(&buf);
+  if (!type.ok()) return bad_input(what + ": " + type.status().error_msg_string(), loc);
+  if (type.value() == draco::POINT_CLOUD)
+    return bad_input(what + ": the data holds a point cloud (no faces), not a triangle mesh", loc);
+  if (type.value() != draco::TRIANGULAR_MESH) return bad_input(what + ": not a Draco mesh", loc);
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&buf);
+  if (!decoded.ok()) {
+    const std::string why = decoded.status().error_msg_string();
+    return bad_input(what + ": " + (why.empty() ? std::string("the mesh cannot be decoded") : why), loc);
+  }
+  std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
+  if (!dm) return bad_input(what + ": the mesh cannot be decoded", loc);
+  return dm;
+}
+
 }  // namespace
 
 Result<Mesh> parse_drc(const std::string& bytes, const std::string& path) {
   const FileLoc loc{path};
   try {
-    draco::DecoderBuffer buf;
-    buf.Init(bytes.data(), bytes.size());
-    auto type = draco::Decoder::GetEncodedGeometryType(&buf);
-    if (!type.ok()) return bad_input("Draco: " + type.status().error_msg_string(), loc);
-    if (type.value() == draco::POINT_CLOUD)
-      return bad_input("Draco: the file holds a point cloud (no faces), not a triangle mesh", loc);
-    if (type.value() != draco::TRIANGULAR_MESH) return bad_input("Draco: not a Draco mesh", loc);
-
-    draco::Decoder decoder;
-    auto decoded = decoder.DecodeMeshFromBuffer(&buf);
-    if (!decoded.ok()) {
-      const std::string why = decoded.status().error_msg_string();
-      return bad_input("Draco: " + (why.empty() ? std::string("the mesh cannot be decoded") : why), loc);
-    }
-    const std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
-    if (!dm) return bad_input("Draco: the mesh cannot be decoded", loc);
+    Result<std::unique_ptr<draco::Mesh>> decoded = decode_draco_mesh(bytes.data(), bytes.size(), "Draco", loc);
+    if (!decoded) return decoded.status();
+    const std::unique_ptr<draco::Mesh> dm = std::move(*decoded);
 
     const draco::PointAttribute* pos = dm->GetNamedAttribute(draco::GeometryAttribute::POSITION);
     if (!pos) return bad_input("Draco: the mesh has no POSITION attribute", loc);
@@ -235,16 +243,10 @@ Result<Mesh> parse_drc(const std::string& bytes, const std::string& path) {
 Result<DracoPrimitive> decode_draco_primitive(const unsigned char* data, size_t size,
                                               const std::map<std::string, int>& ids, const FileLoc& loc) {
   try {
-    draco::DecoderBuffer buf;
-    buf.Init(reinterpret_cast<const char*>(data), size);
-    draco::Decoder decoder;
-    auto decoded = decoder.DecodeMeshFromBuffer(&buf);
-    if (!decoded.ok()) {
-      const std::string why = decoded.status().error_msg_string();
-      return bad_input("glTF Draco primitive: " + (why.empty() ? std::string("cannot be decoded") : why), loc);
-    }
-    const std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
-    if (!dm) return bad_input("glTF Draco primitive: cannot be decoded", loc);
+    Result<std::unique_ptr<draco::Mesh>> decoded =
+        decode_draco_mesh(reinterpret_cast<const char*>(data), size, "glTF Draco primitive", loc);
+    if (!decoded) return decoded.status();
+    const std::unique_ptr<draco::Mesh> dm = std::move(*decoded);
     DracoPrimitive out;
     out.points = dm->num_points();
     for (const auto& [name, id] : ids) {

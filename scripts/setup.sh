@@ -18,7 +18,8 @@ PACKAGES=(
   libembree-dev libopenexr-dev libimath-dev libtet1.5-dev tetgen libdraco-dev draco libopenmesh-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libfmt-dev
   libpng-dev libtinygltf-dev libssl-dev zlib1g-dev libmeshoptimizer-dev
-  python3 python3-numpy
+  libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
+  python3 python3-numpy python3-matplotlib python3-yaml snakemake parallel chromium
 )
 
 missing=()

@@ -26,3 +26,10 @@ viscell_test_exe(cli_tests cli "cli/*_test.cpp" geom vis nlohmann_json::nlohmann
 if(TARGET cli_tests)
   add_dependencies(cli_tests viscell)
 endif()
+
+# The asset pipelines end to end (Snakemake, viscell_step.py, report.py, headless
+# Chromium): Debian's python3, which has numpy and matplotlib. Skipped, with
+# the reason, where snakemake is not installed.
+add_test(NAME pipeline.end_to_end COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/test_pipeline.py)
+set_tests_properties(pipeline.end_to_end PROPERTIES LABELS pipeline TIMEOUT 900 SKIP_REGULAR_EXPRESSION "skipped '"
+  ENVIRONMENT "VISCELL=$<TARGET_FILE:viscell>;VISCELL_SHARED_DATA=${VISCELL_SHARED_DATA}")

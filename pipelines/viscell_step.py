@@ -115,14 +115,21 @@ def build_command(spec, upstream):
     elif step == "check_voxelize":
         cmd = [v, "check", "voxelize", mesh]
     elif step == "visibility":
-        files["shadow"] = f"{base}.png"
-        cmd = [v, "visibility", mesh, "--out-shadow", files["shadow"]]
+        # The hidden-samples bits too: the report measures a hough variant
+        # against an exact one bit for bit.
+        files["shadow"], files["hidden"] = f"{base}.png", f"{base}.npy"
+        cmd = [v, "visibility", mesh, "--out-shadow", files["shadow"], "--out-hidden", files["hidden"]]
     elif step == "penumbra":
         files["drawing"] = f"{base}.svg"
         cmd = [v, "penumbra", mesh, "--out", files["drawing"]]
     elif step == "simplify":
         files["mesh"] = f"{base}.{spec['mesh_format']}"
         cmd = [v, "simplify", mesh, "--out", files["mesh"]]
+        has_viewcell = any(k in params for k in VIEWCELL_FLAGS)
+        if params.get("method", "vd" if has_viewcell else "qem") == "vd":
+            # vd's bound is over its mapping: evaluate measures at its pairs.
+            files["mapping"] = f"{base}.map"
+            cmd += ["--out-mapping", files["mapping"]]
     elif step == "evaluate":
         # The simplification's own input and viewcell, measured independently.
         simplified = upstream["simplified"]
@@ -131,6 +138,8 @@ def build_command(spec, upstream):
             if key in simplified["params"] and key not in params:
                 params[key] = simplified["params"][key]
         cmd = [v, "simplify", "--evaluate", original, simplified["mesh"]]
+        if simplified.get("mapping"):
+            cmd += ["--mapping", simplified["mapping"]]
     else:
         raise ValueError(f"unknown step {step}")
     cmd += flags_from_params(params) + ["--threads", str(spec.get("threads", 1)), "--json"]
@@ -147,7 +156,8 @@ def upstream_state(spec):
         if role == "mesh":
             state["mesh"] = env["files"]["mesh"]
         elif role == "simplified":
-            state["simplified"] = {"mesh": env["files"]["mesh"], "mesh_in": env["mesh_in"], "params": env["params"]}
+            state["simplified"] = {"mesh": env["files"]["mesh"], "mesh_in": env["mesh_in"], "params": env["params"],
+                                   "mapping": env["files"].get("mapping")}
         # role "after": ordering only (check_voxelize after voxelize).
     return state, None
 

@@ -117,7 +117,8 @@ def key_results(env):
         return [("hidden fraction", r.get("hidden_fraction")), ("method", r.get("method")),
                 ("samples", r.get("num_samples"))]
     if s == "penumbra":
-        return [(k, r.get(k)) for k in ("regions", "triangles", "bound") if k in r]
+        return [("regions", r.get("region_count")), ("unbounded", r.get("unbounded_regions")),
+                ("total area", r.get("total_area")), ("bound", r.get("bound")), ("light", r.get("light"))]
     return []
 
 
@@ -134,6 +135,8 @@ def error_points(envs):
       rules, knob: the variant, usually the resolution);
     evaluate (or simplify's own evaluation): the measured angular error against
       the simplification time (series: method);
+    visibility: the mismatch rate of a hough variant's hidden samples with an
+      exact variant of the same asset, against the sampling time;
     repair: the two-sided Hausdorff distance against the repair time."""
     idx = by_key(envs)
     pts = {}
@@ -164,6 +167,15 @@ def error_points(envs):
             series = ((simp or {}).get("report") or {}).get("method") or "?"
             pts.setdefault("simplify: measured angular error (degrees)", []).append(
                 (e["asset"], series, e["variant"], a["time_ms"], err))
+        elif s == "visibility" and r.get("method") != "exact":
+            ref = exact_visibility_of(envs, e)
+            t = (r.get("timings_ms") or {}).get("visibility")
+            if ref is None or t is None:
+                continue
+            rate = hidden_mismatch_rate(e, ref)
+            if rate is not None:
+                pts.setdefault("visibility: mismatch rate of the hidden samples with the exact method", []).append(
+                    (e["asset"], r.get("method"), e["variant"], t, rate))
         elif s == "repair" and r.get("written"):
             h = (r.get("change") or {}).get("hausdorff")
             t = (r.get("timings_ms") or {}).get("repair")
@@ -171,6 +183,32 @@ def error_points(envs):
                 pts.setdefault("repair: Hausdorff distance to the input", []).append(
                     (e["asset"], r.get("fallback_used") or "none", e["variant"], t, h))
     return pts
+
+
+def exact_visibility_of(envs, e):
+    """The exact variant of the same asset, receiver map and samples, if the run has one."""
+    r = e["report"] or {}
+    for o in envs:
+        ro = o.get("report") or {}
+        if (o["asset"] == e["asset"] and o["step"] == "visibility" and o["status"] == "ok"
+                and ro.get("method") == "exact" and ro.get("receiver_res") == r.get("receiver_res")
+                and ro.get("num_samples") == r.get("num_samples")):
+            return o
+    return None
+
+
+def hidden_mismatch_rate(e, ref):
+    """Differing hidden-sample bits / (texels x samples), from the two --out-hidden
+    maps (uint64, H x W x words; bits past the sample count are 0 in both)."""
+    a, b = (e.get("files") or {}).get("hidden"), (ref.get("files") or {}).get("hidden")
+    if not a or not b or not os.path.exists(a) or not os.path.exists(b):
+        return None
+    x, y = np.load(a, mmap_mode="r"), np.load(b, mmap_mode="r")
+    if x.shape != y.shape:
+        return None
+    diff = np.bitwise_xor(np.asarray(x), np.asarray(y)).view(np.uint8)
+    n = (e["report"] or {}).get("num_samples") or 64 * x.shape[2]
+    return int(np.unpackbits(diff).sum()) / (x.shape[0] * x.shape[1] * n)
 
 
 def png_data_uri(fig):
@@ -304,9 +342,7 @@ def error_measure(e, points):
         for p in pts:
             if p[0] == e["asset"] and p[2] == e["variant"] and measure.startswith(
                     {"check_voxelize": "voxelize", "evaluate": "simplify", "simplify": "simplify",
-                     "repair": "repair"}.get(e["step"], "-")):
-                if e["step"] == "voxelize":
-                    continue
+                     "repair": "repair", "visibility": "visibility"}.get(e["step"], "-")):
                 return measure.split(": ", 1)[1], p[4]
     return "", ""
 
@@ -362,7 +398,8 @@ table{border-collapse:collapse;font-size:13px;margin:8px 0 20px}
 td,th{border:1px solid #ccc;padding:3px 7px;vertical-align:top;text-align:left}
 th{background:#f2f2f2} .ok{color:#1a7f37} .failed{color:#b42318;font-weight:bold} .skipped{color:#888}
 .err{font-family:monospace;font-size:12px;color:#b42318} figure{display:inline-block;margin:6px;vertical-align:top}
-figcaption{font-size:12px;color:#444;max-width:600px} img.pic{max-width:600px;border:1px solid #ddd}
+figcaption{font-size:12px;color:#444;max-width:600px}
+img.pic{max-width:600px;min-width:256px;border:1px solid #ddd;image-rendering:pixelated}
 img.plot{max-width:100%} small{color:#666}
 """
 

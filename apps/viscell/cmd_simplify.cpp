@@ -11,9 +11,11 @@
 
 #include "check/simplify_check.h"
 #include "cli.h"
+#include "geom/file_util.h"
 #include "geom/io.h"
 #include "geom/simplify.h"
 #include "geom/stopwatch.h"
+#include "geom/validity.h"
 #include "geom/vec.h"
 #include "mesh_input.h"
 
@@ -85,11 +87,16 @@ class SimplifyCommand : public Command {
         ->capture_default_str();
     app.add_flag("--evaluate", evaluate_,
                  "measure a given simplification instead: inputs ORIG SIMPLIFIED, with a viewcell");
+    app.add_option("--mapping", mapping_in_,
+                   "with --evaluate: measure the pairs of this mapping file ('mx my mz sx sy sz' per line, as "
+                   "--out-mapping writes) instead of closest points; the bound vd proves is over its mapping");
   }
 
   int execute(Run& run) override {
     if (auto s = build_viewcell(run); !s) return fail(s);
     if (auto s = resolve_theta(); !s) return fail(s);
+    if (!mapping_in_.empty() && !evaluate_)
+      return fail(geom::Status(geom::Error::kInvalidArgument, "--mapping needs --evaluate ORIG SIMPLIFIED"));
     if (evaluate_) return execute_evaluate(run);
     return execute_batch(run);
   }
@@ -382,14 +389,19 @@ class SimplifyCommand : public Command {
     StageTimer t(run, "evaluate");
     const geom::Box3 box = geom::bounding_box(*orig);
     const auto viewpoints = check::sample_viewpoints(cell_, box.min, box.max, density_);
-    auto pairs = check::closest_point_images(*orig, *simp, std::max<size_t>(samples_, 1), run.common().seed);
+    geom::Result<check::PointImages> pairs =
+        mapping_in_.empty()
+            ? check::closest_point_images(*orig, *simp, std::max<size_t>(samples_, 1), run.common().seed)
+            : read_mapping_pairs(run);
     if (!pairs) return fail(pairs.status());
-    const auto ev = check::evaluate_images(*pairs, cell_, viewpoints, nullptr);
+    // With a mapping, also how far its images lie from the simplified surface (a wrong file shows there).
+    const auto ev = check::evaluate_images(*pairs, cell_, viewpoints, mapping_in_.empty() ? nullptr : &*simp);
     auto& r = run.report();
     r["triangles_in"] = orig->num_triangles();
     r["triangles_out"] = simp->num_triangles();
     r["measured_error_deg"] = geom::rad_to_deg(ev.max_error);
-    r["measured_with"] = "closest point";
+    r["measured_with"] = mapping_in_.empty() ? "closest point" : "mapping";
+    if (!mapping_in_.empty()) r["max_image_offset"] = ev.max_image_offset;
     r["worst_viewpoint"] = point_json(ev.worst_viewpoint);
     r["worst_point"] = point_json(ev.worst_point);
     r["worst_image"] = point_json(ev.worst_image);
@@ -403,6 +415,18 @@ class SimplifyCommand : public Command {
           "measured error %.6g deg (closed form over the same pairs %.6g deg) over %zu points x %zu viewpoints\n",
           geom::rad_to_deg(ev.max_error), geom::rad_to_deg(ev.closed_form_max_error), ev.pairs, ev.viewpoints);
     return over ? kExitCheckFailed : kExitOk;
+  }
+
+  geom::Result<check::PointImages> read_mapping_pairs(Run& run) const {
+    auto bytes = geom::read_file(mapping_in_, uint64_t(4) << 30);
+    if (!bytes) return bytes.status();
+    run.add_input(mapping_in_, *bytes);
+    auto pp = geom::parse_point_pairs3(*bytes, mapping_in_);
+    if (!pp) return pp.status();
+    check::PointImages pairs;
+    pairs.points = std::move(pp->m);
+    pairs.images = std::move(pp->s);
+    return pairs;
   }
 
   static void print_table(const nlohmann::json& rows) {
@@ -422,7 +446,7 @@ class SimplifyCommand : public Command {
   }
 
   std::vector<std::string> inputs_;
-  std::string in_format_, out_, out_dir_, out_format_, method_name_, viewcell_path_, mapping_out_;
+  std::string in_format_, out_, out_dir_, out_format_, method_name_, viewcell_path_, mapping_out_, mapping_in_;
   std::vector<double> halfspaces_, planes_, eye_;
   std::vector<int> res_;
   double theta_deg_ = 0, pixels_ = 0, fov_deg_ = 0, ratio_ = 0;

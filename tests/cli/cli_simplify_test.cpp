@@ -1,7 +1,8 @@
 // CLI tests of `viscell simplify`: a batch over a folder keeps its structure,
 // reports one row per asset and exits 3 when one fails; vd's measured error
 // (the independent evaluation) stays within the proven bound; --out-mapping
-// lists every input vertex; --evaluate measures a given pair of meshes.
+// lists every input vertex; --evaluate measures a given pair of meshes, at
+// closest points or at the pairs of a mapping file (--mapping).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -82,6 +84,36 @@ TEST(CliSimplify, MappingFileAndEvaluate) {
   EXPECT_EQ(r.exit_code, 0) << r.describe();
   EXPECT_LE(je["measured_error_deg"].get<double>(), 0.3);
   EXPECT_GT(je["measured_error_deg"].get<double>(), 0.0);
+  // The same pair measured at the mapping's pairs: what vd proves; the images lie on the output.
+  // clang-format off
+  json jm = run_json({"--evaluate", in, t.file("g.obj"), "--mapping", t.file("map.txt"),
+                      "--eye", "0", "0", "-200", "--theta-deg", "0.3"}, r);
+  // clang-format on
+  EXPECT_EQ(r.exit_code, 0) << r.describe();
+  EXPECT_EQ(jm["measured_with"], "mapping");
+  EXPECT_EQ(jm["evaluated_pairs"].get<size_t>(), lines);
+  EXPECT_LE(jm["measured_error_deg"].get<double>(), 0.3);
+  EXPECT_LT(jm["max_image_offset"].get<double>(), 1e-9);
+  // A mapping whose images are moved off the surface (x + 1) is caught: offset and error grow.
+  {
+    std::ifstream src(t.file("map.txt"));
+    std::ofstream bad(t.file("bad_map.txt"));
+    double mx, my, mz, sx, sy, sz;
+    while (std::getline(src, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream ls(line);
+      ls >> mx >> my >> mz >> sx >> sy >> sz;
+      bad.precision(17);
+      bad << mx << ' ' << my << ' ' << mz << ' ' << sx + 1.0 << ' ' << sy << ' ' << sz << '\n';
+    }
+  }
+  // clang-format off
+  json jb = run_json({"--evaluate", in, t.file("g.obj"), "--mapping", t.file("bad_map.txt"),
+                      "--eye", "0", "0", "-200", "--theta-deg", "0.3"}, r);
+  // clang-format on
+  EXPECT_EQ(r.exit_code, 3) << r.describe();
+  EXPECT_GT(jb["max_image_offset"].get<double>(), 0.5);
+  EXPECT_GT(jb["measured_error_deg"].get<double>(), 0.3);
 }
 
 TEST(CliSimplify, SameBitsAnyThreadCount) {
@@ -132,6 +164,9 @@ TEST(CliSimplify, ClearErrors) {
   EXPECT_NE(r.err.find("viewcell"), std::string::npos) << r.err;
   run_json({in, "--method", "meshopt", "--eye", "0", "0", "5", "--theta-deg", "0.1"}, r);
   EXPECT_EQ(r.exit_code, 1) << r.describe();
+  run_json({in, "--mapping", "m.txt", "--eye", "0", "0", "5"}, r);
+  EXPECT_EQ(r.exit_code, 1) << r.describe();
+  EXPECT_NE(r.err.find("--mapping needs --evaluate"), std::string::npos) << r.err;
 }
 
 }  // namespace

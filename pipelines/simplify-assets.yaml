@@ -3,10 +3,12 @@
 # the independent evaluation from a half-space viewcell one bounding-box
 # diagonal above each asset (halfspace-above-bbox: a pipeline convenience
 # that becomes --halfspace per asset). Keys: see voxelize-assets.yaml.
-#   scripts/pipeline.sh pipelines/simplify-assets.yaml
+#   scripts/pipeline.sh pipelines/simplify-assets.yaml            # about 2 minutes on 2 cores
+# One asset, because vd is slow on larger ones (issue 15): on the 12.9k-
+# triangle fandisk each vd variant ran over 5 minutes here. Add assets (or a
+# folder) to the list; drop the vd variants for a quick batch.
 assets:
   - ../shared/data/cad/spot.obj
-  - ../shared/data/cad/fandisk.obj
 out: results/simplify-assets
 steps: [repair, simplify, evaluate]
 params:

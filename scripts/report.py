@@ -219,7 +219,7 @@ def png_data_uri(fig):
 
 
 def plot_measure(title, points):
-    """One panel per asset; per series a line through its knobs in time order.
+    """One panel per asset; per series a line through its variants (natural order).
     Zero errors sit on a floor line (hollow markers): log axes have no 0."""
     assets = sorted({p[0] for p in points})
     cols = min(3, len(assets))
@@ -230,7 +230,7 @@ def plot_measure(title, points):
     series_all = sorted({p[1] for p in points})
     for ax, asset in zip(axes.flat, assets):
         for si, series in enumerate(series_all):
-            sp = sorted((p for p in points if p[0] == asset and p[1] == series), key=lambda p: p[3])
+            sp = sorted((p for p in points if p[0] == asset and p[1] == series), key=lambda p: natural_key(p[2]))
             if not sp:
                 continue
             xs = [max(p[3], 1e-3) for p in sp]

@@ -24,7 +24,7 @@ PY
 MESH="$DATA/cad/spot.obj"   # 5,856 triangles, closed
 PATCHES=(--source -0.65 -0.55 2 1.3 0 0 0 1.1 0 --receiver -1.5 -1.5 -1.5 3 0 0 0 3 0)
 $V visibility "$MESH" "${PATCHES[@]}" --receiver-res 64 64 --samples 1024 --source-mask "$OUT/neon.png" \
-  --source-texture "$OUT/colours.png" --decorrelate --bound hull-one-sided --backface-culling \
+  --source-texture "$OUT/colours.png" --decorrelate --bound hull-one-sided --backface-culling on \
   --out-shadow "$OUT/shadow_rgb.png" --out-rays "$OUT/rays.ply" --max-rays 5000 --json > "$OUT/report.json"
 "$PY" - "$OUT" <<'PY'
 import json, sys

@@ -9,7 +9,7 @@ source "$(dirname "$0")/lib/common.bash"
 MESH="$DATA/cad/spot.obj"   # 5,856 triangles, closed; z ∈ [-0.67, 1.05]
 PATCHES=(--source -0.65 -0.55 2 1.3 0 0 0 1.1 0 --receiver -1.5 -1.5 -1.5 3 0 0 0 3 0 --receiver-res 32 32)
 
-$V visibility "$MESH" "${PATCHES[@]}" --samples 64 --bound hull --backface-culling \
+$V visibility "$MESH" "${PATCHES[@]}" --samples 64 --bound hull --backface-culling on \
   --out-hidden "$OUT/hidden.npy" --out-shadow "$OUT/shadow.png" --json |
   "$PY" -c 'import json,sys; d=json.load(sys.stdin); print("exact:", d["hidden_fraction"], d["stats"]["fragments"], "fragments")'
 "$PY" - "$OUT/hidden.npy" <<'PY'

@@ -30,10 +30,12 @@ class VisibilityCheckCommand : public Command {
   int execute(Run& run) override {
     VisibilityProblem p;
     if (geom::Status s = resolve_visibility_args(args_, run.common().seed, p); !s) return fail(s);
-    vis::VisibilityOptions exact_opt = p.options;
-    exact_opt.method = vis::BitmaskMethod::kExact;
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
+    nlohmann::json chosen = nlohmann::json::object();
+    if (geom::Status s = resolve_visibility_auto(*mesh, args_, p, run, chosen); !s) return fail(s);
+    vis::VisibilityOptions exact_opt = p.options;
+    exact_opt.method = vis::BitmaskMethod::kExact;
     const uint64_t est = vis::estimate_visibility_bytes(p.width, p.height, p.samples.size(), exact_opt) +
                          check::estimate_visibility_check_bytes(p.width, p.samples.size(), mesh->num_triangles());
     if (geom::Status s = run.check_memory(est, "check visibility"); !s) return fail(s);
@@ -51,6 +53,9 @@ class VisibilityCheckCommand : public Command {
     const check::VisibilityCheckCounts& c = *checked;
     auto& r = run.report();
     r["check"] = "visibility";
+    r["auto"] = chosen;
+    r["backface_culling"] = p.options.backface_culling;
+    r["bound"] = vis::to_string(p.options.bound);
     report_visibility_problem(args_, p, r);
     r["pairs"] = c.pairs;
     r["stats"] = visibility_stats_json(st);

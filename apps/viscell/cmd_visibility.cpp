@@ -5,9 +5,11 @@
 // sources, height-field receivers, swapped orientation, decorrelation).
 #include "cmd_visibility.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
+#include "geom/diagnostics.h"
 #include "geom/file_util.h"
 #include "mesh_input.h"
 #include "vis/bitmask_rays.h"
@@ -62,14 +64,20 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
       ->expected(2)
       ->check(CLI::Range(4, 8192))
       ->capture_default_str();
+  std::vector<std::string> bounds = geom::enum_names(vis::kRegionBoundNames);
+  bounds.push_back("auto");
   app.add_option("--bound", a.bound,
                  "influence region: aabb (the thesis) | hull | hull-one-sided (the hull from the source behind the "
-                 "triangle only; needs --backface-culling)")
-      ->check(CLI::IsMember(geom::enum_names(vis::kRegionBoundNames)))
+                 "triangle only; needs back-face culling) | auto (hull-one-sided with culling, else hull)")
+      ->check(CLI::IsMember(bounds))
       ->capture_default_str();
   app.add_flag("--no-shaft-culling", a.no_shaft_culling, "rasterize triangles outside the shaft too");
-  app.add_flag("--backface-culling", a.backface_culling,
-               "skip triangles front-facing for the whole source (closed, outward-oriented casters only)");
+  app.add_option("--backface-culling", a.backface_culling,
+                 "skip triangles front-facing for the whole source: on (refused for casters that are not closed "
+                 "and outward) | off | auto (on where it cannot change a bit: closed, consistently outward casters "
+                 "whose bounding box neither patch meets)")
+      ->check(CLI::IsMember({"on", "off", "auto"}))
+      ->capture_default_str();
   app.add_flag("--no-early-out", a.no_early_out, "evaluate texels whose mask is already full");
   CLI::Option* mask = app.add_option(
       "--source-mask", a.source_mask,
@@ -136,19 +144,101 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   }
   auto method = vis::parse_bitmask_method(a.method);
   if (!method) return for_flag("--method", method.status());
-  auto bound = vis::parse_region_bound(a.bound);
-  if (!bound) return for_flag("--bound", bound.status());
   p.options.method = *method;
-  p.options.bound = *bound;
+  if (a.bound != "auto") {  // auto is decided with the casters (resolve_visibility_auto)
+    auto bound = vis::parse_region_bound(a.bound);
+    if (!bound) return for_flag("--bound", bound.status());
+    p.options.bound = *bound;
+  }
   p.options.hough_theta = a.hough_res[0];
   p.options.hough_r = a.hough_res[1];
   p.options.shaft_culling = !a.no_shaft_culling;
-  p.options.backface_culling = a.backface_culling;
+  p.options.backface_culling = a.backface_culling == "on";
   p.options.early_out = !a.no_early_out;
   p.options.decorrelate = a.decorrelate;
   p.options.decorrelation_seed = seed;
   // Offsets follow the density of the pattern before the mask dropped samples.
   p.options.decorrelation_range = 0.5 / std::sqrt(double(p.pattern_samples));
+  return geom::Status::ok();
+}
+
+namespace {
+
+// Why back-face culling would change bits for these casters, or "" when it cannot.
+std::string culling_unsafe_reason(const geom::MeshDiagnostics& d) {
+  if (d.triangles == 0) return "no casters";
+  if (!d.closed)
+    return "the casters are not closed (" + std::to_string(d.boundary_edges) + " boundary, " +
+           std::to_string(d.non_manifold_edges) + " non-manifold edges)";
+  if (!d.consistently_oriented)
+    return "the casters are not consistently oriented (" + std::to_string(d.inconsistent_edges) + " edges)";
+  if (d.inward_components > 0)
+    return std::to_string(d.inward_components) + " component(s) of the casters are oriented inward";
+  return "";
+}
+
+// The box of the patch's points at (u, v) in [u0, u1] x [v0, v1], widened by
+// `widen` world units on every side (receiver heights).
+geom::Box3 patch_box(const vis::Patch& patch, double u0, double u1, double v0, double v1, double widen) {
+  geom::Box3 b;
+  for (int a = 0; a < 3; ++a) {
+    const double c[4] = {
+        patch.corner[a] + u0 * patch.u[a] + v0 * patch.v[a], patch.corner[a] + u1 * patch.u[a] + v0 * patch.v[a],
+        patch.corner[a] + u0 * patch.u[a] + v1 * patch.v[a], patch.corner[a] + u1 * patch.u[a] + v1 * patch.v[a]};
+    const double pad = widen + 1e-9 * (std::fabs(c[0]) + std::fabs(c[3]) + 1.0);  // rounding of at()
+    b.min[a] = *std::min_element(c, c + 4) - pad;
+    b.max[a] = *std::max_element(c, c + 4) + pad;
+  }
+  return b;
+}
+
+bool boxes_meet(const geom::Box3& a, const geom::Box3& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.max[k] < b.min[k] || b.max[k] < a.min[k]) return false;
+  return true;
+}
+
+}  // namespace
+
+geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArgs& a, VisibilityProblem& p, Run& run,
+                                     nlohmann::json& auto_report) {
+  const geom::MeshDiagnostics d = geom::diagnose(mesh);
+  const std::string unsafe = culling_unsafe_reason(d);
+  if (a.backface_culling == "on" && !unsafe.empty())
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--backface-culling on would give wrong bits: " + unsafe + " (use auto or off)");
+  // A pair end inside or on the casters' solid could lose its only blocker to culling.
+  // The samples' (u, v) range (a pattern file or decorrelation may leave [0, 1]), the texels' heights.
+  const vis::PairPoints points = p.pair_points();
+  const double h = points.max_offset();
+  double u0 = 0, u1 = 1, v0 = 0, v1 = 1;
+  for (const auto& sm : p.samples)
+    u0 = std::min(u0, sm[0]), u1 = std::max(u1, sm[0]), v0 = std::min(v0, sm[1]), v1 = std::max(v1, sm[1]);
+  const double lift =
+      p.heights.empty() ? 0.0 : std::max(std::fabs(points.min_height()), std::fabs(points.max_height()));
+  std::string meets;
+  if (boxes_meet(patch_box(p.sample_patch, u0 - h, u1 + h, v0 - h, v1 + h, 0.0), d.bbox))
+    meets = p.swapped ? "the receiver patch" : "the source patch";
+  else if (boxes_meet(patch_box(p.texel_patch, 0, 1, 0, 1, lift), d.bbox))
+    meets = p.swapped ? "the source patch" : "the receiver patch";
+  if (a.backface_culling == "auto") {
+    std::string reason = !unsafe.empty()  ? unsafe
+                         : !meets.empty() ? meets + " meets the casters' bounding box"
+                                          : "closed, consistently outward casters apart from both patches";
+    p.options.backface_culling = unsafe.empty() && meets.empty();
+    auto_report["backface_culling"] = {{"chosen", p.options.backface_culling}, {"reason", reason}};
+  } else if (a.backface_culling == "on" && !meets.empty()) {
+    run.warn("backface_culling_patch_meets_casters",
+             meets +
+                 " meets the casters' bounding box: a pair ending inside or on the solid may lose its blocker "
+                 "to back-face culling (auto would not cull here)");
+  }
+  if (a.bound == "auto") {
+    p.options.bound = p.options.backface_culling ? vis::RegionBound::kHullOneSided : vis::RegionBound::kHull;
+    auto_report["bound"] = {{"chosen", vis::to_string(p.options.bound)},
+                            {"reason", p.options.backface_culling ? "back-face culling is on"
+                                                                  : "no back-face culling: the two-sided hull"}};
+  }
   return geom::Status::ok();
 }
 
@@ -239,6 +329,8 @@ class VisibilityCommand : public Command {
     if (geom::Status s = run.check_memory(est, "visibility"); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
+    nlohmann::json chosen = nlohmann::json::object();
+    if (geom::Status s = resolve_visibility_auto(*mesh, args_, p, run, chosen); !s) return fail(s);
     vis::VisibilityStats st;
     p.options.progress = run.progress_sink();
     auto map = [&] {
@@ -274,6 +366,9 @@ class VisibilityCommand : public Command {
       r["rays_written"] = rays.rays.size();
     }
     r["method"] = args_.method;
+    r["auto"] = chosen;
+    r["backface_culling"] = p.options.backface_culling;
+    r["bound"] = vis::to_string(p.options.bound);
     report_visibility_problem(args_, p, r);
     r["stats"] = visibility_stats_json(st);
     const double total = double(texels) * double(p.samples.size());

@@ -19,8 +19,8 @@ struct VisibilityArgs {
   std::string pattern = "grid";
   std::string method = "exact";
   std::vector<int> hough_res{512, 512};
-  std::string bound = "aabb";
-  bool no_shaft_culling = false, backface_culling = false, no_early_out = false;
+  std::string bound = "auto", backface_culling = "auto";
+  bool no_shaft_culling = false, no_early_out = false;
   std::string source_mask, source_texture, receiver_height;
   bool swap = false, decorrelate = false;
 };
@@ -54,6 +54,13 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a);
 /// Reads the mask, texture and height files and builds the problem. Errors
 /// name the file (kBadInput → exit 2).
 geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, VisibilityProblem& p);
+/// Decides --backface-culling auto and --bound auto from the casters and the
+/// patches (culling only where it cannot change a bit: closed, consistently
+/// outward casters whose bounding box the patches do not meet), refuses
+/// --backface-culling on for casters that would give wrong bits, and reports
+/// the choices with their reasons in `auto_report`. Warnings go to `run`.
+geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArgs& a, VisibilityProblem& p, Run& run,
+                                     nlohmann::json& auto_report);
 /// The stats as a JSON object.
 nlohmann::json visibility_stats_json(const vis::VisibilityStats& s);
 /// The problem's description for the report: orientation, effective samples,

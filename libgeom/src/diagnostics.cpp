@@ -133,14 +133,21 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
   if (nv)
     for (int a = 0; a < 3; ++a) c[a] = 0.5 * (d.bbox.min[a] + d.bbox.max[a]);
   double area = 0, vol = 0;
+  std::vector<double> component_volume(nv, 0.0);  // indexed by the component's root vertex
   for (const Tri& t : mesh.triangles) {
     const Vec3d p0 = sub(mesh.positions[t[0]], c), p1 = sub(mesh.positions[t[1]], c), p2 = sub(mesh.positions[t[2]], c);
     const Vec3d n = cross(sub(p1, p0), sub(p2, p0));
     area += 0.5 * std::sqrt(dot(n, n));
-    vol += dot(p0, cross(p1, p2)) / 6.0;
+    const double tv = dot(p0, cross(p1, p2)) / 6.0;
+    vol += tv;
+    component_volume[vuf.find(t[0])] += tv;
   }
   d.area = area;
-  if (d.closed && d.consistently_oriented) d.volume = vol;
+  if (d.closed && d.consistently_oriented) {
+    d.volume = vol;
+    for (size_t v = 0; v < nv; ++v)
+      if (used[v] && vuf.find(uint32_t(v)) == v && !(component_volume[v] > 0)) ++d.inward_components;
+  }
   return d;
 }
 

@@ -487,6 +487,99 @@ TEST(CliVisibility, BadSourceAndHeightFilesExit2NamingTheFile) {
             1);
 }
 
+// --backface-culling auto / --bound auto (the defaults) on every bundled closed
+// mesh, source above and receiver below its box: the same bits as no culling
+// with the thesis' box region, and the choice reported with its reason.
+// Closed meshes with inverted components (horse.ply; legocar.obj, whose total
+// volume is positive) and an open one are not culled, and an explicit `on`
+// for them is refused.
+TEST(CliVisibility, AutoCullingIsBitIdenticalOnEveryClosedMesh) {
+  testing_files::TempDir t;
+  ASSERT_TRUE(t.ok());
+  struct Case {
+    const char* mesh;
+    bool culled;
+    const char* reason = "";  // why auto did not cull
+  };
+  const Case cases[] = {{"cad/spot.obj", true},
+                        {"cad/fandisk.obj", true},
+                        {"cad/gears.stl", true},
+                        {"scans/bunny-closed.off", true},
+                        {"scans/armadillo.obj", true},
+                        {"scans/horse.ply", false, "oriented inward"},     // closed, inverted
+                        {"scenes/legocar.obj", false, "oriented inward"},  // total volume > 0, 4 inverted parts
+                        {"scans/stanford-bunny.obj", false, "not closed"}};
+  for (const Case& c : cases) {
+    const std::string mesh = testing_paths::shared(c.mesh);
+    const json info = json::parse(run_command({testing_paths::viscell(), "info", mesh, "--json"}).out);
+    std::vector<double> lo = info["bbox"]["min"], hi = info["bbox"]["max"];
+    const double dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    auto num = [](double v) {
+      std::ostringstream o;
+      o.precision(17);
+      o << v;
+      return o.str();
+    };
+    // clang-format off
+    const std::vector<std::string> patches{
+        "--source", num(lo[0] + 0.25 * dx), num(lo[1] + 0.25 * dy), num(hi[2] + 0.5 * dz), num(0.5 * dx), "0", "0",
+                    "0", num(0.5 * dy), "0",
+        "--receiver", num(lo[0] - 0.5 * dx), num(lo[1] - 0.5 * dy), num(lo[2] - 0.25 * dz), num(2 * dx), "0", "0",
+                      "0", num(2 * dy), "0",
+        "--receiver-res", "32", "32", "--samples", "64", "--json"};
+    // clang-format on
+    auto run = [&](const std::string& out, std::vector<std::string> extra) {
+      std::vector<std::string> a{testing_paths::viscell(), "visibility", mesh, "--out-hidden", t.file(out)};
+      a.insert(a.end(), patches.begin(), patches.end());
+      a.insert(a.end(), extra.begin(), extra.end());
+      return run_command(a);
+    };
+    const auto by_default = run("auto.npy", {});
+    ASSERT_EQ(by_default.exit_code, 0) << c.mesh << ": " << by_default.describe();
+    const json r = json::parse(by_default.out);
+    EXPECT_EQ(r["auto"]["backface_culling"]["chosen"].get<bool>(), c.culled) << c.mesh << ": " << r["auto"].dump();
+    EXPECT_EQ(r["bound"], c.culled ? "hull-one-sided" : "hull") << c.mesh;
+    const auto plain = run("plain.npy", {"--backface-culling", "off", "--bound", "aabb"});
+    ASSERT_EQ(plain.exit_code, 0) << c.mesh << ": " << plain.describe();
+    const std::string a = testing_files::read_bytes(t.file("auto.npy")),
+                      b = testing_files::read_bytes(t.file("plain.npy"));
+    EXPECT_FALSE(a.empty());
+    EXPECT_TRUE(a == b) << c.mesh << ": auto culling changed the hidden-samples bits";
+    if (c.culled) {
+      EXPECT_GT(r["stats"]["culled"]["backface"].get<uint64_t>(), 0u) << c.mesh;
+    } else {
+      const auto refused = run("on.npy", {"--backface-culling", "on"});
+      EXPECT_EQ(refused.exit_code, 1) << c.mesh << ": " << refused.describe();
+      EXPECT_NE(refused.err.find("would give wrong bits"), std::string::npos) << refused.err;
+      EXPECT_NE(r["auto"]["backface_culling"]["reason"].get<std::string>().find(c.reason), std::string::npos)
+          << r["auto"].dump();
+    }
+  }
+}
+
+// A receiver that meets the casters' box (an object resting on it) is not
+// culled by auto, and an explicit `on` there warns.
+TEST(CliVisibility, AutoCullingStaysOffWhenAPatchMeetsTheCasters) {
+  const std::string mesh = testing_paths::shared("cad/spot.obj");  // box z in [-0.67, 1.05]
+  // clang-format off
+  std::vector<std::string> a{testing_paths::viscell(), "visibility", mesh,
+                             "--source", "-0.5", "-0.5", "2", "1", "0", "0", "0", "1", "0",
+                             "--receiver", "-1", "-1", "-0.668909", "2", "0", "0", "0", "2", "0",
+                             "--receiver-res", "8", "8", "--samples", "16", "--json"};
+  // clang-format on
+  auto r = run_command(a);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  json j = json::parse(r.out);
+  EXPECT_FALSE(j["auto"]["backface_culling"]["chosen"].get<bool>());
+  EXPECT_NE(j["auto"]["backface_culling"]["reason"].get<std::string>().find("receiver patch meets"), std::string::npos);
+  a.insert(a.end(), {"--backface-culling", "on", "--bound", "hull-one-sided"});
+  r = run_command(a);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  j = json::parse(r.out);
+  ASSERT_EQ(j["warnings"].size(), 1u) << j["warnings"].dump();
+  EXPECT_EQ(j["warnings"][0]["code"], "backface_culling_patch_meets_casters");
+}
+
 TEST(CliVisibility, HelpDescribesEveryNewOption) {
   for (const char* cmd : {"visibility", "check"}) {
     std::vector<std::string> a{testing_paths::viscell()};

@@ -19,7 +19,9 @@
 ///  - components: connected components of the triangles, two triangles being
 ///    connected when they share a vertex (unreferenced vertices do not count);
 ///  - volume: signed volume (divergence theorem) when closed and consistently
-///    oriented (otherwise the sum depends on the origin), else absent.
+///    oriented (otherwise the sum depends on the origin), else absent;
+///  - inward components: of a closed, consistently oriented mesh, the
+///    components whose signed volume is <= 0.
 
 #include <cstdint>
 #include <optional>
@@ -46,6 +48,9 @@ struct MeshDiagnostics {
   bool closed = false;
   double area = 0;
   std::optional<double> volume;  ///< only when closed and consistently oriented
+  /// Closed and consistently oriented meshes only: components whose own signed
+  /// volume is not positive (inverted shells, or the inner shell of a hollow solid).
+  size_t inward_components = 0;
 };
 
 /// Computes all diagnostics. O(T log T) time, O(T) memory.

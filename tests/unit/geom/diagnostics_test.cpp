@@ -50,6 +50,30 @@ TEST(Diagnostics, FarFromOriginVolumeKeepsPrecision) {
   EXPECT_NEAR(*d.volume, e * e * e, 1e-12 * e * e * e);
 }
 
+// A small cube inside a big one, inverted (a hollow solid's inner shell), and a
+// separate inverted cube: the total volume stays positive, each shell's own
+// sign is counted (unit_cube: one vertex-connected component).
+TEST(Diagnostics, InwardComponentsAreCountedPerShell) {
+  Mesh m = unit_cube();
+  EXPECT_EQ(geom::diagnose(m).inward_components, 0u);
+  const Mesh small = unit_cube();
+  for (int copy = 0; copy < 2; ++copy) {
+    const uint32_t base = uint32_t(m.positions.size());
+    for (auto p : small.positions) {
+      for (double& c : p) c = copy == 0 ? 3 + 0.25 * c : 10 + 0.5 * c;
+      m.positions.push_back(p);
+    }
+    for (auto t : small.triangles) m.triangles.push_back({base + t[0], base + t[2], base + t[1]});  // inverted
+  }
+  for (auto& p : m.positions)
+    if (p[0] < 2) p = {p[0] * 5, p[1] * 5, p[2] * 5};  // the first cube grows to [0, 5]^3 around the second
+  const auto d = geom::diagnose(m);
+  EXPECT_EQ(d.components, 3u);
+  ASSERT_TRUE(d.volume.has_value());
+  EXPECT_NEAR(*d.volume, 125.0 - 0.25 * 0.25 * 0.25 - 0.125, 1e-12);
+  EXPECT_EQ(d.inward_components, 2u);
+}
+
 TEST(Diagnostics, FlippedFaceIsInconsistent) {
   Mesh m = unit_cube();
   std::swap(m.triangles[3][0], m.triangles[3][1]);

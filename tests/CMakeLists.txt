@@ -33,3 +33,9 @@ endif()
 add_test(NAME pipeline.end_to_end COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/test_pipeline.py)
 set_tests_properties(pipeline.end_to_end PROPERTIES LABELS pipeline TIMEOUT 900 SKIP_REGULAR_EXPRESSION "skipped '"
   ENVIRONMENT "VISCELL=$<TARGET_FILE:viscell>;VISCELL_SHARED_DATA=${VISCELL_SHARED_DATA}")
+
+# The generated-table markers of the docs stay balanced and well-formed
+# (scripts/regenerate_docs.sh regenerates what they mark).
+add_test(NAME docs.regenerate_markers COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/regenerate_docs.py --check
+  ${PROJECT_SOURCE_DIR}/docs/ACCURACY.md ${PROJECT_SOURCE_DIR}/docs/BENCHMARKS.md)
+set_tests_properties(docs.regenerate_markers PROPERTIES LABELS docs)

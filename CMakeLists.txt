@@ -17,8 +17,23 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(warnings)
 include(deps)
 
+# The GL harness (libvis/gl) is optional: ON by default when EGL and OpenGL are found.
+find_package(OpenGL COMPONENTS OpenGL EGL)
+if(OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND)
+  set(VISCELL_GL_DEFAULT ON)
+else()
+  set(VISCELL_GL_DEFAULT OFF)
+endif()
+option(VISCELL_GL "Build the EGL harness and the GLSL reference implementations (libvis/gl)" ${VISCELL_GL_DEFAULT})
+if(VISCELL_GL AND NOT (OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND))
+  message(FATAL_ERROR "VISCELL_GL needs libEGL and libOpenGL (Debian: libegl-dev, libopengl-dev)")
+endif()
+
 add_subdirectory(libgeom)
 add_subdirectory(libvis)
+if(VISCELL_GL)
+  add_subdirectory(libvis/gl)
+endif()
 add_subdirectory(libcheck)
 add_subdirectory(apps/viscell)
 

@@ -26,3 +26,7 @@ viscell_test_exe(cli_tests cli "cli/*_test.cpp" geom vis nlohmann_json::nlohmann
 if(TARGET cli_tests)
   add_dependencies(cli_tests viscell)
 endif()
+# The GL harness against the CPU rasterizer (libvis/gl; skipped with a message when no EGL device exists).
+if(TARGET vis_gl)
+  viscell_test_exe(gl_tests gl "gl/*_test.cpp" vis_gl viscell_check vis geom)
+endif()

@@ -2,6 +2,10 @@ file(GLOB VISCELL_APP_SOURCES CONFIGURE_DEPENDS *.cpp)
 add_executable(viscell ${VISCELL_APP_SOURCES})
 target_link_libraries(viscell PRIVATE geom vis viscell_check CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb OpenSSL::Crypto viscell_flags)
 target_compile_definitions(viscell PRIVATE VISCELL_VERSION="${PROJECT_VERSION}")
+# `viscell gpu ...` runs the GLSL passes when the harness is built (VISCELL_HAVE_GL).
+if(TARGET vis_gl)
+  target_link_libraries(viscell PRIVATE vis_gl)
+endif()
 # Unity build, 8 sources a batch: every command includes CLI11 and
 # nlohmann/json, both header-only, and compiled on its own each source
 # instantiated and optimized its own copy of them. Sources must stay

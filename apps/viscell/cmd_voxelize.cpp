@@ -24,7 +24,8 @@ void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
   app.add_option("--mode", a.mode, "surface | solid | conservative-surface | conservative-solid | interior")
       ->check(CLI::IsMember(geom::enum_names(vis::kVoxelModeNames)))
       ->capture_default_str();
-  app.add_option("--rules", a.rules, "gpu (D3D10/11 hardware rules) | exact (exact predicates)")
+  app.add_option("--rules", a.rules,
+                 "gpu (D3D10/11 hardware rules) | exact (exact predicates) | llvmpipe (Mesa llvmpipe, measured)")
       ->check(CLI::IsMember(geom::enum_names(vis::kRasterRulesNames)))
       ->capture_default_str();
   app.add_option("--slicing", a.slicing, "uniform | local (per-column near/far depth range)")

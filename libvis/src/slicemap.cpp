@@ -65,6 +65,9 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
     return geom::Status(geom::Error::kUnsupported,
                         "the conservative modes with exact rules are implemented for orthographic grids only "
                         "(the gpu rules handle perspective grids)");
+  if (options.rules == RasterRules::kLlvmpipe && (grid.perspective || is_conservative(options.mode)))
+    return geom::Status(geom::Error::kUnsupported,
+                        "the llvmpipe rules are measured for orthographic grids and the modes surface and solid");
   static_assert(kMaxViewportSide == 1 << 20, "the message below names the bound");
   if (options.tile_size < 0 || options.tile_size > kMaxViewportSide)
     return geom::Status(geom::Error::kInvalidArgument,
@@ -122,13 +125,18 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
       job.g[i] = grid.to_grid_space(mesh.positions[i]);
       if (!job.p.empty())
         for (int c = 0; c < 3; ++c) job.p[i][c] = mesh.positions[i][axes[c]];
-      for (int c = 0; c < 3; ++c)
-        if (!(std::fabs(job.g[i][c]) <= kMaxPixelCoordinate)) range_ok = false;
+      const double lim = options.rules == RasterRules::kLlvmpipe ? kLlvmpipeMaxPixelCoordinate : kMaxPixelCoordinate;
+      for (int c = 0; c < 2; ++c)
+        if (!(std::fabs(job.g[i][c]) <= lim)) range_ok = false;
+      if (!(std::fabs(job.g[i][2]) <= kMaxPixelCoordinate)) range_ok = false;
     }
   });
   if (!range_ok)
     return geom::Status(geom::Error::kInvalidArgument,
-                        "a vertex lies more than 2^52 cells from the grid (or is not finite)");
+                        options.rules == RasterRules::kLlvmpipe
+                            ? "llvmpipe rules: a vertex lies more than 8192 pixels from the grid's origin (the GL "
+                              "harness's viewport; llvmpipe clips there), or is not finite"
+                            : "a vertex lies more than 2^52 cells from the grid (or is not finite)");
   if (job.persp) {
     // Triangles crossing the clip plane at the eye: the gpu rules rasterize
     // their clipped pieces (ids nt, nt+1, ...), the exact rules bin them by

@@ -2,7 +2,7 @@
 // fixed-point fragments and conservative fragments (vis/raster.h), local
 // slicing's depth range per column, and the gpu pass over a tile.
 // Based on: thesis ch. 7 §3.2, §3.3, §3.5 (rasterization in the grid, local
-// slicing, conservative voxelization).
+// slicing, conservative voxelization); the llvmpipe rules share the pass.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -20,10 +20,18 @@ inline int64_t surface_cell(double t, int n) {
   return k >= n ? n - 1 : k;
 }
 
-// Calls fn(x, y, t) for each gpu fragment of triangle t in the tile.
+// Calls fn(x, y, t) for each gpu fragment of triangle t in the tile (the
+// llvmpipe rules: its coverage and its binary32 plane).
 template <class Fn>
 inline void gpu_fragments(const Job& job, const Tile& tile, uint32_t t, Fn&& fn) {
   TriangleSetup s;
+  if (job.opt.rules == RasterRules::kLlvmpipe) {
+    LlvmpipePlane p;
+    if (setup_triangle_llvmpipe(tri_grid(job, t), s, p) != SetupResult::kOk) return;
+    for_each_covered_pixel(s, tile.x0, tile.x1, tile.y0, tile.y1,
+                           [&](int x, int y) { fn(x, y, job.slice(double(p.at(x, y)))); });
+    return;
+  }
   if (setup_triangle(tri_grid(job, t), s) != SetupResult::kOk) return;
   for_each_covered_pixel(s, tile.x0, tile.x1, tile.y0, tile.y1,
                          [&](int x, int y) { fn(x, y, job.slice(depth_at_pixel(s, x, y))); });

@@ -50,6 +50,11 @@
 /// the grid. They live with the grid, in vis/slicemap.h (`voxelize` with
 /// RasterRules::kExact); this header holds the gpu rules.
 ///
+/// `llvmpipe` rules (RasterRules::kLlvmpipe), Mesa's llvmpipe as measured
+/// with the GL harness of libvis/gl (docs/ACCURACY.md has the measurements):
+/// the driver receives binary32 window coordinates and interpolates in
+/// binary32; `setup_triangle_llvmpipe` documents each step.
+///
 /// Conservative rasterization: a pixel is produced iff its closed square
 /// meets the closed (snapped) triangle; a zero-area triangle is treated as
 /// the segment or point it degenerates to (so grazing triangles parallel to
@@ -75,11 +80,12 @@ namespace vis {
 __extension__ typedef __int128 Int128;
 
 enum class RasterRules {
-  kGpu,    ///< D3D10/11 hardware rules (16.8 snapping, integer edge functions, top-left)
-  kExact,  ///< the same rules decided exactly on the unsnapped input coordinates
+  kGpu,       ///< D3D10/11 hardware rules (16.8 snapping, integer edge functions, top-left)
+  kExact,     ///< the same rules decided exactly on the unsnapped input coordinates
+  kLlvmpipe,  ///< Mesa llvmpipe as measured (see `setup_triangle_llvmpipe`)
 };
-inline constexpr geom::EnumName<RasterRules> kRasterRulesNames[] = {{RasterRules::kGpu, "gpu"},
-                                                                    {RasterRules::kExact, "exact"}};
+inline constexpr geom::EnumName<RasterRules> kRasterRulesNames[] = {
+    {RasterRules::kGpu, "gpu"}, {RasterRules::kExact, "exact"}, {RasterRules::kLlvmpipe, "llvmpipe"}};
 inline geom::Result<RasterRules> parse_raster_rules(std::string_view name) {
   return geom::parse_enum(kRasterRulesNames, name, "raster rules");
 }
@@ -138,6 +144,41 @@ enum class SetupResult {
 /// On kZeroArea the snapped vertices are still stored in `out.X`, `out.Y`
 /// (input order) and out.plane.zmin/zmax, for conservative rasterization.
 SetupResult setup_triangle(const std::array<geom::Vec3d, 3>& v, TriangleSetup& out);
+
+/// Largest |pixel coordinate| of a vertex under the llvmpipe rules
+/// (llvmpipe's 32-bit fixed point, and the GL harness's viewport).
+inline constexpr double kLlvmpipeMaxPixelCoordinate = 8192.0;
+
+/// The attribute plane of llvmpipe in binary32: value at pixel (x, y) is
+/// fma(dady, y, fma(dadx, x, a0)) (integer x, y: a0 holds the ½ offset).
+struct LlvmpipePlane {
+  float a0 = 0, dadx = 0, dady = 0;
+  float at(int x, int y) const { return std::fma(dady, float(y), std::fma(dadx, float(x), a0)); }
+};
+
+/// Triangle setup of the llvmpipe rules (x, y in pixels, z the attribute
+/// interpolated, e.g. the slice coordinate), in this order:
+///  1. x, y, z are rounded to binary32 (what the harness uploads; its vertex
+///     shader and viewport transform are exact powers of two).
+///  2. Fixed point: X = nearbyint((x − 0.5f) · 256.0f) in binary32
+///     (round to nearest even, as SSE's cvtps2dq), likewise Y; the pixel
+///     centres are then the multiples of 256. Coverage uses these integers
+///     with the gpu rules' integer edge functions and top-left rule, y being
+///     GL's window y (framebuffer row): in GL terms left and bottom edges are
+///     inclusive, right and top edges exclusive. Zero fixed area: nothing.
+///  3. Plane, in binary32, with the vertices (a, b, c) = (v0, v1, v2) when
+///     the fixed area (X0−X1)(Y2−Y0) − (X2−X0)(Y0−Y1) is positive (clockwise
+///     in GL window coordinates) and (v1, v0, v2) otherwise:
+///     dx01 = xa − xb, dy01 = ya − yb, dx20 = xc − xa, dy20 = yc − ya,
+///     ooa = 1 / (dx01·dy20 − dy01·dx20), dz01 = za − zb, dz20 = zc − za,
+///     dadx = dz01·(dy20·ooa) − dz20·(dy01·ooa),
+///     dady = dz20·(dx01·ooa) − dz01·(dx20·ooa),
+///     a0 = za − (dadx·(xa − ½) + dady·(ya − ½)), every operation rounded
+///     (no fusion); evaluated as LlvmpipePlane::at.
+/// Returns kOutOfRange for a non-finite coordinate or |x|, |y| beyond
+/// kLlvmpipeMaxPixelCoordinate. `out.plane` is left as setup_triangle
+/// makes it (the canonical double plane) and is not used by these rules.
+SetupResult setup_triangle_llvmpipe(const std::array<geom::Vec3d, 3>& v, TriangleSetup& out, LlvmpipePlane& plane);
 
 /// The top-left predicate for an edge with inward gradient (a, b).
 inline bool is_top_left(Int128 a, Int128 b) { return a > 0 || (a == 0 && b > 0); }

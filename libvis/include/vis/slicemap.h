@@ -34,7 +34,10 @@
 /// coverage (top-left tie break), zero area, and each comparison of a
 /// crossing with a cell centre (or boundary, for surface) with exact
 /// predicates on the world coordinates, the cell centres being the exact
-/// rationals of SPEC.md. The conservative modes are exact in coverage and
+/// rationals of SPEC.md. `llvmpipe` (orthographic grids, surface and solid)
+/// reproduces Mesa's llvmpipe running libvis/gl's GLSL: coverage and the
+/// binary32 depth plane of `setup_triangle_llvmpipe` (vis/raster.h), then
+/// floor(t) and m as for gpu from that binary32 t. The conservative modes are exact in coverage and
 /// compute their depth intervals in double, widened outward by 1e-9·(1 + |t|)
 /// slices. For every mode, a zero-area triangle's interval is its whole
 /// [min z, max z] (an overestimate for walls parallel to the columns).
@@ -200,9 +203,10 @@ uint64_t estimate_voxelize_bytes(const GridSpec& grid, const VoxelizeOptions& op
 /// inside for a watertight mesh; intersecting closed objects give their
 /// symmetric difference; nested shells are hollow).
 /// Errors: kInvalidArgument (grid, an index out of range, local slicing with
-/// exact rules); kUnsupported (conservative modes with exact rules on a
-/// perspective grid); kResourceLimit (estimate over max_memory, said before
-/// allocating); kInvalidArgument when a vertex maps beyond ±2^52 pixels.
+/// exact rules, llvmpipe rules with a vertex beyond ±8192 pixels);
+/// kUnsupported (conservative modes with exact rules on a perspective grid,
+/// llvmpipe rules on a perspective grid or in a conservative mode); kResourceLimit (estimate over max_memory, said
+/// before allocating); kInvalidArgument when a vertex maps beyond ±2^52 pixels.
 geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, const VoxelizeOptions& options = {},
                                 VoxelizeStats* stats = nullptr);
 

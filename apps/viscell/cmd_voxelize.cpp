@@ -137,10 +137,7 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
           {"image", {{"width", g.width()}, {"height", g.height()}, {"slices", g.depth()}}}};
 }
 
-namespace {
-
-// The output formats, checked before any work is done.
-geom::Status check_output_path(const std::string& path, const std::string& ext, bool perspective) {
+geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective) {
   if (path == "-" && ext.empty())
     return geom::Status(geom::Error::kInvalidArgument, "--out -: standard output needs --out-format npy|binvox|exr");
   if (ext != "npy" && ext != "binvox" && ext != "exr")
@@ -152,9 +149,8 @@ geom::Status check_output_path(const std::string& path, const std::string& ext, 
   return geom::Status::ok();
 }
 
-// Writes a path accepted by check_output_path.
-geom::Status write_output(const std::string& path, const std::string& ext, const vis::Slicemap& s, bool skip_32nd_bit,
-                          bool npy_packed, Run& run) {
+geom::Status write_voxelize_output(const std::string& path, const std::string& ext, const vis::Slicemap& s,
+                                   bool skip_32nd_bit, bool npy_packed, Run& run) {
   const vis::GridSpec& g = s.grid();
   if (ext == "npy") return vis::write_slicemap_npy(path, s, npy_packed);
   if (ext == "binvox") {
@@ -188,6 +184,8 @@ geom::Status write_output(const std::string& path, const std::string& ext, const
   }
 }
 
+namespace {
+
 class VoxelizeCommand : public Command {
  public:
   const char* name() const override { return "voxelize"; }
@@ -207,7 +205,7 @@ class VoxelizeCommand : public Command {
   int execute(Run& run) override {
     const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
     if (!out_.empty()) {
-      if (geom::Status s = check_output_path(out_, ext, !args_.eye.empty()); !s) return fail(s);
+      if (geom::Status s = check_voxelize_output(out_, ext, !args_.eye.empty()); !s) return fail(s);
       if (out_ == "-")
         if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
       if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
@@ -244,7 +242,7 @@ class VoxelizeCommand : public Command {
     if (!out_.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_output(out_, ext, *sm, skip32_, npy_packed_, run); !s) return fail(s);
+        if (geom::Status s = write_voxelize_output(out_, ext, *sm, skip32_, npy_packed_, run); !s) return fail(s);
       }
       run.add_output(out_, ext);
     }

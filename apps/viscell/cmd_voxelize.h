@@ -40,6 +40,14 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
 void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options,
                          const vis::VoxelizeStats& stats, nlohmann::json& report);
 
+/// The output formats (.npy, .binvox, .exr), checked before any work is done.
+geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective);
+
+/// Writes a slicemap to a path accepted by check_voxelize_output (`ext` its
+/// format); .exr is the GPU slicemap layout of SPEC.md.
+geom::Status write_voxelize_output(const std::string& path, const std::string& ext, const vis::Slicemap& s,
+                                   bool skip_32nd_bit, bool npy_packed, Run& run);
+
 /// The grid as JSON (min, max, res, axis, cell size; perspective: the camera,
 /// its frame and the depth range).
 nlohmann::json grid_json(const vis::GridSpec& g);

@@ -12,6 +12,8 @@ std::unique_ptr<Command> make_repair_command();
 std::unique_ptr<Command> make_penumbra_command();
 std::unique_ptr<Command> make_visibility_command();
 std::unique_ptr<Command> make_simplify_command();
+std::unique_ptr<Command> make_gpu_command();
+std::unique_ptr<Command> make_validate_gpu_command();
 
 std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
@@ -24,6 +26,8 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   c.push_back(make_repair_command());
   c.push_back(make_penumbra_command());
   c.push_back(make_visibility_command());
+  c.push_back(make_gpu_command());
+  c.push_back(make_validate_gpu_command());
   return c;
 }
 

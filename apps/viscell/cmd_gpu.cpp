@@ -1,0 +1,135 @@
+// `viscell gpu voxelize MESH ...`: the GLSL slicemap of libvis/gl on the GL
+// driver found through EGL (headless), with `viscell voxelize`'s options and
+// outputs. Without the harness (VISCELL_GL=OFF) the command says so.
+#include <cstdio>
+
+#include "cmd_voxelize.h"
+#include "geom/file_util.h"
+#include "mesh_input.h"
+#ifdef VISCELL_HAVE_GL
+#include "vis/gl/slicemap_gl.h"
+#endif
+
+namespace cli {
+namespace {
+
+class GpuVoxelizeCommand : public Command {
+ public:
+  const char* name() const override { return "voxelize"; }
+  const char* summary() const override {
+    return "slicemap voxelization in GLSL (surface: OR of one-bit masks, solid: XOR of prefix masks)";
+  }
+  void add_options(CLI::App& app) override {
+    add_voxelize_options(app, args_);
+    app.add_option("--out", out_, "output: .npy, .binvox, .exr (GPU slicemap layout); - = standard output");
+    app.add_option("--out-format", out_format_, "output format, overriding the extension")
+        ->check(CLI::IsMember({"npy", "binvox", "exr"}));
+    app.add_flag("--npy-packed", npy_packed_, ".npy: 8 voxels per byte, as for voxelize");
+  }
+  int execute(Run& run) override {
+#ifndef VISCELL_HAVE_GL
+    (void)run;
+    return fail(geom::Status(geom::Error::kUnsupported,
+                             "this viscell was built without the GL harness (cmake -DVISCELL_GL=ON with libEGL and "
+                             "libOpenGL)"));
+#else
+    const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
+    if (!out_.empty()) {
+      if (geom::Status s = check_voxelize_output(out_, ext, !args_.eye.empty()); !s) return fail(s);
+      if (out_ == "-")
+        if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
+      if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
+        return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
+    }
+    auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
+    if (!mesh) return fail(mesh.status());
+    vis::GridSpec grid;
+    vis::VoxelizeOptions opt;
+    if (geom::Status s = resolve_voxelize_args(args_, *mesh, grid, opt); !s) return fail(s);
+    // The bits, the readback of one target and the binary32 vertices.
+    const uint64_t est = uint64_t(grid.width()) * grid.height() * ((grid.depth() + 63) / 64 * 8 + 16) +
+                         mesh->num_vertices() * 12 + mesh->num_triangles() * 12;
+    if (geom::Status s = run.check_memory(est, "gpu voxelization"); !s) return fail(s);
+    auto context = [&] {
+      StageTimer t(run, "context");
+      return vis::gl::Context::create();
+    }();
+    if (!context) return fail(context.status());
+    const vis::gl::DriverInfo& info = (*context)->info();
+    vis::gl::GlVoxelizeStats st;
+    auto sm = vis::gl::voxelize(**context, *mesh, grid, opt, &st);
+    if (!sm) return fail(sm.status());
+    run.add_timing("upload", st.ms_upload);
+    run.add_timing("draw", st.ms_draw);
+    run.add_timing("readback", st.ms_readback);
+    if (!out_.empty()) {
+      {
+        StageTimer t(run, "write");
+        if (geom::Status s = write_voxelize_output(out_, ext, *sm, false, npy_packed_, run); !s) return fail(s);
+      }
+      run.add_output(out_, ext);
+    }
+    auto& r = run.report();
+    r["grid"] = grid_json(grid);
+    r["mode"] = vis::to_string(opt.mode);
+    r["driver"] = {{"vendor", info.vendor},
+                   {"renderer", info.renderer},
+                   {"version", info.version},
+                   {"glsl_version", info.glsl_version},
+                   {"egl_vendor", info.egl_vendor},
+                   {"egl_version", info.egl_version},
+                   {"subpixel_bits", info.subpixel_bits}};
+    r["matching_rules"] = info.llvmpipe() ? "llvmpipe" : nullptr;
+    r["targets"] = st.targets;
+    r["draws"] = st.draws;
+    r["viewport"] = st.viewport;
+    r["triangles"] = mesh->num_triangles();
+    r["set_voxels"] = sm->count_set();
+    r["voxels"] = grid.voxel_count();
+    if (!run.common().json && !run.common().quiet)
+      std::printf("%s: GLSL %s voxelization %dx%dx%d on %s: %llu set voxels (%d targets, %d draws)\n",
+                  args_.mesh_path.c_str(), args_.mode.c_str(), grid.res[0], grid.res[1], grid.res[2],
+                  info.renderer.c_str(), (unsigned long long)sm->count_set(), st.targets, st.draws);
+    return kExitOk;
+#endif
+  }
+
+ private:
+  VoxelizeArgs args_;
+  std::string out_, out_format_;
+  bool npy_packed_ = false;
+};
+
+class GpuCommand : public Command {
+ public:
+  GpuCommand() { passes_.push_back(std::make_unique<GpuVoxelizeCommand>()); }
+  const char* name() const override { return "gpu"; }
+  const char* summary() const override {
+    return "run the GLSL reference on the GL driver found through EGL (headless)";
+  }
+  void add_options(CLI::App& app) override {
+    app.require_subcommand(1, 1);
+    for (auto& c : passes_) {
+      CLI::App* sub = app.add_subcommand(c->name(), c->summary());
+      sub->fallthrough();
+      c->add_options(*sub);
+      subs_.push_back(sub);
+    }
+  }
+  int execute(Run& run) override {
+    for (size_t i = 0; i < passes_.size(); ++i)
+      if (subs_[i]->parsed()) return passes_[i]->execute(run);
+    print_error("gpu: name the pass (voxelize)");
+    return kExitUsage;
+  }
+
+ private:
+  std::vector<std::unique_ptr<Command>> passes_;
+  std::vector<CLI::App*> subs_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> make_gpu_command() { return std::make_unique<GpuCommand>(); }
+
+}  // namespace cli

@@ -1,0 +1,92 @@
+#pragma once
+/// Validating a GPU slicemap (ours from libvis/gl or anyone's, in the
+/// SPEC.md layout) against the CPU rasterizer, the comparison of `viscell
+/// validate-gpu --kind slicemap` (the command and tests/gl call these).
+///
+/// The CPU result with the chosen rules is the reference; every bit where
+/// the GPU output differs is classified by looking at the triangles whose
+/// projection comes within a pixel of the column's sample point, with exact
+/// decisions where they exist:
+///  - coverage_tie: a triangle that sets or toggles the bit has the sample
+///    point exactly on a projected edge or vertex line — exactly on the input
+///    coordinates (vis::orient2d_at = 0) or on its snapped fixed-point edges
+///    (integer edge function = 0 with the gpu or the llvmpipe snapping): the
+///    fill convention decides, and drivers choose it differently.
+///  - snapping: such a triangle's coverage of the sample differs between the
+///    exact rules, the gpu rules (16.8 from double) and the llvmpipe rules
+///    (16.8 from binary32): the sub-pixel snapping decides.
+///  - depth_tie: a triangle covering the sample (by any of those rules) has
+///    its crossing within the depth tolerance of the cell boundary the bit
+///    depends on (surface: cell s's bounds s and s + 1; solid: its centre
+///    s + ½), or exactly on it (vis::orient3d_at = 0): the interpolation
+///    arithmetic decides (binary32 plane on GPUs, double on the CPU).
+///  - unexplained: none of these (a real error of the GPU output, or of ours).
+/// "Sets or toggles the bit": surface, the triangle's crossing cell is s
+/// (within the depth tolerance); solid, its prefix covers s (m > s).
+///
+/// Depth tolerance (slices): 2^-18 · (1 + |t| + (|∂t/∂u| + |∂t/∂v|) · (W + H)),
+/// many binary32 roundings of the values the plane combines; snapped vertex
+/// positions move a crossing by up to (|∂t/∂u| + |∂t/∂v|) / 256, counted as
+/// snapping.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geom/mesh.h"
+#include "geom/status.h"
+#include "vis/image_io.h"
+#include "vis/slicemap.h"
+
+namespace check {
+
+enum class GpuBitClass { kCoverageTie, kSnapping, kDepthTie, kUnexplained };
+inline constexpr geom::EnumName<GpuBitClass> kGpuBitClassNames[] = {{GpuBitClass::kCoverageTie, "coverage_tie"},
+                                                                    {GpuBitClass::kSnapping, "snapping"},
+                                                                    {GpuBitClass::kDepthTie, "depth_tie"},
+                                                                    {GpuBitClass::kUnexplained, "unexplained"}};
+inline const char* to_string(GpuBitClass c) { return geom::enum_name(kGpuBitClassNames, c); }
+
+/// One differing bit: image column (u, v), cell s, the voxel (i, j, k), the GPU's value.
+struct GpuBitDiff {
+  int u = 0, v = 0, s = 0;
+  std::array<int, 3> voxel{0, 0, 0};
+  bool gpu = false;
+  GpuBitClass cls = GpuBitClass::kUnexplained;
+};
+
+struct GpuSlicemapCounts {
+  uint64_t bits = 0;       ///< cells compared (W · H · N)
+  uint64_t differing = 0;  ///< cells where the GPU output != the CPU result
+  uint64_t coverage_tie = 0, snapping = 0, depth_tie = 0, unexplained = 0;
+  /// Set bits of the GPU output beyond the grid's N cells (counted as unexplained too).
+  uint64_t beyond_depth = 0;
+  /// The first differing bits in (v, u, s) order, at most GpuCheckOptions::max_listed.
+  std::vector<GpuBitDiff> first;
+  /// Differing bits per column, row-major (v · W + u): the heat map.
+  std::vector<uint32_t> per_column;
+};
+
+struct GpuCheckOptions {
+  size_t max_listed = 20;  ///< GpuSlicemapCounts::first
+};
+
+/// Compares `gpu` (width × height columns, any words_per_column; missing
+/// words read as 0) with `cpu` (a uniform surface or solid voxelization of
+/// `mesh` on an orthographic grid) and classifies each differing bit.
+/// Errors: kInvalidArgument (another mode, local slicing, a perspective
+/// grid), kBadInput (the GPU image's size differs from the grid's image).
+geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, const vis::Slicemap& cpu,
+                                                     const vis::PackedBits& gpu, vis::VoxelMode mode,
+                                                     const GpuCheckOptions& options = {});
+
+/// Decodes a raw dump (`name` for messages): width · height · channels
+/// little-endian uint32, C order (height, width, channels): channel c of
+/// pixel (u, v) at (v · width + u) · channels + c, bit b of channel c being
+/// cell 32c + b (the EXR layout's channels S0, S1, …). Errors: kBadInput
+/// (size differs from the product), kInvalidArgument (a size < 1).
+geom::Result<vis::PackedBits> decode_gpu_raw(const std::string& bytes, const std::string& name, int width, int height,
+                                             int channels);
+
+}  // namespace check

@@ -182,7 +182,7 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
       if (c.nt == 0 || !(c.covers_any() || c.tie())) continue;
       double tmax = 0;
       for (int i = 0; i < c.nt; ++i) tmax = std::max(tmax, std::fabs(c.t[i]));
-      c.tol = std::ldexp(1.0, -18) * (1 + tmax + grad * (W + H));
+      c.tol = std::ldexp(1.0, -20) * (1 + tmax + grad * (W + H));
       c.snap_shift = 2 * grad / 256;
       cands.push_back(c);
     }

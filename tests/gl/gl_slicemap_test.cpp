@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <random>
 
+#include "check/gpu_slicemap_check.h"
 #include "gl_scenes.h"
 #include "vis/gl/slicemap_gl.h"
 #include "vis/slicemap.h"
@@ -34,23 +36,69 @@ uint64_t differing_bits(const vis::Slicemap& a, const vis::Slicemap& b) {
   return d;
 }
 
+vis::PackedBits packed(const vis::Slicemap& s) {
+  vis::PackedBits p;
+  p.width = s.width();
+  p.height = s.height();
+  p.words_per_column = s.words_per_column();
+  p.bits.assign(s.data(), s.data() + s.word_count());
+  return p;
+}
+
+vis::Slicemap cpu_voxelize(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::VoxelMode mode,
+                           vis::RasterRules rules) {
+  vis::VoxelizeOptions o;
+  o.mode = mode;
+  o.rules = rules;
+  auto r = vis::voxelize(mesh, grid, o);
+  EXPECT_TRUE(r.is_ok()) << r.status().to_string();
+  return r ? std::move(*r) : vis::Slicemap();
+}
+
 struct Compared {
-  uint64_t set = 0, vs_llvmpipe = 0, vs_gpu = 0;
+  uint64_t set = 0, vs_llvmpipe = 0, vs_gpu = 0, vs_exact = 0;
+  check::GpuSlicemapCounts gpu_rules, exact_rules;  // the classification against those rules
 };
 
+// The GL result against the CPU with the llvmpipe rules (bit for bit), and
+// against the gpu and exact rules (every differing bit classified).
 Compared compare(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::VoxelMode mode) {
   vis::VoxelizeOptions o;
   o.mode = mode;
-  auto gpu = vis::gl::voxelize(*context(), mesh, grid, o);
-  EXPECT_TRUE(gpu.is_ok()) << gpu.status().to_string();
-  if (!gpu) return {};
-  o.rules = vis::RasterRules::kLlvmpipe;
-  auto lp = vis::voxelize(mesh, grid, o);
-  o.rules = vis::RasterRules::kGpu;
-  auto d3d = vis::voxelize(mesh, grid, o);
-  EXPECT_TRUE(lp.is_ok() && d3d.is_ok());
-  if (!lp || !d3d) return {};
-  return {gpu->count_set(), differing_bits(*gpu, *lp), differing_bits(*gpu, *d3d)};
+  auto gl = vis::gl::voxelize(*context(), mesh, grid, o);
+  EXPECT_TRUE(gl.is_ok()) << gl.status().to_string();
+  if (!gl) return {};
+  const vis::Slicemap lp = cpu_voxelize(mesh, grid, mode, vis::RasterRules::kLlvmpipe);
+  const vis::Slicemap d3d = cpu_voxelize(mesh, grid, mode, vis::RasterRules::kGpu);
+  const vis::Slicemap ex = cpu_voxelize(mesh, grid, mode, vis::RasterRules::kExact);
+  Compared c{gl->count_set(), differing_bits(*gl, lp), differing_bits(*gl, d3d), differing_bits(*gl, ex), {}, {}};
+  auto g = check::compare_gpu_slicemap(mesh, d3d, packed(*gl), mode);
+  auto e = check::compare_gpu_slicemap(mesh, ex, packed(*gl), mode);
+  EXPECT_TRUE(g.is_ok() && e.is_ok());
+  if (g) c.gpu_rules = *g;
+  if (e) c.exact_rules = *e;
+  // The classification's differing count is the plain XOR count.
+  EXPECT_EQ(c.gpu_rules.differing, c.vs_gpu);
+  EXPECT_EQ(c.exact_rules.differing, c.vs_exact);
+  return c;
+}
+
+void print(const std::string& name, vis::VoxelMode mode, const Compared& c) {
+  auto classes = [](const check::GpuSlicemapCounts& k) {
+    return std::to_string(k.coverage_tie) + "/" + std::to_string(k.snapping) + "/" + std::to_string(k.depth_tie) + "/" +
+           std::to_string(k.unexplained);
+  };
+  std::printf("%-28s %-7s set %8llu | differ: llvmpipe %llu, gpu %llu (%s), exact %llu (%s)\n", name.c_str(),
+              to_string(mode), (unsigned long long)c.set, (unsigned long long)c.vs_llvmpipe,
+              (unsigned long long)c.vs_gpu, classes(c.gpu_rules).c_str(), (unsigned long long)c.vs_exact,
+              classes(c.exact_rules).c_str());
+}
+
+void expect_matching(const Compared& c) {
+  EXPECT_GT(c.set, 0u);
+  EXPECT_EQ(c.vs_llvmpipe, 0u) << "llvmpipe differs from the llvmpipe rules";
+  EXPECT_EQ(c.gpu_rules.unexplained, 0u) << "a bit differing from the gpu rules is not explained";
+  EXPECT_EQ(c.exact_rules.unexplained, 0u) << "a bit differing from the exact rules is not explained";
 }
 
 TEST(GlSlicemap, DriverIsLlvmpipe) {
@@ -70,11 +118,8 @@ TEST(GlSlicemap, GeneratedScenesEqualLlvmpipeRules) {
     for (auto mode : {vis::VoxelMode::kSurface, vis::VoxelMode::kSolid}) {
       SCOPED_TRACE(s.name + " " + to_string(mode));
       const Compared c = compare(s.mesh, s.grid, mode);
-      std::printf("%-22s %-7s set %8llu  differ from llvmpipe rules %llu, from gpu rules %llu\n", s.name.c_str(),
-                  to_string(mode), (unsigned long long)c.set, (unsigned long long)c.vs_llvmpipe,
-                  (unsigned long long)c.vs_gpu);
-      EXPECT_GT(c.set, 0u);
-      EXPECT_EQ(c.vs_llvmpipe, 0u);
+      print(s.name, mode, c);
+      expect_matching(c);
     }
 }
 
@@ -92,14 +137,110 @@ TEST(GlSlicemap, RealMeshesEqualLlvmpipeRules) {
     for (auto mode : {vis::VoxelMode::kSurface, vis::VoxelMode::kSolid}) {
       SCOPED_TRACE(rel + " " + to_string(mode));
       const Compared c = compare(*mesh, grid, mode);
-      std::printf("%-28s %-7s set %8llu  differ from llvmpipe rules %llu, from gpu rules %llu\n", rel.c_str(),
-                  to_string(mode), (unsigned long long)c.set, (unsigned long long)c.vs_llvmpipe,
-                  (unsigned long long)c.vs_gpu);
-      EXPECT_GT(c.set, 0u);
-      EXPECT_EQ(c.vs_llvmpipe, 0u);
+      print(rel, mode, c);
+      expect_matching(c);
     }
   }
   if (found == 0) GTEST_SKIP() << "no real mesh under " << testing_paths::shared("");
+}
+
+// Deliberately corrupted GPU outputs: each corruption must leave bits that
+// no rule difference explains.
+enum class Corruption { kFlippedBits, kShiftedSlices, kSwappedChannels, kReversedBitOrder };
+const char* name(Corruption c) {
+  switch (c) {
+    case Corruption::kFlippedBits: return "flipped bits";
+    case Corruption::kShiftedSlices: return "shifted slices";
+    case Corruption::kSwappedChannels: return "swapped channels";
+    case Corruption::kReversedBitOrder: return "reversed bit order";
+  }
+  return "";
+}
+
+// The corruption applied to 32-bit channels (channel 2w: low half of word w).
+void corrupt(vis::PackedBits& p, Corruption c, uint64_t seed) {
+  const size_t cols = size_t(p.width) * p.height;
+  const int wpc = p.words_per_column;
+  auto ch = [&](size_t col, int k) -> uint32_t { return uint32_t(p.bits[col * wpc + k / 2] >> (32 * (k & 1))); };
+  auto set_ch = [&](size_t col, int k, uint32_t x) {
+    uint64_t& w = p.bits[col * wpc + k / 2];
+    const int sh = 32 * (k & 1);
+    w = (w & ~(uint64_t(0xffffffffu) << sh)) | (uint64_t(x) << sh);
+  };
+  std::mt19937_64 rng(seed);
+  switch (c) {
+    case Corruption::kFlippedBits:
+      for (int i = 0; i < 5; ++i) {
+        const size_t col = rng() % cols;
+        p.bits[col * wpc] ^= uint64_t(1) << (rng() % 32);
+      }
+      break;
+    case Corruption::kShiftedSlices:  // every column one cell farther (within the first word)
+      for (size_t col = 0; col < cols; ++col) p.bits[col * wpc] <<= 1;
+      break;
+    case Corruption::kSwappedChannels:  // S0 <-> S1
+      for (size_t col = 0; col < cols; ++col) {
+        const uint32_t a = ch(col, 0), b = ch(col, 1);
+        set_ch(col, 0, b);
+        set_ch(col, 1, a);
+      }
+      break;
+    case Corruption::kReversedBitOrder:  // bit 31 nearest
+      for (size_t col = 0; col < cols; ++col)
+        for (int k = 0; k < 2 * wpc; ++k) {
+          uint32_t x = ch(col, k), r = 0;
+          for (int b = 0; b < 32; ++b) r |= ((x >> b) & 1u) << (31 - b);
+          set_ch(col, k, r);
+        }
+      break;
+  }
+}
+
+TEST(GlSlicemap, ValidationCatchesCorruptedOutputs) {
+  SKIP_WITHOUT_GL();
+  if (!context()->info().llvmpipe()) GTEST_SKIP() << "not llvmpipe";
+  auto cube = test_meshes::box_between({-1, -1, -1}, {1, 1, 1});
+  const geom::Mesh m = test_meshes::transformed(cube, test_meshes::rotation(0.3, 0.4, 1.1), {0, 0, 0});
+  const vis::GridSpec grid = vis::grid_around(m, {48, 40, 64});
+  for (auto mode : {vis::VoxelMode::kSurface, vis::VoxelMode::kSolid}) {
+    vis::VoxelizeOptions o;
+    o.mode = mode;
+    auto gl = vis::gl::voxelize(*context(), m, grid, o);
+    ASSERT_TRUE(gl.is_ok()) << gl.status().to_string();
+    for (auto rules : {vis::RasterRules::kLlvmpipe, vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
+      const vis::Slicemap cpu = cpu_voxelize(m, grid, mode, rules);
+      auto clean = check::compare_gpu_slicemap(m, cpu, packed(*gl), mode);
+      ASSERT_TRUE(clean.is_ok());
+      EXPECT_EQ(clean->unexplained, 0u);
+      for (auto c : {Corruption::kFlippedBits, Corruption::kShiftedSlices, Corruption::kSwappedChannels,
+                     Corruption::kReversedBitOrder}) {
+        for (uint64_t seed = 1; seed <= (c == Corruption::kFlippedBits ? 20u : 1u); ++seed) {
+          SCOPED_TRACE(std::string(name(c)) + ", " + to_string(mode) + ", rules " + to_string(rules) + ", seed " +
+                       std::to_string(seed));
+          vis::PackedBits bad = packed(*gl);
+          corrupt(bad, c, seed);
+          auto r = check::compare_gpu_slicemap(m, cpu, bad, mode);
+          ASSERT_TRUE(r.is_ok());
+          EXPECT_GT(r->unexplained, 0u) << r->differing << " differing bits, all explained";
+          if (c == Corruption::kFlippedBits) EXPECT_GE(r->differing, 1u);
+        }
+      }
+    }
+  }
+}
+
+TEST(GlSlicemap, RefusesWhatItDoesNotImplement) {
+  SKIP_WITHOUT_GL();
+  const geom::Mesh m = test_meshes::box_between({0, 0, 0}, {1, 1, 1});
+  vis::VoxelizeOptions o;
+  o.mode = vis::VoxelMode::kConservativeSurface;
+  EXPECT_EQ(vis::gl::voxelize(*context(), m, vis::grid_around(m, {8, 8, 8}), o).status().error(),
+            geom::Error::kUnsupported);
+  o.mode = vis::VoxelMode::kSolid;
+  vis::GridSpec far = vis::grid_around(m, {8, 8, 8});
+  far.min = {-3000, -3000, 0};  // the mesh lies ~10^4 pixels from the origin: beyond the viewport
+  far.max = {-2999, -2999, 1};
+  EXPECT_EQ(vis::gl::voxelize(*context(), m, far, o).status().error(), geom::Error::kInvalidArgument);
 }
 
 }  // namespace

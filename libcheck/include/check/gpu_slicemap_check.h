@@ -24,7 +24,7 @@
 /// "Sets or toggles the bit": surface, the triangle's crossing cell is s
 /// (within the depth tolerance); solid, its prefix covers s (m > s).
 ///
-/// Depth tolerance (slices): 2^-18 · (1 + |t| + (|∂t/∂u| + |∂t/∂v|) · (W + H)),
+/// Depth tolerance (slices): 2^-20 · (1 + |t| + (|∂t/∂u| + |∂t/∂v|) · (W + H)),
 /// many binary32 roundings of the values the plane combines; snapped vertex
 /// positions move a crossing by up to (|∂t/∂u| + |∂t/∂v|) / 256, counted as
 /// snapping.

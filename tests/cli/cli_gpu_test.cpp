@@ -1,0 +1,116 @@
+// CLI tests of `viscell gpu voxelize` and `viscell validate-gpu`: the GLSL
+// output in the SPEC.md EXR layout validated bit for bit with --rules
+// llvmpipe, explained with --rules gpu, and a corrupted raw dump caught
+// (exit 3, listed, heat map written). Skipped, with the reason, when the
+// binary has no GL harness or no EGL device exists.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "geom/file_util.h"
+#include "geom/io.h"
+#include "run_command.h"
+#include "test_files.h"
+#include "test_meshes.h"
+#include "test_paths.h"
+#include "vis/image_io.h"
+
+namespace {
+
+using nlohmann::json;
+using testing_cmd::run_command;
+using testing_files::process_dir;
+
+std::string cube_obj() {
+  const std::string path = process_dir().file("gpu_cube.obj");
+  auto cube = test_meshes::box_between({-1, -1, -1}, {1, 1, 1});
+  EXPECT_TRUE(geom::write_mesh(path, test_meshes::transformed(cube, test_meshes::rotation(0.3, 0.7, 1.1), {0, 0, 0})));
+  return path;
+}
+
+// Runs `gpu voxelize`; false (with the reason in `why`) when no GL is available.
+bool gpu_voxelize(const std::string& mesh, const std::string& mode, const std::string& out, std::string& why) {
+  auto r = run_command({testing_paths::viscell(), "gpu", "voxelize", mesh, "--res", "40", "32", "48", "--mode", mode,
+                        "--out", out, "--json"});
+  if (r.exit_code == 0) return true;
+  why = r.describe();
+  return false;
+}
+
+json validate(const std::vector<std::string>& extra, int expected_exit) {
+  std::vector<std::string> argv = {testing_paths::viscell(), "validate-gpu", "--json"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  auto r = run_command(argv);
+  EXPECT_EQ(r.exit_code, expected_exit) << r.describe();
+  if (r.exit_code != expected_exit || r.out.empty()) return json();
+  return json::parse(r.out);
+}
+
+TEST(CliGpu, ValidatesItsOwnOutputAndCatchesACorruptedDump) {
+  const std::string mesh = cube_obj();
+  for (const std::string mode : {"surface", "solid"}) {
+    SCOPED_TRACE(mode);
+    const std::string exr = process_dir().file("gpu_" + mode + ".exr");
+    std::string why;
+    if (!gpu_voxelize(mesh, mode, exr, why)) GTEST_SKIP() << "no GL: " << why;
+    const std::vector<std::string> grid = {mesh, "--res", "40", "32", "48", "--mode", mode};
+
+    auto args = grid;
+    args.insert(args.end(), {"--gpu", exr, "--rules", "llvmpipe"});
+    json j = validate(args, 0);
+    EXPECT_EQ(j["command"], "validate-gpu");
+    EXPECT_EQ(j["bits"], 40 * 32 * 48);
+    EXPECT_EQ(j["differing"], 0) << "llvmpipe's output differs from the llvmpipe rules";
+
+    args = grid;
+    args.insert(args.end(), {"--gpu", exr, "--rules", "gpu"});
+    j = validate(args, 0);
+    EXPECT_EQ(j["classes"]["unexplained"], 0);
+    EXPECT_EQ(j["differing"].get<uint64_t>(), j["classes"]["coverage_tie"].get<uint64_t>() +
+                                                  j["classes"]["snapping"].get<uint64_t>() +
+                                                  j["classes"]["depth_tie"].get<uint64_t>());
+
+    // The same bits as a raw dump (H, W, channels), one bit flipped.
+    auto bits = vis::read_slicemap_exr(exr);
+    ASSERT_TRUE(bits.is_ok()) << bits.status().to_string();
+    const int channels = 2 * bits->words_per_column;
+    std::string raw;
+    for (int v = 0; v < bits->height; ++v)
+      for (int u = 0; u < bits->width; ++u)
+        for (int c = 0; c < channels; ++c) {
+          uint32_t x =
+              uint32_t(bits->bits[(size_t(v) * bits->width + u) * bits->words_per_column + c / 2] >> (32 * (c & 1)));
+          if (u == 3 && v == 5 && c == 1) x ^= 1u << 7;  // cell 39 of column (3, 5)
+          for (int k = 0; k < 4; ++k) raw.push_back(char((x >> (8 * k)) & 0xff));
+        }
+    const std::string raw_path = process_dir().file("gpu_" + mode + ".raw");
+    ASSERT_TRUE(geom::write_file_atomic(raw_path, raw));
+    const std::string heat = process_dir().file("gpu_" + mode + "_heat.png");
+    args = grid;
+    args.insert(args.end(), {"--gpu", raw_path, "--raw", "40", "32", std::to_string(channels), "--rules", "llvmpipe",
+                             "--heatmap", heat});
+    j = validate(args, 3);
+    EXPECT_EQ(j["differing"], 1);
+    EXPECT_EQ(j["classes"]["unexplained"], 1);
+    ASSERT_EQ(j["first_differing"].size(), 1u);
+    EXPECT_EQ(j["first_differing"][0]["u"], 3);
+    EXPECT_EQ(j["first_differing"][0]["v"], 5);
+    EXPECT_EQ(j["first_differing"][0]["s"], 39);
+    EXPECT_EQ(j["first_differing"][0]["class"], "unexplained");
+    EXPECT_TRUE(std::filesystem::exists(heat));
+    // A dump of the wrong size is bad input.
+    args = grid;
+    args.insert(args.end(), {"--gpu", raw_path, "--raw", "40", "31", std::to_string(channels)});
+    validate(args, 2);
+  }
+}
+
+TEST(CliGpu, HiddenKindIsNotImplementedYet) {
+  const std::string mesh = cube_obj();
+  auto r = run_command({testing_paths::viscell(), "validate-gpu", mesh, "--kind", "hidden", "--gpu", "x.exr"});
+  EXPECT_EQ(r.exit_code, 2) << r.describe();
+}
+
+}  // namespace

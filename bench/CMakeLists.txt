@@ -35,3 +35,12 @@ target_compile_definitions(visibility_bench PRIVATE VISCELL_SHARED_DATA="${PROJE
 add_executable(visibility_accuracy visibility_accuracy.cpp)
 target_link_libraries(visibility_accuracy PRIVATE vis geom TBB::tbb viscell_flags)
 target_compile_definitions(visibility_accuracy PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# The llvmpipe rules (issue 17): per-fragment fingerprints of llvmpipe against
+# the CPU model with one rule changed at a time (docs/ACCURACY.md).
+if(TARGET vis_gl)
+  add_executable(llvmpipe_rules llvmpipe_rules.cpp)
+  target_link_libraries(llvmpipe_rules PRIVATE vis_gl vis geom OpenGL::OpenGL viscell_flags)
+  target_compile_definitions(llvmpipe_rules PRIVATE GL_GLEXT_PROTOTYPES
+                             VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+endif()

@@ -303,7 +303,7 @@ geom::Result<VoxelCheckCounts> check_voxelization(const geom::Mesh& mesh, const 
           if (near_depth(tol, false)) ++rc.tie_at_voxel_center;
           else if (edge <= tol) ++rc.embree_wrong_at_edge_or_vertex;
           else ++rc.embree_wrong_elsewhere;
-        } else if (rules == RasterRules::kGpu && (edge <= snap || near_depth(0, true))) {
+        } else if (rules != RasterRules::kExact && (edge <= snap || near_depth(0, true))) {
           ++rc.gpu_snapping;
         } else {
           ++rc.ours_wrong;

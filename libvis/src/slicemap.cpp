@@ -60,14 +60,14 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
                                 VoxelizeStats* stats_out) {
   VISCELL_RETURN_IF_ERROR(validate_grid(grid));
   if (options.slicing == Slicing::kLocal && options.rules == RasterRules::kExact)
-    return geom::Status(geom::Error::kInvalidArgument, "local slicing is implemented for the gpu rules only");
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "local slicing is implemented for the gpu and llvmpipe rules only");
   if (grid.perspective && options.rules == RasterRules::kExact && is_conservative(options.mode))
     return geom::Status(geom::Error::kUnsupported,
                         "the conservative modes with exact rules are implemented for orthographic grids only "
                         "(the gpu rules handle perspective grids)");
-  if (options.rules == RasterRules::kLlvmpipe && (grid.perspective || is_conservative(options.mode)))
-    return geom::Status(geom::Error::kUnsupported,
-                        "the llvmpipe rules are measured for orthographic grids and the modes surface and solid");
+  if (options.rules == RasterRules::kLlvmpipe && is_conservative(options.mode))
+    return geom::Status(geom::Error::kUnsupported, "the llvmpipe rules are measured for the modes surface and solid");
   static_assert(kMaxViewportSide == 1 << 20, "the message below names the bound");
   if (options.tile_size < 0 || options.tile_size > kMaxViewportSide)
     return geom::Status(geom::Error::kInvalidArgument,
@@ -109,6 +109,8 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
     job.ax[2] = job.ecam.d;
   }
   bool range_ok = true;
+  // llvmpipe: the GL harness's viewport (beyond it llvmpipe clips in x / y, making vertices of its own).
+  const double lim = options.rules == RasterRules::kLlvmpipe ? kLlvmpipeMaxPixelCoordinate : kMaxPixelCoordinate;
   const double qnan = std::numeric_limits<double>::quiet_NaN();
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i < r.end(); ++i) {
@@ -119,13 +121,12 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
         if (!job.p.empty()) job.p[i] = mesh.positions[i];
         if (job.c[i][2] >= job.cam.clip_z)
           for (int c = 0; c < 2; ++c)
-            if (!(std::fabs(job.g[i][c]) <= kMaxPixelCoordinate)) range_ok = false;
+            if (!(std::fabs(job.g[i][c]) <= lim)) range_ok = false;
         continue;
       }
       job.g[i] = grid.to_grid_space(mesh.positions[i]);
       if (!job.p.empty())
         for (int c = 0; c < 3; ++c) job.p[i][c] = mesh.positions[i][axes[c]];
-      const double lim = options.rules == RasterRules::kLlvmpipe ? kLlvmpipeMaxPixelCoordinate : kMaxPixelCoordinate;
       for (int c = 0; c < 2; ++c)
         if (!(std::fabs(job.g[i][c]) <= lim)) range_ok = false;
       if (!(std::fabs(job.g[i][2]) <= kMaxPixelCoordinate)) range_ok = false;
@@ -134,8 +135,8 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
   if (!range_ok)
     return geom::Status(geom::Error::kInvalidArgument,
                         options.rules == RasterRules::kLlvmpipe
-                            ? "llvmpipe rules: a vertex lies more than 8192 pixels from the grid's origin (the GL "
-                              "harness's viewport; llvmpipe clips there), or is not finite"
+                            ? "llvmpipe rules: a vertex lies (or projects) more than 8192 pixels from the grid's "
+                              "origin (the GL harness's viewport; llvmpipe clips there), or is not finite"
                             : "a vertex lies more than 2^52 cells from the grid (or is not finite)");
   if (job.persp) {
     // Triangles crossing the clip plane at the eye: the gpu rules rasterize
@@ -152,11 +153,12 @@ geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, co
       std::array<double, 4> box{1e300, -1e300, 1e300, -1e300};
       for (int k = 0; k < np; ++k) {
         for (const Vec3d& q : pieces[k]) {
-          if (!(std::fabs(q[0]) <= kMaxPixelCoordinate) || !(std::fabs(q[1]) <= kMaxPixelCoordinate))
+          if (!(std::fabs(q[0]) <= lim) || !(std::fabs(q[1]) <= lim))
             return geom::Status(geom::Error::kInvalidArgument,
-                                "triangle " + std::to_string(t) +
-                                    " projects more than 2^52 pixels from the image after clipping at the eye "
-                                    "(near plane too small for this mesh)");
+                                "triangle " + std::to_string(t) + " projects more than " +
+                                    (lim == kMaxPixelCoordinate ? "2^52" : "8192 (llvmpipe rules)") +
+                                    " pixels from the image after clipping at the eye (near plane too small for this "
+                                    "mesh)");
           box[0] = std::min(box[0], q[0]), box[1] = std::max(box[1], q[0]);
           box[2] = std::min(box[2], q[1]), box[3] = std::max(box[3], q[1]);
         }

@@ -29,7 +29,7 @@ inline void gpu_fragments(const Job& job, const Tile& tile, uint32_t t, Fn&& fn)
     LlvmpipePlane p;
     if (setup_triangle_llvmpipe(tri_grid(job, t), s, p) != SetupResult::kOk) return;
     for_each_covered_pixel(s, tile.x0, tile.x1, tile.y0, tile.y1,
-                           [&](int x, int y) { fn(x, y, job.slice(double(p.at(x, y)))); });
+                           [&](int x, int y) { fn(x, y, job.slice32(p.at(x, y))); });
     return;
   }
   if (setup_triangle(tri_grid(job, t), s) != SetupResult::kOk) return;
@@ -82,7 +82,10 @@ void local_depths(const Job& job, const Tile& tile, const uint32_t* ids, size_t 
       const size_t g = size_t(y) * job.W + x;
       out.near_depth()[g] = lnear[c];
       out.far_depth()[g] = lfar[c];
-      lscale[c] = lfar[c] > lnear[c] ? double(n) / (lfar[c] - lnear[c]) : 0.0;
+      // llvmpipe rules: the binary32 arithmetic of libvis/gl's local pass (near, far and t are binary32 there).
+      if (job.opt.rules == RasterRules::kLlvmpipe)
+        lscale[c] = lfar[c] > lnear[c] ? double(float(n) / (float(lfar[c]) - float(lnear[c]))) : 0.0;
+      else lscale[c] = lfar[c] > lnear[c] ? double(n) / (lfar[c] - lnear[c]) : 0.0;
     }
 }
 
@@ -97,8 +100,10 @@ void rasterize_gpu(const Job& job, Tile& tile, const uint32_t* ids, size_t count
   const bool cons_separate = separate_conservative(mode);
   std::vector<double> lnear, lscale;
   if (local) local_depths(job, tile, ids, count, out, lnear, lscale);
+  const bool binary32 = job.opt.rules == RasterRules::kLlvmpipe;
   auto to_local = [&](int x, int y, double t) {
     const size_t c = tile.local(x, y);
+    if (binary32) return double((float(t) - float(lnear[c])) * float(lscale[c]));
     return (t - lnear[c]) * lscale[c];
   };
 

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "geom/predicates.h"
@@ -89,6 +90,13 @@ struct Job {
   std::vector<std::array<double, 4>> clipped_box;  // their projected pixel bounds (exact rules)
   // Slice coordinate of a fragment's depth attribute.
   double slice(double d) const { return persp ? cam.slice_of(d) : d; }
+  // The same from a binary32 attribute in binary32, as libvis/gl's shader
+  // computes it (llvmpipe rules): (1/q − near) · N/(far − near).
+  double slice32(float a) const {
+    if (!persp) return a;
+    if (!(a > 0)) return a == a ? std::numeric_limits<double>::infinity() : a;
+    return double((1.0f / a - float(cam.near)) * float(cam.inv_slice));
+  }
 };
 
 // Per-tile counters, summed at the end (integers: order-independent).

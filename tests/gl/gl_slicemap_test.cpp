@@ -5,10 +5,12 @@
 // libcheck (the same function `viscell validate-gpu` calls).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <random>
 
 #include "check/gpu_slicemap_check.h"
+#include "geom/vec.h"
 #include "gl_scenes.h"
 #include "vis/gl/slicemap_gl.h"
 #include "vis/slicemap.h"
@@ -144,6 +146,88 @@ TEST(GlSlicemap, RealMeshesEqualLlvmpipeRules) {
   if (found == 0) GTEST_SKIP() << "no real mesh under " << testing_paths::shared("");
 }
 
+// Local slicing (§3.3): the GL depth-range pass and the binary32 remapping
+// against the CPU's llvmpipe rules, bits and per-column near / far.
+TEST(GlSlicemap, LocalSlicingEqualsLlvmpipeRules) {
+  SKIP_WITHOUT_GL();
+  if (!context()->info().llvmpipe()) GTEST_SKIP() << "not llvmpipe";
+  std::vector<gl_scenes::Scene> scenes = gl_scenes::generated_scenes();
+  for (const auto& [rel, res] : gl_scenes::real_meshes()) {
+    auto mesh = geom::read_mesh(testing_paths::shared(rel));
+    if (mesh) scenes.push_back({rel, *mesh, vis::grid_around(*mesh, res)});
+  }
+  for (const auto& s : scenes)
+    for (auto mode : {vis::VoxelMode::kSurface, vis::VoxelMode::kSolid}) {
+      SCOPED_TRACE(s.name + " " + to_string(mode));
+      vis::VoxelizeOptions o;
+      o.mode = mode;
+      o.slicing = vis::Slicing::kLocal;
+      auto gl = vis::gl::voxelize(*context(), s.mesh, s.grid, o);
+      ASSERT_TRUE(gl.is_ok()) << gl.status().to_string();
+      o.rules = vis::RasterRules::kLlvmpipe;
+      auto cpu = vis::voxelize(s.mesh, s.grid, o);
+      ASSERT_TRUE(cpu.is_ok()) << cpu.status().to_string();
+      uint64_t range_differs = 0, occupied = 0;
+      for (size_t i = 0; i < cpu->near_depth().size(); ++i) {
+        auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+        range_differs +=
+            !same(cpu->near_depth()[i], gl->near_depth()[i]) || !same(cpu->far_depth()[i], gl->far_depth()[i]);
+        occupied += !std::isnan(cpu->near_depth()[i]);
+      }
+      const uint64_t d = differing_bits(*gl, *cpu);
+      std::printf("%-28s %-7s local: %llu occupied columns, near/far differ in %llu, bits differ %llu of %llu set\n",
+                  s.name.c_str(), to_string(mode), (unsigned long long)occupied, (unsigned long long)range_differs,
+                  (unsigned long long)d, (unsigned long long)gl->count_set());
+      EXPECT_GT(occupied, 0u);
+      EXPECT_EQ(range_differs, 0u);
+      EXPECT_EQ(d, 0u);
+    }
+}
+
+// Perspective grids: projected (px, py, q) and t = (1/q − near)·N/(far − near)
+// in the shader against the CPU's llvmpipe rules, uniform and local slicing.
+TEST(GlSlicemap, PerspectiveGridsEqualLlvmpipeRules) {
+  SKIP_WITHOUT_GL();
+  if (!context()->info().llvmpipe()) GTEST_SKIP() << "not llvmpipe";
+  std::vector<std::pair<std::string, geom::Mesh>> meshes;
+  auto cube = test_meshes::box_between({-1, -1, -1}, {1, 1, 1});
+  meshes.push_back({"rotated cube", test_meshes::transformed(cube, test_meshes::rotation(0.3, 0.7, 1.1), {0, 0, 0})});
+  for (const char* rel : {"scans/bunny-closed.off", "cad/fandisk.obj"}) {
+    auto m = geom::read_mesh(testing_paths::shared(rel));
+    if (m) meshes.push_back({rel, *m});
+  }
+  for (const auto& [name_s, mesh] : meshes) {
+    geom::Vec3d lo = mesh.positions[0], hi = lo;
+    for (const auto& p : mesh.positions)
+      for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+    const double r = geom::norm(geom::sub(hi, lo));
+    const geom::Vec3d c = geom::scale(geom::add(lo, hi), 0.5);
+    const geom::Vec3d eye = geom::add(c, {0.4 * r, -1.3 * r, 0.6 * r});
+    auto grid = vis::perspective_grid_around(mesh, eye, c, {0, 0, 0}, 40, {96, 80, 160});
+    ASSERT_TRUE(grid.is_ok()) << grid.status().to_string();
+    for (auto slicing : {vis::Slicing::kUniform, vis::Slicing::kLocal})
+      for (auto mode : {vis::VoxelMode::kSurface, vis::VoxelMode::kSolid}) {
+        SCOPED_TRACE(name_s + " " + to_string(mode) + " " + to_string(slicing));
+        vis::VoxelizeOptions o;
+        o.mode = mode;
+        o.slicing = slicing;
+        auto gl = vis::gl::voxelize(*context(), mesh, *grid, o);
+        ASSERT_TRUE(gl.is_ok()) << gl.status().to_string();
+        o.rules = vis::RasterRules::kLlvmpipe;
+        auto lp = vis::voxelize(mesh, *grid, o);
+        o.rules = vis::RasterRules::kGpu;
+        auto d3d = vis::voxelize(mesh, *grid, o);
+        ASSERT_TRUE(lp.is_ok() && d3d.is_ok());
+        const uint64_t d = differing_bits(*gl, *lp);
+        std::printf("%-24s %-7s %-7s perspective: set %8llu, differ from llvmpipe rules %llu, from gpu rules %llu\n",
+                    name_s.c_str(), to_string(mode), to_string(slicing), (unsigned long long)gl->count_set(),
+                    (unsigned long long)d, (unsigned long long)differing_bits(*gl, *d3d));
+        EXPECT_GT(gl->count_set(), 0u);
+        EXPECT_EQ(d, 0u);
+      }
+  }
+}
+
 // Deliberately corrupted GPU outputs: each corruption must leave bits that
 // no rule difference explains.
 enum class Corruption { kFlippedBits, kShiftedSlices, kSwappedChannels, kReversedBitOrder };
@@ -241,6 +325,18 @@ TEST(GlSlicemap, RefusesWhatItDoesNotImplement) {
   far.min = {-3000, -3000, 0};  // the mesh lies ~10^4 pixels from the origin: beyond the viewport
   far.max = {-2999, -2999, 1};
   EXPECT_EQ(vis::gl::voxelize(*context(), m, far, o).status().error(), geom::Error::kInvalidArgument);
+  // The eye inside the box: pieces clipped at near/1024 project beyond the viewport, as the CPU's llvmpipe rules say.
+  vis::GridSpec inside;
+  inside.perspective = true;
+  inside.eye = {0.5, 0.5, 0.5};
+  inside.target = {0.5, 0.5, 2};
+  inside.fov_deg = 60;
+  inside.near = 0.1;
+  inside.far = 1;
+  inside.res = {16, 16, 16};
+  EXPECT_EQ(vis::gl::voxelize(*context(), m, inside, o).status().error(), geom::Error::kInvalidArgument);
+  o.rules = vis::RasterRules::kLlvmpipe;
+  EXPECT_EQ(vis::voxelize(m, inside, o).status().error(), geom::Error::kInvalidArgument);
 }
 
 }  // namespace

@@ -62,7 +62,7 @@ struct VoxelCheckCounts {
   uint64_t tie_at_voxel_center = 0;
   /// Ours is exact; the reference erred away from edges and ties.
   uint64_t embree_wrong_elsewhere = 0;
-  /// gpu rules only: ours differs from the exact truth within snapping
+  /// gpu and llvmpipe rules: ours differs from the exact truth within snapping
   /// distance (1/512 pixel, doubled for rounding) of a projected edge, or of
   /// the surface in depth.
   uint64_t gpu_snapping = 0;

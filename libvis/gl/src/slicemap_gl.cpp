@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "geom/stopwatch.h"
+#include "vis/perspective_camera.h"
 
 namespace vis::gl {
 namespace {
@@ -20,22 +21,52 @@ namespace {
 constexpr int kCellsPerTarget = 128;  // 4 channels of 32 bits
 
 const char* kVertexShader = R"(#version 450 core
-layout(location = 0) in vec3 g;  // grid space: pixel u, pixel v, slice coordinate
+layout(location = 0) in vec3 g;  // pixel u, pixel v, depth attribute (slice coordinate, or q = 1/depth)
 uniform float u_scale;           // 2 / P: window coordinates equal (u, v) exactly
-noperspective out float t;
+noperspective out float a;
 void main() {
-  t = g.z;
+  a = g.z;
   gl_Position = vec4(g.x * u_scale, g.y * u_scale, 0.0, 1.0);
 }
 )";
 
+// The slice coordinate of the interpolated attribute, shared by both passes:
+// orthographic grids carry it; perspective grids carry q = 1/depth, affine in
+// screen space, and t = (1/q − near) · N/(far − near) in binary32.
+const char* kSliceOfAttribute = R"(#version 450 core
+noperspective in float a;
+uniform bool u_persp;
+uniform float u_near;
+uniform float u_inv_slice;
+float base_t() {
+  if (!u_persp) return a;
+  if (isnan(a)) return a;
+  if (a <= 0.0) return uintBitsToFloat(0x7f800000u);
+  return (1.0 / a - u_near) * u_inv_slice;
+}
+)";
+
+// Local slicing's first pass: per column the min of t and of −t (blending
+// GL_MIN into a GL_RG32F target), the near and far depth of §3.3.
+std::string range_shader() {
+  return std::string(kSliceOfAttribute) + R"(
+layout(location = 0) out vec2 o;
+void main() {
+  float t = base_t();
+  if (isnan(t) || isinf(t)) discard;
+  o = vec2(t, -t);
+}
+)";
+}
+
 // The fragment shader for `targets` attachments.
 std::string fragment_shader(int targets) {
-  std::string s = R"(#version 450 core
-noperspective in float t;
+  std::string s = std::string(kSliceOfAttribute) + R"(
 uniform int u_n;      // cells per column
 uniform int u_base;   // first cell of this draw
 uniform bool u_solid;
+uniform bool u_local;          // local slicing: t mapped to the column's [near, far]
+uniform sampler2D u_range;     // (near, −far) per column
 )";
   for (int i = 0; i < targets; ++i)
     s += "layout(location = " + std::to_string(i) + ") out uvec4 o" + std::to_string(i) + ";\n";
@@ -49,7 +80,19 @@ uint channel_bits(int first, int k, int m) {
   }
   return (k >= first && k < first + 32) ? (1u << uint(k - first)) : 0u;
 }
+// The slice coordinate: t, or with local slicing (t − near) · N / (far − near)
+// in binary32 (0 for a column whose fragments share one depth).
+float slice_coordinate() {
+  float t = base_t();
+  if (!u_local) return t;
+  vec2 r = texelFetch(u_range, ivec2(gl_FragCoord.xy), 0).rg;
+  float near = r.x;
+  float far = -r.y;
+  float scale = far > near ? float(u_n) / (far - near) : 0.0;
+  return (t - near) * scale;
+}
 void main() {
+  float t = slice_coordinate();
   int k = -1;
   int m = 0;
   if (u_solid) {
@@ -99,36 +142,40 @@ geom::Result<GLuint> compile(GLenum type, const std::string& src) {
 // The GL objects of one run, deleted on every path out.
 struct Objects {
   GLuint vao = 0, vbo = 0, ebo = 0, program = 0, fbo = 0;
+  GLuint range_program = 0, range_fbo = 0, range_texture = 0;  // local slicing
   std::vector<GLuint> textures;
   ~Objects() {
     if (!textures.empty()) glDeleteTextures(GLsizei(textures.size()), textures.data());
     if (fbo) glDeleteFramebuffers(1, &fbo);
     if (program) glDeleteProgram(program);
+    if (range_texture) glDeleteTextures(1, &range_texture);
+    if (range_fbo) glDeleteFramebuffers(1, &range_fbo);
+    if (range_program) glDeleteProgram(range_program);
     if (ebo) glDeleteBuffers(1, &ebo);
     if (vbo) glDeleteBuffers(1, &vbo);
     if (vao) glDeleteVertexArrays(1, &vao);
   }
 };
 
-geom::Status build_program(Objects& o, int targets) {
+geom::Status build_program(GLuint& program, const std::string& fragment) {
   auto vs = compile(GL_VERTEX_SHADER, kVertexShader);
   if (!vs) return vs.status();
-  auto fs = compile(GL_FRAGMENT_SHADER, fragment_shader(targets));
+  auto fs = compile(GL_FRAGMENT_SHADER, fragment);
   if (!fs) {
     glDeleteShader(*vs);
     return fs.status();
   }
-  o.program = glCreateProgram();
-  glAttachShader(o.program, *vs);
-  glAttachShader(o.program, *fs);
-  glLinkProgram(o.program);
+  program = glCreateProgram();
+  glAttachShader(program, *vs);
+  glAttachShader(program, *fs);
+  glLinkProgram(program);
   glDeleteShader(*vs);
   glDeleteShader(*fs);
   GLint ok = 0;
-  glGetProgramiv(o.program, GL_LINK_STATUS, &ok);
+  glGetProgramiv(program, GL_LINK_STATUS, &ok);
   if (!ok) {
     char log[2048] = {0};
-    glGetProgramInfoLog(o.program, sizeof log, nullptr, log);
+    glGetProgramInfoLog(program, sizeof log, nullptr, log);
     return geom::Status(geom::Error::kInternal, std::string("GLSL link failed: ") + log);
   }
   return geom::Status::ok();
@@ -143,15 +190,20 @@ int viewport_side(const DriverInfo& info) {
   return p;
 }
 
+// The uniforms of the vertex shader and of base_t().
+void set_attribute_uniforms(GLuint program, int P, const PerspectiveCamera& cam, bool perspective) {
+  glUniform1f(glGetUniformLocation(program, "u_scale"), 2.0f / float(P));
+  glUniform1i(glGetUniformLocation(program, "u_persp"), perspective ? 1 : 0);
+  glUniform1f(glGetUniformLocation(program, "u_near"), float(cam.near));
+  glUniform1f(glGetUniformLocation(program, "u_inv_slice"), float(cam.inv_slice));
+}
+
 }  // namespace
 
 geom::Result<Slicemap> voxelize(Context& context, const geom::Mesh& mesh, const GridSpec& grid,
                                 const VoxelizeOptions& options, GlVoxelizeStats* stats) {
   VISCELL_RETURN_IF_ERROR(validate_grid(grid));
-  if (grid.perspective)
-    return geom::Status(geom::Error::kUnsupported, "the GLSL slicemap handles orthographic grids only");
-  if (options.slicing != Slicing::kUniform)
-    return geom::Status(geom::Error::kUnsupported, "the GLSL slicemap handles uniform slicing only");
+  const bool local = options.slicing == Slicing::kLocal;
   const bool solid = options.mode == VoxelMode::kSolid;
   if (!solid && options.mode != VoxelMode::kSurface)
     return geom::Status(
@@ -174,21 +226,46 @@ geom::Result<Slicemap> voxelize(Context& context, const geom::Mesh& mesh, const 
   st.viewport = P;
   geom::Stopwatch clock;
 
-  // Grid-space vertices in binary32, the same doubles as the CPU rasterizer's.
-  std::vector<float> vertices(mesh.positions.size() * 3);
+  // The CPU rasterizer's grid-space vertices (perspective: projected (px, py,
+  // q), triangles crossing the plane at the eye replaced by their clipped
+  // pieces), rounded to binary32.
+  std::vector<geom::Vec3d> attr(mesh.positions.size());
+  std::vector<uint32_t> indices;
+  indices.reserve(mesh.triangles.size() * 3);
+  const PerspectiveCamera cam(grid.perspective ? grid : GridSpec());
+  if (!grid.perspective) {
+    for (size_t i = 0; i < attr.size(); ++i) attr[i] = grid.to_grid_space(mesh.positions[i]);
+    for (const auto& t : mesh.triangles) indices.insert(indices.end(), t.begin(), t.end());
+  } else {
+    std::vector<geom::Vec3d> c(attr.size());
+    for (size_t i = 0; i < attr.size(); ++i) {
+      c[i] = cam.f.to_camera(mesh.positions[i]);
+      attr[i] = c[i][2] >= cam.clip_z ? cam.project(c[i]) : geom::Vec3d{NAN, NAN, NAN};
+    }
+    for (const auto& t : mesh.triangles) {
+      if (c[t[0]][2] >= cam.clip_z && c[t[1]][2] >= cam.clip_z && c[t[2]][2] >= cam.clip_z) {
+        indices.insert(indices.end(), t.begin(), t.end());
+        continue;
+      }
+      std::array<std::array<geom::Vec3d, 3>, 2> pieces;
+      const int np = clip_and_project(cam, {c[t[0]], c[t[1]], c[t[2]]}, pieces);
+      for (int k = 0; k < np; ++k)
+        for (const geom::Vec3d& q : pieces[k]) {
+          indices.push_back(uint32_t(attr.size()));
+          attr.push_back(q);
+        }
+    }
+  }
+  std::vector<float> vertices(attr.size() * 3);
+  for (size_t i = 0; i < attr.size(); ++i)
+    for (int k = 0; k < 3; ++k) vertices[3 * i + k] = float(attr[i][k]);
   const float half = float(P / 2);
-  for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    const geom::Vec3d g = grid.to_grid_space(mesh.positions[i]);
-    for (int c = 0; c < 3; ++c) vertices[3 * i + c] = float(g[c]);
+  for (uint32_t i : indices)
     if (!(std::fabs(vertices[3 * i]) <= half) || !(std::fabs(vertices[3 * i + 1]) <= half) ||
         !std::isfinite(vertices[3 * i + 2]))
       return geom::Status(geom::Error::kInvalidArgument,
-                          "vertex " + std::to_string(i) + " lies beyond ±" + std::to_string(P / 2) +
+                          "a vertex lies (or projects) beyond ±" + std::to_string(P / 2) +
                               " pixels of the grid's origin (or is not finite): the driver would clip it");
-  }
-  std::vector<uint32_t> indices;
-  indices.reserve(mesh.triangles.size() * 3);
-  for (const auto& t : mesh.triangles) indices.insert(indices.end(), t.begin(), t.end());
 
   const int max_targets = std::min(8, info.max_draw_buffers);
   const int targets = std::clamp((N + kCellsPerTarget - 1) / kCellsPerTarget, 1, max_targets);
@@ -199,7 +276,8 @@ geom::Result<Slicemap> voxelize(Context& context, const geom::Mesh& mesh, const 
   while (glGetError() != GL_NO_ERROR) {
   }
   Objects o;
-  VISCELL_RETURN_IF_ERROR(build_program(o, targets));
+  VISCELL_RETURN_IF_ERROR(build_program(o.program, fragment_shader(targets)));
+  if (local) VISCELL_RETURN_IF_ERROR(build_program(o.range_program, range_shader()));
   glGenVertexArrays(1, &o.vao);
   glBindVertexArray(o.vao);
   glGenBuffers(1, &o.vbo);
@@ -228,20 +306,56 @@ geom::Result<Slicemap> voxelize(Context& context, const geom::Mesh& mesh, const 
   glFinish();
   st.ms_upload = clock.lap_ms();
 
-  glUseProgram(o.program);
-  glUniform1f(glGetUniformLocation(o.program, "u_scale"), 2.0f / float(P));
-  glUniform1i(glGetUniformLocation(o.program, "u_n"), N);
-  glUniform1i(glGetUniformLocation(o.program, "u_solid"), solid ? 1 : 0);
   glViewport(-P / 2, -P / 2, P, P);
   glDisable(GL_DEPTH_TEST);
   glDisable(GL_CULL_FACE);
-  glDisable(GL_BLEND);
   glDisable(GL_MULTISAMPLE);
   glEnable(GL_DEPTH_CLAMP);
+  Slicemap out(grid, options.slicing);
+  if (local) {
+    // §3.3's first pass: near and far depth of every column (min of t and of −t).
+    glGenTextures(1, &o.range_texture);
+    glBindTexture(GL_TEXTURE_2D, o.range_texture);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RG32F, W, H);
+    glGenFramebuffers(1, &o.range_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, o.range_fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, o.range_texture, 0);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      return gl_failure("incomplete GL_RG32F framebuffer of the depth range pass");
+    const GLfloat inf[4] = {INFINITY, INFINITY, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, inf);
+    glUseProgram(o.range_program);
+    set_attribute_uniforms(o.range_program, P, cam, grid.perspective);
+    glEnable(GL_BLEND);
+    glBlendEquation(GL_MIN);
+    glBlendFunc(GL_ONE, GL_ONE);
+    glDrawElements(GL_TRIANGLES, GLsizei(indices.size()), GL_UNSIGNED_INT, nullptr);
+    glDisable(GL_BLEND);
+    std::vector<float> range(size_t(W) * H * 2);
+    glReadPixels(0, 0, W, H, GL_RG, GL_FLOAT, range.data());
+    if (glGetError() != GL_NO_ERROR) return gl_failure("the depth range pass");
+    for (size_t i = 0; i < size_t(W) * H; ++i) {
+      const float nr = range[2 * i], fr = -range[2 * i + 1];
+      if (!(nr <= fr)) continue;  // no fragment: NaN, as the CPU leaves it
+      out.near_depth()[i] = nr;
+      out.far_depth()[i] = fr;
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, o.fbo);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, o.range_texture);
+    glFinish();
+    st.ms_draw += clock.lap_ms();
+  }
+
+  glUseProgram(o.program);
+  set_attribute_uniforms(o.program, P, cam, grid.perspective);
+  glUniform1i(glGetUniformLocation(o.program, "u_local"), local ? 1 : 0);
+  glUniform1i(glGetUniformLocation(o.program, "u_range"), 0);
+  glUniform1i(glGetUniformLocation(o.program, "u_n"), N);
+  glUniform1i(glGetUniformLocation(o.program, "u_solid"), solid ? 1 : 0);
   glEnable(GL_COLOR_LOGIC_OP);
   glLogicOp(solid ? GL_XOR : GL_OR);
 
-  Slicemap out(grid, Slicing::kUniform);
   const int words = out.words_per_column();
   std::vector<uint32_t> pixels(size_t(W) * H * 4);
   glPixelStorei(GL_PACK_ALIGNMENT, 4);

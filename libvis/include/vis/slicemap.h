@@ -34,10 +34,11 @@
 /// coverage (top-left tie break), zero area, and each comparison of a
 /// crossing with a cell centre (or boundary, for surface) with exact
 /// predicates on the world coordinates, the cell centres being the exact
-/// rationals of SPEC.md. `llvmpipe` (orthographic grids, surface and solid)
-/// reproduces Mesa's llvmpipe running libvis/gl's GLSL: coverage and the
-/// binary32 depth plane of `setup_triangle_llvmpipe` (vis/raster.h), then
-/// floor(t) and m as for gpu from that binary32 t. The conservative modes are exact in coverage and
+/// rationals of SPEC.md. `llvmpipe` (surface and solid) reproduces Mesa's
+/// llvmpipe running libvis/gl's GLSL: coverage and the binary32 plane of
+/// `setup_triangle_llvmpipe` (vis/raster.h) fitted to the binary32 t
+/// (perspective: to q, then t = (1/q − near) · (N/(far − near)) in binary32),
+/// then floor(t) and m as for gpu from that binary32 t. The conservative modes are exact in coverage and
 /// compute their depth intervals in double, widened outward by 1e-9·(1 + |t|)
 /// slices. For every mode, a zero-area triangle's interval is its whole
 /// [min z, max z] (an overestimate for walls parallel to the columns).
@@ -63,7 +64,9 @@
 /// near/far depth (the min and max depth of the fragments the mode produces
 /// in it, in slice units of the uniform grid) and divides [near, far] into
 /// the N cells instead: t_local = (t − near) · (N / (far − near)); a column
-/// whose fragments share one depth gets t_local = 0 for all of them.
+/// whose fragments share one depth gets t_local = 0 for all of them. With
+/// the llvmpipe rules the scale N / (far − near) and t_local are computed in
+/// binary32 (near, far and t are binary32 values there), as libvis/gl does.
 /// Columns with no fragment store nothing but zeros.
 ///
 /// Cost. Triangles are binned into square tiles of columns (sized so that a
@@ -205,7 +208,7 @@ uint64_t estimate_voxelize_bytes(const GridSpec& grid, const VoxelizeOptions& op
 /// Errors: kInvalidArgument (grid, an index out of range, local slicing with
 /// exact rules, llvmpipe rules with a vertex beyond ±8192 pixels);
 /// kUnsupported (conservative modes with exact rules on a perspective grid,
-/// llvmpipe rules on a perspective grid or in a conservative mode); kResourceLimit (estimate over max_memory, said
+/// llvmpipe rules in a conservative mode); kResourceLimit (estimate over max_memory, said
 /// before allocating); kInvalidArgument when a vertex maps beyond ±2^52 pixels.
 geom::Result<Slicemap> voxelize(const geom::Mesh& mesh, const GridSpec& grid, const VoxelizeOptions& options = {},
                                 VoxelizeStats* stats = nullptr);

@@ -2,7 +2,7 @@
 // checks them against llvmpipe itself): hand-computed snapping from
 // binary32, coverage equal to the gpu rules where both snappings are exact,
 // the binary32 plane against the exact plane in long double, and what
-// voxelize refuses under these rules.
+// voxelize accepts and refuses under these rules.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -107,7 +107,12 @@ TEST(RasterLlvmpipe, VoxelizeRefusesWhatWasNotMeasured) {
   persp.near = 1;
   persp.far = 10;
   persp.res = {8, 8, 8};
-  EXPECT_EQ(vis::voxelize(m, persp, o).status().error(), geom::Error::kUnsupported);
+  EXPECT_TRUE(vis::voxelize(m, persp, o).is_ok());
+  // The eye inside the triangle's plane span: a piece clipped at near/1024 projects far beyond 8192 pixels.
+  persp.eye = {0.2, 0.2, 0.5};
+  persp.target = {0.2, 0.2, 2};
+  persp.near = 0.01;  // clip plane at 1e-5: the clipped piece's corners project ~10^5 pixels out
+  EXPECT_EQ(vis::voxelize(m, persp, o).status().error(), geom::Error::kInvalidArgument);
 }
 
 }  // namespace

@@ -21,6 +21,11 @@
 ///    0), not as gl_FragCoord.z, which passes through the depth-range
 ///    transform and which llvmpipe does not clamp in the shader. The
 ///    fragment shader clamps t itself (the cases above).
+///  - local slicing (§3.3): a first pass blends min(t) and min(−t) per
+///    column into a GL_RG32F target (glBlendEquation(GL_MIN)), the column's
+///    near and far depth; the voxelization pass fetches them and maps t to
+///    (t − near) · (N / (far − near)) in binary32 (0 when far = near). The
+///    slicemap's near_depth / far_depth are these binary32 values.
 ///  - Window coordinates equal the grid-space (u, v) rounded to binary32:
 ///    the viewport is (−P/2, −P/2, P, P) with P the largest power of two
 ///    within GL_MAX_VIEWPORT_DIMS and the viewport bounds, and the vertex
@@ -28,7 +33,13 @@
 ///    Vertices must lie within ±P/2 pixels (else llvmpipe would clip x / y
 ///    and make new vertices): kInvalidArgument otherwise.
 ///
-/// Orthographic grids, uniform slicing, modes surface and solid. On Mesa's
+///  - Perspective grids (vis/grid.h): the vertices are the CPU rasterizer's
+///    projected (px, py, q = 1/depth), triangles crossing the plane at the
+///    eye replaced by the same clipped pieces (vis/perspective_camera.h); q
+///    is interpolated (affine in screen space) and the shader computes t =
+///    (1/q − near) · (N/(far − near)) in binary32.
+///
+/// Uniform or local slicing, modes surface and solid. On Mesa's
 /// llvmpipe the result equals vis::voxelize with RasterRules::kLlvmpipe bit
 /// for bit (tests/gl); with another driver, validate-gpu tells.
 
@@ -51,7 +62,7 @@ struct GlVoxelizeStats {
 
 /// Voxelizes `mesh` in `grid` with the GLSL passes (options.mode surface or
 /// solid; options.rules is ignored: the driver decides). Errors:
-/// kUnsupported (perspective grid, local slicing, another mode, an image
+/// kUnsupported (another mode, an image
 /// larger than the driver allows), kInvalidArgument (bad grid, a vertex
 /// beyond ±P/2 pixels), kInternal (a GL error, with its code).
 geom::Result<Slicemap> voxelize(Context& context, const geom::Mesh& mesh, const GridSpec& grid,

@@ -69,7 +69,7 @@ class ValidateGpuCommand : public Command {
     if (!cpu) return fail(cpu.status());
     auto cmp = [&] {
       StageTimer t(run, "compare");
-      return check::compare_gpu_slicemap(*mesh, *cpu, *gpu, opt.mode, options_);
+      return check::compare_gpu_slicemap(*mesh, *cpu, *gpu, opt.mode, opt.rules, options_);
     }();
     if (!cmp) return fail(cmp.status());
     const check::GpuSlicemapCounts& c = *cmp;

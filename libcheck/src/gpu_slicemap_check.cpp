@@ -43,20 +43,33 @@ Decision snapped_decision(const vis::TriangleSetup& t, int u, int v) {
   return d;
 }
 
+// The depth models: the double plane through the unsnapped vertices, the
+// gpu rules' double plane through the snapped ones, llvmpipe's binary32 plane.
+enum Model { kUnsnapped = 0, kSnapped = 1, kBinary32 = 2 };
+
 // What one triangle does at one column, under each rule set.
 struct Candidate {
   Decision exact, gpu, llvmpipe;
-  std::array<Vec3d, 3> p;   // world (u, v, w) coordinates, positive orientation
-  bool exact_ok = false;    // nonzero exact projected area
-  double t[3] = {0, 0, 0};  // crossing depth (slices): double plane, gpu plane, llvmpipe plane
-  int nt = 0;               // valid entries of t
-  double tol = 0;           // binary32 interpolation tolerance
-  double snap_shift = 0;    // depth shift of 1/256-pixel vertex moves
+  std::array<Vec3d, 3> p;               // world (u, v, w) coordinates, positive orientation
+  bool exact_ok = false;                // nonzero exact projected area
+  double t[3] = {0, 0, 0};              // crossing depths (slices) of the models present, packed
+  int nt = 0;                           // valid entries of t
+  bool has[3] = {false, false, false};  // by Model
+  double by[3] = {0, 0, 0};             // the depths by Model
+  double tol = 0;                       // binary32 interpolation tolerance
+  double snap_shift = 0;                // depth shift of 1/256-pixel vertex moves
   bool covers_any() const { return exact.covers || gpu.covers || llvmpipe.covers; }
   bool coverage_differs() const {
     return exact.covers != gpu.covers || exact.covers != llvmpipe.covers || gpu.covers != llvmpipe.covers;
   }
   bool tie() const { return exact.tie || gpu.tie || llvmpipe.tie; }
+  void add(Model m, double value) {
+    t[nt++] = value;
+    has[m] = true;
+    by[m] = value;
+  }
+  // Models a and b put the crossing on different sides of boundary b0.
+  bool straddles(double b0, Model a, Model b) const { return has[a] && has[b] && (by[a] >= b0) != (by[b] >= b0); }
   // Some depth model within `slack` of `b`.
   bool near(double b, double slack) const {
     for (int i = 0; i < nt; ++i)
@@ -69,7 +82,11 @@ struct Candidate {
 
 geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, const vis::Slicemap& cpu,
                                                      const vis::PackedBits& gpu, vis::VoxelMode mode,
-                                                     const GpuCheckOptions& options) {
+                                                     vis::RasterRules rules, const GpuCheckOptions& options) {
+  // The depth model of the CPU result.
+  const Model reference = rules == vis::RasterRules::kGpu        ? kSnapped
+                          : rules == vis::RasterRules::kLlvmpipe ? kBinary32
+                                                                 : kUnsnapped;
   const bool solid = mode == vis::VoxelMode::kSolid;
   if (!solid && mode != vis::VoxelMode::kSurface)
     return geom::Status(
@@ -142,12 +159,12 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
       vis::TriangleSetup s;
       if (vis::setup_triangle(q, s) == vis::SetupResult::kOk) {
         c.gpu = snapped_decision(s, u, v);
-        c.t[c.nt++] = vis::depth_at_pixel(s, u, v);
+        c.add(kSnapped, vis::depth_at_pixel(s, u, v));
       }
       vis::LlvmpipePlane lp;
       if (vis::setup_triangle_llvmpipe(q, s, lp) == vis::SetupResult::kOk) {
         c.llvmpipe = snapped_decision(s, u, v);
-        c.t[c.nt++] = double(lp.at(u, v));
+        c.add(kBinary32, double(lp.at(u, v)));
       }
       for (int i = 0; i < 3; ++i)
         for (int a = 0; a < 3; ++a) c.p[i][a] = mesh.positions[tri[i]][axes[a]];
@@ -175,7 +192,7 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
         const double gx = (dz1 * dy2 - dz2 * dy1) / D, gy = (dx1 * dz2 - dx2 * dz1) / D;
         const double t = qq[0][2] + gx * (cx - qq[0][0]) + gy * (cy - qq[0][1]);
         if (std::isfinite(t) && std::isfinite(gx) && std::isfinite(gy)) {
-          c.t[c.nt++] = t;
+          c.add(kUnsnapped, t);
           grad = std::fabs(gx) + std::fabs(gy);
         }
       }
@@ -201,22 +218,43 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
       return c.exact_ok && vis::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1],
                                             2 * int64_t(v) + 1, ax[2], h) == 0;
     };
+    // The boundaries bit s depends on: its centre (solid), its two bounds (surface).
+    auto boundaries = [&](int s, double b[2]) {
+      if (solid) return b[0] = s + 0.5, 1;
+      return b[0] = s, b[1] = s + 1, 2;
+    };
     auto classify = [&](int s) {
       for (const Candidate& c : cands)
         if (c.tie() && affects(c, s)) return GpuBitClass::kCoverageTie;
-      for (const Candidate& c : cands) {
-        if (!c.covers_any()) continue;
-        const bool near = solid ? c.near(s + 0.5, c.tol) || exact_depth_tie(c, 2 * int64_t(s) + 1)
-                                : c.near(s, c.tol) || c.near(s + 1, c.tol) || exact_depth_tie(c, 2 * int64_t(s)) ||
-                                      exact_depth_tie(c, 2 * int64_t(s) + 2);
-        if (near) return GpuBitClass::kDepthTie;
-      }
-      for (const Candidate& c : cands) {
+      for (const Candidate& c : cands)
         if (c.coverage_differs() && affects(c, s)) return GpuBitClass::kSnapping;
-        if (!c.covers_any()) continue;
-        const double slack = c.tol + c.snap_shift;
-        if (solid ? c.near(s + 0.5, slack) : c.near(s, slack) || c.near(s + 1, slack)) return GpuBitClass::kSnapping;
-      }
+      double b[2];
+      const int nb = boundaries(s, b);
+      // Another depth model than the CPU's puts the crossing on the other
+      // side of the boundary: binary32 against double arithmetic is a depth
+      // tie (first: every GPU interpolates in binary32); a model with snapped
+      // vertices against one without, snapping.
+      auto straddled = [&](const Candidate& c, bool snapping) {
+        for (int m = 0; m < 3; ++m) {
+          if (m == reference || (m == kSnapped || reference == kSnapped) != snapping) continue;
+          for (int i = 0; i < nb; ++i)
+            if (c.straddles(b[i], Model(m), reference)) return true;
+        }
+        return false;
+      };
+      for (const Candidate& c : cands)
+        if (c.covers_any() && straddled(c, false)) return GpuBitClass::kDepthTie;
+      for (const Candidate& c : cands)
+        if (c.covers_any() && straddled(c, true)) return GpuBitClass::kSnapping;
+      // Then the windows, for arithmetic or snapping neither model has.
+      for (const Candidate& c : cands)
+        for (int i = 0; i < nb && c.covers_any(); ++i)
+          if (c.near(b[i], c.tol) || exact_depth_tie(c, solid ? 2 * int64_t(s) + 1 : 2 * int64_t(s) + 2 * i))
+            return GpuBitClass::kDepthTie;
+      // Another snapping than the two modelled ones (within 2/256 pixel of the vertices' moves).
+      for (const Candidate& c : cands)
+        for (int i = 0; i < nb && c.covers_any(); ++i)
+          if (c.near(b[i], c.tol + c.snap_shift)) return GpuBitClass::kSnapping;
       return GpuBitClass::kUnexplained;
     };
     const uint64_t* a = cpu.column(u, v);

@@ -74,8 +74,8 @@ Compared compare(const geom::Mesh& mesh, const vis::GridSpec& grid, vis::VoxelMo
   const vis::Slicemap d3d = cpu_voxelize(mesh, grid, mode, vis::RasterRules::kGpu);
   const vis::Slicemap ex = cpu_voxelize(mesh, grid, mode, vis::RasterRules::kExact);
   Compared c{gl->count_set(), differing_bits(*gl, lp), differing_bits(*gl, d3d), differing_bits(*gl, ex), {}, {}};
-  auto g = check::compare_gpu_slicemap(mesh, d3d, packed(*gl), mode);
-  auto e = check::compare_gpu_slicemap(mesh, ex, packed(*gl), mode);
+  auto g = check::compare_gpu_slicemap(mesh, d3d, packed(*gl), mode, vis::RasterRules::kGpu);
+  auto e = check::compare_gpu_slicemap(mesh, ex, packed(*gl), mode, vis::RasterRules::kExact);
   EXPECT_TRUE(g.is_ok() && e.is_ok());
   if (g) c.gpu_rules = *g;
   if (e) c.exact_rules = *e;
@@ -293,7 +293,7 @@ TEST(GlSlicemap, ValidationCatchesCorruptedOutputs) {
     ASSERT_TRUE(gl.is_ok()) << gl.status().to_string();
     for (auto rules : {vis::RasterRules::kLlvmpipe, vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
       const vis::Slicemap cpu = cpu_voxelize(m, grid, mode, rules);
-      auto clean = check::compare_gpu_slicemap(m, cpu, packed(*gl), mode);
+      auto clean = check::compare_gpu_slicemap(m, cpu, packed(*gl), mode, rules);
       ASSERT_TRUE(clean.is_ok());
       EXPECT_EQ(clean->unexplained, 0u);
       for (auto c : {Corruption::kFlippedBits, Corruption::kShiftedSlices, Corruption::kSwappedChannels,
@@ -303,7 +303,7 @@ TEST(GlSlicemap, ValidationCatchesCorruptedOutputs) {
                        std::to_string(seed));
           vis::PackedBits bad = packed(*gl);
           corrupt(bad, c, seed);
-          auto r = check::compare_gpu_slicemap(m, cpu, bad, mode);
+          auto r = check::compare_gpu_slicemap(m, cpu, bad, mode, rules);
           ASSERT_TRUE(r.is_ok());
           EXPECT_GT(r->unexplained, 0u) << r->differing << " differing bits, all explained";
           if (c == Corruption::kFlippedBits) EXPECT_GE(r->differing, 1u);

@@ -15,11 +15,20 @@
 ///  - snapping: such a triangle's coverage of the sample differs between the
 ///    exact rules, the gpu rules (16.8 from double) and the llvmpipe rules
 ///    (16.8 from binary32): the sub-pixel snapping decides.
-///  - depth_tie: a triangle covering the sample (by any of those rules) has
-///    its crossing within the depth tolerance of the cell boundary the bit
+///  - depth_tie: a triangle covering the sample has its crossing, in a
+///    depth model that differs from the CPU's only in arithmetic (binary32
+///    against double), on the other side of the cell boundary the bit
 ///    depends on (surface: cell s's bounds s and s + 1; solid: its centre
-///    s + ½), or exactly on it (vis::orient3d_at = 0): the interpolation
-///    arithmetic decides (binary32 plane on GPUs, double on the CPU).
+///    s + ½): the interpolation arithmetic decides. The depth models: the
+///    double plane through the unsnapped vertices (the exact rules'
+///    crossing, rounded), the gpu rules' double plane through the snapped
+///    vertices, llvmpipe's binary32 plane.
+///  - snapping: a depth model with snapped vertices and one without on two
+///    sides of that boundary.
+///  - Then two windows, for GPUs whose arithmetic or snapping neither model
+///    has: depth_tie for a crossing within the depth tolerance of the
+///    boundary or exactly on it (vis::orient3d_at = 0); snapping for one
+///    within the depth shift of 1/256-pixel vertex moves.
 ///  - unexplained: none of these (a real error of the GPU output, or of ours).
 /// "Sets or toggles the bit": surface, the triangle's crossing cell is s
 /// (within the depth tolerance); solid, its prefix covers s (m > s).
@@ -74,12 +83,13 @@ struct GpuCheckOptions {
 
 /// Compares `gpu` (width × height columns, any words_per_column; missing
 /// words read as 0) with `cpu` (a uniform surface or solid voxelization of
-/// `mesh` on an orthographic grid) and classifies each differing bit.
+/// `mesh` on an orthographic grid, computed with `rules`) and classifies each
+/// differing bit.
 /// Errors: kInvalidArgument (another mode, local slicing, a perspective
 /// grid), kBadInput (the GPU image's size differs from the grid's image).
 geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, const vis::Slicemap& cpu,
                                                      const vis::PackedBits& gpu, vis::VoxelMode mode,
-                                                     const GpuCheckOptions& options = {});
+                                                     vis::RasterRules rules, const GpuCheckOptions& options = {});
 
 /// Decodes a raw dump (`name` for messages): width · height · channels
 /// little-endian uint32, C order (height, width, channels): channel c of

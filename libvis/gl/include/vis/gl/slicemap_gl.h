@@ -15,15 +15,17 @@
 ///    centres lie at or before it, m = clamp(floor(t + ½), 0, N) computed
 ///    exactly as floor(t) + (t − floor(t) ≥ ½), XOR-ed by glLogicOp(GL_XOR):
 ///    the parity of crossings behind each centre (SPEC.md solid semantics;
-///    the thesis' half-voxel shift is replaced by sampling centres).
+///    the thesis' half-voxel shift is replaced by sampling centres). The
+///    thesis looks both masks up in a 1D cellmask texture; GLSL 4.5 builds
+///    them with integer shifts, which are exact.
 ///  - Depth clamp is enabled, as in the thesis, but nothing depends on it:
 ///    the slice coordinate t travels as a noperspective varying (clip z is
 ///    0), not as gl_FragCoord.z, which passes through the depth-range
 ///    transform and which llvmpipe does not clamp in the shader. The
 ///    fragment shader clamps t itself (the cases above).
-///  - local slicing (§3.3): a first pass blends min(t) and min(−t) per
-///    column into a GL_RG32F target (glBlendEquation(GL_MIN)), the column's
-///    near and far depth; the voxelization pass fetches them and maps t to
+///  - local slicing (§3.3): the thesis' near and far depth textures in one
+///    pass, min(t) and min(−t) per column blended into a GL_RG32F target
+///    (glBlendEquation(GL_MIN)); the voxelization pass fetches them and maps t to
 ///    (t − near) · (N / (far − near)) in binary32 (0 when far = near). The
 ///    slicemap's near_depth / far_depth are these binary32 values.
 ///  - Window coordinates equal the grid-space (u, v) rounded to binary32:
@@ -32,7 +34,6 @@
 ///    shader scales by 2/P, so every transform is an exact power of two.
 ///    Vertices must lie within ±P/2 pixels (else llvmpipe would clip x / y
 ///    and make new vertices): kInvalidArgument otherwise.
-///
 ///  - Perspective grids (vis/grid.h): the vertices are the CPU rasterizer's
 ///    projected (px, py, q = 1/depth), triangles crossing the plane at the
 ///    eye replaced by the same clipped pieces (vis/perspective_camera.h); q
@@ -41,7 +42,8 @@
 ///
 /// Uniform or local slicing, modes surface and solid. On Mesa's
 /// llvmpipe the result equals vis::voxelize with RasterRules::kLlvmpipe bit
-/// for bit (tests/gl); with another driver, validate-gpu tells.
+/// for bit (tests/gl); with another driver, `viscell validate-gpu` tells
+/// which bits differ and why (orthographic grids, uniform slicing).
 
 #include <cstdint>
 

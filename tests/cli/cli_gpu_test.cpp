@@ -99,7 +99,17 @@ TEST(CliGpu, ValidatesItsOwnOutputAndCatchesACorruptedDump) {
     EXPECT_EQ(j["first_differing"][0]["v"], 5);
     EXPECT_EQ(j["first_differing"][0]["s"], 39);
     EXPECT_EQ(j["first_differing"][0]["class"], "unexplained");
-    EXPECT_TRUE(std::filesystem::exists(heat));
+    // The heat map: the grid's image, row v = 5 column u = 3 (the one differing bit) in another colour.
+    auto png = vis::read_png(heat);
+    ASSERT_TRUE(png.is_ok()) << png.status().to_string();
+    EXPECT_EQ(png->width, 40);
+    EXPECT_EQ(png->height, 32);
+    auto px = [&](int u, int v) {
+      return std::vector<float>(png->pixels.begin() + (size_t(v) * png->width + u) * png->channels,
+                                png->pixels.begin() + (size_t(v) * png->width + u + 1) * png->channels);
+    };
+    EXPECT_NE(px(3, 5), px(0, 0));
+    EXPECT_EQ(px(4, 5), px(0, 0));
     // A dump of the wrong size is bad input.
     args = grid;
     args.insert(args.end(), {"--gpu", raw_path, "--raw", "40", "31", std::to_string(channels)});

@@ -42,9 +42,8 @@ class ValidateGpuCommand : public Command {
     if (geom::Status s = resolve_voxelize_args(args_, *mesh, grid, opt); !s) return fail(s);
     if (opt.mode != vis::VoxelMode::kSurface && opt.mode != vis::VoxelMode::kSolid)
       return fail(geom::Status(geom::Error::kInvalidArgument, "validate-gpu compares --mode surface and solid"));
-    if (grid.perspective || opt.slicing != vis::Slicing::kUniform)
-      return fail(geom::Status(geom::Error::kInvalidArgument,
-                               "validate-gpu compares orthographic grids with --slicing uniform"));
+    if (opt.slicing != vis::Slicing::kUniform)
+      return fail(geom::Status(geom::Error::kInvalidArgument, "validate-gpu compares --slicing uniform"));
     auto gpu = [&]() -> geom::Result<vis::PackedBits> {
       StageTimer t(run, "read_gpu");
       auto bytes = geom::read_file(gpu_path_);

@@ -12,7 +12,9 @@
 #include <cmath>
 
 #include "geom/predicates.h"
+#include "geom/vec.h"
 #include "vis/exact_grid.h"
+#include "vis/perspective_camera.h"
 #include "vis/raster.h"
 
 namespace check {
@@ -52,22 +54,17 @@ struct Candidate {
   Decision exact, gpu, llvmpipe;
   std::array<Vec3d, 3> p;               // world (u, v, w) coordinates, positive orientation
   bool exact_ok = false;                // nonzero exact projected area
-  double t[3] = {0, 0, 0};              // crossing depths (slices) of the models present, packed
-  int nt = 0;                           // valid entries of t
-  bool has[3] = {false, false, false};  // by Model
-  double by[3] = {0, 0, 0};             // the depths by Model
-  double tol = 0;                       // binary32 interpolation tolerance
-  double snap_shift = 0;                // depth shift of 1/256-pixel vertex moves
+  bool has[3] = {false, false, false};  // the depth models present, by Model
+  double by[3] = {0, 0, 0};             // their crossing depths (slices) at the sample
+  double t[3] = {0, 0, 0};              // the same packed: t[0 .. nt)
+  int nt = 0;
+  double tol = 0;         // binary32 interpolation tolerance
+  double snap_shift = 0;  // depth shift of 1/256-pixel vertex moves
   bool covers_any() const { return exact.covers || gpu.covers || llvmpipe.covers; }
   bool coverage_differs() const {
     return exact.covers != gpu.covers || exact.covers != llvmpipe.covers || gpu.covers != llvmpipe.covers;
   }
   bool tie() const { return exact.tie || gpu.tie || llvmpipe.tie; }
-  void add(Model m, double value) {
-    t[nt++] = value;
-    has[m] = true;
-    by[m] = value;
-  }
   // Models a and b put the crossing on different sides of boundary b0.
   bool straddles(double b0, Model a, Model b) const { return has[a] && has[b] && (by[a] >= b0) != (by[b] >= b0); }
   // Some depth model within `slack` of `b`.
@@ -93,9 +90,11 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
         geom::Error::kInvalidArgument,
         std::string("GPU slicemaps are compared in the modes surface and solid, not ") + vis::to_string(mode));
   const vis::GridSpec& g = cpu.grid();
-  if (g.perspective || cpu.slicing() != vis::Slicing::kUniform)
-    return geom::Status(geom::Error::kInvalidArgument,
-                        "GPU slicemaps are compared on orthographic grids with uniform slicing");
+  if (cpu.slicing() != vis::Slicing::kUniform)
+    return geom::Status(geom::Error::kInvalidArgument, "GPU slicemaps are compared with uniform slicing");
+  const bool persp = g.perspective;
+  const vis::PerspectiveCamera cam(persp ? g : vis::GridSpec());
+  const vis::ExactCamera ecam = cam.exact();
   const int W = g.width(), H = g.height(), N = g.depth();
   if (gpu.width != W || gpu.height != H)
     return geom::Status(geom::Error::kBadInput, "the GPU image is " + std::to_string(gpu.width) + "x" +
@@ -123,17 +122,30 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
     }
   if (columns.empty()) return out;
 
-  // Grid-space vertices and a bucket grid of the projected triangles.
+  // Grid-space vertices (perspective: camera coordinates) and a bucket grid
+  // of the projected triangles.
   std::vector<Vec3d> gv(mesh.positions.size());
-  for (size_t i = 0; i < gv.size(); ++i) gv[i] = g.to_grid_space(mesh.positions[i]);
+  for (size_t i = 0; i < gv.size(); ++i)
+    gv[i] = persp ? cam.f.to_camera(mesh.positions[i]) : g.to_grid_space(mesh.positions[i]);
+  // A triangle in grid space: itself, or its (px, py, q) pieces clipped at the eye, as the rasterizer has them.
+  auto pieces_of = [&](const std::array<uint32_t, 3>& tri, std::array<std::array<Vec3d, 3>, 2>& pc) {
+    if (!persp) {
+      pc[0] = {gv[tri[0]], gv[tri[1]], gv[tri[2]]};
+      return 1;
+    }
+    return vis::clip_and_project(cam, {gv[tri[0]], gv[tri[1]], gv[tri[2]]}, pc);
+  };
   const int BW = std::min(W, 256), BH = std::min(H, 256);
   std::vector<std::vector<uint32_t>> bucket(size_t(BW) * BH);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (uint32_t i : mesh.triangles[t]) {
-      x0 = std::min(x0, gv[i][0]), x1 = std::max(x1, gv[i][0]);
-      y0 = std::min(y0, gv[i][1]), y1 = std::max(y1, gv[i][1]);
-    }
+    std::array<std::array<Vec3d, 3>, 2> pc;
+    const int np = pieces_of(mesh.triangles[t], pc);
+    for (int k = 0; k < np; ++k)
+      for (const Vec3d& q : pc[k]) {
+        x0 = std::min(x0, q[0]), x1 = std::max(x1, q[0]);
+        y0 = std::min(y0, q[1]), y1 = std::max(y1, q[1]);
+      }
     if (!(x0 <= x1) || !(y0 <= y1) || x1 + 1 < 0 || y1 + 1 < 0 || x0 - 1 > W || y0 - 1 > H) continue;
     const int bx0 = std::clamp(int(std::floor((x0 - 1) / W * BW)), 0, BW - 1);
     const int bx1 = std::clamp(int(std::floor((x1 + 1) / W * BW)), 0, BW - 1);
@@ -142,60 +154,116 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
     for (int by = by0; by <= by1; ++by)
       for (int bx = bx0; bx <= bx1; ++bx) bucket[size_t(by) * BW + bx].push_back(uint32_t(t));
   }
+  // Slice coordinate of a depth attribute (perspective: q = 1/depth).
+  auto slice = [&](double a) { return persp ? cam.slice_of(a) : a; };
+  auto slice32 = [&](float a) { return persp ? cam.slice_of_binary32(a) : double(a); };
 
   std::vector<std::vector<GpuBitDiff>> found(columns.size());
   tbb::parallel_for(size_t(0), columns.size(), [&](size_t ci) {
     const int u = int(columns[ci] % uint32_t(W)), v = int(columns[ci] / uint32_t(W));
     const double cx = u + 0.5, cy = v + 0.5;
+    const int64_t hu = 2 * int64_t(u) + 1, hv = 2 * int64_t(v) + 1;
     std::vector<Candidate> cands;
     const int bx = std::min(BW - 1, int(cx / W * BW)), by = std::min(BH - 1, int(cy / H * BH));
     for (uint32_t t : bucket[size_t(by) * BW + bx]) {
       const auto& tri = mesh.triangles[t];
-      const std::array<Vec3d, 3> q{gv[tri[0]], gv[tri[1]], gv[tri[2]]};
-      if (cx < std::min({q[0][0], q[1][0], q[2][0]}) - 1 || cx > std::max({q[0][0], q[1][0], q[2][0]}) + 1 ||
-          cy < std::min({q[0][1], q[1][1], q[2][1]}) - 1 || cy > std::max({q[0][1], q[1][1], q[2][1]}) + 1)
-        continue;
+      std::array<std::array<Vec3d, 3>, 2> pc;
+      const int np = pieces_of(tri, pc);
+      bool near_box = false;
+      for (int k = 0; k < np; ++k) {
+        const auto& q = pc[k];
+        near_box = near_box ||
+                   !(cx < std::min({q[0][0], q[1][0], q[2][0]}) - 1 || cx > std::max({q[0][0], q[1][0], q[2][0]}) + 1 ||
+                     cy < std::min({q[0][1], q[1][1], q[2][1]}) - 1 || cy > std::max({q[0][1], q[1][1], q[2][1]}) + 1);
+      }
+      if (!near_box) continue;
       Candidate c;
-      vis::TriangleSetup s;
-      if (vis::setup_triangle(q, s) == vis::SetupResult::kOk) {
-        c.gpu = snapped_decision(s, u, v);
-        c.add(kSnapped, vis::depth_at_pixel(s, u, v));
-      }
-      vis::LlvmpipePlane lp;
-      if (vis::setup_triangle_llvmpipe(q, s, lp) == vis::SetupResult::kOk) {
-        c.llvmpipe = snapped_decision(s, u, v);
-        c.add(kBinary32, double(lp.at(u, v)));
-      }
-      for (int i = 0; i < 3; ++i)
-        for (int a = 0; a < 3; ++a) c.p[i][a] = mesh.positions[tri[i]][axes[a]];
-      const int o = geom::orient2d({c.p[0][0], c.p[0][1]}, {c.p[1][0], c.p[1][1]}, {c.p[2][0], c.p[2][1]});
-      std::array<Vec3d, 3> qq = q;
-      if (o < 0) std::swap(c.p[1], c.p[2]), std::swap(qq[1], qq[2]);
-      c.exact_ok = o != 0;
-      double grad = 0;
-      if (c.exact_ok) {
-        bool in = true, closed = true, zero = false;
-        for (int i = 0; i < 3; ++i) {
-          const Vec3d& a = c.p[i];
-          const Vec3d& b = c.p[(i + 1) % 3];
-          const int sg =
-              vis::orient2d_at({a[0], a[1]}, {b[0], b[1]}, ax[0], 2 * int64_t(u) + 1, ax[1], 2 * int64_t(v) + 1);
-          const bool top_left = b[1] < a[1] || (b[1] == a[1] && b[0] > a[0]);
-          in = in && (sg > 0 || (sg == 0 && top_left));
-          closed = closed && sg >= 0;
-          zero = zero || sg == 0;
+      // The snapped rules on each piece (a sample lies in at most one piece, or on their shared edge).
+      for (int k = 0; k < np; ++k) {
+        vis::TriangleSetup s;
+        if (vis::setup_triangle(pc[k], s) == vis::SetupResult::kOk) {
+          const Decision d = snapped_decision(s, u, v);
+          if (d.covers || !c.has[kSnapped]) c.by[kSnapped] = slice(vis::depth_at_pixel(s, u, v));
+          c.has[kSnapped] = true;
+          c.gpu.covers = c.gpu.covers || d.covers;
+          c.gpu.tie = c.gpu.tie || d.tie;
         }
-        c.exact = {in, closed && zero};
-        const double dx1 = qq[1][0] - qq[0][0], dy1 = qq[1][1] - qq[0][1], dz1 = qq[1][2] - qq[0][2];
-        const double dx2 = qq[2][0] - qq[0][0], dy2 = qq[2][1] - qq[0][1], dz2 = qq[2][2] - qq[0][2];
-        const double D = dx1 * dy2 - dx2 * dy1;
-        const double gx = (dz1 * dy2 - dz2 * dy1) / D, gy = (dx1 * dz2 - dx2 * dz1) / D;
-        const double t = qq[0][2] + gx * (cx - qq[0][0]) + gy * (cy - qq[0][1]);
-        if (std::isfinite(t) && std::isfinite(gx) && std::isfinite(gy)) {
-          c.add(kUnsnapped, t);
-          grad = std::fabs(gx) + std::fabs(gy);
+        vis::LlvmpipePlane lp;
+        if (vis::setup_triangle_llvmpipe(pc[k], s, lp) == vis::SetupResult::kOk) {
+          const Decision d = snapped_decision(s, u, v);
+          if (d.covers || !c.has[kBinary32]) c.by[kBinary32] = slice32(lp.at(u, v));
+          c.has[kBinary32] = true;
+          c.llvmpipe.covers = c.llvmpipe.covers || d.covers;
+          c.llvmpipe.tie = c.llvmpipe.tie || d.tie;
         }
       }
+      double grad = 0;  // |∂t/∂u| + |∂t/∂v| at the sample
+      if (!persp) {
+        for (int i = 0; i < 3; ++i)
+          for (int a = 0; a < 3; ++a) c.p[i][a] = mesh.positions[tri[i]][axes[a]];
+        const int o = geom::orient2d({c.p[0][0], c.p[0][1]}, {c.p[1][0], c.p[1][1]}, {c.p[2][0], c.p[2][1]});
+        std::array<Vec3d, 3> qq = pc[0];
+        if (o < 0) std::swap(c.p[1], c.p[2]), std::swap(qq[1], qq[2]);
+        c.exact_ok = o != 0;
+        if (c.exact_ok) {
+          bool in = true, closed = true, zero = false;
+          for (int i = 0; i < 3; ++i) {
+            const Vec3d& a = c.p[i];
+            const Vec3d& b = c.p[(i + 1) % 3];
+            const int sg = vis::orient2d_at({a[0], a[1]}, {b[0], b[1]}, ax[0], hu, ax[1], hv);
+            const bool top_left = b[1] < a[1] || (b[1] == a[1] && b[0] > a[0]);
+            in = in && (sg > 0 || (sg == 0 && top_left));
+            closed = closed && sg >= 0;
+            zero = zero || sg == 0;
+          }
+          c.exact = {in, closed && zero};
+          const double dx1 = qq[1][0] - qq[0][0], dy1 = qq[1][1] - qq[0][1], dz1 = qq[1][2] - qq[0][2];
+          const double dx2 = qq[2][0] - qq[0][0], dy2 = qq[2][1] - qq[0][1], dz2 = qq[2][2] - qq[0][2];
+          const double D = dx1 * dy2 - dx2 * dy1;
+          const double gx = (dz1 * dy2 - dz2 * dy1) / D, gy = (dx1 * dz2 - dx2 * dz1) / D;
+          const double t = qq[0][2] + gx * (cx - qq[0][0]) + gy * (cy - qq[0][1]);
+          if (std::isfinite(t) && std::isfinite(gx) && std::isfinite(gy)) {
+            c.has[kUnsnapped] = true, c.by[kUnsnapped] = t;
+            grad = std::fabs(gx) + std::fabs(gy);
+          }
+        }
+      } else {
+        // Exactly on the camera-space triangle: the forward ray of the pixel centre (vis/exact_grid.h).
+        std::array<Vec3d, 3> cc{gv[tri[0]], gv[tri[1]], gv[tri[2]]};
+        for (int i = 0; i < 3; ++i) c.p[i] = mesh.positions[tri[i]];
+        const int o = vis::persp_orient(ecam, c.p[0], c.p[1], c.p[2]);
+        if (o < 0) std::swap(c.p[1], c.p[2]), std::swap(cc[1], cc[2]);
+        c.exact_ok = o != 0;
+        if (c.exact_ok) {
+          bool in = true, closed = true, zero = false;
+          for (int i = 0; i < 3; ++i) {
+            int sg = vis::persp_edge(ecam, c.p[i], c.p[(i + 1) % 3], hu, hv);
+            closed = closed && sg >= 0;
+            zero = zero || sg == 0;
+            for (int k = 0; k < 2 && sg == 0; ++k) sg = vis::persp_edge_dir(ecam, c.p[i], c.p[(i + 1) % 3], k);
+            in = in && sg > 0;
+          }
+          c.exact = {in, closed && zero};
+          // The crossing along the pixel's ray Q: depth λ with n · (λQ − A) = 0.
+          const Vec3d Q = cam.ray(u, v);
+          const Vec3d& A = cc[0];
+          const Vec3d n = geom::cross(geom::sub(cc[1], A), geom::sub(cc[2], A));
+          const double lambda = geom::dot(n, A) / geom::dot(n, Q);
+          // d t / d pixel from the q plane of the first piece, times dt/dq = −inv_slice / q².
+          const auto& q = pc[0];
+          const double dx1 = q[1][0] - q[0][0], dy1 = q[1][1] - q[0][1], dz1 = q[1][2] - q[0][2];
+          const double dx2 = q[2][0] - q[0][0], dy2 = q[2][1] - q[0][1], dz2 = q[2][2] - q[0][2];
+          const double D = dx1 * dy2 - dx2 * dy1;
+          const double gq = (std::fabs(dz1 * dy2 - dz2 * dy1) + std::fabs(dx1 * dz2 - dx2 * dz1)) / std::fabs(D);
+          const double t = (lambda - cam.near) * cam.inv_slice;
+          if (np > 0 && lambda > 0 && std::isfinite(t) && std::isfinite(gq)) {
+            c.has[kUnsnapped] = true, c.by[kUnsnapped] = t;
+            grad = gq * cam.inv_slice * lambda * lambda;
+          }
+        }
+      }
+      for (int m = 0; m < 3; ++m)
+        if (c.has[m]) c.t[c.nt++] = c.by[m];
       if (c.nt == 0 || !(c.covers_any() || c.tie())) continue;
       double tmax = 0;
       for (int i = 0; i < c.nt; ++i) tmax = std::max(tmax, std::fabs(c.t[i]));
@@ -215,8 +283,9 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
       return false;
     };
     auto exact_depth_tie = [&](const Candidate& c, int64_t h) {
-      return c.exact_ok && vis::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], 2 * int64_t(u) + 1, ax[1],
-                                            2 * int64_t(v) + 1, ax[2], h) == 0;
+      if (!c.exact_ok) return false;
+      if (persp) return vis::persp_depth(ecam, c.p[0], c.p[1], c.p[2], hu, hv, h) == 0;
+      return vis::orient3d_at(c.p[0], c.p[1], c.p[2], ax[0], hu, ax[1], hv, ax[2], h) == 0;
     };
     // The boundaries bit s depends on: its centre (solid), its two bounds (surface).
     auto boundaries = [&](int s, double b[2]) {

@@ -6,7 +6,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <vector>
 
 #include "geom/predicates.h"
@@ -92,11 +91,7 @@ struct Job {
   double slice(double d) const { return persp ? cam.slice_of(d) : d; }
   // The same from a binary32 attribute in binary32, as libvis/gl's shader
   // computes it (llvmpipe rules): (1/q − near) · N/(far − near).
-  double slice32(float a) const {
-    if (!persp) return a;
-    if (!(a > 0)) return a == a ? std::numeric_limits<double>::infinity() : a;
-    return double((1.0f / a - float(cam.near)) * float(cam.inv_slice));
-  }
+  double slice32(float a) const { return persp ? cam.slice_of_binary32(a) : a; }
 };
 
 // Per-tile counters, summed at the end (integers: order-independent).

@@ -224,6 +224,23 @@ TEST(GlSlicemap, PerspectiveGridsEqualLlvmpipeRules) {
                     (unsigned long long)d, (unsigned long long)differing_bits(*gl, *d3d));
         EXPECT_GT(gl->count_set(), 0u);
         EXPECT_EQ(d, 0u);
+        if (slicing == vis::Slicing::kUniform) {
+          // Every bit differing from the gpu and exact rules explained.
+          o.rules = vis::RasterRules::kExact;
+          auto ex = vis::voxelize(mesh, *grid, o);
+          ASSERT_TRUE(ex.is_ok());
+          auto cg = check::compare_gpu_slicemap(mesh, *d3d, packed(*gl), mode, vis::RasterRules::kGpu);
+          auto ce = check::compare_gpu_slicemap(mesh, *ex, packed(*gl), mode, vis::RasterRules::kExact);
+          ASSERT_TRUE(cg.is_ok() && ce.is_ok());
+          EXPECT_EQ(cg->unexplained, 0u);
+          EXPECT_EQ(ce->unexplained, 0u);
+          std::printf("%-24s %-7s         perspective: vs gpu %llu (%llu/%llu/%llu), vs exact %llu (%llu/%llu/%llu)\n",
+                      name_s.c_str(), to_string(mode), (unsigned long long)cg->differing,
+                      (unsigned long long)cg->coverage_tie, (unsigned long long)cg->snapping,
+                      (unsigned long long)cg->depth_tie, (unsigned long long)ce->differing,
+                      (unsigned long long)ce->coverage_tie, (unsigned long long)ce->snapping,
+                      (unsigned long long)ce->depth_tie);
+        }
       }
   }
 }
@@ -306,7 +323,9 @@ TEST(GlSlicemap, ValidationCatchesCorruptedOutputs) {
           auto r = check::compare_gpu_slicemap(m, cpu, bad, mode, rules);
           ASSERT_TRUE(r.is_ok());
           EXPECT_GT(r->unexplained, 0u) << r->differing << " differing bits, all explained";
-          if (c == Corruption::kFlippedBits) EXPECT_GE(r->differing, 1u);
+          if (c == Corruption::kFlippedBits) {
+            EXPECT_GE(r->differing, 1u);
+          }
         }
       }
     }

@@ -50,9 +50,41 @@ TEST(GpuSlicemapCheck, LlvmpipeRulesAgainstGpuAndExactAreExplained) {
         ASSERT_TRUE(c.is_ok()) << c.status().to_string();
         EXPECT_EQ(c->unexplained, 0u);
         EXPECT_EQ(c->differing, c->coverage_tie + c->snapping + c->depth_tie);
-        if (rules == vis::RasterRules::kLlvmpipe) EXPECT_EQ(c->differing, 0u);
+        if (rules == vis::RasterRules::kLlvmpipe) {
+          EXPECT_EQ(c->differing, 0u);
+        }
         differing += c->differing;
       }
+    }
+  }
+  EXPECT_GT(differing, 0u) << "the scenes exercise no rule difference";
+}
+
+TEST(GpuSlicemapCheck, PerspectiveGridsAreExplained) {
+  uint64_t differing = 0;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const geom::Mesh m = scene(seed);
+    auto g = vis::perspective_grid_around(m, {1.5, -4.5, 2.5}, {0.4, 0.1, 0}, {0, 0, 0}, 45, {64, 48, 96});
+    ASSERT_TRUE(g.is_ok()) << g.status().to_string();
+    for (auto mode : {vis::VoxelMode::kSurface, vis::VoxelMode::kSolid}) {
+      const vis::PackedBits gpu = packed(run(m, *g, mode, vis::RasterRules::kLlvmpipe));
+      for (auto rules : {vis::RasterRules::kGpu, vis::RasterRules::kExact}) {
+        SCOPED_TRACE("seed " + std::to_string(seed) + " " + to_string(mode) + " vs " + to_string(rules));
+        auto c = check::compare_gpu_slicemap(m, run(m, *g, mode, rules), gpu, mode, rules);
+        ASSERT_TRUE(c.is_ok()) << c.status().to_string();
+        EXPECT_EQ(c->unexplained, 0u);
+        differing += c->differing;
+      }
+      // A flipped bit far from any crossing of its column is not explained.
+      vis::PackedBits bad = gpu;
+      const size_t col = size_t(g->height() / 2) * g->width() + g->width() / 2;
+      const int s = (bad.bits[col * bad.words_per_column] & 1) ? 1 : 0;
+      bad.bits[col * bad.words_per_column] ^= uint64_t(1) << s;
+      auto c = check::compare_gpu_slicemap(m, run(m, *g, mode, vis::RasterRules::kLlvmpipe), bad, mode,
+                                           vis::RasterRules::kLlvmpipe);
+      ASSERT_TRUE(c.is_ok());
+      EXPECT_EQ(c->differing, 1u);
+      EXPECT_EQ(c->unexplained, 1u);
     }
   }
   EXPECT_GT(differing, 0u) << "the scenes exercise no rule difference";

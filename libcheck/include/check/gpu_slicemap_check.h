@@ -9,7 +9,7 @@
 /// decisions where they exist:
 ///  - coverage_tie: a triangle that sets or toggles the bit has the sample
 ///    point exactly on a projected edge or vertex line — exactly on the input
-///    coordinates (vis::orient2d_at = 0) or on its snapped fixed-point edges
+///    coordinates (vis::orient2d_at = 0; perspective: vis::persp_edge = 0) or on its snapped fixed-point edges
 ///    (integer edge function = 0 with the gpu or the llvmpipe snapping): the
 ///    fill convention decides, and drivers choose it differently.
 ///  - snapping: such a triangle's coverage of the sample differs between the
@@ -27,7 +27,7 @@
 ///    sides of that boundary.
 ///  - Then two windows, for GPUs whose arithmetic or snapping neither model
 ///    has: depth_tie for a crossing within the depth tolerance of the
-///    boundary or exactly on it (vis::orient3d_at = 0); snapping for one
+///    boundary or exactly on it (vis::orient3d_at or persp_depth = 0); snapping for one
 ///    within the depth shift of 1/256-pixel vertex moves.
 ///  - unexplained: none of these (a real error of the GPU output, or of ours).
 /// "Sets or toggles the bit": surface, the triangle's crossing cell is s
@@ -83,10 +83,12 @@ struct GpuCheckOptions {
 
 /// Compares `gpu` (width × height columns, any words_per_column; missing
 /// words read as 0) with `cpu` (a uniform surface or solid voxelization of
-/// `mesh` on an orthographic grid, computed with `rules`) and classifies each
-/// differing bit.
-/// Errors: kInvalidArgument (another mode, local slicing, a perspective
-/// grid), kBadInput (the GPU image's size differs from the grid's image).
+/// `mesh`, computed with `rules`) and classifies each differing bit.
+/// Perspective grids: the triangles are the rasterizer's projected pieces
+/// (clipped at the eye), the exact decisions those of the forward ray of the
+/// pixel centre (vis::persp_edge, persp_depth), depths in slice coordinates.
+/// Errors: kInvalidArgument (another mode, local slicing), kBadInput (the
+/// GPU image's size differs from the grid's image).
 geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, const vis::Slicemap& cpu,
                                                      const vis::PackedBits& gpu, vis::VoxelMode mode,
                                                      vis::RasterRules rules, const GpuCheckOptions& options = {});

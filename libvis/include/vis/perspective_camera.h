@@ -42,6 +42,13 @@ struct PerspectiveCamera {
     if (!(q > 0)) return q == q ? std::numeric_limits<double>::infinity() : q;
     return (1.0 / q - near) * inv_slice;
   }
+  /// The same in binary32, as libvis/gl's shader computes it from a binary32
+  /// q (the llvmpipe rules): (1/q − near) · (N/(far − near)), each operation
+  /// rounded to binary32, near and N/(far − near) rounded first.
+  double slice_of_binary32(float q) const {
+    if (!(q > 0)) return q == q ? std::numeric_limits<double>::infinity() : double(q);
+    return double((1.0f / q - float(near)) * float(inv_slice));
+  }
   /// The exact-predicate view of the same camera.
   ExactCamera exact() const {
     ExactCamera e;

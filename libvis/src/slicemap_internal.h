@@ -89,6 +89,9 @@ struct Job {
   std::vector<std::array<double, 4>> clipped_box;  // their projected pixel bounds (exact rules)
   // Slice coordinate of a fragment's depth attribute.
   double slice(double d) const { return persp ? cam.slice_of(d) : d; }
+  // The same from a binary32 attribute in binary32, as libvis/gl's shader
+  // computes it (llvmpipe rules): (1/q − near) · N/(far − near).
+  double slice32(float a) const { return persp ? cam.slice_of_binary32(a) : a; }
 };
 
 // Per-tile counters, summed at the end (integers: order-independent).

@@ -47,6 +47,7 @@ class VoxelizeCheckCommand : public Command {
     run.add_timing("embree_build", checked->ms_build);
     run.add_timing("compare", checked->ms_compare);
     const check::VoxelCheckCounts& c = checked->counts;
+    warn_if_solid_of_open_mesh(*mesh, opt.mode, run);
     auto& r = run.report();
     r["check"] = "voxelize";
     report_voxelization(grid, opt, st, r);

@@ -69,6 +69,7 @@ class GpuVoxelizeCommand : public Command {
       }
       run.add_output(out_, ext);
     }
+    warn_if_solid_of_open_mesh(*mesh, opt.mode, run);
     auto& r = run.report();
     r["grid"] = grid_json(grid);
     r["mode"] = vis::to_string(opt.mode);

@@ -137,6 +137,18 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
           {"image", {{"width", g.width()}, {"height", g.height()}, {"slices", g.depth()}}}};
 }
 
+void warn_if_solid_of_open_mesh(const geom::Mesh& mesh, vis::VoxelMode mode, Run& run) {
+  if (mode != vis::VoxelMode::kSolid && mode != vis::VoxelMode::kConservativeSolid && mode != vis::VoxelMode::kInterior)
+    return;
+  const geom::EdgeUseCounts c = geom::count_edge_uses(mesh);
+  if (c.closed() || mesh.triangles.empty()) return;
+  run.warn("solid_of_open_mesh",
+           "the mesh is not closed (" + std::to_string(c.boundary_edges) + " boundary edges, " +
+               std::to_string(c.non_manifold_edges) +
+               " non-manifold edges): inside-by-parity leaks through the openings as streaks along the columns; "
+               "run `viscell repair` first, or use --mode surface or conservative-surface");
+}
+
 geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective) {
   if (path == "-" && ext.empty())
     return geom::Status(geom::Error::kInvalidArgument, "--out -: standard output needs --out-format npy|binvox|exr");
@@ -239,6 +251,7 @@ class VoxelizeCommand : public Command {
     run.add_timing("transform", st.ms_transform);
     run.add_timing("bin", st.ms_bin);
     run.add_timing("raster", st.ms_raster);
+    warn_if_solid_of_open_mesh(*mesh, opt.mode, run);
     if (!out_.empty()) {
       {
         StageTimer t(run, "write");

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "geom/diagnostics.h"
 #include "geom/mesh.h"
 #include "vis/grid.h"
 #include "vis/slicemap.h"
@@ -42,6 +43,10 @@ void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& 
 
 /// The output formats (.npy, .binvox, .exr), checked before any work is done.
 geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective);
+/// Solid, conservative-solid and interior voxelization take inside = odd
+/// parity, which needs a closed surface: warns (code solid_of_open_mesh) when
+/// the mesh has boundary or non-manifold edges.
+void warn_if_solid_of_open_mesh(const geom::Mesh& mesh, vis::VoxelMode mode, Run& run);
 
 /// Writes a slicemap to a path accepted by check_voxelize_output (`ext` its
 /// format); .exr is the GPU slicemap layout of SPEC.md.

@@ -151,4 +151,35 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
   return d;
 }
 
+EdgeUseCounts count_edge_uses(const Mesh& mesh) {
+  // Edges (a, b), a < b, bucketed by a (counting sort), then each bucket's b's sorted.
+  const size_t nv = mesh.positions.size();
+  std::vector<uint32_t> start(nv + 1, 0);
+  for (const Tri& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = t[k], b = t[(k + 1) % 3];
+      if (a != b) ++start[std::min(a, b) + 1];
+    }
+  for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<uint32_t> other(start[nv]), fill(start.begin(), start.end() - 1);
+  for (const Tri& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = t[k], b = t[(k + 1) % 3];
+      if (a != b) other[fill[std::min(a, b)]++] = std::max(a, b);
+    }
+  EdgeUseCounts c;
+  for (size_t v = 0; v < nv; ++v) {
+    auto first = other.begin() + start[v], last = other.begin() + start[v + 1];
+    std::sort(first, last);
+    for (auto it = first; it != last;) {
+      auto run_end = std::find_if(it, last, [&](uint32_t b) { return b != *it; });
+      const auto uses = run_end - it;
+      c.boundary_edges += uses == 1;
+      c.non_manifold_edges += uses >= 3;
+      it = run_end;
+    }
+  }
+  return c;
+}
+
 }  // namespace geom

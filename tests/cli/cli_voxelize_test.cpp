@@ -298,3 +298,38 @@ TEST(CliVoxelize, StandardOutputPipeline) {
 }
 
 }  // namespace
+
+namespace {
+
+// The report's warnings of `viscell [check] voxelize MESH --res 32 --mode MODE --json`.
+nlohmann::json voxelize_warnings(const std::vector<std::string>& command, const std::string& mesh,
+                                 const std::string& mode) {
+  std::vector<std::string> a{testing_paths::viscell()};
+  a.insert(a.end(), command.begin(), command.end());
+  a.insert(a.end(), {mesh, "--res", "32", "--mode", mode, "--json"});
+  const auto r = testing_cmd::run_command(a);
+  EXPECT_EQ(r.exit_code, 0) << r.describe();
+  return nlohmann::json::parse(r.out)["warnings"];
+}
+
+}  // namespace
+
+// Solid modes of an open mesh warn with its boundary-edge count (the open
+// Stanford bunny scan: 223, as `info` and the reference counts say) and point
+// to repair; a closed mesh and the surface mode do not warn.
+TEST(CliVoxelize, SolidOfAnOpenMeshWarns) {
+  const std::string open = testing_paths::shared("scans/stanford-bunny.obj");
+  for (const char* mode : {"solid", "interior", "conservative-solid"}) {
+    const auto w = voxelize_warnings({"voxelize"}, open, mode);
+    ASSERT_EQ(w.size(), 1u) << mode << ": " << w.dump();
+    EXPECT_EQ(w[0]["code"], "solid_of_open_mesh");
+    const std::string m = w[0]["message"];
+    EXPECT_NE(m.find("223 boundary edges"), std::string::npos) << m;
+    EXPECT_NE(m.find("viscell repair"), std::string::npos) << m;
+  }
+  const auto checked = voxelize_warnings({"check", "voxelize"}, open, "solid");
+  ASSERT_EQ(checked.size(), 1u) << checked.dump();
+  EXPECT_EQ(checked[0]["code"], "solid_of_open_mesh");
+  EXPECT_TRUE(voxelize_warnings({"voxelize"}, open, "surface").empty());
+  EXPECT_TRUE(voxelize_warnings({"voxelize"}, testing_paths::shared("cad/spot.obj"), "solid").empty());
+}

@@ -56,4 +56,14 @@ struct MeshDiagnostics {
 /// Computes all diagnostics. O(T log T) time, O(T) memory.
 MeshDiagnostics diagnose(const Mesh& mesh);
 
+/// Boundary and non-manifold edge counts alone, as diagnose() defines them
+/// (an edge used by one, or by three or more triangle sides), for callers
+/// that only need "closed?": a bucket pass by the lower vertex, O(T + V),
+/// about a tenth of diagnose().
+struct EdgeUseCounts {
+  size_t boundary_edges = 0, non_manifold_edges = 0;
+  bool closed() const { return boundary_edges == 0 && non_manifold_edges == 0; }
+};
+EdgeUseCounts count_edge_uses(const Mesh& mesh);
+
 }  // namespace geom

@@ -168,6 +168,9 @@ TEST(Diagnostics, EdgeCountsMatchBruteForceOnRandomSoups) {
     EXPECT_EQ(d.boundary_edges, bnd);
     EXPECT_EQ(d.non_manifold_edges, nm);
     EXPECT_EQ(d.duplicate_triangles, dup);
+    const geom::EdgeUseCounts c = geom::count_edge_uses(m);  // the closed? shortcut, same brute force
+    EXPECT_EQ(c.boundary_edges, bnd);
+    EXPECT_EQ(c.non_manifold_edges, nm);
   }
 }
 

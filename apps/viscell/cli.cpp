@@ -85,6 +85,16 @@ geom::Result<uint64_t> parse_memory_size(const std::string& text) {
   return uint64_t(v * mult);
 }
 
+namespace {
+bool g_report_shares_stderr = false;  // standard output reserved for data: the report goes to stderr
+}  // namespace
+
+geom::Status reserve_stdout_for_data_output() {
+  geom::Status s = geom::reserve_stdout_for_data();
+  if (s) g_report_shares_stderr = true;
+  return s;
+}
+
 bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
   return std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec) && std::filesystem::equivalent(a, b, ec);
@@ -157,7 +167,8 @@ const geom::Progress* Run::progress_sink() {
 
 void Run::warn(const std::string& code, const std::string& message, const geom::FileLoc& where) {
   const std::string at = where.path.empty() ? std::string() : where.to_string();
-  if (!common_.quiet) std::fprintf(stderr, "warning: %s%s%s\n", at.c_str(), at.empty() ? "" : ": ", message.c_str());
+  if (!common_.quiet && !(common_.json && g_report_shares_stderr))
+    std::fprintf(stderr, "warning: %s%s%s\n", at.c_str(), at.empty() ? "" : ": ", message.c_str());
   report_["warnings"].push_back(
       {{"code", code}, {"message", message}, {"location", at.empty() ? nlohmann::json() : nlohmann::json(at)}});
 }

@@ -139,4 +139,9 @@ std::string sha256_hex(const std::string& bytes);
 /// Resolves `path` and `other` to the same file (both must exist).
 bool same_file(const std::string& a, const std::string& b);
 
+/// geom::reserve_stdout_for_data for a "-" output, noted so that a --json
+/// report, which then goes to standard error, is the only thing written
+/// there: warnings are in the report, not also printed as lines.
+geom::Status reserve_stdout_for_data_output();
+
 }  // namespace cli

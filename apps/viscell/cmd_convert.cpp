@@ -74,7 +74,7 @@ class ConvertCommand : public Command {
     }
     // "-": the mesh goes to standard output, the summary or report to standard error.
     if (out_ == "-")
-      if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
+      if (geom::Status s = reserve_stdout_for_data_output(); !s) return fail(s);
     auto mesh = read_input_mesh(run, in_, in_format_, /*allow_empty=*/false);
     if (!mesh) return fail(mesh.status());
     {

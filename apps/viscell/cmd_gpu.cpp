@@ -34,13 +34,7 @@ class GpuVoxelizeCommand : public Command {
                              "libOpenGL)"));
 #else
     const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
-    if (!out_.empty()) {
-      if (geom::Status s = check_voxelize_output(out_, ext, !args_.eye.empty()); !s) return fail(s);
-      if (out_ == "-")
-        if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
-      if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
-        return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
-    }
+    if (geom::Status s = prepare_voxelize_output(args_, out_, ext); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::GridSpec grid;

@@ -137,6 +137,16 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
           {"image", {{"width", g.width()}, {"height", g.height()}, {"slices", g.depth()}}}};
 }
 
+geom::Status prepare_voxelize_output(const VoxelizeArgs& a, const std::string& out, const std::string& ext) {
+  if (out.empty()) return geom::Status::ok();
+  if (geom::Status s = check_voxelize_output(out, ext, !a.eye.empty()); !s) return s;
+  if (out == "-")
+    if (geom::Status s = reserve_stdout_for_data_output(); !s) return s;
+  if (a.mesh_path != "-" && same_file(a.mesh_path, out))
+    return geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out + "'");
+  return geom::Status::ok();
+}
+
 void warn_if_solid_of_open_mesh(const geom::Mesh& mesh, vis::VoxelMode mode, Run& run) {
   if (mode != vis::VoxelMode::kSolid && mode != vis::VoxelMode::kConservativeSolid && mode != vis::VoxelMode::kInterior)
     return;
@@ -216,13 +226,7 @@ class VoxelizeCommand : public Command {
   }
   int execute(Run& run) override {
     const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
-    if (!out_.empty()) {
-      if (geom::Status s = check_voxelize_output(out_, ext, !args_.eye.empty()); !s) return fail(s);
-      if (out_ == "-")
-        if (geom::Status s = geom::reserve_stdout_for_data(); !s) return fail(s);
-      if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
-        return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
-    }
+    if (geom::Status s = prepare_voxelize_output(args_, out_, ext); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::GridSpec grid;

@@ -43,6 +43,10 @@ void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& 
 
 /// The output formats (.npy, .binvox, .exr), checked before any work is done.
 geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective);
+/// Before reading the input: the output's format (check_voxelize_output),
+/// standard output reserved for the data when OUT is "-", and no overwriting
+/// of the input. Nothing to do when `out` is empty.
+geom::Status prepare_voxelize_output(const VoxelizeArgs& a, const std::string& out, const std::string& ext);
 /// Solid, conservative-solid and interior voxelization take inside = odd
 /// parity, which needs a closed surface: warns (code solid_of_open_mesh) when
 /// the mesh has boundary or non-manifold edges.

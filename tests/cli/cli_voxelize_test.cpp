@@ -330,6 +330,14 @@ TEST(CliVoxelize, SolidOfAnOpenMeshWarns) {
   const auto checked = voxelize_warnings({"check", "voxelize"}, open, "solid");
   ASSERT_EQ(checked.size(), 1u) << checked.dump();
   EXPECT_EQ(checked[0]["code"], "solid_of_open_mesh");
+  // With the data on standard output, standard error carries the report alone (the warning inside it).
+  const auto piped = testing_cmd::run_command({testing_paths::viscell(), "voxelize", open, "--res", "16", "--mode",
+                                               "solid", "--out", "-", "--out-format", "npy", "--json"});
+  ASSERT_EQ(piped.exit_code, 0) << piped.describe();
+  const auto report = nlohmann::json::parse(piped.err, nullptr, /*allow_exceptions=*/false);
+  ASSERT_FALSE(report.is_discarded()) << piped.err;
+  ASSERT_EQ(report["warnings"].size(), 1u);
+  EXPECT_EQ(report["warnings"][0]["code"], "solid_of_open_mesh");
   EXPECT_TRUE(voxelize_warnings({"voxelize"}, open, "surface").empty());
   EXPECT_TRUE(voxelize_warnings({"voxelize"}, testing_paths::shared("cad/spot.obj"), "solid").empty());
 }

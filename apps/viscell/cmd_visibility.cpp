@@ -60,9 +60,14 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
   app.add_option("--method", a.method, "exact (exact predicates) | hough (texture of bitmasks)")
       ->check(CLI::IsMember(geom::enum_names(vis::kBitmaskMethodNames)))
       ->capture_default_str();
-  app.add_option("--hough-res", a.hough_res, "hough table resolution T R (θ, r), each in [4, 8192]")
-      ->expected(2)
-      ->check(CLI::Range(4, 8192))
+  app.add_option("--hough-res", a.hough_res,
+                 "hough table resolution T R (θ, r), each in [4, 8192], or auto: T = R = the power of two at or "
+                 "above 1.4 / --hough-error, from the measured mismatch rate ~ k/T, k <= 1.4 (docs/ACCURACY.md)")
+      ->expected(1, 2)
+      ->capture_default_str();
+  app.add_option("--hough-error", a.hough_error,
+                 "with --hough-res auto: the mismatch rate with the exact method to aim at, in (0, 0.1]")
+      ->check(CLI::Range(1e-6, 0.1))
       ->capture_default_str();
   std::vector<std::string> bounds = geom::enum_names(vis::kRegionBoundNames);
   bounds.push_back("auto");
@@ -104,6 +109,42 @@ void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
                "half a grid cell (0.5/sqrt(N), N counted before --source-mask) per axis, hashed from --seed and "
                "the texel");
 }
+
+namespace {
+
+int auto_hough_res(double error) {
+  // The measured curve (docs/visibility_error_vs_time.csv: spot, pine, office, T = 64..1024): the
+  // mismatch rate halves as T doubles, rate ~ k/T with k <= 1.4, nearly independent of the samples.
+  int t = 64;
+  while (t < 8192 && 1.4 / t > error) t *= 2;
+  return t;
+}
+
+geom::Status resolve_hough_res(const VisibilityArgs& a, vis::VisibilityOptions& o) {
+  if (a.hough_res.size() == 1 && a.hough_res[0] == "auto") {
+    o.hough_theta = o.hough_r = auto_hough_res(a.hough_error);
+    return geom::Status::ok();
+  }
+  if (a.hough_res.size() != 2)
+    return geom::Status(geom::Error::kInvalidArgument, "takes T R (two integers in [4, 8192]) or auto");
+  int v[2];
+  for (int k = 0; k < 2; ++k) {
+    size_t used = 0;
+    try {
+      v[k] = std::stoi(a.hough_res[size_t(k)], &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used == 0 || used != a.hough_res[size_t(k)].size() || v[k] < 4 || v[k] > 8192)
+      return geom::Status(geom::Error::kInvalidArgument,
+                          "'" + a.hough_res[size_t(k)] + "' is not an integer in [4, 8192] (or use auto)");
+  }
+  o.hough_theta = v[0];
+  o.hough_r = v[1];
+  return geom::Status::ok();
+}
+
+}  // namespace
 
 geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, VisibilityProblem& p) {
   auto patch = [](const std::vector<double>& v) {
@@ -150,8 +191,7 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
     if (!bound) return for_flag("--bound", bound.status());
     p.options.bound = *bound;
   }
-  p.options.hough_theta = a.hough_res[0];
-  p.options.hough_r = a.hough_res[1];
+  if (geom::Status s = resolve_hough_res(a, p.options); !s) return for_flag("--hough-res", s);
   p.options.shaft_culling = !a.no_shaft_culling;
   p.options.backface_culling = a.backface_culling == "on";
   p.options.early_out = !a.no_early_out;
@@ -233,6 +273,11 @@ geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArg
                  " meets the casters' bounding box: a pair ending inside or on the solid may lose its blocker "
                  "to back-face culling (auto would not cull here)");
   }
+  if (a.hough_res.size() == 1 && a.hough_res[0] == "auto")
+    auto_report["hough_res"] = {
+        {"chosen", {p.options.hough_theta, p.options.hough_r}},
+        {"reason", "the power of two at or above 1.4 / " + std::to_string(a.hough_error) +
+                       " (--hough-error): the measured mismatch rate is about k/T with k <= 1.4"}};
   if (a.bound == "auto") {
     p.options.bound = p.options.backface_culling ? vis::RegionBound::kHullOneSided : vis::RegionBound::kHull;
     auto_report["bound"] = {{"chosen", vis::to_string(p.options.bound)},

@@ -18,7 +18,8 @@ struct VisibilityArgs {
   int samples = 64;
   std::string pattern = "grid";
   std::string method = "exact";
-  std::vector<int> hough_res{512, 512};
+  std::vector<std::string> hough_res{"512", "512"};  // T R, or "auto" (from hough_error)
+  double hough_error = 1e-3;
   std::string bound = "auto", backface_culling = "auto";
   bool no_shaft_culling = false, no_early_out = false;
   std::string source_mask, source_texture, receiver_height;

@@ -580,6 +580,46 @@ TEST(CliVisibility, AutoCullingStaysOffWhenAPatchMeetsTheCasters) {
   EXPECT_EQ(j["warnings"][0]["code"], "backface_culling_patch_meets_casters");
 }
 
+// --hough-res auto sizes the table from --hough-error (rate ~ k/T, k <= 1.4
+// measured): 0.01 gives 256; the bits equal the explicit 256 x 256 table,
+// and the measured mismatch rate with the exact method stays under 0.01.
+TEST(CliVisibility, HoughResAutoMeetsTheStatedError) {
+  testing_files::TempDir t;
+  ASSERT_TRUE(t.ok());
+  // clang-format off
+  const std::vector<std::string> a{testing_paths::viscell(), "visibility", testing_paths::shared("cad/spot.obj"),
+                                   "--source", "-0.5", "-0.5", "2", "1", "0", "0", "0", "1", "0",
+                                   "--receiver", "-1", "-1", "-1", "2", "0", "0", "0", "2", "0",
+                                   "--receiver-res", "48", "48", "--samples", "64", "--json"};
+  // clang-format on
+  auto run = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> c = a;
+    c.insert(c.end(), {"--out-hidden", t.file(out)});
+    c.insert(c.end(), extra.begin(), extra.end());
+    return run_command(c);
+  };
+  const auto autores = run("auto.npy", {"--method", "hough", "--hough-res", "auto", "--hough-error", "0.01"});
+  ASSERT_EQ(autores.exit_code, 0) << autores.describe();
+  const json r = json::parse(autores.out);
+  EXPECT_EQ(r["auto"]["hough_res"]["chosen"], json::array({256, 256})) << r["auto"].dump();
+  ASSERT_EQ(run("explicit.npy", {"--method", "hough", "--hough-res", "256", "256"}).exit_code, 0);
+  ASSERT_EQ(run("exact.npy", {"--method", "exact"}).exit_code, 0);
+  std::vector<uint64_t> shape, hough, same, exact;
+  ASSERT_TRUE(read_npy_u64(t.file("auto.npy"), shape, hough));
+  ASSERT_TRUE(read_npy_u64(t.file("explicit.npy"), shape, same));
+  ASSERT_TRUE(read_npy_u64(t.file("exact.npy"), shape, exact));
+  EXPECT_TRUE(hough == same);
+  ASSERT_EQ(hough.size(), exact.size());
+  uint64_t differing = 0;
+  for (size_t k = 0; k < hough.size(); ++k) differing += uint64_t(std::popcount(hough[k] ^ exact[k]));
+  const double rate = double(differing) / (48.0 * 48.0 * 64.0);
+  EXPECT_LE(rate, 0.01) << differing << " differing bits";
+  EXPECT_GT(differing, 0u);  // the table is approximate: the comparison is not vacuous
+  const auto bad = run("bad.npy", {"--method", "hough", "--hough-res", "300", "x"});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+  EXPECT_NE(bad.err.find("--hough-res"), std::string::npos) << bad.err;
+}
+
 TEST(CliVisibility, HelpDescribesEveryNewOption) {
   for (const char* cmd : {"visibility", "check"}) {
     std::vector<std::string> a{testing_paths::viscell()};

@@ -114,7 +114,7 @@ namespace {
 
 int auto_hough_res(double error) {
   // The measured curve (docs/visibility_error_vs_time.csv: spot, pine, office, T = 64..1024): the
-  // mismatch rate halves as T doubles, rate ~ k/T with k <= 1.4, nearly independent of the samples.
+  // mismatch rate halves as T doubles, rate ~ k/T with k in [0.17, 1.34], nearly independent of the samples.
   int t = 64;
   while (t < 8192 && 1.4 / t > error) t *= 2;
   return t;

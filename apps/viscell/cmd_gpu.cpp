@@ -3,15 +3,38 @@
 // outputs. Without the harness (VISCELL_GL=OFF) the command says so.
 #include <cstdio>
 
+#include "cmd_visibility.h"
 #include "cmd_voxelize.h"
 #include "geom/file_util.h"
 #include "mesh_input.h"
+#include "vis/hough_fragments.h"
 #ifdef VISCELL_HAVE_GL
 #include "vis/gl/slicemap_gl.h"
+#include "vis/gl/visibility_gl.h"
 #endif
 
 namespace cli {
 namespace {
+
+#ifdef VISCELL_HAVE_GL
+nlohmann::json driver_json(const vis::gl::DriverInfo& info) {
+  return {{"vendor", info.vendor},
+          {"renderer", info.renderer},
+          {"version", info.version},
+          {"glsl_version", info.glsl_version},
+          {"egl_vendor", info.egl_vendor},
+          {"egl_version", info.egl_version},
+          {"subpixel_bits", info.subpixel_bits}};
+}
+#endif
+
+#ifndef VISCELL_HAVE_GL
+geom::Status no_gl_harness() {
+  return geom::Status(geom::Error::kUnsupported,
+                      "this viscell was built without the GL harness (cmake -DVISCELL_GL=ON with libEGL and "
+                      "libOpenGL)");
+}
+#endif
 
 class GpuVoxelizeCommand : public Command {
  public:
@@ -29,9 +52,7 @@ class GpuVoxelizeCommand : public Command {
   int execute(Run& run) override {
 #ifndef VISCELL_HAVE_GL
     (void)run;
-    return fail(geom::Status(geom::Error::kUnsupported,
-                             "this viscell was built without the GL harness (cmake -DVISCELL_GL=ON with libEGL and "
-                             "libOpenGL)"));
+    return fail(no_gl_harness());
 #else
     const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
     if (geom::Status s = prepare_voxelize_output(args_, out_, ext); !s) return fail(s);
@@ -67,13 +88,7 @@ class GpuVoxelizeCommand : public Command {
     auto& r = run.report();
     r["grid"] = grid_json(grid);
     r["mode"] = vis::to_string(opt.mode);
-    r["driver"] = {{"vendor", info.vendor},
-                   {"renderer", info.renderer},
-                   {"version", info.version},
-                   {"glsl_version", info.glsl_version},
-                   {"egl_vendor", info.egl_vendor},
-                   {"egl_version", info.egl_version},
-                   {"subpixel_bits", info.subpixel_bits}};
+    r["driver"] = driver_json(info);
     r["matching_rules"] = info.llvmpipe() ? "llvmpipe" : nullptr;
     r["targets"] = st.targets;
     r["draws"] = st.draws;
@@ -95,9 +110,114 @@ class GpuVoxelizeCommand : public Command {
   bool npy_packed_ = false;
 };
 
+// `viscell gpu visibility MESH ...`: the GLSL bitmask visibility (Hough
+// method, the thesis' box regions) with `viscell visibility`'s options and outputs.
+class GpuVisibilityCommand : public Command {
+ public:
+  GpuVisibilityCommand() {
+    args_.method = "hough";  // what the GLSL implements
+    args_.bound = "aabb";
+  }
+  const char* name() const override { return "visibility"; }
+  const char* summary() const override {
+    return "bitmask visibility in GLSL (geometry-shader influence quads, texture of bitmasks, OR of the AND-ed edges)";
+  }
+  void add_options(CLI::App& app) override {
+    add_visibility_options(app, args_, true, true, /*with_rules=*/false);
+    app.add_option("--out-hidden", out_hidden_, "hidden samples: .npy (uint64 H×W×ceil(N/64)) or .exr (UINT)");
+    app.add_option("--out-shadow", out_shadow_, "fraction of visible samples: .exr (FLOAT V) or .png (grey)");
+  }
+  int execute(Run& run) override {
+#ifndef VISCELL_HAVE_GL
+    (void)run;
+    return fail(no_gl_harness());
+#else
+    for (const std::string& o : {out_hidden_, out_shadow_}) {
+      if (o.empty()) continue;
+      const std::string ext = geom::lower_extension(o);
+      const bool ok = o == out_hidden_ ? (ext == "npy" || ext == "exr") : (ext == "exr" || ext == "png");
+      if (!ok) return fail(geom::Status(geom::Error::kInvalidArgument, "'" + o + "': unsupported output extension"));
+      for (const std::string& in : {args_.mesh_path, args_.source_mask, args_.source_texture, args_.pattern})
+        if (!in.empty() && in != "-" && same_file(in, o))
+          return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'"));
+    }
+    if (args_.method != "hough")
+      return fail(geom::Status(geom::Error::kUnsupported,
+                               "the GLSL reference implements the hough method (the texture of bitmasks); compare "
+                               "with `viscell visibility --method exact` on the CPU"));
+    if (args_.bound != "aabb")
+      return fail(geom::Status(geom::Error::kUnsupported,
+                               "the GLSL reference rasterizes the thesis' box regions: --bound aabb"));
+    VisibilityProblem p;
+    if (geom::Status s = resolve_visibility_args(args_, run.common().seed, p); !s) return fail(s);
+    const uint64_t est = 2 * vis::estimate_visibility_bytes(p.width, p.height, p.samples.size(), p.options);
+    if (geom::Status s = run.check_memory(est, "gpu visibility"); !s) return fail(s);
+    auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
+    if (!mesh) return fail(mesh.status());
+    nlohmann::json chosen = nlohmann::json::object();
+    if (geom::Status s = resolve_visibility_auto(*mesh, args_, p, run, chosen); !s) return fail(s);
+    auto model = [&] {
+      StageTimer t(run, "setup");
+      return vis::HoughFragments::create(*mesh, p.sample_patch, p.samples, p.texel_patch, p.width, p.height, p.options);
+    }();
+    if (!model) return fail(model.status());
+    auto context = [&] {
+      StageTimer t(run, "context");
+      return vis::gl::Context::create();
+    }();
+    if (!context) return fail(context.status());
+    const vis::gl::DriverInfo& info = (*context)->info();
+    vis::gl::GlVisibilityStats st;
+    auto map = vis::gl::compute_hidden_samples(**context, **model, &st);
+    if (!map) return fail(map.status());
+    run.add_timing("upload", st.ms_upload);
+    run.add_timing("draw", st.ms_draw);
+    run.add_timing("readback", st.ms_readback);
+    if (!out_hidden_.empty()) {
+      StageTimer t(run, "write");
+      if (geom::Status s = write_hidden_map(out_hidden_, *map); !s) return fail(s);
+      run.add_output(out_hidden_, geom::lower_extension(out_hidden_));
+    }
+    if (!out_shadow_.empty()) {
+      StageTimer t(run, "write");
+      if (geom::Status s = write_shadow_image(out_shadow_, p, *map); !s) return fail(s);
+      run.add_output(out_shadow_, geom::lower_extension(out_shadow_));
+    }
+    uint64_t hidden = 0;
+    for (uint64_t w : map->bits) hidden += uint64_t(__builtin_popcountll(w));
+    auto& r = run.report();
+    r["method"] = "hough";
+    r["bound"] = "aabb";
+    r["hough_res"] = {p.options.hough_theta, p.options.hough_r};
+    r["auto"] = chosen;
+    r["backface_culling"] = p.options.backface_culling;
+    report_visibility_problem(args_, p, r);
+    r["driver"] = driver_json(info);
+    r["matching_rules"] = "glsl";  // the CPU's --rules glsl gives these bits on an IEEE binary64 driver
+    r["targets"] = st.targets;
+    r["draws"] = st.draws;
+    r["stats"] = visibility_stats_json((*model)->setup_stats());
+    const double total = double(p.width) * p.height * double(p.samples.size());
+    r["hidden_fraction"] = double(hidden) / total;
+    if (!run.common().json && !run.common().quiet)
+      std::printf("%d x %d texels x %zu samples on %s: %.4f hidden, %llu triangles drawn (%d targets, %d draws)\n",
+                  p.width, p.height, p.samples.size(), info.renderer.c_str(), double(hidden) / total,
+                  (unsigned long long)st.triangles, st.targets, st.draws);
+    return kExitOk;
+#endif
+  }
+
+ private:
+  VisibilityArgs args_;
+  std::string out_hidden_, out_shadow_;
+};
+
 class GpuCommand : public Command {
  public:
-  GpuCommand() { passes_.push_back(std::make_unique<GpuVoxelizeCommand>()); }
+  GpuCommand() {
+    passes_.push_back(std::make_unique<GpuVoxelizeCommand>());
+    passes_.push_back(std::make_unique<GpuVisibilityCommand>());
+  }
   const char* name() const override { return "gpu"; }
   const char* summary() const override {
     return "run the GLSL reference on the GL driver found through EGL (headless)";
@@ -114,7 +234,7 @@ class GpuCommand : public Command {
   int execute(Run& run) override {
     for (size_t i = 0; i < passes_.size(); ++i)
       if (subs_[i]->parsed()) return passes_[i]->execute(run);
-    print_error("gpu: name the pass (voxelize)");
+    print_error("gpu: name the pass (voxelize or visibility)");
     return kExitUsage;
   }
 

@@ -43,14 +43,21 @@ geom::Status read_receiver_heights(const std::string& path, int width, int heigh
 
 }  // namespace
 
-void add_visibility_options(CLI::App& app, VisibilityArgs& a) {
-  add_mesh_input(app, "mesh", a.mesh_path, a.in_format, "occluding triangles");
+void add_visibility_options(CLI::App& app, VisibilityArgs& a, bool with_mesh, bool patches_required, bool with_rules) {
+  if (with_mesh) add_mesh_input(app, "mesh", a.mesh_path, a.in_format, "occluding triangles");
   app.add_option("--source", a.source, "source parallelogram: corner X Y Z, edge U (3), edge V (3)")
       ->expected(9)
-      ->required();
+      ->required(patches_required);
   app.add_option("--receiver", a.receiver, "receiver parallelogram: corner X Y Z, edge U (3), edge V (3)")
       ->expected(9)
-      ->required();
+      ->required(patches_required);
+  if (with_rules)
+    app.add_option("--rules", a.rules,
+                   "hough arithmetic: cpu (edge functions stepped along each row: fastest) | glsl (evaluated at "
+                   "every texel, as the GLSL reference of `gpu visibility` does: its bits on an IEEE binary64 "
+                   "driver) | llvmpipe (= glsl, measured on Mesa's llvmpipe); exact: no effect")
+        ->check(CLI::IsMember({"cpu", "glsl", "llvmpipe"}))
+        ->capture_default_str();
   app.add_option("--receiver-res", a.receiver_res, "map W H (over the receiver; with --swap over the source)")
       ->expected(2)
       ->capture_default_str();
@@ -192,6 +199,7 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
     p.options.bound = *bound;
   }
   if (geom::Status s = resolve_hough_res(a, p.options); !s) return for_flag("--hough-res", s);
+  p.options.stepped_rows = a.rules == "cpu";
   p.options.shaft_culling = !a.no_shaft_culling;
   p.options.backface_culling = a.backface_culling == "on";
   p.options.early_out = !a.no_early_out;
@@ -328,6 +336,37 @@ void report_visibility_problem(const VisibilityArgs& a, const VisibilityProblem&
         {"normal", {points.receiver_normal()[0], points.receiver_normal()[1], points.receiver_normal()[2]}}};
 }
 
+geom::Status write_hidden_map(const std::string& path, const vis::HiddenMap& map) {
+  if (geom::lower_extension(path) == "npy") {
+    const uint64_t shape[3] = {uint64_t(map.height), uint64_t(map.width), uint64_t(map.words)};
+    return vis::write_npy<uint64_t>(path, shape, map.bits);
+  }
+  return vis::write_slicemap_exr(path, map.width, map.height, map.words, map.bits.data());
+}
+
+geom::Status write_shadow_image(const std::string& path, const VisibilityProblem& p, const vis::HiddenMap& map) {
+  const bool rgb = p.colors.has_value();
+  std::vector<float> v = rgb ? vis::colored_shadow(map, *p.colors) : vis::shadow_from_hidden(map);
+  if (geom::lower_extension(path) == "png") {
+    vis::PngImage img;
+    img.width = p.width, img.height = p.height, img.channels = rgb ? 3 : 1, img.pixels = std::move(v);
+    return vis::write_png(path, img);
+  }
+  vis::Image img;
+  img.width = p.width, img.height = p.height;
+  if (!rgb) {
+    img.add_channel("V", vis::PixelType::kFloat).f = std::move(v);
+  } else {
+    const size_t n = size_t(p.width) * size_t(p.height);
+    for (int k = 0; k < 3; ++k) {
+      std::vector<float> c(n);
+      for (size_t t = 0; t < n; ++t) c[t] = v[t * 3 + size_t(k)];
+      img.add_channel(std::string(1, "RGB"[k]), vis::PixelType::kFloat).f = std::move(c);
+    }
+  }
+  return vis::write_exr(path, img);
+}
+
 namespace {
 
 class VisibilityCommand : public Command {
@@ -365,7 +404,6 @@ class VisibilityCommand : public Command {
     }
     VisibilityProblem p;
     if (geom::Status s = resolve_visibility_args(args_, run.common().seed, p); !s) return fail(s);
-    const uint64_t words = (p.samples.size() + 63) / 64;
     const uint64_t texels = uint64_t(p.width) * uint64_t(p.height);
     // The library's own memory, then the outputs' buffers.
     const uint64_t est = vis::estimate_visibility_bytes(p.width, p.height, p.samples.size(), p.options) +
@@ -386,19 +424,12 @@ class VisibilityCommand : public Command {
     if (!map) return fail(map.status());
     if (!out_hidden_.empty()) {
       StageTimer t(run, "write");
-      geom::Status s;
-      if (geom::lower_extension(out_hidden_) == "npy") {
-        const uint64_t shape[3] = {uint64_t(p.height), uint64_t(p.width), words};
-        s = vis::write_npy<uint64_t>(out_hidden_, shape, map->bits);
-      } else {
-        s = vis::write_slicemap_exr(out_hidden_, p.width, p.height, int(words), map->bits.data());
-      }
-      if (!s) return fail(s);
+      if (geom::Status s = write_hidden_map(out_hidden_, *map); !s) return fail(s);
       run.add_output(out_hidden_, geom::lower_extension(out_hidden_));
     }
     if (!out_shadow_.empty()) {
       StageTimer t(run, "write");
-      if (geom::Status s = write_shadow(p, *map); !s) return fail(s);
+      if (geom::Status s = write_shadow_image(out_shadow_, p, *map); !s) return fail(s);
       run.add_output(out_shadow_, geom::lower_extension(out_shadow_));
     }
     auto& r = run.report();
@@ -411,6 +442,7 @@ class VisibilityCommand : public Command {
       r["rays_written"] = rays.rays.size();
     }
     r["method"] = args_.method;
+    r["rules"] = args_.rules;
     r["auto"] = chosen;
     r["backface_culling"] = p.options.backface_culling;
     r["bound"] = vis::to_string(p.options.bound);
@@ -426,30 +458,6 @@ class VisibilityCommand : public Command {
   }
 
  private:
-  // Grey (fraction of visible samples) or, for a coloured source, RGB.
-  geom::Status write_shadow(const VisibilityProblem& p, const vis::HiddenMap& map) const {
-    const bool rgb = p.colors.has_value();
-    std::vector<float> v = rgb ? vis::colored_shadow(map, *p.colors) : vis::shadow_from_hidden(map);
-    if (geom::lower_extension(out_shadow_) == "png") {
-      vis::PngImage img;
-      img.width = p.width, img.height = p.height, img.channels = rgb ? 3 : 1, img.pixels = std::move(v);
-      return vis::write_png(out_shadow_, img);
-    }
-    vis::Image img;
-    img.width = p.width, img.height = p.height;
-    if (!rgb) {
-      img.add_channel("V", vis::PixelType::kFloat).f = std::move(v);
-    } else {
-      const size_t n = size_t(p.width) * size_t(p.height);
-      for (int k = 0; k < 3; ++k) {
-        std::vector<float> c(n);
-        for (size_t t = 0; t < n; ++t) c[t] = v[t * 3 + size_t(k)];
-        img.add_channel(std::string(1, "RGB"[k]), vis::PixelType::kFloat).f = std::move(c);
-      }
-    }
-    return vis::write_exr(out_shadow_, img);
-  }
-
   VisibilityArgs args_;
   std::string out_hidden_, out_shadow_, out_rays_;
   uint64_t max_rays_ = 100000;

@@ -24,6 +24,8 @@ struct VisibilityArgs {
   bool no_shaft_culling = false, no_early_out = false;
   std::string source_mask, source_texture, receiver_height;
   bool swap = false, decorrelate = false;
+  /// cpu: row-stepped edge functions; glsl (alias llvmpipe): per texel, as the GLSL reference.
+  std::string rules = "cpu";
 };
 
 /// The resolved problem, as compute_hidden_samples takes it. Not copyable:
@@ -51,7 +53,10 @@ struct VisibilityProblem {
   }
 };
 
-void add_visibility_options(CLI::App& app, VisibilityArgs& a);
+/// with_mesh: the positional mesh; patches_required: --source and --receiver
+/// are required (validate-gpu checks them itself); with_rules: --rules.
+void add_visibility_options(CLI::App& app, VisibilityArgs& a, bool with_mesh = true, bool patches_required = true,
+                            bool with_rules = true);
 /// Reads the mask, texture and height files and builds the problem. Errors
 /// name the file (kBadInput → exit 2).
 geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, VisibilityProblem& p);
@@ -62,6 +67,11 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
 /// the choices with their reasons in `auto_report`. Warnings go to `run`.
 geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArgs& a, VisibilityProblem& p, Run& run,
                                      nlohmann::json& auto_report);
+/// --out-hidden: .npy (uint64 H × W × words) or .exr (UINT channels S0, S1, …).
+geom::Status write_hidden_map(const std::string& path, const vis::HiddenMap& map);
+/// --out-shadow: the fraction of visible samples (.exr FLOAT V, .png grey),
+/// RGB for a coloured source.
+geom::Status write_shadow_image(const std::string& path, const VisibilityProblem& p, const vis::HiddenMap& map);
 /// The stats as a JSON object.
 nlohmann::json visibility_stats_json(const vis::VisibilityStats& s);
 /// The problem's description for the report: orientation, effective samples,

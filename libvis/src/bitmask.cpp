@@ -15,10 +15,8 @@
 namespace vis {
 namespace {
 
-using detail::cross;
-using detail::dot;
-using detail::sub;
 using geom::Vec3d;
+using namespace detail;
 void set_bit(uint64_t* m, size_t i) { m[i >> 6] |= uint64_t(1) << (i & 63); }
 
 }  // namespace
@@ -111,26 +109,25 @@ std::vector<float> shadow_from_hidden(const HiddenMap& map) {
   return out;
 }
 
-geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Patch& source,
-                                               std::span<const SourceSample> samples, const Patch& receiver, int width,
-                                               int height, const VisibilityOptions& options,
-                                               VisibilityStats* stats_out) {
-  if (geom::Status s = validate(mesh, source, samples, receiver, width, height, options); !s) return s;
-  const PairPoints points(source, samples, receiver, width, height, options);
-  const size_t N = samples.size();
-  VisibilityStats st;
-  st.triangles = mesh.num_triangles();
-  HiddenMap map;
-  map.width = width, map.height = height, map.num_samples = int(N), map.words = int((N + 63) / 64);
-  map.bits.assign(size_t(width) * height * map.words, 0);
+namespace detail {
 
-  detail::Context c;
-  c.options = &options;
+geom::Status prepare(const geom::Mesh& mesh, const Patch& source, std::span<const SourceSample> samples,
+                     const Patch& receiver, int width, int height, const VisibilityOptions& options, Prepared& out) {
+  if (geom::Status s = validate(mesh, source, samples, receiver, width, height, options); !s) return s;
+  out.options = options;
+  out.points = std::make_unique<PairPoints>(source, samples, receiver, width, height, out.options);
+  const PairPoints& points = *out.points;
+  const size_t N = samples.size();
+  VisibilityStats& st = out.st;
+  st.triangles = mesh.num_triangles();
+
+  Context& c = out.c;
+  c.options = &out.options;
   c.points = &points;
   c.source = source;
   c.samples = samples;
   c.N = N;
-  c.words = map.words;
+  c.words = int((N + 63) / 64);
   c.decorrelate = options.decorrelate;
   c.full.assign(size_t(c.words), ~uint64_t(0));
   if (N % 64) c.full.back() = (uint64_t(1) << (N % 64)) - 1;
@@ -154,34 +151,34 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   c.side = dot(c.ns, sub(receiver.at(0.5, 0.5), source.corner)) < 0 ? -1 : 1;
   // Culling and regions see the source grown by the decorrelation offset, on
   // which every effective sample lies.
-  const Patch grown = h == 0 ? source
-                             : Patch{source.at(-h, -h),
-                                     {source.u[0] * (1 + 2 * h), source.u[1] * (1 + 2 * h), source.u[2] * (1 + 2 * h)},
-                                     {source.v[0] * (1 + 2 * h), source.v[1] * (1 + 2 * h), source.v[2] * (1 + 2 * h)}};
-  c.scale = std::max(detail::patch_scale(grown, receiver, points), 1e-300);
+  out.grown = h == 0 ? source
+                     : Patch{source.at(-h, -h),
+                             {source.u[0] * (1 + 2 * h), source.u[1] * (1 + 2 * h), source.u[2] * (1 + 2 * h)},
+                             {source.v[0] * (1 + 2 * h), source.v[1] * (1 + 2 * h), source.v[2] * (1 + 2 * h)}};
+  const Patch& grown = out.grown;
+  c.scale = std::max(patch_scale(grown, receiver, points), 1e-300);
   c.slab_margin = 1e-9 * c.scale * std::sqrt(c.nss);
 
   // Per-triangle setup (sequential: cheap next to the fragments).
-  const detail::Shaft shaft = detail::make_shaft(grown, receiver, points);
-  std::vector<detail::Job> jobs;
-  uint64_t setup_fallbacks = 0;
-  for (const auto& t : mesh.triangles) {
-    detail::Job j;
+  const Shaft shaft = make_shaft(grown, receiver, points);
+  for (size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+    const auto& t = mesh.triangles[ti];
+    Job j;
     j.v = {mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]};
     if (geom::collinear(j.v[0], j.v[1], j.v[2])) {
       ++st.culled_degenerate;
       continue;
     }
-    if (options.shaft_culling && detail::outside_shaft(shaft, j.v)) {
+    if (options.shaft_culling && outside_shaft(shaft, j.v)) {
       ++st.culled_shaft;
       continue;
     }
-    if (options.backface_culling && detail::front_facing_for_source(grown, j.v, 1e-9 * c.scale)) {
+    if (options.backface_culling && front_facing_for_source(grown, j.v, 1e-9 * c.scale)) {
       ++st.culled_backface;
       continue;
     }
-    j.region = detail::influence_region(grown, receiver, width, height, points, j.v,
-                                        options.bound == RegionBound::kHullOneSided);
+    j.region =
+        influence_region(grown, receiver, width, height, points, j.v, options.bound == RegionBound::kHullOneSided);
     if (j.region.empty) {
       ++st.culled_shaft;  // the region misses the receiver: outside the shaft too
       continue;
@@ -202,30 +199,46 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
       if (side == 0) {  // mixed or uncertain: exact side per sample
         j.pos.assign(size_t(c.words), 0), j.neg.assign(size_t(c.words), 0), j.zero.assign(size_t(c.words), 0);
         for (size_t i = 0; i < N; ++i) {
-          const int s = j.plane.sign(c.S[i], bnd, setup_fallbacks);
+          const int s = j.plane.sign(c.S[i], bnd, out.setup_fallbacks);
           set_bit((s > 0 ? j.pos : s < 0 ? j.neg : j.zero).data(), i);
         }
       }
     }
-    jobs.push_back(std::move(j));
+    out.jobs.push_back(std::move(j));
+    out.job_triangle.push_back(uint32_t(ti));
   }
-  st.processed_triangles = jobs.size();
+  st.processed_triangles = out.jobs.size();
 
-  std::unique_ptr<HoughTable> table;
   if (options.method == BitmaskMethod::kHough) {
-    table = std::make_unique<HoughTable>(samples, options.hough_theta, options.hough_r);
-    c.table = table.get();
+    out.table = std::make_unique<HoughTable>(samples, options.hough_theta, options.hough_r);
+    c.table = out.table.get();
     c.band_wlo.fill(c.words), c.band_whi.fill(-1);
     for (size_t i = 0; i < N; ++i) {
-      const int b = std::min(detail::Context::kBands - 1, int(samples[i][1] * detail::Context::kBands));
+      const int b = std::min(Context::kBands - 1, int(samples[i][1] * Context::kBands));
       c.band_wlo[size_t(b)] = std::min(c.band_wlo[size_t(b)], int(i >> 6));
       c.band_whi[size_t(b)] = std::max(c.band_whi[size_t(b)], int(i >> 6));
     }
-    for (detail::Job& j : jobs)
+    for (Job& j : out.jobs)
       for (int k = 0; k < 3; ++k) j.qv[size_t(k)] = dot(sub(j.v[size_t(k)], source.corner), c.wv);
   } else {
     build_cells(c);
   }
+  return geom::Status::ok();
+}
+
+}  // namespace detail
+
+geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Patch& source,
+                                               std::span<const SourceSample> samples, const Patch& receiver, int width,
+                                               int height, const VisibilityOptions& options,
+                                               VisibilityStats* stats_out) {
+  detail::Prepared prep;
+  if (geom::Status s = detail::prepare(mesh, source, samples, receiver, width, height, options, prep); !s) return s;
+  const detail::Context& c = prep.c;
+  VisibilityStats st = prep.st;
+  HiddenMap map;
+  map.width = width, map.height = height, map.num_samples = int(c.N), map.words = c.words;
+  map.bits.assign(size_t(width) * height * map.words, 0);
 
   const int band = std::max(1, options.band_rows);
   const int nbands = (height + band - 1) / band;
@@ -233,7 +246,7 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   auto run_band = [&](int bi) {
     detail::BandStats& bs = bstats[size_t(bi)];
     const int y0 = bi * band, y1 = std::min(height, y0 + band);
-    for (const detail::Job& j : jobs) {
+    for (const detail::Job& j : prep.jobs) {
       if (j.region.ymax < y0 + 0.5 - 1 || j.region.ymin > y1 - 0.5 + 1) continue;
       for (int y = y0; y < y1; ++y) {
         int xa, xb;
@@ -255,7 +268,7 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
     tbb::parallel_for(g0, std::min(nbands, g0 + group), run_band);
   }
   if (options.progress) options.progress->report(1.0, "visibility");
-  st.exact_fallbacks = setup_fallbacks;
+  st.exact_fallbacks = prep.setup_fallbacks;
   for (const detail::BandStats& b : bstats) {
     st.region_texels += b.region_texels;
     st.early_out_fragments += b.early_out_fragments;
@@ -266,9 +279,9 @@ geom::Result<HiddenMap> compute_hidden_samples(const geom::Mesh& mesh, const Pat
   }
   for (uint64_t w : map.bits) st.hidden_bits += uint64_t(std::popcount(w));
   // No bit beyond the last sample: the padding of each texel's last word stays clear.
-  if (N % 64 != 0)
+  if (c.N % 64 != 0)
     for (size_t t = 0; t < size_t(width) * size_t(height); ++t)
-      VISCELL_CHECK_EQ(map.bits[t * size_t(map.words) + size_t(map.words - 1)] >> (N % 64), uint64_t(0));
+      VISCELL_CHECK_EQ(map.bits[t * size_t(map.words) + size_t(map.words - 1)] >> (c.N % 64), uint64_t(0));
   if (stats_out) *stats_out = st;
   return map;
 }

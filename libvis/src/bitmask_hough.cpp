@@ -155,9 +155,11 @@ void finish(const Context& c, const Lookup& q) {
 // Slab fragment from its edge functions; false when the backprojection is
 // degenerate (R in the triangle's plane). Fills q (w0 > w1: nothing to OR)
 // and prefetches its table words.
+// With `lines`, each constraining edge's line is recorded there too (their count in *nlines).
 bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::array<double, 2>& off, Hints& h,
-                uint64_t* out, Lookup& q) {
+                uint64_t* out, Lookup& q, FragmentLine* lines = nullptr, int* nlines = nullptr) {
   q.out = out, q.w0 = 0, q.w1 = -1;
+  if (nlines) *nlines = 0;
   if (!(L.orient != 0)) return false;
   // The words of the samples whose v may lie in the backprojection (the
   // triangle of the vertices' projections, widened above their rounding):
@@ -171,8 +173,9 @@ bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::a
   const double mg = 1e-6 * (1 + std::max(std::fabs(v0), std::fabs(v1)));
   v0 -= mg + off[1], v1 += mg - off[1];
   if (v1 < 0 || v0 > 1) return true;
-  const int b0 = std::clamp(int(v0 * Context::kBands), 0, Context::kBands - 1);
-  const int b1 = std::clamp(int(v1 * Context::kBands), 0, Context::kBands - 1);
+  // Clamped before the conversion (the same band for every finite value; no overflow).
+  const int b0 = int(std::clamp(v0 * Context::kBands, 0.0, double(Context::kBands - 1)));
+  const int b1 = int(std::clamp(v1 * Context::kBands, 0.0, double(Context::kBands - 1)));
   int w0 = c.words, w1 = -1;
   for (int b = b0; b <= b1; ++b) w0 = std::min(w0, c.band_wlo[size_t(b)]), w1 = std::max(w1, c.band_whi[size_t(b)]);
   if (w0 > w1) return true;
@@ -193,6 +196,7 @@ bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::a
     const double cc = a * hu + b * hv + g;
     h.theta[k] = c.table->theta_bin(-a, -b, h.theta[k]);
     h.r[k] = c.table->r_bin(-a, -b, cc);
+    if (lines) lines[(*nlines)++] = {-a, -b, cc, h.theta[k], h.r[k]};
     q.free[k] = 0;
     q.at[k] = size_t(h.theta[k]) * size_t(c.table->r_res()) + size_t(h.r[k]);
   }
@@ -202,10 +206,13 @@ bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::a
   return true;
 }
 
-// General fragment: clip to the slab 0 ≤ h ≤ h(R), backproject, look up each edge.
-void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off, uint64_t* mask) {
+// General fragment: clip to the slab 0 ≤ h ≤ h(R), backproject, and the
+// lines of the edges (counter-clockwise, outward normals), their count; −1
+// when nothing is hidden (R on the source's side, a degenerate backprojection).
+int general_lines(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off,
+                  FragmentLine* lines) {
   const double hr = c.height(R);
-  if (!(hr > 0)) return std::fill(mask, mask + c.words, 0);
+  if (!(hr > 0)) return -1;
   const double hcap = hr * (1 - 1e-9);
   std::array<Vec3d, 5> poly;
   std::array<double, 5> hp;
@@ -237,7 +244,7 @@ void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
       }
     }
   }
-  if (np < 3) return std::fill(mask, mask + c.words, 0);
+  if (np < 3) return -1;
   std::array<std::array<double, 2>, 5> q;
   for (int k = 0; k < np; ++k) {
     const double t = hr / (hr - hp[size_t(k)]);
@@ -253,15 +260,28 @@ void hough_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
     const auto& b = q[size_t((k + 1) % np)];
     area += a[0] * b[1] - a[1] * b[0];
   }
-  if (!(std::fabs(area) > 0)) return std::fill(mask, mask + c.words, 0);
+  if (!(std::fabs(area) > 0)) return -1;
   if (area < 0) std::reverse(q.begin(), q.begin() + np);  // counter-clockwise first
+  int n = 0;
   for (int k = 0; k < np; ++k) {
     const auto& a = q[size_t(k)];
     const auto& b = q[size_t((k + 1) % np)];
     const double dx = b[0] - a[0], dy = b[1] - a[1];
     if (dx == 0 && dy == 0) continue;
     // Outward normal (dy, −dx) of a CCW edge: inside where it is ≤ its value at a.
-    c.table->and_line(dy, -dx, dy * a[0] - dx * a[1], mask, 0, c.words - 1);
+    const double cc = dy * a[0] - dx * a[1];
+    lines[n++] = {dy, -dx, cc, c.table->theta_bin(dy, -dx), c.table->r_bin(dy, -dx, cc)};
+  }
+  return n;
+}
+
+// The AND of the lines' masks over words [w0, w1], ORed into out.
+void or_lines(const Context& c, const FragmentLine* lines, int n, int w0, int w1, uint64_t* out) {
+  for (int w = w0; w <= w1; ++w) {
+    const uint64_t* t = c.table->word_plane(w);
+    uint64_t m = c.full[size_t(w)];
+    for (int k = 0; k < n; ++k) m &= t[size_t(lines[k].theta) * size_t(c.table->r_res()) + size_t(lines[k].r)];
+    out[w] |= m;
   }
 }
 
@@ -279,11 +299,32 @@ void normalize(EdgeLines& L, EdgeLines* d) {
 
 }  // namespace
 
+HoughFragment hough_fragment(const Context& c, const Job& j, int x, int y) {
+  HoughFragment f;
+  const Vec3d R = c.points->texel(x, y);
+  const std::array<double, 2> off = c.offset(x, y);
+  EdgeLines L = edge_lines(c, j, R);
+  normalize(L, nullptr);
+  Hints hints;
+  Lookup q;
+  if (c.in_slab(j, L.hr) && hough_slab(c, j, L, off, hints, nullptr, q, f.line.data(), &f.lines)) {
+    f.slab = true, f.w0 = q.w0, f.w1 = q.w1;
+    return f;
+  }
+  f.lines = general_lines(c, j, R, off, f.line.data());
+  if (f.lines >= 0) f.w0 = 0, f.w1 = c.words - 1;
+  else f.lines = 0;
+  return f;
+}
+
+void apply_fragment(const Context& c, const HoughFragment& f, uint64_t* out) {
+  or_lines(c, f.line.data(), f.lines, f.w0, f.w1, out);
+}
+
 void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap& map, BandStats& st) {
-  std::vector<uint64_t> mask(static_cast<size_t>(c.words));
   // On a planar receiver the edge functions are affine along the row: take
   // them at xa and xa + 1 and step (one multiply-add per coefficient).
-  const bool affine = c.options->receiver_heights.empty() && xb > xa;
+  const bool affine = c.options->stepped_rows && c.options->receiver_heights.empty() && xb > xa;
   EdgeLines L0{}, dL{};
   if (affine) {
     L0 = edge_lines(c, j, c.points->texel(xa, y));
@@ -307,15 +348,16 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
     if (!take_fragment(c, out, st)) continue;
     const std::array<double, 2> off = c.offset(x, y);
     EdgeLines L;
-    if (affine) {
-      const double s = x - xa;
-      for (int k = 0; k < 3; ++k)
-        L.a[k] = L0.a[k] + s * dL.a[k], L.b[k] = L0.b[k] + s * dL.b[k], L.g[k] = L0.g[k] + s * dL.g[k];
-      L.orient = L0.orient + s * dL.orient, L.hr = L0.hr + s * dL.hr, L.qr = L0.qr + s * dL.qr;
-    } else {
-      L = edge_lines(c, j, c.points->texel(x, y));
-      normalize(L, nullptr);
+    if (!affine) {  // the fragment shader's arithmetic (hough_fragment)
+      const HoughFragment f = hough_fragment(c, j, x, y);
+      st.fast_fragments += f.slab ? 1 : 0;
+      apply_fragment(c, f, out);
+      continue;
     }
+    const double s = x - xa;
+    for (int k = 0; k < 3; ++k)
+      L.a[k] = L0.a[k] + s * dL.a[k], L.b[k] = L0.b[k] + s * dL.b[k], L.g[k] = L0.g[k] + s * dL.g[k];
+    L.orient = L0.orient + s * dL.orient, L.hr = L0.hr + s * dL.hr, L.qr = L0.qr + s * dL.qr;
     Lookup& slot = ring[pending % kDepth];
     if (pending >= kDepth) finish(c, slot);
     if (c.in_slab(j, L.hr) && hough_slab(c, j, L, off, hints, out, slot)) {
@@ -325,9 +367,9 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
     }
     slot.w0 = 0, slot.w1 = -1;  // finished above; nothing in flight here
     ++pending;
-    std::copy(c.full.begin(), c.full.end(), mask.begin());
-    hough_general(c, j, c.points->texel(x, y), off, mask.data());
-    for (int w = 0; w < c.words; ++w) out[w] |= mask[size_t(w)];
+    FragmentLine lines[5];
+    const int n = general_lines(c, j, c.points->texel(x, y), off, lines);
+    if (n >= 0) or_lines(c, lines, n, 0, c.words - 1, out);
   }
   for (int q = std::max(0, pending - kDepth); q < pending; ++q) finish(c, ring[q % kDepth]);
 }

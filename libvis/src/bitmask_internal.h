@@ -6,9 +6,11 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <span>
 #include <vector>
 
+#include "geom/mesh.h"
 #include "geom/predicates.h"
 #include "geom/vec.h"
 #include "vis/bitmask.h"
@@ -204,6 +206,50 @@ inline bool take_fragment(const Context& c, const uint64_t* out, BandStats& st) 
   ++st.fragments;
   return true;
 }
+
+/// One edge line of a Hough fragment: the samples p (normalized frame) with
+/// nx·p_x + ny·p_y ≤ c, looked up in table texel (theta, r).
+struct FragmentLine {
+  double nx = 0, ny = 0, c = 0;
+  int theta = 0, r = 0;
+};
+/// A Hough fragment: words [w0, w1] of the AND of its lines' masks are ORed
+/// into the texel (nothing when w0 > w1); at most five lines (a triangle
+/// clipped to the slab).
+struct HoughFragment {
+  bool slab = false;  ///< the slab fast path (lines straight from the edge functions)
+  int w0 = 0, w1 = -1;
+  int lines = 0;
+  std::array<FragmentLine, 5> line;
+};
+/// The fragment of triangle j at texel (x, y) with the edge functions
+/// evaluated at the texel (VisibilityOptions::stepped_rows = false): the one
+/// definition the unstepped kernel, vis::HoughFragments and the GLSL share.
+HoughFragment hough_fragment(const Context& c, const Job& j, int x, int y);
+/// ORs the fragment's words into `out` (the texel's mask).
+void apply_fragment(const Context& c, const HoughFragment& f, uint64_t* out);
+
+/// Everything compute_hidden_samples sets up before the fragments: the
+/// culled triangles with their regions, the context, the Hough table. Keeps
+/// pointers to the samples and heights it was given; not movable (the
+/// context points into it).
+struct Prepared {
+  Prepared() = default;
+  Prepared(const Prepared&) = delete;
+  Prepared& operator=(const Prepared&) = delete;
+  VisibilityOptions options;
+  std::unique_ptr<PairPoints> points;
+  Patch grown;  ///< the source grown by the decorrelation offset (culling, regions)
+  Context c;
+  std::vector<Job> jobs;
+  std::vector<uint32_t> job_triangle;  ///< the mesh triangle of each job
+  std::unique_ptr<HoughTable> table;
+  VisibilityStats st;  ///< the setup's counts (triangles, culling)
+  uint64_t setup_fallbacks = 0;
+};
+/// Validates the arguments and sets up (errors as compute_hidden_samples).
+geom::Status prepare(const geom::Mesh& mesh, const Patch& source, std::span<const SourceSample> samples,
+                     const Patch& receiver, int width, int height, const VisibilityOptions& options, Prepared& out);
 
 /// The kExact fragments of row y, texels [xa, xb], of one triangle.
 void exact_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap& map, BandStats& st);

@@ -1,10 +1,11 @@
-// CLI tests of `viscell gpu voxelize` and `viscell validate-gpu`: the GLSL
-// output in the SPEC.md EXR layout validated bit for bit with --rules
-// llvmpipe, explained with --rules gpu, and a corrupted raw dump caught
-// (exit 3, listed, heat map written). Skipped, with the reason, when the
-// binary has no GL harness or no EGL device exists.
+// CLI tests of `viscell gpu voxelize|visibility` and `viscell validate-gpu`:
+// the GLSL output in the SPEC.md EXR layout validated bit for bit with
+// --rules llvmpipe, explained with --rules gpu, and a corrupted raw dump
+// caught (exit 3, listed, heat map written). The GL parts are skipped, with
+// the reason, when the binary has no GL harness or no EGL device exists.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -117,10 +118,80 @@ TEST(CliGpu, ValidatesItsOwnOutputAndCatchesACorruptedDump) {
   }
 }
 
-TEST(CliGpu, HiddenKindIsNotImplementedYet) {
+// --kind hidden: the CPU's --rules glsl output (what the GLSL computes on an
+// IEEE binary64 driver; and `gpu visibility`'s own output where GL exists)
+// validates with no difference, the stepped kernel's with every difference
+// explained, a raw dump with one flipped bit is caught.
+TEST(CliGpu, ValidatesHiddenMapsAndCatchesAFlippedBit) {
   const std::string mesh = cube_obj();
-  auto r = run_command({testing_paths::viscell(), "validate-gpu", mesh, "--kind", "hidden", "--gpu", "x.exr"});
-  EXPECT_EQ(r.exit_code, 2) << r.describe();
+  const std::vector<std::string> problem = {mesh,      "--source",
+                                            "-1.5",    "-1.5",
+                                            "3",       "3",
+                                            "0",       "0",
+                                            "0",       "3",
+                                            "0",       "--receiver",
+                                            "-3",      "-3",
+                                            "-3",      "6",
+                                            "0",       "0",
+                                            "0",       "6",
+                                            "0",       "--samples",
+                                            "100",     "--pattern",
+                                            "poisson", "--receiver-res",
+                                            "24",      "20"};
+  auto produce = [&](std::vector<std::string> cmd, const std::string& out) {
+    cmd.insert(cmd.end(), problem.begin(), problem.end());
+    cmd.insert(cmd.end(), {"--out-hidden", out});
+    return run_command(cmd);
+  };
+  const std::string glsl = process_dir().file("hidden_glsl.exr"), stepped = process_dir().file("hidden_cpu.exr");
+  auto r = produce({testing_paths::viscell(), "visibility", "--method", "hough", "--bound", "aabb", "--rules", "glsl"},
+                   glsl);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  r = produce({testing_paths::viscell(), "visibility", "--method", "hough", "--bound", "aabb"}, stepped);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = problem;
+    a.insert(a.begin(), {"--kind", "hidden"});
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  json j = validate(with({"--gpu", glsl}), 0);
+  EXPECT_EQ(j["bits"], 24 * 20 * 100);
+  EXPECT_EQ(j["differing"], 0);
+  j = validate(with({"--gpu", stepped}), 0);
+  EXPECT_EQ(j["classes"]["unexplained"], 0);
+  const std::string gl_out = process_dir().file("hidden_gl.exr");
+  r = produce({testing_paths::viscell(), "gpu", "visibility"}, gl_out);
+  if (r.exit_code == 0) {
+    j = validate(with({"--gpu", gl_out}), 0);
+    EXPECT_EQ(j["differing"], 0) << "the GLSL output differs from --rules glsl";
+  } else {
+    std::printf("no GL for gpu visibility (%s): the GLSL output is not validated here\n", r.describe().c_str());
+  }
+  // As a raw dump, sample 70 of texel (5, 7) flipped.
+  auto bits = vis::read_slicemap_exr(glsl);
+  ASSERT_TRUE(bits.is_ok()) << bits.status().to_string();
+  ASSERT_EQ(bits->words_per_column, 2);
+  std::string raw;
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < 24; ++x)
+      for (int c = 0; c < 4; ++c) {
+        uint32_t v = uint32_t(bits->bits[(size_t(y) * 24 + x) * 2 + c / 2] >> (32 * (c & 1)));
+        if (x == 5 && y == 7 && c == 2) v ^= 1u << 6;  // sample 64 + 6
+        for (int k = 0; k < 4; ++k) raw.push_back(char((v >> (8 * k)) & 0xff));
+      }
+  const std::string raw_path = process_dir().file("hidden.raw");
+  ASSERT_TRUE(geom::write_file_atomic(raw_path, raw));
+  j = validate(with({"--gpu", raw_path, "--raw", "24", "20", "4", "--heatmap", process_dir().file("hidden.png")}), 3);
+  EXPECT_EQ(j["differing"], 1);
+  EXPECT_EQ(j["classes"]["unexplained"], 1);
+  ASSERT_EQ(j["first_differing"].size(), 1u);
+  EXPECT_EQ(j["first_differing"][0]["x"], 5);
+  EXPECT_EQ(j["first_differing"][0]["y"], 7);
+  EXPECT_EQ(j["first_differing"][0]["sample"], 70);
+  // Without the patches: a usage error.
+  r = run_command({testing_paths::viscell(), "validate-gpu", mesh, "--kind", "hidden", "--gpu", glsl});
+  EXPECT_EQ(r.exit_code, 1) << r.describe();
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "geom/stopwatch.h"
+#include "gl_program.h"
 #include "vis/perspective_camera.h"
 
 namespace vis::gl {
@@ -116,29 +117,6 @@ void main() {
   return s;
 }
 
-geom::Status gl_failure(const std::string& what) {
-  const GLenum e = glGetError();
-  char buf[32];
-  std::snprintf(buf, sizeof buf, " (GL error 0x%04x)", unsigned(e));
-  return geom::Status(geom::Error::kInternal, what + buf);
-}
-
-geom::Result<GLuint> compile(GLenum type, const std::string& src) {
-  const GLuint sh = glCreateShader(type);
-  const char* p = src.c_str();
-  glShaderSource(sh, 1, &p, nullptr);
-  glCompileShader(sh);
-  GLint ok = 0;
-  glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {0};
-    glGetShaderInfoLog(sh, sizeof log, nullptr, log);
-    glDeleteShader(sh);
-    return geom::Status(geom::Error::kInternal, std::string("GLSL compilation failed: ") + log);
-  }
-  return sh;
-}
-
 // The GL objects of one run, deleted on every path out.
 struct Objects {
   GLuint vao = 0, vbo = 0, ebo = 0, program = 0, fbo = 0;
@@ -156,39 +134,6 @@ struct Objects {
     if (vao) glDeleteVertexArrays(1, &vao);
   }
 };
-
-geom::Status build_program(GLuint& program, const std::string& fragment) {
-  auto vs = compile(GL_VERTEX_SHADER, kVertexShader);
-  if (!vs) return vs.status();
-  auto fs = compile(GL_FRAGMENT_SHADER, fragment);
-  if (!fs) {
-    glDeleteShader(*vs);
-    return fs.status();
-  }
-  program = glCreateProgram();
-  glAttachShader(program, *vs);
-  glAttachShader(program, *fs);
-  glLinkProgram(program);
-  glDeleteShader(*vs);
-  glDeleteShader(*fs);
-  GLint ok = 0;
-  glGetProgramiv(program, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {0};
-    glGetProgramInfoLog(program, sizeof log, nullptr, log);
-    return geom::Status(geom::Error::kInternal, std::string("GLSL link failed: ") + log);
-  }
-  return geom::Status::ok();
-}
-
-// The largest power of two P with a (−P/2, −P/2, P, P) viewport the driver accepts.
-int viewport_side(const DriverInfo& info) {
-  int p = 1 << 30;
-  while (p > 1 &&
-         (p > info.max_viewport_dims[0] || p > info.max_viewport_dims[1] || -(p / 2) < info.viewport_bounds[0]))
-    p /= 2;
-  return p;
-}
 
 // The uniforms of the vertex shader and of base_t().
 void set_attribute_uniforms(GLuint program, int P, const PerspectiveCamera& cam, bool perspective) {
@@ -276,8 +221,11 @@ geom::Result<Slicemap> voxelize(Context& context, const geom::Mesh& mesh, const 
   while (glGetError() != GL_NO_ERROR) {
   }
   Objects o;
-  VISCELL_RETURN_IF_ERROR(build_program(o.program, fragment_shader(targets)));
-  if (local) VISCELL_RETURN_IF_ERROR(build_program(o.range_program, range_shader()));
+  VISCELL_RETURN_IF_ERROR(
+      build_program(o.program, {{GL_VERTEX_SHADER, kVertexShader}, {GL_FRAGMENT_SHADER, fragment_shader(targets)}}));
+  if (local)
+    VISCELL_RETURN_IF_ERROR(
+        build_program(o.range_program, {{GL_VERTEX_SHADER, kVertexShader}, {GL_FRAGMENT_SHADER, range_shader()}}));
   glGenVertexArrays(1, &o.vao);
   glBindVertexArray(o.vao);
   glGenBuffers(1, &o.vbo);

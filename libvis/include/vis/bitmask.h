@@ -147,6 +147,12 @@ struct VisibilityOptions {
   bool early_out = true;
   /// Rows per parallel band (results do not depend on it). Default 8.
   int band_rows = 8;
+  /// kHough on a planar receiver: each row's edge functions are stepped from
+  /// its first two texels (one multiply-add per coefficient). false: they
+  /// are evaluated at every texel, as a fragment shader does — the
+  /// arithmetic of the GLSL reference (vis::HoughFragments, libvis/gl), a
+  /// few table bins apart from the stepped one. Default true.
+  bool stepped_rows = true;
   /// Per-receiver decorrelation (§3.6.2): texel (x, y) sees the whole sample
   /// pattern translated by PairPoints::offset(x, y). Default off.
   bool decorrelate = false;
@@ -271,6 +277,9 @@ class HoughTable {
   /// arithmetic (the same bits on every machine, unlike libm), within 1e-9
   /// rad of atan2. Only a starting guess for theta_bin.
   static double angle(double y, double x);
+  /// The boundary direction B_i, i in [0, T] (B_T = B_0).
+  double boundary_x(int i) const { return bx_[size_t(i)]; }
+  double boundary_y(int i) const { return by_[size_t(i)]; }
 
  private:
   int t_ = 0, r_ = 0, words_ = 0;

@@ -132,15 +132,7 @@ class GpuVisibilityCommand : public Command {
     (void)run;
     return fail(no_gl_harness());
 #else
-    for (const std::string& o : {out_hidden_, out_shadow_}) {
-      if (o.empty()) continue;
-      const std::string ext = geom::lower_extension(o);
-      const bool ok = o == out_hidden_ ? (ext == "npy" || ext == "exr") : (ext == "exr" || ext == "png");
-      if (!ok) return fail(geom::Status(geom::Error::kInvalidArgument, "'" + o + "': unsupported output extension"));
-      for (const std::string& in : {args_.mesh_path, args_.source_mask, args_.source_texture, args_.pattern})
-        if (!in.empty() && in != "-" && same_file(in, o))
-          return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'"));
-    }
+    if (geom::Status s = check_visibility_outputs(args_, out_hidden_, out_shadow_, ""); !s) return fail(s);
     if (args_.method != "hough")
       return fail(geom::Status(geom::Error::kUnsupported,
                                "the GLSL reference implements the hough method (the texture of bitmasks); compare "

@@ -336,6 +336,22 @@ void report_visibility_problem(const VisibilityArgs& a, const VisibilityProblem&
         {"normal", {points.receiver_normal()[0], points.receiver_normal()[1], points.receiver_normal()[2]}}};
 }
 
+geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string& hidden, const std::string& shadow,
+                                      const std::string& rays) {
+  const std::string* outputs[3] = {&hidden, &shadow, &rays};
+  for (int k = 0; k < 3; ++k) {
+    const std::string& o = *outputs[k];
+    if (o.empty()) continue;
+    const std::string ext = geom::lower_extension(o);
+    const bool ok = k == 0 ? (ext == "npy" || ext == "exr") : k == 1 ? (ext == "exr" || ext == "png") : ext == "ply";
+    if (!ok) return geom::Status(geom::Error::kInvalidArgument, "'" + o + "': unsupported output extension");
+    for (const std::string& in : {a.mesh_path, a.source_mask, a.source_texture, a.receiver_height, a.pattern})
+      if (!in.empty() && in != "-" && same_file(in, o))
+        return geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'");
+  }
+  return geom::Status::ok();
+}
+
 geom::Status write_hidden_map(const std::string& path, const vis::HiddenMap& map) {
   if (geom::lower_extension(path) == "npy") {
     const uint64_t shape[3] = {uint64_t(map.height), uint64_t(map.width), uint64_t(map.words)};
@@ -390,18 +406,7 @@ class VisibilityCommand : public Command {
         ->capture_default_str();
   }
   int execute(Run& run) override {
-    for (const std::string& o : {out_hidden_, out_shadow_, out_rays_}) {
-      if (o.empty()) continue;
-      const std::string ext = geom::lower_extension(o);
-      const bool ok = o == out_hidden_   ? (ext == "npy" || ext == "exr")
-                      : o == out_shadow_ ? (ext == "exr" || ext == "png")
-                                         : ext == "ply";
-      if (!ok) return fail(geom::Status(geom::Error::kInvalidArgument, "'" + o + "': unsupported output extension"));
-      for (const std::string& in :
-           {args_.mesh_path, args_.source_mask, args_.source_texture, args_.receiver_height, args_.pattern})
-        if (!in.empty() && in != "-" && same_file(in, o))
-          return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'"));
-    }
+    if (geom::Status s = check_visibility_outputs(args_, out_hidden_, out_shadow_, out_rays_); !s) return fail(s);
     VisibilityProblem p;
     if (geom::Status s = resolve_visibility_args(args_, run.common().seed, p); !s) return fail(s);
     const uint64_t texels = uint64_t(p.width) * uint64_t(p.height);

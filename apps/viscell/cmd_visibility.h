@@ -67,6 +67,10 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
 /// the choices with their reasons in `auto_report`. Warnings go to `run`.
 geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArgs& a, VisibilityProblem& p, Run& run,
                                      nlohmann::json& auto_report);
+/// The output paths' extensions (hidden .npy/.exr, shadow .exr/.png, rays
+/// .ply; empty = not asked) and that none is an input file.
+geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string& hidden, const std::string& shadow,
+                                      const std::string& rays);
 /// --out-hidden: .npy (uint64 H × W × words) or .exr (UINT channels S0, S1, …).
 geom::Status write_hidden_map(const std::string& path, const vis::HiddenMap& map);
 /// --out-shadow: the fraction of visible samples (.exr FLOAT V, .png grey),

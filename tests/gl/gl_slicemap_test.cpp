@@ -11,26 +11,14 @@
 
 #include "check/gpu_slicemap_check.h"
 #include "geom/vec.h"
+#include "gl_context.h"
 #include "gl_scenes.h"
 #include "vis/gl/slicemap_gl.h"
 #include "vis/slicemap.h"
 
 namespace {
 
-// One context for the whole executable; a missing EGL device skips, loudly.
-vis::gl::Context* context() {
-  static auto c = vis::gl::Context::create();
-  return c ? c->get() : nullptr;
-}
-std::string no_context_reason() {
-  auto c = vis::gl::Context::create();
-  return c ? "" : c.status().to_string();
-}
-
-#define SKIP_WITHOUT_GL()                                                                  \
-  do {                                                                                     \
-    if (!context()) GTEST_SKIP() << "no EGL device / OpenGL 4.5: " << no_context_reason(); \
-  } while (0)
+using gl_context::context;
 
 uint64_t differing_bits(const vis::Slicemap& a, const vis::Slicemap& b) {
   uint64_t d = 0;

@@ -11,6 +11,7 @@
 
 #include "bitmask_brute_force.h"
 #include "geom/io.h"
+#include "gl_context.h"
 #include "test_meshes.h"
 #include "test_paths.h"
 #include "vis/gl/visibility_gl.h"
@@ -21,18 +22,7 @@ namespace {
 using geom::Vec3d;
 using vis::Patch;
 
-vis::gl::Context* context() {
-  static auto c = vis::gl::Context::create();
-  return c ? c->get() : nullptr;
-}
-std::string no_context_reason() {
-  auto c = vis::gl::Context::create();
-  return c ? "" : c.status().to_string();
-}
-#define SKIP_WITHOUT_GL()                                                                  \
-  do {                                                                                     \
-    if (!context()) GTEST_SKIP() << "no EGL device / OpenGL 4.5: " << no_context_reason(); \
-  } while (0)
+using gl_context::context;
 
 struct Scene {
   std::string name;
@@ -80,26 +70,11 @@ std::vector<Scene> generated() {
   using visibility_scenes::kSrc;
   std::vector<Scene> v;
   v.push_back({"box", test_meshes::box_between({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3}), kSrc, kRec, grid(64), 24, 20});
-  geom::Mesh planes;  // crossing the source plane, touching the receiver plane, a vertex in the source plane
-  planes.positions = {{0.2, 0.2, -0.5}, {0.8, 0.4, 0.7}, {0.3, 0.9, 0.4}, {0.0, 0.0, 2.0}, {1.0, 0.5, 2.0},
-                      {0.2, 1.4, 1.0},  {0.5, 0.5, 0.0}, {0.9, 0.5, 0.0}, {0.5, 0.9, 0.5}};
-  planes.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  const geom::Mesh planes = visibility_scenes::planes_mesh();
   v.push_back({"planes", planes, kSrc, kRec, *vis::make_source_samples(vis::SamplePattern::kPoisson, 100, 3), 17, 9});
   for (int it = 0; it < 4; ++it) {
-    std::mt19937_64 rng(300 + it);
-    std::uniform_real_distribution<double> U(-1, 1);
-    const double off = it % 2 ? 1e5 : 0;
-    const Patch src{
-        {off + U(rng) * 0.1, U(rng) * 0.1, -1}, {1.2, 0.1 * U(rng), 0.2 * U(rng)}, {0.1 * U(rng), 0.9, 0.3 * U(rng)}};
-    const Patch rec{
-        {off - 1, -1, 1.5 + 0.2 * U(rng)}, {2.5, 0.2 * U(rng), 0.3 * U(rng)}, {0.1 * U(rng), 2.2, 0.5 * U(rng)}};
-    geom::Mesh m;
-    for (int t = 0; t < 40; ++t) {
-      const Vec3d c{off + U(rng) * 0.8, U(rng) * 0.8, U(rng) * 1.2};
-      for (int k = 0; k < 3; ++k)
-        m.positions.push_back({c[0] + 0.4 * U(rng), c[1] + 0.4 * U(rng), c[2] + 0.4 * U(rng)});
-      m.triangles.push_back({uint32_t(3 * t), uint32_t(3 * t + 1), uint32_t(3 * t + 2)});
-    }
+    auto [src, rec, m] = visibility_scenes::random_tilted_scene(300 + it, it % 2, 40);
+    const bool off = it % 2;
     // 1500 samples: 24 words, two draws of up to 16.
     const int n = it == 3 ? 1500 : 144;
     v.push_back({"random " + std::to_string(it) + (off ? " far" : ""), m, src, rec,
@@ -110,6 +85,7 @@ std::vector<Scene> generated() {
 
 TEST(GlVisibility, GeneratedScenesEqualTheCpuFragments) {
   SKIP_WITHOUT_GL();
+  if (!context()->info().llvmpipe()) GTEST_SKIP() << "not llvmpipe: scripts/gpu_check.sh classifies the bits";
   for (const Scene& s : generated()) {
     SCOPED_TRACE(s.name);
     uint64_t set = 0;
@@ -133,6 +109,7 @@ TEST(GlVisibility, GeneratedScenesEqualTheCpuFragments) {
 
 TEST(GlVisibility, RealMeshesEqualTheCpuFragments) {
   SKIP_WITHOUT_GL();
+  if (!context()->info().llvmpipe()) GTEST_SKIP() << "not llvmpipe: scripts/gpu_check.sh classifies the bits";
   auto spot = geom::read_mesh(testing_paths::shared("cad/spot.obj"));
   ASSERT_TRUE(spot) << spot.status().to_string();
   // The bench configuration (bench/visibility_scenes.h), 1024 grid samples, 48² texels, with culling.

@@ -35,9 +35,32 @@ void main() {
 }
 )";
 
+// Helpers of both shaders, in the CPU's operation order (geom/vec.h).
+const char* kCommon = R"(
+dvec3 lerp3(dvec3 a, dvec3 b, double t) {  // a + t·(b − a), componentwise
+  precise dvec3 q;
+  q.x = a.x + t * (b.x - a.x);
+  q.y = a.y + t * (b.y - a.y);
+  q.z = a.z + t * (b.z - a.z);
+  return q;
+}
+dvec3 cross3(dvec3 p, dvec3 q) {
+  precise dvec3 n;
+  n.x = p.y * q.z - p.z * q.y;
+  n.y = p.z * q.x - p.x * q.z;
+  n.z = p.x * q.y - p.y * q.x;
+  return n;
+}
+double dot3(dvec3 a, dvec3 b) {
+  precise double r = a.x * b.x + a.y * b.y + a.z * b.z;
+  return r;
+}
+)";
+
 // The influence region (vis::detail::influence_region, planar receiver, both
 // sides of the source) and the per-triangle values of the fragments.
-const char* kGeometryShader = R"(#version 450 core
+std::string geometry_shader() {
+  return std::string("#version 450 core\n") + kCommon + R"(
 layout(triangles) in;
 layout(triangle_strip, max_vertices = 4) out;
 in dvec3 vp[];
@@ -91,11 +114,7 @@ void main() {
     if (ha >= 0.0) poly[np++] = a;
     if ((ha >= 0.0) != (hb >= 0.0)) {
       precise double t = ha / (ha - hb);
-      precise dvec3 q;
-      q.x = a.x + t * (b.x - a.x);
-      q.y = a.y + t * (b.y - a.y);
-      q.z = a.z + t * (b.z - a.z);
-      poly[np++] = q;
+      poly[np++] = lerp3(a, b, t);
     }
   }
   if (np == 0) return;
@@ -117,20 +136,9 @@ void main() {
         break;
       }
       precise double t = (hc - u_h_lo) / (hc - hx);
-      precise dvec3 d;
-      d.x = (s.x + t * (x.x - s.x)) - u_rc.x;
-      d.y = (s.y + t * (x.y - s.y)) - u_rc.y;
-      d.z = (s.z + t * (x.z - s.z)) - u_rc.z;
-      precise dvec3 c1;  // d x V
-      c1.x = d.y * u_rv.z - d.z * u_rv.y;
-      c1.y = d.z * u_rv.x - d.x * u_rv.z;
-      c1.z = d.x * u_rv.y - d.y * u_rv.x;
-      precise dvec3 c2;  // U x d
-      c2.x = u_ru.y * d.z - u_ru.z * d.y;
-      c2.y = u_ru.z * d.x - u_ru.x * d.z;
-      c2.z = u_ru.x * d.y - u_ru.y * d.x;
-      precise double sx = (c1.x * u_nu.x + c1.y * u_nu.y + c1.z * u_nu.z) / u_nn * u_dW;
-      precise double sy = (c2.x * u_nu.x + c2.y * u_nu.y + c2.z * u_nu.z) / u_nn * u_dH;
+      precise dvec3 d = lerp3(s, x, t) - u_rc;
+      precise double sx = dot3(cross3(d, u_rv), u_nu) / u_nn * u_dW;
+      precise double sy = dot3(cross3(u_ru, d), u_nu) / u_nn * u_dH;
       if (isnan(sx) || isinf(sx) || isnan(sy) || isinf(sy)) {
         whole = true;
         break;
@@ -167,10 +175,11 @@ void main() {
   EndPrimitive();
 }
 )";
+}
 
 // The fragments: vis::detail::hough_fragment.
 std::string fragment_shader(int targets) {
-  std::string s = R"(#version 450 core
+  std::string s = std::string("#version 450 core\n") + kCommon + R"(
 flat in dvec3 f_v0, f_v1, f_v2;
 flat in dvec3 f_hv, f_qv;
 flat in dvec2 f_hrange;
@@ -275,11 +284,7 @@ void general(dvec3 R) {
     if (ha >= 0.0) tmp[nt] = a, ht[nt++] = ha;
     if ((ha >= 0.0) != (hb >= 0.0)) {
       precise double t = ha / (ha - hb);
-      precise dvec3 q;
-      q.x = a.x + t * (b.x - a.x);
-      q.y = a.y + t * (b.y - a.y);
-      q.z = a.z + t * (b.z - a.z);
-      tmp[nt] = q, ht[nt++] = 0.0;
+      tmp[nt] = lerp3(a, b, t), ht[nt++] = 0.0;
     }
   }
   dvec3 poly[5];
@@ -292,11 +297,7 @@ void general(dvec3 R) {
     if (ha <= hcap) poly[np] = a, hp[np++] = ha;
     if ((ha <= hcap) != (hb <= hcap) && np < 5) {
       precise double t = (ha - hcap) / (ha - hb);
-      precise dvec3 q;
-      q.x = a.x + t * (b.x - a.x);
-      q.y = a.y + t * (b.y - a.y);
-      q.z = a.z + t * (b.z - a.z);
-      poly[np] = q, hp[np++] = hcap;
+      poly[np] = lerp3(a, b, t), hp[np++] = hcap;
     }
   }
   if (np < 3) return;
@@ -304,20 +305,9 @@ void general(dvec3 R) {
   for (int k = 0; k < np; ++k) {
     precise double t = hr / (hr - hp[k]);
     dvec3 X = poly[k];
-    precise dvec3 d;
-    d.x = (R.x + t * (X.x - R.x)) - u_s0.x;
-    d.y = (R.y + t * (X.y - R.y)) - u_s0.y;
-    d.z = (R.z + t * (X.z - R.z)) - u_s0.z;
-    precise dvec3 c1;  // d x V
-    c1.x = d.y * u_sv.z - d.z * u_sv.y;
-    c1.y = d.z * u_sv.x - d.x * u_sv.z;
-    c1.z = d.x * u_sv.y - d.y * u_sv.x;
-    precise dvec3 c2;  // U x d
-    c2.x = u_su.y * d.z - u_su.z * d.y;
-    c2.y = u_su.z * d.x - u_su.x * d.z;
-    c2.z = u_su.x * d.y - u_su.y * d.x;
-    precise double qx = (c1.x * u_ns.x + c1.y * u_ns.y + c1.z * u_ns.z) / u_nss - 0.5 - 0.0;
-    precise double qy = (c2.x * u_ns.x + c2.y * u_ns.y + c2.z * u_ns.z) / u_nss - 0.5 - 0.0;
+    precise dvec3 d = lerp3(R, X, t) - u_s0;
+    precise double qx = dot3(cross3(d, u_sv), u_ns) / u_nss - 0.5 - 0.0;
+    precise double qy = dot3(cross3(u_su, d), u_ns) / u_nss - 0.5 - 0.0;
     q[k] = dvec2(qx, qy);
   }
   precise double area = 0.0;
@@ -376,23 +366,15 @@ void main() {
   R.z = (u_rc.z + s * u_ru.z) + t * u_rv.z;
   // The edge functions at R (vis::detail::edge_lines), normalized by powers of two.
   dvec3 v[3] = dvec3[3](f_v0, f_v1, f_v2);
-  precise dvec3 CR;
-  CR.x = u_s0.x - R.x;
-  CR.y = u_s0.y - R.y;
-  CR.z = u_s0.z - R.z;
+  precise dvec3 CR = u_s0 - R;
   double a[3], b[3], g[3];
   precise dvec3 n0;
   for (int k = 0; k < 3; ++k) {
-    precise dvec3 p = dvec3(v[k].x - R.x, v[k].y - R.y, v[k].z - R.z);
-    precise dvec3 q = dvec3(v[(k + 1) % 3].x - R.x, v[(k + 1) % 3].y - R.y, v[(k + 1) % 3].z - R.z);
-    precise dvec3 n;
-    n.x = p.y * q.z - p.z * q.y;
-    n.y = p.z * q.x - p.x * q.z;
-    n.z = p.x * q.y - p.y * q.x;
+    precise dvec3 n = cross3(v[k] - R, v[(k + 1) % 3] - R);
     if (k == 0) n0 = n;
-    precise double ak = n.x * u_su.x + n.y * u_su.y + n.z * u_su.z;
-    precise double bk = n.x * u_sv.x + n.y * u_sv.y + n.z * u_sv.z;
-    precise double gk = n.x * CR.x + n.y * CR.y + n.z * CR.z;
+    precise double ak = dot3(n, u_su);
+    precise double bk = dot3(n, u_sv);
+    precise double gk = dot3(n, CR);
     precise double m = max(abs(ak), abs(bk));
     if (m > 0.0 && !isinf(m) && !isnan(m)) {
       int e;
@@ -483,7 +465,7 @@ geom::Result<HiddenMap> compute_hidden_samples(Context& context, const HoughFrag
   }
   Objects ob;
   VISCELL_RETURN_IF_ERROR(build_program(ob.program, {{GL_VERTEX_SHADER, kVertexShader},
-                                                     {GL_GEOMETRY_SHADER, kGeometryShader},
+                                                     {GL_GEOMETRY_SHADER, geometry_shader()},
                                                      {GL_FRAGMENT_SHADER, fragment_shader(targets)}}));
   glGenVertexArrays(1, &ob.vao);
   glBindVertexArray(ob.vao);

@@ -185,11 +185,7 @@ TEST(BitmaskExact, EdgesAndVerticesThroughSamples) {
 }
 
 TEST(BitmaskExact, TrianglesCrossingAndTouchingThePlanes) {
-  geom::Mesh m;
-  m.positions = {{0.2, 0.2, -0.5}, {0.8, 0.4, 0.7}, {0.3, 0.9, 0.4},   // crosses the source plane
-                 {0.0, 0.0, 2.0},  {1.0, 0.5, 2.0}, {0.2, 1.4, 1.0},   // touches the receiver plane
-                 {0.5, 0.5, 0.0},  {0.9, 0.5, 0.0}, {0.5, 0.9, 0.5}};  // a vertex in the source plane
-  m.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  const geom::Mesh m = visibility_scenes::planes_mesh();
   const auto s = grid(25);
   const auto ref = brute(m, kSrc, s, kRec, 9, 9);
   auto h = vis::compute_hidden_samples(m, kSrc, s, kRec, 9, 9);
@@ -204,21 +200,11 @@ TEST(BitmaskExact, TrianglesCrossingAndTouchingThePlanes) {
 
 TEST(BitmaskExact, RandomScenesTiltedFarFromOrigin) {
   for (int it = 0; it < 6; ++it) {
-    std::mt19937_64 rng(100 + it);
     SCOPED_TRACE(100 + it);
-    std::uniform_real_distribution<double> U(-1, 1);
-    const double off = it % 2 ? 1e5 : 0;
-    const Patch src{
-        {off + U(rng) * 0.1, U(rng) * 0.1, -1}, {1.2, 0.1 * U(rng), 0.2 * U(rng)}, {0.1 * U(rng), 0.9, 0.3 * U(rng)}};
-    const Patch rec{
-        {off - 1, -1, 1.5 + 0.2 * U(rng)}, {2.5, 0.2 * U(rng), 0.3 * U(rng)}, {0.1 * U(rng), 2.2, 0.5 * U(rng)}};
-    geom::Mesh m;
-    for (int t = 0; t < 12; ++t) {
-      const Vec3d c{off + U(rng) * 0.8, U(rng) * 0.8, U(rng) * 1.2};
-      for (int k = 0; k < 3; ++k)
-        m.positions.push_back({c[0] + 0.4 * U(rng), c[1] + 0.4 * U(rng), c[2] + 0.4 * U(rng)});
-      m.triangles.push_back({uint32_t(3 * t), uint32_t(3 * t + 1), uint32_t(3 * t + 2)});
-    }
+    const auto scene = visibility_scenes::random_tilted_scene(100 + it, it % 2, 12);
+    const Patch& src = scene.src;
+    const Patch& rec = scene.rec;
+    const geom::Mesh& m = scene.mesh;
     const auto s = *vis::make_source_samples(vis::SamplePattern::kJitter, 36, it);
     const auto ref = brute(m, src, s, rec, 10, 8);
     for (auto bound : {vis::RegionBound::kAabb, vis::RegionBound::kHull}) {

@@ -31,26 +31,10 @@ struct Case {
 std::vector<Case> cases() {
   std::vector<Case> c;
   c.push_back({"box", test_meshes::box_between({0.2, 0.3, 0.8}, {0.7, 0.6, 1.3}), kSrc, kRec, grid(64), 24, 20});
-  geom::Mesh planes;  // crossing the source plane, touching the receiver plane, a vertex in the source plane
-  planes.positions = {{0.2, 0.2, -0.5}, {0.8, 0.4, 0.7}, {0.3, 0.9, 0.4}, {0.0, 0.0, 2.0}, {1.0, 0.5, 2.0},
-                      {0.2, 1.4, 1.0},  {0.5, 0.5, 0.0}, {0.9, 0.5, 0.0}, {0.5, 0.9, 0.5}};
-  planes.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  const geom::Mesh planes = visibility_scenes::planes_mesh();
   c.push_back({"planes", planes, kSrc, kRec, *vis::make_source_samples(vis::SamplePattern::kPoisson, 100, 3), 17, 9});
   for (int it = 0; it < 4; ++it) {
-    std::mt19937_64 rng(200 + it);
-    std::uniform_real_distribution<double> U(-1, 1);
-    const double off = it % 2 ? 1e5 : 0;
-    const Patch src{
-        {off + U(rng) * 0.1, U(rng) * 0.1, -1}, {1.2, 0.1 * U(rng), 0.2 * U(rng)}, {0.1 * U(rng), 0.9, 0.3 * U(rng)}};
-    const Patch rec{
-        {off - 1, -1, 1.5 + 0.2 * U(rng)}, {2.5, 0.2 * U(rng), 0.3 * U(rng)}, {0.1 * U(rng), 2.2, 0.5 * U(rng)}};
-    geom::Mesh m;
-    for (int t = 0; t < 16; ++t) {
-      const Vec3d ctr{off + U(rng) * 0.8, U(rng) * 0.8, U(rng) * 1.2};
-      for (int k = 0; k < 3; ++k)
-        m.positions.push_back({ctr[0] + 0.4 * U(rng), ctr[1] + 0.4 * U(rng), ctr[2] + 0.4 * U(rng)});
-      m.triangles.push_back({uint32_t(3 * t), uint32_t(3 * t + 1), uint32_t(3 * t + 2)});
-    }
+    auto [src, rec, m] = visibility_scenes::random_tilted_scene(200 + it, it % 2, 16);
     c.push_back({"random " + std::to_string(it), m, src, rec,
                  *vis::make_source_samples(vis::SamplePattern::kJitter, 144, uint64_t(it)), 16, 12});
   }

@@ -19,11 +19,14 @@
 //
 // Usage: visibility_bench [--scene spot|bunny|pine|office|all|LIST] [--samples 1024,...]
 //          [--res 512] [--hough-res 512] [--reps 3] [--threads N] [--csv FILE]
-//          [--data DIR] [--no-exact] [--no-hough] [--no-embree]
+//          [--data DIR] [--no-exact] [--no-hough] [--no-embree] [--defaults-only]
 //        visibility_bench --write-office FILE   (the generated office mesh, e.g.
 //          for `viscell check visibility`, which classifies each disagreement)
 // --threads N caps TBB's threads for both sides (default: all cores, written
 // as 0 in the CSV). --csv FILE: one row per (scene, samples, method).
+// --defaults-only: per method only the region `viscell visibility` picks with
+// its default --bound auto / --backface-culling auto (one-sided + culling for
+// closed outward casters, else the hull).
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -128,7 +131,7 @@ void usage() {
   std::fprintf(stderr,
                "usage: visibility_bench [--scene spot|bunny|pine|office|all|LIST] [--samples 1024,...]\n"
                "         [--res 512] [--hough-res 512] [--reps 3] [--threads N] [--csv FILE]\n"
-               "         [--data DIR] [--no-exact] [--no-hough] [--no-embree]\n"
+               "         [--data DIR] [--no-exact] [--no-hough] [--no-embree] [--defaults-only]\n"
                "       visibility_bench --write-office FILE\n");
 }
 
@@ -138,7 +141,7 @@ int main(int argc, char** argv) {
   std::string data = VISCELL_SHARED_DATA, scene_list = "all", csv_path, office_path;
   int res = 512, hough = 512, reps = 3, threads = 0;
   std::vector<int> counts{1024};
-  bool exact = true, hough_on = true, embree = true;
+  bool exact = true, hough_on = true, embree = true, defaults_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -165,6 +168,7 @@ int main(int argc, char** argv) {
     else if (a == "--no-exact") exact = false;
     else if (a == "--no-hough") hough_on = false;
     else if (a == "--no-embree") embree = false;
+    else if (a == "--defaults-only") defaults_only = true;
     else ok = false;
     if (!ok) {
       std::fprintf(stderr, "error: bad or incomplete argument '%s'\n", a.c_str());
@@ -202,18 +206,22 @@ int main(int argc, char** argv) {
     const char* bf = scene.backface_valid ? " hull+backface" : " hull";
     std::vector<Variant> variants;
     // The one-sided hull needs back-face culling (closed casters).
+    // With --defaults-only, the last variant of each method alone: the auto choice.
+    const bool all_regions = !defaults_only;
     if (hough_on) {
-      variants.push_back({"hough aabb", vis::BitmaskMethod::kHough, vis::RegionBound::kAabb, false});
-      variants.push_back(
-          {std::string("hough") + bf, vis::BitmaskMethod::kHough, vis::RegionBound::kHull, scene.backface_valid});
+      if (all_regions) variants.push_back({"hough aabb", vis::BitmaskMethod::kHough, vis::RegionBound::kAabb, false});
+      if (all_regions || !scene.backface_valid)
+        variants.push_back(
+            {std::string("hough") + bf, vis::BitmaskMethod::kHough, vis::RegionBound::kHull, scene.backface_valid});
       if (scene.backface_valid)
         variants.push_back(
             {"hough 1-sided+backface", vis::BitmaskMethod::kHough, vis::RegionBound::kHullOneSided, true});
     }
     if (exact) {
-      variants.push_back({"exact aabb", vis::BitmaskMethod::kExact, vis::RegionBound::kAabb, false});
-      variants.push_back(
-          {std::string("exact") + bf, vis::BitmaskMethod::kExact, vis::RegionBound::kHull, scene.backface_valid});
+      if (all_regions) variants.push_back({"exact aabb", vis::BitmaskMethod::kExact, vis::RegionBound::kAabb, false});
+      if (all_regions || !scene.backface_valid)
+        variants.push_back(
+            {std::string("exact") + bf, vis::BitmaskMethod::kExact, vis::RegionBound::kHull, scene.backface_valid});
       if (scene.backface_valid)
         variants.push_back(
             {"exact 1-sided+backface", vis::BitmaskMethod::kExact, vis::RegionBound::kHullOneSided, true});

@@ -79,27 +79,9 @@ inline double fast_angle(double y, double x) {
 
 double HoughTable::angle(double y, double x) { return fast_angle(y, x); }
 
-int HoughTable::theta_bin(double nx, double ny, int i) const {
-  if (i < 0) {
-    i = int((fast_angle(ny, nx) + geom::kPi) * (t_ / (2 * geom::kPi)));
-    i = std::clamp(i, 0, t_ - 1);
-  }
-  // Walk to the texel whose boundaries bracket n (no step at all, mostly).
-  for (int steps = 0; steps <= t_; ++steps) {
-    if (bx_[size_t(i)] * ny - by_[size_t(i)] * nx < 0) {
-      i = i == 0 ? t_ - 1 : i - 1;
-    } else if (bx_[size_t(i) + 1] * ny - by_[size_t(i) + 1] * nx >= 0) {
-      i = i == t_ - 1 ? 0 : i + 1;
-    } else {
-      return i;
-    }
-  }
-  return i;  // unreachable for a nonzero direction; a zero one stays where it is
-}
-
-int HoughTable::r_bin(double nx, double ny, double c) const {
-  const double f = (c / std::sqrt(nx * nx + ny * ny) + std::numbers::sqrt2 / 2) * (r_ / std::numbers::sqrt2);
-  return int(std::min(std::max(f, 0.0), double(r_ - 1)));  // clamp
+int HoughTable::theta_guess(double nx, double ny) const {
+  const int i = int((fast_angle(ny, nx) + geom::kPi) * (t_ / (2 * geom::kPi)));
+  return std::clamp(i, 0, t_ - 1);
 }
 
 namespace detail {
@@ -156,8 +138,9 @@ void finish(const Context& c, const Lookup& q) {
 // degenerate (R in the triangle's plane). Fills q (w0 > w1: nothing to OR)
 // and prefetches its table words.
 // With `lines`, each constraining edge's line is recorded there too (their count in *nlines).
-bool hough_slab(const Context& c, const Job& j, const EdgeLines& L, const std::array<double, 2>& off, Hints& h,
-                uint64_t* out, Lookup& q, FragmentLine* lines = nullptr, int* nlines = nullptr) {
+[[gnu::always_inline]] inline bool hough_slab(const Context& c, const Job& j, const EdgeLines& L,
+                                              const std::array<double, 2>& off, Hints& h, uint64_t* out, Lookup& q,
+                                              FragmentLine* lines = nullptr, int* nlines = nullptr) {
   q.out = out, q.w0 = 0, q.w1 = -1;
   if (nlines) *nlines = 0;
   if (!(L.orient != 0)) return false;

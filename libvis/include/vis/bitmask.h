@@ -41,8 +41,11 @@
 /// Threads: the receiver is processed in bands of rows in parallel (TBB);
 /// the result and every count are identical for any thread count.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
@@ -265,9 +268,26 @@ class HoughTable {
   /// directions B_i = (cos φ_i, sin φ_i), φ_i = −π + i·2π/T, satisfy
   /// B_i × n ≥ 0 > B_i+1 × n (decided in double). `hint`: a texel to start
   /// the search from (the previous fragment's), or −1.
-  int theta_bin(double nx, double ny, int hint = -1) const;
+  /// Inline: it runs three times per fragment.
+  int theta_bin(double nx, double ny, int hint = -1) const {
+    int i = hint < 0 ? theta_guess(nx, ny) : hint;
+    // Walk to the texel whose boundaries bracket n (no step at all, mostly).
+    for (int steps = 0; steps <= t_; ++steps) {
+      if (bx_[size_t(i)] * ny - by_[size_t(i)] * nx < 0) {
+        i = i == 0 ? t_ - 1 : i - 1;
+      } else if (bx_[size_t(i) + 1] * ny - by_[size_t(i) + 1] * nx >= 0) {
+        i = i == t_ - 1 ? 0 : i + 1;
+      } else {
+        return i;
+      }
+    }
+    return i;  // unreachable for a nonzero direction; a zero one stays where it is
+  }
   /// The r texel k of the line n·p = c: that of c/|n| (clamped to [0, R − 1]).
-  int r_bin(double nx, double ny, double c) const;
+  int r_bin(double nx, double ny, double c) const {
+    const double f = (c / std::sqrt(nx * nx + ny * ny) + std::numbers::sqrt2 / 2) * (r_ / std::numbers::sqrt2);
+    return int(std::min(std::max(f, 0.0), double(r_ - 1)));  // clamp
+  }
   /// Word w of texel (i, k)'s mask. The table is stored word by word ([w][θ][r]):
   /// a fragment touches only the words of the sample rows its backprojection
   /// spans, and neighbouring texels of one word share cache lines.
@@ -282,6 +302,8 @@ class HoughTable {
   double boundary_y(int i) const { return by_[size_t(i)]; }
 
  private:
+  /// The θ texel of angle(ny, nx): where theta_bin's walk starts without a hint.
+  int theta_guess(double nx, double ny) const;
   int t_ = 0, r_ = 0, words_ = 0;
   std::vector<uint64_t> masks_;
   std::vector<double> bx_, by_;  ///< boundary directions, T + 1 (B_T = B_0)

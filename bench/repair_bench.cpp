@@ -1,10 +1,12 @@
 // bench/repair: geom::repair_watertight over the real broken meshes of
 // ../shared/data (docs/BENCHMARKS.md, "Repair"). For each mesh: the defects
 // found, the pipeline with --fallback off, then (when that fails) the
-// fallback chosen on the command line; success = every check of
-// verify_watertight passes. Prints a markdown table and a summary.
+// fallback chosen on the command line (default auto: the arrangement, then
+// the alpha wrap); success = every check of verify_watertight passes and
+// the output is within the default --max-deviation of the input. Prints a
+// markdown table and a summary.
 //
-// Usage: repair_bench [--fallback alpha-wrap|vote|winding|off] [--resolution N]
+// Usage: repair_bench [--fallback auto|arrangement|alpha-wrap|vote|winding|off] [--resolution N]
 //                     [--no-tetgen] [MESH...]   (paths relative to shared/data)
 #include <algorithm>
 #include <chrono>
@@ -48,17 +50,18 @@ std::string join(const std::vector<std::string>& v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  geom::RepairFallback fb = geom::RepairFallback::kAlphaWrap;
+  geom::RepairFallback fb = geom::RepairFallback::kAuto;
   int resolution = 128;
   bool tetgen = true;
   std::vector<std::string> meshes;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--fallback") && i + 1 < argc) {
-      const std::string f = argv[++i];
-      fb = f == "vote"      ? geom::RepairFallback::kVote
-           : f == "winding" ? geom::RepairFallback::kWinding
-           : f == "off"     ? geom::RepairFallback::kOff
-                            : geom::RepairFallback::kAlphaWrap;
+      auto f = geom::parse_repair_fallback(argv[++i]);
+      if (!f) {
+        std::fprintf(stderr, "error: %s\n", f.status().to_string().c_str());
+        return 2;
+      }
+      fb = *f;
     } else if (!std::strcmp(argv[i], "--resolution") && i + 1 < argc) {
       resolution = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--no-tetgen")) {
@@ -108,7 +111,7 @@ int main(int argc, char** argv) {
     const double hd = r->hausdorff_in_to_out && r->hausdorff_out_to_in
                           ? std::max(*r->hausdorff_in_to_out, *r->hausdorff_out_to_in) / diag
                           : -1;
-    const bool pass = r->verify.passed();
+    const bool pass = r->verify.passed() && r->within_deviation;
     ok += pass;
     times.push_back(t);
     if (m->num_triangles() < 200000) {
@@ -120,8 +123,11 @@ int main(int argc, char** argv) {
                   r->volume_after ? std::to_string(*r->volume_after).c_str() : "none");
     std::printf("| %s | %zu | %s | %s | %s | %zu | %s | %.2f (%s) | %.2e | %s |\n", rel.c_str(), m->num_triangles(),
                 join(r->before.defects()).c_str(), join(changed).c_str(), r->fallback_used.c_str(),
-                r->mesh.num_triangles(), pass ? "pass" : ("FAIL: " + join(r->verify.failures())).c_str(), t, slowest,
-                hd, vol);
+                r->mesh.num_triangles(),
+                pass                 ? "pass"
+                : r->verify.passed() ? "FAIL: deviation"
+                                     : ("FAIL: " + join(r->verify.failures())).c_str(),
+                t, slowest, hd, vol);
     std::fflush(stdout);
   }
   auto median = [](std::vector<double> v) {

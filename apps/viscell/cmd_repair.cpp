@@ -36,14 +36,27 @@ class RepairCommand : public Command {
     app.add_flag("--no-split-non-manifold", no_split_, "skip CGAL duplicate_non_manifold_vertices");
     app.add_flag("--no-remove-self-intersections", no_si_, "skip CGAL experimental::remove_self_intersections");
     app.add_flag("--no-orient", no_orient_, "skip CGAL orient_to_bound_a_volume");
-    app.add_option("--fallback", fallback_, "when the repaired mesh fails a check: off, alpha-wrap, vote, winding")
+    app.add_option("--fallback", fallback_,
+                   "when the locally repaired mesh fails a check: auto (arrangement, then alpha-wrap) | arrangement "
+                   "(intersections resolved exactly, pieces kept by winding number: the input's triangles stay) | "
+                   "alpha-wrap | vote | winding (voxel fields) | off")
         ->check(CLI::IsMember(geom::enum_names(geom::kRepairFallbackNames)))
         ->capture_default_str();
     app.add_option("--resolution", o_.resolution, "voxels along the longest side for the vote / winding fallbacks")
         ->check(CLI::Range(4, 512))
         ->capture_default_str();
-    app.add_option("--alpha", o_.alpha_relative, "alpha wrap: alpha as a fraction of the bounding-box diagonal")
-        ->check(CLI::PositiveNumber)
+    app.add_option("--alpha", o_.alpha_relative,
+                   "alpha wrap: alpha as a fraction of the bounding-box diagonal (0: twice the median edge length, "
+                   "within diag/100..diag/20)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--max-triangles", o_.max_triangles,
+                   "alpha wrap: redo with a larger alpha while the wrap has more triangles than this (0: no cap)")
+        ->capture_default_str();
+    app.add_option("--max-deviation", o_.max_deviation,
+                   "fail (exit 3) when the output is farther from the input than this fraction of the diagonal "
+                   "(sampled two-sided Hausdorff; 0: no limit)")
+        ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     app.add_option("--offset", o_.offset_relative, "alpha wrap: offset as a fraction of the bounding-box diagonal")
         ->check(CLI::PositiveNumber)
@@ -122,6 +135,7 @@ class RepairCommand : public Command {
     run.add_timing("verify", res->verify_ms);
     r["steps"] = steps;
     r["fallback_used"] = res->fallback_used;
+    r["fallback_attempts"] = res->fallback_attempts;
     r["unchanged"] = res->unchanged;
     const auto& v = res->verify;
     r["checks"] = {{"closed", v.closed},
@@ -149,8 +163,10 @@ class RepairCommand : public Command {
                    {"volume_before", opt(res->volume_before)},
                    {"volume_after", opt(res->volume_after)},
                    {"vertices", res->mesh.num_vertices()},
-                   {"triangles", res->mesh.num_triangles()}};
-    const bool passed = v.passed();
+                   {"triangles", res->mesh.num_triangles()},
+                   {"max_deviation", o_.max_deviation},
+                   {"within_deviation", res->within_deviation}};
+    const bool passed = v.passed() && res->within_deviation;
     bool written = false;
     if (passed || keep_failed_) {
       StageTimer t(run, "write");
@@ -167,10 +183,14 @@ class RepairCommand : public Command {
       std::printf("%s -> %s: %zu triangles, %s%s\n", in_.c_str(), out_.c_str(), res->mesh.num_triangles(),
                   passed ? "all checks passed" : "checks failed:", passed ? "" : "");
       for (const auto& f : v.failures()) std::printf("  failed: %s\n", f.c_str());
+      if (!res->within_deviation) std::printf("  failed: deviation above --max-deviation\n");
     }
     if (!passed) {
       std::string f;
       for (const auto& x : v.failures()) f += (f.empty() ? "" : ", ") + x;
+      if (!res->within_deviation)
+        f += std::string(f.empty() ? "" : ", ") + "deviation (Hausdorff above --max-deviation " +
+             std::to_string(o_.max_deviation) + " of the diagonal)";
       print_error("the repaired mesh fails: " + f + (written ? " (written anyway: --keep-failed)" : "; not written"));
       return kExitCheckFailed;
     }
@@ -219,7 +239,7 @@ class RepairCommand : public Command {
     std::printf("\n");
   }
 
-  std::string in_, out_, in_format_, fallback_ = "off";
+  std::string in_, out_, in_format_, fallback_ = "auto";
   bool no_merge_ = false, no_degenerate_ = false, no_soup_ = false, no_stitch_ = false, no_split_ = false;
   bool no_si_ = false, no_orient_ = false, no_tetgen_ = false, no_hausdorff_ = false, keep_failed_ = false;
   bool check_only_ = false;

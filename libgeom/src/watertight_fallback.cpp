@@ -1,9 +1,12 @@
 // The fallbacks of repair_watertight, for a repaired mesh that still fails
-// verification: CGAL's alpha wrap, or an inside/outside field on a parity
-// voxel grid (majority vote of the three axes, or the winding number) turned
-// into a surface by marching tetrahedra.
-// Based on: CGAL 3D Alpha Wrapping; thesis ch. 7 §3.4 (parity voxelization);
-// Jacobson, Kavan and Sorkine-Hornung 2013 (generalized winding number).
+// verification: the mesh arrangement (intersections resolved, pieces chosen
+// by winding number: the input's triangles stay), CGAL's alpha wrap, or an
+// inside/outside field on a parity voxel grid (majority vote of the three
+// axes, or the winding number) turned into a surface by marching tetrahedra.
+// Based on: Zhou et al. 2016 (mesh arrangements); CGAL 3D Alpha Wrapping;
+// thesis ch. 7 §3.4 (parity voxelization); Jacobson, Kavan and
+// Sorkine-Hornung 2013 (generalized winding number).
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -16,13 +19,89 @@
 namespace geom::detail {
 namespace {
 
+// Twice the median edge length (the input's own sampling scale), kept
+// within [diag/100, diag/20]: a few large triangles get a coarse, fast wrap;
+// below diag/100 the wrap's time grows steeply (cat_01: 6 s at diag/100,
+// 101 s at diag/254).
+double auto_alpha(const Mesh& m, double diag) {
+  std::vector<double> len;
+  len.reserve(m.triangles.size() * 3);
+  for (const Tri& t : m.triangles)
+    for (int k = 0; k < 3; ++k) len.push_back(dist(m.positions[t[size_t(k)]], m.positions[t[size_t((k + 1) % 3)]]));
+  if (len.empty()) return diag / 100;
+  std::nth_element(len.begin(), len.begin() + len.size() / 2, len.end());
+  return std::clamp(2 * len[len.size() / 2], diag / 100, diag / 20);
+}
+
 Status alpha_wrap(const RepairState& st, const Mesh& base, RepairStep& s, Soup* out) {
   const RepairOptions& o = st.o;
-  auto r = alpha_wrap_soup(to_soup(base), o.alpha_relative * st.diag, o.offset_relative * st.diag);
-  if (!r) return r.status();
-  *out = std::move(*r);
-  s.detail = "alpha_wrap_3, alpha " + std::to_string(o.alpha_relative * st.diag) + ", offset " +
-             std::to_string(o.offset_relative * st.diag);
+  double alpha = o.alpha_relative > 0 ? o.alpha_relative * st.diag : auto_alpha(base, st.diag);
+  const double offset = o.offset_relative * st.diag;
+  s.detail = "alpha_wrap_3, offset " + std::to_string(offset) + ", alpha " + std::to_string(alpha) +
+             (o.alpha_relative > 0 ? " (--alpha)" : " (2 x the median edge length, within diag/100..diag/20)");
+  for (int attempt = 0;; ++attempt) {
+    auto r = alpha_wrap_soup(to_soup(base), alpha, offset);
+    if (!r) return r.status();
+    *out = std::move(*r);
+    if (o.max_triangles == 0 || out->tris.size() <= o.max_triangles || attempt == 4) break;
+    if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
+    // The wrap's triangle count falls with alpha squared.
+    alpha *= std::sqrt(double(out->tris.size()) / double(o.max_triangles)) * 1.2;
+    s.detail += "; " + std::to_string(out->tris.size()) + " triangles > --max-triangles " +
+                std::to_string(o.max_triangles) + ": alpha " + std::to_string(alpha);
+  }
+  return Status::ok();
+}
+
+// The arrangement of the local steps' output: intersections remeshed, selected by
+// winding number, then cleaned by the local steps; the input's attributes
+// follow the triangles that survive unsplit.
+Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
+  Soup base{st.w.pts, st.w.tris};
+  std::string oriented;
+  if (!is_polygon_mesh(base.tris)) {
+    bool changed = false;
+    VISCELL_RETURN_IF_ERROR(soup_repair_and_orient(base, &changed, &oriented));
+    oriented = "; soup oriented first (" + oriented + ")";
+  }
+  size_t total = 0;
+  auto pairs = soup_self_intersections(base, SIZE_MAX, &total);
+  if (!pairs) return pairs.status();
+  std::vector<uint32_t> source;
+  auto refined = remesh_intersections(base, *pairs, &source);
+  if (!refined) return refined.status();
+  if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
+  ArrangementStats a;
+  Soup sel;
+  std::vector<uint32_t> sel_source;
+  VISCELL_RETURN_IF_ERROR(arrangement_select(*refined, source, &a, &sel, &sel_source));
+  s.detail = std::to_string(total) + " intersecting pairs remeshed exactly into " + std::to_string(a.pieces) +
+             " pieces; kept " + std::to_string(a.kept) + " (" + std::to_string(a.flipped) + " flipped), dropped " +
+             std::to_string(a.dropped_inside) + " inside, " + std::to_string(a.dropped_outside) + " outside, " +
+             std::to_string(a.dropped_coincident) + " coincident, " + std::to_string(a.dropped_degenerate) +
+             " degenerate (" + std::to_string(a.overruled) +
+             " pieces decided by their patch's vote against their own probes)" + oriented;
+  Work w = st.w;
+  adopt(w, std::move(sel), st.tri_of);
+  compact(w);
+  const Mesh selected = build_output(st.input, w, st.rep);
+  // The local steps once more on the selection: the slivers between nearly
+  // coincident intersection curves can leave tiny holes and pinched
+  // vertices; merging, hole filling and vertex splitting close those.
+  RepairOptions again = st.o;
+  again.fallback = RepairFallback::kOff;
+  again.hausdorff = false;
+  again.remove_self_intersections = false;
+  again.verify.tetgen = false;  // the caller verifies the result in full
+  again.verify.voxel_resolution = 0;
+  again.progress = nullptr;
+  auto cleaned = repair_watertight(selected, again);
+  if (!cleaned) return cleaned.status();
+  std::string steps;
+  for (const RepairStep& c : cleaned->steps)
+    if (c.changed) steps += (steps.empty() ? "" : ", ") + c.name;
+  s.detail += "; then the local steps again: " + (steps.empty() ? std::string("none needed") : steps);
+  *out = std::move(cleaned->mesh);
   return Status::ok();
 }
 
@@ -60,7 +139,7 @@ Status winding_field(const RepairState& st, const Mesh& base, const ParityVoxels
   return Status::ok();
 }
 
-Status field_surface(const RepairState& st, const Mesh& base, RepairStep& s, Soup* out) {
+Status field_surface(const RepairState& st, RepairFallback method, const Mesh& base, RepairStep& s, Soup* out) {
   const RepairOptions& o = st.o;
   // Shifted by an irrational fraction of a voxel, so that the surface's
   // vertices avoid the lattice of the (unshifted) verification grid when
@@ -69,7 +148,7 @@ Status field_surface(const RepairState& st, const Mesh& base, RepairStep& s, Sou
   auto g = parity_voxelize(base, o.resolution, 1 / kPi);
   if (!g) return g.status();
   std::vector<float> f;
-  if (o.fallback == RepairFallback::kVote) f = vote_field(*g, s);
+  if (method == RepairFallback::kVote) f = vote_field(*g, s);
   else VISCELL_RETURN_IF_ERROR(winding_field(st, base, *g, s, &f));
   // The padding layer is outside the bounding box: keep it outside.
   for (int k = 0; k < g->nz; ++k)
@@ -85,11 +164,12 @@ Status field_surface(const RepairState& st, const Mesh& base, RepairStep& s, Sou
 
 }  // namespace
 
-Status run_fallback(const RepairState& st, const Mesh& base, RepairStep& s, Mesh* out) {
+Status run_fallback(const RepairState& st, RepairFallback method, const Mesh& base, RepairStep& s, Mesh* out) {
   s.applied = s.changed = true;
+  if (method == RepairFallback::kArrangement) return arrangement(st, s, out);
   Soup surface;
-  if (st.o.fallback == RepairFallback::kAlphaWrap) VISCELL_RETURN_IF_ERROR(alpha_wrap(st, base, s, &surface));
-  else VISCELL_RETURN_IF_ERROR(field_surface(st, base, s, &surface));
+  if (method == RepairFallback::kAlphaWrap) VISCELL_RETURN_IF_ERROR(alpha_wrap(st, base, s, &surface));
+  else VISCELL_RETURN_IF_ERROR(field_surface(st, method, base, s, &surface));
   Mesh fm;
   fm.positions = std::move(surface.points);
   fm.triangles = std::move(surface.tris);

@@ -3,10 +3,13 @@
 // measure the change.
 // Based on: thesis ch. 7 §3.4 ("Watertightness": one in/out classification
 // per region of space) — the repair is the preprocess that section calls for.
+#include <algorithm>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "geom/stopwatch.h"
+#include "geom/vec.h"
 #include "internal/repair_bridge.h"
 #include "internal/watertight_steps.h"
 
@@ -21,8 +24,9 @@ Status check_request(const Mesh& mesh, const RepairOptions& o) {
   if (o.resolution < 4 || o.resolution > 512)
     return Status(Error::kInvalidArgument,
                   "fallback voxel resolution must be in [4, 512], got " + std::to_string(o.resolution));
-  if (!(o.merge_tolerance >= 0) || !(o.alpha_relative > 0) || !(o.offset_relative > 0))
-    return Status(Error::kInvalidArgument, "merge tolerance must be >= 0, alpha and offset > 0");
+  if (!(o.merge_tolerance >= 0) || !(o.alpha_relative >= 0) || !(o.offset_relative > 0) || !(o.max_deviation >= 0))
+    return Status(Error::kInvalidArgument,
+                  "merge tolerance, alpha and max deviation must be >= 0 (alpha 0: auto), offset > 0");
   return Status::ok();
 }
 
@@ -78,18 +82,19 @@ Status verify_output(const RepairOptions& o, RepairResult& res) {
   return Status::ok();
 }
 
-// Replaces the output by the fallback's surface and verifies that instead.
-Status fall_back(const RepairState& st, RepairResult& res) {
+// Replaces the output by the surface of fallback `method` applied to
+// `local` (the local steps' output) and verifies that instead.
+Status fall_back(const RepairState& st, RepairFallback method, const Mesh& local, RepairResult& res) {
   const RepairOptions& o = st.o;
   if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
   const Stopwatch clock;
   RepairStep s;
-  s.name = std::string("fallback_") + to_string(o.fallback);
+  s.name = std::string("fallback_") + to_string(method);
   Mesh surface;
-  VISCELL_RETURN_IF_ERROR(detail::run_fallback(st, res.mesh, s, &surface));
+  VISCELL_RETURN_IF_ERROR(detail::run_fallback(st, method, local, s, &surface));
   res.mesh = std::move(surface);
   res.unchanged = false;
-  res.fallback_used = to_string(o.fallback);
+  res.fallback_used = to_string(method);
   s.ms = clock.ms();
   s.vertices_after = res.mesh.positions.size();
   s.triangles_after = res.mesh.triangles.size();
@@ -115,6 +120,49 @@ void measure_change(const Mesh& mesh, const RepairOptions& o, RepairResult& res)
   auto b = detail::hausdorff_one_sided(detail::to_soup(res.mesh), detail::to_soup(mesh), o.hausdorff_samples);
   if (a) res.hausdorff_in_to_out = *a;
   if (b) res.hausdorff_out_to_in = *b;
+  if (o.max_deviation > 0 && a && b) {
+    const Box3 box = bounding_box(mesh);
+    res.within_deviation = std::max(*a, *b) <= o.max_deviation * dist(box.min, box.max);
+  }
+}
+
+// The fallbacks to try in order: auto is the arrangement (it keeps the
+// input's triangles), then the alpha wrap (it always closes).
+std::vector<RepairFallback> fallback_chain(RepairFallback f) {
+  if (f == RepairFallback::kOff) return {};
+  if (f == RepairFallback::kAuto) return {RepairFallback::kArrangement, RepairFallback::kAlphaWrap};
+  return {f};
+}
+
+// Runs the chain until one output verifies. A fallback that fails inside a
+// bridged library (kInternal) in an automatic chain hands over to the next.
+Status run_fallbacks(const RepairState& st, RepairResult& res) {
+  const std::vector<RepairFallback> chain = fallback_chain(st.o.fallback);
+  if (chain.empty() || res.verify.passed()) return Status::ok();
+  const Mesh local = res.mesh;
+  const bool automatic = chain.size() > 1;
+  for (size_t i = 0; i < chain.size(); ++i) {
+    const std::string name = to_string(chain[i]);
+    Status r = fall_back(st, chain[i], local, res);
+    if (!r && !(automatic && r.error() == Error::kInternal && i + 1 < chain.size())) return r;
+    if (!r) {
+      res.fallback_attempts.push_back(name + ": " + r.to_string());
+      RepairStep s;
+      s.name = "fallback_" + name;
+      s.applied = true;
+      s.detail = "failed: " + r.to_string();
+      res.steps.push_back(std::move(s));
+      continue;
+    }
+    if (res.verify.passed()) {
+      res.fallback_attempts.push_back(name + ": verified");
+      return Status::ok();
+    }
+    std::string why;
+    for (const std::string& f : res.verify.failures()) why += (why.empty() ? "" : ", ") + f;
+    res.fallback_attempts.push_back(name + ": failed " + why);
+  }
+  return Status::ok();
 }
 
 }  // namespace
@@ -156,7 +204,7 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
 
   take_output(st, res);
   VISCELL_RETURN_IF_ERROR(verify_output(o, res));
-  if (!res.verify.passed() && o.fallback != RepairFallback::kOff) VISCELL_RETURN_IF_ERROR(fall_back(st, res));
+  VISCELL_RETURN_IF_ERROR(run_fallbacks(st, res));
   measure_change(mesh, o, res);
   return res;
 }

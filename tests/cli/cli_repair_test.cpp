@@ -94,13 +94,14 @@ TEST(CliRepair, HoleAndFlipRepaired) {
 TEST(CliRepair, InnerWallFailsWithoutFallbackAndIsNotWritten) {
   const std::string out = process_dir().file("wall.obj");
   fs::remove(out);
-  auto o = repair("inner_wall/repair_cube_inner_wall.obj", out, {"--fill-holes", "0"});
+  auto o = repair("inner_wall/repair_cube_inner_wall.obj", out, {"--fill-holes", "0", "--fallback", "off"});
   EXPECT_EQ(o.r.exit_code, 3) << o.r.describe();
   EXPECT_GT(o.j["before"]["voxel_disagreements"].get<int>(), 0);
   EXPECT_FALSE(o.j["checks"]["passed"].get<bool>());
   EXPECT_FALSE(o.j["written"].get<bool>());
   EXPECT_FALSE(fs::exists(out));
-  auto k = repair("inner_wall/repair_cube_inner_wall.obj", out, {"--fill-holes", "0", "--keep-failed"});
+  auto k =
+      repair("inner_wall/repair_cube_inner_wall.obj", out, {"--fill-holes", "0", "--fallback", "off", "--keep-failed"});
   EXPECT_EQ(k.r.exit_code, 3);
   EXPECT_TRUE(fs::exists(out));
   fs::remove(out);
@@ -110,6 +111,27 @@ TEST(CliRepair, InnerWallFailsWithoutFallbackAndIsNotWritten) {
   EXPECT_EQ(v.j["fallback_used"], "vote");
   EXPECT_NEAR(v.j["change"]["volume_after"].get<double>(), 1.0, 0.5);
   EXPECT_TRUE(fs::exists(out));
+}
+
+// The default (--fallback auto) resolves both by the arrangement: the wall
+// goes, the two boxes become their union, exactly (volume 2 - 0.5^3).
+TEST(CliRepair, DefaultArrangementKeepsTheInputSurface) {
+  auto w = repair("inner_wall/repair_cube_inner_wall.obj", process_dir().file("wall_auto.obj"), {"--fill-holes", "0"});
+  ASSERT_EQ(w.r.exit_code, 0) << w.r.describe();
+  EXPECT_EQ(w.j["fallback_used"], "arrangement");
+  EXPECT_EQ(w.j["change"]["triangles"].get<int>(), 12);
+  EXPECT_NEAR(w.j["change"]["volume_after"].get<double>(), 1.0, 1e-12);
+  auto b = repair("self_intersecting/repair_two_boxes.off", process_dir().file("two_auto.off"), {});
+  ASSERT_EQ(b.r.exit_code, 0) << b.r.describe();
+  EXPECT_EQ(b.j["fallback_used"], "arrangement");
+  EXPECT_EQ(b.j["fallback_attempts"].size(), 1u);
+  EXPECT_NEAR(b.j["change"]["volume_after"].get<double>(), 1.875, 1e-9);
+  // --max-deviation: the wall is 0.5 from the cube's faces, 0.29 of the diagonal.
+  auto d = repair("inner_wall/repair_cube_inner_wall.obj", process_dir().file("wall_dev.obj"),
+                  {"--fill-holes", "0", "--max-deviation", "0.1"});
+  EXPECT_EQ(d.r.exit_code, 3) << d.r.describe();
+  EXPECT_FALSE(d.j["change"]["within_deviation"].get<bool>());
+  EXPECT_FALSE(d.j["written"].get<bool>());
 }
 
 TEST(CliRepair, IntersectingShellsByWindingFallback) {

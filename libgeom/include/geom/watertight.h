@@ -179,12 +179,17 @@ struct VerifyReport {
 Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& options = {});
 
 enum class RepairFallback {
-  kOff,        ///< none: the repaired mesh is returned as it is
-  kAlphaWrap,  ///< CGAL alpha_wrap_3 of the (partly repaired) input
-  kVote,       ///< majority vote of the three parity voxelizations, then surface extraction
-  kWinding,    ///< winding-number field (signed crossings; exact generalized winding number where the rays disagree)
+  kOff,          ///< none: the repaired mesh is returned as it is
+  kAuto,         ///< kArrangement, then kAlphaWrap where that fails too
+  kArrangement,  ///< intersections resolved (autorefine), pieces selected by winding number: keeps the input's
+                 ///< triangles
+  kAlphaWrap,    ///< CGAL alpha_wrap_3 of the (partly repaired) input
+  kVote,         ///< majority vote of the three parity voxelizations, then surface extraction
+  kWinding,      ///< winding-number field (signed crossings; exact generalized winding number where the rays disagree)
 };
 inline constexpr EnumName<RepairFallback> kRepairFallbackNames[] = {{RepairFallback::kOff, "off"},
+                                                                    {RepairFallback::kAuto, "auto"},
+                                                                    {RepairFallback::kArrangement, "arrangement"},
                                                                     {RepairFallback::kAlphaWrap, "alpha-wrap"},
                                                                     {RepairFallback::kVote, "vote"},
                                                                     {RepairFallback::kWinding, "winding"}};
@@ -220,14 +225,25 @@ struct RepairOptions {
   double self_intersection_max_area_change = 0.01;
   /// PMP::orient_to_bound_a_volume. Default on.
   bool orient = true;
-  /// What to do when the repaired mesh fails verification. Default kOff.
-  RepairFallback fallback = RepairFallback::kOff;
+  /// What to do when the repaired mesh fails verification. Default kAuto.
+  RepairFallback fallback = RepairFallback::kAuto;
   /// Grid of the voxel fallbacks (voxels along the longest side). Default 128.
   int resolution = 128;
-  /// Alpha wrap: alpha and offset relative to the bounding-box diagonal.
-  /// Defaults 1/100 and 1/3000 (CGAL's example values).
-  double alpha_relative = 0.01;
+  /// Alpha wrap: alpha and offset relative to the bounding-box diagonal;
+  /// alpha 0 picks it from the input's scale (alpha_wrap_alpha below).
+  /// Defaults 0 (auto) and 1/3000.
+  double alpha_relative = 0;
   double offset_relative = 1.0 / 3000;
+  /// Alpha wrap: at most this many output triangles (0: no cap). A wrap
+  /// above it is redone with alpha scaled by sqrt(count / cap) * 1.2, up to
+  /// 4 times. Default 200000.
+  size_t max_triangles = 200000;
+  /// Outputs farther from the input than this fraction of the diagonal
+  /// (the larger one-sided sampled Hausdorff distance) fail
+  /// (RepairResult::within_deviation); 0: no limit. Default 0: a filled
+  /// hole or a removed inner wall is legitimately far from the input (a
+  /// filled cube face: 0.29 of the diagonal), so no bound fits every mesh.
+  double max_deviation = 0;
   /// Measure the two-sided Hausdorff distance to the input: every vertex
   /// plus `hausdorff_samples` area-weighted points per side (a sampled lower
   /// bound). Default true, 50000.
@@ -255,6 +271,11 @@ struct RepairResult {
   VerifyReport verify;
   double verify_ms = 0;
   std::optional<double> hausdorff_in_to_out, hausdorff_out_to_in;  ///< absolute, input units
+  /// The larger Hausdorff distance is within max_deviation of the
+  /// diagonal (true when not measured or not limited).
+  bool within_deviation = true;
+  /// Every fallback tried, in order, with why the next one ran.
+  std::vector<std::string> fallback_attempts;
   std::optional<double> volume_before, volume_after;
   bool unchanged = false;  ///< no step changed anything: `mesh` is the input
 };

@@ -74,6 +74,17 @@ struct HoleFillStats {
 /// edges. New triangles are appended after the old ones, whose indices stay.
 Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges);
 
+// --- repair_arrangement.cpp ---
+
+/// Every triangle of `pairs` (soup_self_intersections' output) split along
+/// its intersections with the others (exact constructions, constrained
+/// Delaunay in its plane), so that no two triangles of the result cross in
+/// their interiors up to the rounding of the new points to double. New
+/// points are appended per triangle (weld them by position); the input's
+/// points keep their indices. `source[i]`: the input triangle of piece i.
+Result<Soup> remesh_intersections(const Soup& soup, const std::vector<std::pair<uint32_t, uint32_t>>& pairs,
+                                  std::vector<uint32_t>* source);
+
 // --- repair_wrap.cpp ---
 
 /// CGAL 3D alpha wrapping (alpha_wrap_3) of the triangles as a soup. `alpha`

@@ -102,8 +102,23 @@ Status fill_holes(RepairState& st, RepairStep& s);
 Status count_self_intersections(RepairState& st);
 Status remove_self_intersections(RepairState& st, RepairStep& s);
 Status orient_outward(RepairState& st, RepairStep& s);
-/// The fallback of st.o.fallback applied to `base` (the repaired mesh);
-/// the surface goes to `out`.
-Status run_fallback(const RepairState& st, const Mesh& base, RepairStep& s, Mesh* out);
+/// The fallback `method` (not kOff or kAuto) applied to `base` (the output
+/// of the local steps, st.w); the surface goes to `out`.
+Status run_fallback(const RepairState& st, RepairFallback method, const Mesh& base, RepairStep& s, Mesh* out);
+
+// --- watertight_arrangement.cpp ---
+
+struct ArrangementStats {
+  size_t pieces = 0;  ///< triangles after the autorefinement
+  size_t kept = 0, flipped = 0;
+  size_t dropped_inside = 0, dropped_outside = 0, dropped_coincident = 0, dropped_degenerate = 0;
+  size_t overruled = 0;  ///< pieces whose own probes lost their patch's vote
+};
+/// Of the autorefined pieces (`source`: their input triangles), those whose
+/// two sides have winding numbers on either side of 1/2, oriented with the
+/// higher winding behind them; coincident pieces cancel in pairs of
+/// opposite orientation. Points welded by exact position.
+Status arrangement_select(const Soup& refined, const std::vector<uint32_t>& source, ArrangementStats* stats, Soup* out,
+                          std::vector<uint32_t>* out_source);
 
 }  // namespace geom::detail

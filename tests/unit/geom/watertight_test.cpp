@@ -281,6 +281,7 @@ TEST(RepairWatertight, OpenSheetNeedsAFallback) {
   sheet.triangles = {{0, 1, 2}, {0, 2, 3}};
   auto o = fast_options();
   o.fill_holes_max_edges = 0;  // filling the sheet's border would make a flat double sheet
+  o.fallback = geom::RepairFallback::kOff;
   auto r = geom::repair_watertight(sheet, o);
   ASSERT_TRUE(r);
   EXPECT_FALSE(r->verify.passed());
@@ -311,6 +312,85 @@ geom::Result<geom::RepairResult> repaired_by(const Mesh& m, geom::RepairFallback
     EXPECT_TRUE(r->verify.passed());
   }
   return r;
+}
+
+// Two unit-overlapping cubes [0,2]^3 and [1,3]^3 in one mesh: their union
+// has volume 8 + 8 - 1 = 15, and every output triangle lies on its boundary
+// (analytic reference: a point of the union's boundary has a coordinate at
+// a face of one box and lies in the closed other box's complement or face).
+TEST(RepairWatertight, ArrangementKeepsTheUnionOfIntersectingCubes) {
+  Mesh m = box_between({0, 0, 0}, {2, 2, 2});
+  append(m, box_between({1, 1, 1}, {3, 3, 3}));
+  auto o = fast_options();
+  auto r = geom::repair_watertight(m, o);  // the default: auto
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_EQ(r->fallback_used, "arrangement");
+  ASSERT_FALSE(r->fallback_attempts.empty());
+  EXPECT_EQ(r->fallback_attempts.back(), "arrangement: verified");
+  EXPECT_TRUE(r->verify.passed()) << [&] {
+    std::string f;
+    for (const auto& x : r->verify.failures()) f += x + " ";
+    return f;
+  }();
+  EXPECT_NEAR(*r->volume_after, 15.0, 1e-9);
+  auto in_box = [](const Vec3d& p, double lo, double hi) {
+    return p[0] >= lo && p[0] <= hi && p[1] >= lo && p[1] <= hi && p[2] >= lo && p[2] <= hi;
+  };
+  auto strictly_in = [](const Vec3d& p, double lo, double hi) {
+    return p[0] > lo && p[0] < hi && p[1] > lo && p[1] < hi && p[2] > lo && p[2] < hi;
+  };
+  for (const auto& t : r->mesh.triangles) {
+    const Vec3d& a = r->mesh.positions[t[0]];
+    const Vec3d& b = r->mesh.positions[t[1]];
+    const Vec3d& c = r->mesh.positions[t[2]];
+    const Vec3d g{(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
+    EXPECT_TRUE(in_box(g, 0, 2) || in_box(g, 1, 3));
+    EXPECT_FALSE(strictly_in(g, 0, 2) || strictly_in(g, 1, 3)) << g[0] << " " << g[1] << " " << g[2];
+  }
+  // The faces no intersection touches (x, y or z = 0 of the first cube) stay
+  // the input's triangles, bit for bit.
+  size_t kept = 0;
+  for (size_t f = 0; f < 12; ++f) {
+    const auto& t = m.triangles[f];
+    bool at_zero = false;
+    for (int d = 0; d < 3; ++d)
+      at_zero |= m.positions[t[0]][d] == 0 && m.positions[t[1]][d] == 0 && m.positions[t[2]][d] == 0;
+    if (!at_zero) continue;
+    for (const auto& u : r->mesh.triangles)
+      kept += r->mesh.positions[u[0]] == m.positions[t[0]] && r->mesh.positions[u[1]] == m.positions[t[1]] &&
+              r->mesh.positions[u[2]] == m.positions[t[2]];
+  }
+  EXPECT_EQ(kept, 6u);
+}
+
+TEST(RepairWatertight, ArrangementDropsAnInnerWall) {
+  auto o = fast_options();
+  o.fill_holes_max_edges = 0;
+  o.fallback = geom::RepairFallback::kArrangement;
+  auto r = geom::repair_watertight(inner_wall(), o);
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_TRUE(r->verify.passed());
+  EXPECT_EQ(r->mesh.num_triangles(), 12u);  // the cube alone
+  EXPECT_NEAR(*r->volume_after, 1.0, 1e-12);
+  // The output is exactly the input cube, so the distance out -> in is 0 (up to the distance query's rounding);
+  // the wall's centre is 0.5 from the nearest faces (in -> out).
+  EXPECT_LE(*r->hausdorff_out_to_in, 1e-12);
+  EXPECT_NEAR(*r->hausdorff_in_to_out, 0.5, 0.02);
+}
+
+TEST(RepairWatertight, MaxDeviationFailsAFarOutput) {
+  auto o = fast_options();
+  o.fill_holes_max_edges = 0;
+  o.fallback = geom::RepairFallback::kArrangement;
+  o.max_deviation = 0.1;  // the wall is up to 0.5 / sqrt(3) = 0.29 of the diagonal from the cube
+  auto r = geom::repair_watertight(inner_wall(), o);
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_TRUE(r->verify.passed());
+  EXPECT_FALSE(r->within_deviation);
+  o.max_deviation = 0.3;
+  r = geom::repair_watertight(inner_wall(), o);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->within_deviation);
 }
 
 TEST(RepairWatertight, VoteFallbackResolvesInnerWall) {

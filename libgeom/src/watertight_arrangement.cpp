@@ -1,0 +1,160 @@
+// The arrangement fallback of geom::repair_watertight: resolve the
+// intersections exactly (autorefinement), then keep the pieces that
+// separate winding number >= 1/2 from < 1/2, oriented towards the outside.
+// Input triangles that no intersection splits survive as they were, so the
+// surface stays where it was fine; only the pieces inside the union (inner
+// walls, overlapping parts) and outside it (flaps) go.
+// Based on: Zhou, Grinspun, Zorin and Jacobson 2016 ("Mesh arrangements for
+// solid geometry"), with the fast winding numbers of Barill et al. 2018
+// (geom::WindingTree) in place of their exact cell labelling.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "geom/vec.h"
+#include "geom/winding.h"
+#include "internal/union_find.h"
+#include "internal/watertight_steps.h"
+
+namespace geom::detail {
+namespace {
+
+// Points at exactly equal coordinates become one (the autorefinement
+// duplicates each intersection point per sheet).
+void weld_exact(Soup& s) {
+  std::map<Vec3d, uint32_t> at;
+  std::vector<uint32_t> id(s.points.size());
+  std::vector<Vec3d> pts;
+  for (size_t i = 0; i < s.points.size(); ++i) {
+    auto [it, fresh] = at.emplace(s.points[i], uint32_t(pts.size()));
+    if (fresh) pts.push_back(s.points[i]);
+    id[i] = it->second;
+  }
+  for (Tri& t : s.tris)
+    for (uint32_t& v : t) v = id[v];
+  s.points = std::move(pts);
+}
+
+}  // namespace
+
+Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& source, ArrangementStats* stats,
+                          Soup* out, std::vector<uint32_t>* out_source) {
+  Soup refined = refined_in;
+  weld_exact(refined);
+  ArrangementStats& a = *stats;
+  a = {};
+  a.pieces = refined.tris.size();
+  // beta 4: worst error 0.016 near the surface (winding_test), far from the 1/2 threshold.
+  const WindingTree tree(refined.points, refined.tris, 4.0);
+  // Per piece: keep (1), keep flipped (-1) or drop (0).
+  std::vector<int> keep(refined.tris.size(), 0);
+  std::vector<double> area(refined.tris.size(), 0);
+  for (size_t f = 0; f < refined.tris.size(); ++f) {
+    const Tri& t = refined.tris[f];
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+      ++a.dropped_degenerate;
+      continue;
+    }
+    const Vec3d &p = refined.points[t[0]], &q = refined.points[t[1]], &r = refined.points[t[2]];
+    const Vec3d n = cross(sub(q, p), sub(r, p));
+    const double twice_area = norm(n);
+    const double perimeter = norm(sub(q, p)) + norm(sub(r, q)) + norm(sub(p, r));
+    if (!(twice_area > 0) || !(perimeter > 0)) {
+      ++a.dropped_degenerate;
+      continue;
+    }
+    // Probe points a hundredth of the inradius off the centroid: the piece's
+    // own solid angle makes the jump of 1 between them, nothing else fits.
+    const double delta = 0.01 * twice_area / perimeter;
+    const Vec3d c{(p[0] + q[0] + r[0]) / 3, (p[1] + q[1] + r[1]) / 3, (p[2] + q[2] + r[2]) / 3};
+    const Vec3d u = scale(n, delta / twice_area);
+    const double front = tree.at(add(c, u)), back = tree.at(sub(c, u));
+    if (back >= 0.5 && front < 0.5) keep[f] = 1;
+    else if (front >= 0.5 && back < 0.5) keep[f] = -1;
+    else keep[f] = front >= 0.5 ? 2 : 0;  // inside (2) or outside (0): dropped
+    area[f] = 0.5 * twice_area;
+  }
+  // Patches: pieces joined by edges that exactly two pieces share, in
+  // opposite directions. No intersection curve crosses a patch, so the
+  // winding numbers on its two sides are the same all over it: one
+  // area-weighted vote per patch overrides the probes of slivers near the
+  // curves, whose offsets are the least reliable.
+  UnionFind patches(refined.tris.size());
+  {
+    std::map<std::pair<uint32_t, uint32_t>, std::vector<size_t>> directed;
+    for (size_t f = 0; f < refined.tris.size(); ++f)
+      for (int k = 0; k < 3; ++k)
+        directed[{refined.tris[f][size_t(k)], refined.tris[f][size_t((k + 1) % 3)]}].push_back(f);
+    for (const auto& [e, fs] : directed) {
+      if (fs.size() != 1 || e.first > e.second) continue;
+      auto rev = directed.find({e.second, e.first});
+      auto same = directed.find({e.first, e.second});
+      if (rev == directed.end() || rev->second.size() != 1 || same->second.size() != 1) continue;
+      patches.unite(uint32_t(fs[0]), uint32_t(rev->second[0]));
+    }
+  }
+  {
+    std::map<uint32_t, std::array<double, 4>> votes;  // per patch root: area for keep -1, 0, 1, 2
+    for (size_t f = 0; f < refined.tris.size(); ++f)
+      if (area[f] > 0) votes[patches.find(uint32_t(f))][size_t(keep[f] + 1)] += area[f];
+    for (size_t f = 0; f < refined.tris.size(); ++f) {
+      if (!(area[f] > 0)) continue;
+      const auto& v = votes[patches.find(uint32_t(f))];
+      const int decided = int(std::max_element(v.begin(), v.end()) - v.begin()) - 1;
+      if (decided != keep[f]) ++a.overruled;
+      keep[f] = decided;
+    }
+  }
+  for (size_t f = 0; f < refined.tris.size(); ++f) {
+    if (!(area[f] > 0)) continue;
+    if (keep[f] == 2) ++a.dropped_inside, keep[f] = 0;
+    else if (keep[f] == 0) ++a.dropped_outside;
+  }
+  // Coincident pieces (overlapping coplanar triangles, split to the same
+  // triangle): one copy where they agree, none where they face each other.
+  std::map<std::array<uint32_t, 3>, std::vector<size_t>> by_corners;
+  for (size_t f = 0; f < refined.tris.size(); ++f)
+    if (keep[f] != 0) {
+      std::array<uint32_t, 3> k = refined.tris[f];
+      std::sort(k.begin(), k.end());
+      by_corners[k].push_back(f);
+    }
+  auto oriented = [&](size_t f) {
+    Tri t = refined.tris[f];
+    if (keep[f] < 0) std::swap(t[1], t[2]);
+    return t;
+  };
+  auto same_cycle = [](const Tri& x, const Tri& y) {
+    for (int r = 0; r < 3; ++r)
+      if (x[0] == y[size_t(r)] && x[1] == y[size_t((r + 1) % 3)] && x[2] == y[size_t((r + 2) % 3)]) return true;
+    return false;
+  };
+  // Each group decided once, emitted at its first piece: the output keeps
+  // the input's triangle order.
+  std::vector<int> emit(refined.tris.size(), 0);  // 1 as oriented, -1 reversed
+  for (auto& [corners, fs] : by_corners) {
+    const Tri first = oriented(fs[0]);
+    int net = 0;
+    for (size_t f : fs) net += same_cycle(oriented(f), first) ? 1 : -1;
+    a.dropped_coincident += fs.size() - (net != 0 ? 1 : 0);
+    emit[fs[0]] = net > 0 ? 1 : net < 0 ? -1 : 0;
+  }
+  out->points = refined.points;
+  out->tris.clear();
+  out_source->clear();
+  for (size_t f = 0; f < refined.tris.size(); ++f) {
+    if (emit[f] == 0) continue;
+    Tri t = oriented(f);
+    if (emit[f] < 0) std::swap(t[1], t[2]);
+    if (keep[f] * emit[f] < 0) ++a.flipped;
+    out->tris.push_back(t);
+    out_source->push_back(source[f]);
+  }
+  a.kept = out->tris.size();
+  return Status::ok();
+}
+
+}  // namespace geom::detail

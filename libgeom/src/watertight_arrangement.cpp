@@ -38,6 +38,50 @@ void weld_exact(Soup& s) {
   s.points = std::move(pts);
 }
 
+// Open components (with a boundary edge) of less than 1e-3 of the total
+// area: stray slivers of CAD exports that bound nothing and that no
+// selection or hole filling can close. Larger open parts stay (for the
+// checks to report, or the next fallback).
+void drop_open_debris(Soup& s, std::vector<uint32_t>& source, ArrangementStats& a) {
+  // Components through shared edges: a stray triangle touching the surface
+  // at a vertex is a component of its own.
+  UnionFind comp(s.tris.size());
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> faces_of;
+  for (uint32_t f = 0; f < s.tris.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = s.tris[f][size_t(k)], v = s.tris[f][size_t((k + 1) % 3)];
+      faces_of[{std::min(u, v), std::max(u, v)}].push_back(f);
+    }
+  std::vector<char> open(s.tris.size(), 0);
+  for (const auto& [e, fs] : faces_of) {
+    for (uint32_t f : fs) comp.unite(fs[0], f);
+    if (fs.size() == 1) open[fs[0]] = 1;
+  }
+  std::vector<double> area(s.tris.size(), 0);
+  std::vector<char> comp_open(s.tris.size(), 0);
+  double total = 0;
+  for (uint32_t f = 0; f < s.tris.size(); ++f) {
+    const Tri& t = s.tris[f];
+    const double ar = 0.5 * norm(cross(sub(s.points[t[1]], s.points[t[0]]), sub(s.points[t[2]], s.points[t[0]])));
+    area[comp.find(f)] += ar;
+    comp_open[comp.find(f)] |= open[f];
+    total += ar;
+  }
+  Soup kept{s.points, {}};
+  std::vector<uint32_t> kept_source;
+  for (uint32_t f = 0; f < s.tris.size(); ++f) {
+    const uint32_t c = comp.find(f);
+    if (comp_open[c] && area[c] < 1e-3 * total) {
+      ++a.dropped_debris;
+      continue;
+    }
+    kept.tris.push_back(s.tris[f]);
+    kept_source.push_back(source[f]);
+  }
+  s = std::move(kept);
+  source = std::move(kept_source);
+}
+
 }  // namespace
 
 Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& source, ArrangementStats* stats,
@@ -72,9 +116,12 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     const Vec3d c{(p[0] + q[0] + r[0]) / 3, (p[1] + q[1] + r[1]) / 3, (p[2] + q[2] + r[2]) / 3};
     const Vec3d u = scale(n, delta / twice_area);
     const double front = tree.at(add(c, u)), back = tree.at(sub(c, u));
-    if (back >= 0.5 && front < 0.5) keep[f] = 1;
-    else if (front >= 0.5 && back < 0.5) keep[f] = -1;
-    else keep[f] = front >= 0.5 ? 2 : 0;  // inside (2) or outside (0): dropped
+    // A piece of a closed surface sees about 1 behind and 0 in front; a fin
+    // or a stray sheet sees ±1/2 (its own jump alone) and is dropped, so a
+    // clear margin around 1/2 is asked on both sides.
+    if (back >= 0.75 && front <= 0.25) keep[f] = 1;
+    else if (front >= 0.75 && back <= 0.25) keep[f] = -1;
+    else keep[f] = std::min(front, back) >= 0.5 ? 2 : 0;  // inside (2), else outside or sheet-like (0): dropped
     area[f] = 0.5 * twice_area;
   }
   // Patches: pieces joined by edges that exactly two pieces share, in
@@ -153,6 +200,7 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     out->tris.push_back(t);
     out_source->push_back(source[f]);
   }
+  drop_open_debris(*out, *out_source, a);
   a.kept = out->tris.size();
   return Status::ok();
 }

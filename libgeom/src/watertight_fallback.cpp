@@ -79,7 +79,7 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
              " pieces; kept " + std::to_string(a.kept) + " (" + std::to_string(a.flipped) + " flipped), dropped " +
              std::to_string(a.dropped_inside) + " inside, " + std::to_string(a.dropped_outside) + " outside, " +
              std::to_string(a.dropped_coincident) + " coincident, " + std::to_string(a.dropped_degenerate) +
-             " degenerate (" + std::to_string(a.overruled) +
+             " degenerate, " + std::to_string(a.dropped_debris) + " in open debris (" + std::to_string(a.overruled) +
              " pieces decided by their patch's vote against their own probes)" + oriented;
   Work w = st.w;
   adopt(w, std::move(sel), st.tri_of);
@@ -87,11 +87,12 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   const Mesh selected = build_output(st.input, w, st.rep);
   // The local steps once more on the selection: the slivers between nearly
   // coincident intersection curves can leave tiny holes and pinched
-  // vertices; merging, hole filling and vertex splitting close those.
+  // vertices; merging, hole filling and vertex splitting close those, and
+  // CGAL's local self-intersection removal undoes a sliver hole's filling
+  // that crosses itself.
   RepairOptions again = st.o;
   again.fallback = RepairFallback::kOff;
   again.hausdorff = false;
-  again.remove_self_intersections = false;
   again.verify.tetgen = false;  // the caller verifies the result in full
   again.verify.voxel_resolution = 0;
   again.progress = nullptr;

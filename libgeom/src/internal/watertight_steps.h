@@ -112,12 +112,14 @@ struct ArrangementStats {
   size_t pieces = 0;  ///< triangles after the autorefinement
   size_t kept = 0, flipped = 0;
   size_t dropped_inside = 0, dropped_outside = 0, dropped_coincident = 0, dropped_degenerate = 0;
-  size_t overruled = 0;  ///< pieces whose own probes lost their patch's vote
+  size_t overruled = 0;
+  size_t dropped_debris = 0;  ///< pieces of open components under 1e-3 of the area
 };
-/// Of the autorefined pieces (`source`: their input triangles), those whose
-/// two sides have winding numbers on either side of 1/2, oriented with the
-/// higher winding behind them; coincident pieces cancel in pairs of
-/// opposite orientation. Points welded by exact position.
+/// Of the remeshed pieces (`source`: their input triangles), those with a
+/// winding number >= 3/4 on one side and <= 1/4 on the other (one vote per
+/// patch between intersection curves), oriented with the higher winding
+/// behind them; coincident pieces cancel in pairs of opposite orientation;
+/// small open debris goes. Points welded by exact position.
 Status arrangement_select(const Soup& refined, const std::vector<uint32_t>& source, ArrangementStats* stats, Soup* out,
                           std::vector<uint32_t>* out_source);
 

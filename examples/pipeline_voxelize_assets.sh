@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # An asset pipeline on Snakemake: repair -> voxelize (64, 128, 256) -> check
 # voxelize against Embree, for five meshes of ../shared/data, one of which
-# (broken/conrod.stl) repair cannot close: it fails alone, with its message,
-# and the others go on. Then the same command again: Snakemake finds nothing
+# (broken/conrod.stl, repaired with --fallback off by the config's overrides)
+# repair cannot close: it fails alone, with its message, and the others go on. Then the same command again: Snakemake finds nothing
 # to do. The summary and the HTML report are in OUT/report/.
 source "$(dirname "$0")/lib/common.bash"
 res="$OUT/results"

@@ -26,9 +26,14 @@ assets:
   - ../shared/data/cad/fandisk.obj
   - ../shared/data/broken/heart.stl
   - ../shared/data/scans/bunny-closed.off
-  - ../shared/data/broken/conrod.stl   # repair cannot close it by default: fails alone, the others go on
+  - ../shared/data/broken/conrod.stl   # repaired without fallbacks (overrides): fails alone, the others go on
 out: results/voxelize-assets
 steps: [repair, voxelize, check_voxelize]
+# The local steps alone cannot close conrod.stl (its default, the arrangement
+# fallback, can): the example shows one asset failing while the others go on.
+overrides:
+  broken/conrod.stl:
+    repair: {fallback: "off"}
 params:
   repair: {}
   voxelize:

@@ -363,6 +363,49 @@ TEST(RepairWatertight, ArrangementKeepsTheUnionOfIntersectingCubes) {
   EXPECT_EQ(kept, 6u);
 }
 
+// Stiff case: boxes overlapping with coplanar faces (y = 0, y = 2, z = 0,
+// z = 2 shared over x in [1, 2]): the coplanar pieces coincide after the
+// exact remeshing and must cancel or merge; the union is [0,3]x[0,2]x[0,2].
+TEST(RepairWatertight, ArrangementMergesCoplanarOverlaps) {
+  Mesh m = box_between({0, 0, 0}, {2, 2, 2});
+  append(m, box_between({1, 0, 0}, {3, 2, 2}));
+  auto r = geom::repair_watertight(m, fast_options());
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_EQ(r->fallback_used, "arrangement");
+  EXPECT_TRUE(r->verify.passed());
+  EXPECT_NEAR(*r->volume_after, 12.0, 1e-9);
+  for (const auto& t : r->mesh.triangles)
+    for (const auto v : t) {
+      const Vec3d& p = r->mesh.positions[v];
+      // Every vertex on the union box's boundary.
+      EXPECT_TRUE(p[0] == 0 || p[0] == 3 || p[1] == 0 || p[1] == 2 || p[2] == 0 || p[2] == 2);
+    }
+}
+
+// Stiff case: a cube rotated by 0.3 rad about z crossing an axis-aligned
+// one far from the origin (x + 1e4): the intersection points are not
+// representable and are rounded to double. The union must still verify.
+// Its volume is 15 exactly: B is centred on A's edge x = y = 2 and
+// symmetric under quarter turns about it, so A's quadrant holds a quarter
+// of B's cross-section (area 1), over the z overlap [1, 2].
+TEST(RepairWatertight, ArrangementOfARotatedCubeFarFromTheOrigin) {
+  const double off = 1e4;
+  Mesh m = box_between({off, 0, 0}, {off + 2, 2, 2});
+  Mesh b = box_between({-1, -1, 1}, {1, 1, 3});
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  for (Vec3d& p : b.positions) p = {off + 2 + c * p[0] - s * p[1], 2 + s * p[0] + c * p[1], p[2]};
+  append(m, b);
+  auto r = geom::repair_watertight(m, fast_options());
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_EQ(r->fallback_used, "arrangement");
+  EXPECT_TRUE(r->verify.passed()) << [&] {
+    std::string f;
+    for (const auto& x : r->verify.failures()) f += x + " ";
+    return f;
+  }();
+  EXPECT_NEAR(*r->volume_after, 15.0, 1e-8);
+}
+
 TEST(RepairWatertight, ArrangementDropsAnInnerWall) {
   auto o = fast_options();
   o.fill_holes_max_edges = 0;

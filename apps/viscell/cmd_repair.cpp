@@ -50,6 +50,10 @@ class RepairCommand : public Command {
                    "within diag/100..diag/20)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    app.add_option("--arrangement-time-limit", o_.arrangement_time_limit_s,
+                   "seconds after which the arrangement's exact remeshing stops (auto then wraps)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     app.add_option("--max-triangles", o_.max_triangles,
                    "alpha wrap: redo with a larger alpha while the wrap has more triangles than this (0: no cap)")
         ->capture_default_str();

@@ -68,7 +68,7 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   auto pairs = soup_self_intersections(base, SIZE_MAX, &total);
   if (!pairs) return pairs.status();
   std::vector<uint32_t> source;
-  auto refined = remesh_intersections(base, *pairs, &source);
+  auto refined = remesh_intersections(base, *pairs, &source, st.o.arrangement_time_limit_s);
   if (!refined) return refined.status();
   if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
   ArrangementStats a;

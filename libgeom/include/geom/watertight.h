@@ -229,6 +229,10 @@ struct RepairOptions {
   RepairFallback fallback = RepairFallback::kAuto;
   /// Grid of the voxel fallbacks (voxels along the longest side). Default 128.
   int resolution = 128;
+  /// Arrangement: the exact remeshing of the intersections stops after
+  /// this many seconds (kResourceLimit; auto then goes on to the alpha
+  /// wrap). Default 20.
+  double arrangement_time_limit_s = 20;
   /// Alpha wrap: alpha and offset relative to the bounding-box diagonal;
   /// alpha 0 picks it from the input's scale (alpha_wrap_alpha below).
   /// Defaults 0 (auto) and 1/3000.

@@ -16,6 +16,7 @@
 #include <CGAL/intersections.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <map>
@@ -124,7 +125,12 @@ void remesh_triangle(const std::array<EP3, 3>& c, const std::array<uint32_t, 3>&
 }  // namespace
 
 Result<Soup> remesh_intersections(const Soup& soup, const std::vector<std::pair<uint32_t, uint32_t>>& pairs,
-                                  std::vector<uint32_t>* source) {
+                                  std::vector<uint32_t>* source, double time_limit_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                          std::chrono::duration<double>(time_limit_s));
+  auto late = [&] { return std::chrono::steady_clock::now() > end; };
+  const Status stopped(Error::kResourceLimit, "the exact remeshing of the intersections stopped at its time limit of " +
+                                                  std::to_string(time_limit_s) + " s");
   try {
     std::vector<EP3> ep(soup.points.size());
     for (size_t i = 0; i < soup.points.size(); ++i)
@@ -134,7 +140,11 @@ Result<Soup> remesh_intersections(const Soup& soup, const std::vector<std::pair<
       return EK::Triangle_3(ep[t[0]], ep[t[1]], ep[t[2]]);
     };
     std::map<uint32_t, Marks> marks;
-    for (const auto& [f, g] : pairs) add_intersection(exact_triangle(f), exact_triangle(g), marks[f], marks[g]);
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      if (i % 256 == 0 && late()) return stopped;
+      add_intersection(exact_triangle(pairs[i].first), exact_triangle(pairs[i].second), marks[pairs[i].first],
+                       marks[pairs[i].second]);
+    }
     Soup out;
     out.points = soup.points;
     source->clear();
@@ -145,6 +155,7 @@ Result<Soup> remesh_intersections(const Soup& soup, const std::vector<std::pair<
         source->push_back(f);
         continue;
       }
+      if (late()) return stopped;
       const Tri& t = soup.tris[f];
       remesh_triangle({ep[t[0]], ep[t[1]], ep[t[2]]}, {t[0], t[1], t[2]}, it->second, f, out, *source);
     }

@@ -82,8 +82,9 @@ Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges);
 /// their interiors up to the rounding of the new points to double. New
 /// points are appended per triangle (weld them by position); the input's
 /// points keep their indices. `source[i]`: the input triangle of piece i.
+/// kResourceLimit once `time_limit_s` seconds have passed.
 Result<Soup> remesh_intersections(const Soup& soup, const std::vector<std::pair<uint32_t, uint32_t>>& pairs,
-                                  std::vector<uint32_t>* source);
+                                  std::vector<uint32_t>* source, double time_limit_s);
 
 // --- repair_wrap.cpp ---
 

@@ -121,7 +121,9 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     // clear margin around 1/2 is asked on both sides.
     if (back >= 0.75 && front <= 0.25) keep[f] = 1;
     else if (front >= 0.75 && back <= 0.25) keep[f] = -1;
-    else keep[f] = std::min(front, back) >= 0.5 ? 2 : 0;  // inside (2), else outside or sheet-like (0): dropped
+    else if (std::min(front, back) >= 0.5) keep[f] = 2;  // inside: dropped
+    else if (std::max(front, back) > 0.25) keep[f] = 3;  // sheet-like (an open part): dropped
+    else keep[f] = 0;                                    // outside: dropped
     area[f] = 0.5 * twice_area;
   }
   // Patches: pieces joined by edges that exactly two pieces share, in
@@ -144,7 +146,7 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     }
   }
   {
-    std::map<uint32_t, std::array<double, 4>> votes;  // per patch root: area for keep -1, 0, 1, 2
+    std::map<uint32_t, std::array<double, 5>> votes;  // per patch root: area for keep -1, 0, 1, 2, 3
     for (size_t f = 0; f < refined.tris.size(); ++f)
       if (area[f] > 0) votes[patches.find(uint32_t(f))][size_t(keep[f] + 1)] += area[f];
     for (size_t f = 0; f < refined.tris.size(); ++f) {
@@ -155,11 +157,15 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
       keep[f] = decided;
     }
   }
+  double total_area = 0;
   for (size_t f = 0; f < refined.tris.size(); ++f) {
     if (!(area[f] > 0)) continue;
+    total_area += area[f];
     if (keep[f] == 2) ++a.dropped_inside, keep[f] = 0;
+    else if (keep[f] == 3) ++a.dropped_sheet, a.sheet_area += area[f], keep[f] = 0;
     else if (keep[f] == 0) ++a.dropped_outside;
   }
+  if (total_area > 0) a.sheet_area /= total_area;
   // Coincident pieces (overlapping coplanar triangles, split to the same
   // triangle): one copy where they agree, none where they face each other.
   std::map<std::array<uint32_t, 3>, std::vector<size_t>> by_corners;

@@ -78,9 +78,16 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   s.detail = std::to_string(total) + " intersecting pairs remeshed exactly into " + std::to_string(a.pieces) +
              " pieces; kept " + std::to_string(a.kept) + " (" + std::to_string(a.flipped) + " flipped), dropped " +
              std::to_string(a.dropped_inside) + " inside, " + std::to_string(a.dropped_outside) + " outside, " +
-             std::to_string(a.dropped_coincident) + " coincident, " + std::to_string(a.dropped_degenerate) +
-             " degenerate, " + std::to_string(a.dropped_debris) + " in open debris (" + std::to_string(a.overruled) +
+             std::to_string(a.dropped_sheet) + " open-sheet, " + std::to_string(a.dropped_coincident) +
+             " coincident, " + std::to_string(a.dropped_degenerate) + " degenerate, " +
+             std::to_string(a.dropped_debris) + " in open debris (" + std::to_string(a.overruled) +
              " pieces decided by their patch's vote against their own probes)" + oriented;
+  // An open input (a range scan, a surface with large holes) is mostly
+  // sheet: the selection would throw most of it away. Leave it to the next
+  // fallback instead of returning a fragment of the input.
+  if (a.sheet_area > 0.05)
+    return Status(Error::kCheckFailed, "the arrangement would drop " + std::to_string(int(100 * a.sheet_area)) +
+                                           " % of the surface as open sheets that bound nothing (limit 5 %)");
   Work w = st.w;
   adopt(w, std::move(sel), st.tri_of);
   compact(w);

@@ -135,8 +135,9 @@ std::vector<RepairFallback> fallback_chain(RepairFallback f) {
 }
 
 // Runs the chain until one output verifies. A fallback that fails inside a
-// bridged library (kInternal) or runs out of time (kResourceLimit) in an
-// automatic chain hands over to the next.
+// bridged library (kInternal), runs out of time (kResourceLimit) or finds
+// the input outside what it can do (kCheckFailed) in an automatic chain
+// hands over to the next.
 Status run_fallbacks(const RepairState& st, RepairResult& res) {
   const std::vector<RepairFallback> chain = fallback_chain(st.o.fallback);
   if (chain.empty() || res.verify.passed()) return Status::ok();
@@ -145,7 +146,8 @@ Status run_fallbacks(const RepairState& st, RepairResult& res) {
   for (size_t i = 0; i < chain.size(); ++i) {
     const std::string name = to_string(chain[i]);
     Status r = fall_back(st, chain[i], local, res);
-    const bool next = r.error() == Error::kInternal || r.error() == Error::kResourceLimit;
+    const bool next =
+        r.error() == Error::kInternal || r.error() == Error::kResourceLimit || r.error() == Error::kCheckFailed;
     if (!r && !(automatic && next && i + 1 < chain.size())) return r;
     if (!r) {
       res.fallback_attempts.push_back(name + ": " + r.to_string());

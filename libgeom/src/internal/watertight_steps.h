@@ -114,6 +114,8 @@ struct ArrangementStats {
   size_t dropped_inside = 0, dropped_outside = 0, dropped_coincident = 0, dropped_degenerate = 0;
   size_t overruled = 0;
   size_t dropped_debris = 0;  ///< pieces of open components under 1e-3 of the area
+  size_t dropped_sheet = 0;   ///< pieces that bound nothing (both sides near 1/2: open sheets)
+  double sheet_area = 0;      ///< their area over the pieces' total area
 };
 /// Of the remeshed pieces (`source`: their input triangles), those with a
 /// winding number >= 3/4 on one side and <= 1/4 on the other (one vote per

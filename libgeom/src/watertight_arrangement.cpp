@@ -1,9 +1,10 @@
 // The arrangement fallback of geom::repair_watertight: resolve the
-// intersections exactly (autorefinement), then keep the pieces that
-// separate winding number >= 1/2 from < 1/2, oriented towards the outside.
-// Input triangles that no intersection splits survive as they were, so the
-// surface stays where it was fine; only the pieces inside the union (inner
-// walls, overlapping parts) and outside it (flaps) go.
+// intersections exactly (internal/repair_arrangement), then keep the pieces
+// with winding >= 3/4 on one side and <= 1/4 on the other, oriented towards
+// the outside. Input triangles that no intersection splits survive as they
+// were, so the surface stays where it was fine; only the pieces inside the
+// union (inner walls, overlapping parts), outside it (flaps) and open
+// sheets go.
 // Based on: Zhou, Grinspun, Zorin and Jacobson 2016 ("Mesh arrangements for
 // solid geometry"), with the fast winding numbers of Barill et al. 2018
 // (geom::WindingTree) in place of their exact cell labelling.
@@ -22,7 +23,7 @@
 namespace geom::detail {
 namespace {
 
-// Points at exactly equal coordinates become one (the autorefinement
+// Points at exactly equal coordinates become one (the remeshing
 // duplicates each intersection point per sheet).
 void weld_exact(Soup& s) {
   std::map<Vec3d, uint32_t> at;

@@ -181,7 +181,7 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& op
 enum class RepairFallback {
   kOff,          ///< none: the repaired mesh is returned as it is
   kAuto,         ///< kArrangement, then kAlphaWrap where that fails too
-  kArrangement,  ///< intersections resolved (autorefine), pieces selected by winding number: keeps the input's
+  kArrangement,  ///< intersections remeshed exactly, pieces selected by winding number: keeps the input's
                  ///< triangles
   kAlphaWrap,    ///< CGAL alpha_wrap_3 of the (partly repaired) input
   kVote,         ///< majority vote of the three parity voxelizations, then surface extraction

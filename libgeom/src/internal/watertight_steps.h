@@ -109,7 +109,7 @@ Status run_fallback(const RepairState& st, RepairFallback method, const Mesh& ba
 // --- watertight_arrangement.cpp ---
 
 struct ArrangementStats {
-  size_t pieces = 0;  ///< triangles after the autorefinement
+  size_t pieces = 0;  ///< triangles after the exact remeshing
   size_t kept = 0, flipped = 0;
   size_t dropped_inside = 0, dropped_outside = 0, dropped_coincident = 0, dropped_degenerate = 0;
   size_t overruled = 0;

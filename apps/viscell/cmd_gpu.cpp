@@ -165,16 +165,7 @@ class GpuVisibilityCommand : public Command {
     run.add_timing("upload", st.ms_upload);
     run.add_timing("draw", st.ms_draw);
     run.add_timing("readback", st.ms_readback);
-    if (!out_hidden_.empty()) {
-      StageTimer t(run, "write");
-      if (geom::Status s = write_hidden_map(out_hidden_, *map); !s) return fail(s);
-      run.add_output(out_hidden_, geom::lower_extension(out_hidden_));
-    }
-    if (!out_shadow_.empty()) {
-      StageTimer t(run, "write");
-      if (geom::Status s = write_shadow_image(out_shadow_, p, *map); !s) return fail(s);
-      run.add_output(out_shadow_, geom::lower_extension(out_shadow_));
-    }
+    if (geom::Status s = write_visibility_outputs(run, out_hidden_, out_shadow_, p, *map); !s) return fail(s);
     uint64_t hidden = 0;
     for (uint64_t w : map->bits) hidden += uint64_t(__builtin_popcountll(w));
     auto& r = run.report();

@@ -1,10 +1,12 @@
 // `viscell repair IN OUT`: watertightness diagnosis, repair, fallback and
 // verification (geom/watertight.h), with a JSON report.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include "cli.h"
 #include "geom/io.h"
+#include "geom/vec.h"
 #include "geom/watertight.h"
 #include "mesh_input.h"
 
@@ -139,6 +141,11 @@ class RepairCommand : public Command {
     run.add_timing("verify", res->verify_ms);
     r["steps"] = steps;
     r["fallback_used"] = res->fallback_used;
+    // A surface rebuilt from scratch is not the input's triangles: say so.
+    if (res->fallback_used == "alpha-wrap" || res->fallback_used == "vote" || res->fallback_used == "winding")
+      run.warn("repair_surface_replaced",
+               "the output is a new surface (" + res->fallback_used +
+                   "), not the input's triangles: its attributes (normals, UVs, colours, materials) are dropped");
     r["fallback_attempts"] = res->fallback_attempts;
     r["unchanged"] = res->unchanged;
     const auto& v = res->verify;
@@ -188,6 +195,17 @@ class RepairCommand : public Command {
                   passed ? "all checks passed" : "checks failed:", passed ? "" : "");
       for (const auto& f : v.failures()) std::printf("  failed: %s\n", f.c_str());
       if (!res->within_deviation) std::printf("  failed: deviation above --max-deviation\n");
+      if (!res->fallback_attempts.empty()) {
+        std::printf("  fallbacks:");
+        for (const auto& a : res->fallback_attempts) std::printf(" [%s]", a.c_str());
+        std::printf("\n");
+      }
+      if (res->hausdorff_in_to_out && res->hausdorff_out_to_in) {
+        const geom::Box3 box = geom::bounding_box(*mesh);
+        const double d = std::max(*res->hausdorff_in_to_out, *res->hausdorff_out_to_in);
+        std::printf("  distance to the input (sampled Hausdorff): %g, %.2g of the diagonal\n", d,
+                    d / geom::dist(box.min, box.max));
+      }
     }
     if (!passed) {
       std::string f;

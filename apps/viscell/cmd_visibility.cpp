@@ -352,6 +352,8 @@ geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string
   return geom::Status::ok();
 }
 
+namespace {
+
 geom::Status write_hidden_map(const std::string& path, const vis::HiddenMap& map) {
   if (geom::lower_extension(path) == "npy") {
     const uint64_t shape[3] = {uint64_t(map.height), uint64_t(map.width), uint64_t(map.words)};
@@ -381,6 +383,23 @@ geom::Status write_shadow_image(const std::string& path, const VisibilityProblem
     }
   }
   return vis::write_exr(path, img);
+}
+
+}  // namespace
+
+geom::Status write_visibility_outputs(Run& run, const std::string& hidden, const std::string& shadow,
+                                      const VisibilityProblem& p, const vis::HiddenMap& map) {
+  if (!hidden.empty()) {
+    StageTimer t(run, "write");
+    VISCELL_RETURN_IF_ERROR(write_hidden_map(hidden, map));
+    run.add_output(hidden, geom::lower_extension(hidden));
+  }
+  if (!shadow.empty()) {
+    StageTimer t(run, "write");
+    VISCELL_RETURN_IF_ERROR(write_shadow_image(shadow, p, map));
+    run.add_output(shadow, geom::lower_extension(shadow));
+  }
+  return geom::Status::ok();
 }
 
 namespace {
@@ -427,16 +446,7 @@ class VisibilityCommand : public Command {
                                          &st);
     }();
     if (!map) return fail(map.status());
-    if (!out_hidden_.empty()) {
-      StageTimer t(run, "write");
-      if (geom::Status s = write_hidden_map(out_hidden_, *map); !s) return fail(s);
-      run.add_output(out_hidden_, geom::lower_extension(out_hidden_));
-    }
-    if (!out_shadow_.empty()) {
-      StageTimer t(run, "write");
-      if (geom::Status s = write_shadow_image(out_shadow_, p, *map); !s) return fail(s);
-      run.add_output(out_shadow_, geom::lower_extension(out_shadow_));
-    }
+    if (geom::Status s = write_visibility_outputs(run, out_hidden_, out_shadow_, p, *map); !s) return fail(s);
     auto& r = run.report();
     if (!out_rays_.empty()) {
       StageTimer t(run, "rays");

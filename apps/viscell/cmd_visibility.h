@@ -71,11 +71,12 @@ geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArg
 /// .ply; empty = not asked) and that none is an input file.
 geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string& hidden, const std::string& shadow,
                                       const std::string& rays);
-/// --out-hidden: .npy (uint64 H × W × words) or .exr (UINT channels S0, S1, …).
-geom::Status write_hidden_map(const std::string& path, const vis::HiddenMap& map);
-/// --out-shadow: the fraction of visible samples (.exr FLOAT V, .png grey),
-/// RGB for a coloured source.
-geom::Status write_shadow_image(const std::string& path, const VisibilityProblem& p, const vis::HiddenMap& map);
+/// Writes the outputs asked for (empty path: not asked), each timed as
+/// "write" and listed in the report: --out-hidden .npy (uint64 H × W ×
+/// words) or .exr (UINT channels S0, S1, …); --out-shadow the fraction of
+/// visible samples (.exr FLOAT V, .png grey), RGB for a coloured source.
+geom::Status write_visibility_outputs(Run& run, const std::string& hidden, const std::string& shadow,
+                                      const VisibilityProblem& p, const vis::HiddenMap& map);
 /// The stats as a JSON object.
 nlohmann::json visibility_stats_json(const vis::VisibilityStats& s);
 /// The problem's description for the report: orientation, effective samples,

@@ -119,6 +119,7 @@ TEST(CliRepair, DefaultArrangementKeepsTheInputSurface) {
   auto w = repair("inner_wall/repair_cube_inner_wall.obj", process_dir().file("wall_auto.obj"), {"--fill-holes", "0"});
   ASSERT_EQ(w.r.exit_code, 0) << w.r.describe();
   EXPECT_EQ(w.j["fallback_used"], "arrangement");
+  EXPECT_TRUE(w.j["warnings"].empty());  // the input's own triangles: nothing replaced
   EXPECT_EQ(w.j["change"]["triangles"].get<int>(), 12);
   EXPECT_NEAR(w.j["change"]["volume_after"].get<double>(), 1.0, 1e-12);
   auto b = repair("self_intersecting/repair_two_boxes.off", process_dir().file("two_auto.off"), {});
@@ -151,6 +152,9 @@ TEST(CliRepair, OpenSheetByAlphaWrap) {
   ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
   EXPECT_EQ(o.j["fallback_used"], "alpha-wrap");
   EXPECT_LE(o.j["change"]["hausdorff_out_to_in"].get<double>(), 0.02 * std::sqrt(2.0) * 1.5);
+  // A rebuilt surface drops the input's attributes, and the report says so.
+  ASSERT_EQ(o.j["warnings"].size(), 1u);
+  EXPECT_EQ(o.j["warnings"][0]["code"], "repair_surface_replaced");
 }
 
 TEST(CliRepair, EmptyMeshIsBadInputAndNothingIsWritten) {

@@ -16,7 +16,6 @@
 /// order only; Barill et al.'s second-order terms would lower it).
 /// Floating point, deterministic (the same tree and order for any thread).
 
-#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>

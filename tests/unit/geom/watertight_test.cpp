@@ -321,6 +321,10 @@ geom::Result<geom::RepairResult> repaired_by(const Mesh& m, geom::RepairFallback
 TEST(RepairWatertight, ArrangementKeepsTheUnionOfIntersectingCubes) {
   Mesh m = box_between({0, 0, 0}, {2, 2, 2});
   append(m, box_between({1, 1, 1}, {3, 3, 3}));
+  // Per-vertex UVs and per-triangle materials, to see them carried over.
+  for (size_t v = 0; v < m.positions.size(); ++v) m.uvs.push_back({double(v), 0.5});
+  m.materials.resize(2);
+  for (size_t f = 0; f < m.triangles.size(); ++f) m.triangle_materials.push_back(f < 12 ? 0 : 1);
   auto o = fast_options();
   auto r = geom::repair_watertight(m, o);  // the default: auto
   ASSERT_TRUE(r) << r.status().to_string();
@@ -356,9 +360,18 @@ TEST(RepairWatertight, ArrangementKeepsTheUnionOfIntersectingCubes) {
     for (int d = 0; d < 3; ++d)
       at_zero |= m.positions[t[0]][d] == 0 && m.positions[t[1]][d] == 0 && m.positions[t[2]][d] == 0;
     if (!at_zero) continue;
-    for (const auto& u : r->mesh.triangles)
-      kept += r->mesh.positions[u[0]] == m.positions[t[0]] && r->mesh.positions[u[1]] == m.positions[t[1]] &&
-              r->mesh.positions[u[2]] == m.positions[t[2]];
+    for (size_t g = 0; g < r->mesh.triangles.size(); ++g) {
+      const auto& u = r->mesh.triangles[g];
+      if (r->mesh.positions[u[0]] == m.positions[t[0]] && r->mesh.positions[u[1]] == m.positions[t[1]] &&
+          r->mesh.positions[u[2]] == m.positions[t[2]]) {
+        ++kept;
+        // Their attributes come with them.
+        ASSERT_EQ(r->mesh.triangle_materials.size(), r->mesh.triangles.size());
+        EXPECT_EQ(r->mesh.triangle_materials[g], 0);
+        ASSERT_EQ(r->mesh.uvs.size(), r->mesh.positions.size());
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(r->mesh.uvs[u[size_t(k)]], m.uvs[t[size_t(k)]]);
+      }
+    }
   }
   EXPECT_EQ(kept, 6u);
 }

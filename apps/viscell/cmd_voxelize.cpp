@@ -13,8 +13,8 @@
 
 namespace cli {
 
-void add_voxelize_options(CLI::App& app, VoxelizeArgs& a) {
-  add_mesh_input(app, "mesh", a.mesh_path, a.in_format);
+void add_voxelize_options(CLI::App& app, VoxelizeArgs& a, bool with_mesh) {
+  if (with_mesh) add_mesh_input(app, "mesh", a.mesh_path, a.in_format);
   app.add_option("--res", a.res, "grid resolution: N, or NX NY NZ")->expected(1, 3)->capture_default_str();
   app.add_option("--bbox", a.bbox, "grid box XMIN YMIN ZMIN XMAX YMAX ZMAX (default: the mesh's bounding box)")
       ->expected(6);
@@ -89,6 +89,30 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
   options.slicing = *slicing;
   options.tile_size = a.tile_size;
   return geom::Status::ok();
+}
+
+geom::Result<vis::Slicemap> voxelize_for_command(Run& run, const VoxelizeArgs& a, const geom::Mesh& mesh,
+                                                 uint64_t extra_bytes, bool allow_local, const std::string& key) {
+  vis::GridSpec grid;
+  vis::VoxelizeOptions opt;
+  if (geom::Status s = resolve_voxelize_args(a, mesh, grid, opt); !s) return s;
+  if (!allow_local && opt.slicing != vis::Slicing::kUniform)
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--slicing local: this command combines neighbouring columns, whose local cells do not line "
+                        "up; use --slicing uniform");
+  const uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh.num_vertices(), mesh.num_triangles()) + extra_bytes;
+  if (geom::Status s = run.check_memory(est, "voxelization"); !s) return s;
+  vis::VoxelizeStats st;
+  opt.progress = run.progress_sink();
+  geom::Stopwatch clock;
+  auto sm = vis::voxelize(mesh, grid, opt, &st);
+  if (!sm) return sm.status();
+  run.add_timing(key.empty() ? "voxelize" : "voxelize_" + key, clock.ms());
+  warn_if_solid_of_open_mesh(mesh, opt.mode, run);
+  nlohmann::json& r = key.empty() ? run.report()["voxelization"] : run.report()["voxelization"][key];
+  report_voxelization(grid, opt, st, r);
+  r["estimated_bytes"] = est;
+  return sm;
 }
 
 void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options, const vis::VoxelizeStats& st,

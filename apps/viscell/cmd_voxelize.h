@@ -29,8 +29,17 @@ struct VoxelizeArgs {
   double near = 0, far = 0;
 };
 
-/// Declares the mesh positional and the grid / voxelization options.
-void add_voxelize_options(CLI::App& app, VoxelizeArgs& a);
+/// Declares the mesh positional (unless `with_mesh` is false: commands with
+/// several inputs declare their own) and the grid / voxelization options.
+void add_voxelize_options(CLI::App& app, VoxelizeArgs& a, bool with_mesh = true);
+
+/// The voxelization of a slicemap application (density, morph, csg, query):
+/// the grid and options of `a` for `mesh`, the memory estimate checked
+/// (`extra_bytes` for what the command adds), local slicing refused unless
+/// `allow_local`, a warning for a solid of an open mesh; timings and the
+/// voxelization's fields go into the report under `key` ("" = top level).
+geom::Result<vis::Slicemap> voxelize_for_command(Run& run, const VoxelizeArgs& a, const geom::Mesh& mesh,
+                                                 uint64_t extra_bytes, bool allow_local, const std::string& key = "");
 
 /// Builds the grid and options for `mesh` (kInvalidArgument for bad values;
 /// a perspective grid when --eye is given).

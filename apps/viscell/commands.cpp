@@ -14,6 +14,11 @@ std::unique_ptr<Command> make_visibility_command();
 std::unique_ptr<Command> make_simplify_command();
 std::unique_ptr<Command> make_gpu_command();
 std::unique_ptr<Command> make_validate_gpu_command();
+std::unique_ptr<Command> make_density_command();
+std::unique_ptr<Command> make_morph_command();
+std::unique_ptr<Command> make_csg_command();
+std::unique_ptr<Command> make_query_command();
+std::unique_ptr<Command> make_transmittance_command();
 
 std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
@@ -22,6 +27,11 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   c.push_back(make_validity_command());
   c.push_back(make_simplify_command());
   c.push_back(make_voxelize_command());
+  c.push_back(make_density_command());
+  c.push_back(make_morph_command());
+  c.push_back(make_csg_command());
+  c.push_back(make_transmittance_command());
+  c.push_back(make_query_command());
   c.push_back(make_check_command());
   c.push_back(make_repair_command());
   c.push_back(make_penumbra_command());

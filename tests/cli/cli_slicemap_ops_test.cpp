@@ -1,0 +1,199 @@
+// CLI tests of the slicemap applications (density, morph, csg, query,
+// transmittance) on real meshes of shared/data: every output is recomputed
+// from `viscell voxelize`'s .npy by the definitions written out here (sums
+// of 8 voxels, the kernel's voxels, voxel-wise Booleans), and the
+// --reference comparisons (CGAL exact volume and point-in-mesh, Embree
+// crossings) are held to measured error bounds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "run_command.h"
+#include "test_files.h"
+#include "test_paths.h"
+#include "vis/image_io.h"
+
+namespace {
+
+using nlohmann::json;
+using testing_cmd::run_command;
+using testing_files::TempDir;
+
+const std::string kSpot = testing_paths::shared("cad/spot.obj");
+const std::string kBunny = testing_paths::shared("scans/bunny-closed.off");
+const std::string kPine = testing_paths::shared("scenes/smallpine/scene.gltf");
+
+json run_json(std::vector<std::string> args, int want_exit = 0) {
+  args.insert(args.begin(), testing_paths::viscell());
+  args.push_back("--json");
+  auto r = run_command(args);
+  EXPECT_EQ(r.exit_code, want_exit) << r.describe();
+  return r.exit_code == want_exit && want_exit == 0 ? json::parse(r.out) : json();
+}
+
+std::vector<uint8_t> load_u8(const std::string& path, std::vector<uint64_t>* shape) {
+  auto a = vis::read_npy(path);
+  EXPECT_TRUE(a.is_ok()) << path;
+  if (!a.is_ok()) return {};
+  *shape = a->shape;
+  return *a->get<uint8_t>();
+}
+
+// The grid options shared by a voxelize run and the command under test.
+const std::vector<std::string> kGrid = {"--res", "66", "71", "129", "--axis", "x"};
+
+std::vector<std::string> with_grid(std::vector<std::string> a) {
+  a.insert(a.end(), kGrid.begin(), kGrid.end());
+  return a;
+}
+
+TEST(CliDensity, NpyEqualsTheSumOfEightVoxelsOfTheVoxelization) {
+  TempDir dir;
+  run_json(with_grid({"voxelize", kSpot, "--out", dir.file("v.npy")}));
+  const json r = run_json(with_grid({"density", kSpot, "--out", dir.file("d.npy"), "--normals", dir.file("n.npy")}));
+  std::vector<uint64_t> vs, ds;
+  const std::vector<uint8_t> v = load_u8(dir.file("v.npy"), &vs), d = load_u8(dir.file("d.npy"), &ds);
+  ASSERT_EQ(vs, (std::vector<uint64_t>{66, 71, 129}));
+  ASSERT_EQ(ds, (std::vector<uint64_t>{33, 36, 65}));
+  uint64_t total = 0;
+  for (uint64_t i = 0; i < ds[0]; ++i)
+    for (uint64_t j = 0; j < ds[1]; ++j)
+      for (uint64_t k = 0; k < ds[2]; ++k) {
+        int sum = 0;
+        for (uint64_t a = 2 * i; a < std::min(2 * i + 2, vs[0]); ++a)
+          for (uint64_t b = 2 * j; b < std::min(2 * j + 2, vs[1]); ++b)
+            for (uint64_t c = 2 * k; c < std::min(2 * k + 2, vs[2]); ++c) sum += v[(a * vs[1] + b) * vs[2] + c];
+        ASSERT_EQ(d[(i * ds[1] + j) * ds[2] + k], sum) << i << "," << j << "," << k;
+        total += sum;
+      }
+  EXPECT_EQ(r["sum"].get<uint64_t>(), total);
+  auto n = vis::read_npy(dir.file("n.npy"));
+  ASSERT_TRUE(n.is_ok());
+  EXPECT_EQ(n->shape, (std::vector<uint64_t>{33, 36, 65, 3}));
+  // Unit length or zero.
+  const auto& f = *n->get<float>();
+  for (size_t i = 0; i < f.size(); i += 3) {
+    const double l = std::sqrt(double(f[i]) * f[i] + double(f[i + 1]) * f[i + 1] + double(f[i + 2]) * f[i + 2]);
+    ASSERT_TRUE(l == 0 || std::fabs(l - 1) < 1e-6) << l;
+  }
+}
+
+TEST(CliMorph, ErosionAndDilationEqualTheKernelOnTheVoxelization) {
+  TempDir dir;
+  const std::vector<std::string> grid = {"--res", "40", "37", "70"};
+  auto g = [&](std::vector<std::string> a) {
+    a.insert(a.end(), grid.begin(), grid.end());
+    return a;
+  };
+  run_json(g({"voxelize", kBunny, "--out", dir.file("v.npy")}));
+  std::vector<uint64_t> s;
+  const std::vector<uint8_t> v = load_u8(dir.file("v.npy"), &s);
+  for (bool erode : {true, false}) {
+    const json r = run_json(g({"morph", kBunny, erode ? "--erode" : "--dilate", "1", "2", "3", "--out", dir.file("m.npy")}));
+    std::vector<uint64_t> ms;
+    const std::vector<uint8_t> m = load_u8(dir.file("m.npy"), &ms);
+    ASSERT_EQ(ms, s);
+    const int R[3] = {1, 2, 3};
+    uint64_t set = 0;
+    for (int i = 0; i < int(s[0]); ++i)
+      for (int j = 0; j < int(s[1]); ++j)
+        for (int k = 0; k < int(s[2]); ++k) {
+          bool all = true, any = false;
+          for (int a = i - R[0]; a <= i + R[0]; ++a)
+            for (int b = j - R[1]; b <= j + R[1]; ++b)
+              for (int c = k - R[2]; c <= k + R[2]; ++c) {
+                const bool in = a >= 0 && b >= 0 && c >= 0 && a < int(s[0]) && b < int(s[1]) && c < int(s[2]) &&
+                                v[(size_t(a) * s[1] + b) * s[2] + c];
+                all = all && in;
+                any = any || in;
+              }
+          const uint8_t want = erode ? all : any;
+          ASSERT_EQ(m[(size_t(i) * s[1] + j) * s[2] + k], want) << (erode ? "erode " : "dilate ") << i << "," << j;
+          set += want;
+        }
+    EXPECT_EQ(r["set_voxels"].get<uint64_t>(), set);
+  }
+  auto bad = run_command({testing_paths::viscell(), "morph", kBunny, "--erode", "1", "-1", "0"});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();  // a usage error (SPEC.md)
+  auto none = run_command({testing_paths::viscell(), "morph", kBunny});
+  EXPECT_EQ(none.exit_code, 1) << none.describe();
+}
+
+// The voxel volume of spot ∩ bunny (they overlap) converges to CGAL's exact
+// volume of the same intersection; identical meshes give an empty difference.
+TEST(CliCsg, IntersectionVolumeConvergesToTheExactCorefinement) {
+  double last = 1;
+  for (const char* res : {"64", "256"}) {
+    const json r = run_json({"csg", kSpot, kBunny, "--op", "intersection", "--res", res, "--reference"});
+    const double exact = r["reference"]["exact_volume"].get<double>();
+    EXPECT_GT(exact, 0.1);
+    const double rel = std::fabs(r["reference"]["relative_error"].get<double>());
+    EXPECT_LT(rel, 0.02) << res;
+    last = rel;
+  }
+  EXPECT_LT(last, 2e-3);
+  const json same = run_json({"csg", kSpot, kSpot, "--op", "difference", "--res", "96", "--reference"});
+  EXPECT_EQ(same["set_voxels"].get<uint64_t>(), 0u);
+  EXPECT_EQ(same["reference"]["exact_volume"].get<double>(), 0.0);
+}
+
+TEST(CliQuery, PointsAgreeWithExactInsideExceptWithinAVoxelOfTheSurface) {
+  TempDir dir;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> x(-0.5, 0.5), y(-0.75, 0.96), z(-0.7, 1.05);
+  std::string pts = "# x y z\n", segs;
+  for (int i = 0; i < 3000; ++i) pts += std::to_string(x(rng)) + " " + std::to_string(y(rng)) + " " + std::to_string(z(rng)) + "\n";
+  for (int i = 0; i < 1000; ++i)
+    segs += std::to_string(x(rng)) + "," + std::to_string(y(rng)) + "," + std::to_string(z(rng)) + "," +
+            std::to_string(x(rng)) + "," + std::to_string(y(rng)) + "," + std::to_string(z(rng)) + "\n";
+  ASSERT_TRUE(testing_files::write_bytes(dir.file("p.txt"), pts));
+  ASSERT_TRUE(testing_files::write_bytes(dir.file("s.txt"), segs));
+  const json p = run_json({"query", kSpot, "--res", "128", "--points", dir.file("p.txt"), "--reference"});
+  EXPECT_EQ(p["queries"].get<uint64_t>(), 3000u);
+  EXPECT_EQ(p["reference"]["mismatches_elsewhere"].get<uint64_t>(), 0u);
+  EXPECT_LT(p["reference"]["mismatch_rate"].get<double>(), 0.01);
+  const json s = run_json({"query", kSpot, "--res", "128", "--segments", dir.file("s.txt"), "--reference", "--out",
+                           dir.file("s.csv")});
+  const json& ref = s["reference"];
+  EXPECT_GT(ref["both_hit"].get<uint64_t>(), 300u);
+  // Crossings missed on the voxels: thin parts (horns, ears) a segment clips within a voxel.
+  EXPECT_LE(ref["only_embree"].get<uint64_t>(), ref["both_hit"].get<uint64_t>() / 100);
+  EXPECT_LT(ref["impact_distance_mean_voxel_diagonals"].get<double>(), 0.5);
+  auto bad = run_command({testing_paths::viscell(), "query", kSpot, "--points", dir.file("s.txt")});
+  EXPECT_EQ(bad.exit_code, 2) << bad.describe();  // six numbers per line where three are expected
+  EXPECT_NE(bad.err.find("s.txt:1"), std::string::npos) << bad.err;
+}
+
+// Transmittance of the small pine's foliage on a ground receiver from a point
+// light: the mismatch with Embree's surface counts falls with the slices.
+TEST(CliTransmittance, CellCountsApproachEmbreeSurfaceCountsWithMoreSlices) {
+  TempDir dir;
+  std::vector<double> rates;
+  for (const char* slices : {"32", "256"}) {
+    const json r = run_json({"transmittance", kPine, "--light-point", "60", "150", "40", "--receiver", "-60", "0",
+                             "-60", "120", "0", "0", "0", "0", "120", "--receiver-res", "96", "96", "--res", "256",
+                             "256", slices, "--reference", "--out", dir.file("t.exr")});
+    rates.push_back(r["reference"]["mismatch_rate"].get<double>());
+    EXPECT_GT(r["fully_lit"].get<uint64_t>(), 96u * 96 / 2);  // the shadow covers part of the ground
+    EXPECT_LT(r["fully_lit"].get<uint64_t>(), 96u * 96);
+    // Cells never exceed the surfaces crossed by much: a cell holds at least one surface.
+    EXPECT_GT(r["mean_transmittance"].get<double>(), 0.5);
+  }
+  EXPECT_LT(rates[1], rates[0]);
+  EXPECT_LT(rates[1], 0.07);  // measured 0.053 (256² columns: two leaves in one column cell)
+  auto img = vis::read_exr(dir.file("t.exr"));
+  ASSERT_TRUE(img.is_ok());
+  EXPECT_EQ(img->width, 96);
+  const json d = run_json({"transmittance", kPine, "--light-dir", "-0.3", "-1", "-0.2", "--receiver", "-60", "0",
+                           "-60", "120", "0", "0", "0", "0", "120", "--receiver-res", "64", "64", "--reference"});
+  EXPECT_LT(d["reference"]["mismatch_rate"].get<double>(), 0.05);
+  auto inside = run_command({testing_paths::viscell(), "transmittance", kPine, "--light-point", "0", "30", "0",
+                             "--receiver", "-60", "0", "-60", "120", "0", "0", "0", "0", "120"});
+  EXPECT_EQ(inside.exit_code, 1) << inside.describe();  // a light inside the scene's box
+}
+
+}  // namespace

@@ -44,3 +44,9 @@ if(TARGET vis_gl)
   target_compile_definitions(llvmpipe_rules PRIVATE GL_GLEXT_PROTOTYPES
                              VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 endif()
+
+# Slicemap applications (issue 19): density, morphology and CSG against their
+# naive references and CGAL's exact volume, in one run.
+add_executable(slicemap_ops_bench slicemap_ops.cpp)
+target_link_libraries(slicemap_ops_bench PRIVATE vis viscell_check geom TBB::tbb viscell_flags)
+target_compile_definitions(slicemap_ops_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -8,6 +8,8 @@
 //  3. CSG: spot ∩ bunny volume error against CGAL's exact corefinement,
 //     against resolution, with the time of both.
 // Usage: slicemap_ops [--reps N]   (medians of N runs, default 5)
+#include "vis/slicemap_ops.h"
+
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -20,7 +22,6 @@
 #include "check/slicemap_ops_check.h"
 #include "geom/io.h"
 #include "geom/stopwatch.h"
-#include "vis/slicemap_ops.h"
 
 namespace {
 
@@ -116,8 +117,10 @@ int main(int argc, char** argv) {
     else std::printf("| %d³ | %.2f | (not run) | — | %s |\n", n, ours, thesis);
   }
 
-  std::printf("\n## Erosion (spot, solid), median of %d\n\n| grid | radius | ours ms | naive ms | naive / ours |\n|---|---|---|---|---|\n",
-              reps);
+  std::printf(
+      "\n## Erosion (spot, solid), median of %d\n\n| grid | radius | ours ms | naive ms | naive / ours "
+      "|\n|---|---|---|---|---|\n",
+      reps);
   for (int n : {128, 512}) {
     const vis::Slicemap s = voxelize_or_exit(spot, vis::grid_around(spot, {n, n, n}));
     for (int rad : {1, 4}) {
@@ -136,9 +139,12 @@ int main(int argc, char** argv) {
 
   std::printf("\n## CSG volume: spot ∩ bunny-closed against CGAL's exact corefinement\n\n");
   double exact = 0;
-  const double cgal_ms = median_ms(1, [&] { exact = *check::exact_boolean_volume(spot, bunny, vis::CsgOp::kIntersection); });
+  const double cgal_ms =
+      median_ms(1, [&] { exact = *check::exact_boolean_volume(spot, bunny, vis::CsgOp::kIntersection); });
   std::printf("exact volume %.9g, CGAL Epeck corefinement %.0f ms\n\n", exact, cgal_ms);
-  std::printf("| grid | voxelize both + combine + count ms | volume | relative error | CGAL / ours time |\n|---|---|---|---|---|\n");
+  std::printf(
+      "| grid | voxelize both + combine + count ms | volume | relative error | CGAL / ours time "
+      "|\n|---|---|---|---|---|\n");
   geom::Mesh both = spot;
   both.positions.insert(both.positions.end(), bunny.positions.begin(), bunny.positions.end());
   both.triangles.clear();

@@ -23,7 +23,8 @@ geom::Status write_density_exr(const std::string& path, const vis::DensityMap& d
   for (int c = 0; c < channels; ++c) {
     std::vector<uint32_t> values(pixels);
     for (int v = 0; v < d.height(); ++v)
-      for (int u = 0; u < d.width(); ++u) values[size_t(v) * d.width() + u] = uint32_t(d.column(u, v)[c / 2] >> (32 * (c & 1)));
+      for (int u = 0; u < d.width(); ++u)
+        values[size_t(v) * d.width() + u] = uint32_t(d.column(u, v)[c / 2] >> (32 * (c & 1)));
     img.add_channel("D" + std::to_string(c), vis::PixelType::kUint).u = std::move(values);
   }
   return vis::write_exr(path, img);
@@ -54,7 +55,8 @@ class DensityCommand : public Command {
     if (ext == "exr" && kernel_ != 2)
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out .exr holds the 4-bit layout of --kernel 2"));
     if (!normals_out_.empty() && next != "npy")
-      return fail(geom::Status(geom::Error::kInvalidArgument, "--normals '" + normals_out_ + "': expected a .npy file"));
+      return fail(
+          geom::Status(geom::Error::kInvalidArgument, "--normals '" + normals_out_ + "': expected a .npy file"));
     if (!normals_out_.empty() && kernel_ != 2)
       return fail(geom::Status(geom::Error::kInvalidArgument, "--normals: computed from the --kernel 2 density"));
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
@@ -63,8 +65,8 @@ class DensityCommand : public Command {
     vis::VoxelizeOptions o0;
     if (geom::Status s = resolve_voxelize_args(args_, *mesh, g0, o0); !s) return fail(s);
     const uint64_t half = (g0.voxel_count() + 7) / 8;
-    const uint64_t extra = half / 2 + (out_.empty() ? 0 : half * (kernel_ > 4 ? 4 : 1)) +
-                           (normals_out_.empty() ? 0 : half * 12);
+    const uint64_t extra =
+        half / 2 + (out_.empty() ? 0 : half * (kernel_ > 4 ? 4 : 1)) + (normals_out_.empty() ? 0 : half * 12);
     auto sm = voxelize_for_command(run, args_, *mesh, extra, /*allow_local=*/false);
     if (!sm) return fail(sm.status());
     auto& r = run.report();

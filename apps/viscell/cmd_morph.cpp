@@ -20,8 +20,8 @@ class MorphCommand : public Command {
                              "keep a voxel iff every voxel within ±RX, ±RY, ±RZ of it is set (outside the grid is "
                              "empty)")
                   ->expected(3);
-    auto* d = app.add_option("--dilate", dilate_, "set a voxel iff any voxel within ±RX, ±RY, ±RZ of it is set")
-                  ->expected(3);
+    auto* d =
+        app.add_option("--dilate", dilate_, "set a voxel iff any voxel within ±RX, ±RY, ±RZ of it is set")->expected(3);
     e->excludes(d);
     app.add_option("--out", out_, "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout)");
   }

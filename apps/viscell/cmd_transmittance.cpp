@@ -46,8 +46,8 @@ class TransmittanceCommand : public Command {
   const char* summary() const override { return "transmittance shadow maps: filled cells towards a light"; }
   void add_options(CLI::App& app) override {
     add_mesh_input(app, "scene", scene_, in_format_, "semi-transparent geometry (leaves, hair, glass)");
-    auto* lp = app.add_option("--light-point", light_point_, "point light X Y Z (outside the geometry's box)")
-                   ->expected(3);
+    auto* lp =
+        app.add_option("--light-point", light_point_, "point light X Y Z (outside the geometry's box)")->expected(3);
     auto* ld = app.add_option("--light-dir", light_dir_, "directional light: direction DX DY DZ the light travels")
                    ->expected(3);
     lp->excludes(ld);
@@ -83,8 +83,9 @@ class TransmittanceCommand : public Command {
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out with --receiver: expected a .exr or .png file"));
     if (receiver_res_[0] < 1 || receiver_res_[1] < 1 || receiver_res_[0] > 16384 || receiver_res_[1] > 16384)
       return fail(geom::Status(geom::Error::kInvalidArgument, "--receiver-res W H must be in [1, 16384]"));
-    const std::array<int, 3> res = res_.size() == 1 ? std::array<int, 3>{res_[0], res_[0], res_[0]}
-                                                    : std::array<int, 3>{res_[0], res_[1], res_.size() > 2 ? res_[2] : 128};
+    const std::array<int, 3> res = res_.size() == 1
+                                       ? std::array<int, 3>{res_[0], res_[0], res_[0]}
+                                       : std::array<int, 3>{res_[0], res_[1], res_.size() > 2 ? res_[2] : 128};
     // The query points, read before the scene so a bad list fails fast.
     std::vector<Vec3d> pts;
     if (!points_.empty()) {
@@ -187,7 +188,8 @@ class TransmittanceCommand : public Command {
       std::vector<check::Segment> segs(pts.size());
       for (size_t i = 0; i < pts.size(); ++i) {
         segs[i].a = pts[i];
-        segs[i].b = point_light ? L : geom::sub(pts[i], geom::scale(lf.w, far + geom::norm(geom::sub(pts[i], box.min))));
+        segs[i].b =
+            point_light ? L : geom::sub(pts[i], geom::scale(lf.w, far + geom::norm(geom::sub(pts[i], box.min))));
       }
       embree = check::embree_crossings(*ref, segs);
       run.add_timing("reference", ref_clock.ms());
@@ -226,7 +228,8 @@ class TransmittanceCommand : public Command {
         img.height = receiver_res_[1];
         img.add_channel("T", vis::PixelType::kFloat).f = trans;
         img.add_channel("N", vis::PixelType::kFloat).f = std::vector<float>(cells.begin(), cells.end());
-        if (reference_) img.add_channel("E", vis::PixelType::kFloat).f = std::vector<float>(embree.begin(), embree.end());
+        if (reference_)
+          img.add_channel("E", vis::PixelType::kFloat).f = std::vector<float>(embree.begin(), embree.end());
         s = vis::write_exr(out_, img);
       } else {
         vis::PngImage img;

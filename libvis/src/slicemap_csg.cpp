@@ -92,7 +92,7 @@ geom::Result<double> slicemap_surface_area(const Slicemap& s) {
                         "the surface-area estimate needs an orthographic grid with uniform slicing");
   const int W = s.width(), H = s.height(), D = s.depth(), words = s.words_per_column();
   const int axes[3] = {g.u_axis(), g.v_axis(), g.axis};  // image axis → world axis
-  double face_area[3], cell[3];                           // per image axis: face area, cell size
+  double face_area[3], cell[3];                          // per image axis: face area, cell size
   for (int c = 0; c < 3; ++c) {
     cell[c] = g.cell_size(axes[c]);
     face_area[c] = g.cell_size(axes[(c + 1) % 3]) * g.cell_size(axes[(c + 2) % 3]);
@@ -120,7 +120,8 @@ geom::Result<double> slicemap_surface_area(const Slicemap& s) {
     double acc = 0;
     auto add_faces = [&](const uint64_t* mask, int u, int image_axis) {
       for (int w = 0; w < words; ++w)
-        for (uint64_t x = mask[w]; x; x &= x - 1) acc += face_area[image_axis] * weight(u, v, w * 64 + __builtin_ctzll(x), image_axis);
+        for (uint64_t x = mask[w]; x; x &= x - 1)
+          acc += face_area[image_axis] * weight(u, v, w * 64 + __builtin_ctzll(x), image_axis);
     };
     std::vector<uint64_t> m(words);
     for (int u = 0; u < W; ++u) {

@@ -128,7 +128,8 @@ geom::Result<BoxDensity> box_density(const Slicemap& s, int levels) {
           uint32_t sum = 0;
           for (int a = 2 * i; a < std::min(2 * i + 2, r[0]); ++a)
             for (int c = 2 * j; c < std::min(2 * j + 2, r[1]); ++c)
-              for (int e = 2 * k; e < std::min(2 * k + 2, r[2]); ++e) sum += b.values[(size_t(a) * r[1] + c) * r[2] + e];
+              for (int e = 2 * k; e < std::min(2 * k + 2, r[2]); ++e)
+                sum += b.values[(size_t(a) * r[1] + c) * r[2] + e];
           next[(size_t(i) * h[1] + j) * h[2] + k] = uint16_t(sum);
         }
     });

@@ -100,8 +100,7 @@ geom::Result<Slicemap> morphology(const Slicemap& s, MorphOp op, std::array<int,
   if (s.slicing() != Slicing::kUniform)
     return geom::Status(geom::Error::kUnsupported, "morphology needs uniform slicing");
   for (int a = 0; a < 3; ++a)
-    if (radius[a] < 0)
-      return geom::Status(geom::Error::kInvalidArgument, "morphology: kernel radii must be ≥ 0");
+    if (radius[a] < 0) return geom::Status(geom::Error::kInvalidArgument, "morphology: kernel radii must be ≥ 0");
   const GridSpec& g = s.grid();
   const int W = s.width(), H = s.height(), D = s.depth(), words = s.words_per_column();
   // A radius beyond the grid acts as the grid's size (every window then holds all or outside cells).

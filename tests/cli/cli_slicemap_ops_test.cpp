@@ -93,7 +93,8 @@ TEST(CliMorph, ErosionAndDilationEqualTheKernelOnTheVoxelization) {
   std::vector<uint64_t> s;
   const std::vector<uint8_t> v = load_u8(dir.file("v.npy"), &s);
   for (bool erode : {true, false}) {
-    const json r = run_json(g({"morph", kBunny, erode ? "--erode" : "--dilate", "1", "2", "3", "--out", dir.file("m.npy")}));
+    const json r =
+        run_json(g({"morph", kBunny, erode ? "--erode" : "--dilate", "1", "2", "3", "--out", dir.file("m.npy")}));
     std::vector<uint64_t> ms;
     const std::vector<uint8_t> m = load_u8(dir.file("m.npy"), &ms);
     ASSERT_EQ(ms, s);
@@ -146,7 +147,8 @@ TEST(CliQuery, PointsAgreeWithExactInsideExceptWithinAVoxelOfTheSurface) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> x(-0.5, 0.5), y(-0.75, 0.96), z(-0.7, 1.05);
   std::string pts = "# x y z\n", segs;
-  for (int i = 0; i < 3000; ++i) pts += std::to_string(x(rng)) + " " + std::to_string(y(rng)) + " " + std::to_string(z(rng)) + "\n";
+  for (int i = 0; i < 3000; ++i)
+    pts += std::to_string(x(rng)) + " " + std::to_string(y(rng)) + " " + std::to_string(z(rng)) + "\n";
   for (int i = 0; i < 1000; ++i)
     segs += std::to_string(x(rng)) + "," + std::to_string(y(rng)) + "," + std::to_string(z(rng)) + "," +
             std::to_string(x(rng)) + "," + std::to_string(y(rng)) + "," + std::to_string(z(rng)) + "\n";
@@ -156,8 +158,8 @@ TEST(CliQuery, PointsAgreeWithExactInsideExceptWithinAVoxelOfTheSurface) {
   EXPECT_EQ(p["queries"].get<uint64_t>(), 3000u);
   EXPECT_EQ(p["reference"]["mismatches_elsewhere"].get<uint64_t>(), 0u);
   EXPECT_LT(p["reference"]["mismatch_rate"].get<double>(), 0.01);
-  const json s = run_json({"query", kSpot, "--res", "128", "--segments", dir.file("s.txt"), "--reference", "--out",
-                           dir.file("s.csv")});
+  const json s = run_json(
+      {"query", kSpot, "--res", "128", "--segments", dir.file("s.txt"), "--reference", "--out", dir.file("s.csv")});
   const json& ref = s["reference"];
   EXPECT_GT(ref["both_hit"].get<uint64_t>(), 300u);
   // Crossings missed on the voxels: thin parts (horns, ears) a segment clips within a voxel.
@@ -174,9 +176,32 @@ TEST(CliTransmittance, CellCountsApproachEmbreeSurfaceCountsWithMoreSlices) {
   TempDir dir;
   std::vector<double> rates;
   for (const char* slices : {"32", "256"}) {
-    const json r = run_json({"transmittance", kPine, "--light-point", "60", "150", "40", "--receiver", "-60", "0",
-                             "-60", "120", "0", "0", "0", "0", "120", "--receiver-res", "96", "96", "--res", "256",
-                             "256", slices, "--reference", "--out", dir.file("t.exr")});
+    const json r = run_json({"transmittance",
+                             kPine,
+                             "--light-point",
+                             "60",
+                             "150",
+                             "40",
+                             "--receiver",
+                             "-60",
+                             "0",
+                             "-60",
+                             "120",
+                             "0",
+                             "0",
+                             "0",
+                             "0",
+                             "120",
+                             "--receiver-res",
+                             "96",
+                             "96",
+                             "--res",
+                             "256",
+                             "256",
+                             slices,
+                             "--reference",
+                             "--out",
+                             dir.file("t.exr")});
     rates.push_back(r["reference"]["mismatch_rate"].get<double>());
     EXPECT_GT(r["fully_lit"].get<uint64_t>(), 96u * 96 / 2);  // the shadow covers part of the ground
     EXPECT_LT(r["fully_lit"].get<uint64_t>(), 96u * 96);
@@ -188,8 +213,9 @@ TEST(CliTransmittance, CellCountsApproachEmbreeSurfaceCountsWithMoreSlices) {
   auto img = vis::read_exr(dir.file("t.exr"));
   ASSERT_TRUE(img.is_ok());
   EXPECT_EQ(img->width, 96);
-  const json d = run_json({"transmittance", kPine, "--light-dir", "-0.3", "-1", "-0.2", "--receiver", "-60", "0",
-                           "-60", "120", "0", "0", "0", "0", "120", "--receiver-res", "64", "64", "--reference"});
+  const json d = run_json(
+      {"transmittance", kPine, "--light-dir", "-0.3", "-1", "-0.2", "--receiver",     "-60", "0",  "-60",
+       "120",           "0",   "0",           "0",    "0",  "120",  "--receiver-res", "64",  "64", "--reference"});
   EXPECT_LT(d["reference"]["mismatch_rate"].get<double>(), 0.05);
   auto inside = run_command({testing_paths::viscell(), "transmittance", kPine, "--light-point", "0", "30", "0",
                              "--receiver", "-60", "0", "-60", "120", "0", "0", "0", "0", "120"});

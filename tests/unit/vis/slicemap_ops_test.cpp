@@ -32,7 +32,7 @@ vis::GridSpec grid(std::array<int, 3> res, int axis = 2, Vec3d lo = {0, 0, 0}, V
 }
 
 // Sizes around the 64-bit words and the halving: 1, 2^k − 1, 2^k, 2^k + 1.
-const std::vector<std::array<int, 3>> kSizes = {{1, 1, 1},  {3, 5, 63}, {4, 4, 64}, {5, 3, 65},   {2, 7, 127},
+const std::vector<std::array<int, 3>> kSizes = {{1, 1, 1},   {3, 5, 63}, {4, 4, 64}, {5, 3, 65},  {2, 7, 127},
                                                 {7, 2, 129}, {9, 9, 1},  {6, 5, 33}, {3, 3, 200}, {1, 8, 128}};
 
 std::vector<uint8_t> dense_of(const vis::DensityMap& d) { return d.to_dense(); }
@@ -175,7 +175,7 @@ TEST(SlicemapNormals, PointOutwardOnASphere) {
 
 TEST(SlicemapMorphology, EqualsTheNaiveKernelOnRandomGrids) {
   uint32_t seed = 7;
-  const std::vector<std::array<int, 3>> radii = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1},  {1, 2, 3},
+  const std::vector<std::array<int, 3>> radii = {{0, 0, 0}, {1, 0, 0},  {0, 1, 0}, {0, 0, 1}, {1, 2, 3},
                                                  {2, 2, 2}, {0, 0, 70}, {5, 0, 0}, {3, 1, 64}};
   for (const auto& res : {std::array<int, 3>{6, 5, 130}, std::array<int, 3>{3, 7, 63}, std::array<int, 3>{4, 4, 1},
                           std::array<int, 3>{5, 6, 65}})
@@ -187,8 +187,8 @@ TEST(SlicemapMorphology, EqualsTheNaiveKernelOnRandomGrids) {
           ASSERT_TRUE(got.is_ok());
           const std::vector<uint8_t> dense = got->to_dense();
           ASSERT_EQ(dense, brute::morphology(s, erode, rad))
-              << (erode ? "erode" : "dilate") << " r " << rad[0] << "," << rad[1] << "," << rad[2] << " res "
-              << res[0] << "x" << res[1] << "x" << res[2] << " axis " << axis;
+              << (erode ? "erode" : "dilate") << " r " << rad[0] << "," << rad[1] << "," << rad[2] << " res " << res[0]
+              << "x" << res[1] << "x" << res[2] << " axis " << axis;
           // Nothing past the column's depth.
           EXPECT_EQ(got->count_set(), uint64_t(std::count(dense.begin(), dense.end(), 1)));
         }

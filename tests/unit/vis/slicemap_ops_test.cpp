@@ -80,6 +80,24 @@ TEST(SlicemapDensity, EqualsTheNaiveSumOnVoxelizedRealMeshes) {
   }
 }
 
+// A wall 0.3 voxels thick between voxel centres: solid mode loses it (the
+// thesis' remark), conservative-solid keeps it, and so do its density and volume.
+TEST(SlicemapDensity, ThinWallsSurviveInConservativeModes) {
+  const geom::Mesh wall = test_meshes::box({0.2, 0.2, 0.501}, {0.6, 0.6, 0.3 / 32});
+  const vis::GridSpec g = grid({32, 32, 32});
+  vis::VoxelizeOptions opt;
+  auto solid = vis::voxelize(wall, g, opt);
+  opt.mode = vis::VoxelMode::kConservativeSolid;
+  auto cons = vis::voxelize(wall, g, opt);
+  ASSERT_TRUE(solid.is_ok() && cons.is_ok());
+  EXPECT_EQ(solid->count_set(), 0u);
+  EXPECT_GE(cons->count_set(), 19u * 19);  // the wall's columns, at least one cell each
+  auto d = vis::density_map(*cons);
+  ASSERT_TRUE(d.is_ok());
+  EXPECT_EQ(d->sum(), cons->count_set());
+  EXPECT_GT(vis::slicemap_volume(*cons), 0.6 * 0.6 * 0.3 / 32);  // an overestimate, never zero
+}
+
 TEST(SlicemapDensity, LocalSlicingIsRefused) {
   const geom::Mesh m = test_meshes::unit_cube();
   vis::VoxelizeOptions opt;

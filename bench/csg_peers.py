@@ -77,7 +77,8 @@ def main():
     print(f"spot ∩ bunny-closed: exact volume {exact:.9g} (CGAL Epeck corefinement, {cgal_ms:.0f} ms)\n")
     print("| method | time ms (median) | volume | relative error | time / Manifold |")
     print("|---|---|---|---|---|")
-    print(f"| Manifold {manifold3d.__version__ if hasattr(manifold3d, '__version__') else '4.0.0'} (float32 mesh) "
+    from importlib.metadata import version
+    print(f"| Manifold {version('manifold3d')} (float32 mesh) "
           f"| {man_ms:.1f} | {vol:.6f} | {(vol - exact) / exact:.2e} | 1 |")
     for res in (64, 128, 256, 512):
         ts, v = [], 0.0

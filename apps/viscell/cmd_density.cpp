@@ -77,8 +77,9 @@ class DensityCommand : public Command {
       if (!d) return fail(d.status());
       run.add_timing("density", clock.ms());
       std::vector<uint64_t> histogram(9, 0);
-      const std::vector<uint8_t> dense = d->to_dense();
-      for (uint8_t x : dense) ++histogram[x];
+      for (int v = 0; v < d->height(); ++v)
+        for (int u = 0; u < d->width(); ++u)
+          for (int c = 0; c < d->depth(); ++c) ++histogram[d->at(u, v, c)];
       r["shape"] = d->res();
       r["histogram"] = histogram;
       r["sum"] = d->sum();
@@ -86,7 +87,8 @@ class DensityCommand : public Command {
         StageTimer t(run, "write");
         const std::array<int, 3> res = d->res();
         const std::vector<uint64_t> shape{uint64_t(res[0]), uint64_t(res[1]), uint64_t(res[2])};
-        geom::Status s = ext == "npy" ? vis::write_npy<uint8_t>(out_, shape, dense) : write_density_exr(out_, *d);
+        geom::Status s =
+            ext == "npy" ? vis::write_npy<uint8_t>(out_, shape, d->to_dense()) : write_density_exr(out_, *d);
         if (!s) return fail(s);
       }
       if (!normals_out_.empty()) {

@@ -24,10 +24,17 @@ bool cell_set(const Slicemap& s, const std::array<int, 3>& ijk) {
 
 }  // namespace
 
+namespace {
+// A perspective grid's slice coordinate of the eye plane (c_z = 0): points at or behind it are not in any column.
+bool behind_eye(const GridSpec& g, const geom::Vec3d& q) {
+  return g.perspective && q[2] <= -g.near * (double(g.res[2]) / (g.far - g.near));
+}
+}  // namespace
+
 bool inside(const Slicemap& s, const geom::Vec3d& p) {
   const GridSpec& g = s.grid();
-  if (g.perspective && g.frame().to_camera(p)[2] <= 0) return false;
   const geom::Vec3d q = g.to_grid_space(p);  // (u, v, slice)
+  if (behind_eye(g, q)) return false;
   const int u = int(std::floor(q[0])), v = int(std::floor(q[1]));
   if (!(q[0] >= 0 && q[1] >= 0 && u < s.width() && v < s.height())) return false;
   double t = q[2];
@@ -114,8 +121,8 @@ geom::Result<SegmentCrossing> first_crossing(const Slicemap& s, const geom::Vec3
 
 int filled_cells_before(const Slicemap& s, const geom::Vec3d& p) {
   const GridSpec& g = s.grid();
-  if (g.perspective && g.frame().to_camera(p)[2] <= 0) return 0;
   const geom::Vec3d q = g.to_grid_space(p);
+  if (behind_eye(g, q)) return 0;
   const int u = int(std::floor(q[0])), v = int(std::floor(q[1]));
   if (!(q[0] >= 0 && q[1] >= 0 && u < s.width() && v < s.height())) return 0;
   const int N = s.depth();

@@ -205,8 +205,9 @@ TEST(CliTransmittance, CellCountsApproachEmbreeSurfaceCountsWithMoreSlices) {
     rates.push_back(r["reference"]["mismatch_rate"].get<double>());
     EXPECT_GT(r["fully_lit"].get<uint64_t>(), 96u * 96 / 2);  // the shadow covers part of the ground
     EXPECT_LT(r["fully_lit"].get<uint64_t>(), 96u * 96);
-    // Cells never exceed the surfaces crossed by much: a cell holds at least one surface.
-    EXPECT_GT(r["mean_transmittance"].get<double>(), 0.5);
+    // Most of the ground is lit or behind few leaves (measured 0.81 at both slice counts).
+    EXPECT_GT(r["mean_transmittance"].get<double>(), 0.7);
+    EXPECT_LT(r["mean_transmittance"].get<double>(), 0.95);
   }
   EXPECT_LT(rates[1], rates[0]);
   EXPECT_LT(rates[1], 0.07);  // measured 0.053 (256² columns: two leaves in one column cell)

@@ -281,7 +281,6 @@ TEST(SlicemapMeasures, VolumeAndAreaConvergeOnASphereAndABox) {
     vol += geom::dot(a, geom::cross(b, c)) / 6;
     area += geom::norm(geom::cross(geom::sub(b, a), geom::sub(c, a))) / 2;
   }
-  double last_area_error = 1;
   for (int n : {64, 128}) {
     const vis::GridSpec g = grid({n, n, n}, 2, {-1.05, -1.05, -1.05}, {1.05, 1.05, 1.05});
     auto s = vis::voxelize(sphere, g);
@@ -293,9 +292,7 @@ TEST(SlicemapMeasures, VolumeAndAreaConvergeOnASphereAndABox) {
     const double area_error = std::fabs(*a / area - 1);
     EXPECT_LT(area_error, 0.03) << n << ": " << *a << " vs " << area;
     std::printf("sphere %d^3: volume error %.2e, area error %.2e\n", n, v / vol - 1, *a / area - 1);
-    last_area_error = area_error;
   }
-  EXPECT_LT(last_area_error, 0.03);
   // An axis-aligned box: the volume is exact; the area loses (2 − √2)·h per unit length of edge
   // (edge voxels see a diagonal normal), an O(h) bias: halving h halves the error.
   const geom::Mesh box = test_meshes::box({0.1, 0.2, 0.3}, {0.5, 0.4, 0.2});

@@ -97,13 +97,34 @@ int main(int argc, char** argv) {
   const geom::Mesh spot = load("cad/spot.obj"), bunny = load("scans/bunny-closed.off");
 
   std::printf("## Density map (dragon_vrip_res2, solid, axis z), median of %d\n\n", reps);
-  std::printf("| grid | bit-parallel ms | naive ms | naive / ours | thesis GPU 2008 |\n|---|---|---|---|---|\n");
+  std::printf(
+      "| grid | bit-parallel ms | baseline x86-64 ms | AVX2 / baseline | naive ms | naive / ours | thesis GPU 2008 "
+      "|\n|---|---|---|---|---|---|---|\n");
+  const bool have_avx2 = vis::detail::use_avx2_density(true);
   for (int n : {128, 512, 1024}) {
     const vis::Slicemap s = voxelize_or_exit(dragon, vis::grid_around(dragon, {n, n, n}));
-    uint64_t sum = 0;
-    const double ours = median_ms(reps, [&] { sum = vis::density_map(s)->sum(); });
-    if (sum != s.count_set()) {
-      std::fprintf(stderr, "density sum %llu != set voxels\n", (unsigned long long)sum);
+    // Timed: the density map alone, into fresh memory (freed after the timing, as a caller keeps it);
+    // the two builds alternate, so that neither gets the colder memory.
+    std::vector<double> base_ms, avx2_ms;
+    uint64_t sum = 0, base_sum = 0;
+    for (int rep = 0; rep < reps; ++rep)
+      for (bool avx2 : {false, true}) {
+        if (avx2 && !have_avx2) continue;
+        vis::detail::use_avx2_density(avx2);
+        geom::Stopwatch clock;
+        auto d = vis::density_map(s);
+        (avx2 ? avx2_ms : base_ms).push_back(clock.ms());
+        (avx2 ? sum : base_sum) = d->sum();
+      }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    const double base = median(base_ms), ours = have_avx2 ? median(avx2_ms) : base;
+    if (!have_avx2) sum = base_sum;
+    if (sum != s.count_set() || base_sum != sum) {
+      std::fprintf(stderr, "density sum %llu (baseline %llu) != set voxels\n", (unsigned long long)sum,
+                   (unsigned long long)base_sum);
       return 3;
     }
     double naive = -1;
@@ -113,9 +134,12 @@ int main(int argc, char** argv) {
       if (nsum != sum) return 3;
     }
     const char* thesis = n == 512 ? "0.9 ms" : n == 1024 ? "6.5 ms" : "—";
-    if (naive > 0) std::printf("| %d³ | %.2f | %.1f | %.0f× | %s |\n", n, ours, naive, naive / ours, thesis);
-    else std::printf("| %d³ | %.2f | (not run) | — | %s |\n", n, ours, thesis);
+    std::printf("| %d³ | %.2f | %.2f | %s | ", n, ours, base,
+                have_avx2 ? (std::to_string(base / ours).substr(0, 4) + "×").c_str() : "no AVX2");
+    if (naive > 0) std::printf("%.1f | %.0f× | %s |\n", naive, naive / ours, thesis);
+    else std::printf("(not run) | — | %s |\n", thesis);
   }
+  vis::detail::use_avx2_density(have_avx2);
 
   std::printf(
       "\n## Erosion (spot, solid), median of %d\n\n| grid | radius | ours ms | naive ms | naive / ours "

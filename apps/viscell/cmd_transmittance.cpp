@@ -3,10 +3,14 @@
 // semi-transparent geometry is built from the light (perspective from a
 // point light, orthographic along a directional one; local slicing by
 // default); a query point's transmittance is (1 − σ)^n with n the filled
-// cells between it and the light on its column. --reference counts the
-// surfaces Embree finds on the same segments.
+// cells between it and the light on its column. `--color material` builds
+// one slicemap per material and tints by its colour; `--opaque NAMES` puts
+// those materials in an opaque map (the thesis's extra shadow-map lookup).
+// --reference counts the surfaces Embree finds on the same segments.
 #include <cmath>
 #include <cstdio>
+#include <set>
+#include <sstream>
 
 #include "check/embree_reference.h"
 #include "check/slicemap_ops_check.h"
@@ -40,6 +44,71 @@ LightFrame frame_along(const Vec3d& dir) {
   return f;
 }
 
+// The triangles of one slicemap: all translucent ones (grey), one material
+// (coloured), or the opaque materials.
+struct Layer {
+  std::string name;
+  std::array<double, 3> color{0, 0, 0};  // filter colour: a cell passes (1 − σ) + σ·colour per channel
+  bool opaque = false;
+  geom::Mesh mesh;  // the scene's positions, this layer's triangles
+  std::vector<int> cells, embree;
+};
+
+std::vector<std::string> split_names(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream ss(list);
+  for (std::string n; std::getline(ss, n, ',');)
+    if (!n.empty()) out.push_back(n);
+  return out;
+}
+
+// Splits the scene into layers; kInvalidArgument for an --opaque name no material has.
+geom::Result<std::vector<Layer>> make_layers(const geom::Mesh& m, bool by_material, const std::string& opaque_list) {
+  const std::vector<std::string> opaque_names = split_names(opaque_list);
+  std::set<int32_t> opaque_ids;
+  for (const std::string& n : opaque_names) {
+    bool found = false;
+    for (size_t k = 0; k < m.materials.size(); ++k)
+      if (m.materials[k].name == n) {
+        opaque_ids.insert(int32_t(k));
+        found = true;
+      }
+    if (!found) {
+      std::string have;
+      for (const auto& mat : m.materials) have += (have.empty() ? "" : ", ") + mat.name;
+      return geom::Status(geom::Error::kInvalidArgument, "--opaque: no material named '" + n + "' (the scene has: " +
+                                                             (have.empty() ? std::string("no materials") : have) + ")");
+    }
+  }
+  auto material_of = [&](size_t t) { return m.triangle_materials.empty() ? -1 : m.triangle_materials[t]; };
+  // Layer keys: -2 opaque, -1 no material, k material k; grey mode maps every translucent triangle to -1.
+  std::vector<int32_t> key(m.num_triangles());
+  std::set<int32_t> keys;
+  for (size_t t = 0; t < m.num_triangles(); ++t) {
+    const int32_t id = material_of(t);
+    key[t] = opaque_ids.count(id) ? -2 : (by_material ? id : -1);
+    keys.insert(key[t]);
+  }
+  std::vector<Layer> layers;
+  for (int32_t k : keys) {
+    Layer l;
+    l.mesh.positions = m.positions;
+    for (size_t t = 0; t < m.num_triangles(); ++t)
+      if (key[t] == k) l.mesh.triangles.push_back(m.triangles[t]);
+    if (k == -2) {
+      l.name = opaque_list;
+      l.opaque = true;
+    } else if (k >= 0) {
+      l.name = m.materials[size_t(k)].name;
+      for (int c = 0; c < 3; ++c) l.color[size_t(c)] = m.materials[size_t(k)].base_color[size_t(c)];
+    } else {
+      l.name = by_material ? "(no material)" : "translucent";
+    }
+    layers.push_back(std::move(l));
+  }
+  return layers;
+}
+
 class TransmittanceCommand : public Command {
  public:
   const char* name() const override { return "transmittance"; }
@@ -67,7 +136,17 @@ class TransmittanceCommand : public Command {
                    ->expected(9);
     pts->excludes(rc);
     app.add_option("--receiver-res", receiver_res_, "receiver image W H")->expected(2)->capture_default_str();
-    app.add_option("--out", out_, "points: .csv; receiver: .exr (FLOAT channels T, N[, E]) or .png (T as grey)");
+    app.add_option("--out", out_,
+                   "points: .csv; receiver: .exr (FLOAT channels T or R G B, N cells, O opaque cells, E Embree) "
+                   "or .png (T as grey, or RGB)");
+    app.add_option("--color", color_,
+                   "grey: one slicemap, (1 − σ)^n | material: one slicemap per material, each cell a filter of the "
+                   "material's base colour k passing (1 − σ) + σ·k per channel (R, G, B out)")
+        ->check(CLI::IsMember({"grey", "material"}))
+        ->capture_default_str();
+    app.add_option("--opaque", opaque_,
+                   "materials (comma-separated names) that block the light: an opaque map is looked up first, "
+                   "as a shadow map whose depth bias is one cell");
     app.add_flag("--reference", reference_,
                  "also count, with Embree, the surfaces crossed by each segment from the point to the light");
   }
@@ -149,40 +228,94 @@ class TransmittanceCommand : public Command {
       grid = vis::grid_around(light_space, res, 2);
     }
     if (geom::Status s = vis::validate_grid(grid); !s) return fail(s);
-    const uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());
-    if (geom::Status s = run.check_memory(est, "transmittance slicemap"); !s) return fail(s);
-    vis::VoxelizeStats st;
-    geom::Stopwatch clock;
-    auto sm = vis::voxelize(point_light ? *mesh : light_space, grid, opt, &st);
-    if (!sm) return fail(sm.status());
-    run.add_timing("slicemap", clock.ms());
-    std::vector<int> cells(pts.size());
-    std::vector<float> trans(pts.size());
-    {
-      StageTimer t(run, "shade");
-      for (size_t i = 0; i < pts.size(); ++i) {
-        cells[i] = vis::filled_cells_before(*sm, point_light ? pts[i] : lf.to_frame(pts[i]));
-        trans[i] = float(std::pow(1 - sigma_, cells[i]));
-      }
-    }
+    const bool colored = color_ == "material";
+    auto layers = make_layers(*mesh, colored, opaque_);
+    if (!layers) return fail(layers.status());
+    if (colored && mesh->materials.empty())
+      run.warn("no_materials", "--color material: the scene has no materials; every cell is a black filter (grey)");
+    if (colored)
+      for (const auto& mat : mesh->materials)
+        if (!mat.base_color_texture.empty())
+          run.warn("texture_ignored",
+                   "material '" + mat.name + "' has a base-colour texture (" + mat.base_color_texture +
+                       "): its constant base colour is the filter colour, the texture is not sampled");
+    // Query points in the light's frame (directional) once for all layers.
+    std::vector<Vec3d> qpts = pts;
+    if (!point_light)
+      for (auto& q : qpts) q = lf.to_frame(q);
     auto& r = run.report();
-    report_voxelization(grid, opt, st, r["slicemap"]);
     r["light"] = point_light ? nlohmann::json{{"point", L}} : nlohmann::json{{"direction", L}};
     r["sigma"] = sigma_;
+    r["color"] = color_;
     r["queries"] = pts.size();
-    uint64_t lit = 0;
-    double mean_t = 0;
-    for (size_t i = 0; i < pts.size(); ++i) {
-      lit += cells[i] == 0;
-      mean_t += trans[i];
+    double slicemap_ms = 0, shade_ms = 0;
+    for (Layer& l : *layers) {
+      const uint64_t est = vis::estimate_voxelize_bytes(grid, opt, l.mesh.num_vertices(), l.mesh.num_triangles());
+      if (geom::Status s = run.check_memory(est, "transmittance slicemap"); !s) return fail(s);
+      geom::Mesh light_layer;  // directional: this layer in the light's frame
+      if (!point_light) {
+        light_layer.positions = light_space.positions;
+        light_layer.triangles = l.mesh.triangles;
+      }
+      vis::VoxelizeStats st;
+      geom::Stopwatch clock;
+      auto sm = vis::voxelize(point_light ? l.mesh : light_layer, grid, opt, &st);
+      if (!sm) return fail(sm.status());
+      slicemap_ms += clock.ms();
+      clock = geom::Stopwatch();
+      l.cells = vis::filled_cells_before(*sm, qpts);
+      shade_ms += clock.ms();
+      nlohmann::json lj;
+      lj["name"] = l.name;
+      lj["opaque"] = l.opaque;
+      lj["triangles"] = l.mesh.num_triangles();
+      if (!l.opaque) lj["color"] = l.color;
+      report_voxelization(grid, opt, st, lj["slicemap"]);
+      r["layers"].push_back(lj);
     }
+    run.add_timing("slicemap", slicemap_ms);
+    // Per point: the opaque test, then the product of the translucent layers' filters.
+    const int nch = colored ? 3 : 1;
+    auto transmit = [&](const std::vector<int>& (*counts)(const Layer&), size_t i, int c) {
+      double t = 1;
+      for (const Layer& l : *layers) {
+        const int n = counts(l)[i];
+        if (l.opaque) {
+          if (n > 0) return 0.0;
+          continue;
+        }
+        const double tau = colored ? (1 - sigma_) + sigma_ * l.color[size_t(c)] : 1 - sigma_;
+        t *= std::pow(tau, n);
+      }
+      return t;
+    };
+    auto ours = [](const Layer& l) -> const std::vector<int>& { return l.cells; };
+    auto theirs = [](const Layer& l) -> const std::vector<int>& { return l.embree; };
+    std::vector<float> trans(pts.size() * size_t(nch));
+    std::vector<int> cells(pts.size(), 0), blocked(pts.size(), 0);
+    {
+      geom::Stopwatch clock;
+      for (size_t i = 0; i < pts.size(); ++i) {
+        for (int c = 0; c < nch; ++c) trans[i * nch + size_t(c)] = float(transmit(ours, i, c));
+        for (const Layer& l : *layers) (l.opaque ? blocked[i] : cells[i]) += l.cells[i];
+      }
+      run.add_timing("shade", shade_ms + clock.ms());
+    }
+    uint64_t lit = 0, shadowed = 0;
+    std::array<double, 3> mean_t{0, 0, 0};
+    for (size_t i = 0; i < pts.size(); ++i) {
+      lit += cells[i] == 0 && blocked[i] == 0;
+      shadowed += blocked[i] > 0;
+      for (int c = 0; c < nch; ++c) mean_t[size_t(c)] += trans[i * nch + size_t(c)];
+    }
+    for (double& m : mean_t) m = pts.empty() ? 1.0 : m / double(pts.size());
     r["fully_lit"] = lit;
-    r["mean_transmittance"] = pts.empty() ? 1.0 : mean_t / pts.size();
-    std::vector<int> embree;
+    r["opaque_shadowed"] = shadowed;
+    if (colored) r["mean_transmittance_rgb"] = mean_t;
+    r["mean_transmittance"] = colored ? (mean_t[0] + mean_t[1] + mean_t[2]) / 3 : mean_t[0];
+    std::vector<int> embree(pts.size(), 0);
     if (reference_) {
       geom::Stopwatch ref_clock;
-      auto ref = check::EmbreeReference::build_recentered(*mesh);
-      if (!ref) return fail(ref.status());
       const geom::Box3 box = geom::bounding_box(*mesh);
       const double far = 4 * geom::norm(geom::sub(box.max, box.min));
       std::vector<check::Segment> segs(pts.size());
@@ -191,33 +324,67 @@ class TransmittanceCommand : public Command {
         segs[i].b =
             point_light ? L : geom::sub(pts[i], geom::scale(lf.w, far + geom::norm(geom::sub(pts[i], box.min))));
       }
-      embree = check::embree_crossings(*ref, segs);
-      run.add_timing("reference", ref_clock.ms());
-      uint64_t mismatches = 0, under = 0;
-      double max_err = 0, sum_abs = 0;
-      for (size_t i = 0; i < pts.size(); ++i) {
-        if (cells[i] != embree[i]) ++mismatches;
-        if (cells[i] < embree[i]) ++under;
-        sum_abs += std::abs(cells[i] - embree[i]);
-        max_err = std::max(max_err, std::fabs(trans[i] - std::pow(1 - sigma_, embree[i])));
+      nlohmann::json per_layer = nlohmann::json::array();
+      uint64_t mismatches = 0, under = 0, opaque_mismatches = 0;
+      double sum_abs = 0;
+      for (Layer& l : *layers) {
+        auto ref = check::EmbreeReference::build_recentered(l.mesh);
+        if (!ref) return fail(ref.status());
+        l.embree = check::embree_crossings(*ref, segs);
+        uint64_t lm = 0;
+        for (size_t i = 0; i < pts.size(); ++i) {
+          if (l.opaque) {
+            lm += (l.cells[i] > 0) != (l.embree[i] > 0);
+          } else {
+            lm += l.cells[i] != l.embree[i];
+            embree[i] += l.embree[i];
+          }
+        }
+        if (l.opaque) opaque_mismatches += lm;
+        per_layer.push_back({{"name", l.name}, {"opaque", l.opaque}, {"mismatches", lm}});
       }
+      double max_err = 0, sum_err = 0;
+      for (size_t i = 0; i < pts.size(); ++i) {
+        bool differs = false;
+        for (const Layer& l : *layers)
+          if (!l.opaque) differs |= l.cells[i] != l.embree[i];
+        mismatches += differs;
+        under += cells[i] < embree[i];
+        sum_abs += std::abs(cells[i] - embree[i]);
+        for (int c = 0; c < nch; ++c) {
+          const double e = std::fabs(trans[i * nch + size_t(c)] - transmit(theirs, i, c));
+          max_err = std::max(max_err, e);
+          sum_err += e;
+        }
+      }
+      run.add_timing("reference", ref_clock.ms());
       r["reference"] = {{"method", "Embree: distinct triangles hit on the open segment from the point to the light"},
                         {"mismatches", mismatches},
                         {"mismatch_rate", pts.empty() ? 0.0 : double(mismatches) / pts.size()},
+                        {"opaque_mismatches", opaque_mismatches},
                         {"fewer_cells_than_surfaces", under},
                         {"mean_abs_count_difference", pts.empty() ? 0.0 : sum_abs / pts.size()},
-                        {"max_transmittance_error", max_err}};
+                        {"max_transmittance_error", max_err},
+                        {"mean_transmittance_error", pts.empty() ? 0.0 : sum_err / double(pts.size() * nch)},
+                        {"layers", per_layer}};
     }
     if (!out_.empty()) {
       StageTimer t(run, "write");
       geom::Status s;
       if (ext == "csv") {
-        std::string csv = reference_ ? "x,y,z,cells,transmittance,embree_surfaces\n" : "x,y,z,cells,transmittance\n";
+        std::string csv = "x,y,z,cells";
+        if (!opaque_.empty()) csv += ",opaque_cells";
+        csv += colored ? ",r,g,b" : ",transmittance";
+        csv += reference_ ? ",embree_surfaces\n" : "\n";
         char buf[256];
         for (size_t i = 0; i < pts.size(); ++i) {
-          std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%d,%.9g", pts[i][0], pts[i][1], pts[i][2], cells[i],
-                        trans[i]);
+          std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%d", pts[i][0], pts[i][1], pts[i][2], cells[i]);
           csv += buf;
+          if (!opaque_.empty()) csv += "," + std::to_string(blocked[i]);
+          for (int c = 0; c < nch; ++c) {
+            std::snprintf(buf, sizeof buf, ",%.9g", trans[i * nch + size_t(c)]);
+            csv += buf;
+          }
           if (reference_) csv += "," + std::to_string(embree[i]);
           csv += "\n";
         }
@@ -226,8 +393,21 @@ class TransmittanceCommand : public Command {
         vis::Image img;
         img.width = receiver_res_[0];
         img.height = receiver_res_[1];
-        img.add_channel("T", vis::PixelType::kFloat).f = trans;
+        auto channel = [&](int c) {
+          std::vector<float> v(pts.size());
+          for (size_t i = 0; i < pts.size(); ++i) v[i] = trans[i * nch + size_t(c)];
+          return v;
+        };
+        if (colored) {
+          img.add_channel("R", vis::PixelType::kFloat).f = channel(0);
+          img.add_channel("G", vis::PixelType::kFloat).f = channel(1);
+          img.add_channel("B", vis::PixelType::kFloat).f = channel(2);
+        } else {
+          img.add_channel("T", vis::PixelType::kFloat).f = trans;
+        }
         img.add_channel("N", vis::PixelType::kFloat).f = std::vector<float>(cells.begin(), cells.end());
+        if (!opaque_.empty())
+          img.add_channel("O", vis::PixelType::kFloat).f = std::vector<float>(blocked.begin(), blocked.end());
         if (reference_)
           img.add_channel("E", vis::PixelType::kFloat).f = std::vector<float>(embree.begin(), embree.end());
         s = vis::write_exr(out_, img);
@@ -235,6 +415,7 @@ class TransmittanceCommand : public Command {
         vis::PngImage img;
         img.width = receiver_res_[0];
         img.height = receiver_res_[1];
+        img.channels = nch;
         img.pixels = trans;
         s = vis::write_png(out_, img);
       }
@@ -244,6 +425,7 @@ class TransmittanceCommand : public Command {
     if (!run.common().json && !run.common().quiet) {
       std::printf("%s: %zu points, %llu fully lit, mean transmittance %.4f", scene_.c_str(), pts.size(),
                   (unsigned long long)lit, r["mean_transmittance"].get<double>());
+      if (!opaque_.empty()) std::printf(", %llu behind opaque", (unsigned long long)shadowed);
       if (reference_)
         std::printf("; Embree: %llu mismatching counts (rate %.4f)",
                     (unsigned long long)r["reference"]["mismatches"].get<uint64_t>(),
@@ -254,7 +436,7 @@ class TransmittanceCommand : public Command {
   }
 
  private:
-  std::string scene_, in_format_, points_, out_;
+  std::string scene_, in_format_, points_, out_, color_ = "grey", opaque_;
   std::vector<double> light_point_, light_dir_, receiver_;
   std::vector<int> res_{512, 512, 128};
   std::vector<int> receiver_res_{256, 256};

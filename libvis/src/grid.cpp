@@ -72,8 +72,11 @@ std::array<int, 3> GridSpec::to_voxel(int u, int v, int s) const {
 }
 
 geom::Vec3d GridSpec::to_grid_space(const geom::Vec3d& p) const {
+  return to_grid_space(p, perspective ? frame() : PerspectiveFrame{});
+}
+
+geom::Vec3d GridSpec::to_grid_space(const geom::Vec3d& p, const PerspectiveFrame& f) const {
   if (perspective) {
-    const PerspectiveFrame f = frame();
     const geom::Vec3d c = f.to_camera(p);
     return {c[0] / c[2] * (double(res[0]) / (2 * f.sx)) + 0.5 * res[0],
             c[1] / c[2] * (double(res[1]) / (2 * f.sy)) + 0.5 * res[1],

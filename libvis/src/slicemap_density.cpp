@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include <atomic>
 #include <cmath>
 
 #include "slicemap_internal.h"
@@ -32,11 +33,85 @@ inline uint64_t spread_nibbles(uint64_t x) {
 // The z-density: the sum of cells 2p and 2p+1 in bits 2p, 2p+1 (in place).
 inline uint64_t z_density(uint64_t c) { return (c & kEvenBits) + ((c >> 1) & kEvenBits); }
 
+// One coarse word pair from fine word w of n ≤ 4 columns: z-density, ESum /
+// OSum, then the reordering into pairs 32w … 32w+15 and 32w+16 … 32w+31.
+[[gnu::always_inline]] inline void density_words(const uint64_t* const* cols, int n, int w, uint64_t& lo,
+                                                 uint64_t& hi) {
+  uint64_t even = 0, odd = 0;  // ESum: pairs 0, 2, 4, …; OSum: pairs 1, 3, 5, … (4 bits each)
+  for (int c = 0; c < n; ++c) {
+    const uint64_t z = z_density(cols[c][w]);
+    even += z & kEvenPairs;
+    odd += (z >> 2) & kEvenPairs;
+  }
+  lo = spread_nibbles(even) | (spread_nibbles(odd) << 4);
+  hi = spread_nibbles(even >> 32) | (spread_nibbles(odd >> 32) << 4);
+}
+
+// One coarse column from its n ≤ 4 fine columns. The common case (four
+// columns, whole word pairs) runs branch-free, so that the AVX2 build of it
+// does four words at once (bench/slicemap_ops measures both builds).
+[[gnu::always_inline]] inline void density_column(const uint64_t* const* cols, int n, int fine_words, uint64_t* out,
+                                                  int out_words) {
+  int w = 0;
+  if (n == 4) {
+    const uint64_t *a = cols[0], *b = cols[1], *c = cols[2], *d = cols[3];
+    for (; 2 * w + 1 < out_words; ++w) {
+      const uint64_t za = z_density(a[w]), zb = z_density(b[w]), zc = z_density(c[w]), zd = z_density(d[w]);
+      const uint64_t even = (za & kEvenPairs) + (zb & kEvenPairs) + (zc & kEvenPairs) + (zd & kEvenPairs);
+      const uint64_t odd =
+          ((za >> 2) & kEvenPairs) + ((zb >> 2) & kEvenPairs) + ((zc >> 2) & kEvenPairs) + ((zd >> 2) & kEvenPairs);
+      out[2 * w] = spread_nibbles(even) | (spread_nibbles(odd) << 4);
+      out[2 * w + 1] = spread_nibbles(even >> 32) | (spread_nibbles(odd >> 32) << 4);
+    }
+  }
+  for (; w < fine_words; ++w) {
+    uint64_t lo, hi;
+    density_words(cols, n, w, lo, hi);
+    if (2 * w < out_words) out[2 * w] = lo;
+    if (2 * w + 1 < out_words) out[2 * w + 1] = hi;
+  }
+}
+
+// One row of coarse columns (v2), in the instruction set the caller chose.
+[[gnu::always_inline]] inline void density_row(const Slicemap& s, DensityMap& d, int v2) {
+  const int W = s.width(), H = s.height();
+  const uint64_t* cols[4];
+  for (int u2 = 0; u2 < d.width(); ++u2) {
+    int n = 0;  // the up to four fine columns of this cell (outside the grid: none)
+    for (int dv = 0; dv < 2; ++dv)
+      for (int du = 0; du < 2; ++du)
+        if (2 * u2 + du < W && 2 * v2 + dv < H) cols[n++] = s.column(2 * u2 + du, 2 * v2 + dv);
+    density_column(cols, n, s.words_per_column(), d.column(u2, v2), d.words_per_column());
+  }
+}
+__attribute__((target("avx2"))) void density_row_avx2(const Slicemap& s, DensityMap& d, int v2) {
+  density_row(s, d, v2);
+}
+void density_row_baseline(const Slicemap& s, DensityMap& d, int v2) { density_row(s, d, v2); }
+
+std::atomic<int> g_density_isa{-1};  // -1: not chosen yet, 0: baseline x86-64, 1: AVX2
+
+bool density_avx2() {
+  int isa = g_density_isa.load(std::memory_order_relaxed);
+  if (isa < 0) {
+    isa = __builtin_cpu_supports("avx2") ? 1 : 0;
+    g_density_isa.store(isa, std::memory_order_relaxed);
+  }
+  return isa == 1;
+}
+
 }  // namespace
+
+bool detail::use_avx2_density(bool on) {
+  if (on && !__builtin_cpu_supports("avx2")) return false;
+  g_density_isa.store(on ? 1 : 0, std::memory_order_relaxed);
+  return true;
+}
 
 DensityMap::DensityMap(const GridSpec& fine, int width, int height, int depth)
     : fine_(fine), width_(width), height_(height), depth_(depth), words_((depth + 15) / 16) {
-  nibbles_.assign(size_t(width_) * height_ * words_, 0);
+  word_count_ = uint64_t(width_) * height_ * words_;
+  nibbles_ = detail::allocate_zeroed_words(word_count_);
 }
 
 std::array<int, 3> DensityMap::res() const {
@@ -55,7 +130,7 @@ int DensityMap::voxel(int i, int j, int k) const {
 uint64_t DensityMap::sum() const {
   // Σ of nibbles = Σ over bit b of popcount(bit b of each nibble) · 2^b.
   return tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, nibbles_.size(), 1 << 15), uint64_t(0),
+      tbb::blocked_range<size_t>(0, word_count_, 1 << 15), uint64_t(0),
       [&](const tbb::blocked_range<size_t>& r, uint64_t acc) {
         for (size_t i = r.begin(); i < r.end(); ++i) {
           const uint64_t x = nibbles_[i];
@@ -80,29 +155,11 @@ geom::Result<DensityMap> density_map(const Slicemap& s) {
   if (s.slicing() != Slicing::kUniform)
     return geom::Status(geom::Error::kUnsupported,
                         "the density map needs uniform slicing (local slicing's cells differ per column)");
-  const int W = s.width(), H = s.height(), fine_words = s.words_per_column();
-  DensityMap d(s.grid(), (W + 1) / 2, (H + 1) / 2, (s.depth() + 1) / 2);
-  const int out_words = d.words_per_column();
+  DensityMap d(s.grid(), (s.width() + 1) / 2, (s.height() + 1) / 2, (s.depth() + 1) / 2);
+  const bool avx2 = density_avx2();
   tbb::parallel_for(0, d.height(), [&](int v2) {
-    const uint64_t* cols[4];
-    for (int u2 = 0; u2 < d.width(); ++u2) {
-      int n = 0;  // the up to four fine columns of this cell (outside the grid: none)
-      for (int dv = 0; dv < 2; ++dv)
-        for (int du = 0; du < 2; ++du)
-          if (2 * u2 + du < W && 2 * v2 + dv < H) cols[n++] = s.column(2 * u2 + du, 2 * v2 + dv);
-      uint64_t* out = d.column(u2, v2);
-      for (int w = 0; w < fine_words; ++w) {
-        uint64_t even = 0, odd = 0;  // ESum: pairs 0, 2, 4, …; OSum: pairs 1, 3, 5, … (4 bits each)
-        for (int c = 0; c < n; ++c) {
-          const uint64_t z = z_density(cols[c][w]);
-          even += z & kEvenPairs;
-          odd += (z >> 2) & kEvenPairs;
-        }
-        // Pairs 32w … 32w+15 and 32w+16 … 32w+31, each value in its own nibble, in order.
-        if (2 * w < out_words) out[2 * w] = spread_nibbles(even) | (spread_nibbles(odd) << 4);
-        if (2 * w + 1 < out_words) out[2 * w + 1] = spread_nibbles(even >> 32) | (spread_nibbles(odd >> 32) << 4);
-      }
-    }
+    if (avx2) density_row_avx2(s, d, v2);
+    else density_row_baseline(s, d, v2);
   });
   return d;
 }

@@ -3,6 +3,9 @@
 // filled cells between a point and the light (transmittance).
 // Based on: thesis ch. 8 §1 (s mod 2^i and the logarithmic bit count),
 // §5 (particle collision, back-integration); Amanatides & Woo 1987 (the walk).
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <limits>
 
@@ -119,9 +122,9 @@ geom::Result<SegmentCrossing> first_crossing(const Slicemap& s, const geom::Vec3
   }
 }
 
-int filled_cells_before(const Slicemap& s, const geom::Vec3d& p) {
+namespace {
+int filled_cells_before_q(const Slicemap& s, const geom::Vec3d& q) {
   const GridSpec& g = s.grid();
-  const geom::Vec3d q = g.to_grid_space(p);
   if (behind_eye(g, q)) return 0;
   const int u = int(std::floor(q[0])), v = int(std::floor(q[1]));
   if (!(q[0] >= 0 && q[1] >= 0 && u < s.width() && v < s.height())) return 0;
@@ -141,6 +144,21 @@ int filled_cells_before(const Slicemap& s, const geom::Vec3d& p) {
   for (int w = 0; w < cell / 64; ++w) count += int(popcount64(col[w]));
   if (cell & 63) count += int(popcount64(col[cell / 64] & ((uint64_t(1) << (cell & 63)) - 1)));
   return count;
+}
+}  // namespace
+
+int filled_cells_before(const Slicemap& s, const geom::Vec3d& p) {
+  return filled_cells_before_q(s, s.grid().to_grid_space(p));
+}
+
+std::vector<int> filled_cells_before(const Slicemap& s, const std::vector<geom::Vec3d>& points) {
+  const GridSpec& g = s.grid();
+  const PerspectiveFrame f = g.perspective ? g.frame() : PerspectiveFrame{};
+  std::vector<int> out(points.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i) out[i] = filled_cells_before_q(s, g.to_grid_space(points[i], f));
+  });
+  return out;
 }
 
 }  // namespace vis

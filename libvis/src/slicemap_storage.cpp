@@ -1,5 +1,5 @@
 // Slicemap storage: the column words (calloc, or mmap with 2 MiB pages for
-// large grids), voxel lookup, the set-bit count, dense and GPU-channel exports.
+// large grids; shared with the density map), voxel lookup, the set-bit count, dense and GPU-channel exports.
 // Based on: thesis ch. 7 §3.1 (grid encoding), §3.6 (the 32nd-bit variant).
 #include <sys/mman.h>
 #include <tbb/blocked_range.h>
@@ -22,12 +22,8 @@ void detail::BitsDeleter::operator()(uint64_t* p) const {
   else std::free(p);
 }
 
-Slicemap::Slicemap(const GridSpec& grid, Slicing slicing)
-    : grid_(grid), slicing_(slicing), width_(grid.width()), height_(grid.height()), depth_(grid.depth()) {
-  words_ = (depth_ + 63) / 64;
-  // Fresh anonymous pages read as zero, so columns never written cost
-  // nothing; large grids ask for 2 MiB pages (fewer faults when written).
-  const size_t bytes = size_t(std::max<uint64_t>(word_count(), 1)) * sizeof(uint64_t);
+detail::Words detail::allocate_zeroed_words(uint64_t count) {
+  const size_t bytes = size_t(std::max<uint64_t>(count, 1)) * sizeof(uint64_t);
   constexpr size_t kHuge = size_t(2) << 20;
   if (bytes >= 2 * kHuge) {
     const size_t len = bytes + kHuge;
@@ -35,12 +31,17 @@ Slicemap::Slicemap(const GridSpec& grid, Slicing slicing)
     if (base == MAP_FAILED) throw std::bad_alloc();
     const uintptr_t aligned = (reinterpret_cast<uintptr_t>(base) + kHuge - 1) & ~uintptr_t(kHuge - 1);
     madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
-    bits_ = std::unique_ptr<uint64_t[], detail::BitsDeleter>(reinterpret_cast<uint64_t*>(aligned),
-                                                             detail::BitsDeleter{base, len});
-  } else {
-    bits_.reset(static_cast<uint64_t*>(std::calloc(bytes / sizeof(uint64_t), sizeof(uint64_t))));
-    if (!bits_) throw std::bad_alloc();
+    return Words(reinterpret_cast<uint64_t*>(aligned), BitsDeleter{base, len});
   }
+  Words w(static_cast<uint64_t*>(std::calloc(bytes / sizeof(uint64_t), sizeof(uint64_t))));
+  if (!w) throw std::bad_alloc();
+  return w;
+}
+
+Slicemap::Slicemap(const GridSpec& grid, Slicing slicing)
+    : grid_(grid), slicing_(slicing), width_(grid.width()), height_(grid.height()), depth_(grid.depth()) {
+  words_ = (depth_ + 63) / 64;
+  bits_ = detail::allocate_zeroed_words(word_count());
   if (slicing == Slicing::kLocal) {
     near_.assign(uint64_t(width_) * height_, std::numeric_limits<double>::quiet_NaN());
     far_.assign(uint64_t(width_) * height_, std::numeric_limits<double>::quiet_NaN());

@@ -6,9 +6,12 @@
 // crossings) are held to measured error bounds.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -221,6 +224,71 @@ TEST(CliTransmittance, CellCountsApproachEmbreeSurfaceCountsWithMoreSlices) {
   auto inside = run_command({testing_paths::viscell(), "transmittance", kPine, "--light-point", "0", "30", "0",
                              "--receiver", "-60", "0", "-60", "120", "0", "0", "0", "0", "120"});
   EXPECT_EQ(inside.exit_code, 1) << inside.describe();  // a light inside the scene's box
+}
+
+// Coloured transmittance with an opaque material, on planes whose crossings
+// are counted here: red (z = 1) and green (z = 2) filters over the whole
+// square, an opaque wall (z = 3) over x < 0.5, light travelling along −z.
+// Per channel a filter of colour k passes (1 − σ) + σ·k.
+TEST(CliTransmittance, ColouredFiltersAndAnOpaqueMaterialMatchTheCountedPlanes) {
+  TempDir dir;
+  testing_files::write_bytes(dir.file("p.mtl"),
+                             "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0 1 0\nnewmtl wall\nKd 0.5 0.5 0.5\n");
+  std::string obj = "mtllib p.mtl\n";
+  const struct {
+    const char* mat;
+    double z, x1;
+  } planes[] = {{"red", 1, 1}, {"green", 2, 1}, {"wall", 3, 0.5}};
+  int base = 1;
+  for (const auto& p : planes) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "usemtl %s\nv 0 0 %g\nv %g 0 %g\nv %g 1 %g\nv 0 1 %g\nf %d %d %d\nf %d %d %d\n",
+                  p.mat, p.z, p.x1, p.z, p.x1, p.z, p.z, base, base + 1, base + 2, base, base + 2, base + 3);
+    obj += buf;
+    base += 4;
+  }
+  testing_files::write_bytes(dir.file("p.obj"), obj);
+  std::string pts;
+  std::vector<std::array<double, 3>> q;
+  for (double z : {0.5, 1.5, 2.5, 3.5})
+    for (double x : {0.2, 0.8})
+      for (double y : {0.3, 0.7}) {
+        q.push_back({x, y, z});
+        pts += std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(z) + "\n";
+      }
+  testing_files::write_bytes(dir.file("q.txt"), pts);
+  const double sigma = 0.5;
+  const json r = run_json({"transmittance", dir.file("p.obj"), "--light-dir", "0", "0", "-1", "--points",
+                           dir.file("q.txt"), "--res", "32", "--color", "material", "--opaque", "wall", "--sigma",
+                           "0.5", "--reference", "--out", dir.file("t.csv")});
+  EXPECT_EQ(r["layers"].size(), 3u);
+  EXPECT_EQ(r["reference"]["mismatches"].get<uint64_t>(), 0u);
+  EXPECT_EQ(r["reference"]["opaque_mismatches"].get<uint64_t>(), 0u);
+  std::ifstream csv(dir.file("t.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "x,y,z,cells,opaque_cells,r,g,b,embree_surfaces");
+  for (const auto& p : q) {
+    ASSERT_TRUE(std::getline(csv, line));
+    std::array<double, 3> want{1, 1, 1};
+    for (const auto& pl : planes) {
+      if (!(pl.z > p[2] && p[0] < pl.x1)) continue;  // the plane is not between the point and the light
+      const bool opaque = std::string(pl.mat) == "wall";
+      const std::array<double, 3> k =
+          std::string(pl.mat) == "red" ? std::array<double, 3>{1, 0, 0} : std::array<double, 3>{0, 1, 0};
+      for (int c = 0; c < 3; ++c) want[c] *= opaque ? 0 : (1 - sigma) + sigma * k[c];
+    }
+    std::vector<double> f;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(std::stod(cell));
+    ASSERT_EQ(f.size(), 9u) << line;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(f[5 + c], want[c], 1e-6) << line;
+  }
+  // An unknown opaque material is a usage error naming the ones the scene has.
+  auto bad = run_command({testing_paths::viscell(), "transmittance", dir.file("p.obj"), "--light-dir", "0", "0", "-1",
+                          "--points", dir.file("q.txt"), "--opaque", "glass"});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+  EXPECT_NE(bad.err.find("red, green, wall"), std::string::npos) << bad.err;
 }
 
 }  // namespace

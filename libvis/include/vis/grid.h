@@ -110,6 +110,8 @@ struct GridSpec {
   /// Grid-space coordinates (u, v, w) of a world point (see above); for a
   /// perspective grid (px, py, slice coordinate) of a point in front of the eye.
   geom::Vec3d to_grid_space(const geom::Vec3d& p) const;
+  /// The same with the perspective frame given (frame() computed once for many points).
+  geom::Vec3d to_grid_space(const geom::Vec3d& p, const PerspectiveFrame& f) const;
   /// The camera frame of a perspective grid.
   PerspectiveFrame frame() const;
   uint64_t voxel_count() const { return uint64_t(res[0]) * uint64_t(res[1]) * uint64_t(res[2]); }

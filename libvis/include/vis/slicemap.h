@@ -143,6 +143,13 @@ struct BitsDeleter {
   size_t length = 0;
   void operator()(uint64_t* p) const;
 };
+using Words = std::unique_ptr<uint64_t[], BitsDeleter>;
+/// `count` zeroed words (at least one), lazily: fresh pages from the OS, so
+/// words never written cost nothing; 2 MiB pages from 4 MiB on (a fresh
+/// 64 MiB buffer written by two threads: 11 ms instead of 50 ms of page
+/// faults and 10 ms of unmapping, measured on the 2-core VM). Throws
+/// std::bad_alloc when the memory is not available.
+Words allocate_zeroed_words(uint64_t count);
 }  // namespace detail
 
 /// A voxelization result: the bits of every column, and, for local slicing,
@@ -191,7 +198,7 @@ class Slicemap {
   GridSpec grid_;
   Slicing slicing_ = Slicing::kUniform;
   int width_ = 0, height_ = 0, depth_ = 0, words_ = 0;
-  std::unique_ptr<uint64_t[], detail::BitsDeleter> bits_;
+  detail::Words bits_;
   std::vector<double> near_, far_;
 };
 

@@ -32,6 +32,7 @@ namespace vis {
 class DensityMap {
  public:
   DensityMap() = default;
+  /// All densities 0 (fresh pages: nothing is written until used).
   DensityMap(const GridSpec& fine, int width, int height, int depth);
 
   const GridSpec& fine_grid() const { return fine_; }
@@ -42,8 +43,8 @@ class DensityMap {
   /// Shape in world index order (i, j, k): the fine resolution halved, rounded up.
   std::array<int, 3> res() const;
 
-  const uint64_t* column(int u, int v) const { return nibbles_.data() + (size_t(v) * width_ + u) * words_; }
-  uint64_t* column(int u, int v) { return nibbles_.data() + (size_t(v) * width_ + u) * words_; }
+  const uint64_t* column(int u, int v) const { return nibbles_.get() + (size_t(v) * width_ + u) * words_; }
+  uint64_t* column(int u, int v) { return nibbles_.get() + (size_t(v) * width_ + u) * words_; }
   /// Density of cell (u, v, s) in image order.
   int at(int u, int v, int s) const { return int((column(u, v)[s >> 4] >> (4 * (s & 15))) & 15); }
   /// Density of voxel (i, j, k) in world index order.
@@ -56,7 +57,8 @@ class DensityMap {
  private:
   GridSpec fine_;
   int width_ = 0, height_ = 0, depth_ = 0, words_ = 0;
-  std::vector<uint64_t> nibbles_;
+  uint64_t word_count_ = 0;
+  detail::Words nibbles_;  // the slicemap's allocation: fresh zero pages, huge pages when large
 };
 
 /// The density map by the bit-parallel sums of ch. 7 §4.2 on 64-bit words:
@@ -66,6 +68,14 @@ class DensityMap {
 /// the parallel reordering of the sidebox (nibbles spread by shifts and
 /// masks, 0,2/1,3 → 0,1,2,3). Errors: kUnsupported for local slicing.
 geom::Result<DensityMap> density_map(const Slicemap& s);
+
+namespace detail {
+/// Chooses the density map's build: AVX2 (the default where the CPU has it)
+/// or baseline x86-64, for the benchmark and the test that both give the
+/// same bits. Returns false (and changes nothing) when AVX2 is asked for and
+/// missing.
+bool use_avx2_density(bool on);
+}  // namespace detail
 
 /// A power-of-two box filter of side 2^levels by repeating the 2×2×2 step
 /// dyadically: level 1 is density_map; each further level sums 2×2×2 values
@@ -151,5 +161,8 @@ geom::Result<SegmentCrossing> first_crossing(const Slicemap& s, const geom::Vec3
 /// (p's cell from the column's near/far, t ≤ near: 0 cells). A point outside
 /// the columns (or behind the eye) gets 0; past the far end, all of them.
 int filled_cells_before(const Slicemap& s, const geom::Vec3d& p);
+/// The same for many points (threads over the points; the grid's camera
+/// frame computed once). out[i] = filled_cells_before(s, points[i]).
+std::vector<int> filled_cells_before(const Slicemap& s, const std::vector<geom::Vec3d>& points);
 
 }  // namespace vis

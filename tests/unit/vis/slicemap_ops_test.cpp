@@ -37,21 +37,27 @@ const std::vector<std::array<int, 3>> kSizes = {{1, 1, 1},   {3, 5, 63}, {4, 4, 
 
 std::vector<uint8_t> dense_of(const vis::DensityMap& d) { return d.to_dense(); }
 
+// Both builds of the kernel (baseline x86-64 and, where the CPU has it, AVX2).
 TEST(SlicemapDensity, EqualsTheSumOfEightVoxelsOnRandomGrids) {
-  uint32_t seed = 1;
-  for (const auto& res : kSizes)
-    for (int axis = 0; axis < 3; ++axis)
-      for (double p : {0.5, 0.97}) {
-        const vis::Slicemap s = brute::random_slicemap(grid(res, axis), p, seed++);
-        auto d = vis::density_map(s);
-        ASSERT_TRUE(d.is_ok()) << d.status().message();
-        const std::vector<uint8_t> want = brute::density(s);
-        ASSERT_EQ(dense_of(*d), want) << "res " << res[0] << "x" << res[1] << "x" << res[2] << " axis " << axis;
-        EXPECT_EQ(d->sum(), s.count_set());
-        const auto r = d->res();
-        EXPECT_EQ(r[0], (res[0] + 1) / 2);
-        EXPECT_EQ(r[2], (res[2] + 1) / 2);
-      }
+  for (bool avx2 : {false, true}) {
+    if (!vis::detail::use_avx2_density(avx2)) continue;  // no AVX2 here: the baseline only
+    uint32_t seed = 1;
+    for (const auto& res : kSizes)
+      for (int axis = 0; axis < 3; ++axis)
+        for (double p : {0.5, 0.97}) {
+          const vis::Slicemap s = brute::random_slicemap(grid(res, axis), p, seed++);
+          auto d = vis::density_map(s);
+          ASSERT_TRUE(d.is_ok()) << d.status().message();
+          const std::vector<uint8_t> want = brute::density(s);
+          ASSERT_EQ(dense_of(*d), want) << "res " << res[0] << "x" << res[1] << "x" << res[2] << " axis " << axis
+                                        << " avx2 " << avx2;
+          EXPECT_EQ(d->sum(), s.count_set());
+          const auto r = d->res();
+          EXPECT_EQ(r[0], (res[0] + 1) / 2);
+          EXPECT_EQ(r[2], (res[2] + 1) / 2);
+        }
+  }
+  vis::detail::use_avx2_density(__builtin_cpu_supports("avx2"));  // back to the default
 }
 
 TEST(SlicemapDensity, AllBitsSetGivesEightInsideAndFewerOnOddBorders) {
@@ -345,16 +351,21 @@ TEST(SlicemapQueries, InsideAgreesWithTheVoxelOfThePoint) {
 
 TEST(SlicemapQueries, FilledCellsBeforeCountsTheBitsBelowThePointsCell) {
   const vis::Slicemap s = brute::random_slicemap(grid({3, 4, 150}, 2, {0, 0, 0}, {3, 4, 150}), 0.4, 78);
+  std::vector<geom::Vec3d> pts;
+  std::vector<int> want;
   for (int u = 0; u < 3; ++u)
     for (int v = 0; v < 4; ++v) {
       int count = 0;
       for (int k = 0; k < 150; ++k) {
         EXPECT_EQ(vis::filled_cells_before(s, {u + 0.5, v + 0.5, k + 0.5}), count);
+        pts.push_back({u + 0.5, v + 0.5, k + 0.5});
+        want.push_back(count);
         count += s.voxel(u, v, k);
       }
       EXPECT_EQ(vis::filled_cells_before(s, {u + 0.5, v + 0.5, 151}), count);
       EXPECT_EQ(vis::filled_cells_before(s, {u + 0.5, v + 0.5, -1}), 0);
     }
+  EXPECT_EQ(vis::filled_cells_before(s, pts), want);  // the batch form, over threads
 }
 
 }  // namespace

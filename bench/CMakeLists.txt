@@ -50,3 +50,10 @@ endif()
 add_executable(slicemap_ops_bench slicemap_ops.cpp)
 target_link_libraries(slicemap_ops_bench PRIVATE vis viscell_check geom TBB::tbb viscell_flags)
 target_compile_definitions(slicemap_ops_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Text mesh readers (issue 13): the parallel readers against the line-by-line
+# ones and against a plain copy of the same bytes, in MB/s, in one run.
+add_executable(mesh_read_bench mesh_read_bench.cpp)
+target_link_libraries(mesh_read_bench PRIVATE geom TBB::tbb viscell_flags)
+target_include_directories(mesh_read_bench PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
+target_compile_definitions(mesh_read_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -2,7 +2,12 @@
 # algorithms. CGAL, TetGen, OpenMesh and Draco stay inside src/ (internal/ bridges).
 file(GLOB GEOM_SOURCES CONFIGURE_DEPENDS src/*.cpp src/internal/*.cpp)
 add_library(geom ${GEOM_SOURCES})
-target_include_directories(geom PUBLIC include PRIVATE src)
+# fast_float (Debian libfast-float-dev, header only) for the parallel text readers.
+find_path(FAST_FLOAT_INCLUDE_DIR fast_float/fast_float.h)
+if(NOT FAST_FLOAT_INCLUDE_DIR)
+  message(FATAL_ERROR "fast_float/fast_float.h not found: install libfast-float-dev (scripts/setup.sh does)")
+endif()
+target_include_directories(geom PUBLIC include PRIVATE src ${FAST_FLOAT_INCLUDE_DIR})
 target_link_libraries(geom
   PUBLIC viscell_flags
   # TinyGLTF must come before draco: Debian's libdraco.so exports its own,

@@ -20,6 +20,8 @@ function(viscell_test_exe name label glob)
 endfunction()
 
 viscell_test_exe(geom_unit_tests unit "unit/geom/*_test.cpp" geom CGAL::CGAL OpenMeshCore tetgen::tetgen)
+# The reader tests compare the parallel text readers with the line-by-line ones (libgeom/src/internal).
+target_include_directories(geom_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 viscell_test_exe(vis_unit_tests unit "unit/vis/*_test.cpp" vis geom Imath::Imath)
 viscell_test_exe(reference_tests reference "reference/*_test.cpp" viscell_check vis geom)
 viscell_test_exe(cli_tests cli "cli/*_test.cpp" geom vis nlohmann_json::nlohmann_json)

@@ -6,6 +6,7 @@
 #include <future>
 
 #include "geom/file_util.h"
+#include "geom/stopwatch.h"
 
 namespace cli {
 
@@ -48,7 +49,9 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
   auto hasher = std::async(std::launch::async, [&] { return sha256_hex(*bytes); });
   std::vector<geom::Warning> warnings;
   ro.warnings = &warnings;
+  geom::Stopwatch parse_clock;
   auto mesh = geom::parse_mesh(*bytes, path == "-" ? "<stdin>" : path, ro);
+  run.add_timing("parse", parse_clock.ms());  // within "read", which also waits for the hash
   run.add_input(path, *bytes, hasher.get());
   for (const geom::Warning& w : warnings) run.warn(w);
   return mesh;

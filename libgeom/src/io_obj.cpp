@@ -9,6 +9,7 @@
 #include "geom/file_util.h"
 #include "internal/formats.h"
 #include "internal/number_format.h"
+#include "internal/obj_parts.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -16,13 +17,9 @@ namespace geom::detail {
 
 namespace {
 
-struct Corner {
-  int64_t v, vt, vn;  // resolved 0-based, -1 = absent
-};
-
 // Parses "v", "v/vt", "v//vn", "v/vt/vn" with OBJ's 1-based and negative
 // (relative) indices; `counts` are the element counts defined so far.
-bool parse_corner(std::string_view tok, const size_t counts[3], Corner& c, std::string& why) {
+bool parse_corner(std::string_view tok, const size_t counts[3], ObjCorner& c, std::string& why) {
   int64_t out[3] = {-1, -1, -1};
   size_t field = 0, b = 0;
   for (size_t i = 0; i <= tok.size(); ++i) {
@@ -114,134 +111,25 @@ void read_mtl(const std::string& mtl_path, std::map<std::string, Material>& out)
 
 }  // namespace
 
-Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
-  if (int64_t bad = first_invalid_utf8(bytes); bad >= 0)
-    return bad_input("not a text file: invalid UTF-8 or NUL byte", FileLoc{path, 0, bad});
-  Mesh m;
-  std::vector<Vec2d> vts;
-  std::vector<Vec3d> vns;
-  std::vector<Vec4f> vcolors;
-  bool any_color = false;
-  std::vector<Corner> corners;  // 3 per triangle
-  std::vector<int64_t> tri_line;
-  std::map<std::string, int32_t> material_ids;
+namespace {
+
+// The parts into the Mesh: MTL files read in statement order, attributes per
+// vertex when each position carries one value, per corner otherwise
+// (texture seams); materials looked up in the MTLs.
+Mesh finish_obj(ObjParts&& p, const std::string& path, std::vector<Warning>& warnings) {
+  Mesh m = std::move(p.m);
   std::map<std::string, Material> mtl;
-  int32_t cur_mat = -1;
-  bool any_mat = false;
-
-  TextScanner sc(bytes, path);
-  sc.set_line_continuation(true);
-  int64_t lines = 0, points = 0, first_skipped = 0;
-  std::vector<Corner> poly;
-  std::vector<Vec3d> poly_pts;
-  std::vector<std::array<uint32_t, 3>> local;
-  while (sc.next_line()) {
-    std::string_view key;
-    sc.next_token(key);
-    double v[6];
-    int got = 0;
-    if (key == "v") {
-      if (!read_numbers(sc, v, 3, 7, got) || got == 5)
-        return sc.error("'v' needs 3 coordinates (optionally w or r g b): '" + std::string(sc.line()) + "'");
-      for (int k = 0; k < 3; ++k)
-        if (!std::isfinite(v[k]))
-          return sc.error("vertex " + std::to_string(m.positions.size() + 1) + " has a non-finite coordinate");
-      m.positions.push_back({v[0], v[1], v[2]});
-      if (got >= 6) {
-        vcolors.push_back({float(v[3]), float(v[4]), float(v[5]), 1.f});
-        any_color = true;
-      } else {
-        vcolors.push_back({1.f, 1.f, 1.f, 1.f});
-      }
-    } else if (key == "vt") {
-      if (!read_numbers(sc, v, 1, 3, got)) return sc.error("'vt' needs 1 to 3 numbers");
-      vts.push_back({v[0], got > 1 ? v[1] : 0.0});
-    } else if (key == "vn") {
-      if (!read_numbers(sc, v, 3, 3, got)) return sc.error("'vn' needs 3 numbers");
-      vns.push_back({v[0], v[1], v[2]});
-    } else if (key == "f") {
-      poly.clear();
-      std::string_view tok;
-      const size_t counts[3] = {m.positions.size(), vts.size(), vns.size()};
-      while (sc.next_token(tok)) {
-        Corner c;
-        std::string why;
-        if (!parse_corner(tok, counts, c, why)) return sc.error(why);
-        poly.push_back(c);
-      }
-      if (poly.size() < 3) return sc.error("face with " + std::to_string(poly.size()) + " vertices");
-      // Range checks against the final counts happen after the whole file
-      // (OBJ allows forward references); remember the line for the message.
-      poly_pts.clear();
-      bool in_range = true;
-      for (const Corner& c : poly) {
-        if (c.v >= int64_t(m.positions.size())) in_range = false;
-        poly_pts.push_back(in_range ? m.positions[size_t(c.v)] : Vec3d{0, 0, 0});
-      }
-      local.clear();
-      if (in_range) triangulate_polygon(poly_pts, local);
-      else
-        for (uint32_t k = 1; k + 1 < poly.size(); ++k) local.push_back({0, k, k + 1});
-      for (const auto& t : local) {
-        for (uint32_t k : t) corners.push_back(poly[k]);
-        tri_line.push_back(sc.line_number());
-        m.triangle_materials.push_back(cur_mat);
-      }
-    } else if (key == "usemtl") {
-      const std::string name = statement_name(sc, key);
-      auto [it, fresh] = material_ids.try_emplace(name, int32_t(m.materials.size()));
-      if (fresh) {
-        Material mat;
-        mat.name = name;
-        m.materials.push_back(mat);
-      }
-      cur_mat = it->second;
-      any_mat = true;
-    } else if (key == "mtllib") {
-      const std::string name = statement_name(sc, key);
-      m.material_library = name;
-      std::filesystem::path p = std::filesystem::path(path).parent_path() / name;
-      read_mtl(p.string(), mtl);
-    } else if (key == "l" || key == "p") {
-      // Polylines and points: not surfaces, counted and reported.
-      (key == "l" ? lines : points) += 1;
-      if (!first_skipped) first_skipped = sc.line_number();
-    }
-    // Everything else (groups, smoothing groups, free-form geometry, vendor
-    // extensions) carries nothing a triangle mesh keeps.
+  for (const std::string& name : p.mtllibs) {
+    m.material_library = name;
+    std::filesystem::path f = std::filesystem::path(path).parent_path() / name;
+    read_mtl(f.string(), mtl);
   }
-  if (lines || points)
+  if (p.lines || p.points)
     warnings.push_back({"obj_elements_skipped",
-                        std::to_string(lines) + " line ('l') and " + std::to_string(points) +
+                        std::to_string(p.lines) + " line ('l') and " + std::to_string(p.points) +
                             " point ('p') elements skipped: they are not surfaces",
-                        FileLoc{path, first_skipped, -1}});
-
-  const size_t nt = tri_line.size();
-  m.triangles.resize(nt);
-  bool has_vt = false, has_vn = false;
-  for (size_t t = 0; t < nt; ++t)
-    for (int k = 0; k < 3; ++k) {
-      const Corner& c = corners[3 * t + k];
-      FileLoc loc{path, tri_line[t], -1};
-      if (c.v >= int64_t(m.positions.size()))
-        return bad_input("vertex index " + std::to_string(c.v + 1) + " out of range (" +
-                             std::to_string(m.positions.size()) + " vertices)",
-                         loc);
-      if (c.vt >= int64_t(vts.size()))
-        return bad_input("texture index " + std::to_string(c.vt + 1) + " out of range (" + std::to_string(vts.size()) +
-                             " texture coordinates)",
-                         loc);
-      if (c.vn >= int64_t(vns.size()))
-        return bad_input(
-            "normal index " + std::to_string(c.vn + 1) + " out of range (" + std::to_string(vns.size()) + " normals)",
-            loc);
-      m.triangles[t][k] = uint32_t(c.v);
-      has_vt |= c.vt >= 0;
-      has_vn |= c.vn >= 0;
-    }
-
-  // Attributes go per vertex when each position carries one value, per
-  // corner otherwise (texture seams).
+                        FileLoc{path, p.first_skipped, -1}});
+  const std::vector<ObjCorner>& corners = p.corners;
   auto distribute = [&](auto& per_vertex, auto& per_corner, const auto& values, auto member, auto fallback) {
     using V = std::decay_t<decltype(values[0])>;
     std::vector<int64_t> seen(m.positions.size(), -2);
@@ -264,11 +152,11 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::v
       }
     }
   };
-  if (has_vt) distribute(m.uvs, m.corner_uvs, vts, &Corner::vt, Vec2d{0, 0});
-  if (has_vn) distribute(m.normals, m.corner_normals, vns, &Corner::vn, Vec3d{0, 0, 0});
-  if (any_color) m.colors = std::move(vcolors);
+  if (p.has_vt) distribute(m.uvs, m.corner_uvs, p.vts, &ObjCorner::vt, Vec2d{0, 0});
+  if (p.has_vn) distribute(m.normals, m.corner_normals, p.vns, &ObjCorner::vn, Vec3d{0, 0, 0});
+  if (p.any_color) m.colors = std::move(p.vcolors);
 
-  if (any_mat) {
+  if (p.any_material) {
     for (Material& mat : m.materials) {
       auto it = mtl.find(mat.name);
       if (it != mtl.end()) mat = it->second;
@@ -282,6 +170,138 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::v
     m.triangle_materials.clear();
   }
   return m;
+}
+
+// The line-by-line reader: the reference, and the one that says what is
+// wrong where (the fast path hands it every file it gives up on).
+Result<ObjParts> parse_obj_lines(const std::string& bytes, const std::string& path) {
+  if (int64_t bad = first_invalid_utf8(bytes); bad >= 0)
+    return bad_input("not a text file: invalid UTF-8 or NUL byte", FileLoc{path, 0, bad});
+  ObjParts parts;
+  Mesh& m = parts.m;
+  std::vector<Vec2d>& vts = parts.vts;
+  std::vector<Vec3d>& vns = parts.vns;
+  std::vector<Vec4f>& vcolors = parts.vcolors;
+  std::vector<ObjCorner> corners;  // 3 per triangle
+  std::vector<int64_t> tri_line;
+  std::map<std::string, int32_t> material_ids;
+  int32_t cur_mat = -1;
+
+  TextScanner sc(bytes, path);
+  sc.set_line_continuation(true);
+  std::vector<ObjCorner> poly;
+  std::vector<Vec3d> poly_pts;
+  std::vector<std::array<uint32_t, 3>> local;
+  while (sc.next_line()) {
+    std::string_view key;
+    sc.next_token(key);
+    double v[6];
+    int got = 0;
+    if (key == "v") {
+      if (!read_numbers(sc, v, 3, 7, got) || got == 5)
+        return sc.error("'v' needs 3 coordinates (optionally w or r g b): '" + std::string(sc.line()) + "'");
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(v[k]))
+          return sc.error("vertex " + std::to_string(m.positions.size() + 1) + " has a non-finite coordinate");
+      m.positions.push_back({v[0], v[1], v[2]});
+      if (got >= 6) {
+        vcolors.push_back({float(v[3]), float(v[4]), float(v[5]), 1.f});
+        parts.any_color = true;
+      } else {
+        vcolors.push_back({1.f, 1.f, 1.f, 1.f});
+      }
+    } else if (key == "vt") {
+      if (!read_numbers(sc, v, 1, 3, got)) return sc.error("'vt' needs 1 to 3 numbers");
+      vts.push_back({v[0], got > 1 ? v[1] : 0.0});
+    } else if (key == "vn") {
+      if (!read_numbers(sc, v, 3, 3, got)) return sc.error("'vn' needs 3 numbers");
+      vns.push_back({v[0], v[1], v[2]});
+    } else if (key == "f") {
+      poly.clear();
+      std::string_view tok;
+      const size_t counts[3] = {m.positions.size(), vts.size(), vns.size()};
+      while (sc.next_token(tok)) {
+        ObjCorner c;
+        std::string why;
+        if (!parse_corner(tok, counts, c, why)) return sc.error(why);
+        poly.push_back(c);
+      }
+      if (poly.size() < 3) return sc.error("face with " + std::to_string(poly.size()) + " vertices");
+      // Range checks against the final counts happen after the whole file
+      // (OBJ allows forward references); remember the line for the message.
+      poly_pts.clear();
+      bool in_range = true;
+      for (const ObjCorner& c : poly) {
+        if (c.v >= int64_t(m.positions.size())) in_range = false;
+        poly_pts.push_back(in_range ? m.positions[size_t(c.v)] : Vec3d{0, 0, 0});
+      }
+      local.clear();
+      if (in_range) triangulate_polygon(poly_pts, local);
+      else
+        for (uint32_t k = 1; k + 1 < poly.size(); ++k) local.push_back({0, k, k + 1});
+      for (const auto& t : local) {
+        for (uint32_t k : t) corners.push_back(poly[k]);
+        tri_line.push_back(sc.line_number());
+        m.triangle_materials.push_back(cur_mat);
+      }
+    } else if (key == "usemtl") {
+      const std::string name = statement_name(sc, key);
+      auto [it, fresh] = material_ids.try_emplace(name, int32_t(m.materials.size()));
+      if (fresh) {
+        Material mat;
+        mat.name = name;
+        m.materials.push_back(mat);
+      }
+      cur_mat = it->second;
+      parts.any_material = true;
+    } else if (key == "mtllib") {
+      parts.mtllibs.push_back(statement_name(sc, key));
+    } else if (key == "l" || key == "p") {
+      // Polylines and points: not surfaces, counted and reported.
+      (key == "l" ? parts.lines : parts.points) += 1;
+      if (!parts.first_skipped) parts.first_skipped = sc.line_number();
+    }
+    // Everything else (groups, smoothing groups, free-form geometry, vendor
+    // extensions) carries nothing a triangle mesh keeps.
+  }
+
+  const size_t nt = tri_line.size();
+  m.triangles.resize(nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const ObjCorner& c = corners[3 * t + k];
+      FileLoc loc{path, tri_line[t], -1};
+      if (c.v >= int64_t(m.positions.size()))
+        return bad_input("vertex index " + std::to_string(c.v + 1) + " out of range (" +
+                             std::to_string(m.positions.size()) + " vertices)",
+                         loc);
+      if (c.vt >= int64_t(vts.size()))
+        return bad_input("texture index " + std::to_string(c.vt + 1) + " out of range (" + std::to_string(vts.size()) +
+                             " texture coordinates)",
+                         loc);
+      if (c.vn >= int64_t(vns.size()))
+        return bad_input(
+            "normal index " + std::to_string(c.vn + 1) + " out of range (" + std::to_string(vns.size()) + " normals)",
+            loc);
+      m.triangles[t][k] = uint32_t(c.v);
+      parts.has_vt |= c.vt >= 0;
+      parts.has_vn |= c.vn >= 0;
+    }
+  if (parts.has_vt || parts.has_vn) parts.corners = std::move(corners);
+  return parts;
+}
+
+}  // namespace
+
+Result<ObjParts> parse_obj_parts_by_lines(const std::string& bytes, const std::string& path) {
+  return parse_obj_lines(bytes, path);
+}
+
+Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
+  if (std::optional<ObjParts> fast = parse_obj_fast(bytes)) return finish_obj(std::move(*fast), path, warnings);
+  auto parts = parse_obj_lines(bytes, path);
+  if (!parts) return parts.status();
+  return finish_obj(std::move(*parts), path, warnings);
 }
 
 Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const WriteOptions& o) {

@@ -15,6 +15,9 @@
 // Writer: `property double x y z`, `float nx ny nz`, `float u v` (we chose
 // u v over s t: it is what most readers look for first), `uchar red green
 // blue alpha`, faces as `list uchar uint vertex_indices`.
+#include <fast_float/fast_float.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -521,6 +524,168 @@ Role vertex_role(const std::string& n) {
   return Role::kSkip;
 }
 
+// ---- the parallel ascii body reader ----
+
+inline bool ascii_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+
+// One token of [p, e) after whitespace: [*tb, *te); false at the line end.
+inline bool ascii_token(const char*& p, const char* e, const char** tb) {
+  while (p < e && ascii_space(*p)) ++p;
+  if (p == e) return false;
+  *tb = p;
+  while (p < e && !ascii_space(*p)) ++p;
+  return true;
+}
+
+// A value of type t as AsciiSource::scalar reads it, for the tokens it
+// reads the same way: integers as optional '+'/'-' and digits (no "3.0"),
+// finite floats by fast_float (float32 rounded). False: leave it to AsciiSource.
+inline bool ascii_value(const char* b, const char* e, PlyType t, double& out) {
+  if (b < e && *b == '+') ++b;
+  if (!is_float_type(t)) {
+    bool neg = false;
+    if (b < e && *b == '-') {
+      neg = true;
+      ++b;
+    }
+    if (b == e || e - b > 18) return false;
+    int64_t v = 0;
+    for (; b < e; ++b) {
+      if (*b < '0' || *b > '9') return false;
+      v = v * 10 + (*b - '0');
+    }
+    out = static_cast<double>(neg ? -v : v);
+    return true;
+  }
+  auto r = fast_float::from_chars(b, e, out);
+  // Non-finite values are left to the record reader, which names their line.
+  if (r.ec != std::errc() || r.ptr != e || !std::isfinite(out)) return false;
+  if (t == PlyType::kFloat32) out = static_cast<double>(static_cast<float>(out));
+  return true;
+}
+
+struct AsciiChunk {
+  const char* begin;
+  const char* end;
+  int64_t records = 0;  // non-empty lines
+  bool ok = true;
+  std::vector<uint32_t> corners;  // faces of the chunk, as in Body
+  std::vector<uint32_t> counts;
+};
+
+// The ascii body on threads: the lines cut into chunks, counted (a record is
+// a non-empty line), then each chunk parses its records knowing their
+// numbers. Handles vertex elements of scalars (any role), face elements of
+// one index list and scalars, other elements of scalars; false (nothing
+// kept) for anything else, or for any value, count or index AsciiSource
+// would read differently or refuse, which then reads the body itself.
+bool read_ascii_fast(const std::string& bytes, size_t body_start, size_t chunk_bytes,
+                     const std::vector<Element>& elements, Body& body, bool has_normals, bool has_uvs, bool has_colors,
+                     bool has_alpha) {
+  std::vector<int64_t> first{0};  // records of element k: [first[k], first[k + 1])
+  for (const Element& e : elements) {
+    if (e.kind == ElementKind::kStrips) return false;
+    int lists = 0;
+    for (const Property& p : e.props) {
+      if (!p.is_list) continue;
+      if (e.kind != ElementKind::kFace || p.role != Role::kIndices || ++lists > 1) return false;
+    }
+    first.push_back(first.back() + e.count);
+  }
+  const size_t n = bytes.size() - body_start;
+  const size_t count = std::max<size_t>(1, std::min<size_t>(4096, n / std::max<size_t>(chunk_bytes, 1)));
+  std::vector<AsciiChunk> chunks(count);
+  const char* data = bytes.data() + body_start;
+  size_t at = 0;
+  for (size_t c = 0; c < count; ++c) {
+    size_t end = c + 1 == count ? n : std::max(at, n * (c + 1) / count);
+    if (c + 1 < count) {
+      const void* nl = end < n ? std::memchr(data + end, '\n', n - end) : nullptr;
+      end = nl ? size_t(static_cast<const char*>(nl) - data) + 1 : n;
+    }
+    chunks[c].begin = data + at;
+    chunks[c].end = data + end;
+    at = end;
+  }
+  auto for_lines = [](const AsciiChunk& ch, auto&& f) {
+    for (const char* p = ch.begin; p < ch.end;) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', size_t(ch.end - p)));
+      const char* le = nl ? nl : ch.end;
+      const char* q = p;
+      while (q < le && ascii_space(*q)) ++q;
+      if (q < le && !f(q, le)) return;
+      p = nl ? nl + 1 : ch.end;
+    }
+  };
+  tbb::parallel_for(size_t(0), count, [&](size_t c) {
+    for_lines(chunks[c], [&](const char*, const char*) {
+      ++chunks[c].records;
+      return true;
+    });
+  });
+  std::vector<int64_t> rec0(count + 1, 0);
+  for (size_t c = 0; c < count; ++c) rec0[c + 1] = rec0[c] + chunks[c].records;
+  if (rec0[count] != first.back()) return false;  // AsciiSource says what is missing or left over
+  const uint64_t nv = body.positions.size();
+  tbb::parallel_for(size_t(0), count, [&](size_t c) {
+    AsciiChunk& ch = chunks[c];
+    int64_t r = rec0[c];
+    size_t k = size_t(std::upper_bound(first.begin(), first.end(), r) - first.begin()) - 1;
+    for_lines(ch, [&](const char* p, const char* le) {
+      while (r >= first[k + 1]) ++k;
+      const Element& e = elements[k];
+      const int64_t rec = r - first[k];
+      ++r;
+      const char* tb;
+      for (const Property& p_ : e.props) {
+        double v;
+        if (!ascii_token(p, le, &tb) || !ascii_value(tb, p, p_.is_list ? p_.count_type : p_.type, v)) {
+          ch.ok = false;
+          return false;
+        }
+        if (!p_.is_list) {
+          if (p_.role != Role::kSkip && e.kind == ElementKind::kVertex)
+            store_vertex_value(p_, static_cast<size_t>(rec), v, body, has_normals, has_uvs, has_colors, has_alpha);
+          continue;
+        }
+        if (v < 3 || v > 1e6) {
+          ch.ok = false;
+          return false;
+        }
+        const uint32_t nc = static_cast<uint32_t>(v);
+        for (uint32_t i = 0; i < nc; ++i) {
+          double id;
+          if (!ascii_token(p, le, &tb) || !ascii_value(tb, p, p_.type, id) || id < 0 || id >= static_cast<double>(nv)) {
+            ch.ok = false;
+            return false;
+          }
+          ch.corners.push_back(static_cast<uint32_t>(id));
+        }
+        ch.counts.push_back(nc);
+      }
+      if (ascii_token(p, le, &tb)) {  // more values than the header declares
+        ch.ok = false;
+        return false;
+      }
+      if (e.kind == ElementKind::kVertex) {  // a float32 overflow: the record reader names the line
+        const Vec3d& q = body.positions[static_cast<size_t>(rec)];
+        if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
+          ch.ok = false;
+          return false;
+        }
+      }
+      return true;
+    });
+  });
+  for (const AsciiChunk& ch : chunks)
+    if (!ch.ok) return false;
+  for (const AsciiChunk& ch : chunks) {
+    body.corners.insert(body.corners.end(), ch.corners.begin(), ch.corners.end());
+    for (uint32_t nc : ch.counts) body.start.push_back(body.start.back() + nc);
+  }
+  return true;
+}
+
 // ---- writer helpers ----
 
 void put_float(std::string& out, float v) {
@@ -543,7 +708,8 @@ uint8_t to_u8(float c) {
 
 }  // namespace
 
-Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
+Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings,
+                       size_t ascii_chunk_bytes, bool* read_in_parallel) {
   // CAD exporters write headers whose lines end in CR alone (Mac line ends), binary data after them:
   // read such a header (and an ASCII body) as if its line ends were LF.
   if (bytes.size() > 4 && bytes.compare(0, 4, "ply\r") == 0 && bytes[4] != '\n') {
@@ -707,7 +873,12 @@ Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::v
       body.corners.reserve(3 * static_cast<size_t>(e.count));
     }
 
-  if (enc == Encoding::kAscii) {
+  if (enc == Encoding::kAscii && ascii_chunk_bytes > 0 &&
+      read_ascii_fast(bytes, body_start, ascii_chunk_bytes, elements, body, has_normals, has_uvs, has_colors,
+                      has_alpha)) {
+    if (read_in_parallel) *read_in_parallel = true;
+  } else if (enc == Encoding::kAscii) {
+    // The fast reader may have stored some values: AsciiSource overwrites every one of them.
     AsciiSource src(sc);
     for (const Element& e : elements)
       VISCELL_RETURN_IF_ERROR(read_element(src, e, body, has_normals, has_uvs, has_colors, has_alpha));

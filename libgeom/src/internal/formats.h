@@ -15,7 +15,11 @@
 namespace geom::detail {
 
 Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
-Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
+/// An ascii body is read on threads, in chunks of about `ascii_chunk_bytes`,
+/// where its layout allows (0: the record-by-record reader, the reference the
+/// tests compare with); `read_in_parallel` says whether it was.
+Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings,
+                       size_t ascii_chunk_bytes = size_t(1) << 20, bool* read_in_parallel = nullptr);
 Result<Mesh> parse_off(const std::string& bytes, const std::string& path);
 Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
 Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary);

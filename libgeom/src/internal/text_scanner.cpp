@@ -2,6 +2,7 @@
 #include "internal/text_scanner.h"
 
 #include <algorithm>
+#include <cstring>
 
 namespace geom::detail {
 
@@ -104,6 +105,15 @@ int64_t first_invalid_utf8(std::string_view s) {
   const auto* p = reinterpret_cast<const unsigned char*>(s.data());
   size_t n = s.size(), i = 0;
   while (i < n) {
+    // Eight ASCII bytes, none of them NUL, at a time (the common case of text meshes).
+    while (i + 8 <= n) {
+      uint64_t w;
+      std::memcpy(&w, p + i, 8);
+      const uint64_t high = 0x8080808080808080ull, ones = 0x0101010101010101ull;
+      if ((w & high) || ((w - ones) & ~w & high)) break;
+      i += 8;
+    }
+    if (i >= n) break;
     unsigned char c = p[i];
     if (c < 0x80) {
       if (c == 0) return int64_t(i);  // NUL never belongs in a text mesh file

@@ -23,7 +23,12 @@ class RepairCommand : public Command {
   }
   void add_options(CLI::App& app) override {
     add_mesh_input(app, "input", in_, in_format_);
-    app.add_option("output", out_, "output mesh (format from the extension)")->required();
+    app.add_option("output", out_,
+                   "output mesh (format from the extension unless --out-format); - writes standard output "
+                   "(with --out-format; the report then goes to standard error)")
+        ->required();
+    app.add_option("--out-format", out_format_, "output format, overriding the extension")
+        ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
     app.add_option("--fill-holes", o_.fill_holes_max_edges,
                    "fill holes of at most this many boundary edges; larger ones are refused (0: no filling)")
         ->capture_default_str();
@@ -89,9 +94,19 @@ class RepairCommand : public Command {
       return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + in_ + "'"));
     geom::WriteOptions wo;
     if (!check_only_) {
-      wo.format = geom::format_from_path(out_);
+      if (!out_format_.empty()) {
+        auto f = geom::parse_mesh_format(out_format_);
+        if (!f) return fail(for_flag("--out-format", f.status()));
+        wo.format = *f;
+      } else {
+        wo.format = geom::format_from_path(out_);
+      }
       if (wo.format == geom::MeshFormat::kAuto)
-        return fail(geom::Status(geom::Error::kInvalidArgument, "cannot tell the output format of '" + out_ + "'"));
+        return fail(geom::Status(geom::Error::kInvalidArgument,
+                                 "cannot tell the output format of '" + out_ + "' (use --out-format)"));
+      // "-": the mesh goes to standard output, the summary or report to standard error.
+      if (out_ == "-")
+        if (geom::Status s = reserve_stdout_for_data_output(); !s) return fail(s);
     }
     auto mesh = read_input_mesh(run, in_, in_format_, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
@@ -261,6 +276,7 @@ class RepairCommand : public Command {
     std::printf("\n");
   }
 
+  std::string out_format_;
   std::string in_, out_, in_format_, fallback_ = "auto";
   bool no_merge_ = false, no_degenerate_ = false, no_soup_ = false, no_stitch_ = false, no_split_ = false;
   bool no_si_ = false, no_orient_ = false, no_tetgen_ = false, no_hausdorff_ = false, keep_failed_ = false;

@@ -360,16 +360,17 @@ bool read_binary_fast(BinarySource& src, const Element& e, Body& body, bool has_
       if (size_t(end - at) < count_size) return false;
       const double cnt = BinarySource::value(p.count_type, at, swap);
       at += count_size;
-      const FileLoc loc = src.loc_at(start + size_t(rec - p0));
+      // The record's location, built only for a message (a FileLoc holds the path: a string per face otherwise).
+      auto loc = [&] { return src.loc_at(start + size_t(rec - p0)); };
       if (cnt < 0) {
         *status = bad_input("negative list count " + std::to_string(static_cast<int64_t>(cnt)) + " in element '" +
                                 e.name + "' record " + std::to_string(r),
-                            loc);
+                            loc());
         return true;
       }
       const uint64_t n = static_cast<uint64_t>(cnt);
       if (n < 3) {
-        *status = bad_input("face with " + std::to_string(n) + " vertices (face " + std::to_string(r) + ")", loc);
+        *status = bad_input("face with " + std::to_string(n) + " vertices (face " + std::to_string(r) + ")", loc());
         return true;
       }
       if (n > size_t(end - at) / item) return false;
@@ -378,7 +379,7 @@ bool read_binary_fast(BinarySource& src, const Element& e, Body& body, bool has_
         if (v < 0 || v >= static_cast<double>(nv)) {
           *status = bad_input("face " + std::to_string(r) + " uses vertex " + std::to_string(static_cast<int64_t>(v)) +
                                   " but there are " + std::to_string(nv) + " vertices",
-                              loc);
+                              loc());
           return true;
         }
         body.corners.push_back(static_cast<uint32_t>(v));

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "geom/diagnostics.h"
+#include "geom/file_util.h"
 #include "geom/io.h"
 #include "run_command.h"
 #include "test_files.h"
@@ -179,6 +180,36 @@ TEST(CliRepair, CheckOnlyReportsDefectSites) {
       EXPECT_EQ(s["size"], 4);
     }
   EXPECT_TRUE(found);
+}
+
+// "-" as output: the repaired mesh on standard output, read by a second
+// viscell from a pipe; it is the mesh the same repair writes to a file.
+TEST(RepairCli, StandardOutputPipeline) {
+  const std::string in = testing_paths::shared("cad/spot.obj");
+  const std::string v = testing_paths::viscell();
+  testing_files::TempDir dir;
+  auto piped = testing_cmd::run_command(
+      {"/bin/sh", "-c",
+       "\"$0\" repair \"$1\" - --out-format ply --no-tetgen --json 2>\"$2\" | \"$0\" info - --in-format ply --json", v,
+       in, dir.file("report.json")});
+  ASSERT_EQ(piped.exit_code, 0) << piped.describe();
+  const auto info = nlohmann::json::parse(piped.out);
+  auto direct = testing_cmd::run_command({v, "repair", in, dir.file("r.ply"), "--no-tetgen", "--quiet"});
+  ASSERT_EQ(direct.exit_code, 0) << direct.describe();
+  auto file = geom::read_mesh(dir.file("r.ply"));
+  ASSERT_TRUE(file.is_ok());
+  EXPECT_EQ(info["triangles"].get<size_t>(), file->num_triangles());
+  EXPECT_EQ(info["vertices"].get<size_t>(), file->num_vertices());
+  auto file_info = testing_cmd::run_command({v, "info", dir.file("r.ply"), "--json"});
+  ASSERT_EQ(file_info.exit_code, 0) << file_info.describe();
+  EXPECT_EQ(info["area"], nlohmann::json::parse(file_info.out)["area"]);
+  auto report = geom::read_file(dir.file("report.json"));
+  ASSERT_TRUE(report.is_ok());
+  EXPECT_EQ(nlohmann::json::parse(*report)["outputs"][0]["path"], "-");
+  // Without a format standard output cannot be written.
+  auto bad = testing_cmd::run_command({v, "repair", in, "-"});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+  EXPECT_NE(bad.err.find("--out-format"), std::string::npos) << bad.err;
 }
 
 }  // namespace

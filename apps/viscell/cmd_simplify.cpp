@@ -51,7 +51,9 @@ class SimplifyCommand : public Command {
         "closest points): measured_error_deg beside proven_error_deg in each asset's JSON row.");
     app.add_option("inputs", inputs_, "meshes or folders of meshes (" + geom::mesh_format_list() + ")")->required();
     add_in_format_option(app, in_format_);
-    app.add_option("--out", out_, "output mesh (one input; default NAME.simplified.EXT in the working folder)");
+    app.add_option("--out", out_,
+                   "output mesh (one input; default NAME.simplified.EXT in the working folder); - writes standard "
+                   "output (with --out-format; the report then goes to standard error)");
     app.add_option("--out-dir", out_dir_, "output folder (several inputs or folders: their structure is kept)");
     app.add_option("--out-format", out_format_, "output format (default: each input's own)")
         ->check(CLI::IsMember(geom::enum_names(geom::kMeshFormatNames)));
@@ -216,6 +218,11 @@ class SimplifyCommand : public Command {
     std::vector<std::pair<std::string, std::string>> jobs;
     if (auto s = collect(jobs); !s) return fail(s);
     if (default_out_) run.warn("default_output", "no --out: writing " + jobs[0].second);
+    if (out_ == "-") {  // the mesh goes to standard output, the summary or report to standard error
+      if (out_format_.empty())
+        return fail(geom::Status(geom::Error::kInvalidArgument, "--out -: standard output needs --out-format"));
+      if (geom::Status s = reserve_stdout_for_data_output(); !s) return fail(s);
+    }
     if (!mapping_out_.empty() && (jobs.size() != 1 || opts_.method != geom::SimplifyMethod::kVd))
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out-mapping needs method vd and one input"));
     opts_.progress = run.progress_sink();

@@ -169,4 +169,26 @@ TEST(CliSimplify, ClearErrors) {
   EXPECT_NE(r.err.find("--mapping needs --evaluate"), std::string::npos) << r.err;
 }
 
+// --out -: the simplified mesh on standard output, read by a second viscell
+// from a pipe; the same simplification written to a file has its counts.
+TEST(SimplifyCli, StandardOutputPipeline) {
+  const std::string in = testing_paths::shared("cad/spot.obj");
+  const std::string v = testing_paths::viscell();
+  testing_files::TempDir dir;
+  auto piped = testing_cmd::run_command(
+      {"/bin/sh", "-c",
+       "\"$0\" simplify \"$1\" --out - --out-format obj --ratio 0.5 --quiet | \"$0\" info - --in-format obj --json", v,
+       in});
+  ASSERT_EQ(piped.exit_code, 0) << piped.describe();
+  const auto info = nlohmann::json::parse(piped.out);
+  auto direct = testing_cmd::run_command({v, "simplify", in, "--out", dir.file("s.obj"), "--ratio", "0.5", "--json"});
+  ASSERT_EQ(direct.exit_code, 0) << direct.describe();
+  const auto rep = nlohmann::json::parse(direct.out);
+  EXPECT_EQ(info["triangles"], rep["assets"][0]["triangles_out"]) << rep["assets"][0].dump();
+  EXPECT_LT(info["triangles"].get<size_t>(), 5856u);
+  auto bad = testing_cmd::run_command({v, "simplify", in, "--out", "-", "--ratio", "0.5"});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+  EXPECT_NE(bad.err.find("--out-format"), std::string::npos) << bad.err;
+}
+
 }  // namespace

@@ -17,6 +17,19 @@ find_package(PNG REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(ZLIB REQUIRED)
 
+# OpenVDB (libopenvdb-dev) for the .vdb voxel output. Not Debian's
+# FindOpenVDB.cmake: it requires Boost.Iostreams' CMake config
+# (libboost-iostreams-dev) for a library only libopenvdb.so itself links, and
+# sets BUILD_SHARED_LIBS ON in the caller's scope. The headers need TBB and
+# Imath (half), as that module's target declares.
+find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+find_library(OPENVDB_LIBRARY openvdb REQUIRED)
+add_library(OpenVDB::openvdb UNKNOWN IMPORTED)
+set_target_properties(OpenVDB::openvdb PROPERTIES
+  IMPORTED_LOCATION ${OPENVDB_LIBRARY}
+  INTERFACE_INCLUDE_DIRECTORIES ${OPENVDB_INCLUDE_DIR}
+  INTERFACE_LINK_LIBRARIES "TBB::tbb;Imath::Imath")
+
 # TetGen has no CMake config in Debian: find the header and libtet, define TETLIBRARY.
 find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
 find_library(TETGEN_LIBRARY tet REQUIRED)

@@ -1,5 +1,6 @@
 // `viscell voxelize MESH`: slicemap voxelization (surface, solid,
-// conservative) to .npy, .binvox or .exr (the GPU slicemap layout).
+// conservative) to .npy, .binvox, .exr (the GPU slicemap layout) or .vdb
+// (a sparse OpenVDB BoolGrid).
 #include "cmd_voxelize.h"
 
 #include <cmath>
@@ -164,6 +165,11 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
 geom::Status prepare_voxelize_output(const VoxelizeArgs& a, const std::string& out, const std::string& ext) {
   if (out.empty()) return geom::Status::ok();
   if (geom::Status s = check_voxelize_output(out, ext, !a.eye.empty()); !s) return s;
+  if (ext == "vdb" && a.slicing == "local")
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--out '" + out +
+                            "': --slicing local gives each column its own depth range, which no .vdb transform "
+                            "describes; use --slicing uniform, or write .npy or .exr");
   if (out == "-")
     if (geom::Status s = reserve_stdout_for_data_output(); !s) return s;
   if (a.mesh_path != "-" && same_file(a.mesh_path, out))
@@ -185,13 +191,20 @@ void warn_if_solid_of_open_mesh(const geom::Mesh& mesh, vis::VoxelMode mode, Run
 
 geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective) {
   if (path == "-" && ext.empty())
-    return geom::Status(geom::Error::kInvalidArgument, "--out -: standard output needs --out-format npy|binvox|exr");
-  if (ext != "npy" && ext != "binvox" && ext != "exr")
-    return geom::Status(geom::Error::kInvalidArgument, "--out '" + path + "': expected a .npy, .binvox or .exr file");
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--out -: standard output needs --out-format npy|binvox|exr|vdb");
+  if (ext != "npy" && ext != "binvox" && ext != "exr" && ext != "vdb")
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--out '" + path + "': expected a .npy, .binvox, .exr or .vdb file");
   if (ext == "binvox" && perspective)
     return geom::Status(
         geom::Error::kInvalidArgument,
         "--out '" + path + "': binvox holds axis-aligned grids; write a perspective grid as .npy or .exr");
+  if (ext == "vdb" && perspective)
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--out '" + path +
+                            "': a .vdb transform is affine and a perspective grid's cells are frustum cells; write "
+                            "a perspective grid as .npy or .exr");
   return geom::Status::ok();
 }
 
@@ -199,6 +212,7 @@ geom::Status write_voxelize_output(const std::string& path, const std::string& e
                                    bool skip_32nd_bit, bool npy_packed, Run& run) {
   const vis::GridSpec& g = s.grid();
   if (ext == "npy") return vis::write_slicemap_npy(path, s, npy_packed);
+  if (ext == "vdb") return vis::write_slicemap_vdb(path, s);
   if (ext == "binvox") {
     const int dim = std::max({g.res[0], g.res[1], g.res[2]});
     const double h0 = g.cell_size(0);
@@ -235,14 +249,17 @@ namespace {
 class VoxelizeCommand : public Command {
  public:
   const char* name() const override { return "voxelize"; }
-  const char* summary() const override { return "slicemap voxelization (surface, solid, conservative)"; }
+  const char* summary() const override {
+    return "slicemap voxelization (surface, solid, conservative) to .npy, .binvox, .exr or .vdb";
+  }
   void add_options(CLI::App& app) override {
     add_voxelize_options(app, args_);
     app.add_option("--out", out_,
-                   "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout); - = standard output "
+                   "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout), .vdb (sparse OpenVDB "
+                   "BoolGrid \"voxels\", index (i, j, k), voxel centres in world units); - = standard output "
                    "(with --out-format; the report then goes to standard error)");
     app.add_option("--out-format", out_format_, "output format, overriding the extension")
-        ->check(CLI::IsMember({"npy", "binvox", "exr"}));
+        ->check(CLI::IsMember({"npy", "binvox", "exr", "vdb"}));
     app.add_flag("--skip-32nd-bit", skip32_, ".exr: 31 cells per 32-bit channel (ch. 7 §3.6 sidebox)");
     app.add_flag("--npy-packed", npy_packed_,
                  ".npy: 8 voxels per byte, uint8 (NX, NY, ceil(NZ/8)); numpy.unpackbits(a, axis=2, "
@@ -266,10 +283,12 @@ class VoxelizeCommand : public Command {
             std::to_string(behind) + " vertices lie at or behind the eye plane: triangles are clipped at view depth " +
                 "near/1024 (the results are those of the rays from the eye; near = " + std::to_string(grid.near) + ")");
     }
-    // The estimate, checked before anything is allocated (exit 4). The .npy and binvox writers
+    // The estimate, checked before anything is allocated (exit 4). Not counted: the .vdb tree and
+    // its bytes (about 350 bytes per partly set 8³ block), unknown before the voxelization.
     uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());
-    if (!out_.empty() && ext != "exr")
-      // stream from the words: a slab of 64 planes of 64-bit rows (8 bytes per NY·NZ) and two chunks.
+    if (!out_.empty() && ext != "exr" && ext != "vdb")
+      // The .npy and binvox writers stream from the words: a slab of 64 planes of 64-bit rows
+      // (8 bytes per NY·NZ) and two chunks.
       est += 10 * uint64_t(grid.res[1]) * uint64_t(grid.res[2]) + (uint64_t(32) << 20);
     if (geom::Status s = run.check_memory(est, "voxelization"); !s) return fail(s);
     vis::VoxelizeStats st;

@@ -50,7 +50,7 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
 void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options,
                          const vis::VoxelizeStats& stats, nlohmann::json& report);
 
-/// The output formats (.npy, .binvox, .exr), checked before any work is done.
+/// The output formats (.npy, .binvox, .exr, .vdb), checked before any work is done.
 geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective);
 /// Before reading the input: the output's format (check_voxelize_output),
 /// standard output reserved for the data when OUT is "-", and no overwriting

@@ -57,3 +57,8 @@ add_executable(mesh_read_bench mesh_read_bench.cpp)
 target_link_libraries(mesh_read_bench PRIVATE geom TBB::tbb viscell_flags)
 target_include_directories(mesh_read_bench PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
 target_compile_definitions(mesh_read_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# Billboard clouds (issue 16): planes and time of the view-dependent method
+# against theta and the size of a generated city, measured independently.
+add_executable(billboard_cloud_bench billboard_cloud_bench.cpp)
+target_link_libraries(billboard_cloud_bench PRIVATE viscell_check geom TBB::tbb viscell_flags)

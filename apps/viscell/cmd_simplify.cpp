@@ -18,6 +18,7 @@
 #include "geom/validity.h"
 #include "geom/vec.h"
 #include "mesh_input.h"
+#include "viewcell_input.h"
 
 namespace cli {
 namespace {
@@ -61,11 +62,7 @@ class SimplifyCommand : public Command {
                    "vd (proven angular error from the viewcell), qem (the same collapses, no view test), "
                    "openmesh (OpenMesh's decimater), meshopt (meshoptimizer); default: vd with a viewcell, else qem")
         ->check(CLI::IsMember(geom::enum_names(geom::kSimplifyMethodNames)));
-    app.add_option("--viewcell", viewcell_path_, "viewcell mesh: planar polygons or a closed polyhedron");
-    app.add_option("--halfspace", halfspaces_, "half-space viewcell PX PY PZ NX NY NZ (the side n points to)")
-        ->expected(-6);
-    app.add_option("--plane", planes_, "plane viewcell PX PY PZ NX NY NZ")->expected(-6);
-    app.add_option("--eye", eye_, "a single viewpoint X Y Z (repeatable)")->expected(-3);
+    viewcell_.add_options(app);
     app.add_option("--theta-deg", theta_deg_, "the error bound in degrees, in (0, 90)");
     app.add_option("--pixels", pixels_, "the bound in pixels of a --fov-deg/--res camera (instead of --theta-deg)");
     app.add_option("--fov-deg", fov_deg_, "vertical field of view for --pixels");
@@ -104,34 +101,7 @@ class SimplifyCommand : public Command {
   }
 
  private:
-  geom::Status build_viewcell(Run& run) {
-    if (halfspaces_.size() % 6 || planes_.size() % 6 || eye_.size() % 3)
-      return geom::Status(geom::Error::kInvalidArgument, "--halfspace and --plane take 6 numbers each, --eye 3");
-    auto add_planes = [&](const std::vector<double>& v, bool half) {
-      for (size_t i = 0; i < v.size(); i += 6) {
-        geom::Viewcell3::Plane p{{v[i], v[i + 1], v[i + 2]}, {v[i + 3], v[i + 4], v[i + 5]}, half};
-        if (!(geom::norm(p.normal) > 0)) return false;
-        cell_.planes.push_back(p);
-      }
-      return true;
-    };
-    if (!add_planes(halfspaces_, true) || !add_planes(planes_, false))
-      return geom::Status(geom::Error::kInvalidArgument, "a plane's normal must not be zero");
-    for (size_t i = 0; i < eye_.size(); i += 3) cell_.points.push_back({eye_[i], eye_[i + 1], eye_[i + 2]});
-    if (!viewcell_path_.empty()) {
-      auto mesh = read_input_mesh(run, viewcell_path_, "", false);
-      if (!mesh) return for_flag("--viewcell", mesh.status());
-      auto c = geom::viewcell_from_mesh(*mesh);
-      if (!c) return for_flag("--viewcell", c.status());
-      cell_.polygons = c->polygons;
-      cell_.closed = c->closed;
-    }
-    run.report()["viewcell"] = {{"points", cell_.points.size()},
-                                {"planes", cell_.planes.size()},
-                                {"polygons", cell_.polygons.size()},
-                                {"closed", cell_.closed}};
-    return {};
-  }
+  geom::Status build_viewcell(Run& run) { return viewcell_.build(run, cell_); }
 
   geom::Status resolve_theta() {
     if (pixels_ > 0) {
@@ -164,13 +134,7 @@ class SimplifyCommand : public Command {
     for (const std::string& in : inputs_) {
       std::error_code ec;
       if (fs::is_directory(in, ec)) {
-        std::vector<fs::path> files;
-        for (auto it = fs::recursive_directory_iterator(in, ec); !ec && it != fs::recursive_directory_iterator();
-             it.increment(ec))
-          if (it->is_regular_file() && geom::format_from_path(it->path().string()) != geom::MeshFormat::kAuto)
-            files.push_back(it->path());
-        std::sort(files.begin(), files.end());
-        for (const auto& f : files) jobs.push_back({f.string(), out_name(fs::relative(f, in))});
+        for (const std::string& f : mesh_files_in(in)) jobs.push_back({f, out_name(fs::relative(f, in))});
       } else if (!out_.empty()) {
         jobs.push_back({in, out_});
       } else if (!out_dir_.empty()) {
@@ -453,8 +417,8 @@ class SimplifyCommand : public Command {
   }
 
   std::vector<std::string> inputs_;
-  std::string in_format_, out_, out_dir_, out_format_, method_name_, viewcell_path_, mapping_out_, mapping_in_;
-  std::vector<double> halfspaces_, planes_, eye_;
+  std::string in_format_, out_, out_dir_, out_format_, method_name_, mapping_out_, mapping_in_;
+  ViewcellInput viewcell_;
   std::vector<int> res_;
   double theta_deg_ = 0, pixels_ = 0, fov_deg_ = 0, ratio_ = 0;
   size_t target_ = 0, samples_ = 10000;

@@ -12,6 +12,7 @@ std::unique_ptr<Command> make_repair_command();
 std::unique_ptr<Command> make_penumbra_command();
 std::unique_ptr<Command> make_visibility_command();
 std::unique_ptr<Command> make_simplify_command();
+std::unique_ptr<Command> make_bbc_command();
 std::unique_ptr<Command> make_gpu_command();
 std::unique_ptr<Command> make_validate_gpu_command();
 std::unique_ptr<Command> make_density_command();
@@ -26,6 +27,7 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   c.push_back(make_convert_command());
   c.push_back(make_validity_command());
   c.push_back(make_simplify_command());
+  c.push_back(make_bbc_command());
   c.push_back(make_voxelize_command());
   c.push_back(make_density_command());
   c.push_back(make_morph_command());

@@ -1,0 +1,205 @@
+// Billboard clouds (issue 16): planes and time of the view-dependent method
+// on a generated city (boxes of seeded random heights on a grid, 10
+// triangles each: no bottoms), with a half-space viewcell in front of it
+// (y ≤ −gap), against Θ and against the city's size; every result measured
+// by the independent evaluation of check/simplify_check.h (sampled
+// viewpoints × face vertices, centroids and edge midpoints, and their
+// projections). The thesis (ch. 5 §5.1): a 4194-triangle city on 115 quads
+// at 0.1° with a half-space viewcell.
+//
+//   billboard_cloud_bench [--aligned] [--write-city NX NY FILE.obj] [--thetas] [--sizes] [--subdivided]
+//                         [--gap G] [--bins NT NP NR]
+// --sizes: cities of 10x10, 20x21, 40x42 and 80x84 buildings; --subdivided: the 20x21 city with every
+// triangle split in 4, 0 to 3 times (the same surface).
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "check/simplify_check.h"
+#include "geom/billboard_cloud.h"
+#include "geom/io.h"
+#include "geom/stopwatch.h"
+#include "geom/vec.h"
+
+namespace {
+
+using geom::Vec3d;
+
+// nx × ny buildings on 10-unit cells: footprints inset by 0.5..1.5 on each side, heights 5..40, no bottom.
+// Aligned: every inset 1 (the facades of a street in one plane) and heights in storeys of 3 units.
+bool g_aligned = false;
+geom::Mesh make_city(int nx, int ny, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> height_d(5, 40), inset_d(0.5, 1.5);
+  auto inset = [&](std::mt19937_64& r) { return g_aligned ? (inset_d(r), 1.0) : inset_d(r); };
+  auto height = [&](std::mt19937_64& r) { return g_aligned ? 3 * std::round(height_d(r) / 3) : height_d(r); };
+  geom::Mesh m;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double x0 = 10.0 * i + inset(rng), x1 = 10.0 * (i + 1) - inset(rng);
+      const double y0 = 10.0 * j + inset(rng), y1 = 10.0 * (j + 1) - inset(rng), h = height(rng);
+      const uint32_t o = uint32_t(m.positions.size());
+      for (int k = 0; k < 8; ++k) m.positions.push_back({k & 1 ? x1 : x0, k & 2 ? y1 : y0, k & 4 ? h : 0.0});
+      const geom::Tri t[10] = {{4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3},
+                               {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+      for (const geom::Tri& x : t) m.triangles.push_back({x[0] + o, x[1] + o, x[2] + o});
+    }
+  return m;
+}
+
+// Every triangle split in four at its edge midpoints, `levels` times (the same surface, 4^levels times the
+// triangles; midpoints of shared edges are not merged, which changes nothing here).
+geom::Mesh subdivided(geom::Mesh m, int levels) {
+  for (int l = 0; l < levels; ++l) {
+    geom::Mesh o;
+    o.positions = m.positions;
+    for (const geom::Tri& t : m.triangles) {
+      const uint32_t a = t[0], b = t[1], c = t[2], ab = uint32_t(o.positions.size());
+      o.positions.push_back(geom::midpoint(m.positions[a], m.positions[b]));
+      o.positions.push_back(geom::midpoint(m.positions[b], m.positions[c]));
+      o.positions.push_back(geom::midpoint(m.positions[c], m.positions[a]));
+      const uint32_t bc = ab + 1, ca = ab + 2;
+      o.triangles.push_back({a, ab, ca});
+      o.triangles.push_back({ab, b, bc});
+      o.triangles.push_back({ca, bc, c});
+      o.triangles.push_back({ab, bc, ca});
+    }
+    m = std::move(o);
+  }
+  return m;
+}
+
+struct Row {
+  size_t triangles = 0, planes = 0;
+  double theta_deg = 0, ms = 0, density_ms = 0, select_ms = 0, measured_deg = 0, closed_deg = 0;
+};
+
+Row run(const geom::Mesh& m, const geom::Viewcell3& cell, double theta_deg, std::array<int, 3> bins, bool evaluate) {
+  geom::BillboardOptions o;
+  o.method = geom::BillboardMethod::kViewDependent;
+  o.theta = geom::deg_to_rad(theta_deg);
+  o.bins = bins;
+  geom::BillboardStats st;
+  geom::Stopwatch clock;
+  auto r = geom::billboard_cloud(m, cell, o, &st);
+  Row row;
+  row.ms = clock.ms();
+  if (!r) {
+    std::fprintf(stderr, "error: %s\n", r.status().to_string().c_str());
+    std::exit(2);
+  }
+  row.triangles = m.triangles.size();
+  row.planes = st.planes;
+  row.theta_deg = theta_deg;
+  row.density_ms = st.density_ms;
+  row.select_ms = st.select_ms;
+  if (evaluate) {
+    check::PointImages pairs;
+    for (size_t f = 0; f < m.triangles.size(); ++f) {
+      const auto& b = r->billboards[size_t(r->face_billboard[f])];
+      const auto& t = m.triangles[f];
+      Vec3d c{0, 0, 0};
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d& p = m.positions[t[size_t(k)]];
+        c = geom::axpy(c, 1.0 / 3, p);
+        const Vec3d mid = geom::midpoint(p, m.positions[t[size_t((k + 1) % 3)]]);
+        for (const Vec3d& x : {p, mid}) {
+          pairs.points.push_back(x);
+          pairs.images.push_back(geom::project_on_billboard(b, x));
+        }
+      }
+      pairs.points.push_back(c);
+      pairs.images.push_back(geom::project_on_billboard(b, c));
+    }
+    const geom::Box3 box = geom::bounding_box(m);
+    const auto ev = check::evaluate_images(pairs, cell, check::sample_viewpoints(cell, box.min, box.max, 24), nullptr);
+    row.measured_deg = geom::rad_to_deg(ev.max_error);
+    row.closed_deg = geom::rad_to_deg(ev.closed_form_max_error);
+  }
+  return row;
+}
+
+void print(const Row& r, bool measured) {
+  char m[64] = "not measured", c[64] = "not measured";
+  if (measured) std::snprintf(m, sizeof m, "%.4g", r.measured_deg), std::snprintf(c, sizeof c, "%.4g", r.closed_deg);
+  std::printf("| %zu | %g | %zu | %s | %s | %.1f | %.1f | %.1f |\n", r.triangles, r.theta_deg, r.planes, m, c,
+              r.density_ms, r.select_ms, r.ms);
+  std::fflush(stdout);
+}
+
+geom::Viewcell3 halfspace_in_front(double gap) {
+  geom::Viewcell3 cell;
+  cell.planes.push_back({{0, -gap, 0}, {0, -1, 0}, true});
+  return cell;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double gap = 10;
+  std::array<int, 3> bins{32, 16, 32};
+  bool sizes = false, thetas = false, subdivisions = false;
+  std::vector<std::string> write_city;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--write-city" && i + 3 < argc) {
+      write_city = {argv[i + 1], argv[i + 2], argv[i + 3]};
+      i += 3;
+    } else if (a == "--aligned") {
+      g_aligned = true;
+    } else if (a == "--gap" && i + 1 < argc) {
+      gap = std::atof(argv[++i]);
+    } else if (a == "--bins" && i + 3 < argc) {
+      bins = {std::atoi(argv[i + 1]), std::atoi(argv[i + 2]), std::atoi(argv[i + 3])};
+      i += 3;
+    } else if (a == "--sizes") {
+      sizes = true;
+    } else if (a == "--subdivided") {
+      subdivisions = true;
+    } else if (a == "--thetas") {
+      thetas = true;
+    } else {
+      std::fprintf(
+          stderr,
+          "usage: %s [--aligned] [--write-city NX NY FILE] [--thetas] [--sizes] [--subdivided] [--gap G] [--bins NT NP "
+          "NR]\n",
+          argv[0]);
+      return 1;
+    }
+  }
+  if (!write_city.empty()) {
+    const geom::Mesh m = make_city(std::atoi(write_city[0].c_str()), std::atoi(write_city[1].c_str()), 1);
+    if (auto s = geom::write_mesh(write_city[2], m); !s) {
+      std::fprintf(stderr, "error: %s\n", s.to_string().c_str());
+      return 2;
+    }
+    std::printf("wrote %s: %zu triangles%s\n", write_city[2].c_str(), m.triangles.size(),
+                g_aligned ? " (aligned)" : "");
+  }
+  const char* header =
+      "| triangles | theta deg | planes | measured deg | closed form deg | density ms | select ms | total ms |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  const geom::Viewcell3 cell = halfspace_in_front(gap);
+  if (thetas) {
+    std::printf("city 20x21%s, half-space y <= -%g, bins %d %d %d\n%s", g_aligned ? " (aligned)" : "", gap, bins[0],
+                bins[1], bins[2], header);
+    const geom::Mesh m = make_city(20, 21, 1);
+    for (double t : {0.05, 0.1, 0.5, 1.0}) print(run(m, cell, t, bins, true), true);
+  }
+  if (sizes) {
+    std::printf("cities of growing size at 0.1 deg, half-space y <= -%g, bins %d %d %d\n%s", gap, bins[0], bins[1],
+                bins[2], header);
+    for (int n : {10, 20, 40, 80}) print(run(make_city(n, n + n / 20, 1), cell, 0.1, bins, n <= 40), n <= 40);
+  }
+  if (subdivisions) {
+    std::printf("the city 20x21 subdivided 0..3 times at 0.1 deg, half-space y <= -%g, bins %d %d %d\n%s", gap, bins[0],
+                bins[1], bins[2], header);
+    const geom::Mesh m = make_city(20, 21, 1);
+    for (int l = 0; l <= 3; ++l) print(run(subdivided(m, l), cell, 0.1, bins, l <= 1), l <= 1);
+  }
+  return 0;
+}

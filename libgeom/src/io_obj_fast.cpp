@@ -36,10 +36,10 @@ struct MaterialEvent {
   std::string name;
 };
 
-// One chunk's elements. Plain triangles (three absolute vertex indices) go
-// straight to `tris`; other faces hold placeholder slots and a Fixup, their
-// indices as written: k > 0 becomes k − 1 (absolute), k < 0 stays (relative
-// to the counts at the face), kAbsent.
+// One chunk's elements. Plain triangles (three absolute indices) go
+// straight to `tris` (their texture / normal indices, if any, to `attr_*`); other faces hold placeholder slots and a
+// Fixup, their indices as written: k > 0 becomes k − 1 (absolute), k < 0 stays (relative to the counts at the face),
+// kAbsent.
 struct Chunk {
   const char* begin = nullptr;
   const char* end = nullptr;
@@ -56,6 +56,8 @@ struct Chunk {
   bool any_color = false, any_vt = false, any_vn = false;
   int64_t lines = 0, points = 0, first_skipped_line = 0;  // local line number (1-based), 0 = none
   int64_t line_count = 0;                                 // physical lines in the chunk
+  std::vector<uint32_t> attr_tris;                        // plain triangles with texture or normal indices
+  std::vector<ObjCorner> attr_corners;                    // their corners, 3 each (absolute; −1 = absent)
   std::vector<ObjCorner> fixup_corners;                   // after the join: 3 per fixup triangle, in order
 };
 
@@ -180,7 +182,8 @@ void parse_chunk(Chunk& ch) {
     } else if (key == "f") {
       const uint32_t first = uint32_t(ch.corners.size());
       const char* q = ke;
-      bool plain = true;  // absolute vertex indices only
+      bool plain = true;       // absolute indices only
+      bool with_attr = false;  // a texture or normal index among them
       for (;;) {
         while (q < le && is_space(*q)) ++q;
         if (q == le) break;
@@ -193,7 +196,9 @@ void parse_chunk(Chunk& ch) {
         }
         ch.any_vt |= c.vt != kAbsent;
         ch.any_vn |= c.vn != kAbsent;
-        plain &= c.v >= 0 && c.v <= int64_t(std::numeric_limits<uint32_t>::max()) && c.vt == kAbsent && c.vn == kAbsent;
+        plain &= c.v >= 0 && c.v <= int64_t(std::numeric_limits<uint32_t>::max()) && (c.vt == kAbsent || c.vt >= 0) &&
+                 (c.vn == kAbsent || c.vn >= 0);
+        with_attr |= c.vt != kAbsent || c.vn != kAbsent;
         ch.corners.push_back(c);
         q = te;
       }
@@ -203,6 +208,15 @@ void parse_chunk(Chunk& ch) {
         return;
       }
       if (plain && count == 3) {
+        if (with_attr) {  // its corners kept for the attributes (absent ones as −1)
+          ch.attr_tris.push_back(uint32_t(ch.tris.size()));
+          for (uint32_t k = 0; k < 3; ++k) {
+            ObjCorner c = ch.corners[first + k];
+            if (c.vt == kAbsent) c.vt = -1;
+            if (c.vn == kAbsent) c.vn = -1;
+            ch.attr_corners.push_back(c);
+          }
+        }
         ch.tris.push_back(
             {uint32_t(ch.corners[first].v), uint32_t(ch.corners[first + 1].v), uint32_t(ch.corners[first + 2].v)});
         ch.corners.resize(first);
@@ -348,6 +362,8 @@ std::optional<ObjParts> parse_obj_fast(const std::string& bytes, size_t chunk_by
     uint32_t top = 0;  // the plain triangles' indices (fixups are in range already)
     for (const auto& t : ch.tris) top = std::max({top, t[0], t[1], t[2]});
     if (!ch.tris.empty() && int64_t(top) >= npos) ok[c] = 0;
+    for (const ObjCorner& k : ch.attr_corners)
+      if (k.vt >= nvt || k.vn >= nvn) ok[c] = 0;
   });
   for (uint8_t o : ok)
     if (!o) return std::nullopt;
@@ -374,8 +390,8 @@ std::optional<ObjParts> parse_obj_fast(const std::string& bytes, size_t chunk_by
       }
     }
     if (corners_needed) {
-      // Plain triangles have vertex indices only; fixup triangles their resolved corners, in order.
-      size_t next_fix = 0, fc = 0;
+      // Plain triangles: their kept corners, or vertex indices only; fixup triangles their resolved corners.
+      size_t next_fix = 0, fc = 0, next_attr = 0;
       for (size_t t = 0; t < ch.tris.size(); ++t) {
         ObjCorner* dst = out.corners.data() + 3 * (tri0[c] + t);
         if (next_fix < ch.fixups.size() && t == ch.fixups[next_fix].tri) {
@@ -383,6 +399,11 @@ std::optional<ObjParts> parse_obj_fast(const std::string& bytes, size_t chunk_by
           for (size_t k = 0; k < 3 * n; ++k) dst[k] = ch.fixup_corners[fc++];
           t += n - 1;
           ++next_fix;
+          continue;
+        }
+        if (next_attr < ch.attr_tris.size() && t == ch.attr_tris[next_attr]) {
+          for (size_t k = 0; k < 3; ++k) dst[k] = ch.attr_corners[3 * next_attr + k];
+          ++next_attr;
           continue;
         }
         for (int k = 0; k < 3; ++k) dst[k] = {int64_t(ch.tris[t][size_t(k)]), -1, -1};

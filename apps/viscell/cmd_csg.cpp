@@ -25,7 +25,7 @@ class CsgCommand : public Command {
     app.add_option("--op", op_, "union | intersection | difference (A minus B) | xor")
         ->check(CLI::IsMember(geom::enum_names(vis::kCsgOpNames)))
         ->capture_default_str();
-    app.add_option("--out", out_, "result: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout)");
+    app.add_option("--out", out_, "result: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout), .vdb (OpenVDB)");
     app.add_flag("--reference", reference_,
                  "also compute the exact volume of the same Boolean with CGAL corefinement (closed, "
                  "intersection-free meshes) and report the voxel volume's error");

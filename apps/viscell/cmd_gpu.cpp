@@ -44,9 +44,9 @@ class GpuVoxelizeCommand : public Command {
   }
   void add_options(CLI::App& app) override {
     add_voxelize_options(app, args_);
-    app.add_option("--out", out_, "output: .npy, .binvox, .exr (GPU slicemap layout); - = standard output");
+    app.add_option("--out", out_, "output: .npy, .binvox, .exr (GPU slicemap layout), .vdb; - = standard output");
     app.add_option("--out-format", out_format_, "output format, overriding the extension")
-        ->check(CLI::IsMember({"npy", "binvox", "exr"}));
+        ->check(CLI::IsMember({"npy", "binvox", "exr", "vdb"}));
     app.add_flag("--npy-packed", npy_packed_, ".npy: 8 voxels per byte, as for voxelize");
   }
   int execute(Run& run) override {

@@ -23,7 +23,7 @@ class MorphCommand : public Command {
     auto* d =
         app.add_option("--dilate", dilate_, "set a voxel iff any voxel within ±RX, ±RY, ±RZ of it is set")->expected(3);
     e->excludes(d);
-    app.add_option("--out", out_, "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout)");
+    app.add_option("--out", out_, "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout), .vdb (OpenVDB)");
   }
   int execute(Run& run) override {
     if (erode_.empty() == dilate_.empty())

@@ -74,7 +74,8 @@ class BbcCommand : public Command {
     app.add_option("--out-format", out_format_, "output format: obj (+mtl), gltf or glb (default obj)")
         ->check(CLI::IsMember({"obj", "gltf", "glb"}));
     app.add_option("--epsilon", epsilon_,
-                   "original method: the distance bound, relative to the bounding-sphere radius");
+                   "original method: the distance bound, relative to the bounding-sphere radius (0.01 when no bound "
+                   "is given)");
     viewcell_.add_options(app);
     app.add_option("--theta-deg", theta_deg_, "view-dependent method: the error bound in degrees, in (0, 90)");
     app.add_option("--bins", bins_, "plane-space bins along theta (2 pi), phi (pi) and rho (R)")
@@ -165,9 +166,16 @@ class BbcCommand : public Command {
         run.warn("viewcell_measures_only",
                  "--epsilon with a viewcell: the original method, the viewcell only "
                  "measures the angular error of the result");
-    } else {
+    } else if (!cell_.empty()) {
       return geom::Status(geom::Error::kInvalidArgument,
-                          "give --epsilon E (original) or a viewcell and --theta-deg T (view-dependent)");
+                          "a viewcell needs --theta-deg T (view-dependent), or give --epsilon E (original)");
+    } else {
+      // No bound at all: the original method at 1 % of the bounding-sphere radius, said so.
+      opts_.method = geom::BillboardMethod::kOriginal;
+      opts_.epsilon = epsilon_ = 0.01;
+      run.warn("default_epsilon",
+               "no --epsilon or viewcell and --theta-deg: the original method with --epsilon 0.01 (1 % of the "
+               "bounding-sphere radius)");
     }
     if (bins_.size() != 3) return geom::Status(geom::Error::kInvalidArgument, "--bins takes 3 numbers");
     for (int b : bins_)

@@ -242,7 +242,7 @@ TEST(CliBbc, ExitStatuses) {
   run_bbc({dir.file("bad.obj"), "--epsilon", "0.1", "--out", dir.file("o.obj")}, r);
   EXPECT_EQ(r.exit_code, 2) << r.describe();
   EXPECT_NE(r.err.find("bad.obj:3"), std::string::npos) << r.err;
-  run_bbc({kSpot, "--out", dir.file("o.obj")}, r);  // neither --epsilon nor --theta-deg
+  run_bbc({kSpot, "--eye", "0", "0", "9", "--out", dir.file("o.obj")}, r);  // a viewcell and no --theta-deg
   EXPECT_EQ(r.exit_code, 1) << r.describe();
   run_bbc({kSpot, "--theta-deg", "1", "--out", dir.file("o.obj")}, r);  // no viewcell
   EXPECT_EQ(r.exit_code, 1) << r.describe();
@@ -251,6 +251,27 @@ TEST(CliBbc, ExitStatuses) {
   run_bbc({kSpot, "--epsilon", "0.1", "--out", dir.file("o.ply")}, r);
   EXPECT_EQ(r.exit_code, 1) << r.describe();
   EXPECT_FALSE(fs::exists(dir.file("o.obj")));
+}
+
+// With no bound given the command still succeeds: the original method at
+// ε = 0.01, with a warning; a viewcell without Θ is a usage error.
+TEST(CliBbc, NoBoundRunsTheOriginalMethodAtOnePercentAndSaysSo) {
+  testing_files::TempDir dir;
+  const std::string mesh = testing_paths::shared("cad/spot.obj");
+  auto r = testing_cmd::run_command({testing_paths::viscell(), "bbc", mesh, "--out", dir.file("b.obj"), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const auto rep = nlohmann::json::parse(r.out);
+  EXPECT_EQ(rep["method"], "original");
+  EXPECT_EQ(rep["epsilon"], 0.01);
+  bool warned = false;
+  for (const auto& w : rep["warnings"]) warned |= w["code"] == "default_epsilon";
+  EXPECT_TRUE(warned) << rep["warnings"].dump();
+  EXPECT_GT(rep["assets"][0]["planes"].get<int>(), 0);
+  EXPECT_LE(rep["assets"][0]["epsilon_achieved"].get<double>(), 0.01 * (1 + 1e-9));
+  auto bad = testing_cmd::run_command({testing_paths::viscell(), "bbc", mesh, "--halfspace", "-3", "0", "0", "-1", "0",
+                                       "0", "--out", dir.file("c.obj")});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+  EXPECT_NE(bad.err.find("--theta-deg"), std::string::npos) << bad.err;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "batch_input.h"
 #include "check/simplify_check.h"
 #include "cli.h"
 #include "geom/billboard_cloud.h"
@@ -17,7 +18,6 @@
 #include "geom/validity.h"
 #include "geom/vec.h"
 #include "mesh_input.h"
-#include "viewcell_input.h"
 
 namespace cli {
 namespace {
@@ -102,7 +102,7 @@ class BbcCommand : public Command {
   int execute(Run& run) override {
     if (auto s = build_viewcell(run); !s) return fail(s);
     if (auto s = resolve_method(run); !s) return fail(s);
-    std::vector<std::pair<std::string, std::string>> jobs;
+    BatchJobs jobs;
     if (auto s = collect(jobs); !s) return fail(s);
     if (default_out_) run.warn("default_output", "no --out: writing " + jobs[0].second);
     opts_.progress = run.progress_sink();
@@ -187,12 +187,7 @@ class BbcCommand : public Command {
     return {};
   }
 
-  geom::Status collect(std::vector<std::pair<std::string, std::string>>& jobs) {
-    const bool several = inputs_.size() > 1 || (inputs_.size() == 1 && fs::is_directory(inputs_[0]));
-    if (several && out_dir_.empty())
-      return geom::Status(geom::Error::kInvalidArgument, "several inputs or a folder need --out-dir");
-    if (!out_.empty() && !out_dir_.empty())
-      return geom::Status(geom::Error::kInvalidArgument, "give --out or --out-dir, not both");
+  geom::Status collect(BatchJobs& jobs) {
     if (!out_.empty()) {
       const geom::MeshFormat f =
           out_format_.empty() ? geom::format_from_path(out_) : *geom::parse_mesh_format(out_format_);
@@ -201,25 +196,9 @@ class BbcCommand : public Command {
                             "--out: billboard clouds are written as .obj, .gltf or .glb");
     }
     const std::string ext = "." + (out_format_.empty() ? std::string("obj") : out_format_);
-    auto out_name = [&](fs::path rel) {
-      rel.replace_extension(ext);
-      return (fs::path(out_dir_) / rel).string();
-    };
-    for (const std::string& in : inputs_) {
-      std::error_code ec;
-      if (fs::is_directory(in, ec)) {
-        for (const std::string& f : mesh_files_in(in)) jobs.push_back({f, out_name(fs::relative(f, in))});
-      } else if (!out_.empty()) {
-        jobs.push_back({in, out_});
-      } else if (!out_dir_.empty()) {
-        jobs.push_back({in, out_name(fs::path(in).filename())});
-      } else {
-        jobs.push_back({in, fs::path(in).filename().stem().string() + ".bbc" + ext});
-        default_out_ = true;
-      }
-    }
-    if (jobs.empty()) return geom::Status(geom::Error::kBadInput, "no mesh found in the inputs");
-    return {};
+    auto rename = [&](fs::path rel) { return rel.replace_extension(ext); };
+    auto default_name = [&](const std::string& in) { return fs::path(in).filename().stem().string() + ".bbc" + ext; };
+    return collect_batch_jobs(inputs_, out_, out_dir_, rename, default_name, jobs, &default_out_);
   }
 
   // Face points and their projections: every face's vertices, then centroids and edge midpoints,

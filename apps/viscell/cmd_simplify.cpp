@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "batch_input.h"
 #include "check/simplify_check.h"
 #include "cli.h"
 #include "geom/file_util.h"
@@ -18,7 +19,6 @@
 #include "geom/validity.h"
 #include "geom/vec.h"
 #include "mesh_input.h"
-#include "viewcell_input.h"
 
 namespace cli {
 namespace {
@@ -121,35 +121,19 @@ class SimplifyCommand : public Command {
   }
 
   // Files to simplify, each with the path of its output (relative structure kept under --out-dir).
-  geom::Status collect(std::vector<std::pair<std::string, std::string>>& jobs) {
-    const bool several = inputs_.size() > 1 || (inputs_.size() == 1 && fs::is_directory(inputs_[0]));
-    if (several && out_dir_.empty())
-      return geom::Status(geom::Error::kInvalidArgument, "several inputs or a folder need --out-dir");
-    if (!out_.empty() && !out_dir_.empty())
-      return geom::Status(geom::Error::kInvalidArgument, "give --out or --out-dir, not both");
-    auto out_name = [&](fs::path rel) {
+  geom::Status collect(BatchJobs& jobs) {
+    auto rename = [&](fs::path rel) {
       if (!out_format_.empty()) rel.replace_extension("." + out_format_);
-      return (fs::path(out_dir_) / rel).string();
+      return rel;
     };
-    for (const std::string& in : inputs_) {
-      std::error_code ec;
-      if (fs::is_directory(in, ec)) {
-        for (const std::string& f : mesh_files_in(in)) jobs.push_back({f, out_name(fs::relative(f, in))});
-      } else if (!out_.empty()) {
-        jobs.push_back({in, out_});
-      } else if (!out_dir_.empty()) {
-        jobs.push_back({in, out_name(fs::path(in).filename())});
-      } else {
-        // One input and no --out: NAME.simplified.EXT in the working folder (inputs may be read-only).
-        const fs::path name = fs::path(in).filename();
-        std::string ext = out_format_.empty() ? name.extension().string() : "." + out_format_;
-        if (geom::format_from_path(in) == geom::MeshFormat::kAuto) ext = ".ply";
-        jobs.push_back({in, name.stem().string() + ".simplified" + ext});
-        default_out_ = true;
-      }
-    }
-    if (jobs.empty()) return geom::Status(geom::Error::kBadInput, "no mesh found in the inputs");
-    return {};
+    // One input and no --out: NAME.simplified.EXT in the working folder (inputs may be read-only).
+    auto default_name = [&](const std::string& in) {
+      const fs::path name = fs::path(in).filename();
+      std::string ext = out_format_.empty() ? name.extension().string() : "." + out_format_;
+      if (geom::format_from_path(in) == geom::MeshFormat::kAuto) ext = ".ply";
+      return name.stem().string() + ".simplified" + ext;
+    };
+    return collect_batch_jobs(inputs_, out_, out_dir_, rename, default_name, jobs, &default_out_);
   }
 
   int execute_batch(Run& run) {
@@ -179,7 +163,7 @@ class SimplifyCommand : public Command {
       return fail(geom::Status(geom::Error::kInvalidArgument,
                                std::string("method ") + geom::to_string(opts_.method) +
                                    " cannot stop at an angle: give --target-triangles or --ratio"));
-    std::vector<std::pair<std::string, std::string>> jobs;
+    BatchJobs jobs;
     if (auto s = collect(jobs); !s) return fail(s);
     if (default_out_) run.warn("default_output", "no --out: writing " + jobs[0].second);
     if (out_ == "-") {  // the mesh goes to standard output, the summary or report to standard error

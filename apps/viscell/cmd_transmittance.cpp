@@ -239,6 +239,12 @@ class TransmittanceCommand : public Command {
           run.warn("texture_ignored",
                    "material '" + mat.name + "' has a base-colour texture (" + mat.base_color_texture +
                        "): its constant base colour is the filter colour, the texture is not sampled");
+    if (colored)
+      for (const Layer& l : *layers)
+        if (!l.opaque && l.color[0] >= 1 && l.color[1] >= 1 && l.color[2] >= 1)
+          run.warn("white_filter", "layer '" + l.name +
+                                       "' has a white colour: with --color material its cells attenuate nothing "
+                                       "(use --color grey for (1 - sigma)^n)");
     // Query points in the light's frame (directional) once for all layers.
     std::vector<Vec3d> qpts = pts;
     if (!point_light)

@@ -1,9 +1,10 @@
-// The shared viewcell options of simplify and bbc, and the mesh files of a folder.
-#include "viewcell_input.h"
+// The shared inputs of simplify and bbc: viewcell options, folders of meshes, batch jobs.
+#include "batch_input.h"
 
 #include <algorithm>
 #include <filesystem>
 
+#include "geom/vec.h"
 #include "mesh_input.h"
 
 namespace cli {
@@ -55,6 +56,35 @@ std::vector<std::string> mesh_files_in(const std::string& dir) {
       files.push_back(it->path().string());
   std::sort(files.begin(), files.end());
   return files;
+}
+
+geom::Status collect_batch_jobs(const std::vector<std::string>& inputs, const std::string& out,
+                                const std::string& out_dir,
+                                const std::function<std::filesystem::path(std::filesystem::path)>& rename,
+                                const std::function<std::string(const std::string&)>& default_name, BatchJobs& jobs,
+                                bool* used_default) {
+  namespace fs = std::filesystem;
+  const bool several = inputs.size() > 1 || (inputs.size() == 1 && fs::is_directory(inputs[0]));
+  if (several && out_dir.empty())
+    return geom::Status(geom::Error::kInvalidArgument, "several inputs or a folder need --out-dir");
+  if (!out.empty() && !out_dir.empty())
+    return geom::Status(geom::Error::kInvalidArgument, "give --out or --out-dir, not both");
+  auto under_out_dir = [&](const fs::path& rel) { return (fs::path(out_dir) / rename(rel)).string(); };
+  for (const std::string& in : inputs) {
+    std::error_code ec;
+    if (fs::is_directory(in, ec)) {
+      for (const std::string& f : mesh_files_in(in)) jobs.push_back({f, under_out_dir(fs::relative(f, in))});
+    } else if (!out.empty()) {
+      jobs.push_back({in, out});
+    } else if (!out_dir.empty()) {
+      jobs.push_back({in, under_out_dir(fs::path(in).filename())});
+    } else {
+      jobs.push_back({in, default_name(in)});
+      *used_default = true;
+    }
+  }
+  if (jobs.empty()) return geom::Status(geom::Error::kBadInput, "no mesh found in the inputs");
+  return {};
 }
 
 }  // namespace cli

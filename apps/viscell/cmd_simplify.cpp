@@ -79,6 +79,11 @@ class SimplifyCommand : public Command {
     app.add_option("--passes", opts_.passes, "vd with a bound: passes at theta/2^(passes-1), ..., theta/2, theta")
         ->check(CLI::Range(1, 8))
         ->capture_default_str();
+    app.add_option("--order", order_name_,
+                   "vd and qem: batched (passes over the edges sorted by cost, as meshoptimizer; fast) or greedy "
+                   "(strict quadric order through a priority queue)")
+        ->check(CLI::IsMember(geom::enum_names(geom::kCollapseOrderNames)))
+        ->capture_default_str();
     app.add_option("--samples", samples_, "evaluation: original surface points measured (0: no evaluation)")
         ->capture_default_str();
     app.add_option("--viewpoint-density", density_, "evaluation: viewpoints per polygon edge and plane ring")
@@ -137,6 +142,8 @@ class SimplifyCommand : public Command {
   }
 
   int execute_batch(Run& run) {
+    if (auto o = geom::parse_collapse_order(order_name_); !o) return fail(for_flag("--order", o.status()));
+    else opts_.order = *o;
     if (!method_name_.empty()) {
       auto m = geom::parse_simplify_method(method_name_);
       if (!m) return fail(for_flag("--method", m.status()));
@@ -402,6 +409,7 @@ class SimplifyCommand : public Command {
 
   std::vector<std::string> inputs_;
   std::string in_format_, out_, out_dir_, out_format_, method_name_, mapping_out_, mapping_in_;
+  std::string order_name_ = "batched";
   ViewcellInput viewcell_;
   std::vector<int> res_;
   double theta_deg_ = 0, pixels_ = 0, fov_deg_ = 0, ratio_ = 0;

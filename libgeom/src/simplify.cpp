@@ -44,6 +44,7 @@ Result<SimplifyResult> simplify(const Mesh& input, const Viewcell3& viewcell, co
       co.cell = options.method == SimplifyMethod::kVd ? &viewcell : nullptr;
       co.max_subdivision = options.max_subdivision;
       co.passes = options.passes;
+      co.order = options.order;
       co.max_mapping_bytes = options.max_mapping_bytes;
       co.progress = options.progress;
       return detail::collapse_simplify(mesh, co, st);

@@ -72,6 +72,23 @@ inline Result<SimplifyMethod> parse_simplify_method(std::string_view name) {
 }
 inline const char* to_string(SimplifyMethod m) { return enum_name(kSimplifyMethodNames, m); }
 
+/// The order of the collapses (methods vd and qem).
+enum class CollapseOrder {
+  /// Passes over all edges sorted by cost (as meshoptimizer does): each pass collapses, cheapest
+  /// first, edges whose ends no collapse of the same pass has touched, up to 1.5× the cost of the
+  /// pass's goal-th edge. Cache-friendly; the order differs from strict quadric order only among
+  /// edges next to each other.
+  kBatched,
+  /// Strict quadric order: a priority queue, re-queued after every collapse (slower on large meshes).
+  kGreedy,
+};
+inline constexpr EnumName<CollapseOrder> kCollapseOrderNames[] = {{CollapseOrder::kBatched, "batched"},
+                                                                  {CollapseOrder::kGreedy, "greedy"}};
+inline Result<CollapseOrder> parse_collapse_order(std::string_view name) {
+  return parse_enum(kCollapseOrderNames, name, "collapse order");
+}
+inline const char* to_string(CollapseOrder o) { return enum_name(kCollapseOrderNames, o); }
+
 /// Margin added to the numerically maximised corner errors of polygon viewcells.
 inline constexpr double kPolygonMargin = 1e-9;
 
@@ -89,6 +106,8 @@ struct SimplifyOptions {
   /// quadric order, so that the error budget spreads over the mesh. Default
   /// 1: on spot at 0.5° three passes gave 574 triangles against 572 in twice the time.
   int passes = 1;
+  /// vd and qem: batched passes (default) or strict quadric order.
+  CollapseOrder order = CollapseOrder::kBatched;
   /// meshopt: the target error relative to the mesh extent (its own unit).
   double meshopt_error = 1e-2;
   /// vd: the memory the simplification function may take. The pieces grow

@@ -3,12 +3,17 @@
 
 #include "internal/simplify_collapse.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <iterator>
 #include <limits>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -24,6 +29,7 @@ namespace {
 constexpr double kFoldTolerance = 1e-12;
 constexpr double kPruneMargin = 1e-9;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr float kInfF = std::numeric_limits<float>::infinity();
 
 struct Quadric {
   // Symmetric 3x3 A (xx xy xz yy yz zz), b, c: q(v) = vᵀAv + 2bᵀv + c.
@@ -114,40 +120,146 @@ class Collapser {
 
   Result<SimplifyResult> run() {
     setup();
-    const size_t start = alive_tris_;
-    size_t since_report = 0;
+    start_ = alive_tris_;
     // vd with a bound: passes at Θ/2^(k-1), ..., Θ/2, Θ, so that the error spreads over the mesh
     // instead of the first collapses in quadric order spending all of it.
     const int passes = (o_.cell && o_.theta > 0) ? std::max(1, o_.passes) : 1;
     for (int pass = 0; pass < passes; ++pass) {
       theta_ = o_.theta * std::ldexp(1.0, pass - (passes - 1));
       if (o_.cell) certifier_.emplace(*o_.cell, theta_, o_.max_subdivision);
-      if (pass > 0) queue_all_edges();
-      while (!memory_stop_ && !heap_.empty() && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles)) {
-        const uint32_t slot = heap_.top().slot;
-        heap_.pop();
-        const Candidate e = slots_[slot];
-        free_slots_.push_back(slot);
-        if (!vertex_alive_[e.a] || !vertex_alive_[e.b] || version_[e.a] != e.version_a || version_[e.b] != e.version_b)
-          continue;
-        ++st_.evaluated;
-        if (!try_collapse(e) && !memory_stop_) refused_[e.a] = refused_[e.b] = 1;
-        if (++since_report >= 4096) {
-          since_report = 0;
-          if (o_.progress) {
-            if (o_.progress->cancelled()) return Status(Error::kCancelled, "simplify cancelled");
-            // Without a size target the end is unknown: the fraction of triangles removed so far.
-            const double goal =
-                o_.target_triangles ? double(start - std::min(start, o_.target_triangles)) : double(start);
-            o_.progress->report(goal > 0 ? std::min(1.0, double(start - alive_tris_) / goal) : 0, "simplify");
-          }
-        }
-      }
+      const Status s = o_.order == CollapseOrder::kGreedy ? collapse_greedy() : collapse_batched();
+      if (!s.is_ok()) return s;
     }
     st_.reached_target = o_.target_triangles > 0 && alive_tris_ <= o_.target_triangles;
     st_.stopped_by_memory = memory_stop_;
     st_.mapping_bytes = mapping_bytes_;
     return output();
+  }
+
+ private:
+  bool want_more() const { return !memory_stop_ && (o_.target_triangles == 0 || alive_tris_ > o_.target_triangles); }
+
+  // Progress every 4096 evaluations; false when cancelled.
+  bool report_progress() {
+    if (++since_report_ < 4096) return true;
+    since_report_ = 0;
+    if (!o_.progress) return true;
+    if (o_.progress->cancelled()) return false;
+    // Without a size target the end is unknown: the fraction of triangles removed so far.
+    const double goal = o_.target_triangles ? double(start_ - std::min(start_, o_.target_triangles)) : double(start_);
+    o_.progress->report(goal > 0 ? std::min(1.0, double(start_ - alive_tris_) / goal) : 0, "simplify");
+    return true;
+  }
+
+  // Strict quadric order: one queue, re-queued around every collapse.
+  Status collapse_greedy() {
+    greedy_ = true;
+    queue_all_edges();
+    while (want_more() && !heap_.empty()) {
+      const uint32_t slot = heap_.top().slot;
+      heap_.pop();
+      const Candidate e = slots_[slot];
+      free_slots_.push_back(slot);
+      if (!vertex_alive_[e.a] || !vertex_alive_[e.b] || version_[e.a] != e.version_a || version_[e.b] != e.version_b)
+        continue;
+      ++st_.evaluated;
+      if (!try_collapse(e) && !memory_stop_) refused_[e.a] = refused_[e.b] = 1;
+      if (!report_progress()) return Status(Error::kCancelled, "simplify cancelled");
+    }
+    heap_.clear();
+    slots_.clear();
+    free_slots_.clear();
+    return Status();
+  }
+
+  // Batched order: each pass sorts every edge by cost once, then collapses cheapest first the
+  // edges whose ends this pass has not touched (their costs are still exact), up to 1.5× the
+  // cost of the pass's goal-th edge. An edge refused before is not tried again until a collapse
+  // changes the star of one of its ends.
+  Status collapse_batched() {
+    greedy_ = false;
+    refused_at_.clear();
+    std::vector<BatchEdge> edges;
+    std::vector<uint64_t> order, scratch;
+    std::vector<uint32_t> touched;
+    std::vector<char> pass_locked(pos_.size(), 0);
+    while (want_more()) {
+      edges.clear();
+      for (uint32_t t = 0; t < tris_.size(); ++t) {
+        if (!tri_alive_[t]) continue;
+        const Tri& f = tris_[t];
+        for (int k = 0; k < 3; ++k) {
+          // An edge with a free end is regular (two triangles, opposite directions): once as a < b.
+          const uint32_t a = f[size_t(k)], b = f[size_t((k + 1) % 3)];
+          if (a > b || (locked_[a] && locked_[b]) || still_refused(a, b)) continue;
+          edges.push_back({a, b, {0, 0, 0}, 0});
+        }
+      }
+      if (edges.empty()) break;
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, edges.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          BatchEdge& e = edges[i];
+          e.cost = float(evaluate(e.a, e.b, &e.c));
+        }
+      });
+      sort_by_cost(edges, order, scratch);
+      const size_t goal = o_.target_triangles ? (alive_tris_ - o_.target_triangles + 1) / 2 : edges.size();
+      const float cost_goal = goal < edges.size() ? 1.5f * edges[uint32_t(order[goal])].cost : kInfF;
+      size_t done = 0;
+      for (const uint64_t key : order) {
+        if (!want_more()) break;
+        const BatchEdge& be = edges[uint32_t(key)];
+        if (done > 0 && be.cost > cost_goal) break;
+        if (pass_locked[be.a] || pass_locked[be.b] || !vertex_alive_[be.a] || !vertex_alive_[be.b]) continue;
+        ++st_.evaluated;
+        const Candidate e{be.a, be.b, 0, 0, be.c};
+        if (try_collapse(e)) {
+          ++done;
+          pass_locked[be.a] = pass_locked[be.b] = 1;
+          touched.push_back(be.a), touched.push_back(be.b);
+        } else if (!memory_stop_) {
+          refused_at_[edge_key(be.a, be.b)] = clock_;
+        }
+        if (!report_progress()) return Status(Error::kCancelled, "simplify cancelled");
+      }
+      for (uint32_t v : touched) pass_locked[v] = 0;
+      touched.clear();
+      if (done == 0) break;  // every edge was tried and refused
+    }
+    return Status();
+  }
+
+  struct BatchEdge {
+    uint32_t a, b;  // a is kept
+    Vec3d c;
+    float cost;
+  };
+  static uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
+  // Refused, and no collapse has changed the star of either end since.
+  bool still_refused(uint32_t a, uint32_t b) const {
+    if (refused_at_.empty()) return false;
+    const auto it = refused_at_.find(edge_key(a, b));
+    return it != refused_at_.end() && star_changed_[a] <= it->second && star_changed_[b] <= it->second;
+  }
+
+  // order = edge indices by (cost, index): a stable radix sort on the cost's float bits
+  // (non-negative floats order as their bit patterns), 11 bits at a time.
+  static void sort_by_cost(const std::vector<BatchEdge>& edges, std::vector<uint64_t>& order,
+                           std::vector<uint64_t>& scratch) {
+    order.resize(edges.size());
+    scratch.resize(edges.size());
+    for (size_t i = 0; i < edges.size(); ++i) {
+      uint32_t bits;
+      std::memcpy(&bits, &edges[i].cost, 4);
+      order[i] = (uint64_t(bits) << 32) | uint32_t(i);
+    }
+    for (int shift = 32; shift < 64; shift += 11) {
+      size_t count[2049] = {};
+      for (uint64_t k : order) ++count[((k >> shift) & 2047) + 1];
+      for (int d = 0; d < 2048; ++d) count[d + 1] += count[d];
+      for (uint64_t k : order) scratch[count[(k >> shift) & 2047]++] = k;
+      std::swap(order, scratch);
+    }
   }
 
   void queue_all_edges() {
@@ -171,7 +283,6 @@ class Collapser {
     heap_.assign(std::move(entries));
   }
 
- private:
   void setup() {
     pos_ = in_.positions;
     tris_ = in_.triangles;
@@ -185,6 +296,7 @@ class Collapser {
     vtris_.assign(nv, {});
     quadric_.assign(nv, {});
     alive_tris_ = 0;
+    std::vector<uint32_t> degree(nv, 0);
     for (uint32_t t = 0; t < nt; ++t) {
       const Tri& f = tris_[t];
       if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) {
@@ -192,14 +304,27 @@ class Collapser {
         continue;
       }
       ++alive_tris_;
-      for (uint32_t v : f) vtris_[v].push_back(t);
-      const Vec3d n = cross(sub(pos_[f[1]], pos_[f[0]]), sub(pos_[f[2]], pos_[f[0]]));
-      const double l = norm(n);
-      if (l > 0) {
-        const Vec3d un = axpy({0, 0, 0}, 1 / l, n);
-        for (uint32_t v : f) quadric_[v].add_plane(un, -dot(un, pos_[f[0]]), 0.5 * l);
-      }
+      for (uint32_t v : f) ++degree[v];
     }
+    // Room for a few collapses into each vertex before its list moves.
+    for (uint32_t v = 0; v < nv; ++v)
+      if (degree[v]) vtris_[v].reserve(degree[v] + 4);
+    for (uint32_t t = 0; t < nt; ++t)
+      if (tri_alive_[t])
+        for (uint32_t v : tris_[t]) vtris_[v].push_back(t);
+    // Each vertex sums its triangles' planes in triangle order (vtris_ is sorted), in parallel.
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(nv), 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+      for (uint32_t v = r.begin(); v != r.end(); ++v)
+        for (uint32_t t : vtris_[v]) {
+          const Tri& f = tris_[t];
+          const Vec3d n = cross(sub(pos_[f[1]], pos_[f[0]]), sub(pos_[f[2]], pos_[f[0]]));
+          const double l = norm(n);
+          if (l > 0) {
+            const Vec3d un = axpy({0, 0, 0}, 1 / l, n);
+            quadric_[v].add_plane(un, -dot(un, pos_[f[0]]), 0.5 * l);
+          }
+        }
+    });
     for (uint32_t v = 0; v < nv; ++v)
       if (vtris_[v].empty()) vertex_alive_[v] = 0;
     lock_irregular_vertices();
@@ -212,65 +337,68 @@ class Collapser {
         if (!vtris_[v].empty()) tri_images_[vtris_[v][0]].push_back(v);
       }
     }
+    star_changed_.assign(nv, 0);
+    mark_.assign(nv, 0);
     st_.input_triangles = alive_tris_;
-    queue_all_edges();
   }
 
   // Boundaries, non-manifold or inconsistently oriented edges, material borders and
   // vertices whose triangles do not form one fan never move.
   void lock_irregular_vertices() {
-    struct Edge {
-      uint32_t lo, hi, tri;
-      bool forward;
-    };
-    std::vector<Edge> edges;
-    for (uint32_t t = 0; t < tris_.size(); ++t) {
-      if (!tri_alive_[t]) continue;
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t a = tris_[t][size_t(k)], b = tris_[t][size_t((k + 1) % 3)];
-        edges.push_back({std::min(a, b), std::max(a, b), t, a < b});
-      }
-    }
-    std::sort(edges.begin(), edges.end(),
-              [](const Edge& x, const Edge& y) { return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi; });
+    // Every triangle at edge (v, w) is in v's fan, so each vertex decides alone (in parallel,
+    // each writing only its own flag).
     const bool materials = !in_.triangle_materials.empty();
-    for (size_t i = 0; i < edges.size();) {
-      size_t j = i;
-      while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
-      const bool regular =
-          j - i == 2 && edges[i].forward != edges[i + 1].forward &&
-          (!materials || in_.triangle_materials[edges[i].tri] == in_.triangle_materials[edges[i + 1].tri]);
-      if (!regular) locked_[edges[i].lo] = locked_[edges[i].hi] = 1;
-      i = j;
-    }
-    // One fan per vertex. Its edges are regular and consistently oriented here, so each triangle
-    // at v has one successor around v (the triangle whose previous vertex is its next one): one
-    // fan when walking the successors visits every triangle before coming back.
-    std::vector<uint32_t> next, prev;
-    for (uint32_t v = 0; v < vtris_.size(); ++v) {
-      if (locked_[v] || vtris_[v].empty()) continue;
-      const std::vector<uint32_t>& f = vtris_[v];
-      next.clear(), prev.clear();
-      for (uint32_t t : f) {
-        const Tri& g = tris_[t];
-        const int k = g[0] == v ? 0 : g[1] == v ? 1 : 2;
-        next.push_back(g[size_t((k + 1) % 3)]);
-        prev.push_back(g[size_t((k + 2) % 3)]);
-      }
-      size_t at = 0, steps = 0;
-      do {
-        const size_t from = at;
-        at = f.size();
-        for (size_t x = 0; x < f.size(); ++x)
-          if (prev[x] == next[from]) at = x;
-        ++steps;
-      } while (at < f.size() && at != 0 && steps <= f.size());
-      if (at != 0 || steps != f.size()) locked_[v] = 1;
-    }
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(vtris_.size()), 1024),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                        std::vector<uint32_t> next, prev;
+                        for (uint32_t v = r.begin(); v != r.end(); ++v)
+                          if (!vtris_[v].empty()) locked_[v] = !regular_fan(v, materials, next, prev);
+                      });
   }
 
-  void push_candidate(uint32_t a, uint32_t b) {
-    if (locked_[a] && locked_[b]) return;
+  // Each edge at v regular (exactly two triangles, opposite directions, one material) and
+  // v's triangles one fan.
+  bool regular_fan(uint32_t v, bool materials, std::vector<uint32_t>& next, std::vector<uint32_t>& prev) const {
+    const std::vector<uint32_t>& f = vtris_[v];
+    next.clear(), prev.clear();
+    for (uint32_t t : f) {
+      const Tri& g = tris_[t];
+      const int k = g[0] == v ? 0 : g[1] == v ? 1 : 2;
+      next.push_back(g[size_t((k + 1) % 3)]);
+      prev.push_back(g[size_t((k + 2) % 3)]);
+    }
+    for (size_t x = 0; x < f.size(); ++x) {
+      // Edge v → next[x] of triangle x: no other triangle of the fan may run v → w, exactly one w → v.
+      const uint32_t w = next[x];
+      size_t forward = 0, backward = 0, partner = 0;
+      for (size_t y = 0; y < f.size(); ++y) {
+        forward += next[y] == w;
+        if (prev[y] == w) ++backward, partner = y;
+      }
+      if (forward != 1 || backward != 1) return false;
+      if (materials && in_.triangle_materials[f[x]] != in_.triangle_materials[f[partner]]) return false;
+      // Edge prev[x] → v: its partner is counted from the other side (as next of some triangle)
+      // unless no triangle runs v → prev[x].
+      size_t out = 0;
+      for (size_t y = 0; y < f.size(); ++y) out += next[y] == prev[x];
+      if (out != 1) return false;
+    }
+    // One fan: walking the successors (the triangle whose previous vertex is this one's next)
+    // visits every triangle before coming back.
+    size_t at = 0, steps = 0;
+    do {
+      const size_t from = at;
+      at = f.size();
+      for (size_t x = 0; x < f.size(); ++x)
+        if (prev[x] == next[from]) at = x;
+      ++steps;
+    } while (at < f.size() && at != 0 && steps <= f.size());
+    return at == 0 && steps == f.size();
+  }
+
+  // The cost of collapsing edge (a, b) and the kept vertex's new position c; swaps a and b so
+  // that a is the kept end (the locked one when there is one).
+  double evaluate(uint32_t& a, uint32_t& b, Vec3d* at) const {
     if (locked_[b]) std::swap(a, b);
     Quadric q = quadric_[a];
     q += quadric_[b];
@@ -286,6 +414,14 @@ class Collapser {
       consider(pos_[b]);
       consider(lerp(pos_[a], pos_[b], 0.5));
     }
+    *at = c;
+    return std::max(cost, 0.0);
+  }
+
+  void push_candidate(uint32_t a, uint32_t b) {
+    if (locked_[a] && locked_[b]) return;
+    Vec3d c;
+    const double cost = evaluate(a, b, &c);
     uint32_t slot;
     if (!free_slots_.empty()) {
       slot = free_slots_.back();
@@ -295,7 +431,7 @@ class Collapser {
       slot = uint32_t(slots_.size());
       slots_.push_back({a, b, version_[a], version_[b], c});
     }
-    const QueueEntry entry{std::max(cost, 0.0), slot};
+    const QueueEntry entry{cost, slot};
     if (bulk_) bulk_->push_back(entry);
     else heap_.push(entry);
   }
@@ -316,26 +452,31 @@ class Collapser {
     for (uint32_t t : vtris_[a])
       if (std::find(tris_[t].begin(), tris_[t].end(), b) != tris_[t].end()) shared.push_back(t);
     if (shared.size() != 2) return false;
-    const auto& na = neighbours(a, scratch_na_);
-    const auto& nb = neighbours(b, scratch_nb_);
     std::array<uint32_t, 2> opposite{};
     size_t k = 0;
     for (uint32_t t : shared)
       for (uint32_t w : tris_[t])
         if (w != a && w != b && k < 2) opposite[k++] = w;
-    if (k != 2) return false;
-    if (opposite[0] > opposite[1]) std::swap(opposite[0], opposite[1]);
-    // The common neighbours must be exactly the two opposite vertices.
-    size_t i = 0, j = 0, common = 0;
-    while (i < na.size() && j < nb.size()) {
-      if (na[i] < nb[j]) ++i;
-      else if (nb[j] < na[i]) ++j;
-      else {
-        if (common >= 2 || na[i] != opposite[common]) return false;
-        ++common, ++i, ++j;
-      }
-    }
+    if (k != 2 || opposite[0] == opposite[1]) return false;
+    // The common neighbours must be exactly the two opposite vertices: a's neighbours are marked,
+    // then each of b's that is marked is counted once (its mark moves on).
+    const uint32_t mine = next_mark(), counted = next_mark();
+    for (uint32_t t : vtris_[a])
+      for (uint32_t w : tris_[t])
+        if (w != a) mark_[w] = mine;
+    size_t common = 0;
+    for (uint32_t t : vtris_[b])
+      for (uint32_t w : tris_[t])
+        if (w != b && mark_[w] == mine) {
+          if (w != opposite[0] && w != opposite[1]) return false;
+          mark_[w] = counted;
+          ++common;
+        }
     return common == 2;
+  }
+  uint32_t next_mark() const {
+    if (++mark_clock_ == 0) std::fill(mark_.begin(), mark_.end(), 0), mark_clock_ = 1;
+    return mark_clock_;
   }
 
   // True when the edge collapsed.
@@ -347,14 +488,15 @@ class Collapser {
       return false;
     }
     // The star: old triangles, and the new ones (b → a, a at c).
+    // The two shared triangles are in both fans, the others in one.
     std::vector<uint32_t>& old = scratch_old_;
-    old = vtris_[a];
-    for (uint32_t t : vtris_[b])
-      if (std::find(old.begin(), old.end(), t) == old.end()) old.push_back(t);
     std::vector<uint32_t>& kept = scratch_kept_;
+    old = vtris_[a];
     kept.clear();
-    for (uint32_t t : old)
-      if (std::find(shared.begin(), shared.end(), t) == shared.end()) kept.push_back(t);
+    for (uint32_t t : vtris_[a])
+      if (t != shared[0] && t != shared[1]) kept.push_back(t);
+    for (uint32_t t : vtris_[b])
+      if (t != shared[0] && t != shared[1]) old.push_back(t), kept.push_back(t);
     auto new_corner = [&](uint32_t v) { return (v == a || v == b) ? e.c : pos_[v]; };
     auto new_tri = [&](uint32_t t) {
       Tri f = tris_[t];
@@ -365,21 +507,24 @@ class Collapser {
     // Projection onto a plane where the old and the new star are both one-to-one: tried with the
     // old star's area-weighted normal, the new star's, and their sum.
     Vec3d n_old{0, 0, 0}, n_new{0, 0, 0};
-    for (uint32_t t : old) {
-      const Tri& f = tris_[t];
-      n_old = add(n_old, cross(sub(pos_[f[1]], pos_[f[0]]), sub(pos_[f[2]], pos_[f[0]])));
-    }
-    for (uint32_t t : kept) {
-      const Tri f = new_tri(t);
-      const Vec3d p0 = new_corner(f[0]), p1 = new_corner(f[1]), p2 = new_corner(f[2]);
-      n_new = add(n_new, cross(sub(p1, p0), sub(p2, p0)));
+    if (o_.cell) {
+      for (uint32_t t : old) {
+        const Tri& f = tris_[t];
+        n_old = add(n_old, cross(sub(pos_[f[1]], pos_[f[0]]), sub(pos_[f[2]], pos_[f[0]])));
+      }
+      for (uint32_t t : kept) {
+        const Tri f = new_tri(t);
+        const Vec3d p0 = new_corner(f[0]), p1 = new_corner(f[1]), p2 = new_corner(f[2]);
+        n_new = add(n_new, cross(sub(p1, p0), sub(p2, p0)));
+      }
     }
     double extent = norm(sub(e.c, pos_[a]));
     for (uint32_t t : old)
       for (uint32_t v : tris_[t]) extent = std::max(extent, norm(sub(pos_[v], pos_[a])));
     const double area_tol = kFoldTolerance * extent * extent;
     Frame fr;
-    std::vector<std::array<Vec2d, 3>> new2(kept.size());
+    std::vector<std::array<Vec2d, 3>>& new2 = scratch_new2_;
+    new2.resize(kept.size());
     auto one_to_one = [&](Vec3d n) {
       const double nl = norm(n);
       if (!(nl > 0)) return false;
@@ -443,7 +588,7 @@ class Collapser {
       ++st_.refused_fold;
       return false;
     }
-    std::vector<std::vector<Piece>> new_pieces(kept.size());
+    std::vector<std::vector<Piece>> new_pieces(o_.cell ? kept.size() : 0);
     if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces)) return false;
 
     if (o_.cell && o_.max_mapping_bytes) {
@@ -492,10 +637,17 @@ class Collapser {
         touched_[kept[i]] = 1;
       }
     ++st_.collapses;
+    if (!greedy_) {
+      // Batched: the stars of a and its ring changed (refusals at them are stale now).
+      ++clock_;
+      for (uint32_t t : vtris_[a])
+        for (uint32_t w : tris_[t]) star_changed_[w] = clock_;
+      return true;
+    }
+    const auto& ring = neighbours(a, scratch_ring_);
     // The edges at a have new costs. The other edges of the ring keep theirs (their quadrics and
     // positions did not change) and are rechecked when popped; only those refused before, whose
     // stars just changed, go back into the queue.
-    const auto& ring = neighbours(a, scratch_ring_);
     std::vector<uint32_t>& retry = scratch_retry_;
     retry.clear();
     for (uint32_t w : ring)
@@ -771,6 +923,12 @@ class Collapser {
   double theta_ = 0;          // this pass's bound
   size_t mapping_bytes_ = 0;  // pieces_ in memory
   bool memory_stop_ = false;
+  bool greedy_ = false;  // this pass's order
+  size_t start_ = 0, since_report_ = 0;
+  // Batched order: when each vertex's star last changed (collapse clock), and when each refused edge was refused.
+  uint32_t clock_ = 0;
+  std::vector<uint32_t> star_changed_;
+  std::unordered_map<uint64_t, uint32_t> refused_at_;
   std::vector<Vec3d> pos_;
   std::vector<Tri> tris_;
   std::vector<char> tri_alive_, touched_, vertex_alive_, locked_;
@@ -780,7 +938,10 @@ class Collapser {
   std::vector<Quadric> quadric_;
   QuadHeap<QueueEntry> heap_;
   std::vector<Candidate> slots_;
-  mutable std::vector<uint32_t> scratch_na_, scratch_nb_;  // link_condition, retries
+  mutable std::vector<uint32_t> scratch_na_;  // retries
+  mutable std::vector<uint32_t> mark_;        // link_condition
+  mutable uint32_t mark_clock_ = 0;
+  std::vector<std::array<Vec2d, 3>> scratch_new2_;  // the new star in its projection
   std::vector<uint32_t> scratch_ring_, scratch_retry_, scratch_shared_, scratch_old_, scratch_kept_;
   std::vector<uint32_t> free_slots_;
   std::vector<QueueEntry>* bulk_ = nullptr;  // where queue_all_edges collects the first entries

@@ -13,7 +13,8 @@ struct CollapseOptions {
   size_t target_triangles = 0;      ///< 0 = none
   const Viewcell3* cell = nullptr;  ///< non-null: track the mapping and prove (vd)
   int max_subdivision = 3;
-  int passes = 1;                ///< vd with a bound: passes at Θ/2^(passes-1), ..., Θ
+  int passes = 1;  ///< vd with a bound: passes at Θ/2^(passes-1), ..., Θ
+  CollapseOrder order = CollapseOrder::kBatched;
   size_t max_mapping_bytes = 0;  ///< vd: stop collapsing before the mapping outgrows this (0 = no limit)
   const Progress* progress = nullptr;
 };

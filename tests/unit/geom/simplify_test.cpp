@@ -118,22 +118,24 @@ std::vector<Case> viewcells() {
 
 TEST(Simplify, VdIsValidEverywhereOnASphere) {
   const geom::Mesh sphere = test_meshes::icosphere(2);
-  for (const Case& k : viewcells()) {
-    SCOPED_TRACE(k.name);
-    geom::SimplifyOptions o;
-    o.theta = geom::deg_to_rad(k.theta_deg);
-    geom::SimplifyStats st;
-    auto r = geom::simplify(sphere, k.cell, o, &st);
-    ASSERT_TRUE(r) << r.status().to_string();
-    EXPECT_LT(st.output_triangles, sphere.num_triangles());
-    EXPECT_GT(st.refused_error + st.refused_undecided, 0u) << "the bound never bit: the test proves little";
-    EXPECT_LE(st.proven_error, o.theta);
-    const Checked c = recheck(sphere, *r, k.cell, o.theta, k.recheck_points);
-    EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
-    EXPECT_LT(c.max_offset, 1e-12);
-    EXPECT_LT(c.worst_coverage, 1e-6);
-    ASSERT_EQ(r->vertex_images.size(), sphere.positions.size());
-  }
+  for (const Case& k : viewcells())
+    for (auto order : {geom::CollapseOrder::kBatched, geom::CollapseOrder::kGreedy}) {
+      SCOPED_TRACE(std::string(k.name) + " " + geom::to_string(order));
+      geom::SimplifyOptions o;
+      o.order = order;
+      o.theta = geom::deg_to_rad(k.theta_deg);
+      geom::SimplifyStats st;
+      auto r = geom::simplify(sphere, k.cell, o, &st);
+      ASSERT_TRUE(r) << r.status().to_string();
+      EXPECT_LT(st.output_triangles, sphere.num_triangles());
+      EXPECT_GT(st.refused_error + st.refused_undecided, 0u) << "the bound never bit: the test proves little";
+      EXPECT_LE(st.proven_error, o.theta);
+      const Checked c = recheck(sphere, *r, k.cell, o.theta, k.recheck_points);
+      EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
+      EXPECT_LT(c.max_offset, 1e-12);
+      EXPECT_LT(c.worst_coverage, 1e-6);
+      ASSERT_EQ(r->vertex_images.size(), sphere.positions.size());
+    }
 }
 
 TEST(Simplify, VdOnARealClosedMeshStaysClosedAndValid) {
@@ -182,10 +184,8 @@ TEST(Simplify, StopsBeforeTheMappingOutgrowsItsMemory) {
   EXPECT_LT(c.worst_coverage, 1e-6);
 }
 
-TEST(Simplify, BoundariesStayWhereTheyAre) {
-  // A flat grid: its border vertices must all survive, unmoved.
+geom::Mesh flat_grid(int n) {
   geom::Mesh grid;
-  const int n = 12;
   for (int y = 0; y <= n; ++y)
     for (int x = 0; x <= n; ++x) grid.positions.push_back({x / double(n), y / double(n), 0});
   for (int y = 0; y < n; ++y)
@@ -194,6 +194,12 @@ TEST(Simplify, BoundariesStayWhereTheyAre) {
       grid.triangles.push_back({v, v + 1, v + uint32_t(n) + 2});
       grid.triangles.push_back({v, v + uint32_t(n) + 2, v + uint32_t(n) + 1});
     }
+  return grid;
+}
+
+TEST(Simplify, BoundariesStayWhereTheyAre) {
+  // A flat grid: its border vertices must all survive, unmoved.
+  const geom::Mesh grid = flat_grid(12);
   for (auto method : {geom::SimplifyMethod::kVd, geom::SimplifyMethod::kQem}) {
     geom::Viewcell3 eye;
     eye.points.push_back({0.5, 0.5, 3});
@@ -210,6 +216,92 @@ TEST(Simplify, BoundariesStayWhereTheyAre) {
       EXPECT_NE(std::find(r->mesh.positions.begin(), r->mesh.positions.end(), p), r->mesh.positions.end());
     }
   }
+}
+
+// The vertices no collapse may move, by their definition: on an edge that is not shared by exactly
+// two triangles of one material in opposite directions.
+std::vector<Vec3d> irregular_edge_vertices(const geom::Mesh& m) {
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<std::pair<int, uint32_t>>> edges;  // (direction, material)
+  for (uint32_t t = 0; t < m.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = m.triangles[t][size_t(k)], b = m.triangles[t][size_t((k + 1) % 3)];
+      edges[std::minmax(a, b)].push_back({a < b ? 1 : -1, m.triangle_materials.empty() ? 0 : m.triangle_materials[t]});
+    }
+  std::vector<Vec3d> out;
+  for (const auto& [e, l] : edges) {
+    const bool regular = l.size() == 2 && l[0].first != l[1].first && l[0].second == l[1].second;
+    if (!regular) out.push_back(m.positions[e.first]), out.push_back(m.positions[e.second]);
+  }
+  return out;
+}
+
+TEST(Simplify, MaterialBordersAndNonManifoldEdgesStayWhereTheyAre) {
+  // A grid in two materials (left and right half) with a fin standing on its middle row: three
+  // triangles at two of its edges.
+  const int n = 12;
+  geom::Mesh m = flat_grid(n);
+  for (const geom::Tri& t : m.triangles) {
+    const double x = (m.positions[t[0]][0] + m.positions[t[1]][0] + m.positions[t[2]][0]) / 3;
+    m.triangle_materials.push_back(x < 0.5 ? 0 : 1);
+  }
+  m.materials = {{"left"}, {"right"}};
+  const uint32_t row = uint32_t(n / 2 * (n + 1)), top = uint32_t(m.positions.size());
+  m.positions.push_back({0.25, 0.5, 0.3});
+  m.triangles.push_back({row + 2, row + 3, top});
+  m.triangle_materials.push_back(0);
+  const std::vector<Vec3d> fixed = irregular_edge_vertices(m);
+  ASSERT_GT(fixed.size(), 4u * n);
+  for (auto order : {geom::CollapseOrder::kBatched, geom::CollapseOrder::kGreedy}) {
+    geom::SimplifyOptions o;
+    o.method = geom::SimplifyMethod::kQem;
+    o.order = order;
+    o.target_triangles = 8;
+    auto r = geom::simplify(m, geom::Viewcell3{}, o);
+    ASSERT_TRUE(r) << r.status().to_string();
+    EXPECT_LT(r->mesh.num_triangles(), m.num_triangles() / 2);
+    for (const Vec3d& p : fixed)
+      EXPECT_NE(std::find(r->mesh.positions.begin(), r->mesh.positions.end(), p), r->mesh.positions.end())
+          << geom::to_string(order) << ": (" << p[0] << ", " << p[1] << ", " << p[2] << ") moved";
+  }
+}
+
+// Largest distance from a sample of the input's vertices to the output surface (brute force).
+double max_vertex_distance(const geom::Mesh& in, const geom::Mesh& out, size_t stride) {
+  double worst = 0;
+  for (size_t v = 0; v < in.positions.size(); v += stride) {
+    double best = INFINITY;
+    for (const geom::Tri& t : out.triangles)
+      best = std::min(best, point_triangle_distance(in.positions[v], out.positions[t[0]], out.positions[t[1]],
+                                                    out.positions[t[2]]));
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+TEST(Simplify, BatchedOrderKeepsTheGreedyOrdersQuality) {
+  // The batched passes reorder collapses among neighbours only: on a real scan the distance of the
+  // input to the output stays close to strict quadric order's, and both reach the target.
+  auto mesh = geom::read_mesh(testing_paths::shared("scans/bunny-closed.off"));
+  ASSERT_TRUE(mesh) << mesh.status().to_string();
+  const geom::Box3 b = geom::bounding_box(*mesh);
+  const double diag = geom::norm(geom::sub(b.max, b.min));
+  double dist[2] = {0, 0};
+  size_t tris[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    geom::SimplifyOptions o;
+    o.method = geom::SimplifyMethod::kQem;
+    o.order = k == 0 ? geom::CollapseOrder::kBatched : geom::CollapseOrder::kGreedy;
+    o.target_triangles = mesh->num_triangles() / 20;
+    geom::SimplifyStats st;
+    auto r = geom::simplify(*mesh, geom::Viewcell3{}, o, &st);
+    ASSERT_TRUE(r) << r.status().to_string();
+    EXPECT_TRUE(st.reached_target);
+    tris[k] = r->mesh.num_triangles();
+    dist[k] = max_vertex_distance(*mesh, r->mesh, 7) / diag;
+  }
+  EXPECT_LE(dist[0], 1.5 * dist[1]) << "batched " << dist[0] << " greedy " << dist[1] << " of the diagonal";
+  EXPECT_GT(dist[1], 0);
+  EXPECT_NEAR(double(tris[0]), double(tris[1]), 2);
 }
 
 TEST(Simplify, BaselinesReachTheirTarget) {

@@ -7,7 +7,8 @@
 // markdown table and a summary.
 //
 // Usage: repair_bench [--fallback auto|arrangement|alpha-wrap|vote|winding|off] [--resolution N]
-//                     [--no-tetgen] [MESH...]   (paths relative to shared/data)
+//                     [--open-surfaces auto|shell|fill|refuse] [--no-tetgen] [--details] [MESH...]
+//                     (paths relative to shared/data; --details: every step's detail on stderr)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -53,6 +54,8 @@ int main(int argc, char** argv) {
   geom::RepairFallback fb = geom::RepairFallback::kAuto;
   int resolution = 128;
   bool tetgen = true;
+  bool details = false;
+  geom::OpenSurfaces open_surfaces = geom::OpenSurfaces::kAuto;
   std::vector<std::string> meshes;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--fallback") && i + 1 < argc) {
@@ -66,6 +69,15 @@ int main(int argc, char** argv) {
       resolution = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--no-tetgen")) {
       tetgen = false;
+    } else if (!std::strcmp(argv[i], "--details")) {
+      details = true;
+    } else if (!std::strcmp(argv[i], "--open-surfaces") && i + 1 < argc) {
+      auto p = geom::parse_open_surfaces(argv[++i]);
+      if (!p) {
+        std::fprintf(stderr, "error: %s\n", p.status().to_string().c_str());
+        return 2;
+      }
+      open_surfaces = *p;
     } else {
       meshes.push_back(argv[i]);
     }
@@ -88,6 +100,7 @@ int main(int argc, char** argv) {
     o.fallback = fb;
     o.resolution = resolution;
     o.verify.tetgen = tetgen;
+    o.open_surfaces = open_surfaces;
     const double t0 = now_s();
     auto r = geom::repair_watertight(*m, o);
     const double t = now_s() - t0;
@@ -95,6 +108,10 @@ int main(int argc, char** argv) {
       std::printf("| %s | %zu | error: %s |\n", rel.c_str(), m->num_triangles(), r.status().to_string().c_str());
       continue;
     }
+    if (details)
+      for (const auto& s : r->steps)
+        if (s.applied)
+          std::fprintf(stderr, "%s: %s (%.2f s): %s\n", rel.c_str(), s.name.c_str(), s.ms / 1000, s.detail.c_str());
     std::vector<std::string> changed;
     const geom::RepairStep* slow = nullptr;
     for (const auto& s : r->steps) {

@@ -49,6 +49,19 @@ class RepairCommand : public Command {
                    "alpha-wrap | vote | winding (voxel fields) | off")
         ->check(CLI::IsMember(geom::enum_names(geom::kRepairFallbackNames)))
         ->capture_default_str();
+    app.add_option("--open-surfaces", open_surfaces_,
+                   "boundary edges left after stitching: auto (default: a component whose area mostly bounds nothing "
+                   "- a range scan, a single-sided sheet - becomes a thin closed shell, holes of the others are "
+                   "filled) | shell (every open component becomes a shell: the input's triangles, an offset copy "
+                   "behind them, reversed, and quads along the border) | fill (holes filled, the rest left to "
+                   "--fallback) | refuse (exit 3 with the boundary-edge count)")
+        ->check(CLI::IsMember(geom::enum_names(geom::kOpenSurfacesNames)))
+        ->capture_default_str();
+    app.add_option("--shell-thickness", o_.shell_thickness_relative,
+                   "shell thickness as a fraction of the bounding-box diagonal (0: min(diag/1000, half the median "
+                   "edge length of the sheet)); halved locally where the offset side would intersect")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     app.add_option("--resolution", o_.resolution, "voxels along the longest side for the vote / winding fallbacks")
         ->check(CLI::Range(4, 512))
         ->capture_default_str();
@@ -134,6 +147,9 @@ class RepairCommand : public Command {
     auto fallback = geom::parse_repair_fallback(fallback_);
     if (!fallback) return fail(for_flag("--fallback", fallback.status()));
     o_.fallback = *fallback;
+    auto open_surfaces = geom::parse_open_surfaces(open_surfaces_);
+    if (!open_surfaces) return fail(for_flag("--open-surfaces", open_surfaces.status()));
+    o_.open_surfaces = *open_surfaces;
     o_.progress = run.progress_sink();
     geom::Result<geom::RepairResult> res = geom::Status();
     {
@@ -162,6 +178,19 @@ class RepairCommand : public Command {
                "the output is a new surface (" + res->fallback_used +
                    "), not the input's triangles: its attributes (normals, UVs, colours, materials) are dropped");
     r["fallback_attempts"] = res->fallback_attempts;
+    const geom::OpenSurfacesReport& os = res->open_surfaces;
+    r["open_surfaces"] = {{"policy", os.policy},
+                          {"chosen", os.chosen},
+                          {"reason", os.reason},
+                          {"boundary_edges", os.boundary_edges},
+                          {"open_components", os.open_components},
+                          {"shelled_components", os.shelled_components},
+                          {"shell_triangles", os.shell_triangles},
+                          {"thickness", os.thickness},
+                          {"min_thickness", os.min_thickness},
+                          {"thinned_vertices", os.thinned_vertices},
+                          {"shell_intersections", os.shell_intersections},
+                          {"refused", os.refused}};
     r["unchanged"] = res->unchanged;
     const auto& v = res->verify;
     r["checks"] = {{"closed", v.closed},
@@ -210,6 +239,7 @@ class RepairCommand : public Command {
                   passed ? "all checks passed" : "checks failed:", passed ? "" : "");
       for (const auto& f : v.failures()) std::printf("  failed: %s\n", f.c_str());
       if (!res->within_deviation) std::printf("  failed: deviation above --max-deviation\n");
+      if (os.chosen != "none") std::printf("  open surfaces: %s (%s)\n", os.chosen.c_str(), os.reason.c_str());
       if (!res->fallback_attempts.empty()) {
         std::printf("  fallbacks:");
         for (const auto& a : res->fallback_attempts) std::printf(" [%s]", a.c_str());
@@ -221,6 +251,14 @@ class RepairCommand : public Command {
         std::printf("  distance to the input (sampled Hausdorff): %g, %.2g of the diagonal\n", d,
                     d / geom::dist(box.min, box.max));
       }
+    }
+    if (os.refused) {
+      print_error("the surface is open: " + std::to_string(os.boundary_edges) + " boundary edges in " +
+                  std::to_string(os.open_components) +
+                  " components after stitching, and --open-surfaces refuse leaves them open (--open-surfaces fill "
+                  "fills holes, shell makes a sheet a thin closed shell, auto picks per component)" +
+                  (written ? " (written anyway: --keep-failed)" : "; not written"));
+      return kExitCheckFailed;
     }
     if (!passed) {
       std::string f;
@@ -277,7 +315,7 @@ class RepairCommand : public Command {
   }
 
   std::string out_format_;
-  std::string in_, out_, in_format_, fallback_ = "auto";
+  std::string in_, out_, in_format_, fallback_ = "auto", open_surfaces_ = "auto";
   bool no_merge_ = false, no_degenerate_ = false, no_soup_ = false, no_stitch_ = false, no_split_ = false;
   bool no_si_ = false, no_orient_ = false, no_tetgen_ = false, no_hausdorff_ = false, keep_failed_ = false;
   bool check_only_ = false;

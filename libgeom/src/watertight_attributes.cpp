@@ -137,6 +137,11 @@ Mesh build_output(const Mesh& in, const Work& w, const std::vector<int64_t>& rep
     if (l > 0)
       for (auto& c : n) c /= l;
   }
+  // A vertex away from its source's position is the offset copy of a
+  // shelled sheet (watertight_shell.cpp): it faces the other way.
+  auto displaced = [&](uint32_t v) { return w.vsrc[v] >= 0 && w.pts[v] != in.positions[size_t(w.vsrc[v])]; };
+  for (size_t i = 0; i < m.normals.size(); ++i)
+    if (displaced(uint32_t(i))) m.normals[i] = geom::scale(m.normals[i], -1);
   m.uvs = carry_vertex_attr(in.uvs, w);
   m.colors = carry_vertex_attr(in.colors, w);
   m.materials = in.materials;
@@ -170,6 +175,9 @@ Mesh build_output(const Mesh& in, const Work& w, const std::vector<int64_t>& rep
       }
   };
   carry_corner(in.corner_normals, m.corner_normals);
+  for (size_t f = 0; f < w.tris.size() && !m.corner_normals.empty(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (displaced(w.tris[f][k])) m.corner_normals[f * 3 + k] = geom::scale(m.corner_normals[f * 3 + k], -1);
   carry_corner(in.corner_uvs, m.corner_uvs);
   if (!in.triangle_materials.empty()) {
     m.triangle_materials.assign(w.tris.size(), -1);

@@ -99,6 +99,7 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   // that crosses itself.
   RepairOptions again = st.o;
   again.fallback = RepairFallback::kOff;
+  again.open_surfaces = OpenSurfaces::kFill;  // the slivers' tiny holes; open sheets were declined above
   again.hausdorff = false;
   again.verify.tetgen = false;  // the caller verifies the result in full
   again.verify.voxel_resolution = 0;

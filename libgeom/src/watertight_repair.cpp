@@ -24,6 +24,10 @@ Status check_request(const Mesh& mesh, const RepairOptions& o) {
   if (o.resolution < 4 || o.resolution > 512)
     return Status(Error::kInvalidArgument,
                   "fallback voxel resolution must be in [4, 512], got " + std::to_string(o.resolution));
+  if (!(o.shell_thickness_relative >= 0) || !(o.sheet_fraction >= 0 && o.sheet_fraction <= 1) ||
+      o.shell_max_halvings < 0 || o.shell_max_halvings > 60)
+    return Status(Error::kInvalidArgument,
+                  "shell thickness must be >= 0 (0: auto), sheet fraction in [0, 1], halvings in [0, 60]");
   if (!(o.merge_tolerance >= 0) || !(o.alpha_relative >= 0) || !(o.offset_relative > 0) || !(o.max_deviation >= 0))
     return Status(Error::kInvalidArgument,
                   "merge tolerance, alpha and max deviation must be >= 0 (alpha 0: auto), offset > 0");
@@ -193,6 +197,19 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
       run_step(st, res, "split_non_manifold_vertices",
                needed && o.split_non_manifold && st.is_mesh && st.diagnose_work().non_manifold_vertices > 0,
                split_non_manifold));
+  st.os.policy = to_string(o.open_surfaces);
+  st.os.reason = needed ? "no boundary edge left after stitching" : "the input passed every check";
+  VISCELL_RETURN_IF_ERROR(
+      run_step(st, res, "open_surfaces", needed && st.diagnose_work().boundary_edges > 0, open_surfaces));
+  res.open_surfaces = st.os;
+  if (st.os.refused) {
+    // Policy refuse: nothing closes the surface; the result fails its
+    // verification (not closed) and no fallback runs.
+    take_output(st, res);
+    VISCELL_RETURN_IF_ERROR(verify_output(o, res));
+    measure_change(mesh, o, res);
+    return res;
+  }
   const MeshDiagnostics d = st.diagnose_work();
   VISCELL_RETURN_IF_ERROR(run_step(
       st, res, "fill_holes",

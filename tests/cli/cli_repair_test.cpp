@@ -149,13 +149,79 @@ TEST(CliRepair, IntersectingShellsByWindingFallback) {
 
 TEST(CliRepair, OpenSheetByAlphaWrap) {
   auto o = repair("open_sheet/repair_sheet.obj", process_dir().file("sheet.off"),
-                  {"--fallback", "alpha-wrap", "--alpha", "0.1", "--offset", "0.02"});
+                  {"--fallback", "alpha-wrap", "--alpha", "0.1", "--offset", "0.02", "--open-surfaces", "fill"});
   ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
   EXPECT_EQ(o.j["fallback_used"], "alpha-wrap");
   EXPECT_LE(o.j["change"]["hausdorff_out_to_in"].get<double>(), 0.02 * std::sqrt(2.0) * 1.5);
   // A rebuilt surface drops the input's attributes, and the report says so.
   ASSERT_EQ(o.j["warnings"].size(), 1u);
   EXPECT_EQ(o.j["warnings"][0]["code"], "repair_surface_replaced");
+}
+
+// The default open-surface policy (auto) makes the sheet a thin closed
+// shell: its two triangles stay as they were, an offset copy of them at
+// diag / 1000 behind, and two quads per border edge (2 + 2 + 4 x 2).
+TEST(CliRepair, OpenSheetShelledByDefault) {
+  const std::string out = process_dir().file("sheet_shell.obj");
+  auto o = repair("open_sheet/repair_sheet.obj", out);
+  ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
+  EXPECT_EQ(o.j["open_surfaces"]["policy"], "auto");
+  EXPECT_EQ(o.j["open_surfaces"]["chosen"], "shell");
+  EXPECT_EQ(o.j["open_surfaces"]["boundary_edges"], 4);
+  EXPECT_EQ(o.j["fallback_used"], "none");
+  EXPECT_TRUE(o.j["warnings"].empty());  // the input's own triangles: nothing replaced
+  EXPECT_TRUE(o.j["checks"]["passed"].get<bool>());
+  EXPECT_DOUBLE_EQ(o.j["open_surfaces"]["thickness"].get<double>(), std::sqrt(2.0) / 1000);
+  auto in = geom::read_mesh(testing_paths::data("degenerate/open_sheet/repair_sheet.obj"));
+  auto m = geom::read_mesh(out);
+  ASSERT_TRUE(in && m);
+  ASSERT_EQ(m->triangles.size(), 12u);
+  for (const auto& t : in->triangles) {
+    bool found = false;
+    for (const auto& u : m->triangles)
+      for (int r = 0; r < 3 && !found; ++r)
+        found = m->positions[u[r]] == in->positions[t[0]] && m->positions[u[(r + 1) % 3]] == in->positions[t[1]] &&
+                m->positions[u[(r + 2) % 3]] == in->positions[t[2]];
+    EXPECT_TRUE(found);
+  }
+  EXPECT_NEAR(*geom::diagnose(*m).volume, std::sqrt(2.0) / 1000, 1e-15);
+}
+
+// refuse: exit 3 with the boundary-edge count in the report; nothing closes
+// the surface and nothing is written.
+TEST(CliRepair, OpenSurfacesRefuseExits3) {
+  const std::string out = process_dir().file("sheet_refused.obj");
+  fs::remove(out);
+  auto o = repair("open_sheet/repair_sheet.obj", out, {"--open-surfaces", "refuse"});
+  EXPECT_EQ(o.r.exit_code, 3) << o.r.describe();
+  ASSERT_FALSE(o.j.is_discarded());
+  EXPECT_TRUE(o.j["open_surfaces"]["refused"].get<bool>());
+  EXPECT_EQ(o.j["open_surfaces"]["chosen"], "refuse");
+  EXPECT_EQ(o.j["open_surfaces"]["boundary_edges"], 4);
+  EXPECT_TRUE(o.j["fallback_attempts"].empty());
+  EXPECT_FALSE(o.j["written"].get<bool>());
+  EXPECT_FALSE(fs::exists(out));
+  auto bad = repair("open_sheet/repair_sheet.obj", out, {"--open-surfaces", "thicken"});
+  EXPECT_EQ(bad.r.exit_code, 1) << bad.r.describe();
+}
+
+TEST(CliRepair, PerfectCubeUnchangedUnderEveryOpenSurfacePolicy) {
+  auto a = geom::read_mesh(testing_paths::data("degenerate/perfect/repair_cube.obj"));
+  ASSERT_TRUE(a);
+  for (const char* policy : {"auto", "shell", "fill", "refuse"}) {
+    SCOPED_TRACE(policy);
+    const std::string out = process_dir().file(std::string("cube_") + policy + ".obj");
+    auto o = repair("perfect/repair_cube.obj", out, {"--open-surfaces", policy});
+    ASSERT_EQ(o.r.exit_code, 0) << o.r.describe();
+    EXPECT_TRUE(o.j["unchanged"].get<bool>());
+    EXPECT_EQ(o.j["open_surfaces"]["policy"], policy);
+    EXPECT_EQ(o.j["open_surfaces"]["chosen"], "none");
+    auto b = geom::read_mesh(out);
+    ASSERT_TRUE(b);
+    ASSERT_EQ(a->positions.size(), b->positions.size());
+    EXPECT_EQ(std::memcmp(a->positions.data(), b->positions.data(), a->positions.size() * sizeof(geom::Vec3d)), 0);
+    EXPECT_EQ(a->triangles, b->triangles);
+  }
 }
 
 TEST(CliRepair, EmptyMeshIsBadInputAndNothingIsWritten) {

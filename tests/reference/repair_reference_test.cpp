@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <set>
 #include <string>
 
 #include "geom/diagnostics.h"
@@ -113,6 +115,35 @@ TEST(RepairReference, ConrodNonManifoldAndMisoriented) {
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_EQ(r->before.diag.non_manifold_edges, 3u);
   EXPECT_EQ(r->before.diag.inconsistent_edges, 5149u);
+}
+
+// README: 86,766 triangles, 1,774 boundary edges, 9 components: a raw range
+// scan (MeshLab sample data). The default (open surfaces auto) finds it is
+// sheet and shells it: verified, every input triangle kept bit for bit with
+// its orientation, the offset side diag / 1000 behind it.
+TEST(RepairReference, Lato000RangeScanShelled) {
+  geom::Mesh m;
+  auto r = repaired("broken/lato000.ply", m);
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_EQ(r->open_surfaces.policy, "auto");
+  EXPECT_EQ(r->open_surfaces.chosen, "shell") << r->open_surfaces.reason;
+  EXPECT_EQ(r->fallback_used, "none");
+  EXPECT_EQ(r->open_surfaces.shell_intersections, 0u);
+  std::set<std::array<geom::Vec3d, 3>> out;
+  auto key = [](std::array<geom::Vec3d, 3> c) {
+    std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+    return c;
+  };
+  for (const auto& t : r->mesh.triangles)
+    out.insert(key({r->mesh.positions[t[0]], r->mesh.positions[t[1]], r->mesh.positions[t[2]]}));
+  size_t kept = 0;
+  for (const auto& t : m.triangles) kept += out.count(key({m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]}));
+  EXPECT_EQ(kept, m.num_triangles());
+  const auto bb = geom::bounding_box(m);
+  const double diag = geom::dist(bb.max, bb.min);
+  EXPECT_DOUBLE_EQ(r->open_surfaces.thickness, diag / 1000);
+  EXPECT_LE(*r->hausdorff_out_to_in, diag / 1000 * (1 + 1e-9));
+  EXPECT_LE(*r->hausdorff_in_to_out, 1e-9 * diag);
 }
 
 }  // namespace

@@ -198,6 +198,25 @@ inline Result<RepairFallback> parse_repair_fallback(std::string_view name) {
 }
 inline const char* to_string(RepairFallback f) { return enum_name(kRepairFallbackNames, f); }
 
+/// What the repair does with an open surface: boundary edges that are left
+/// after the vertex merge and stitch_borders (holes, the open border of a
+/// range scan or of a single-sided sheet).
+enum class OpenSurfaces {
+  kAuto,    ///< per open component: kShell where it is a sheet (see RepairOptions::open_surfaces), else kFill
+  kShell,   ///< every open component becomes a thin closed shell (the sheet, an offset copy behind it, reversed,
+            ///< and quads along the borders); holes left are filled as by kFill
+  kFill,    ///< holes are filled (fill_holes_max_edges); what stays open goes to the fallback
+  kRefuse,  ///< an open surface is not closed: the repair stops (RepairResult::open_surfaces.refused)
+};
+inline constexpr EnumName<OpenSurfaces> kOpenSurfacesNames[] = {{OpenSurfaces::kAuto, "auto"},
+                                                                {OpenSurfaces::kShell, "shell"},
+                                                                {OpenSurfaces::kFill, "fill"},
+                                                                {OpenSurfaces::kRefuse, "refuse"}};
+inline Result<OpenSurfaces> parse_open_surfaces(std::string_view name) {
+  return parse_enum(kOpenSurfacesNames, name, "open-surface policy");
+}
+inline const char* to_string(OpenSurfaces p) { return enum_name(kOpenSurfacesNames, p); }
+
 struct RepairOptions {
   /// Merge vertices closer than merge_tolerance * bounding-box diagonal
   /// (0 merges exactly equal positions only). Default on, 1e-9.
@@ -225,6 +244,26 @@ struct RepairOptions {
   double self_intersection_max_area_change = 0.01;
   /// PMP::orient_to_bound_a_volume. Default on.
   bool orient = true;
+  /// Open surfaces (boundary edges left after stitching). Default kAuto:
+  /// a connected component is a sheet, and is shelled, when more than
+  /// sheet_fraction of its area bounds nothing: at a probe point beside
+  /// such a triangle the winding number of the rest of the surface, |w|, is
+  /// below 1/4 (a flat sheet: 0; a closed surface, or one with holes: 1/2).
+  /// Other open components keep today's hole filling. Default 1/2.
+  OpenSurfaces open_surfaces = OpenSurfaces::kAuto;
+  double sheet_fraction = 0.5;
+  /// Shell thickness as a fraction of the bounding-box diagonal; 0 (the
+  /// default) picks min(diag / 1000, half the median edge length of the
+  /// open components): the offset side is that far from the input (the
+  /// issue's 1e-3-of-the-diagonal fidelity bound), and an offset of half an
+  /// edge folds only where the sheet bends on a radius under half an edge,
+  /// finer than its sampling. Where the offset side would intersect the
+  /// surface (the thickness exceeds the local feature size), the thickness
+  /// is halved at the offending vertices, up to shell_max_halvings times; an
+  /// intersection left after that is reported (OpenSurfacesReport) and left
+  /// to the later steps and the fallback. Default 10 halvings (1/1024).
+  double shell_thickness_relative = 0;
+  int shell_max_halvings = 10;
   /// What to do when the repaired mesh fails verification. Default kAuto.
   RepairFallback fallback = RepairFallback::kAuto;
   /// Grid of the voxel fallbacks (voxels along the longest side). Default 128.
@@ -267,6 +306,24 @@ struct RepairStep {
   size_t vertices_after = 0, triangles_after = 0;
 };
 
+/// What the open-surface policy found and did (RepairOptions::open_surfaces).
+struct OpenSurfacesReport {
+  std::string policy = "auto";  ///< as asked
+  /// "none" (nothing open), "fill", "shell", "shell+fill" (auto: some
+  /// components each) or "refuse".
+  std::string chosen = "none";
+  std::string reason;          ///< why, in words
+  size_t boundary_edges = 0;   ///< after the merge and stitching
+  size_t open_components = 0;  ///< connected components with a boundary edge
+  size_t shelled_components = 0;
+  size_t shell_triangles = 0;      ///< triangles added (offset copy and border quads)
+  double thickness = 0;            ///< asked (absolute, input units); 0 when nothing was shelled
+  double min_thickness = 0;        ///< smallest after the local halvings
+  size_t thinned_vertices = 0;     ///< offset vertices whose thickness was halved at least once
+  size_t shell_intersections = 0;  ///< intersecting pairs with a shell triangle left after the halvings
+  bool refused = false;            ///< kRefuse on an open surface: no closing step or fallback ran
+};
+
 struct RepairResult {
   Mesh mesh;  ///< the output (attributes carried through where faces survive)
   WatertightReport before;
@@ -282,6 +339,7 @@ struct RepairResult {
   std::vector<std::string> fallback_attempts;
   std::optional<double> volume_before, volume_after;
   bool unchanged = false;  ///< no step changed anything: `mesh` is the input
+  OpenSurfacesReport open_surfaces;
 };
 
 /// Diagnoses, repairs (the steps of RepairOptions, in that order), falls

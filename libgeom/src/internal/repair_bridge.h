@@ -51,6 +51,12 @@ Status orient_soup_to_bound_volume(Soup& soup, bool* changed);
 Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
                                                                            size_t* total);
 
+/// The intersecting pairs (f, g), f > g, of which f or g is in `tested`
+/// (tested against every triangle of the soup, as soup_self_intersections
+/// decides a pair). Each pair once, sorted.
+Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_intersections_of(const Soup& soup,
+                                                                         const std::vector<uint32_t>& tested);
+
 /// PMP::experimental::remove_self_intersections on the (polygon-mesh) soup,
 /// stopped (through its visitor) after `time_limit_s` seconds. `resolved` is
 /// true when CGAL reports success and no intersection remains.

@@ -124,6 +124,45 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const
   }
 }
 
+Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_intersections_of(const Soup& soup,
+                                                                         const std::vector<uint32_t>& tested) {
+  try {
+    std::map<Vec3d, uint32_t> weld;
+    std::vector<uint32_t> id(soup.points.size());
+    for (size_t i = 0; i < soup.points.size(); ++i)
+      id[i] = weld.emplace(soup.points[i], static_cast<uint32_t>(weld.size())).first->second;
+    std::vector<Box> all_boxes, tested_boxes;
+    std::vector<std::array<P, 3>> tp(soup.tris.size());
+    std::vector<std::array<uint32_t, 3>> ti(soup.tris.size());
+    std::vector<char> usable(soup.tris.size(), 0);
+    for (uint32_t f = 0; f < soup.tris.size(); ++f) {
+      const Tri& t = soup.tris[f];
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d& v = soup.points[t[k]];
+        tp[f][k] = P(v[0], v[1], v[2]);
+        ti[f][k] = id[t[k]];
+      }
+      if (ti[f][0] == ti[f][1] || ti[f][1] == ti[f][2] || ti[f][0] == ti[f][2]) continue;
+      if (CGAL::collinear(tp[f][0], tp[f][1], tp[f][2])) continue;
+      usable[f] = 1;
+      all_boxes.emplace_back(tp[f][0].bbox() + tp[f][1].bbox() + tp[f][2].bbox(), f);
+    }
+    for (uint32_t f : tested)
+      if (usable[f]) tested_boxes.emplace_back(tp[f][0].bbox() + tp[f][1].bbox() + tp[f][2].bbox(), f);
+    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    auto cb = [&](const Box& a, const Box& b) {
+      const uint32_t f = a.info(), g = b.info();
+      if (f != g && faces_intersect(tp[f], ti[f], tp[g], ti[g])) pairs.emplace_back(std::max(f, g), std::min(f, g));
+    };
+    CGAL::box_intersection_d(tested_boxes.begin(), tested_boxes.end(), all_boxes.begin(), all_boxes.end(), cb);
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    return pairs;
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("CGAL self-intersection test failed: ") + e.what());
+  }
+}
+
 Status remove_soup_self_intersections(Soup& soup, double time_limit_s, bool* resolved, std::string* detail) {
   try {
     std::vector<P> pts;

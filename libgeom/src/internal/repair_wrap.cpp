@@ -65,7 +65,13 @@ Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples)
     // Every vertex of a, then `samples` points spread over a's triangles in
     // proportion to their area (stratified: a triangle of area w gets about
     // samples * w / total points), each uniform in its triangle (fixed seed).
-    for (const auto& v : a.points) probe(v);
+    // Only the vertices of triangles: an unreferenced point is not part of
+    // the surface (lato000.ply has 192).
+    std::vector<char> used(a.points.size(), 0);
+    for (const Tri& t : a.tris)
+      for (uint32_t v : t) used[v] = 1;
+    for (size_t i = 0; i < a.points.size(); ++i)
+      if (used[i]) probe(a.points[i]);
     std::vector<double> area(a.tris.size());
     double total = 0;
     for (size_t f = 0; f < a.tris.size(); ++f) {

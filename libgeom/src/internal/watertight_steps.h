@@ -81,6 +81,8 @@ struct RepairState {
   size_t si = 0, si_left = 0;
   bool si_known = false;
   bool any_change = false;
+  /// The open-surface policy's findings (watertight_shell.cpp).
+  OpenSurfacesReport os;
 
   bool cancelled() const { return o.progress && o.progress->cancelled(); }
   MeshDiagnostics diagnose_work() const { return diagnose(work_mesh(w)); }
@@ -97,6 +99,12 @@ Status repair_and_orient_soup(RepairState& st, RepairStep& s);
 bool is_polygon_mesh(const std::vector<Tri>& tris);
 Status stitch_borders(RepairState& st, RepairStep& s);
 Status split_non_manifold(RepairState& st, RepairStep& s);
+/// The open-surface policy (RepairOptions::open_surfaces) on the boundary
+/// edges left after stitching: classifies the open components, shells the
+/// chosen ones (watertight_shell.cpp) or marks the repair refused.
+/// Precondition for shelling: st.is_mesh and no non-manifold vertex (else
+/// it says so and leaves the components to hole filling).
+Status open_surfaces(RepairState& st, RepairStep& s);
 Status fill_holes(RepairState& st, RepairStep& s);
 /// Sets st.si (and si_known, si_left) when the self-intersection step is on.
 Status count_self_intersections(RepairState& st);

@@ -14,6 +14,7 @@ using enum_checks::expect_round_trips;
 TEST(EnumNames, RoundTrip) {
   expect_round_trips(geom::kMeshFormatNames, geom::parse_mesh_format);
   expect_round_trips(geom::kRepairFallbackNames, geom::parse_repair_fallback);
+  expect_round_trips(geom::kOpenSurfacesNames, geom::parse_open_surfaces);
   EXPECT_STREQ(geom::to_string(geom::MeshFormat::kAuto), "auto");
   EXPECT_EQ(geom::mesh_format_list(), "obj ply off stl gltf glb drc");
 }

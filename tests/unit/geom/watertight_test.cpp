@@ -282,6 +282,9 @@ TEST(RepairWatertight, OpenSheetNeedsAFallback) {
   auto o = fast_options();
   o.fill_holes_max_edges = 0;  // filling the sheet's border would make a flat double sheet
   o.fallback = geom::RepairFallback::kOff;
+  // The default open-surface policy (auto) shells the sheet
+  // (watertight_shell_test.cpp); fill keeps it open for the fallback.
+  o.open_surfaces = geom::OpenSurfaces::kFill;
   auto r = geom::repair_watertight(sheet, o);
   ASSERT_TRUE(r);
   EXPECT_FALSE(r->verify.passed());

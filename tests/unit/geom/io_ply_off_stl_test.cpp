@@ -419,6 +419,46 @@ TEST(StlIo, BinaryWhoseHeaderStartsWithSolid) {
   EXPECT_EQ(r->triangles[1], (geom::Tri{1, 3, 2}));
 }
 
+TEST(StlIo, WeldingASoupGrowsItsTableAndKeepsFirstSeenOrder) {
+  // 3000 facets over a 20×20×20 lattice of corners, drawn by a fixed recurrence: far more distinct
+  // positions than the table is first sized for, each repeated; numbered by a brute-force scan.
+  const uint32_t n = 3000;
+  std::string b(80, ' ');
+  b.append(reinterpret_cast<const char*>(&n), 4);
+  std::vector<std::array<float, 3>> corners;
+  uint32_t x = 12345;
+  for (uint32_t t = 0; t < n; ++t) {
+    float rec[12] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      std::array<float, 3> p;
+      for (int a = 0; a < 3; ++a) {
+        x = x * 1103515245u + 12345u;
+        p[size_t(a)] = float((x >> 16) % 20) - 10.f;
+      }
+      corners.push_back(p);
+      for (int a = 0; a < 3; ++a) rec[3 + 3 * k + a] = p[size_t(a)];
+    }
+    b.append(reinterpret_cast<const char*>(rec), 48);
+    b.append(2, '\0');
+  }
+  std::vector<std::array<float, 3>> seen;
+  std::vector<uint32_t> expected;
+  for (const auto& c : corners) {
+    size_t i = 0;
+    while (i < seen.size() && seen[i] != c) ++i;
+    if (i == seen.size()) seen.push_back(c);
+    expected.push_back(uint32_t(i));
+  }
+  ASSERT_GT(seen.size(), 2000u);
+  auto r = parse(b, "soup.stl");
+  ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+  ASSERT_EQ(r->num_vertices(), seen.size());
+  for (uint32_t t = 0; t < n; ++t)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(r->triangles[t][size_t(k)], expected[3 * t + size_t(k)]);
+  for (size_t i = 0; i < seen.size(); ++i)
+    for (int a = 0; a < 3; ++a) ASSERT_EQ(r->positions[i][size_t(a)], double(seen[i][size_t(a)]));
+}
+
 TEST(StlIo, AsciiSeveralSolidsUpperCaseAndQuads) {
   const std::string s =
       "solid a\n facet normal 0 0 0\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n vertex 0 1 0\n endloop\n"

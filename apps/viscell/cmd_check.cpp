@@ -7,6 +7,7 @@ namespace cli {
 
 std::unique_ptr<Command> make_voxelize_check();    // check_voxelize.cpp
 std::unique_ptr<Command> make_visibility_check();  // check_visibility.cpp
+std::unique_ptr<Command> make_shadows_check();     // check_shadows.cpp
 
 namespace {
 
@@ -15,6 +16,7 @@ class CheckCommand : public Command {
   CheckCommand() {
     checks_.push_back(make_voxelize_check());
     checks_.push_back(make_visibility_check());
+    checks_.push_back(make_shadows_check());
   }
   const char* name() const override { return "check"; }
   const char* summary() const override { return "recompute with the Embree reference and report mismatches"; }
@@ -32,7 +34,7 @@ class CheckCommand : public Command {
     for (size_t i = 0; i < checks_.size(); ++i)
       // Run::finish reports the named check's options under params.<name>.
       if (subs_[i]->parsed()) return checks_[i]->execute(run);
-    print_error("check: name what to check (voxelize, visibility)");
+    print_error("check: name what to check (voxelize, visibility, shadows)");
     return kExitUsage;
   }
 

@@ -10,6 +10,7 @@
 #include "geom/io.h"
 #include "geom/penumbra.h"
 #include "geom/vec.h"
+#include "light_input.h"
 #include "mesh_input.h"
 #include "svg_canvas.h"
 
@@ -127,16 +128,7 @@ class PenumbraCommand : public Command {
   const char* summary() const override { return "influence (penumbra) regions of triangles for a light"; }
   void add_options(CLI::App& app) override {
     add_mesh_input(app, "mesh", path_, in_format_);
-    auto* g = app.add_option_group("light", "exactly one light");
-    g->add_option("--light-rect", rect_, "parallelogram light: corner CX CY CZ, edges UX UY UZ VX VY VZ")->expected(9);
-    g->add_option("--light-disc", disc_, "disc light CX CY CZ NX NY NZ R (as its circumscribed polygon)")->expected(7);
-    g->add_option("--light-sphere", sphere_, "spherical light CX CY CZ R")->expected(4);
-    g->add_option("--light-ellipsoid", ellipsoid_, "ellipsoidal light: center, then three semi-axis vectors")
-        ->expected(12);
-    g->require_option(1);
-    app.add_option("--disc-segments", disc_segments_, "sides of the polygon circumscribing a disc light")
-        ->check(CLI::Range(3, 4096))
-        ->capture_default_str();
+    add_light_options(app, light_args_, /*with_point=*/false);
     app.add_option("--receiver-plane", plane_, "receiver plane: point PX PY PZ and normal NX NY NZ")
         ->expected(6)
         ->required();
@@ -165,23 +157,9 @@ class PenumbraCommand : public Command {
     }
     auto bound = geom::parse_penumbra_bound(bound_);
     if (!bound) return fail(bound.status());
-    geom::Light light;
-    if (!rect_.empty()) {
-      light = geom::rect_light({rect_[0], rect_[1], rect_[2]}, {rect_[3], rect_[4], rect_[5]},
-                               {rect_[6], rect_[7], rect_[8]});
-    } else if (!disc_.empty()) {
-      if (!(disc_[6] > 0) || !(std::hypot(disc_[3], disc_[4], disc_[5]) > 0))
-        return fail(geom::Status(geom::Error::kInvalidArgument, "--light-disc needs R > 0 and a non-zero normal"));
-      light =
-          geom::disc_light({disc_[0], disc_[1], disc_[2]}, {disc_[3], disc_[4], disc_[5]}, disc_[6], disc_segments_);
-    } else if (!sphere_.empty()) {
-      light = geom::SphereLight{{sphere_[0], sphere_[1], sphere_[2]}, sphere_[3]};
-    } else {
-      const auto& e = ellipsoid_;
-      light = geom::EllipsoidLight{
-          {e[0], e[1], e[2]},
-          {geom::Vec3d{e[3], e[4], e[5]}, geom::Vec3d{e[6], e[7], e[8]}, geom::Vec3d{e[9], e[10], e[11]}}};
-    }
+    auto area = area_light_from_args(light_args_);
+    if (!area) return fail(area.status());
+    const geom::Light light = *area;
     auto mesh = read_input_mesh(run, path_, in_format_, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     if (!triangles_.empty()) {
@@ -260,8 +238,8 @@ class PenumbraCommand : public Command {
 
  private:
   std::string path_, in_format_, out_;
-  std::vector<double> rect_, disc_, sphere_, ellipsoid_, plane_;
-  int disc_segments_ = 32;
+  LightArgs light_args_;
+  std::vector<double> plane_;
   std::string bound_ = "exact";
   bool one_sided_ = false, umbra_ = false;
   double arc_step_deg_ = 22.5;

@@ -210,9 +210,6 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   return geom::Status::ok();
 }
 
-namespace {
-
-// Why back-face culling would change bits for these casters, or "" when it cannot.
 std::string culling_unsafe_reason(const geom::MeshDiagnostics& d) {
   if (d.triangles == 0) return "no casters";
   if (!d.closed)
@@ -224,6 +221,8 @@ std::string culling_unsafe_reason(const geom::MeshDiagnostics& d) {
     return std::to_string(d.inward_components) + " component(s) of the casters are oriented inward";
   return "";
 }
+
+namespace {
 
 // The box of the patch's points at (u, v) in [u0, u1] x [v0, v1], widened by
 // `widen` world units on every side (receiver heights).

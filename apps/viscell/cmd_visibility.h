@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "geom/diagnostics.h"
 #include "geom/mesh.h"
 #include "vis/bitmask.h"
 #include "vis/bitmask_sources.h"
@@ -67,6 +68,10 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
 /// the choices with their reasons in `auto_report`. Warnings go to `run`.
 geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArgs& a, VisibilityProblem& p, Run& run,
                                      nlohmann::json& auto_report);
+/// Why back-face culling could change a bit for these casters (not closed,
+/// not consistently oriented, some component inward, none), or "" when the
+/// casters are closed and consistently outward. Shared with `shadows`.
+std::string culling_unsafe_reason(const geom::MeshDiagnostics& d);
 /// The output paths' extensions (hidden .npy/.exr, shadow .exr/.png, rays
 /// .ply; empty = not asked) and that none is an input file.
 geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string& hidden, const std::string& shadow,

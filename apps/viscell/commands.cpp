@@ -20,6 +20,7 @@ std::unique_ptr<Command> make_morph_command();
 std::unique_ptr<Command> make_csg_command();
 std::unique_ptr<Command> make_query_command();
 std::unique_ptr<Command> make_transmittance_command();
+std::unique_ptr<Command> make_shadows_command();
 
 std::vector<std::unique_ptr<Command>> make_commands() {
   std::vector<std::unique_ptr<Command>> c;
@@ -38,6 +39,7 @@ std::vector<std::unique_ptr<Command>> make_commands() {
   c.push_back(make_repair_command());
   c.push_back(make_penumbra_command());
   c.push_back(make_visibility_command());
+  c.push_back(make_shadows_command());
   c.push_back(make_gpu_command());
   c.push_back(make_validate_gpu_command());
   return c;

@@ -79,6 +79,22 @@ void collect_and_reject(const RTCFilterFunctionNArguments* args) {
   }
 }
 
+// The context of an occluded_segments_if query: which candidates count.
+struct KeepFilter {
+  RTCIntersectContext ctx;
+  const std::function<bool(size_t, uint32_t)>* keep;
+  size_t first;  // index of the packet's first segment
+};
+
+void keep_or_reject(const RTCFilterFunctionNArguments* args) {
+  auto* f = reinterpret_cast<KeepFilter*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const size_t seg = f->first + RTCRayN_id(args->ray, args->N, i);
+    if (!(*f->keep)(seg, RTCHitN_primID(args->hit, args->N, i))) args->valid[i] = 0;
+  }
+}
+
 }  // namespace
 
 struct EmbreeReference::Impl {
@@ -415,6 +431,80 @@ geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_segments(std::span<
   for (size_t i = 0; i < segments.size(); ++i)
     if (degenerate[i]) (*r)[i] = 0;
   return r;
+}
+
+}  // namespace check
+
+namespace check {
+
+geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_segments_if(
+    std::span<const Segment> segments, const std::function<bool(size_t, uint32_t)>& keep, double s_begin,
+    double s_end) const {
+  if (!(s_begin >= 0) || !(s_begin <= s_end) || !std::isfinite(s_end))
+    return geom::Status(geom::Error::kInvalidArgument, "occluded_segments_if needs 0 <= s_begin <= s_end");
+  for (size_t i = 0; i < segments.size(); ++i)
+    if (!geom::is_finite(segments[i].a) || !geom::is_finite(segments[i].b))
+      return geom::Status(geom::Error::kInvalidArgument, "segment " + std::to_string(i) + " is not finite");
+  std::vector<uint8_t> out(segments.size(), 0);
+  const uint64_t before = impl_->error_count.load();
+  const size_t packets = (segments.size() + 15) / 16;
+  const Impl& impl = *impl_;
+  auto ray_of = [&](size_t i, RTCRay& r) {
+    const Segment& s = segments[i];
+    const geom::Vec3d d{s.b[0] - s.a[0], s.b[1] - s.a[1], s.b[2] - s.a[2]};
+    if (d[0] == 0 && d[1] == 0 && d[2] == 0) impl.fill_ray(s.a, {0, 0, 1}, s_begin, s_begin, r);
+    else impl.fill_ray(s.a, d, s_begin, s_end, r);
+  };
+  // Fixed packets of 16 consecutive segments, as occluded_rays.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, packets), [&](const tbb::blocked_range<size_t>& range) {
+    KeepFilter f;
+    rtcInitIntersectContext(&f.ctx);
+    f.ctx.filter = &keep_or_reject;
+    f.keep = &keep;
+    for (size_t p = range.begin(); p != range.end(); ++p) {
+      const size_t first = 16 * p, count = std::min<size_t>(16, segments.size() - first);
+      f.first = first;
+      if (!impl.packets16) {
+        for (size_t k = 0; k < count; ++k) {
+          RTCRay r;
+          ray_of(first + k, r);
+          r.id = unsigned(k);
+          rtcOccluded1(impl.scene, &f.ctx, &r);
+          out[first + k] = r.tfar == -std::numeric_limits<float>::infinity();
+        }
+        continue;
+      }
+      alignas(64) int valid[16];
+      alignas(64) RTCRay16 r;
+      for (int k = 0; k < 16; ++k) {
+        const bool live = size_t(k) < count;
+        RTCRay one;
+        if (live) ray_of(first + size_t(k), one);
+        else impl.fill_ray({0, 0, 0}, {0, 0, 1}, 0, 0, one);
+        valid[k] = live ? -1 : 0;
+        r.org_x[k] = one.org_x;
+        r.org_y[k] = one.org_y;
+        r.org_z[k] = one.org_z;
+        r.tnear[k] = one.tnear;
+        r.dir_x[k] = one.dir_x;
+        r.dir_y[k] = one.dir_y;
+        r.dir_z[k] = one.dir_z;
+        r.time[k] = 0.f;
+        r.tfar[k] = one.tfar;
+        r.mask[k] = one.mask;
+        r.id[k] = unsigned(k);
+        r.flags[k] = 0;
+      }
+      rtcOccluded16(valid, impl.scene, &f.ctx, &r);
+      for (size_t k = 0; k < count; ++k) out[first + k] = r.tfar[k] == -std::numeric_limits<float>::infinity();
+    }
+  });
+  VISCELL_RETURN_IF_ERROR(impl_->error_since(before));
+  for (size_t i = 0; i < segments.size(); ++i) {
+    const Segment& s = segments[i];
+    if (s.a == s.b) out[i] = 0;
+  }
+  return out;
 }
 
 }  // namespace check

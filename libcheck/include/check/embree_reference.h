@@ -48,6 +48,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -166,6 +167,14 @@ class EmbreeReference {
   /// kInvalidArgument unless 0 <= s_begin <= s_end.
   geom::Result<std::vector<uint8_t>> occluded_segments(std::span<const Segment> segments, double s_begin = 0.0,
                                                        double s_end = 1.0) const;
+
+  /// Batched segment occlusion where a candidate hit counts only when
+  /// `keep(i, triangle)` is true for segment i (an intersection filter:
+  /// a rejected candidate lets the traversal go on). `keep` is called from
+  /// several threads at once. Otherwise as occluded_segments.
+  geom::Result<std::vector<uint8_t>> occluded_segments_if(std::span<const Segment> segments,
+                                                          const std::function<bool(size_t, uint32_t)>& keep,
+                                                          double s_begin = 0.0, double s_end = 1.0) const;
 
   /// The first Embree error raised by a single-ray query (first_hit,
   /// occluded, all_hits) since the build, or ok.

@@ -1,0 +1,288 @@
+// `viscell shadows SCENE`: sample-based hard and soft shadows seen from a
+// camera (thesis ch. 13; SPEC.md "Shadows seen from a camera"): the fraction
+// of visible light samples per pixel as .exr (FLOAT V, NaN where the ray hits
+// nothing) or .png (8-bit grey).
+#include "cmd_shadows.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "cmd_visibility.h"
+#include "geom/diagnostics.h"
+#include "geom/file_util.h"
+#include "geom/vec.h"
+#include "mesh_input.h"
+#include "vis/image_io.h"
+
+namespace cli {
+
+void add_shadow_options(CLI::App& app, ShadowArgs& a) {
+  add_mesh_input(app, "scene", a.mesh_path, a.in_format, "scene (casters and receivers)");
+  app.add_option("--eye", a.eye, "camera position X Y Z")->expected(3)->required();
+  app.add_option("--target", a.target, "point the camera looks at X Y Z")->expected(3)->required();
+  app.add_option("--up", a.up, "up vector X Y Z (default +Z, or +Y when the view is along Z)")->expected(3);
+  app.add_option("--fov-deg", a.fov_deg, "vertical field of view in degrees, in (0, 180)")->capture_default_str();
+  app.add_option("--res", a.res, "image W H")->expected(2)->capture_default_str();
+  add_light_options(app, a.light, /*with_point=*/true);
+  app.add_option("--samples", a.samples, "light samples N in [1, 2^20] (a point light has one)")->capture_default_str();
+  app.add_option("--pattern", a.pattern,
+                 "light sample pattern over the light's (u, v) square: auto (grid when N is a square, else poisson) "
+                 "| grid | jitter | poisson | FILE (one \"u v\" per line)")
+      ->capture_default_str();
+  app.add_option("--method", a.method, "exact (each light sample tested exactly against each triangle)")
+      ->check(CLI::IsMember(geom::enum_names(vis::kShadowMethodNames)))
+      ->capture_default_str();
+  app.add_option("--light-grid", a.light_grid,
+                 "light-space grid of view-sample lists: texels along its longer side, or auto (about one texel "
+                 "per view sample); never changes a bit")
+      ->capture_default_str();
+  app.add_option("--bound", a.bound,
+                 "influence-region bound for sphere and ellipsoid lights: exact | kgon:K | hull | aabb")
+      ->capture_default_str();
+  app.add_option("--backface-culling", a.backface_culling,
+                 "only triangles a light sample sees from behind cast (thesis ch. 13 §2.3, no self-shadowing): on "
+                 "(refused for casters that are not closed and outward) | off | auto (on for closed, consistently "
+                 "outward casters whose bounding box holds neither the light nor the eye)")
+      ->check(CLI::IsMember({"on", "off", "auto"}))
+      ->capture_default_str();
+  app.add_flag("--no-early-out", a.no_early_out, "test view samples whose mask is already full");
+}
+
+geom::Status resolve_shadow_args(const ShadowArgs& a, uint64_t seed, ShadowProblem& p, nlohmann::json& auto_report) {
+  p.camera.eye = {a.eye[0], a.eye[1], a.eye[2]};
+  p.camera.target = {a.target[0], a.target[1], a.target[2]};
+  if (!a.up.empty()) p.camera.up = {a.up[0], a.up[1], a.up[2]};
+  p.camera.fov_deg = a.fov_deg;
+  p.camera.width = a.res[0];
+  p.camera.height = a.res[1];
+  if (geom::Status s = vis::validate_camera(p.camera); !s) return for_flag("--eye/--target/--up/--fov-deg/--res", s);
+  auto light = shadow_light_from_args(a.light);
+  if (!light) return light.status();
+  p.light = *light;
+  std::vector<vis::SourceSample> uv;
+  if (p.light.kind == vis::ShadowLightKind::kPoint) {
+    p.pattern = "point";
+  } else {
+    std::string pat = a.pattern;
+    if (pat == "auto") {
+      const int r = int(std::lround(std::sqrt(double(a.samples))));
+      pat = r * r == a.samples ? "grid" : "poisson";
+      auto_report["pattern"] = {
+          {"chosen", pat}, {"reason", pat == "grid" ? "N is a square" : "N is not a square: grid and jitter need one"}};
+    }
+    if (auto kind = vis::parse_sample_pattern(pat)) {
+      auto s = vis::make_source_samples(*kind, a.samples, seed);
+      if (!s) return for_flag("--samples", s.status());
+      uv = std::move(*s);
+    } else {
+      auto s = vis::read_source_samples(pat);
+      if (!s) return s.status();
+      uv = std::move(*s);
+    }
+    p.pattern = pat;
+  }
+  p.samples = vis::light_sample_points(p.light, uv);
+  auto method = vis::parse_shadow_method(a.method);
+  if (!method) return for_flag("--method", method.status());
+  p.options.method = *method;
+  if (a.light_grid != "auto") {
+    size_t used = 0;
+    int g = -1;
+    try {
+      g = std::stoi(a.light_grid, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used == 0 || used != a.light_grid.size() || g < 1 || g > 16384)
+      return geom::Status(geom::Error::kInvalidArgument,
+                          "--light-grid: '" + a.light_grid + "' is not an integer in [1, 16384] (or auto)");
+    p.options.light_grid = g;
+  }
+  auto bound = geom::parse_penumbra_bound(a.bound);
+  if (!bound) return for_flag("--bound", bound.status());
+  p.options.bound = *bound;
+  p.options.early_out = !a.no_early_out;
+  return geom::Status::ok();
+}
+
+namespace {
+
+bool in_box(const geom::Box3& b, const geom::Vec3d& p, double pad) {
+  for (int k = 0; k < 3; ++k)
+    if (p[k] < b.min[k] - pad || p[k] > b.max[k] + pad) return false;
+  return true;
+}
+
+}  // namespace
+
+geom::Status resolve_shadow_auto(const geom::Mesh& mesh, const ShadowArgs& a, ShadowProblem& p, Run& run,
+                                 nlohmann::json& auto_report) {
+  const geom::MeshDiagnostics d = geom::diagnose(mesh);
+  const std::string unsafe = culling_unsafe_reason(d);
+  if (a.backface_culling == "on" && !unsafe.empty())
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--backface-culling on would give wrong bits: " + unsafe + " (use auto or off)");
+  std::string inside;
+  if (!mesh.positions.empty()) {
+    const double pad = 1e-9 * (geom::dist(d.bbox.min, d.bbox.max) + 1);
+    for (const geom::Vec3d& s : p.samples)
+      if (in_box(d.bbox, s, pad)) inside = "a light sample lies in the casters' bounding box";
+    if (in_box(d.bbox, p.camera.eye, pad)) inside = "the eye lies in the casters' bounding box";
+  }
+  if (a.backface_culling == "auto") {
+    p.options.backface_culling = unsafe.empty() && inside.empty();
+    auto_report["backface_culling"] = {
+        {"chosen", p.options.backface_culling},
+        {"reason", !unsafe.empty()   ? unsafe
+                   : !inside.empty() ? inside
+                                     : "closed, consistently outward casters; light and eye outside their box"}};
+  } else {
+    p.options.backface_culling = a.backface_culling == "on";
+    if (p.options.backface_culling && !inside.empty())
+      run.warn("backface_culling_inside_box",
+               inside + ": if it lies inside a solid, culling changes bits (auto would not cull here)");
+  }
+  return geom::Status::ok();
+}
+
+void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r) {
+  auto v = [](const geom::Vec3d& x) { return nlohmann::json::array({x[0], x[1], x[2]}); };
+  r["camera"] = {{"eye", v(p.camera.eye)},
+                 {"target", v(p.camera.target)},
+                 {"up", v(p.camera.up)},
+                 {"fov_deg", p.camera.fov_deg},
+                 {"fov_rad", geom::deg_to_rad(p.camera.fov_deg)},
+                 {"res", {p.camera.width, p.camera.height}}};
+  r["light"] = {{"kind", vis::to_string(p.light.kind)}, {"center", v(vis::light_center(p.light))}};
+  r["pattern"] = p.pattern;
+  r["num_samples"] = p.samples.size();
+  if (p.samples.size() <= 4096) {
+    nlohmann::json s = nlohmann::json::array();
+    for (const geom::Vec3d& x : p.samples) s.push_back(v(x));
+    r["light_samples"] = s;
+  } else {
+    r["light_samples"] = nullptr;
+  }
+  r["method"] = vis::to_string(p.options.method);
+  r["backface_culling"] = p.options.backface_culling;
+  r["bound"] = geom::to_string(p.options.bound);
+}
+
+nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::ShadowStats& s) {
+  return {{"view",
+           {{"triangles", v.triangles},
+            {"culled_degenerate", v.culled_degenerate},
+            {"culled_outside", v.culled_outside},
+            {"crossing_eye_plane", v.crossing_eye_plane},
+            {"pixel_tests", v.pixel_tests},
+            {"hits", v.hits}}},
+          {"triangles", s.triangles},
+          {"culled",
+           {{"degenerate", s.culled_degenerate},
+            {"backface", s.culled_backface},
+            {"empty_region", s.culled_empty_region},
+            {"no_list", s.culled_no_list}}},
+          {"unbounded_regions", s.unbounded_regions},
+          {"processed_triangles", s.processed_triangles},
+          {"view_samples", s.view_samples},
+          {"light_backfacing_samples", s.light_backfacing_samples},
+          {"listed_samples", s.listed_samples},
+          {"near_samples", s.near_samples},
+          {"light_grid", {s.grid_width, s.grid_height}},
+          {"nonempty_lists", s.nonempty_lists},
+          {"max_list", s.max_list},
+          {"region_texels", s.region_texels},
+          {"empty_lists_skipped", s.empty_lists_skipped},
+          {"fragments", s.fragments},
+          {"early_outs", s.early_outs},
+          {"sample_tests", s.sample_tests},
+          {"exact_fallbacks", s.exact_fallbacks},
+          {"hidden_bits", s.hidden_bits}};
+}
+
+namespace {
+
+geom::Status write_shadow_output(const std::string& path, const vis::HiddenMap& map, const vis::ViewSamples& views) {
+  std::vector<float> v = vis::visible_fraction(map, views);
+  if (geom::lower_extension(path) == "png") {
+    vis::PngImage img;
+    img.width = map.width, img.height = map.height, img.channels = 1, img.pixels = std::move(v);
+    return vis::write_png(path, img);
+  }
+  vis::Image img;
+  img.width = map.width, img.height = map.height;
+  img.add_channel("V", vis::PixelType::kFloat).f = std::move(v);
+  return vis::write_exr(path, img);
+}
+
+class ShadowsCommand : public Command {
+ public:
+  const char* name() const override { return "shadows"; }
+  const char* summary() const override { return "sample-based soft shadows seen from a camera"; }
+  void add_options(CLI::App& app) override {
+    add_shadow_options(app, args_);
+    app.add_option("--out", out_, "the fraction of visible light samples: .exr (FLOAT V, NaN: no hit) or .png (grey)");
+  }
+  int execute(Run& run) override {
+    if (!out_.empty()) {
+      const std::string ext = geom::lower_extension(out_);
+      if (ext != "exr" && ext != "png")
+        return fail(geom::Status(geom::Error::kInvalidArgument, "--out must end in .exr or .png: '" + out_ + "'"));
+      if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
+        return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
+    }
+    ShadowProblem p;
+    nlohmann::json chosen = nlohmann::json::object();
+    if (geom::Status s = resolve_shadow_args(args_, run.common().seed, p, chosen); !s) return fail(s);
+    auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
+    if (!mesh) return fail(mesh.status());
+    if (geom::Status s = resolve_shadow_auto(*mesh, args_, p, run, chosen); !s) return fail(s);
+    vis::ViewSamples probe;
+    probe.width = p.camera.width, probe.height = p.camera.height;
+    if (geom::Status s =
+            run.check_memory(vis::estimate_shadow_bytes(probe, p.samples.size(), mesh->num_triangles()), "shadows");
+        !s)
+      return fail(s);
+    vis::ViewSampleStats vst;
+    auto views = [&] {
+      StageTimer t(run, "view_samples");
+      return vis::compute_view_samples(*mesh, p.camera, run.progress_sink(), &vst);
+    }();
+    if (!views) return fail(views.status());
+    vis::ShadowStats st;
+    p.options.progress = run.progress_sink();
+    auto map = vis::compute_shadows(*mesh, *views, p.light, p.samples, p.options, &st);
+    if (!map) return fail(map.status());
+    run.add_timing("lists", st.ms_lists);
+    run.add_timing("regions", st.ms_regions);
+    run.add_timing("shadows", st.ms_shadows);
+    if (!out_.empty()) {
+      StageTimer t(run, "write");
+      if (geom::Status s = write_shadow_output(out_, *map, *views); !s) return fail(s);
+      run.add_output(out_, geom::lower_extension(out_));
+    }
+    auto& r = run.report();
+    r["auto"] = chosen;
+    report_shadow_problem(p, r);
+    r["stats"] = shadow_stats_json(vst, st);
+    const double pairs = double(st.view_samples) * double(p.samples.size());
+    r["hidden_fraction"] = pairs > 0 ? nlohmann::json(double(st.hidden_bits) / pairs) : nlohmann::json(nullptr);
+    if (!run.common().json && !run.common().quiet)
+      std::printf(
+          "%d x %d pixels (%llu hit) x %zu light samples: %.4f hidden; %llu triangles processed, %llu early-outs\n",
+          p.camera.width, p.camera.height, (unsigned long long)st.view_samples, p.samples.size(),
+          pairs > 0 ? double(st.hidden_bits) / pairs : 0.0, (unsigned long long)st.processed_triangles,
+          (unsigned long long)st.early_outs);
+    return kExitOk;
+  }
+
+ private:
+  ShadowArgs args_;
+  std::string out_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> make_shadows_command() { return std::make_unique<ShadowsCommand>(); }
+
+}  // namespace cli

@@ -1,0 +1,49 @@
+#pragma once
+// Options of `viscell shadows`, shared with `viscell check shadows`.
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "geom/mesh.h"
+#include "light_input.h"
+#include "vis/soft_shadows.h"
+
+namespace cli {
+
+struct ShadowArgs {
+  std::string mesh_path, in_format;
+  std::vector<double> eye, target, up;
+  double fov_deg = 60;
+  std::vector<int> res{512, 512};
+  LightArgs light;
+  int samples = 256;
+  std::string pattern = "auto";
+  std::string method = "exact";
+  std::string light_grid = "auto";
+  std::string bound = "exact";
+  std::string backface_culling = "auto";
+  bool no_early_out = false;
+};
+
+/// The resolved problem (before the mesh is read: camera, light, samples, options).
+struct ShadowProblem {
+  vis::ShadowCamera camera;
+  vis::ShadowLight light;
+  std::vector<geom::Vec3d> samples;
+  std::string pattern;  ///< the effective pattern (auto resolved)
+  vis::ShadowOptions options;
+};
+
+void add_shadow_options(CLI::App& app, ShadowArgs& a);
+/// Builds the camera, light, samples and options. Errors name the flag (exit 1).
+geom::Status resolve_shadow_args(const ShadowArgs& a, uint64_t seed, ShadowProblem& p, nlohmann::json& auto_report);
+/// Decides --backface-culling auto from the casters (closed, consistently
+/// outward, with neither the light nor the eye in their bounding box),
+/// refuses `on` for casters that are not closed and outward.
+geom::Status resolve_shadow_auto(const geom::Mesh& mesh, const ShadowArgs& a, ShadowProblem& p, Run& run,
+                                 nlohmann::json& auto_report);
+/// The problem for the report: camera, light, light samples (N <= 4096).
+void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r);
+nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::ShadowStats& s);
+
+}  // namespace cli

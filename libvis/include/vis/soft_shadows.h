@@ -1,0 +1,240 @@
+#pragma once
+/// Sample-based hard and soft shadows seen from a camera, on arbitrary
+/// receivers (thesis ch. 13: alias-free shadow-map lists, influence regions,
+/// volumetric lights). EXPERIMENTAL: the first slice of issue 20 (the exact
+/// method; no lookup table, bent normals or edge filter yet).
+///
+/// Pipeline.
+///  1. View samples (`compute_view_samples`): pixel (x, y) of a W × H camera
+///     (SPEC.md "Shadows seen from a camera") is shaded at the first surface
+///     hit of its centre ray. The ray runs from the eye through e1 = eye + D,
+///     D = frame.to_world_dir(Q), Q the pixel's camera-space direction
+///     (vis::PerspectiveCamera::ray: the SPEC.md formula), in double. Which
+///     triangles the ray's line crosses is decided exactly for the double
+///     points eye and e1 (orient3d of the line against each edge, closed
+///     triangles: a ray through a shared edge covers both); the hit distance
+///     t = n·(a − eye) / n·D and the depth order are double; a depth tie goes
+///     to the smaller triangle index. The view sample is p = eye + t·D, its
+///     hit triangle recorded. Degenerate (zero-area) triangles and triangles
+///     seen edge-on (eye in their plane) are never hit.
+///  2. Lists (§2.1): every view sample with work left is projected into a
+///     light-space grid; per texel a count (counting pass) and an offset
+///     (prefix sum), one global index array in pixel order. The grid is the
+///     far plane seen from the light's centre c: axis a = unit(Σ unit(p − c)),
+///     far plane at the largest depth a·(p − c) (×(1 + 1e-6)), a view sample
+///     maps to the point of the far plane on the line from c through it, and
+///     the grid is fitted to the bounding box of those points (§3.3.1).
+///     View samples no deeper than the light itself ("near" samples) cannot
+///     be projected; they form one extra list that only triangles reaching
+///     the light's depth range can shadow.
+///  3. Per triangle its influence region on the far plane (§3.1): for a
+///     point light the projection of the triangle from it; for area lights
+///     geom::penumbra_region (exact for polygons, `bound` for spheres and
+///     ellipsoids; its conservative `polygon2`). A point p can be shadowed by
+///     a triangle T only if its projection lies in that region (p lies on the
+///     segment between the projection of a point of T from c, which is in
+///     the region, and a point of the region on the far plane; the region is
+///     convex). Triangles reaching the light's depth range are unbounded:
+///     every list, and the near list. Regions are rasterized conservatively
+///     (each texel row takes the polygon's x-range over the row's slab, both
+///     grown by a margin of 1e-9 of the grid's scale above the rounding).
+///  4. Per covered non-empty list, each view sample p is tested against T:
+///     light sample s is hidden by T iff the closed segment [s, p] meets the
+///     closed triangle T — decided exactly: the sides of T's plane
+///     (orient3d(a, b, c, ·)) and the three planes through p and T's edges,
+///     each evaluated in double with a static error bound (12× Shewchuk's
+///     orient3d bound) and by geom::orient3d when the bound cannot decide; a
+///     view sample in T's plane goes to geom::segment_meets_triangle. The
+///     masks are ORed over triangles; a view sample whose mask is full is
+///     skipped (early-out).
+///
+/// The result (the bit of light sample i at pixel j): hidden iff
+///  (a) s_i lies strictly behind the plane of p_j's hit triangle, on the side
+///      away from the eye (SPEC.md), or
+///  (b) the closed segment [s_i, p_j] meets a closed non-degenerate triangle
+///      T other than the hit triangle — with `backface_culling`, only a T
+///      that s_i sees strictly from behind (orient3d(T, s_i) < 0) counts: for
+///      closed, consistently outward casters with the light and eye outside,
+///      a blocked segment leaves a solid through such a triangle (§2.3; this
+///      is what removes self-shadowing without a depth bias, and it can
+///      differ from the unculled answer only where p lies within rounding of
+///      the surface, at a shared edge).
+/// Every step except the view samples' depth is decided exactly on the double
+/// points; the regions, lists, culling and early-out never change a bit.
+/// Pixels whose ray hits nothing have an all-zero mask and V = NaN.
+///
+/// Threads (TBB): view samples in bands of rows, regions per triangle, the
+/// shadow pass in bands of grid rows; results and counters are identical for
+/// any thread count.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "geom/lights.h"
+#include "geom/mesh.h"
+#include "geom/penumbra.h"
+#include "geom/progress.h"
+#include "geom/status.h"
+#include "vis/bitmask.h"
+
+namespace vis {
+
+/// A perspective camera (SPEC.md "Cameras"): vertical field of view, square
+/// pixels; `up` zero = +Z, or +Y when the view is along Z (vis::GridSpec's rule).
+struct ShadowCamera {
+  geom::Vec3d eye{0, 0, 0}, target{0, 0, 1}, up{0, 0, 0};
+  double fov_deg = 60;
+  int width = 0, height = 0;
+};
+
+/// No hit (ViewSamples::triangle).
+inline constexpr uint32_t kNoHit = UINT32_MAX;
+
+/// The first surface hit per pixel, row-major (index y·width + x).
+struct ViewSamples {
+  int width = 0, height = 0;
+  geom::Vec3d eye{0, 0, 0};
+  std::vector<uint32_t> triangle;  ///< hit triangle, or kNoHit
+  std::vector<geom::Vec3d> point;  ///< p = eye + t·D (undefined where no hit)
+  size_t hits() const;
+};
+
+struct ViewSampleStats {
+  uint64_t triangles = 0;           ///< in the mesh
+  uint64_t culled_degenerate = 0;   ///< zero-area or seen edge-on
+  uint64_t culled_outside = 0;      ///< behind the eye or outside the image
+  uint64_t crossing_eye_plane = 0;  ///< tested against the whole image
+  uint64_t pixel_tests = 0;         ///< exact ray–triangle coverage tests
+  uint64_t hits = 0;                ///< pixels with a hit
+};
+
+/// Checks the camera: finite eye ≠ target, fov in (0, 180), up not parallel
+/// to the view, width and height in [1, 2^15]. kInvalidArgument naming the field.
+geom::Status validate_camera(const ShadowCamera& camera);
+
+/// The view samples (step 1 above). Errors: the camera's, kInvalidArgument
+/// for an index out of range or a non-finite position, kCancelled.
+/// Time O(T + Σ bounding-box pixels).
+geom::Result<ViewSamples> compute_view_samples(const geom::Mesh& mesh, const ShadowCamera& camera,
+                                               const geom::Progress* progress = nullptr,
+                                               ViewSampleStats* stats = nullptr);
+
+/// A light of SPEC.md "Cameras, lights, viewcells".
+enum class ShadowLightKind { kPoint, kRect, kDisc, kSphere, kEllipsoid };
+
+struct ShadowLight {
+  ShadowLightKind kind = ShadowLightKind::kPoint;
+  /// kPoint: the position; kRect: the corner; the others: the centre.
+  geom::Vec3d origin{0, 0, 0};
+  /// kRect: edges U, V (axes[0], axes[1]); kDisc: the normal (axes[0]);
+  /// kEllipsoid: the three semi-axis vectors.
+  std::array<geom::Vec3d, 3> axes{};
+  double radius = 0;  ///< kDisc, kSphere
+  /// kDisc: sides of the circumscribed polygon its influence regions are computed for.
+  int disc_segments = 32;
+};
+
+/// "point", "rect", "disc", "sphere", "ellipsoid".
+const char* to_string(ShadowLightKind kind);
+
+/// kInvalidArgument for a non-finite value, a zero edge / normal, parallel
+/// rect edges, a radius not > 0, dependent ellipsoid axes, disc_segments < 3.
+geom::Status validate_shadow_light(const ShadowLight& light);
+
+/// The light's centre c (the projection centre of the light grid): the
+/// position, the parallelogram's centre corner + U/2 + V/2, or the centre.
+geom::Vec3d light_center(const ShadowLight& light);
+
+/// The light samples in world coordinates from a (u, v) pattern in [0, 1]²
+/// (vis::make_source_samples / read_source_samples), each one double
+/// expression of (u, v):
+///  - kPoint: the position (one sample whatever the pattern);
+///  - kRect: Patch{corner, U, V}.at(u, v);
+///  - kDisc: centre + R·(x·e1 + y·e2), (x, y) = Shirley–Chiu's concentric map
+///    of (u, v) (area preserving), e1 = unit(any_perpendicular(n)), e2 = unit(n) × e1;
+///  - kSphere: on the surface, centre + R·(√(1−z²) cos φ, √(1−z²) sin φ, z),
+///    z = 1 − 2u, φ = 2πv (uniform in area);
+///  - kEllipsoid: centre + Σ_k w_k·axes[k], w the same unit-sphere point.
+/// Precondition: a validated light.
+std::vector<geom::Vec3d> light_sample_points(const ShadowLight& light, std::span<const SourceSample> uv);
+
+/// The geom::Light whose influence regions contain those of the light:
+/// rect → its parallelogram, disc → geom::disc_light (circumscribed polygon),
+/// sphere, ellipsoid → themselves; nullopt for a point light.
+std::optional<geom::Light> light_region_shape(const ShadowLight& light);
+
+/// The only method of this slice (the thesis' lookup table is not built yet).
+enum class ShadowMethod { kExact };
+inline constexpr geom::EnumName<ShadowMethod> kShadowMethodNames[] = {{ShadowMethod::kExact, "exact"}};
+inline geom::Result<ShadowMethod> parse_shadow_method(std::string_view name) {
+  return geom::parse_enum(kShadowMethodNames, name, "shadow method");
+}
+inline const char* to_string(ShadowMethod m) { return geom::enum_name(kShadowMethodNames, m); }
+
+struct ShadowOptions {
+  ShadowMethod method = ShadowMethod::kExact;
+  /// Light grid texels along its longer side; 0 = auto: about one texel per
+  /// projected view sample. In [0, 16384].
+  int light_grid = 0;
+  /// Region bound for spheres and ellipsoids (polygon lights: always the
+  /// exact hull). Default exact (its conservative outer polygon).
+  geom::PenumbraBoundSpec bound{};
+  /// Rule (b) with culling (see above). Valid for closed, consistently
+  /// outward casters with the light and the eye outside them. Default off.
+  bool backface_culling = false;
+  /// Skip view samples whose mask is full. Default on (never changes a bit).
+  bool early_out = true;
+  /// Progress ("shadows") and cancellation (kCancelled); nullptr = none.
+  const geom::Progress* progress = nullptr;
+};
+
+/// Counters; the names are the JSON keys of `viscell shadows`.
+struct ShadowStats {
+  uint64_t triangles = 0;
+  uint64_t culled_degenerate = 0;         ///< zero-area triangles
+  uint64_t culled_backface = 0;           ///< with culling: no light sample sees it from behind
+  uint64_t culled_empty_region = 0;       ///< region empty or beyond the far plane
+  uint64_t culled_no_list = 0;            ///< region covers no non-empty list
+  uint64_t unbounded_regions = 0;         ///< triangles reaching the light's depth range
+  uint64_t processed_triangles = 0;       ///< triangles tested against some list
+  uint64_t view_samples = 0;              ///< pixels with a hit
+  uint64_t light_backfacing_samples = 0;  ///< view samples fully hidden by their own plane: no list
+  uint64_t listed_samples = 0;            ///< in the grid's lists
+  uint64_t near_samples = 0;              ///< in the near list
+  int grid_width = 0, grid_height = 0;
+  uint64_t nonempty_lists = 0;
+  uint64_t max_list = 0;
+  uint64_t region_texels = 0;        ///< texels of the rasterized regions
+  uint64_t empty_lists_skipped = 0;  ///< of those, with an empty list
+  uint64_t fragments = 0;            ///< (view sample, triangle) pairs tested
+  uint64_t early_outs = 0;           ///< pairs skipped on a full mask
+  uint64_t sample_tests = 0;         ///< (light sample, view sample, triangle) tests
+  uint64_t exact_fallbacks = 0;      ///< signs the double filter left to geom::orient3d
+  uint64_t hidden_bits = 0;          ///< set bits of the result
+  double ms_regions = 0, ms_lists = 0, ms_shadows = 0;
+};
+
+/// Bytes compute_shadows allocates (masks, lists, per-triangle side masks).
+uint64_t estimate_shadow_bytes(const ViewSamples& views, size_t light_samples, size_t triangles);
+
+/// The hidden-samples masks per pixel (HiddenMap layout (H, W, ceil(N/64));
+/// see the header comment for the bits). Preconditions checked
+/// (kInvalidArgument): 1 ≤ N ≤ 2^20 finite samples, a validated light with
+/// the samples on it, views from this mesh. `light` gives the region shape
+/// and the grid's centre; the bits are about `samples`.
+geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSamples& views, const ShadowLight& light,
+                                        std::span<const geom::Vec3d> samples, const ShadowOptions& options = {},
+                                        ShadowStats* stats = nullptr);
+
+/// V per pixel: visible samples / N, NaN where the ray hits nothing.
+std::vector<float> visible_fraction(const HiddenMap& map, const ViewSamples& views);
+
+/// Rule (a) for one pair: whether s lies strictly behind the plane of the
+/// triangle (a, b, c) on the side away from the eye (exact).
+bool behind_receiver_plane(const geom::Vec3d& a, const geom::Vec3d& b, const geom::Vec3d& c, const geom::Vec3d& eye,
+                           const geom::Vec3d& s);
+
+}  // namespace vis

@@ -1,0 +1,568 @@
+// Soft shadows from view-sample lists: the light grid fitted to the projected
+// view samples, the lists (count pass, prefix sum, one index array), the
+// influence regions rasterized conservatively into the grid, and the exact
+// per-light-sample test of every listed view sample against each triangle.
+// Based on: thesis ch. 13 §2.1 (lists), §2.2 (conservative rasterization),
+// §2.3 (closed casters: light-back-facing triangles only), §3.1 (influence
+// regions on a far plane), §3.2 (bitmask per view sample, OR over
+// triangles), §3.3.1 (parametrization), §3.3.2 (empty lists skipped), §5
+// (early-out on full masks).
+#include "vis/soft_shadows.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <numeric>
+
+#include "geom/predicates.h"
+#include "geom/stopwatch.h"
+#include "geom/vec.h"
+
+namespace vis {
+namespace {
+
+using geom::Vec2d;
+using geom::Vec3d;
+
+// orient3d(base, a, b, s) for many s: the double value with a static error
+// bound, geom::orient3d when the bound cannot decide (or the magnitudes risk
+// underflow). The bound, 1e-14 times the permanent, is about 12 times
+// Shewchuk's orient3d bound (7 + 56ε)ε for the same three-term expansion.
+struct PlaneFilter {
+  Vec3d base, a, b;
+  double cx, cy, cz, px, py, pz;
+  void set(const Vec3d& base_, const Vec3d& a_, const Vec3d& b_) {
+    base = base_, a = a_, b = b_;
+    const double adx = a[0] - base[0], ady = a[1] - base[1], adz = a[2] - base[2];
+    const double bdx = b[0] - base[0], bdy = b[1] - base[1], bdz = b[2] - base[2];
+    const double t1 = ady * bdz, t2 = adz * bdy, t3 = adz * bdx, t4 = adx * bdz, t5 = adx * bdy, t6 = ady * bdx;
+    cx = t1 - t2, cy = t3 - t4, cz = t5 - t6;
+    px = std::fabs(t1) + std::fabs(t2), py = std::fabs(t3) + std::fabs(t4), pz = std::fabs(t5) + std::fabs(t6);
+  }
+  int sign(const Vec3d& s, uint64_t& fallbacks) const {
+    const double sx = s[0] - base[0], sy = s[1] - base[1], sz = s[2] - base[2];
+    const double det = sx * cx + sy * cy + sz * cz;
+    const double perm = std::fabs(sx) * px + std::fabs(sy) * py + std::fabs(sz) * pz;
+    if (perm > 1e-250 && perm < 1e250) {
+      const double eb = 1e-14 * perm;
+      if (det > eb) return 1;
+      if (det < -eb) return -1;
+    }
+    ++fallbacks;
+    return geom::orient3d(base, a, b, s);
+  }
+};
+
+struct Counters {
+  uint64_t fragments = 0, early_outs = 0, sample_tests = 0, fallbacks = 0, region_texels = 0, empty = 0;
+  void add(const Counters& o) {
+    fragments += o.fragments, early_outs += o.early_outs, sample_tests += o.sample_tests, fallbacks += o.fallbacks;
+    region_texels += o.region_texels, empty += o.empty;
+  }
+};
+
+// The masks of one triangle: the samples strictly behind its plane (B) and
+// strictly in front (F), `words` words each.
+struct SideMasks {
+  const uint64_t* behind;
+  const uint64_t* front;
+};
+
+// One (view sample, triangle) fragment: ORs into `mask` the light samples s
+// whose closed segment [s, p] meets the closed triangle (a, b, c).
+void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, SideMasks side,
+                     std::span<const Vec3d> samples, int words, uint64_t last_mask, bool culling, uint64_t* mask,
+                     Counters& k) {
+  const int sp = geom::orient3d(a, b, c, p);
+  if (culling && sp < 0) return;  // p and every caster sample behind the plane: same side
+  PlaneFilter e[3];
+  bool planes = false;
+  for (int w = 0; w < words; ++w) {
+    const uint64_t valid = w == words - 1 ? last_mask : ~uint64_t(0);
+    uint64_t cand;
+    if (culling) cand = side.behind[w];
+    else if (sp > 0) cand = ~side.front[w] & valid;  // behind or on the plane
+    else if (sp < 0) cand = ~side.behind[w] & valid;
+    else cand = valid;
+    cand &= ~mask[w];
+    if (!cand) continue;
+    k.sample_tests += uint64_t(std::popcount(cand));
+    if (sp == 0) {  // p in the triangle's plane: the general predicate
+      for (; cand; cand &= cand - 1) {
+        const int i = w * 64 + std::countr_zero(cand);
+        ++k.fallbacks;
+        if (geom::segment_meets_triangle(samples[size_t(i)], p, a, b, c)) mask[w] |= uint64_t(1) << (i & 63);
+      }
+      continue;
+    }
+    if (!planes) {
+      e[0].set(p, a, b), e[1].set(p, b, c), e[2].set(p, c, a);
+      planes = true;
+    }
+    const int sigma = -sp;  // orient3d(p, a, b, c): the side of each edge plane the triangle is on
+    for (; cand; cand &= cand - 1) {
+      const int bit = std::countr_zero(cand);
+      const Vec3d& s = samples[size_t(w * 64 + bit)];
+      bool in = true;
+      for (int j = 0; j < 3 && in; ++j) {
+        const int g = e[j].sign(s, k.fallbacks);
+        in = g == 0 || g == sigma;
+      }
+      if (in) mask[w] |= uint64_t(1) << bit;
+    }
+  }
+}
+
+bool mask_full(const uint64_t* m, int words, uint64_t last_mask) {
+  for (int w = 0; w + 1 < words; ++w)
+    if (m[w] != ~uint64_t(0)) return false;
+  return m[words - 1] == last_mask;
+}
+
+// The light grid: the far plane's frame, the box of the projected view
+// samples and the texel mapping floor((q − lo)·scale), clamped.
+struct LightGrid {
+  geom::PlaneFrame frame;
+  Vec3d c;
+  double hc = 0;  // height of c above the far plane
+  double x0 = 0, y0 = 0, sx = 1, sy = 1, margin = 0;
+  int gw = 1, gh = 1;
+  Vec2d project(const Vec3d& p) const {
+    const double k = hc / (hc - frame.height(p));
+    return frame.to_2d(geom::axpy(c, k, geom::sub(p, c)));
+  }
+  int col(double x) const { return std::clamp(int(std::floor((x - x0) * sx)), 0, gw - 1); }
+  int row(double y) const { return std::clamp(int(std::floor((y - y0) * sy)), 0, gh - 1); }
+  // The texel range [lo, hi] that contains every point within `margin` of [a, b]; false when empty.
+  bool cols(double a, double b, int& lo, int& hi) const { return range(a, b, x0, sx, gw, lo, hi); }
+  bool rows(double a, double b, int& lo, int& hi) const { return range(a, b, y0, sy, gh, lo, hi); }
+  bool range(double a, double b, double o, double s, int n, int& lo, int& hi) const {
+    const double fa = (a - margin - o) * s, fb = (b + margin - o) * s;
+    if (!(fb >= 0) || !(fa <= double(n))) return false;
+    lo = std::max(0, int(std::floor(std::max(fa, 0.0))));
+    hi = std::min(n - 1, int(std::floor(std::min(fb, double(n)))));
+    return lo <= hi;
+  }
+  // The y slab of row j (grown by the margin).
+  void slab(int j, double& lo, double& hi) const {
+    lo = y0 + double(j) / sy - margin;
+    hi = y0 + double(j + 1) / sy + margin;
+  }
+};
+
+// x-range of the convex polygon `poly` within the slab lo <= y <= hi.
+bool polygon_slab_range(const std::vector<Vec2d>& poly, double lo, double hi, double& xa, double& xb) {
+  xa = INFINITY, xb = -INFINITY;
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2d& p = poly[i];
+    if (p[1] >= lo && p[1] <= hi) xa = std::min(xa, p[0]), xb = std::max(xb, p[0]);
+    if (n < 2) continue;
+    const Vec2d& q = poly[(i + 1) % n];
+    for (double y : {lo, hi}) {
+      if ((p[1] < y && q[1] > y) || (p[1] > y && q[1] < y)) {
+        const double x = p[0] + (q[0] - p[0]) * ((y - p[1]) / (q[1] - p[1]));
+        xa = std::min(xa, x), xb = std::max(xb, x);
+      }
+    }
+  }
+  return xa <= xb;
+}
+
+constexpr int kBandRows = 4;  // grid rows per parallel band of the shadow pass (results do not depend on it)
+
+}  // namespace
+
+bool behind_receiver_plane(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& eye, const Vec3d& s) {
+  const int se = geom::orient3d(a, b, c, eye), ss = geom::orient3d(a, b, c, s);
+  return se != 0 && ss == -se;
+}
+
+uint64_t estimate_shadow_bytes(const ViewSamples& views, size_t light_samples, size_t triangles) {
+  const uint64_t words = (light_samples + 63) / 64, pixels = uint64_t(views.width) * uint64_t(views.height);
+  return pixels * (words * 8 + 16 + 24 + 8) + uint64_t(triangles) * (words * 16 + 200) + light_samples * 24;
+}
+
+std::vector<float> visible_fraction(const HiddenMap& map, const ViewSamples& views) {
+  std::vector<float> v = shadow_from_hidden(map);
+  for (size_t i = 0; i < v.size() && i < views.triangle.size(); ++i)
+    if (views.triangle[i] == kNoHit) v[i] = std::numeric_limits<float>::quiet_NaN();
+  return v;
+}
+
+geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSamples& views, const ShadowLight& light,
+                                        std::span<const Vec3d> samples, const ShadowOptions& options,
+                                        ShadowStats* stats_out) {
+  auto bad = [](const std::string& m) { return geom::Status(geom::Error::kInvalidArgument, m); };
+  VISCELL_RETURN_IF_ERROR(validate_shadow_light(light));
+  if (samples.empty() || samples.size() > (size_t(1) << 20))
+    return bad("the number of light samples must be in [1, 2^20]");
+  for (const Vec3d& s : samples)
+    if (!geom::is_finite(s)) return bad("a light sample is not finite");
+  if (options.light_grid < 0 || options.light_grid > 16384)
+    return bad("the light grid must be in [0, 16384] (0 = auto)");
+  const size_t npix = size_t(views.width) * size_t(views.height);
+  if (views.triangle.size() != npix || views.point.size() != npix) return bad("the view samples are inconsistent");
+  const size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
+  for (const auto& t : mesh.triangles)
+    for (uint32_t v : t)
+      if (v >= nv) return bad("a triangle index is out of range");
+  for (uint32_t t : views.triangle)
+    if (t != kNoHit && t >= nt) return bad("a view sample's triangle is not in the mesh");
+  const geom::Progress* progress = options.progress;
+  auto cancelled = [&] { return progress && progress->cancelled(); };
+
+  const size_t N = samples.size();
+  const int words = int((N + 63) / 64);
+  const uint64_t last_mask = N % 64 == 0 ? ~uint64_t(0) : (uint64_t(1) << (N % 64)) - 1;
+  HiddenMap map;
+  map.width = views.width, map.height = views.height, map.words = words, map.num_samples = int(N);
+  map.bits.assign(npix * size_t(words), 0);
+  ShadowStats st;
+  st.triangles = nt;
+  const bool culling = options.backface_culling;
+  auto P = [&](uint32_t t, int k) -> const Vec3d& { return mesh.positions[mesh.triangles[t][size_t(k)]]; };
+
+  geom::Stopwatch clock;
+  // --- The light grid's frame: axis from the light's centre towards the view samples.
+  const Vec3d c = light_center(light);
+  Vec3d axis{0, 0, 0};
+  double far_extent = 0;
+  for (size_t i = 0; i < npix; ++i) {
+    if (views.triangle[i] == kNoHit) continue;
+    const Vec3d d = geom::sub(views.point[i], c);
+    const double l = geom::norm(d);
+    if (l > 0) axis = geom::axpy(axis, 1 / l, d);
+    far_extent = std::max(far_extent, l);
+  }
+  if (!(geom::norm(axis) > 0)) axis = {0, 0, -1};
+  axis = geom::normalized(axis);
+  const std::optional<geom::Light> shape = light_region_shape(light);
+  // The light's largest depth along the axis (its shape and its samples).
+  double lmax = 0;
+  auto depth = [&](const Vec3d& x) { return geom::dot(axis, geom::sub(x, c)); };
+  for (const Vec3d& s : samples) lmax = std::max(lmax, depth(s));
+  if (shape) {
+    if (const auto* pl = std::get_if<geom::PolygonLight>(&*shape))
+      for (const Vec3d& v : pl->vertices) lmax = std::max(lmax, depth(v));
+    if (std::holds_alternative<geom::SphereLight>(*shape)) lmax = std::max(lmax, light.radius);
+    if (std::holds_alternative<geom::EllipsoidLight>(*shape)) {
+      double q = 0;
+      for (const Vec3d& a : light.axes) q += geom::dot(axis, a) * geom::dot(axis, a);
+      lmax = std::max(lmax, std::sqrt(q));
+    }
+  }
+  double scale = far_extent + lmax;
+  for (int k = 0; k < 3; ++k) scale = std::max(scale, std::fabs(c[k]));
+  const double m = 1e-7 * scale;  // margin above every rounding of depths and projections
+  const double near_depth = lmax + m;
+
+  // --- Rule (a): each hit triangle's side masks; the view samples' starting masks.
+  // Side masks for the hit triangles and, later, the processed ones (slot per triangle, -1 = none).
+  std::vector<int64_t> slot(nt, -1);
+  for (uint32_t t : views.triangle)
+    if (t != kNoHit) slot[t] = 0;
+  std::vector<uint8_t> degenerate(nt, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t != r.end(); ++t)
+      degenerate[t] = geom::collinear(P(uint32_t(t), 0), P(uint32_t(t), 1), P(uint32_t(t), 2));
+  });
+  for (size_t t = 0; t < nt; ++t) st.culled_degenerate += degenerate[t];
+
+  // --- Lists: project the view samples that have work left.
+  std::vector<uint8_t> state(npix, 0);  // 0 no hit / done, 1 listed, 2 near
+  std::vector<Vec2d> q(npix);
+  double maxd = 0;
+  for (size_t i = 0; i < npix; ++i)
+    if (views.triangle[i] != kNoHit) maxd = std::max(maxd, depth(views.point[i]));
+  LightGrid g;
+  g.c = c;
+  const double D = maxd * (1 + 1e-6) + m;
+  const bool have_grid = maxd > near_depth;
+  if (have_grid) {
+    g.frame = geom::receiver_frame(geom::ReceiverPlane{geom::axpy(c, D, axis), geom::scale(axis, -1.0)});
+    g.hc = g.frame.height(c);
+  }
+
+  std::vector<uint64_t> side_store;  // filled below: [slot][2][words]
+  auto side_of = [&](uint32_t t) {
+    const uint64_t* base = side_store.data() + size_t(slot[t]) * 2 * size_t(words);
+    return SideMasks{base, base + words};
+  };
+  auto fill_side_masks = [&]() {
+    int64_t n = 0;
+    for (size_t t = 0; t < nt; ++t)
+      if (slot[t] >= 0) slot[t] = n++;
+    side_store.assign(size_t(n) * 2 * size_t(words), 0);
+    std::vector<uint32_t> which;
+    which.reserve(size_t(n));
+    for (size_t t = 0; t < nt; ++t)
+      if (slot[t] >= 0) which.push_back(uint32_t(t));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, which.size()), [&](const tbb::blocked_range<size_t>& r) {
+      uint64_t fb = 0;
+      for (size_t k = r.begin(); k != r.end(); ++k) {
+        const uint32_t t = which[k];
+        PlaneFilter f;
+        f.set(P(t, 0), P(t, 1), P(t, 2));
+        uint64_t* behind = side_store.data() + size_t(slot[t]) * 2 * size_t(words);
+        uint64_t* front = behind + words;
+        for (size_t i = 0; i < N; ++i) {
+          const int s = f.sign(samples[i], fb);
+          if (s < 0) behind[i / 64] |= uint64_t(1) << (i % 64);
+          if (s > 0) front[i / 64] |= uint64_t(1) << (i % 64);
+        }
+      }
+    });
+  };
+
+  // Starting masks need the hit triangles' side masks: computed with the
+  // processed triangles' below; first the regions decide which those are.
+  // The grid's box comes from every hit sample not fully hidden by rule (a),
+  // which needs those masks too: compute the hit ones now (kept in the store).
+  fill_side_masks();
+  for (size_t i = 0; i < npix; ++i) {
+    const uint32_t t = views.triangle[i];
+    if (t == kNoHit) continue;
+    ++st.view_samples;
+    const int se = geom::orient3d(P(t, 0), P(t, 1), P(t, 2), views.eye);
+    const SideMasks sm = side_of(t);
+    uint64_t* mk = map.texel(int(i % size_t(views.width)), int(i / size_t(views.width)));
+    for (int w = 0; w < words; ++w) mk[w] = se > 0 ? sm.behind[w] : se < 0 ? sm.front[w] : 0;
+    if (mask_full(mk, words, last_mask)) {
+      ++st.light_backfacing_samples;
+      continue;
+    }
+    if (have_grid && depth(views.point[i]) > near_depth) {
+      state[i] = 1;
+      q[i] = g.project(views.point[i]);
+    } else {
+      state[i] = 2;
+      ++st.near_samples;
+    }
+  }
+  // Fit the grid to the listed samples (§3.3.1).
+  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  for (size_t i = 0; i < npix; ++i)
+    if (state[i] == 1)
+      x0 = std::min(x0, q[i][0]), x1 = std::max(x1, q[i][0]), y0 = std::min(y0, q[i][1]), y1 = std::max(y1, q[i][1]);
+  uint64_t listed = 0;
+  for (uint8_t s : state) listed += s == 1;
+  st.listed_samples = listed;
+  if (listed > 0) {
+    const double ext = std::max({x1 - x0, y1 - y0, 1e-9 * scale});
+    double ex = std::max(x1 - x0, 1e-3 * ext), ey = std::max(y1 - y0, 1e-3 * ext);
+    int longer;
+    if (options.light_grid > 0) longer = options.light_grid;
+    else
+      longer = int(std::clamp(std::ceil(std::sqrt(double(listed) * std::max(ex, ey) / std::min(ex, ey))), 1.0, 4096.0));
+    if (ex >= ey) g.gw = longer, g.gh = std::max(1, int(std::lround(longer * ey / ex)));
+    else g.gh = longer, g.gw = std::max(1, int(std::lround(longer * ex / ey)));
+    g.x0 = x0, g.y0 = y0, g.sx = g.gw / ex, g.sy = g.gh / ey;
+    g.margin = 1e-7 * (ext + scale);
+  } else {
+    g.gw = g.gh = 0;
+  }
+  st.grid_width = g.gw, st.grid_height = g.gh;
+  // Count pass, prefix sum, index array (pixel order within each list).
+  const size_t ntex = size_t(g.gw) * size_t(g.gh);
+  std::vector<uint32_t> count(ntex + 1, 0), offset(ntex + 1, 0);
+  std::vector<uint32_t> texel_of(npix, 0);
+  for (size_t i = 0; i < npix; ++i)
+    if (state[i] == 1) {
+      texel_of[i] = uint32_t(size_t(g.row(q[i][1])) * size_t(g.gw) + size_t(g.col(q[i][0])));
+      ++count[texel_of[i]];
+    }
+  for (size_t k = 0; k < ntex; ++k) offset[k + 1] = offset[k] + count[k];
+  std::vector<uint32_t> index(listed);
+  {
+    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (size_t i = 0; i < npix; ++i)
+      if (state[i] == 1) index[fill[texel_of[i]]++] = uint32_t(i);
+  }
+  std::vector<uint32_t> near_list;
+  for (size_t i = 0; i < npix; ++i)
+    if (state[i] == 2) near_list.push_back(uint32_t(i));
+  for (size_t k = 0; k < ntex; ++k) {
+    st.nonempty_lists += count[k] > 0;
+    st.max_list = std::max<uint64_t>(st.max_list, count[k]);
+  }
+  st.ms_lists = clock.ms();
+  if (cancelled()) return geom::Status(geom::Error::kCancelled, "shadows cancelled");
+
+  // --- Regions (§3.1): per triangle, unbounded (0), culled (1), or a polygon in the frame (2).
+  clock = geom::Stopwatch();
+  std::vector<uint8_t> rkind(nt, 1);
+  std::vector<uint8_t> rnear(nt, 0);
+  std::vector<std::vector<Vec2d>> poly(nt);
+  std::vector<int> row0(nt, 0), row1(nt, -1);
+  std::vector<uint8_t> why(nt, 0);  // 1 degenerate, 2 backface, 3 empty region, 4 no list
+  std::vector<Counters> tri_counts(nt);
+  geom::PenumbraOptions popt;
+  popt.bound = options.bound.bound;
+  popt.kgon_sides = options.bound.kgon_sides;
+  const bool any_work = listed > 0 || !near_list.empty();
+  // With culling, a triangle that no sample sees from behind hides nothing: its side masks decide.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t != r.end(); ++t) {
+      if (degenerate[t]) {
+        why[t] = 1;
+        continue;
+      }
+      if (!any_work) {
+        why[t] = 4;
+        continue;
+      }
+      const uint32_t ti = uint32_t(t);
+      const std::array<Vec3d, 3> tri{P(ti, 0), P(ti, 1), P(ti, 2)};
+      if (culling) {
+        PlaneFilter f;
+        f.set(tri[0], tri[1], tri[2]);
+        uint64_t fb = 0;
+        bool any = false;
+        for (size_t i = 0; i < N && !any; ++i) any = f.sign(samples[i], fb) < 0;
+        if (!any) {
+          why[t] = 2;
+          continue;
+        }
+      }
+      const double dmin = std::min({depth(tri[0]), depth(tri[1]), depth(tri[2])});
+      if (dmin <= near_depth) {  // reaches the light's depth range: every list and the near list
+        rkind[t] = 0;
+        rnear[t] = 1;
+        continue;
+      }
+      if (listed == 0) {
+        why[t] = 3;
+        continue;
+      }
+      std::vector<Vec2d> pg;
+      if (!shape) {
+        if (depth(tri[0]) > D + m && depth(tri[1]) > D + m && depth(tri[2]) > D + m) {
+          why[t] = 3;  // wholly beyond the farthest view sample
+          continue;
+        }
+        for (const Vec3d& v : tri) pg.push_back(g.project(v));
+      } else {
+        std::optional<geom::PenumbraRegion> reg = geom::penumbra_region(tri, *shape, g.frame, popt);
+        if (!reg) {
+          why[t] = 3;
+          continue;
+        }
+        if (reg->unbounded) {
+          rkind[t] = 0;
+          continue;
+        }
+        pg = std::move(reg->polygon2);
+      }
+      double ya = INFINITY, yb = -INFINITY;
+      for (const Vec2d& v : pg) ya = std::min(ya, v[1]), yb = std::max(yb, v[1]);
+      int j0, j1;
+      if (pg.empty() || !g.rows(ya, yb, j0, j1)) {
+        why[t] = 4;
+        continue;
+      }
+      // Does the region cover a non-empty list? (Counts its texels.)
+      Counters& kc = tri_counts[t];
+      bool covers = false;
+      for (int j = j0; j <= j1; ++j) {
+        double lo, hi, xa, xb;
+        g.slab(j, lo, hi);
+        int i0, i1;
+        if (!polygon_slab_range(pg, lo, hi, xa, xb) || !g.cols(xa, xb, i0, i1)) continue;
+        kc.region_texels += uint64_t(i1 - i0 + 1);
+        for (int i = i0; i <= i1; ++i) {
+          const bool full = count[size_t(j) * size_t(g.gw) + size_t(i)] > 0;
+          covers = covers || full;
+          kc.empty += !full;
+        }
+      }
+      if (!covers) {
+        why[t] = 4;
+        continue;
+      }
+      rkind[t] = 2;
+      row0[t] = j0, row1[t] = j1;
+      poly[t] = std::move(pg);
+    }
+  });
+  for (size_t t = 0; t < nt; ++t) {
+    st.culled_backface += why[t] == 2;
+    st.culled_empty_region += why[t] == 3;
+    st.culled_no_list += why[t] == 4;
+    st.unbounded_regions += rkind[t] == 0;
+    st.region_texels += tri_counts[t].region_texels;
+    st.empty_lists_skipped += tri_counts[t].empty;
+  }
+  st.ms_regions = clock.ms();
+  if (cancelled()) return geom::Status(geom::Error::kCancelled, "shadows cancelled");
+
+  // --- Shadow pass: bands of grid rows in parallel; the near list as one more band.
+  clock = geom::Stopwatch();
+  for (size_t t = 0; t < nt; ++t)
+    if (rkind[t] == 0 || rkind[t] == 2) slot[t] = 0;
+  fill_side_masks();
+  const int bands = (g.gh + kBandRows - 1) / kBandRows;
+  std::vector<std::vector<uint32_t>> band_tris(size_t(bands) + 1);
+  for (size_t t = 0; t < nt; ++t) {
+    if (rkind[t] == 1) continue;
+    ++st.processed_triangles;
+    if (rkind[t] == 0) {
+      for (int b = 0; b < bands; ++b) band_tris[size_t(b)].push_back(uint32_t(t));
+      if (rnear[t]) band_tris[size_t(bands)].push_back(uint32_t(t));
+    } else {
+      for (int b = row0[t] / kBandRows; b <= row1[t] / kBandRows; ++b) band_tris[size_t(b)].push_back(uint32_t(t));
+    }
+  }
+  std::vector<Counters> band_counts(size_t(bands) + 1);
+  const bool early_out = options.early_out;
+  auto test_sample = [&](uint32_t pix, uint32_t t, Counters& k) {
+    uint64_t* mk = map.bits.data() + size_t(pix) * size_t(words);
+    if (early_out && mask_full(mk, words, last_mask)) {
+      ++k.early_outs;
+      return;
+    }
+    if (views.triangle[pix] == t) return;  // the receiver's own triangle: rule (a)
+    ++k.fragments;
+    shadow_fragment(views.point[pix], P(t, 0), P(t, 1), P(t, 2), side_of(t), samples, words, last_mask, culling, mk, k);
+  };
+  tbb::parallel_for(0, bands + 1, [&](int b) {
+    if (cancelled()) return;
+    Counters& k = band_counts[size_t(b)];
+    if (b == bands) {
+      for (uint32_t t : band_tris[size_t(b)])
+        for (uint32_t pix : near_list) test_sample(pix, t, k);
+      return;
+    }
+    const int j0 = b * kBandRows, j1 = std::min(g.gh, j0 + kBandRows) - 1;
+    for (uint32_t t : band_tris[size_t(b)]) {
+      for (int j = std::max(j0, row0[t]); j <= (rkind[t] == 0 ? j1 : std::min(j1, row1[t])); ++j) {
+        int i0 = 0, i1 = g.gw - 1;
+        if (rkind[t] == 2) {
+          double lo, hi, xa, xb;
+          g.slab(j, lo, hi);
+          if (!polygon_slab_range(poly[t], lo, hi, xa, xb) || !g.cols(xa, xb, i0, i1)) continue;
+        }
+        for (int i = i0; i <= i1; ++i) {
+          const size_t tex = size_t(j) * size_t(g.gw) + size_t(i);
+          for (uint32_t e = offset[tex]; e < offset[tex + 1]; ++e) test_sample(index[e], t, k);
+        }
+      }
+    }
+  });
+  if (cancelled()) return geom::Status(geom::Error::kCancelled, "shadows cancelled");
+  Counters total;
+  for (const Counters& k : band_counts) total.add(k);
+  st.fragments = total.fragments;
+  st.early_outs = total.early_outs;
+  st.sample_tests = total.sample_tests;
+  st.exact_fallbacks = total.fallbacks;
+  for (uint64_t w : map.bits) st.hidden_bits += uint64_t(std::popcount(w));
+  st.ms_shadows = clock.ms();
+  if (stats_out) *stats_out = st;
+  return map;
+}
+
+}  // namespace vis

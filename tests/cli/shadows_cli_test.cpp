@@ -1,0 +1,135 @@
+// `viscell shadows` and `viscell check shadows` through the real binary: the
+// EXR / PNG outputs against the JSON report and the scene's geometry, the
+// Embree check, and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "run_command.h"
+#include "test_files.h"
+#include "test_paths.h"
+#include "vis/image_io.h"
+
+namespace {
+
+using nlohmann::json;
+using testing_files::TempDir;
+
+testing_cmd::CommandResult viscell(std::vector<std::string> args) {
+  args.insert(args.begin(), testing_paths::viscell());
+  return testing_cmd::run_command(args, testing_cmd::with_timeout(120));
+}
+
+// A ground square [-3, 3]² at z = 0 (facing up) and a floating square [-1, 1]² at z = 2 (facing up).
+std::string scene(const TempDir& d) {
+  const std::string path = d.file("scene.obj");
+  testing_files::write_bytes(path,
+                             "v -3 -3 0\nv 3 -3 0\nv 3 3 0\nv -3 3 0\n"
+                             "v -1 -1 2\nv 1 -1 2\nv 1 1 2\nv -1 1 2\n"
+                             "f 1 2 3\nf 1 3 4\nf 5 6 7\nf 5 7 8\n");
+  return path;
+}
+
+const std::vector<std::string> kCamera = {"--eye", "0", "-7", "7", "--target", "0", "0", "0", "--fov-deg", "60"};
+
+std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+TEST(ShadowsCli, PointLightExrMatchesReportAndGeometry) {
+  TempDir d;
+  const std::string out = d.file("v.exr");
+  auto r = viscell(with(
+      {"shadows", scene(d), "--res", "48", "40", "--light-point", "0", "0", "6", "--out", out, "--json"}, kCamera));
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["command"], "shadows");
+  EXPECT_EQ(j["num_samples"], 1);
+  ASSERT_EQ(j["light_samples"].size(), 1u);
+  EXPECT_EQ(j["light_samples"][0], json::array({0.0, 0.0, 6.0}));
+  EXPECT_EQ(j["auto"]["backface_culling"]["chosen"], false);  // open surfaces
+  for (const char* k : {"view_samples", "lists", "regions", "shadows", "total"})
+    EXPECT_TRUE(j["timings_ms"].contains(k)) << k;
+  for (const char* k : {"early_outs", "empty_lists_skipped", "culled", "fragments"})
+    EXPECT_TRUE(j["stats"].contains(k)) << k;
+  auto img = vis::read_exr(out);
+  ASSERT_TRUE(img.is_ok()) << img.status().message();
+  ASSERT_EQ(img->width, 48);
+  ASSERT_EQ(img->height, 40);
+  ASSERT_EQ(img->channels.size(), 1u);
+  EXPECT_EQ(img->channels[0].name, "V");
+  size_t nan = 0, zero = 0, one = 0;
+  double hidden = 0;
+  for (float v : img->channels[0].f) {
+    if (std::isnan(v)) {
+      ++nan;
+      continue;
+    }
+    ASSERT_TRUE(v == 0.0f || v == 1.0f) << v;  // one light sample
+    zero += v == 0, one += v == 1, hidden += 1 - v;
+  }
+  EXPECT_GT(nan, 0u);  // above the ground's horizon
+  EXPECT_GT(zero, 20u);
+  EXPECT_GT(one, 200u);
+  EXPECT_EQ(j["stats"]["view_samples"], zero + one);
+  EXPECT_NEAR(j["hidden_fraction"].get<double>(), hidden / double(zero + one), 1e-12);
+  // The floating square's shadow from (0, 0, 6) on the ground is [-1.5, 1.5]²: the ray of
+  // the image centre reaches the ground at (0, 0, 0), hidden from the light by the square
+  // only if the square does not hide it from the camera first (the camera sees it from
+  // (0, -7, 7): the centre ray passes the square's plane z = 2 at y = -2, outside it).
+  EXPECT_EQ(img->channels[0].f[size_t(20) * 48 + 24], 0.0f);
+}
+
+TEST(ShadowsCli, RectLightPngAndCheckAgreesWithEmbree) {
+  TempDir d;
+  const std::string out = d.file("v.png");
+  const std::vector<std::string> light = {"--light-rect", "-0.5", "-0.5", "5", "1", "0", "0", "0", "1", "0",
+                                          "--samples",    "100"};
+  auto r = viscell(with(with({"shadows", scene(d), "--res", "40", "32", "--out", out, "--json"}, kCamera), light));
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["light_samples"].size(), 100u);
+  EXPECT_EQ(j["pattern"], "grid");
+  auto png = vis::read_png(out);
+  ASSERT_TRUE(png.is_ok()) << png.status().message();
+  EXPECT_EQ(png->width, 40);
+  EXPECT_EQ(png->height, 32);
+  bool partial = false;  // a penumbra: values strictly between black and white
+  for (float v : png->pixels) partial = partial || (v > 0.05f && v < 0.95f);
+  EXPECT_TRUE(partial);
+  auto c = viscell(with(with({"check", "shadows", scene(d), "--res", "40", "32", "--json"}, kCamera), light));
+  ASSERT_EQ(c.exit_code, 0) << c.describe();
+  const json cj = json::parse(c.out);
+  EXPECT_EQ(cj["classes"]["ours_wrong"], 0);
+  EXPECT_LE(cj["disagreements"].get<uint64_t>(), cj["pairs"].get<uint64_t>() / 1000);
+  EXPECT_EQ(cj["stats"]["hidden_bits"], cj["ours_hidden"]);
+}
+
+TEST(ShadowsCli, BadInput) {
+  TempDir d;
+  const std::string s = scene(d);
+  auto no_light = viscell(with({"shadows", s, "--res", "8", "8"}, kCamera));
+  EXPECT_EQ(no_light.exit_code, 1) << no_light.describe();
+  EXPECT_NE(no_light.err.find("light"), std::string::npos) << no_light.err;
+  auto zero = viscell(with({"shadows", s, "--res", "0", "8", "--light-point", "0", "0", "5"}, kCamera));
+  EXPECT_EQ(zero.exit_code, 1) << zero.describe();
+  EXPECT_NE(zero.err.find("resolution"), std::string::npos) << zero.err;
+  auto lut =
+      viscell(with({"shadows", s, "--res", "8", "8", "--light-point", "0", "0", "5", "--method", "lut"}, kCamera));
+  EXPECT_EQ(lut.exit_code, 1) << lut.describe();
+  auto radius = viscell(with({"shadows", s, "--res", "8", "8", "--light-sphere", "0", "0", "5", "0"}, kCamera));
+  EXPECT_EQ(radius.exit_code, 1) << radius.describe();
+  EXPECT_NE(radius.err.find("--light-sphere"), std::string::npos) << radius.err;
+  auto missing =
+      viscell(with({"shadows", d.file("nope.obj"), "--res", "8", "8", "--light-point", "0", "0", "5"}, kCamera));
+  EXPECT_EQ(missing.exit_code, 2) << missing.describe();
+  auto culling = viscell(
+      with({"shadows", s, "--res", "8", "8", "--light-point", "0", "0", "5", "--backface-culling", "on"}, kCamera));
+  EXPECT_EQ(culling.exit_code, 1) << culling.describe();
+}
+
+}  // namespace

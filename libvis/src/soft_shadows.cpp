@@ -516,7 +516,10 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
       for (int b = row0[t] / kBandRows; b <= row1[t] / kBandRows; ++b) band_tris[size_t(b)].push_back(uint32_t(t));
     }
   }
-  std::vector<Counters> band_counts(size_t(bands) + 1);
+  // The near list in chunks of kNearChunk view samples, each one more task after the bands.
+  constexpr size_t kNearChunk = 64;
+  const int near_chunks = int((near_list.size() + kNearChunk - 1) / kNearChunk);
+  std::vector<Counters> band_counts(size_t(bands) + size_t(near_chunks));
   const bool early_out = options.early_out;
   auto test_sample = [&](uint32_t pix, uint32_t t, Counters& k) {
     uint64_t* mk = map.bits.data() + size_t(pix) * size_t(words);
@@ -528,12 +531,13 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
     ++k.fragments;
     shadow_fragment(views.point[pix], P(t, 0), P(t, 1), P(t, 2), side_of(t), samples, words, last_mask, culling, mk, k);
   };
-  tbb::parallel_for(0, bands + 1, [&](int b) {
+  tbb::parallel_for(0, bands + near_chunks, [&](int b) {
     if (cancelled()) return;
     Counters& k = band_counts[size_t(b)];
-    if (b == bands) {
-      for (uint32_t t : band_tris[size_t(b)])
-        for (uint32_t pix : near_list) test_sample(pix, t, k);
+    if (b >= bands) {
+      const size_t e0 = size_t(b - bands) * kNearChunk, e1 = std::min(near_list.size(), e0 + kNearChunk);
+      for (uint32_t t : band_tris[size_t(bands)])
+        for (size_t e = e0; e < e1; ++e) test_sample(near_list[e], t, k);
       return;
     }
     const int j0 = b * kBandRows, j1 = std::min(g.gh, j0 + kBandRows) - 1;

@@ -195,6 +195,8 @@ nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::Shado
           {"empty_lists_skipped", s.empty_lists_skipped},
           {"fragments", s.fragments},
           {"early_outs", s.early_outs},
+          {"umbra_fragments", s.umbra_fragments},
+          {"lit_fragments", s.lit_fragments},
           {"sample_tests", s.sample_tests},
           {"exact_fallbacks", s.exact_fallbacks},
           {"hidden_bits", s.hidden_bits}};

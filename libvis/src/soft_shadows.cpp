@@ -58,10 +58,17 @@ struct PlaneFilter {
 
 struct Counters {
   uint64_t fragments = 0, early_outs = 0, sample_tests = 0, fallbacks = 0, region_texels = 0, empty = 0;
+  uint64_t umbra = 0, lit = 0;
   void add(const Counters& o) {
     fragments += o.fragments, early_outs += o.early_outs, sample_tests += o.sample_tests, fallbacks += o.fallbacks;
-    region_texels += o.region_texels, empty += o.empty;
+    region_texels += o.region_texels, empty += o.empty, umbra += o.umbra, lit += o.lit;
   }
+};
+
+// A ball containing every light sample (centre, radius).
+struct LightBall {
+  Vec3d c;
+  double r;
 };
 
 // The masks of one triangle: the samples strictly behind its plane (B) and
@@ -73,13 +80,42 @@ struct SideMasks {
 
 // One (view sample, triangle) fragment: ORs into `mask` the light samples s
 // whose closed segment [s, p] meets the closed triangle (a, b, c).
+//
+// Before any sample, the ball of the light samples against the three edge
+// planes through p (§3.3.2, umbra and lit parts): the signed distance of its
+// centre to each plane, with an error bound well above the rounding of the
+// normal and the dot product; all three inside by more than the radius: every
+// candidate is in the closed cone (umbra), one outside: none is (lit).
 void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, SideMasks side,
-                     std::span<const Vec3d> samples, int words, uint64_t last_mask, bool culling, uint64_t* mask,
-                     Counters& k) {
+                     std::span<const Vec3d> samples, const LightBall& ball, int words, uint64_t last_mask, bool culling,
+                     uint64_t* mask, Counters& k) {
   const int sp = geom::orient3d(a, b, c, p);
   if (culling && sp < 0) return;  // p and every caster sample behind the plane: same side
   PlaneFilter e[3];
   bool planes = false;
+  int ball_class = 0;  // 1 umbra (all inside), -1 lit (none inside), 0 test each sample
+  if (sp != 0) {
+    e[0].set(p, a, b), e[1].set(p, b, c), e[2].set(p, c, a);
+    planes = true;
+    const double sigma = -double(sp);
+    const Vec3d d = geom::sub(ball.c, p);
+    const double dn = std::fabs(d[0]) + std::fabs(d[1]) + std::fabs(d[2]);
+    int inside = 0;
+    for (int j = 0; j < 3 && ball_class == 0; ++j) {
+      const double len = std::sqrt(e[j].cx * e[j].cx + e[j].cy * e[j].cy + e[j].cz * e[j].cz);
+      if (!(len > 0) || !std::isfinite(len)) break;
+      const double dist = sigma * (d[0] * e[j].cx + d[1] * e[j].cy + d[2] * e[j].cz) / len;
+      const double err = 1e-10 * ((e[j].px + e[j].py + e[j].pz) * dn / len + dn + ball.r);
+      if (dist < -(ball.r + err)) ball_class = -1;
+      else if (dist > ball.r + err) ++inside;
+    }
+    if (ball_class == 0 && inside == 3) ball_class = 1;
+  }
+  if (ball_class == -1) {
+    ++k.lit;
+    return;
+  }
+  if (ball_class == 1) ++k.umbra;
   for (int w = 0; w < words; ++w) {
     const uint64_t valid = w == words - 1 ? last_mask : ~uint64_t(0);
     uint64_t cand;
@@ -89,6 +125,10 @@ void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d
     else cand = valid;
     cand &= ~mask[w];
     if (!cand) continue;
+    if (ball_class == 1) {
+      mask[w] |= cand;
+      continue;
+    }
     k.sample_tests += uint64_t(std::popcount(cand));
     if (sp == 0) {  // p in the triangle's plane: the general predicate
       for (; cand; cand &= cand - 1) {
@@ -258,6 +298,9 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   double scale = far_extent + lmax;
   for (int k = 0; k < 3; ++k) scale = std::max(scale, std::fabs(c[k]));
   const double m = 1e-7 * scale;  // margin above every rounding of depths and projections
+  LightBall ball{c, 0};
+  for (const Vec3d& sm : samples) ball.r = std::max(ball.r, geom::dist(sm, c));
+  ball.r = ball.r * (1 + 1e-9) + 1e-300;
   const double near_depth = lmax + m;
 
   // --- Rule (a): each hit triangle's side masks; the view samples' starting masks.
@@ -529,7 +572,8 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
     }
     if (views.triangle[pix] == t) return;  // the receiver's own triangle: rule (a)
     ++k.fragments;
-    shadow_fragment(views.point[pix], P(t, 0), P(t, 1), P(t, 2), side_of(t), samples, words, last_mask, culling, mk, k);
+    shadow_fragment(views.point[pix], P(t, 0), P(t, 1), P(t, 2), side_of(t), samples, ball, words, last_mask, culling,
+                    mk, k);
   };
   tbb::parallel_for(0, bands + near_chunks, [&](int b) {
     if (cancelled()) return;
@@ -563,6 +607,8 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   st.early_outs = total.early_outs;
   st.sample_tests = total.sample_tests;
   st.exact_fallbacks = total.fallbacks;
+  st.umbra_fragments = total.umbra;
+  st.lit_fragments = total.lit;
   for (uint64_t w : map.bits) st.hidden_bits += uint64_t(std::popcount(w));
   st.ms_shadows = clock.ms();
   if (stats_out) *stats_out = st;

@@ -46,7 +46,10 @@
 ///     orient3d bound) and by geom::orient3d when the bound cannot decide; a
 ///     view sample in T's plane goes to geom::segment_meets_triangle. The
 ///     masks are ORed over triangles; a view sample whose mask is full is
-///     skipped (early-out).
+///     skipped (early-out). Before the samples, the ball holding every light
+///     sample is compared with the three edge planes (double, with an error
+///     bound far above the rounding): a cone that holds the ball hides every
+///     candidate at once (umbra), one that misses it none (§3.3.2).
 ///
 /// The result (the bit of light sample i at pixel j): hidden iff
 ///  (a) s_i lies strictly behind the plane of p_j's hit triangle, on the side
@@ -211,6 +214,8 @@ struct ShadowStats {
   uint64_t empty_lists_skipped = 0;  ///< of those, with an empty list
   uint64_t fragments = 0;            ///< (view sample, triangle) pairs tested
   uint64_t early_outs = 0;           ///< pairs skipped on a full mask
+  uint64_t umbra_fragments = 0;      ///< pairs whose cone holds the ball of the light samples: every candidate hidden
+  uint64_t lit_fragments = 0;        ///< pairs whose cone misses that ball: nothing to test
   uint64_t sample_tests = 0;         ///< (light sample, view sample, triangle) tests
   uint64_t exact_fallbacks = 0;      ///< signs the double filter left to geom::orient3d
   uint64_t hidden_bits = 0;          ///< set bits of the result

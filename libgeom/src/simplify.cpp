@@ -31,7 +31,8 @@ Result<SimplifyResult> simplify(const Mesh& input, const Viewcell3& viewcell, co
     for (uint32_t v : t)
       if (v >= input.positions.size()) return Status(Error::kInvalidArgument, "triangle index out of range");
 
-  // Seams become boundaries (which are kept): one domain of attributes, per vertex.
+  // openmesh and meshopt take one domain of attributes, per vertex (seams become boundaries);
+  // vd and qem take the input as it is and slide along its seams.
   Mesh storage;
   const Mesh& mesh = per_vertex_view(input, storage);
   st.input_triangles = mesh.triangles.size();
@@ -47,7 +48,7 @@ Result<SimplifyResult> simplify(const Mesh& input, const Viewcell3& viewcell, co
       co.order = options.order;
       co.max_mapping_bytes = options.max_mapping_bytes;
       co.progress = options.progress;
-      return detail::collapse_simplify(mesh, co, st);
+      return detail::collapse_simplify(input, co, st);  // seams are the engine's (it slides along them)
     }
     case SimplifyMethod::kOpenMesh: {
       if (options.target_triangles == 0)

@@ -6,10 +6,14 @@
 /// Collapse order: Garland–Heckbert quadrics (area-weighted face planes),
 /// optimal placement (the quadric's minimiser, else the best of the ends and
 /// the midpoint). A collapse must keep the mesh manifold (link condition),
-/// must not fold a triangle, and never moves a vertex on a boundary, on a
-/// non-manifold edge or between two materials: those stay where they are, so
-/// boundaries, attribute seams (split into boundaries by `split_corners`) and
-/// material borders are kept exactly.
+/// must not fold a triangle, and never moves a vertex on a boundary or a
+/// non-manifold edge: boundaries are kept exactly. Seams (edges whose two
+/// triangles differ in material or in corner attributes: UV, normal, colour)
+/// are simplified as polylines through their own vertices: a seam vertex with
+/// two seams may only slide along one onto its neighbour (a half-edge
+/// collapse), so no triangle crosses a seam, seam vertices never move, and
+/// each side keeps its own attributes (interpolated on that side elsewhere).
+/// Seam junctions (three or more seams) stay where they are.
 ///
 /// The simplification function (method vd). Every point of the original
 /// surface is mapped to a point of the simplified surface, piecewise affinely:

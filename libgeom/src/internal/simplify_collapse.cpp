@@ -191,7 +191,7 @@ class Collapser {
         for (int k = 0; k < 3; ++k) {
           // An edge with a free end is regular (two triangles, opposite directions): once as a < b.
           const uint32_t a = f[size_t(k)], b = f[size_t((k + 1) % 3)];
-          if (a > b || (locked_[a] && locked_[b]) || still_refused(a, b)) continue;
+          if (a > b || !may_collapse(a, b) || still_refused(a, b)) continue;
           edges.push_back({a, b, {0, 0, 0}, 0});
         }
       }
@@ -209,7 +209,7 @@ class Collapser {
       for (const uint64_t key : order) {
         if (!want_more()) break;
         const BatchEdge& be = edges[uint32_t(key)];
-        if (done > 0 && be.cost > cost_goal) break;
+        if (be.cost == kInfF || (done > 0 && be.cost > cost_goal)) break;
         if (pass_locked[be.a] || pass_locked[be.b] || !vertex_alive_[be.a] || !vertex_alive_[be.b]) continue;
         ++st_.evaluated;
         const Candidate e{be.a, be.b, 0, 0, be.c};
@@ -286,7 +286,17 @@ class Collapser {
   void setup() {
     pos_ = in_.positions;
     tris_ = in_.triangles;
+    {
+      // Attributes live on corners: each names a vertex of the per-vertex view (one per distinct
+      // position and attributes), so that a seam splits attributes, not the geometry.
+      Mesh storage;
+      const Mesh& split = per_vertex_view(in_, storage);
+      cattr_ = split.triangles;
+      attr_count_ = split.positions.size();
+      uvs_ = split.uvs, normals_ = split.normals, colors_ = split.colors;
+    }
     const size_t nv = pos_.size(), nt = tris_.size();
+    seams_.assign(nv, 0);
     tri_alive_.assign(nt, 1);
     touched_.assign(nt, 0);
     vertex_alive_.assign(nv, 1);
@@ -342,23 +352,28 @@ class Collapser {
     st_.input_triangles = alive_tris_;
   }
 
-  // Boundaries, non-manifold or inconsistently oriented edges, material borders and
-  // vertices whose triangles do not form one fan never move.
+  // Boundaries, non-manifold or inconsistently oriented edges and vertices whose triangles do not
+  // form one fan never move; seams (edges whose two triangles differ in material or in the
+  // attributes at an end) are counted per vertex.
   void lock_irregular_vertices() {
     // Every triangle at edge (v, w) is in v's fan, so each vertex decides alone (in parallel,
-    // each writing only its own flag).
+    // each writing only its own flags).
     const bool materials = !in_.triangle_materials.empty();
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(vtris_.size()), 1024),
                       [&](const tbb::blocked_range<uint32_t>& r) {
                         std::vector<uint32_t> next, prev;
-                        for (uint32_t v = r.begin(); v != r.end(); ++v)
-                          if (!vtris_[v].empty()) locked_[v] = !regular_fan(v, materials, next, prev);
+                        for (uint32_t v = r.begin(); v != r.end(); ++v) {
+                          if (vtris_[v].empty()) continue;
+                          const int seams = fan_seams(v, materials, next, prev);
+                          locked_[v] = seams < 0;
+                          seams_[v] = uint8_t(std::clamp(seams, 0, 255));
+                        }
                       });
   }
 
-  // Each edge at v regular (exactly two triangles, opposite directions, one material) and
-  // v's triangles one fan.
-  bool regular_fan(uint32_t v, bool materials, std::vector<uint32_t>& next, std::vector<uint32_t>& prev) const {
+  // -1 unless each edge at v is regular (exactly two triangles, opposite directions) and v's
+  // triangles are one fan; else the number of seams at v.
+  int fan_seams(uint32_t v, bool materials, std::vector<uint32_t>& next, std::vector<uint32_t>& prev) const {
     const std::vector<uint32_t>& f = vtris_[v];
     next.clear(), prev.clear();
     for (uint32_t t : f) {
@@ -367,6 +382,7 @@ class Collapser {
       next.push_back(g[size_t((k + 1) % 3)]);
       prev.push_back(g[size_t((k + 2) % 3)]);
     }
+    int seams = 0;
     for (size_t x = 0; x < f.size(); ++x) {
       // Edge v → next[x] of triangle x: no other triangle of the fan may run v → w, exactly one w → v.
       const uint32_t w = next[x];
@@ -375,13 +391,16 @@ class Collapser {
         forward += next[y] == w;
         if (prev[y] == w) ++backward, partner = y;
       }
-      if (forward != 1 || backward != 1) return false;
-      if (materials && in_.triangle_materials[f[x]] != in_.triangle_materials[f[partner]]) return false;
+      if (forward != 1 || backward != 1) return -1;
       // Edge prev[x] → v: its partner is counted from the other side (as next of some triangle)
       // unless no triangle runs v → prev[x].
       size_t out = 0;
       for (size_t y = 0; y < f.size(); ++y) out += next[y] == prev[x];
-      if (out != 1) return false;
+      if (out != 1) return -1;
+      const uint32_t t = f[x], u = f[partner];
+      if ((materials && in_.triangle_materials[t] != in_.triangle_materials[u]) || attr_at(t, v) != attr_at(u, v) ||
+          attr_at(t, w) != attr_at(u, w))
+        ++seams;
     }
     // One fan: walking the successors (the triangle whose previous vertex is this one's next)
     // visits every triangle before coming back.
@@ -393,18 +412,50 @@ class Collapser {
         if (prev[x] == next[from]) at = x;
       ++steps;
     } while (at < f.size() && at != 0 && steps <= f.size());
-    return at == 0 && steps == f.size();
+    return at == 0 && steps == f.size() ? seams : -1;
   }
 
-  // The cost of collapsing edge (a, b) and the kept vertex's new position c; swaps a and b so
-  // that a is the kept end (the locked one when there is one).
+  // The attributes (per-vertex-view vertex) of triangle t's corner at v.
+  uint32_t attr_at(uint32_t t, uint32_t v) const {
+    const Tri& f = tris_[t];
+    return cattr_[t][f[0] == v ? 0 : f[1] == v ? 1 : 2];
+  }
+  // Fixed vertices stay where they are; a seam vertex with two seams may slide along one onto
+  // its neighbour (a half-edge collapse: the seam keeps its other vertices where they were).
+  bool fixed(uint32_t v) const { return locked_[v] || seams_[v] > 0; }
+  bool slides(uint32_t v) const { return !locked_[v] && seams_[v] == 2; }
+  bool may_collapse(uint32_t a, uint32_t b) const { return !fixed(a) || !fixed(b) || slides(a) || slides(b); }
+  bool seam_edge(uint32_t a, uint32_t b) const {
+    uint32_t t[2];
+    size_t n = 0;
+    for (uint32_t x : vtris_[a])
+      if (std::find(tris_[x].begin(), tris_[x].end(), b) != tris_[x].end()) {
+        if (n == 2) return false;
+        t[n++] = x;
+      }
+    if (n != 2) return false;
+    const bool materials = !in_.triangle_materials.empty();
+    return (materials && in_.triangle_materials[t[0]] != in_.triangle_materials[t[1]]) ||
+           attr_at(t[0], a) != attr_at(t[1], a) || attr_at(t[0], b) != attr_at(t[1], b);
+  }
+
+  // The cost of collapsing edge (a, b) and the kept vertex's new position c, +inf when the edge
+  // may not collapse; swaps a and b so that a is the kept end (the fixed one when there is one).
   double evaluate(uint32_t& a, uint32_t& b, Vec3d* at) const {
-    if (locked_[b]) std::swap(a, b);
     Quadric q = quadric_[a];
     q += quadric_[b];
+    if (fixed(a) && fixed(b)) {
+      // Both fixed: only a slide along a seam, onto the other end.
+      if ((!slides(a) && !slides(b)) || !seam_edge(a, b)) return kInf;
+      const double into_a = slides(b) ? q.eval(pos_[a]) : kInf, into_b = slides(a) ? q.eval(pos_[b]) : kInf;
+      if (into_b < into_a) std::swap(a, b);
+      *at = pos_[a];
+      return std::max(std::min(into_a, into_b), 0.0);
+    }
+    if (fixed(b)) std::swap(a, b);
     Vec3d c = pos_[a];
     double cost = q.eval(c);
-    if (!locked_[a]) {
+    if (!fixed(a)) {
       auto consider = [&](const Vec3d& x) {
         const double k = q.eval(x);
         if (k < cost) cost = k, c = x;
@@ -419,9 +470,10 @@ class Collapser {
   }
 
   void push_candidate(uint32_t a, uint32_t b) {
-    if (locked_[a] && locked_[b]) return;
+    if (!may_collapse(a, b)) return;
     Vec3d c;
     const double cost = evaluate(a, b, &c);
+    if (cost == kInf) return;
     uint32_t slot;
     if (!free_slots_.empty()) {
       slot = free_slots_.back();
@@ -484,6 +536,18 @@ class Collapser {
     const uint32_t a = e.a, b = e.b;
     std::vector<uint32_t>& shared = scratch_shared_;
     if (alive_tris_ <= 4 || !link_condition(a, b, shared)) {
+      ++st_.refused_topology;
+      return false;
+    }
+    // Each of b's corners takes a's attributes from the shared triangle on its side of any seam
+    // (the one whose corner at b has the same attributes); none, or two that disagree: refused.
+    const uint32_t from0 = attr_at(shared[0], b), from1 = attr_at(shared[1], b);
+    const uint32_t to0 = attr_at(shared[0], a), to1 = attr_at(shared[1], a);
+    auto attr_for = [&](uint32_t id) { return id == from0 ? to0 : id == from1 ? to1 : UINT32_MAX; };
+    bool attributes_follow = !(from0 == from1 && to0 != to1);
+    for (uint32_t t : vtris_[b])
+      if (t != shared[0] && t != shared[1] && attr_for(attr_at(t, b)) == UINT32_MAX) attributes_follow = false;
+    if (!attributes_follow) {
       ++st_.refused_topology;
       return false;
     }
@@ -602,8 +666,8 @@ class Collapser {
       }
     }
     // Attributes of the moved vertex: interpolated on the old surface at its projection.
-    if (!locked_[a] && o_.cell) interpolate_attributes(a, old, e.c, fr);
-    else if (!locked_[a]) interpolate_attributes_nearest(a, old, e.c);
+    if (!fixed(a) && o_.cell) interpolate_attributes(a, old, e.c, fr);
+    else if (!fixed(a)) interpolate_attributes_nearest(a, old, e.c);
     if (o_.cell) move_images(old, kept, new2, new_tri, new_corner, fr);
     // Commit.
     pos_[a] = e.c;
@@ -621,8 +685,8 @@ class Collapser {
       }
     }
     for (uint32_t t : vtris_[b]) {
-      for (uint32_t& v : tris_[t])
-        if (v == b) v = a;
+      for (int k = 0; k < 3; ++k)
+        if (tris_[t][size_t(k)] == b) tris_[t][size_t(k)] = a, cattr_[t][size_t(k)] = attr_for(cattr_[t][size_t(k)]);
       vtris_[a].push_back(t);
     }
     vtris_[b].clear();
@@ -819,10 +883,10 @@ class Collapser {
     }
   }
 
+  // a is free (no seam at it): all its corners share one set of attributes.
   void interpolate_attributes(uint32_t a, const std::vector<uint32_t>& old, const Vec3d& c, const Frame& fr) {
-    if (in_.uvs.empty() && in_.normals.empty() && in_.colors.empty()) return;
-    if (uvs_.empty() && normals_.empty() && colors_.empty())
-      uvs_ = in_.uvs, normals_ = in_.normals, colors_ = in_.colors;
+    if (uvs_.empty() && normals_.empty() && colors_.empty()) return;
+    const uint32_t id = attr_at(vtris_[a][0], a);
     const Vec2d x = fr.to2(c);
     uint32_t best = old[0];
     double best_l = -kInf;
@@ -834,57 +898,59 @@ class Collapser {
       if (l > best_l) best_l = l, best = t;
     }
     const Tri& f = tris_[best];
+    const Tri& g = cattr_[best];
     const auto l = barycentric(fr.to2(pos_[f[0]]), fr.to2(pos_[f[1]]), fr.to2(pos_[f[2]]), x);
     if (!uvs_.empty()) {
       Vec2d u{0, 0};
       for (int k = 0; k < 3; ++k)
-        for (int j = 0; j < 2; ++j) u[size_t(j)] += l[size_t(k)] * uvs_[f[size_t(k)]][size_t(j)];
-      uvs_[a] = u;
+        for (int j = 0; j < 2; ++j) u[size_t(j)] += l[size_t(k)] * uvs_[g[size_t(k)]][size_t(j)];
+      uvs_[id] = u;
     }
     if (!normals_.empty()) {
       Vec3d nn{0, 0, 0};
-      for (int k = 0; k < 3; ++k) nn = axpy(nn, l[size_t(k)], normals_[f[size_t(k)]]);
+      for (int k = 0; k < 3; ++k) nn = axpy(nn, l[size_t(k)], normals_[g[size_t(k)]]);
       const double len = norm(nn);
-      if (len > 0) normals_[a] = axpy({0, 0, 0}, 1 / len, nn);
+      if (len > 0) normals_[id] = axpy({0, 0, 0}, 1 / len, nn);
     }
     if (!colors_.empty()) {
       Vec4f col{0, 0, 0, 0};
       for (int k = 0; k < 3; ++k)
-        for (int j = 0; j < 4; ++j) col[size_t(j)] += float(l[size_t(k)]) * colors_[f[size_t(k)]][size_t(j)];
-      colors_[a] = col;
+        for (int j = 0; j < 4; ++j) col[size_t(j)] += float(l[size_t(k)]) * colors_[g[size_t(k)]][size_t(j)];
+      colors_[id] = col;
     }
   }
 
-  // qem has no projection frame: the attributes of the old star's vertex nearest to c.
+  // qem has no projection frame: the attributes of the old star's corner nearest to c.
   void interpolate_attributes_nearest(uint32_t a, const std::vector<uint32_t>& old, const Vec3d& c) {
-    if (in_.uvs.empty() && in_.normals.empty() && in_.colors.empty()) return;
-    if (uvs_.empty() && normals_.empty() && colors_.empty())
-      uvs_ = in_.uvs, normals_ = in_.normals, colors_ = in_.colors;
-    uint32_t best = a;
+    if (uvs_.empty() && normals_.empty() && colors_.empty()) return;
+    const uint32_t id = attr_at(vtris_[a][0], a);
+    uint32_t best = id;
     double best_d = kInf;
     for (uint32_t t : old)
-      for (uint32_t v : tris_[t])
-        if (norm(sub(pos_[v], c)) < best_d) best_d = norm(sub(pos_[v], c)), best = v;
-    if (!uvs_.empty()) uvs_[a] = uvs_[best];
-    if (!normals_.empty()) normals_[a] = normals_[best];
-    if (!colors_.empty()) colors_[a] = colors_[best];
+      for (int k = 0; k < 3; ++k) {
+        const double d = norm(sub(pos_[tris_[t][size_t(k)]], c));
+        if (d < best_d) best_d = d, best = cattr_[t][size_t(k)];
+      }
+    if (!uvs_.empty()) uvs_[id] = uvs_[best];
+    if (!normals_.empty()) normals_[id] = normals_[best];
+    if (!colors_.empty()) colors_[id] = colors_[best];
   }
 
   SimplifyResult output() {
-    if (uvs_.empty() && normals_.empty() && colors_.empty())
-      uvs_ = in_.uvs, normals_ = in_.normals, colors_ = in_.colors;
     SimplifyResult r;
     Mesh& m = r.mesh;
     m.materials = in_.materials;
     m.material_library = in_.material_library;
-    std::vector<uint32_t> remap(pos_.size(), UINT32_MAX), tri_remap(tris_.size(), UINT32_MAX);
+    // One output vertex per set of corner attributes in use (per position when there are none).
+    std::vector<uint32_t> remap(attr_count_, UINT32_MAX), tri_remap(tris_.size(), UINT32_MAX);
     for (uint32_t t = 0; t < tris_.size(); ++t) {
       if (!tri_alive_[t]) continue;
-      Tri f = tris_[t];
-      for (uint32_t& v : f) {
+      Tri f = cattr_[t];
+      for (int k = 0; k < 3; ++k) {
+        uint32_t& v = f[size_t(k)];
         if (remap[v] == UINT32_MAX) {
           remap[v] = uint32_t(m.positions.size());
-          m.positions.push_back(pos_[v]);
+          m.positions.push_back(pos_[tris_[t][size_t(k)]]);
           if (!uvs_.empty()) m.uvs.push_back(uvs_[v]);
           if (!normals_.empty()) m.normals.push_back(normals_[v]);
           if (!colors_.empty()) m.colors.push_back(colors_[v]);
@@ -932,6 +998,9 @@ class Collapser {
   std::vector<Vec3d> pos_;
   std::vector<Tri> tris_;
   std::vector<char> tri_alive_, touched_, vertex_alive_, locked_;
+  std::vector<uint8_t> seams_;  // seams at each vertex (clamped at 255)
+  std::vector<Tri> cattr_;      // per corner: its vertex of the per-vertex view (attributes)
+  size_t attr_count_ = 0;
   std::vector<uint32_t> version_;
   std::vector<char> refused_;  // vertices with an edge refused since their star last changed
   std::vector<std::vector<uint32_t>> vtris_;

@@ -19,7 +19,8 @@ struct CollapseOptions {
   const Progress* progress = nullptr;
 };
 
-/// `mesh` has per-vertex attributes only (split_corners done by the caller).
+/// `mesh` may carry corner attributes: the engine keeps the geometry indexed by position and the
+/// attributes per corner, so seams (attribute or material borders) are edges it can slide along.
 Result<SimplifyResult> collapse_simplify(const Mesh& mesh, const CollapseOptions& options, SimplifyStats& stats);
 
 }  // namespace geom::detail

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <set>
 
 #include "geom/io.h"
 #include "geom/vec.h"
@@ -219,36 +220,127 @@ TEST(Simplify, BoundariesStayWhereTheyAre) {
 }
 
 // The vertices no collapse may move, by their definition: on an edge that is not shared by exactly
-// two triangles of one material in opposite directions.
+// two triangles in opposite directions.
 std::vector<Vec3d> irregular_edge_vertices(const geom::Mesh& m) {
-  std::map<std::pair<uint32_t, uint32_t>, std::vector<std::pair<int, uint32_t>>> edges;  // (direction, material)
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<int>> edges;  // directions
   for (uint32_t t = 0; t < m.triangles.size(); ++t)
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = m.triangles[t][size_t(k)], b = m.triangles[t][size_t((k + 1) % 3)];
-      edges[std::minmax(a, b)].push_back({a < b ? 1 : -1, m.triangle_materials.empty() ? 0 : m.triangle_materials[t]});
+      edges[std::minmax(a, b)].push_back(a < b ? 1 : -1);
     }
   std::vector<Vec3d> out;
-  for (const auto& [e, l] : edges) {
-    const bool regular = l.size() == 2 && l[0].first != l[1].first && l[0].second == l[1].second;
-    if (!regular) out.push_back(m.positions[e.first]), out.push_back(m.positions[e.second]);
-  }
+  for (const auto& [e, l] : edges)
+    if (l.size() != 2 || l[0] == l[1]) out.push_back(m.positions[e.first]), out.push_back(m.positions[e.second]);
   return out;
 }
 
-TEST(Simplify, MaterialBordersAndNonManifoldEdgesStayWhereTheyAre) {
-  // A grid in two materials (left and right half) with a fin standing on its middle row: three
-  // triangles at two of its edges.
+// A closed "pillow" (two 12×12 grids, the top one bulging, joined along their borders) whose
+// triangles are split into a left and a right half at x = 0.5: by material, or by corner UVs
+// (uv = (x, y) on the left, (x + 10, y) on the right: a seam).
+geom::Mesh pillow(bool uv_seam) {
+  const int n = 12;
+  geom::Mesh m;
+  auto id = [&](int side, int x, int y) -> uint32_t {
+    const bool border = x == 0 || y == 0 || x == n || y == n;
+    return border ? uint32_t(y * (n + 1) + x) : uint32_t((side + 1) * (n + 1) * (n + 1) + y * (n + 1) + x);
+  };
+  for (int side = -1; side < 2; ++side)
+    for (int y = 0; y <= n; ++y)
+      for (int x = 0; x <= n; ++x) {
+        const double u = x / double(n), v = y / double(n);
+        const double h = side < 0 ? 0 : (side == 0 ? 0.3 : -0.2) * std::sin(u * geom::kPi) * std::sin(v * geom::kPi);
+        m.positions.push_back({u, v, h});
+      }
+  for (int side = 0; side < 2; ++side)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const uint32_t a = id(side, x, y), b = id(side, x + 1, y), c = id(side, x + 1, y + 1), d = id(side, x, y + 1);
+        // The two corner cells whose diagonal a-c would join three border vertices use b-d.
+        const bool flip = (x == n - 1 && y == 0) || (x == 0 && y == n - 1);
+        std::array<geom::Tri, 2> q = flip ? std::array<geom::Tri, 2>{geom::Tri{a, b, d}, geom::Tri{b, c, d}}
+                                          : std::array<geom::Tri, 2>{geom::Tri{a, b, c}, geom::Tri{a, c, d}};
+        for (geom::Tri t : q) {
+          if (side == 1) std::swap(t[1], t[2]);
+          m.triangles.push_back(t);
+        }
+      }
+  for (const geom::Tri& t : m.triangles) {
+    const double cx = (m.positions[t[0]][0] + m.positions[t[1]][0] + m.positions[t[2]][0]) / 3;
+    if (!uv_seam) {
+      m.triangle_materials.push_back(cx < 0.5 ? 0 : 1);
+      continue;
+    }
+    for (uint32_t v : t) m.corner_uvs.push_back({m.positions[v][0] + (cx < 0.5 ? 0 : 10), m.positions[v][1]});
+  }
+  if (!uv_seam) m.materials = {{"left"}, {"right"}};
+  return m;
+}
+
+TEST(Simplify, SeamsAndMaterialBordersSlideButStayBorders) {
+  // A seam vertex may only slide along the seam onto its neighbour: the border stays the line
+  // x = 0.5 through original vertices (fewer of them), no triangle crosses it, the UVs on each side
+  // stay the linear function they were (checked at every output corner), and the mesh stays closed.
+  for (bool uv_seam : {false, true})
+    for (auto order : {geom::CollapseOrder::kBatched, geom::CollapseOrder::kGreedy})
+      for (auto method : {geom::SimplifyMethod::kQem, geom::SimplifyMethod::kVd}) {
+        SCOPED_TRACE(std::string(uv_seam ? "uv seam " : "materials ") + geom::to_string(order) + " " +
+                     geom::to_string(method));
+        const geom::Mesh m = pillow(uv_seam);
+        geom::Viewcell3 eye;
+        eye.points.push_back({0.5, 0.5, 4});
+        geom::SimplifyOptions o;
+        o.method = method;
+        o.order = order;
+        o.theta = geom::deg_to_rad(2);
+        o.target_triangles = 40;
+        auto r = geom::simplify(m, eye, o);
+        ASSERT_TRUE(r) << r.status().to_string();
+        const geom::Mesh& out = r->mesh;
+        EXPECT_LT(out.num_triangles(), m.num_triangles() / 3);
+        size_t border_in = 0, border_out = 0;
+        for (const Vec3d& p : m.positions) border_in += p[0] == 0.5;
+        std::set<std::pair<double, double>> border_points;
+        for (const Vec3d& p : out.positions)
+          if (p[0] == 0.5) border_points.insert({p[1], p[2]});
+        border_out = border_points.size();
+        EXPECT_LT(border_out, border_in) << "nothing slid along the border";
+        for (uint32_t t = 0; t < out.num_triangles(); ++t) {
+          const geom::Tri& f = out.triangles[t];
+          const double cx = (out.positions[f[0]][0] + out.positions[f[1]][0] + out.positions[f[2]][0]) / 3;
+          for (uint32_t v : f) {
+            const Vec3d& p = out.positions[v];
+            EXPECT_TRUE(cx < 0.5 ? p[0] <= 0.5 : p[0] >= 0.5) << "triangle " << t << " crosses the border";
+            if (p[0] == 0.5)
+              EXPECT_NE(std::find(m.positions.begin(), m.positions.end(), p), m.positions.end())
+                  << "a border vertex moved";
+            if (uv_seam) {
+              // Each side keeps its own chart: on the border exactly the input's UVs, elsewhere
+              // interpolated on that side (near (x, y) + the side's offset).
+              ASSERT_EQ(out.uvs.size(), out.positions.size());
+              const double tol = p[0] == 0.5 ? 0 : 0.25;
+              EXPECT_NEAR(out.uvs[v][0], p[0] + (cx < 0.5 ? 0 : 10), tol);
+              EXPECT_NEAR(out.uvs[v][1], p[1], tol);
+            } else {
+              EXPECT_EQ(out.triangle_materials[t], cx < 0.5 ? 0 : 1);
+            }
+          }
+        }
+        // Closed: every edge (by position) has two triangles.
+        std::map<std::pair<Vec3d, Vec3d>, int> edges;
+        for (const auto& f : out.triangles)
+          for (int k = 0; k < 3; ++k)
+            ++edges[std::minmax(out.positions[f[size_t(k)]], out.positions[f[size_t((k + 1) % 3)]])];
+        for (const auto& [e, c] : edges) ASSERT_EQ(c, 2);
+      }
+}
+
+TEST(Simplify, NonManifoldEdgesStayWhereTheyAre) {
+  // A fin standing on a flat grid: three triangles at two of its edges.
   const int n = 12;
   geom::Mesh m = flat_grid(n);
-  for (const geom::Tri& t : m.triangles) {
-    const double x = (m.positions[t[0]][0] + m.positions[t[1]][0] + m.positions[t[2]][0]) / 3;
-    m.triangle_materials.push_back(x < 0.5 ? 0 : 1);
-  }
-  m.materials = {{"left"}, {"right"}};
   const uint32_t row = uint32_t(n / 2 * (n + 1)), top = uint32_t(m.positions.size());
   m.positions.push_back({0.25, 0.5, 0.3});
   m.triangles.push_back({row + 2, row + 3, top});
-  m.triangle_materials.push_back(0);
   const std::vector<Vec3d> fixed = irregular_edge_vertices(m);
   ASSERT_GT(fixed.size(), 4u * n);
   for (auto order : {geom::CollapseOrder::kBatched, geom::CollapseOrder::kGreedy}) {

@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
       std::vector<geom::Warning> w;
       auto m = f == geom::MeshFormat::kObj   ? geom::detail::parse_obj(*bytes, path, w)
                : f == geom::MeshFormat::kPly ? geom::detail::parse_ply(*bytes, path, w)
+               : f == geom::MeshFormat::kOff ? geom::detail::parse_off(*bytes, path)
                                              : geom::parse_mesh(*bytes, path, geom::ReadOptions{});
       tris = m ? m->triangles.size() : 0;
     });
@@ -73,6 +74,11 @@ int main(int argc, char** argv) {
       lines = median_ms(reps, [&] {
         std::vector<geom::Warning> w;
         auto m = geom::detail::parse_ply(*bytes, path, w, 0);  // the record-by-record reader
+        tris_lines = m ? m->triangles.size() : 0;
+      });
+    if (f == geom::MeshFormat::kOff)
+      lines = median_ms(reps, [&] {
+        auto m = geom::detail::parse_off(*bytes, path, 0);  // the line-by-line reader
         tris_lines = m ? m->triangles.size() : 0;
       });
     std::string copy(bytes->size(), '\0');

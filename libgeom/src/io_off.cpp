@@ -56,7 +56,8 @@ bool parse_keyword(std::string_view k, Keyword& kw) {
 
 }  // namespace
 
-Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
+Result<Mesh> parse_off(const std::string& bytes, const std::string& path, size_t chunk_bytes, bool* read_in_parallel) {
+  if (read_in_parallel) *read_in_parallel = false;
   VISCELL_RETURN_IF_ERROR(check_utf8_text(bytes, 0, path, ""));
   const size_t bom = bytes.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   TextScanner sc(bytes, path, bom);
@@ -104,6 +105,11 @@ Result<Mesh> parse_off(const std::string& bytes, const std::string& path) {
                     " faces, more than the " + std::to_string(left - 1) + " bytes left in the file can hold");
 
   Mesh m;
+  const bool plain = !kw.four && !kw.n && !kw.st && !kw.c;
+  if (plain && chunk_bytes > 0 && parse_off_body_fast(bytes, sc.offset(), nv, nf, m, chunk_bytes)) {
+    if (read_in_parallel) *read_in_parallel = true;
+    return m;
+  }
   m.positions.resize(static_cast<size_t>(nv));
   if (kw.n) m.normals.resize(static_cast<size_t>(nv));
   if (kw.c) m.colors.resize(static_cast<size_t>(nv));

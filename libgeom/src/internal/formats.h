@@ -20,7 +20,14 @@ Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::v
 /// tests compare with); `read_in_parallel` says whether it was.
 Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings,
                        size_t ascii_chunk_bytes = size_t(1) << 20, bool* read_in_parallel = nullptr);
-Result<Mesh> parse_off(const std::string& bytes, const std::string& path);
+/// A plain OFF body (no comment, triangles only) is read on threads in chunks of about
+/// `chunk_bytes` (0: the line-by-line reader, the reference the tests compare with);
+/// `read_in_parallel` says whether it was.
+Result<Mesh> parse_off(const std::string& bytes, const std::string& path, size_t chunk_bytes = size_t(1) << 20,
+                       bool* read_in_parallel = nullptr);
+/// The body of a plain OFF (keyword "OFF") from byte `body` on: true when it was read into `m`
+/// (positions and triangles); false leaves `m` empty for the line reader (io_off_fast.cpp).
+bool parse_off_body_fast(const std::string& bytes, size_t body, int64_t nv, int64_t nf, Mesh& m, size_t chunk_bytes);
 Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
 Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary);
 Result<Mesh> parse_drc(const std::string& bytes, const std::string& path);

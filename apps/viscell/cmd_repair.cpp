@@ -62,6 +62,9 @@ class RepairCommand : public Command {
                    "edge length of the sheet)); halved locally where the offset side would intersect")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    app.add_option("--max-site-reports", o_.max_site_reports,
+                   "located defects listed in the report's sites, with what was done there and its deviation")
+        ->capture_default_str();
     app.add_option("--resolution", o_.resolution, "voxels along the longest side for the vote / winding fallbacks")
         ->check(CLI::Range(4, 512))
         ->capture_default_str();
@@ -178,6 +181,21 @@ class RepairCommand : public Command {
                "the output is a new surface (" + res->fallback_used +
                    "), not the input's triangles: its attributes (normals, UVs, colours, materials) are dropped");
     r["fallback_attempts"] = res->fallback_attempts;
+    nlohmann::json site_list = nlohmann::json::array();
+    for (const auto& sr : res->sites)
+      site_list.push_back({{"kind", sr.site.kind},
+                           {"point", sr.site.point},
+                           {"size", sr.site.size},
+                           {"radius", sr.site.radius},
+                           {"action", sr.action},
+                           {"new_triangles", sr.new_triangles},
+                           {"removed_triangles", sr.removed_triangles},
+                           {"deviation", sr.deviation}});
+    r["sites"] = {{"total", res->sites_total},
+                  {"located", res->before.sites.size()},
+                  {"listed", res->sites.size()},
+                  {"cap", o_.max_site_reports},
+                  {"list", site_list}};
     const geom::OpenSurfacesReport& os = res->open_surfaces;
     r["open_surfaces"] = {{"policy", os.policy},
                           {"chosen", os.chosen},

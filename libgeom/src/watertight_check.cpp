@@ -130,6 +130,7 @@ void voxel_checks(const ParityVoxels& g, size_t* disagreements, size_t* winding_
     s.point = detail::voxel_centre(g, v);
     s.element = int64_t(v);
     s.size = count;
+    s.radius = g.h * std::cbrt(double(count));  // about the half diagonal of a cube of `count` voxels
     sites->push_back(s);
     ++found;
   }
@@ -296,7 +297,18 @@ Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& 
     std::vector<std::pair<uint32_t, size_t>> ls(loop_edges.begin(), loop_edges.end());
     std::sort(ls.begin(), ls.end(),
               [](auto& x, auto& y) { return x.second != y.second ? x.second > y.second : x.first < y.first; });
-    for (const auto& [root, n] : ls) add_site(r, per_kind, cap, {"boundary_loop", mesh.positions[root], root, -1, n});
+    std::unordered_map<uint32_t, double> reach;  // per loop root: farthest loop vertex from the root
+    for (uint32_t v = 0; v < mesh.positions.size(); ++v)
+      if (on_boundary[v]) {
+        const uint32_t root = loops.find(v);
+        double& d = reach[root];
+        d = std::max(d, geom::dist(mesh.positions[v], mesh.positions[root]));
+      }
+    for (const auto& [root, n] : ls) {
+      DefectSite s{"boundary_loop", mesh.positions[root], root, -1, n};
+      s.radius = reach[root];
+      add_site(r, per_kind, cap, std::move(s));
+    }
   }
   {
     // A vertex whose corners form more than one fan, or on a non-manifold edge.
@@ -322,6 +334,14 @@ Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& 
     r.self_intersecting_pairs = total;
     for (const auto& [f, g] : *pairs)
       add_site(r, per_kind, cap, {"self_intersection", centroid(mesh, mesh.triangles[f]), f, g, 1});
+  }
+  // Reach of the sites given by triangles: the farthest corner of them.
+  for (DefectSite& s : r.sites) {
+    if (s.kind == "boundary_loop" || s.kind == "non_manifold_vertex") continue;
+    for (int64_t f : {s.element, s.other})
+      if (f >= 0 && size_t(f) < mesh.triangles.size())
+        for (uint32_t v : mesh.triangles[size_t(f)])
+          s.radius = std::max(s.radius, geom::dist(s.point, mesh.positions[v]));
   }
   if (o.voxel_resolution > 0) {
     VISCELL_RETURN_IF_ERROR(stage(2.0 / 3, "voxels"));

@@ -208,6 +208,7 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
     take_output(st, res);
     VISCELL_RETURN_IF_ERROR(verify_output(o, res));
     measure_change(mesh, o, res);
+    VISCELL_RETURN_IF_ERROR(report_sites(mesh, o, res));
     return res;
   }
   const MeshDiagnostics d = st.diagnose_work();
@@ -227,6 +228,7 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
   VISCELL_RETURN_IF_ERROR(verify_output(o, res));
   VISCELL_RETURN_IF_ERROR(run_fallbacks(st, res));
   measure_change(mesh, o, res);
+  VISCELL_RETURN_IF_ERROR(report_sites(mesh, o, res));
   return res;
 }
 

@@ -172,6 +172,15 @@ TEST(CliRepair, OpenSheetShelledByDefault) {
   EXPECT_TRUE(o.j["warnings"].empty());  // the input's own triangles: nothing replaced
   EXPECT_TRUE(o.j["checks"]["passed"].get<bool>());
   EXPECT_DOUBLE_EQ(o.j["open_surfaces"]["thickness"].get<double>(), std::sqrt(2.0) / 1000);
+  // The per-site report: the sheet's one border loop, shelled; the changed
+  // region (the offset side and the quads) is at most the thickness away.
+  ASSERT_GE(o.j["sites"]["list"].size(), 1u);
+  const json& site = o.j["sites"]["list"][0];
+  EXPECT_EQ(site["kind"], "boundary_loop");
+  EXPECT_EQ(site["size"], 4);
+  EXPECT_EQ(site["action"], "changed by open_surfaces");
+  EXPECT_EQ(site["new_triangles"], 10);
+  EXPECT_NEAR(site["deviation"].get<double>(), std::sqrt(2.0) / 1000, 1e-15);
   auto in = geom::read_mesh(testing_paths::data("degenerate/open_sheet/repair_sheet.obj"));
   auto m = geom::read_mesh(out);
   ASSERT_TRUE(in && m);

@@ -64,6 +64,10 @@ struct DefectSite {
   int64_t element = -1;
   int64_t other = -1;
   size_t size = 1;
+  /// How far the site reaches from `point` (input units): the largest
+  /// distance to a vertex of the boundary loop, to a corner of the
+  /// triangle(s), or about a cluster's half extent; 0 for a vertex.
+  double radius = 0;
 };
 
 /// Three parity voxelizations of one grid, one per ray axis.
@@ -264,6 +268,8 @@ struct RepairOptions {
   /// to the later steps and the fallback. Default 10 halvings (1/1024).
   double shell_thickness_relative = 0;
   int shell_max_halvings = 10;
+  /// Located defects reported in RepairResult::sites (0: none). Default 100.
+  size_t max_site_reports = 100;
   /// What to do when the repaired mesh fails verification. Default kAuto.
   RepairFallback fallback = RepairFallback::kAuto;
   /// Grid of the voxel fallbacks (voxels along the longest side). Default 128.
@@ -306,6 +312,23 @@ struct RepairStep {
   size_t vertices_after = 0, triangles_after = 0;
 };
 
+/// What the repair did at one located defect of the input
+/// (RepairResult::sites).
+struct SiteRepair {
+  DefectSite site;
+  /// "unchanged here", "rebuilt by <fallback>" or "changed by <steps>" (the
+  /// steps that changed the mesh and treat this kind of defect).
+  std::string action;
+  /// Output triangles that are not input triangles (by their corner
+  /// positions) and input triangles that are not in the output, within
+  /// site.radius + twice the median input edge of site.point.
+  size_t new_triangles = 0, removed_triangles = 0;
+  /// The deviation there: the largest distance of those new triangles'
+  /// vertices and centroids to the input, and of the removed ones' to the
+  /// output (CGAL AABB tree, exact per query; at most 4000 points per site).
+  double deviation = 0;
+};
+
 /// What the open-surface policy found and did (RepairOptions::open_surfaces).
 struct OpenSurfacesReport {
   std::string policy = "auto";  ///< as asked
@@ -340,6 +363,12 @@ struct RepairResult {
   std::optional<double> volume_before, volume_after;
   bool unchanged = false;  ///< no step changed anything: `mesh` is the input
   OpenSurfacesReport open_surfaces;
+  /// Per located defect of `before` (its sites, up to
+  /// RepairOptions::max_site_reports of them, in the diagnosis' order):
+  /// what was done there and the deviation it caused. sites_total counts
+  /// every defect by kind (the diagnosis locates at most 20 per kind).
+  std::vector<SiteRepair> sites;
+  size_t sites_total = 0;
 };
 
 /// Diagnoses, repairs (the steps of RepairOptions, in that order), falls

@@ -98,6 +98,11 @@ Result<Soup> remesh_intersections(const Soup& soup, const std::vector<std::pair<
 /// and `offset` are absolute lengths.
 Result<Soup> alpha_wrap_soup(const Soup& soup, double alpha, double offset);
 
+/// The distance of each point to the triangles of `target` (CGAL AABB
+/// tree, exact per query; degenerate triangles skipped). kInvalidArgument
+/// when target has no non-degenerate triangle.
+Result<std::vector<double>> point_distances(const Soup& target, const std::vector<Vec3d>& points);
+
 /// One-sided sampled Hausdorff distance from `a` to `b`: the largest
 /// distance to b's triangles (CGAL AABB tree, exact distance per query) over
 /// every vertex of `a` and `samples` points spread over a's triangles in

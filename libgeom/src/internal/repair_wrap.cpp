@@ -45,6 +45,26 @@ Result<Soup> alpha_wrap_soup(const Soup& soup, double alpha, double offset) {
   }
 }
 
+Result<std::vector<double>> point_distances(const Soup& target, const std::vector<Vec3d>& points) {
+  try {
+    Triangles tb;
+    tb.reserve(target.tris.size());
+    for (const auto& t : target.tris) {
+      K::Triangle_3 tr(pt(target.points[t[0]]), pt(target.points[t[1]]), pt(target.points[t[2]]));
+      if (!tr.is_degenerate()) tb.push_back(tr);
+    }
+    if (tb.empty()) return Status(Error::kInvalidArgument, "distance to a mesh of degenerate triangles");
+    Tree tree(tb.begin(), tb.end());
+    tree.accelerate_distance_queries();
+    std::vector<double> d;
+    d.reserve(points.size());
+    for (const Vec3d& q : points) d.push_back(std::sqrt(tree.squared_distance(pt(q))));
+    return d;
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("CGAL distance query failed: ") + e.what());
+  }
+}
+
 Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples) {
   if (a.tris.empty() || b.tris.empty()) return Status(Error::kInvalidArgument, "Hausdorff distance of an empty mesh");
   try {

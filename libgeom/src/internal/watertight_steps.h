@@ -114,6 +114,12 @@ Status orient_outward(RepairState& st, RepairStep& s);
 /// of the local steps, st.w); the surface goes to `out`.
 Status run_fallback(const RepairState& st, RepairFallback method, const Mesh& base, RepairStep& s, Mesh* out);
 
+// --- watertight_sites.cpp ---
+
+/// Fills res.sites and res.sites_total from res.before, res.mesh and
+/// res.steps (call last).
+Status report_sites(const Mesh& input, const RepairOptions& o, RepairResult& res);
+
 // --- watertight_arrangement.cpp ---
 
 struct ArrangementStats {

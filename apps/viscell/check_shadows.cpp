@@ -34,7 +34,8 @@ class ShadowsCheckCommand : public Command {
     vis::ViewSamples probe;
     probe.width = p.camera.width, probe.height = p.camera.height;
     const uint64_t est =
-        vis::estimate_shadow_bytes(probe, p.samples.size(), mesh->num_triangles()) +
+        vis::estimate_shadow_bytes(probe, p.samples.size(), mesh->num_triangles(),
+                                   p.options.method == vis::ShadowMethod::kLut ? p.options.lut_res : 0) +
         check::estimate_shadow_check_bytes(p.camera.width, p.camera.height, p.samples.size(), mesh->num_triangles());
     if (geom::Status s = run.check_memory(est, "check shadows"); !s) return fail(s);
     vis::ViewSampleStats vst;
@@ -46,7 +47,7 @@ class ShadowsCheckCommand : public Command {
     vis::ShadowStats st;
     auto ours = vis::compute_shadows(*mesh, *views, p.light, p.samples, p.options, &st);
     if (!ours) return fail(ours.status());
-    run.add_timing("shadows_total", st.ms_lists + st.ms_regions + st.ms_shadows);
+    run.add_timing("shadows_total", st.ms_lists + st.ms_regions + st.ms_lut + st.ms_shadows);
     options_.backface_culling = p.options.backface_culling;
     auto c = check::check_shadows_with_embree(*mesh, *views, p.samples, *ours, options_);
     if (!c) return fail(c.status());

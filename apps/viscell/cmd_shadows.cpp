@@ -29,8 +29,15 @@ void add_shadow_options(CLI::App& app, ShadowArgs& a) {
                  "light sample pattern over the light's (u, v) square: auto (grid when N is a square, else poisson) "
                  "| grid | jitter | poisson | FILE (one \"u v\" per line)")
       ->capture_default_str();
-  app.add_option("--method", a.method, "exact (each light sample tested exactly against each triangle)")
+  app.add_option("--method", a.method,
+                 "exact (each light sample tested exactly against each triangle: the default) | lut (the thesis' "
+                 "lookup table of planes, faster, APPROXIMATE: a light sample within one table cell of an edge plane "
+                 "can get the wrong bit; see --lut-res and docs/ACCURACY.md)")
       ->check(CLI::IsMember(geom::enum_names(vis::kShadowMethodNames)))
+      ->capture_default_str();
+  app.add_option("--lut-res", a.lut_res,
+                 "lut: table resolution R (R/2 x R angle cells x R distance cells, even, in [16, 512]; memory "
+                 "R^3/2 x N/8 bytes; the cell error is 5.7/R of the light's radius)")
       ->capture_default_str();
   app.add_option("--light-grid", a.light_grid,
                  "light-space grid of view-sample lists: texels along its longer side, or auto (about one texel "
@@ -85,6 +92,10 @@ geom::Status resolve_shadow_args(const ShadowArgs& a, uint64_t seed, ShadowProbl
   auto method = vis::parse_shadow_method(a.method);
   if (!method) return for_flag("--method", method.status());
   p.options.method = *method;
+  if (a.lut_res < 16 || a.lut_res > 512 || a.lut_res % 2 != 0)
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--lut-res: " + std::to_string(a.lut_res) + " is not an even integer in [16, 512]");
+  p.options.lut_res = a.lut_res;
   if (a.light_grid != "auto") {
     size_t used = 0;
     int g = -1;
@@ -164,6 +175,8 @@ void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r) {
     r["light_samples"] = nullptr;
   }
   r["method"] = vis::to_string(p.options.method);
+  r["lut_res"] =
+      p.options.method == vis::ShadowMethod::kLut ? nlohmann::json(p.options.lut_res) : nlohmann::json(nullptr);
   r["backface_culling"] = p.options.backface_culling;
   r["bound"] = geom::to_string(p.options.bound);
 }
@@ -199,7 +212,11 @@ nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::Shado
           {"lit_fragments", s.lit_fragments},
           {"sample_tests", s.sample_tests},
           {"exact_fallbacks", s.exact_fallbacks},
-          {"hidden_bits", s.hidden_bits}};
+          {"hidden_bits", s.hidden_bits},
+          {"side_ball_masks", s.side_ball_masks},
+          {"lut_res", s.lut_res},
+          {"lut_bytes", s.lut_bytes},
+          {"lut_lookups", s.lut_lookups}};
 }
 
 namespace {
@@ -241,8 +258,9 @@ class ShadowsCommand : public Command {
     if (geom::Status s = resolve_shadow_auto(*mesh, args_, p, run, chosen); !s) return fail(s);
     vis::ViewSamples probe;
     probe.width = p.camera.width, probe.height = p.camera.height;
-    if (geom::Status s =
-            run.check_memory(vis::estimate_shadow_bytes(probe, p.samples.size(), mesh->num_triangles()), "shadows");
+    const int lut_res = p.options.method == vis::ShadowMethod::kLut ? p.options.lut_res : 0;
+    if (geom::Status s = run.check_memory(
+            vis::estimate_shadow_bytes(probe, p.samples.size(), mesh->num_triangles(), lut_res), "shadows");
         !s)
       return fail(s);
     vis::ViewSampleStats vst;
@@ -258,6 +276,7 @@ class ShadowsCommand : public Command {
     run.add_timing("lists", st.ms_lists);
     run.add_timing("regions", st.ms_regions);
     run.add_timing("shadows", st.ms_shadows);
+    if (st.lut_res > 0) run.add_timing("lut", st.ms_lut);
     if (!out_.empty()) {
       StageTimer t(run, "write");
       if (geom::Status s = write_shadow_output(out_, *map, *views); !s) return fail(s);

@@ -13,13 +13,16 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "geom/predicates.h"
 #include "geom/stopwatch.h"
 #include "geom/vec.h"
+#include "soft_shadows_internal.h"
 
 namespace vis {
 namespace {
@@ -58,10 +61,10 @@ struct PlaneFilter {
 
 struct Counters {
   uint64_t fragments = 0, early_outs = 0, sample_tests = 0, fallbacks = 0, region_texels = 0, empty = 0;
-  uint64_t umbra = 0, lit = 0;
+  uint64_t umbra = 0, lit = 0, lookups = 0;
   void add(const Counters& o) {
     fragments += o.fragments, early_outs += o.early_outs, sample_tests += o.sample_tests, fallbacks += o.fallbacks;
-    region_texels += o.region_texels, empty += o.empty, umbra += o.umbra, lit += o.lit;
+    region_texels += o.region_texels, empty += o.empty, umbra += o.umbra, lit += o.lit, lookups += o.lookups;
   }
 };
 
@@ -70,6 +73,22 @@ struct LightBall {
   Vec3d c;
   double r;
 };
+
+// The side of the plane of `f` (through f.base, f.a, f.b) every light sample
+// lies on strictly: 1 (orient3d > 0 for all), -1 (< 0 for all), 0 (the
+// plane may meet the ball: test each sample). The signed distance of the
+// ball's centre with the error bound of shadow_fragment's cone test.
+int ball_side(const PlaneFilter& f, const LightBall& ball) {
+  const Vec3d d = geom::sub(ball.c, f.base);
+  const double len = std::sqrt(f.cx * f.cx + f.cy * f.cy + f.cz * f.cz);
+  if (!(len > 0) || !std::isfinite(len)) return 0;
+  const double dn = std::fabs(d[0]) + std::fabs(d[1]) + std::fabs(d[2]);
+  const double dist = (d[0] * f.cx + d[1] * f.cy + d[2] * f.cz) / len;
+  const double err = 1e-10 * ((f.px + f.py + f.pz) * dn / len + dn + ball.r);
+  if (dist > ball.r + err) return 1;
+  if (dist < -(ball.r + err)) return -1;
+  return 0;
+}
 
 // The masks of one triangle: the samples strictly behind its plane (B) and
 // strictly in front (F), `words` words each.
@@ -86,9 +105,14 @@ struct SideMasks {
 // centre to each plane, with an error bound well above the rounding of the
 // normal and the dot product; all three inside by more than the radius: every
 // candidate is in the closed cone (umbra), one outside: none is (lit).
+//
+// With `lut` (the lut method), a fragment the ball test leaves open ANDs the
+// three looked-up edge-plane masks with the caster-plane side mask instead of
+// testing each sample (detail::lut_or_words); a plane the table cannot take
+// (zero normal) falls back to the exact samples.
 void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, SideMasks side,
                      std::span<const Vec3d> samples, const LightBall& ball, int words, uint64_t last_mask, bool culling,
-                     uint64_t* mask, Counters& k) {
+                     const ShadowLut* lut, const uint64_t* zeros, uint64_t* mask, Counters& k) {
   const int sp = geom::orient3d(a, b, c, p);
   if (culling && sp < 0) return;  // p and every caster sample behind the plane: same side
   PlaneFilter e[3];
@@ -116,6 +140,22 @@ void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d
     return;
   }
   if (ball_class == 1) ++k.umbra;
+  if (lut && ball_class == 0 && sp != 0) {
+    detail::LutRef r[3];
+    int found = 1;
+    const double sigma = -double(sp);
+    for (int j = 0; j < 3 && found == 1; ++j) {
+      found = detail::lut_find(*lut, {sigma * e[j].cx, sigma * e[j].cy, sigma * e[j].cz}, p, zeros, r[j]);
+      ++k.lookups;
+    }
+    if (found == 0) return;  // no light sample in front of one edge plane
+    if (found == 1) {
+      if (culling) detail::lut_or_words(mask, side.behind, 0, r, words, last_mask);
+      else if (sp > 0) detail::lut_or_words(mask, side.front, ~uint64_t(0), r, words, last_mask);
+      else detail::lut_or_words(mask, side.behind, ~uint64_t(0), r, words, last_mask);
+      return;
+    }
+  }
   for (int w = 0; w < words; ++w) {
     const uint64_t valid = w == words - 1 ? last_mask : ~uint64_t(0);
     uint64_t cand;
@@ -221,9 +261,10 @@ bool behind_receiver_plane(const Vec3d& a, const Vec3d& b, const Vec3d& c, const
   return se != 0 && ss == -se;
 }
 
-uint64_t estimate_shadow_bytes(const ViewSamples& views, size_t light_samples, size_t triangles) {
+uint64_t estimate_shadow_bytes(const ViewSamples& views, size_t light_samples, size_t triangles, int lut_res) {
   const uint64_t words = (light_samples + 63) / 64, pixels = uint64_t(views.width) * uint64_t(views.height);
-  return pixels * (words * 8 + 16 + 24 + 8) + uint64_t(triangles) * (words * 16 + 200) + light_samples * 24;
+  return pixels * (words * 8 + 16 + 24 + 8) + uint64_t(triangles) * (words * 16 + 200) + light_samples * 24 +
+         (lut_res > 0 ? estimate_lut_bytes(light_samples, lut_res) : 0);
 }
 
 std::vector<float> visible_fraction(const HiddenMap& map, const ViewSamples& views) {
@@ -244,6 +285,8 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
     if (!geom::is_finite(s)) return bad("a light sample is not finite");
   if (options.light_grid < 0 || options.light_grid > 16384)
     return bad("the light grid must be in [0, 16384] (0 = auto)");
+  if (options.method == ShadowMethod::kLut && (options.lut_res < 16 || options.lut_res > 512 || options.lut_res % 2))
+    return bad("the lookup table's resolution must be even, in [16, 512]");
   const size_t npix = size_t(views.width) * size_t(views.height);
   if (views.triangle.size() != npix || views.point.size() != npix) return bad("the view samples are inconsistent");
   const size_t nt = mesh.triangles.size(), nv = mesh.positions.size();
@@ -331,6 +374,7 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   }
 
   std::vector<uint64_t> side_store;  // filled below: [slot][2][words]
+  std::atomic<uint64_t> ball_sides{0};
   auto side_of = [&](uint32_t t) {
     const uint64_t* base = side_store.data() + size_t(slot[t]) * 2 * size_t(words);
     return SideMasks{base, base + words};
@@ -352,6 +396,12 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
         f.set(P(t, 0), P(t, 1), P(t, 2));
         uint64_t* behind = side_store.data() + size_t(slot[t]) * 2 * size_t(words);
         uint64_t* front = behind + words;
+        if (const int bs = ball_side(f, ball); bs != 0) {  // the plane misses the ball: one side for all
+          uint64_t* all = bs > 0 ? front : behind;
+          for (int w = 0; w < words; ++w) all[w] = w == words - 1 ? last_mask : ~uint64_t(0);
+          ball_sides.fetch_add(1, std::memory_order_relaxed);
+          continue;
+        }
         for (size_t i = 0; i < N; ++i) {
           const int s = f.sign(samples[i], fb);
           if (s < 0) behind[i / 64] |= uint64_t(1) << (i % 64);
@@ -464,8 +514,9 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
         PlaneFilter f;
         f.set(tri[0], tri[1], tri[2]);
         uint64_t fb = 0;
-        bool any = false;
-        for (size_t i = 0; i < N && !any; ++i) any = f.sign(samples[i], fb) < 0;
+        const int bs = ball_side(f, ball);
+        bool any = bs < 0;
+        for (size_t i = 0; i < N && !any && bs == 0; ++i) any = f.sign(samples[i], fb) < 0;
         if (!any) {
           why[t] = 2;
           continue;
@@ -542,6 +593,20 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   st.ms_regions = clock.ms();
   if (cancelled()) return geom::Status(geom::Error::kCancelled, "shadows cancelled");
 
+  // --- The lut method's table (§3.2); a point light has one sample: the exact test.
+  std::optional<ShadowLut> lut;
+  if (options.method == ShadowMethod::kLut && light.kind != ShadowLightKind::kPoint && any_work) {
+    clock = geom::Stopwatch();
+    auto built = build_shadow_lut(light, samples, options.lut_res);
+    if (!built) return built.status();
+    lut = std::move(*built);
+    st.lut_res = lut->res;
+    st.lut_bytes = lut->bytes();
+    st.ms_lut = clock.ms();
+    if (cancelled()) return geom::Status(geom::Error::kCancelled, "shadows cancelled");
+  }
+  const ShadowLut* lut_ptr = lut ? &*lut : nullptr;
+
   // --- Shadow pass: bands of grid rows in parallel; the near list as one more band.
   clock = geom::Stopwatch();
   for (size_t t = 0; t < nt; ++t)
@@ -564,6 +629,7 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   const int near_chunks = int((near_list.size() + kNearChunk - 1) / kNearChunk);
   std::vector<Counters> band_counts(size_t(bands) + size_t(near_chunks));
   const bool early_out = options.early_out;
+  const std::vector<uint64_t> zeros(size_t(words), 0);
   auto test_sample = [&](uint32_t pix, uint32_t t, Counters& k) {
     uint64_t* mk = map.bits.data() + size_t(pix) * size_t(words);
     if (early_out && mask_full(mk, words, last_mask)) {
@@ -573,7 +639,7 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
     if (views.triangle[pix] == t) return;  // the receiver's own triangle: rule (a)
     ++k.fragments;
     shadow_fragment(views.point[pix], P(t, 0), P(t, 1), P(t, 2), side_of(t), samples, ball, words, last_mask, culling,
-                    mk, k);
+                    lut_ptr, zeros.data(), mk, k);
   };
   tbb::parallel_for(0, bands + near_chunks, [&](int b) {
     if (cancelled()) return;
@@ -609,6 +675,8 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   st.exact_fallbacks = total.fallbacks;
   st.umbra_fragments = total.umbra;
   st.lit_fragments = total.lit;
+  st.lut_lookups = total.lookups;
+  st.side_ball_masks = ball_sides.load();
   for (uint64_t w : map.bits) st.hidden_bits += uint64_t(std::popcount(w));
   st.ms_shadows = clock.ms();
   if (stats_out) *stats_out = st;

@@ -109,6 +109,53 @@ TEST(ShadowsCli, RectLightPngAndCheckAgreesWithEmbree) {
   EXPECT_EQ(cj["stats"]["hidden_bits"], cj["ours_hidden"]);
 }
 
+// --method lut: the report names the table, and the image is within the
+// table's error of the exact method's (the same scene, camera and samples).
+TEST(ShadowsCli, LutMethodCloseToExact) {
+  TempDir d;
+  const std::vector<std::string> light = {"--light-sphere", "0.4", "0.3", "5", "0.8", "--samples", "256"};
+  std::vector<std::vector<float>> v;
+  for (const char* method : {"exact", "lut"}) {
+    const std::string out = d.file(std::string(method) + ".exr");
+    auto r = viscell(with(
+        with({"shadows", scene(d), "--res", "40", "32", "--method", method, "--lut-res", "64", "--out", out, "--json"},
+             kCamera),
+        light));
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["method"], method);
+    if (std::string(method) == "lut") {
+      EXPECT_EQ(j["lut_res"], 64);
+      EXPECT_EQ(j["stats"]["lut_res"], 64);
+      EXPECT_EQ(j["stats"]["lut_bytes"], 32 * 64 * 64 * 4 * 8);
+      EXPECT_GT(j["stats"]["lut_lookups"].get<uint64_t>(), 0u);
+      EXPECT_TRUE(j["timings_ms"].contains("lut"));
+    } else {
+      EXPECT_TRUE(j["lut_res"].is_null());
+      EXPECT_EQ(j["stats"]["lut_lookups"], 0);
+    }
+    auto img = vis::read_exr(out);
+    ASSERT_TRUE(img.is_ok()) << img.status().message();
+    v.push_back(img->channels[0].f);
+  }
+  ASSERT_EQ(v[0].size(), v[1].size());
+  double sum = 0, worst = 0;
+  size_t n = 0, penumbra = 0;
+  for (size_t i = 0; i < v[0].size(); ++i) {
+    ASSERT_EQ(std::isnan(v[0][i]), std::isnan(v[1][i]));
+    if (std::isnan(v[0][i])) continue;
+    const double e = std::fabs(double(v[0][i]) - double(v[1][i]));
+    sum += e, worst = std::max(worst, e), ++n;
+    penumbra += v[0][i] > 0 && v[0][i] < 1;
+  }
+  EXPECT_GT(penumbra, 20u);
+  EXPECT_LT(sum / double(n), 0.01);
+  EXPECT_LT(worst, 0.1);
+  auto bad = viscell(
+      with(with({"shadows", scene(d), "--res", "8", "8", "--method", "lut", "--lut-res", "33"}, kCamera), light));
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+}
+
 TEST(ShadowsCli, BadInput) {
   TempDir d;
   const std::string s = scene(d);
@@ -119,8 +166,8 @@ TEST(ShadowsCli, BadInput) {
   EXPECT_EQ(zero.exit_code, 1) << zero.describe();
   EXPECT_NE(zero.err.find("resolution"), std::string::npos) << zero.err;
   auto lut =
-      viscell(with({"shadows", s, "--res", "8", "8", "--light-point", "0", "0", "5", "--method", "lut"}, kCamera));
-  EXPECT_EQ(lut.exit_code, 1) << lut.describe();
+      viscell(with({"shadows", s, "--res", "8", "8", "--light-point", "0", "0", "5", "--method", "hough"}, kCamera));
+  EXPECT_EQ(lut.exit_code, 1) << lut.describe();  // not a shadow method
   auto radius = viscell(with({"shadows", s, "--res", "8", "8", "--light-sphere", "0", "0", "5", "0"}, kCamera));
   EXPECT_EQ(radius.exit_code, 1) << radius.describe();
   EXPECT_NE(radius.err.find("--light-sphere"), std::string::npos) << radius.err;

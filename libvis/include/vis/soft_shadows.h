@@ -1,8 +1,8 @@
 #pragma once
 /// Sample-based hard and soft shadows seen from a camera, on arbitrary
 /// receivers (thesis ch. 13: alias-free shadow-map lists, influence regions,
-/// volumetric lights). EXPERIMENTAL: the first slice of issue 20 (the exact
-/// method; no lookup table, bent normals or edge filter yet).
+/// volumetric lights). EXPERIMENTAL: issue 20 (the exact method and the
+/// lookup table `lut`; no bent normals or edge filter yet).
 ///
 /// Pipeline.
 ///  1. View samples (`compute_view_samples`): pixel (x, y) of a W × H camera
@@ -169,16 +169,87 @@ std::vector<geom::Vec3d> light_sample_points(const ShadowLight& light, std::span
 /// sphere, ellipsoid → themselves; nullopt for a point light.
 std::optional<geom::Light> light_region_shape(const ShadowLight& light);
 
-/// The only method of this slice (the thesis' lookup table is not built yet).
-enum class ShadowMethod { kExact };
-inline constexpr geom::EnumName<ShadowMethod> kShadowMethodNames[] = {{ShadowMethod::kExact, "exact"}};
+/// kExact: each light sample tested exactly against the three edge planes
+/// (the result defined above). kLut: the thesis' lookup table (§3.2, see
+/// ShadowLut below): per edge plane one looked-up bitmask of the samples in
+/// front of it, the three ANDed — APPROXIMATE: a light sample within
+/// ShadowLut::cell_error() (light-normalized units) of one of the three edge
+/// planes of a fragment can get the wrong bit; every other bit equals
+/// kExact's (rule (a), the plane of the caster, the culling, lists and
+/// regions stay exact). A point light (one sample) always runs kExact.
+enum class ShadowMethod { kExact, kLut };
+inline constexpr geom::EnumName<ShadowMethod> kShadowMethodNames[] = {{ShadowMethod::kExact, "exact"},
+                                                                      {ShadowMethod::kLut, "lut"}};
 inline geom::Result<ShadowMethod> parse_shadow_method(std::string_view name) {
   return geom::parse_enum(kShadowMethodNames, name, "shadow method");
 }
 inline const char* to_string(ShadowMethod m) { return geom::enum_name(kShadowMethodNames, m); }
 
+/// The lookup table of planes against the light samples (thesis ch. 13 §3.2:
+/// "LU takes a 3D plane as input and returns a bit pattern corresponding to
+/// the light samples behind the plane"; "a 3D texture, the plane described by
+/// two angles and a distance"; volumetric lights by "a virtual scaling").
+///
+/// Virtual scaling. The samples are mapped to s' = A·(s − c) with c the
+/// light's centre and A = M⁻¹, M's columns the light's semi-axes: sphere R·I;
+/// ellipsoid its three axis vectors; disc R·e1, R·e2, R·n̂; rect U/√2, V/√2
+/// and unit(U × V)·min(|U|, |V|)/√2 (a flat light: the third column only
+/// keeps M invertible). The samples then lie in the ball of radius
+/// ρ = max |s'_i| (1 for samples on the light, ≤ 1 on a rect). A world plane
+/// {x : n·(x − p) ≥ 0} becomes {s' : n̂'·s' ≥ δ} with n' = Mᵀn, n̂' = n'/|n'|,
+/// δ = n·(p − c)/|n'|.
+///
+/// Table. res = R (even, in [16, 512]): θ = the polar angle of n̂' in
+/// [0, π/2] (the upper hemisphere; a normal with n̂'z < 0 is looked up as
+/// (−n̂', −δ) and the mask complemented) in R/2 cells of π/R, φ = atan2(y, x)
+/// in R cells of 2π/R, δ in [−ρ, ρ] in R cells of 2ρ/R: R³/2 entries of
+/// ceil(N/64) words. Entry (iθ, iφ, iδ) holds {i : n̂c·s'_i ≥ δc}, n̂c, δc the
+/// cell's centre; a lookup takes the cell holding (θ, φ, δ) (nearest centre),
+/// δ > ρ: no sample, δ ≤ −ρ: every sample. Built per direction by sorting
+/// the projections (O(R²·N log N + R³·N/64)), in parallel, deterministic.
+///
+/// Error. |n̂' − n̂c| ≤ π/(2R) + π/R (θ then φ along the latitude), so a
+/// sample whose normalized distance |n̂'·s'_i − δ| exceeds
+/// cell_error() = ρ·(3π/2 + 1)/R (plus 1e-9·ρ for the rounding) gets the
+/// exact bit of that plane.
+struct ShadowLut {
+  int res = 0, words = 0;
+  size_t num_samples = 0;
+  geom::Vec3d center{0, 0, 0};
+  std::array<double, 9> to_unit{};  ///< A, row-major
+  std::array<double, 9> normal{};   ///< Mᵀ, row-major
+  double rho = 0;                   ///< max |s'_i|
+  std::vector<uint64_t> bits;       ///< ((iθ·R + iφ)·R + iδ)·words
+  double cell_error() const;
+  uint64_t bytes() const { return uint64_t(bits.size()) * 8; }
+};
+
+/// Bytes of the table for N samples at resolution R.
+uint64_t estimate_lut_bytes(size_t samples, int res);
+
+/// Builds the table (kInvalidArgument for a point light, R odd or outside
+/// [16, 512], no samples). The samples need not lie on the light: ρ adapts.
+geom::Result<ShadowLut> build_shadow_lut(const ShadowLight& light, std::span<const geom::Vec3d> samples, int res);
+
+/// The looked-up mask of the samples with n·(s − p) ≥ 0 (ceil(N/64) words
+/// into out; bits ≥ N zero). False (out untouched) when n is zero or not
+/// finite after the scaling.
+bool lut_plane_mask(const ShadowLut& lut, const geom::Vec3d& n, const geom::Vec3d& p, uint64_t* out);
+
+/// The normalized signed distance n̂'·s' − δ of a world point s to the plane
+/// n·(x − p) = 0 (what cell_error() bounds), double.
+double lut_plane_distance(const ShadowLut& lut, const geom::Vec3d& n, const geom::Vec3d& p, const geom::Vec3d& s);
+
+namespace detail {
+/// Forces (true) or forbids (false) the AVX2 fragment kernel of the lut
+/// method; false when AVX2 is asked for and missing. For tests and benches.
+bool use_avx2_shadow_lut(bool on);
+}  // namespace detail
+
 struct ShadowOptions {
   ShadowMethod method = ShadowMethod::kExact;
+  /// Table resolution R of kLut (ShadowLut), even, in [16, 512]. Default 128.
+  int lut_res = 128;
   /// Light grid texels along its longer side; 0 = auto: about one texel per
   /// projected view sample. In [0, 16384].
   int light_grid = 0;
@@ -219,11 +290,16 @@ struct ShadowStats {
   uint64_t sample_tests = 0;         ///< (light sample, view sample, triangle) tests
   uint64_t exact_fallbacks = 0;      ///< signs the double filter left to geom::orient3d
   uint64_t hidden_bits = 0;          ///< set bits of the result
-  double ms_regions = 0, ms_lists = 0, ms_shadows = 0;
+  uint64_t side_ball_masks = 0;      ///< caster planes that miss the light samples' ball: side masks without tests
+  int lut_res = 0;                   ///< kLut: the table's R (0: not used)
+  uint64_t lut_bytes = 0;            ///< kLut: the table's size
+  uint64_t lut_lookups = 0;          ///< kLut: edge-plane masks looked up
+  double ms_regions = 0, ms_lists = 0, ms_shadows = 0, ms_lut = 0;
 };
 
 /// Bytes compute_shadows allocates (masks, lists, per-triangle side masks).
-uint64_t estimate_shadow_bytes(const ViewSamples& views, size_t light_samples, size_t triangles);
+/// With `lut_res` > 0, the lut method's table too.
+uint64_t estimate_shadow_bytes(const ViewSamples& views, size_t light_samples, size_t triangles, int lut_res = 0);
 
 /// The hidden-samples masks per pixel (HiddenMap layout (H, W, ceil(N/64));
 /// see the header comment for the bits). Preconditions checked

@@ -319,18 +319,13 @@ class SimplifyCommand : public Command {
   }
 
   geom::Status write_mapping(Run& run, const geom::Mesh& input, const geom::SimplifyResult& r) {
-    // The simplifier worked on the per-vertex view; every copy of a position has the same image.
-    geom::Mesh storage;
-    const geom::Mesh& view = geom::per_vertex_view(input, storage);
-    std::map<geom::Vec3d, geom::Vec3d> image_of;
-    for (size_t v = 0; v < view.positions.size() && v < r.vertex_images.size(); ++v)
-      image_of.emplace(view.positions[v], r.vertex_images[v]);
     std::FILE* f = std::fopen(mapping_out_.c_str(), "w");
     if (!f) return geom::Status(geom::Error::kIo, "cannot write '" + mapping_out_ + "'");
     std::fprintf(f, "# viscell simplify: image of each input vertex on the simplified surface\n# mx my mz sx sy sz\n");
-    for (const geom::Vec3d& p : input.positions) {
-      auto it = image_of.find(p);
-      const geom::Vec3d s = it == image_of.end() ? p : it->second;
+    for (size_t v = 0; v < input.positions.size(); ++v) {
+      // Vertices no triangle uses keep their place.
+      const geom::Vec3d& p = input.positions[v];
+      const geom::Vec3d s = v < r.vertex_images.size() ? r.vertex_images[v] : p;
       std::fprintf(f, "%.17g %.17g %.17g %.17g %.17g %.17g\n", p[0], p[1], p[2], s[0], s[1], s[2]);
     }
     if (std::fclose(f) != 0) return geom::Status(geom::Error::kIo, "cannot write '" + mapping_out_ + "'");

@@ -116,6 +116,38 @@ TEST(CliSimplify, MappingFileAndEvaluate) {
   EXPECT_GT(jb["measured_error_deg"].get<double>(), 0.3);
 }
 
+TEST(CliSimplify, SeamedMeshKeepsItsIndicesAndItsMappingPerInputVertex) {
+  // spot has UV seams: vd slides along them, the output OBJ shares positions across them (closed
+  // by index, as the input), and the mapping has one pair per input vertex, within Θ.
+  testing_files::TempDir t;
+  ASSERT_TRUE(t.ok());
+  const std::string in = testing_paths::shared("cad/spot.obj");
+  CommandResult r;
+  // clang-format off
+  json j = run_json({in, "--out", t.file("s.obj"), "--halfspace", "0", "0", "-20", "0", "0", "-1",
+                     "--theta-deg", "0.5", "--ratio", "0.3", "--out-mapping", t.file("map.txt"),
+                     "--samples", "1000"}, r);
+  // clang-format on
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  json ji = json::parse(run_command({testing_paths::viscell(), "info", t.file("s.obj"), "--json"}).out);
+  EXPECT_TRUE(ji["closed"].get<bool>());
+  EXPECT_EQ(ji["components"].get<int>(), 1);
+  EXPECT_LE(ji["triangles"].get<size_t>(), 1757u);
+  std::ifstream f(t.file("map.txt"));
+  std::string line;
+  size_t lines = 0;
+  while (std::getline(f, line))
+    if (!line.empty() && line[0] != '#') ++lines;
+  EXPECT_EQ(lines, 2930u);
+  // clang-format off
+  json jm = run_json({"--evaluate", in, t.file("s.obj"), "--mapping", t.file("map.txt"),
+                      "--halfspace", "0", "0", "-20", "0", "0", "-1", "--theta-deg", "0.5"}, r);
+  // clang-format on
+  EXPECT_EQ(r.exit_code, 0) << r.describe();
+  EXPECT_LE(jm["measured_error_deg"].get<double>(), 0.5);
+  EXPECT_LT(jm["max_image_offset"].get<double>(), 1e-9);
+}
+
 TEST(CliSimplify, SameBitsAnyThreadCount) {
   testing_files::TempDir t;
   ASSERT_TRUE(t.ok());

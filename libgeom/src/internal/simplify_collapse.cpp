@@ -941,25 +941,54 @@ class Collapser {
     Mesh& m = r.mesh;
     m.materials = in_.materials;
     m.material_library = in_.material_library;
-    // One output vertex per set of corner attributes in use (per position when there are none).
-    std::vector<uint32_t> remap(attr_count_, UINT32_MAX), tri_remap(tris_.size(), UINT32_MAX);
-    for (uint32_t t = 0; t < tris_.size(); ++t) {
-      if (!tri_alive_[t]) continue;
-      Tri f = cattr_[t];
-      for (int k = 0; k < 3; ++k) {
-        uint32_t& v = f[size_t(k)];
-        if (remap[v] == UINT32_MAX) {
-          remap[v] = uint32_t(m.positions.size());
-          m.positions.push_back(pos_[tris_[t][size_t(k)]]);
-          if (!uvs_.empty()) m.uvs.push_back(uvs_[v]);
-          if (!normals_.empty()) m.normals.push_back(normals_[v]);
-          if (!colors_.empty()) m.colors.push_back(colors_[v]);
+    std::vector<uint32_t> tri_remap(tris_.size(), UINT32_MAX);
+    if (in_.has_corner_attributes()) {
+      // As the input: positions shared by index, the attributes it had per corner per corner
+      // again (a closed mesh stays closed by index), the others per vertex.
+      const bool cuv = !in_.corner_uvs.empty(), cn = !in_.corner_normals.empty();
+      std::vector<uint32_t> remap(pos_.size(), UINT32_MAX);
+      for (uint32_t t = 0; t < tris_.size(); ++t) {
+        if (!tri_alive_[t]) continue;
+        Tri f = tris_[t];
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t id = cattr_[t][size_t(k)];
+          uint32_t& v = f[size_t(k)];
+          if (remap[v] == UINT32_MAX) {
+            remap[v] = uint32_t(m.positions.size());
+            m.positions.push_back(pos_[v]);
+            if (!uvs_.empty() && !cuv) m.uvs.push_back(uvs_[id]);
+            if (!normals_.empty() && !cn) m.normals.push_back(normals_[id]);
+            if (!colors_.empty()) m.colors.push_back(colors_[id]);
+          }
+          v = remap[v];
+          if (cuv) m.corner_uvs.push_back(uvs_[id]);
+          if (cn) m.corner_normals.push_back(normals_[id]);
         }
-        v = remap[v];
+        tri_remap[t] = uint32_t(m.triangles.size());
+        m.triangles.push_back(f);
+        if (!in_.triangle_materials.empty()) m.triangle_materials.push_back(in_.triangle_materials[t]);
       }
-      tri_remap[t] = uint32_t(m.triangles.size());
-      m.triangles.push_back(f);
-      if (!in_.triangle_materials.empty()) m.triangle_materials.push_back(in_.triangle_materials[t]);
+    } else {
+      // One output vertex per set of attributes in use (per position when there are none).
+      std::vector<uint32_t> remap(attr_count_, UINT32_MAX);
+      for (uint32_t t = 0; t < tris_.size(); ++t) {
+        if (!tri_alive_[t]) continue;
+        Tri f = cattr_[t];
+        for (int k = 0; k < 3; ++k) {
+          uint32_t& v = f[size_t(k)];
+          if (remap[v] == UINT32_MAX) {
+            remap[v] = uint32_t(m.positions.size());
+            m.positions.push_back(pos_[tris_[t][size_t(k)]]);
+            if (!uvs_.empty()) m.uvs.push_back(uvs_[v]);
+            if (!normals_.empty()) m.normals.push_back(normals_[v]);
+            if (!colors_.empty()) m.colors.push_back(colors_[v]);
+          }
+          v = remap[v];
+        }
+        tri_remap[t] = uint32_t(m.triangles.size());
+        m.triangles.push_back(f);
+        if (!in_.triangle_materials.empty()) m.triangle_materials.push_back(in_.triangle_materials[t]);
+      }
     }
     st_.output_triangles = m.triangles.size();
     if (o_.cell) {

@@ -307,29 +307,29 @@ TEST(Simplify, SeamsAndMaterialBordersSlideButStayBorders) {
         for (uint32_t t = 0; t < out.num_triangles(); ++t) {
           const geom::Tri& f = out.triangles[t];
           const double cx = (out.positions[f[0]][0] + out.positions[f[1]][0] + out.positions[f[2]][0]) / 3;
-          for (uint32_t v : f) {
-            const Vec3d& p = out.positions[v];
+          for (int k = 0; k < 3; ++k) {
+            const Vec3d& p = out.positions[f[size_t(k)]];
             EXPECT_TRUE(cx < 0.5 ? p[0] <= 0.5 : p[0] >= 0.5) << "triangle " << t << " crosses the border";
             if (p[0] == 0.5)
               EXPECT_NE(std::find(m.positions.begin(), m.positions.end(), p), m.positions.end())
                   << "a border vertex moved";
             if (uv_seam) {
-              // Each side keeps its own chart: on the border exactly the input's UVs, elsewhere
-              // interpolated on that side (near (x, y) + the side's offset).
-              ASSERT_EQ(out.uvs.size(), out.positions.size());
+              // Per corner as in the input. Each side keeps its own chart: on the border exactly the
+              // input's UVs, elsewhere interpolated on that side (near (x, y) + the side's offset).
+              ASSERT_EQ(out.corner_uvs.size(), 3 * out.num_triangles());
+              const geom::Vec2d& uv = out.corner_uvs[3 * t + size_t(k)];
               const double tol = p[0] == 0.5 ? 0 : 0.25;
-              EXPECT_NEAR(out.uvs[v][0], p[0] + (cx < 0.5 ? 0 : 10), tol);
-              EXPECT_NEAR(out.uvs[v][1], p[1], tol);
+              EXPECT_NEAR(uv[0], p[0] + (cx < 0.5 ? 0 : 10), tol);
+              EXPECT_NEAR(uv[1], p[1], tol);
             } else {
               EXPECT_EQ(out.triangle_materials[t], cx < 0.5 ? 0 : 1);
             }
           }
         }
-        // Closed: every edge (by position) has two triangles.
-        std::map<std::pair<Vec3d, Vec3d>, int> edges;
+        // Closed by index (positions stay shared across the seam): every edge has two triangles.
+        std::map<std::pair<uint32_t, uint32_t>, int> edges;
         for (const auto& f : out.triangles)
-          for (int k = 0; k < 3; ++k)
-            ++edges[std::minmax(out.positions[f[size_t(k)]], out.positions[f[size_t((k + 1) % 3)]])];
+          for (int k = 0; k < 3; ++k) ++edges[std::minmax(f[size_t(k)], f[size_t((k + 1) % 3)])];
         for (const auto& [e, c] : edges) ASSERT_EQ(c, 2);
       }
 }

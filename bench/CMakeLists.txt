@@ -62,3 +62,10 @@ target_compile_definitions(mesh_read_bench PRIVATE VISCELL_SHARED_DATA="${PROJEC
 # against theta and the size of a generated city, measured independently.
 add_executable(billboard_cloud_bench billboard_cloud_bench.cpp)
 target_link_libraries(billboard_cloud_bench PRIVATE viscell_check geom TBB::tbb viscell_flags)
+
+# Soft shadows seen from a camera (issue 20): ours (exact, lut at several table
+# sizes) against Embree shadow rays on the same view and light samples, in one
+# run; the error-against-time table of docs/ACCURACY.md and docs/BENCHMARKS.md.
+add_executable(shadows_bench shadows_bench.cpp)
+target_link_libraries(shadows_bench PRIVATE vis viscell_check geom TBB::tbb viscell_flags)
+target_compile_definitions(shadows_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -19,7 +19,7 @@ struct ShadowArgs {
   int samples = 256;
   std::string pattern = "auto";
   std::string method = "exact";
-  int lut_res = 128;
+  int lut_res = 64;
   std::string light_grid = "auto";
   std::string bound = "exact";
   std::string backface_culling = "auto";

@@ -50,6 +50,12 @@
 ///     sample is compared with the three edge planes (double, with an error
 ///     bound far above the rounding): a cone that holds the ball hides every
 ///     candidate at once (umbra), one that misses it none (§3.3.2).
+///     With ShadowMethod::kLut the remaining candidates are not tested one by
+///     one: the three edge planes' masks are looked up in a ShadowLut and
+///     ANDed with the (exact) caster-plane side mask — approximate, see
+///     ShadowMethod. The caster-plane side masks (and the culling test) skip
+///     the per-sample tests when the plane misses the ball of the light
+///     samples (both methods; exact).
 ///
 /// The result (the bit of light sample i at pixel j): hidden iff
 ///  (a) s_i lies strictly behind the plane of p_j's hit triangle, on the side
@@ -63,7 +69,9 @@
 ///      differ from the unculled answer only where p lies within rounding of
 ///      the surface, at a shared edge).
 /// Every step except the view samples' depth is decided exactly on the double
-/// points; the regions, lists, culling and early-out never change a bit.
+/// points; the regions, lists, culling and early-out never change a bit of
+/// kExact (with kLut the set of fragments decides which approximate bits can
+/// appear: a coarser region bound can add a few).
 /// Pixels whose ray hits nothing have an all-zero mask and V = NaN.
 ///
 /// Threads (TBB): view samples in bands of rows, regions per triangle, the
@@ -248,8 +256,11 @@ bool use_avx2_shadow_lut(bool on);
 
 struct ShadowOptions {
   ShadowMethod method = ShadowMethod::kExact;
-  /// Table resolution R of kLut (ShadowLut), even, in [16, 512]. Default 128.
-  int lut_res = 128;
+  /// Table resolution R of kLut (ShadowLut), even, in [16, 512]. Default 64:
+  /// the knee of the measured error-against-time curve (docs/ACCURACY.md:
+  /// mean |ΔV| about 1e-3 against Embree, half that at 128 for 2–4× the
+  /// table's build time at 1024 samples).
+  int lut_res = 64;
   /// Light grid texels along its longer side; 0 = auto: about one texel per
   /// projected view sample. In [0, 16384].
   int light_grid = 0;

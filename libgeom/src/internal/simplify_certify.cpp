@@ -211,9 +211,27 @@ double PieceCertifier::subdivided(const Vec3d p[3], const Vec3d q[3], const Vec3
 
 double PieceCertifier::corner_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, const Vec3d* point,
                                     SimplifyStats& st, bool* invalid) const {
-  const Vec3d np = newell_normal(p);
   // 1. Distance: |image − point| ≤ r everywhere on the piece (convexity), seen from ≥ d.
   const double r = max_displacement(p, q);
+  if (theta_ > 0) {
+    // First the distance between bounding boxes, a lower bound of d that costs nothing: most pieces
+    // are proven by it (the decision is the same; only the bound reported is looser, so not
+    // without Θ, where the bound is the answer).
+    Vec3d lo = p[0], hi = p[0];
+    for (const Vec3d& x : p)
+      for (int k = 0; k < 3; ++k)
+        lo[size_t(k)] = std::min(lo[size_t(k)], x[size_t(k)]), hi[size_t(k)] = std::max(hi[size_t(k)], x[size_t(k)]);
+    const Vec3d& clo = point ? *point : cell_lo_;
+    const Vec3d& chi = point ? *point : cell_hi_;
+    double g2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double g = std::max({0.0, clo[size_t(k)] - hi[size_t(k)], lo[size_t(k)] - chi[size_t(k)]});
+      g2 += g * g;
+    }
+    const double d_box = std::sqrt(g2) * kDistanceShrink;
+    if (r < d_box && std::asin(r / d_box) <= theta_) return ++st.pieces_distance, std::asin(r / d_box);
+  }
+  const Vec3d np = newell_normal(p);
   double d = kInf;
   if (point) {
     d = point_polygon_distance(*point, p, np);

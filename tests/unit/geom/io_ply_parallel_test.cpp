@@ -5,11 +5,14 @@
 // record reader, whose error messages stay those of the file.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "geom/file_util.h"
+#include "geom/io.h"
 #include "internal/formats.h"
 #include "test_paths.h"
 
@@ -111,6 +114,50 @@ TEST(PlyParallelAscii, BodiesItRefusesKeepTheRecordReadersMessages) {
   auto integral = geom::detail::parse_ply(head + "0 0 0\n1 0 0\n0 1 0\n3.0 0 1 2\n", "x.ply", w);
   ASSERT_TRUE(integral.is_ok()) << integral.status().message();
   EXPECT_EQ(integral->triangles.size(), 1u);
+}
+
+// Binary bodies: vertices and all-triangle face elements are decoded on threads. The same mesh
+// written binary and ascii (our writer, doubles round-trip in both) reads back the same through
+// the two readers; among several bad records the first is the one reported.
+TEST(PlyParallelBinary, EqualsTheAsciiReaderAndReportsTheFirstBadRecord) {
+  auto mesh = geom::read_mesh(testing_paths::shared("scans/bunny-closed.off"));
+  ASSERT_TRUE(mesh.is_ok());
+  geom::WriteOptions bin, txt;
+  txt.binary = false;
+  auto b = geom::detail::encode_ply(*mesh, bin), t = geom::detail::encode_ply(*mesh, txt);
+  ASSERT_TRUE(b.is_ok() && t.is_ok());
+  std::vector<geom::Warning> w;
+  auto fb = geom::detail::parse_ply(b->bytes, "b.ply", w), ft = geom::detail::parse_ply(t->bytes, "t.ply", w, 0);
+  ASSERT_TRUE(fb.is_ok() && ft.is_ok());
+  EXPECT_EQ(fb->positions, ft->positions);
+  EXPECT_EQ(fb->triangles, ft->triangles);
+  EXPECT_EQ(fb->positions, mesh->positions);
+  EXPECT_EQ(fb->triangles, mesh->triangles);
+  // Our binary layout: 3 doubles per vertex, then per face a uchar 3 and 3 int32.
+  const size_t body = b->bytes.find("end_header\n") + 11, nv = mesh->positions.size();
+  auto with = [&](auto&& edit) {
+    std::string x = b->bytes;
+    edit(x);
+    std::vector<geom::Warning> w2;
+    return geom::detail::parse_ply(x, "x.ply", w2);
+  };
+  auto bad_faces = with([&](std::string& x) {
+    for (size_t f : {40000u, 30000u, 60000u}) {
+      const int32_t big = int32_t(nv + f);
+      std::memcpy(&x[body + 24 * nv + 13 * f + 1 + 4], &big, 4);
+    }
+  });
+  ASSERT_FALSE(bad_faces.is_ok());
+  EXPECT_NE(bad_faces.status().message().find("face 30000 uses vertex " + std::to_string(nv + 30000)),
+            std::string::npos)
+      << bad_faces.status().message();
+  auto bad_vertices = with([&](std::string& x) {
+    const double nan = std::nan("");
+    for (size_t v : {25000u, 20000u, 30000u}) std::memcpy(&x[body + 24 * v + 8], &nan, 8);
+  });
+  ASSERT_FALSE(bad_vertices.is_ok());
+  EXPECT_NE(bad_vertices.status().message().find("vertex 20000 has a non-finite coordinate"), std::string::npos)
+      << bad_vertices.status().message();
 }
 
 }  // namespace

@@ -242,10 +242,20 @@ class SimplifyCommand : public Command {
                                         " triangles: the simplification function reached half of --max-memory (" +
                                         std::to_string(st.mapping_bytes >> 20) +
                                         " MiB); the output is proven, but not as far as theta allows");
-    if (o.target_triangles && !st.reached_target && opts_.method != geom::SimplifyMethod::kVd)
+    if (o.target_triangles && !st.reached_target && !st.stopped_by_memory) {
+      // Say what stopped it: the bound (vd), or the collapses the rules allow.
+      const std::string why =
+          opts_.method == geom::SimplifyMethod::kVd
+              ? "no further collapse is proven within theta: " + std::to_string(st.refused_error) +
+                    " refused by the bound, " + std::to_string(st.refused_undecided) + " undecided, " +
+                    std::to_string(st.refused_fold) + " folding the star's projection, " +
+                    std::to_string(st.refused_topology) + " by topology"
+              : "no collapse left that keeps the mesh manifold and unfolded (boundaries, non-manifold edges and seam "
+                "junctions stay)";
       run.warn("target_not_reached", in + ": stopped at " + std::to_string(st.output_triangles) +
-                                         " triangles, above the target " + std::to_string(o.target_triangles) +
-                                         " (no collapse left that keeps the mesh manifold)");
+                                         " triangles, above the target " + std::to_string(o.target_triangles) + " (" +
+                                         why + ")");
+    }
     if (samples_ > 0 && !cell_.empty()) {
       StageTimer t(run, "evaluate");
       geom::Stopwatch ec;

@@ -148,6 +148,25 @@ TEST(CliSimplify, SeamedMeshKeepsItsIndicesAndItsMappingPerInputVertex) {
   EXPECT_LT(jm["max_image_offset"].get<double>(), 1e-9);
 }
 
+TEST(CliSimplify, SaysWhenTheBoundStopsItAboveTheTarget) {
+  // gears cannot reach 100 triangles within 0.1 deg of a half-space: the output is proven, and the
+  // report says why it stopped (with the refusal counts), not silently.
+  testing_files::TempDir t;
+  ASSERT_TRUE(t.ok());
+  CommandResult r;
+  json j = run_json({testing_paths::shared("cad/gears.stl"), "--out", t.file("g.stl"), "--halfspace", "0", "0", "-20",
+                     "0", "0", "-1", "--theta-deg", "0.1", "--target-triangles", "100", "--samples", "500"},
+                    r);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  EXPECT_FALSE(j["assets"][0]["reached_target"].get<bool>());
+  EXPECT_GT(j["assets"][0]["triangles_out"].get<size_t>(), 100u);
+  bool warned = false;
+  for (const auto& w : j["warnings"])
+    warned |= w["code"] == "target_not_reached" &&
+              w["message"].get<std::string>().find("refused by the bound") != std::string::npos;
+  EXPECT_TRUE(warned) << j["warnings"].dump();
+}
+
 TEST(CliSimplify, SameBitsAnyThreadCount) {
   testing_files::TempDir t;
   ASSERT_TRUE(t.ok());

@@ -13,6 +13,7 @@
 #include "geom/vec.h"
 #include "mesh_input.h"
 #include "vis/image_io.h"
+#include "vis/occlusion_textures.h"
 
 namespace cli {
 
@@ -32,8 +33,15 @@ void add_shadow_options(CLI::App& app, ShadowArgs& a) {
   app.add_option("--method", a.method,
                  "exact (each light sample tested exactly against each triangle: the default) | lut (the thesis' "
                  "lookup table of planes, faster, APPROXIMATE: a light sample within one table cell of an edge plane "
-                 "can get the wrong bit; see --lut-res and docs/ACCURACY.md)")
-      ->check(CLI::IsMember(geom::enum_names(vis::kShadowMethodNames)))
+                 "can get the wrong bit; see --lut-res and docs/ACCURACY.md) | occlusion-textures (`viscell shadows` "
+                 "only, rect lights: the thesis ch. 11 plausible soft shadows, K orthographic slices along the light "
+                 "normal, box-filtered by summed-area tables, fused by prod(1 - o_k); APPROXIMATE, see --slices, "
+                 "--tex-res, --filter and docs/ACCURACY.md)")
+      ->check(CLI::IsMember([] {
+        auto m = geom::enum_names(vis::kShadowMethodNames);
+        m.push_back("occlusion-textures");
+        return m;
+      }()))
       ->capture_default_str();
   app.add_option("--lut-res", a.lut_res,
                  "lut: table resolution R (R/2 x R angle cells x R distance cells, even, in [16, 512]; memory "
@@ -221,17 +229,20 @@ nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::Shado
 
 namespace {
 
-geom::Status write_shadow_output(const std::string& path, const vis::HiddenMap& map, const vis::ViewSamples& views) {
-  std::vector<float> v = vis::visible_fraction(map, views);
+geom::Status write_v_image(const std::string& path, int width, int height, std::vector<float> v) {
   if (geom::lower_extension(path) == "png") {
     vis::PngImage img;
-    img.width = map.width, img.height = map.height, img.channels = 1, img.pixels = std::move(v);
+    img.width = width, img.height = height, img.channels = 1, img.pixels = std::move(v);
     return vis::write_png(path, img);
   }
   vis::Image img;
-  img.width = map.width, img.height = map.height;
+  img.width = width, img.height = height;
   img.add_channel("V", vis::PixelType::kFloat).f = std::move(v);
   return vis::write_exr(path, img);
+}
+
+geom::Status write_shadow_output(const std::string& path, const vis::HiddenMap& map, const vis::ViewSamples& views) {
+  return write_v_image(path, map.width, map.height, vis::visible_fraction(map, views));
 }
 
 class ShadowsCommand : public Command {
@@ -241,6 +252,17 @@ class ShadowsCommand : public Command {
   void add_options(CLI::App& app) override {
     add_shadow_options(app, args_);
     app.add_option("--out", out_, "the fraction of visible light samples: .exr (FLOAT V, NaN: no hit) or .png (grey)");
+    app.add_option("--slices", slices_,
+                   "occlusion-textures: slices K in [1, 64] of the scene's depth range along the light normal")
+        ->capture_default_str();
+    app.add_option("--tex-res", tex_res_,
+                   "occlusion-textures: occlusion texture resolution R (R x R per slice) in [16, 4096]")
+        ->capture_default_str();
+    app.add_option("--filter", filter_,
+                   "occlusion-textures: box filter; sat (summed-area tables, exact) only for now (mipmap and "
+                   "nbuffers: issue 21)")
+        ->check(CLI::IsMember({"sat"}))
+        ->capture_default_str();
   }
   int execute(Run& run) override {
     if (!out_.empty()) {
@@ -250,6 +272,7 @@ class ShadowsCommand : public Command {
       if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
         return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
     }
+    if (args_.method == "occlusion-textures") return execute_occlusion_textures(run);
     ShadowProblem p;
     nlohmann::json chosen = nlohmann::json::object();
     if (geom::Status s = resolve_shadow_args(args_, run.common().seed, p, chosen); !s) return fail(s);
@@ -298,8 +321,94 @@ class ShadowsCommand : public Command {
   }
 
  private:
+  // --method occlusion-textures (vis/occlusion_textures.h): same camera, light and outputs; V from the
+  // occlusion textures instead of light samples (--samples / --pattern are not used).
+  int execute_occlusion_textures(Run& run) {
+    if (args_.light.rect.empty())
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               "--method occlusion-textures needs --light-rect (the only light it supports so far)"));
+    if (slices_ < 1 || slices_ > 64)
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               "--slices: " + std::to_string(slices_) + " is not an integer in [1, 64]"));
+    if (tex_res_ < 16 || tex_res_ > 4096)
+      return fail(geom::Status(geom::Error::kInvalidArgument,
+                               "--tex-res: " + std::to_string(tex_res_) + " is not an integer in [16, 4096]"));
+    ShadowArgs a = args_;
+    a.method = "exact";  // the camera, light and options of the exact method; its samples are not used
+    a.samples = 1;
+    a.pattern = "grid";
+    ShadowProblem p;
+    nlohmann::json chosen = nlohmann::json::object();
+    if (geom::Status s = resolve_shadow_args(a, run.common().seed, p, chosen); !s) return fail(s);
+    if (geom::Status s =
+            run.check_memory(vis::estimate_occlusion_texture_bytes(slices_, tex_res_), "occlusion textures");
+        !s)
+      return fail(s);
+    auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
+    if (!mesh) return fail(mesh.status());
+    vis::ViewSampleStats vst;
+    auto views = [&] {
+      StageTimer t(run, "view_samples");
+      return vis::compute_view_samples(*mesh, p.camera, run.progress_sink(), &vst);
+    }();
+    if (!views) return fail(views.status());
+    vis::OcclusionTextureOptions o;
+    o.slices = slices_, o.tex_res = tex_res_, o.progress = run.progress_sink();
+    vis::OcclusionTextureStats st;
+    auto v = vis::occlusion_texture_visibility(*mesh, *views, p.light, o, &st);
+    if (!v) return fail(v.status());
+    run.add_timing("slices", st.ms_slices);
+    run.add_timing("sat", st.ms_sat);
+    run.add_timing("shade", st.ms_shade);
+    double sum = 0;
+    for (float x : *v)
+      if (!std::isnan(x)) sum += 1 - x;
+    if (!out_.empty()) {
+      StageTimer t(run, "write");
+      if (geom::Status s = write_v_image(out_, p.camera.width, p.camera.height, std::move(*v)); !s) return fail(s);
+      run.add_output(out_, geom::lower_extension(out_));
+    }
+    auto& r = run.report();
+    auto vj = [](const geom::Vec3d& x) { return nlohmann::json::array({x[0], x[1], x[2]}); };
+    r["camera"] = {{"eye", vj(p.camera.eye)},
+                   {"target", vj(p.camera.target)},
+                   {"up", vj(p.camera.up)},
+                   {"fov_deg", p.camera.fov_deg},
+                   {"fov_rad", geom::deg_to_rad(p.camera.fov_deg)},
+                   {"res", {p.camera.width, p.camera.height}}};
+    r["light"] = {{"kind", vis::to_string(p.light.kind)}, {"center", vj(vis::light_center(p.light))}};
+    r["method"] = "occlusion-textures";
+    r["occlusion_textures"] = {{"slices", st.slices},
+                               {"tex_res", st.tex_res},
+                               {"filter", filter_},
+                               {"fusion", "probabilistic"},
+                               {"projection", "orthographic"},
+                               {"depth_range", {st.depth_min, st.depth_max}},
+                               {"texel", {st.texel_a, st.texel_b}},
+                               {"clipped_polygons", st.clipped_polygons},
+                               {"covered_texels", st.covered_texels},
+                               {"lookups", st.lookups},
+                               {"bytes", st.bytes}};
+    r["stats"] = {{"view",
+                   {{"triangles", vst.triangles},
+                    {"culled_degenerate", vst.culled_degenerate},
+                    {"culled_outside", vst.culled_outside},
+                    {"crossing_eye_plane", vst.crossing_eye_plane},
+                    {"pixel_tests", vst.pixel_tests},
+                    {"hits", vst.hits}}},
+                  {"view_samples", vst.hits}};
+    r["hidden_fraction"] = vst.hits > 0 ? nlohmann::json(sum / double(vst.hits)) : nlohmann::json(nullptr);
+    if (!run.common().json && !run.common().quiet)
+      std::printf("%d x %d pixels (%llu hit), %d slices of %d^2: %.4f mean occlusion\n", p.camera.width,
+                  p.camera.height, (unsigned long long)vst.hits, st.slices, st.tex_res,
+                  vst.hits > 0 ? sum / double(vst.hits) : 0.0);
+    return kExitOk;
+  }
+
   ShadowArgs args_;
   std::string out_;
+  int slices_ = 16, tex_res_ = 256;
+  std::string filter_ = "sat";
 };
 
 }  // namespace

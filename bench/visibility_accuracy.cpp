@@ -35,33 +35,16 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.h"
 #include "visibility_scenes.h"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-bool parse_int_list(const std::string& s, int lo, int hi, std::vector<int>& out) {
-  out.clear();
-  size_t start = 0;
-  while (start <= s.size()) {
-    const size_t comma = s.find(',', start);
-    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    char* end = nullptr;
-    const long v = std::strtol(item.c_str(), &end, 10);
-    if (item.empty() || *end != '\0' || v < lo || v > hi) return false;
-    out.push_back(static_cast<int>(v));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return !out.empty();
-}
+using bench::parse_int_list;
 
-double median(std::vector<double> t) {
-  std::sort(t.begin(), t.end());
-  const size_t n = t.size();
-  return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
-}
+using bench::median;
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.h"
 #include "check/embree_reference.h"
 #include "visibility_scenes.h"
 
@@ -56,21 +57,7 @@ Timing summarize(std::vector<double> t) {
   return {n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]), t.front(), t.back()};
 }
 
-bool parse_int_list(const std::string& s, std::vector<int>& out) {
-  out.clear();
-  size_t start = 0;
-  while (start <= s.size()) {
-    const size_t comma = s.find(',', start);
-    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    char* end = nullptr;
-    const long v = std::strtol(item.c_str(), &end, 10);
-    if (item.empty() || *end != '\0' || v < 1 || v > (1 << 20)) return false;
-    out.push_back(static_cast<int>(v));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return !out.empty();
-}
+bool parse_int_list(const std::string& s, std::vector<int>& out) { return bench::parse_int_list(s, 1, 1 << 20, out); }
 
 struct Variant {
   std::string name;

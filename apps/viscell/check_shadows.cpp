@@ -31,18 +31,11 @@ class ShadowsCheckCommand : public Command {
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     if (geom::Status s = resolve_shadow_auto(*mesh, args_, p, run, chosen); !s) return fail(s);
-    vis::ViewSamples probe;
-    probe.width = p.camera.width, probe.height = p.camera.height;
-    const uint64_t est =
-        vis::estimate_shadow_bytes(probe, p.samples.size(), mesh->num_triangles(),
-                                   p.options.method == vis::ShadowMethod::kLut ? p.options.lut_res : 0) +
-        check::estimate_shadow_check_bytes(p.camera.width, p.camera.height, p.samples.size(), mesh->num_triangles());
-    if (geom::Status s = run.check_memory(est, "check shadows"); !s) return fail(s);
     vis::ViewSampleStats vst;
-    auto views = [&] {
-      StageTimer t(run, "view_samples");
-      return vis::compute_view_samples(*mesh, p.camera, run.progress_sink(), &vst);
-    }();
+    auto views = shadow_view_samples(
+        run, *mesh, p,
+        check::estimate_shadow_check_bytes(p.camera.width, p.camera.height, p.samples.size(), mesh->num_triangles()),
+        "check shadows", &vst);
     if (!views) return fail(views.status());
     vis::ShadowStats st;
     auto ours = vis::compute_shadows(*mesh, *views, p.light, p.samples, p.options, &st);

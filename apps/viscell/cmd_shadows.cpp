@@ -137,10 +137,8 @@ bool in_box(const geom::Box3& b, const geom::Vec3d& p, double pad) {
 geom::Status resolve_shadow_auto(const geom::Mesh& mesh, const ShadowArgs& a, ShadowProblem& p, Run& run,
                                  nlohmann::json& auto_report) {
   const geom::MeshDiagnostics d = geom::diagnose(mesh);
-  const std::string unsafe = culling_unsafe_reason(d);
-  if (a.backface_culling == "on" && !unsafe.empty())
-    return geom::Status(geom::Error::kInvalidArgument,
-                        "--backface-culling on would give wrong bits: " + unsafe + " (use auto or off)");
+  std::string unsafe;
+  VISCELL_RETURN_IF_ERROR(refuse_unsafe_culling(a.backface_culling, d, unsafe));
   std::string inside;
   if (!mesh.positions.empty()) {
     const double pad = 1e-9 * (geom::dist(d.bbox.min, d.bbox.max) + 1);
@@ -162,6 +160,17 @@ geom::Status resolve_shadow_auto(const geom::Mesh& mesh, const ShadowArgs& a, Sh
                inside + ": if it lies inside a solid, culling changes bits (auto would not cull here)");
   }
   return geom::Status::ok();
+}
+
+geom::Result<vis::ViewSamples> shadow_view_samples(Run& run, const geom::Mesh& mesh, const ShadowProblem& p,
+                                                   uint64_t extra_bytes, const char* what, vis::ViewSampleStats* vst) {
+  vis::ViewSamples probe;
+  probe.width = p.camera.width, probe.height = p.camera.height;
+  const int lut_res = p.options.method == vis::ShadowMethod::kLut ? p.options.lut_res : 0;
+  VISCELL_RETURN_IF_ERROR(run.check_memory(
+      vis::estimate_shadow_bytes(probe, p.samples.size(), mesh.num_triangles(), lut_res) + extra_bytes, what));
+  StageTimer t(run, "view_samples");
+  return vis::compute_view_samples(mesh, p.camera, run.progress_sink(), vst);
 }
 
 void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r) {
@@ -279,18 +288,8 @@ class ShadowsCommand : public Command {
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     if (geom::Status s = resolve_shadow_auto(*mesh, args_, p, run, chosen); !s) return fail(s);
-    vis::ViewSamples probe;
-    probe.width = p.camera.width, probe.height = p.camera.height;
-    const int lut_res = p.options.method == vis::ShadowMethod::kLut ? p.options.lut_res : 0;
-    if (geom::Status s = run.check_memory(
-            vis::estimate_shadow_bytes(probe, p.samples.size(), mesh->num_triangles(), lut_res), "shadows");
-        !s)
-      return fail(s);
     vis::ViewSampleStats vst;
-    auto views = [&] {
-      StageTimer t(run, "view_samples");
-      return vis::compute_view_samples(*mesh, p.camera, run.progress_sink(), &vst);
-    }();
+    auto views = shadow_view_samples(run, *mesh, p, 0, "shadows", &vst);
     if (!views) return fail(views.status());
     vis::ShadowStats st;
     p.options.progress = run.progress_sink();

@@ -45,6 +45,10 @@ geom::Status resolve_shadow_auto(const geom::Mesh& mesh, const ShadowArgs& a, Sh
                                  nlohmann::json& auto_report);
 /// The problem for the report: camera, light, light samples (N <= 4096).
 void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r);
+/// The memory check (the shadow pass's estimate plus `extra_bytes`, under `what`) and the view
+/// samples (stage "view_samples"), as `shadows` and `check shadows` both start.
+geom::Result<vis::ViewSamples> shadow_view_samples(Run& run, const geom::Mesh& mesh, const ShadowProblem& p,
+                                                   uint64_t extra_bytes, const char* what, vis::ViewSampleStats* vst);
 nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::ShadowStats& s);
 
 }  // namespace cli

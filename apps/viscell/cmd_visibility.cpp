@@ -210,6 +210,14 @@ geom::Status resolve_visibility_args(const VisibilityArgs& a, uint64_t seed, Vis
   return geom::Status::ok();
 }
 
+geom::Status refuse_unsafe_culling(const std::string& choice, const geom::MeshDiagnostics& d, std::string& unsafe) {
+  unsafe = culling_unsafe_reason(d);
+  if (choice == "on" && !unsafe.empty())
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--backface-culling on would give wrong bits: " + unsafe + " (use auto or off)");
+  return geom::Status::ok();
+}
+
 std::string culling_unsafe_reason(const geom::MeshDiagnostics& d) {
   if (d.triangles == 0) return "no casters";
   if (!d.closed)
@@ -250,10 +258,8 @@ bool boxes_meet(const geom::Box3& a, const geom::Box3& b) {
 geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArgs& a, VisibilityProblem& p, Run& run,
                                      nlohmann::json& auto_report) {
   const geom::MeshDiagnostics d = geom::diagnose(mesh);
-  const std::string unsafe = culling_unsafe_reason(d);
-  if (a.backface_culling == "on" && !unsafe.empty())
-    return geom::Status(geom::Error::kInvalidArgument,
-                        "--backface-culling on would give wrong bits: " + unsafe + " (use auto or off)");
+  std::string unsafe;
+  VISCELL_RETURN_IF_ERROR(refuse_unsafe_culling(a.backface_culling, d, unsafe));
   // A pair end inside or on the casters' solid could lose its only blocker to culling.
   // The samples' (u, v) range (a pattern file or decorrelation may leave [0, 1]), the texels' heights.
   const vis::PairPoints points = p.pair_points();

@@ -72,6 +72,9 @@ geom::Status resolve_visibility_auto(const geom::Mesh& mesh, const VisibilityArg
 /// not consistently oriented, some component inward, none), or "" when the
 /// casters are closed and consistently outward. Shared with `shadows`.
 std::string culling_unsafe_reason(const geom::MeshDiagnostics& d);
+/// `--backface-culling on` refused (exit 1) for casters it would give wrong bits for; `unsafe`
+/// gets culling_unsafe_reason(d) (empty: safe).
+geom::Status refuse_unsafe_culling(const std::string& choice, const geom::MeshDiagnostics& d, std::string& unsafe);
 /// The output paths' extensions (hidden .npy/.exr, shadow .exr/.png, rays
 /// .ply; empty = not asked) and that none is an input file.
 geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string& hidden, const std::string& shadow,

@@ -344,6 +344,26 @@ void EmbreeReference::hit_distances(const geom::Vec3d& origin, const geom::Vec3d
   impl_->intersect_all(collector, &collect_distance_and_reject, origin, dir, tnear, tfar);
 }
 
+namespace {
+
+// Lane k of a 16-ray packet from one ray (its id is the lane).
+void put_lane(RTCRay16& r, int k, const RTCRay& one) {
+  r.org_x[k] = one.org_x;
+  r.org_y[k] = one.org_y;
+  r.org_z[k] = one.org_z;
+  r.tnear[k] = one.tnear;
+  r.dir_x[k] = one.dir_x;
+  r.dir_y[k] = one.dir_y;
+  r.dir_z[k] = one.dir_z;
+  r.time[k] = 0.f;
+  r.tfar[k] = one.tfar;
+  r.mask[k] = one.mask;
+  r.id[k] = unsigned(k);
+  r.flags[k] = 0;
+}
+
+}  // namespace
+
 geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_rays(std::span<const RayQuery> rays) const {
   for (size_t i = 0; i < rays.size(); ++i) {
     const RayQuery& q = rays[i];
@@ -386,18 +406,7 @@ geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_rays(std::span<cons
           impl.fill_ray({0, 0, 0}, {0, 0, 1}, 0, 0, one);
         }
         valid[k] = live ? -1 : 0;
-        r.org_x[k] = one.org_x;
-        r.org_y[k] = one.org_y;
-        r.org_z[k] = one.org_z;
-        r.tnear[k] = one.tnear;
-        r.dir_x[k] = one.dir_x;
-        r.dir_y[k] = one.dir_y;
-        r.dir_z[k] = one.dir_z;
-        r.time[k] = 0.f;
-        r.tfar[k] = one.tfar;
-        r.mask[k] = one.mask;
-        r.id[k] = unsigned(k);
-        r.flags[k] = 0;
+        put_lane(r, k, one);
       }
       rtcOccluded16(valid, impl.scene, &ctx, &r);
       for (size_t k = 0; k < count; ++k) out[first + k] = r.tfar[k] == -std::numeric_limits<float>::infinity();
@@ -482,18 +491,7 @@ geom::Result<std::vector<uint8_t>> EmbreeReference::occluded_segments_if(
         if (live) ray_of(first + size_t(k), one);
         else impl.fill_ray({0, 0, 0}, {0, 0, 1}, 0, 0, one);
         valid[k] = live ? -1 : 0;
-        r.org_x[k] = one.org_x;
-        r.org_y[k] = one.org_y;
-        r.org_z[k] = one.org_z;
-        r.tnear[k] = one.tnear;
-        r.dir_x[k] = one.dir_x;
-        r.dir_y[k] = one.dir_y;
-        r.dir_z[k] = one.dir_z;
-        r.time[k] = 0.f;
-        r.tfar[k] = one.tfar;
-        r.mask[k] = one.mask;
-        r.id[k] = unsigned(k);
-        r.flags[k] = 0;
+        put_lane(r, k, one);
       }
       rtcOccluded16(valid, impl.scene, &f.ctx, &r);
       for (size_t k = 0; k < count; ++k) out[first + k] = r.tfar[k] == -std::numeric_limits<float>::infinity();

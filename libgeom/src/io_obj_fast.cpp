@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 
+#include "internal/line_chunks.h"
 #include "internal/obj_parts.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
@@ -255,21 +256,10 @@ inline bool resolve(int64_t& k, int64_t before, int64_t total) {
 
 std::optional<ObjParts> parse_obj_fast(const std::string& bytes, size_t chunk_bytes) {
   // Chunks of about chunk_bytes (at least one, at most 4096), each ending after a line break.
-  const size_t n = bytes.size();
-  const size_t count = std::max<size_t>(1, std::min<size_t>(4096, n / std::max<size_t>(chunk_bytes, 1)));
+  const auto cut = split_at_line_breaks(bytes.data(), bytes.size(), chunk_bytes);
+  const size_t count = cut.size();
   std::vector<Chunk> chunks(count);
-  const char* data = bytes.data();
-  size_t at = 0;
-  for (size_t c = 0; c < count; ++c) {
-    chunks[c].begin = data + at;
-    size_t end = c + 1 == count ? n : std::max(at, n * (c + 1) / count);
-    if (c + 1 < count) {
-      const void* nl = end < n ? std::memchr(data + end, '\n', n - end) : nullptr;
-      end = nl ? size_t(static_cast<const char*>(nl) - data) + 1 : n;
-    }
-    chunks[c].end = data + end;
-    at = end;
-  }
+  for (size_t c = 0; c < count; ++c) chunks[c].begin = cut[c].first, chunks[c].end = cut[c].second;
   tbb::parallel_for(size_t(0), count, [&](size_t c) { parse_chunk(chunks[c]); });
 
   // Prefix sums of the element counts.

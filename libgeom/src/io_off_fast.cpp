@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "internal/formats.h"
+#include "internal/line_chunks.h"
 
 namespace geom::detail {
 
@@ -67,19 +68,10 @@ bool parse_off_body_fast(const std::string& bytes, size_t body, int64_t nv, int6
   const char* data = bytes.data() + body;
   const size_t n = bytes.size() - body;
   if (std::memchr(data, '#', n)) return false;  // comments: the line reader
-  const size_t count = std::max<size_t>(1, std::min<size_t>(4096, n / std::max<size_t>(chunk_bytes, 1)));
+  const auto cut = split_at_line_breaks(data, n, chunk_bytes);
+  const size_t count = cut.size();
   std::vector<Chunk> chunks(count);
-  size_t at = 0;
-  for (size_t c = 0; c < count; ++c) {
-    size_t end = c + 1 == count ? n : std::max(at, n * (c + 1) / count);
-    if (c + 1 < count) {
-      const void* nl = end < n ? std::memchr(data + end, '\n', n - end) : nullptr;
-      end = nl ? size_t(static_cast<const char*>(nl) - data) + 1 : n;
-    }
-    chunks[c].begin = data + at;
-    chunks[c].end = data + end;
-    at = end;
-  }
+  for (size_t c = 0; c < count; ++c) chunks[c].begin = cut[c].first, chunks[c].end = cut[c].second;
   tbb::parallel_for(size_t(0), count, [&](size_t c) {
     for_records(chunks[c].begin, chunks[c].end, [&](const char*, const char*) {
       ++chunks[c].records;

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "internal/formats.h"
+#include "internal/line_chunks.h"
 #include "internal/number_format.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
@@ -593,21 +594,10 @@ bool read_ascii_fast(const std::string& bytes, size_t body_start, size_t chunk_b
     }
     first.push_back(first.back() + e.count);
   }
-  const size_t n = bytes.size() - body_start;
-  const size_t count = std::max<size_t>(1, std::min<size_t>(4096, n / std::max<size_t>(chunk_bytes, 1)));
+  const auto cut = split_at_line_breaks(bytes.data() + body_start, bytes.size() - body_start, chunk_bytes);
+  const size_t count = cut.size();
   std::vector<AsciiChunk> chunks(count);
-  const char* data = bytes.data() + body_start;
-  size_t at = 0;
-  for (size_t c = 0; c < count; ++c) {
-    size_t end = c + 1 == count ? n : std::max(at, n * (c + 1) / count);
-    if (c + 1 < count) {
-      const void* nl = end < n ? std::memchr(data + end, '\n', n - end) : nullptr;
-      end = nl ? size_t(static_cast<const char*>(nl) - data) + 1 : n;
-    }
-    chunks[c].begin = data + at;
-    chunks[c].end = data + end;
-    at = end;
-  }
+  for (size_t c = 0; c < count; ++c) chunks[c].begin = cut[c].first, chunks[c].end = cut[c].second;
   auto for_lines = [](const AsciiChunk& ch, auto&& f) {
     for (const char* p = ch.begin; p < ch.end;) {
       const char* nl = static_cast<const char*>(std::memchr(p, '\n', size_t(ch.end - p)));

@@ -81,20 +81,18 @@ struct DeadlineVisitor : PMP::experimental::Remove_self_intersection_default_vis
   }
 };
 
-}  // namespace
-
-Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
-                                                                           size_t* total) {
-  try {
-    // Weld by exact coordinates: two shells touching at a vertex through
-    // separate copies of it share that vertex, not intersect there.
+// The soup's triangles as CGAL points, their corners welded by exact coordinates (two shells
+// touching at a vertex through separate copies of it share that vertex, not intersect there),
+// and which of them can intersect anything (not degenerate by index, not collinear).
+struct WeldedTriangles {
+  std::vector<std::array<P, 3>> tp;
+  std::vector<std::array<uint32_t, 3>> ti;
+  std::vector<char> usable;
+  explicit WeldedTriangles(const Soup& soup) : tp(soup.tris.size()), ti(soup.tris.size()), usable(soup.tris.size(), 0) {
     std::map<Vec3d, uint32_t> weld;
     std::vector<uint32_t> id(soup.points.size());
     for (size_t i = 0; i < soup.points.size(); ++i)
       id[i] = weld.emplace(soup.points[i], static_cast<uint32_t>(weld.size())).first->second;
-    std::vector<Box> boxes;
-    std::vector<std::array<P, 3>> tp(soup.tris.size());
-    std::vector<std::array<uint32_t, 3>> ti(soup.tris.size());
     for (uint32_t f = 0; f < soup.tris.size(); ++f) {
       const Tri& t = soup.tris[f];
       for (int k = 0; k < 3; ++k) {
@@ -103,9 +101,23 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const
         ti[f][k] = id[t[k]];
       }
       if (ti[f][0] == ti[f][1] || ti[f][1] == ti[f][2] || ti[f][0] == ti[f][2]) continue;  // degenerate: reported apart
-      if (CGAL::collinear(tp[f][0], tp[f][1], tp[f][2])) continue;
-      boxes.emplace_back(tp[f][0].bbox() + tp[f][1].bbox() + tp[f][2].bbox(), f);
+      usable[f] = !CGAL::collinear(tp[f][0], tp[f][1], tp[f][2]);
     }
+  }
+  Box box(uint32_t f) const { return Box(tp[f][0].bbox() + tp[f][1].bbox() + tp[f][2].bbox(), f); }
+};
+
+}  // namespace
+
+Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
+                                                                           size_t* total) {
+  try {
+    const WeldedTriangles w(soup);
+    const auto& tp = w.tp;
+    const auto& ti = w.ti;
+    std::vector<Box> boxes;
+    for (uint32_t f = 0; f < soup.tris.size(); ++f)
+      if (w.usable[f]) boxes.push_back(w.box(f));
     std::vector<std::pair<uint32_t, uint32_t>> pairs;
     size_t count = 0;
     auto cb = [&](const Box& a, const Box& b) {
@@ -127,28 +139,14 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const
 Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_intersections_of(const Soup& soup,
                                                                          const std::vector<uint32_t>& tested) {
   try {
-    std::map<Vec3d, uint32_t> weld;
-    std::vector<uint32_t> id(soup.points.size());
-    for (size_t i = 0; i < soup.points.size(); ++i)
-      id[i] = weld.emplace(soup.points[i], static_cast<uint32_t>(weld.size())).first->second;
+    const WeldedTriangles w(soup);
+    const auto& tp = w.tp;
+    const auto& ti = w.ti;
     std::vector<Box> all_boxes, tested_boxes;
-    std::vector<std::array<P, 3>> tp(soup.tris.size());
-    std::vector<std::array<uint32_t, 3>> ti(soup.tris.size());
-    std::vector<char> usable(soup.tris.size(), 0);
-    for (uint32_t f = 0; f < soup.tris.size(); ++f) {
-      const Tri& t = soup.tris[f];
-      for (int k = 0; k < 3; ++k) {
-        const Vec3d& v = soup.points[t[k]];
-        tp[f][k] = P(v[0], v[1], v[2]);
-        ti[f][k] = id[t[k]];
-      }
-      if (ti[f][0] == ti[f][1] || ti[f][1] == ti[f][2] || ti[f][0] == ti[f][2]) continue;
-      if (CGAL::collinear(tp[f][0], tp[f][1], tp[f][2])) continue;
-      usable[f] = 1;
-      all_boxes.emplace_back(tp[f][0].bbox() + tp[f][1].bbox() + tp[f][2].bbox(), f);
-    }
+    for (uint32_t f = 0; f < soup.tris.size(); ++f)
+      if (w.usable[f]) all_boxes.push_back(w.box(f));
     for (uint32_t f : tested)
-      if (usable[f]) tested_boxes.emplace_back(tp[f][0].bbox() + tp[f][1].bbox() + tp[f][2].bbox(), f);
+      if (w.usable[f]) tested_boxes.push_back(w.box(f));
     std::vector<std::pair<uint32_t, uint32_t>> pairs;
     auto cb = [&](const Box& a, const Box& b) {
       const uint32_t f = a.info(), g = b.info();

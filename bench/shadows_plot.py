@@ -1,10 +1,10 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Error against time of `viscell shadows` (issue 20) from shadows_bench --csv:
 one panel per scene, mean |V_ours - V_embree| over the hit pixels against
 ours' time, one line per sample count through the lut's table sizes, the
 exact method as a square and Embree's time as a dashed line of the same colour.
 
-Usage: bench/shadows_plot.py CSV OUT.svg
+Usage: /usr/bin/python3 bench/shadows_plot.py CSV OUT.svg (Debian's python3: matplotlib)
 """
 import csv
 import sys

@@ -17,7 +17,7 @@ PACKAGES=(
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libembree-dev libopenexr-dev libimath-dev libtet1.5-dev tetgen libdraco-dev draco libopenmesh-dev
   libtbb-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libfmt-dev
-  libpng-dev libtinygltf-dev libssl-dev zlib1g-dev libmeshoptimizer-dev libfast-float-dev
+  libpng-dev libtinygltf-dev libssl-dev zlib1g-dev libmeshoptimizer-dev libfast-float-dev gltfpack
   libopenvdb-dev libopenvdb-tools
   libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
   python3 python3-numpy python3-matplotlib python3-yaml snakemake parallel chromium

@@ -34,6 +34,7 @@
 #include <map>
 #include <new>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <type_traits>
@@ -150,14 +151,15 @@ bool keep_image_uri(tinygltf::Image*, const int, std::string*, std::string*, int
   return true;
 }
 
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
+}  // namespace
 
 std::string uri_decode(const std::string& s) {
+  auto hex_value = [](char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
   std::string out;
   for (size_t i = 0; i < s.size(); ++i) {
     if (s[i] == '%' && i + 2 < s.size()) {
@@ -172,6 +174,8 @@ std::string uri_decode(const std::string& s) {
   }
   return out;
 }
+
+namespace {
 
 std::string uri_encode(const std::string& s) {
   static const char* const kHex = "0123456789ABCDEF";
@@ -213,6 +217,9 @@ class Reader {
   Status add_node_mesh(int node, const Mat4& world);
   Status add_primitive(int node, int mesh, int prim_index, const Mat4& world, double det,
                        const std::array<double, 9>& cof);
+  // The KHR_texture_transform of a material's base colour texture as the 2x3 matrix of the extension
+  // (translation * rotation * scale), or none when it has none: gltfpack dequantizes uvs with it.
+  std::optional<std::array<double, 6>> uv_transform(int material) const;
   Status read_block(int mesh, int prim_index, const tinygltf::Primitive& prim, const Mat4& world, double det,
                     const std::array<double, 9>& cof, Block* block);
   // A KHR_draco_mesh_compression primitive: its vertices appended (as read_block) and its indices.
@@ -228,7 +235,8 @@ class Reader {
   FileLoc loc_;
   Mesh mesh_;
   bool any_material_ = false;
-  std::map<std::tuple<int, int, int, int, int>, Block> blocks_;  // (node, POSITION, NORMAL, TEXCOORD_0, COLOR_0)
+  // (node, POSITION, NORMAL, TEXCOORD_0, COLOR_0, material when it transforms its uvs, else -1)
+  std::map<std::tuple<int, int, int, int, int, int>, Block> blocks_;
 };
 
 Status Reader::view_range(int view, const std::string& what, const unsigned char** data, size_t* size,
@@ -442,8 +450,34 @@ Status Reader::read_block(int mesh, int prim_index, const tinygltf::Primitive& p
         read_accessor(ic, "COLOR_0 of " + where, (1u << 3) | (1u << 4), false, &col, &color_nc, &got));
     VISCELL_RETURN_IF_ERROR(check_count(got, "COLOR_0"));
   }
+  if (it >= 0)
+    if (const auto t = uv_transform(prim.material))
+      for (size_t i = 0; i < n; ++i) {
+        const double u = uv[2 * i], v = uv[2 * i + 1];
+        uv[2 * i] = (*t)[0] * u + (*t)[1] * v + (*t)[2];
+        uv[2 * i + 1] = (*t)[3] * u + (*t)[4] * v + (*t)[5];
+      }
   return append_vertices(n, pos, in >= 0 ? &nrm : nullptr, it >= 0 ? &uv : nullptr, ic >= 0 ? &col : nullptr, color_nc,
                          world, det, cof, block);
+}
+
+std::optional<std::array<double, 6>> Reader::uv_transform(int material) const {
+  if (material < 0 || size_t(material) >= model_.materials.size()) return std::nullopt;
+  const auto& ext = model_.materials[size_t(material)].pbrMetallicRoughness.baseColorTexture.extensions;
+  const auto e = ext.find("KHR_texture_transform");
+  if (e == ext.end() || !e->second.IsObject()) return std::nullopt;
+  auto pair = [&](const char* key, double def0, double def1) {
+    const tinygltf::Value& v = e->second.Get(key);
+    if (!v.IsArray() || v.ArrayLen() != 2 || !v.Get(0).IsNumber() || !v.Get(1).IsNumber())
+      return std::array<double, 2>{def0, def1};
+    return std::array<double, 2>{v.Get(0).GetNumberAsDouble(), v.Get(1).GetNumberAsDouble()};
+  };
+  const auto offset = pair("offset", 0, 0), scale = pair("scale", 1, 1);
+  const tinygltf::Value& r = e->second.Get("rotation");
+  const double rot = r.IsNumber() ? r.GetNumberAsDouble() : 0.0;
+  // The extension's GLSL: mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1), column-major.
+  const double c = std::cos(rot), s = std::sin(rot);
+  return std::array<double, 6>{c * scale[0], -s * scale[1], offset[0], s * scale[0], c * scale[1], offset[1]};
 }
 
 Status Reader::read_draco(const std::string& where, const tinygltf::Value& ext, const Mat4& world, double det,
@@ -513,7 +547,9 @@ Status Reader::add_primitive(int node, int mesh, int prim_index, const Mat4& wor
     if (attr("POSITION") < 0) return fail(where + " has no POSITION attribute");
     // Primitives of one node that share their vertex accessors (one primitive
     // per material, as we write them) share their vertices too.
-    const auto key = std::make_tuple(node, attr("POSITION"), attr("NORMAL"), attr("TEXCOORD_0"), attr("COLOR_0"));
+    const int uv_material = uv_transform(prim.material) ? prim.material : -1;
+    const auto key =
+        std::make_tuple(node, attr("POSITION"), attr("NORMAL"), attr("TEXCOORD_0"), attr("COLOR_0"), uv_material);
     auto it = blocks_.find(key);
     if (it == blocks_.end()) {
       Block b;
@@ -764,8 +800,13 @@ Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool 
     std::string err, warn;
     std::string rewritten;
     const std::string* input = &bytes;
-    if (bytes.find("KHR_draco_mesh_compression") != std::string::npos) {
-      rewritten = bytes;
+    if (bytes.find("EXT_meshopt_compression") != std::string::npos) {
+      bool changed = false;
+      VISCELL_RETURN_IF_ERROR(decode_meshopt_gltf(bytes, binary, base_dir, loc, &rewritten, &changed));
+      if (changed) input = &rewritten, binary = true;
+    }
+    if (input->find("KHR_draco_mesh_compression") != std::string::npos) {
+      if (input != &rewritten) rewritten = bytes;
       if (binary ? drop_draco_indices_glb(&rewritten) : drop_draco_indices(&rewritten)) input = &rewritten;
     }
     const bool ok =

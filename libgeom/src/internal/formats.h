@@ -30,6 +30,14 @@ Result<Mesh> parse_off(const std::string& bytes, const std::string& path, size_t
 bool parse_off_body_fast(const std::string& bytes, size_t body, int64_t nv, int64_t nf, Mesh& m, size_t chunk_bytes);
 Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
 Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary);
+/// "%20" and the like decoded, as glTF uris are percent-encoded.
+std::string uri_decode(const std::string& s);
+/// EXT_meshopt_compression: when a bufferView of the asset (`binary`: a GLB) is compressed, `*glb`
+/// becomes the same asset as a GLB with one buffer holding every bufferView decoded (meshoptimizer's
+/// decoders and filters) and `*changed` is set; external buffers are read from `base_dir`
+/// (io_gltf_meshopt.cpp). Errors: kBadInput naming `loc`.
+Status decode_meshopt_gltf(const std::string& bytes, bool binary, const std::string& base_dir, const FileLoc& loc,
+                           std::string* glb, bool* changed);
 Result<Mesh> parse_drc(const std::string& bytes, const std::string& path);
 
 /// A KHR_draco_mesh_compression primitive decoded: per glTF attribute name

@@ -19,6 +19,14 @@ void add_light_options(CLI::App& app, LightArgs& a, bool with_point) {
       ->capture_default_str();
 }
 
+void add_sun_light_option(CLI::App& app, std::vector<double>& sun) {
+  CLI::App* g = app.get_option_group("light");
+  g->add_option("--light-sun", sun,
+                "distant square light (sun): direction DX DY DZ the light travels, full angular width ANGLE_DEG of "
+                "the square in (0, 90)")
+      ->expected(4);
+}
+
 namespace {
 geom::Vec3d v3(const std::vector<double>& v, size_t k) { return {v[k], v[k + 1], v[k + 2]}; }
 }  // namespace

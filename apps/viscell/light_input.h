@@ -21,6 +21,12 @@ struct LightArgs {
 /// missing or second light a usage error) and --disc-segments.
 void add_light_options(CLI::App& app, LightArgs& a, bool with_point);
 
+/// Adds --light-sun DX DY DZ ANGLE_DEG (a distant square light: the
+/// direction the light travels and the full angular width of the square, in
+/// degrees) to the "light" group of add_light_options (call it after), for a
+/// command that supports a distant light; `sun` gets the four values.
+void add_sun_light_option(CLI::App& app, std::vector<double>& sun);
+
 /// The light as vis::ShadowLight (validated; errors name the flag).
 geom::Result<vis::ShadowLight> shadow_light_from_args(const LightArgs& a);
 

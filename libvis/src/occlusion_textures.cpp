@@ -1,10 +1,14 @@
-// Occlusion textures (thesis ch. 11): see vis/occlusion_textures.h.
+// Occlusion textures (thesis ch. 11 §1.1, §1.4-1.5): the light's frame, the
+// slicing (orthographic or perspective, projection on the successor), the
+// kernels of eq. 11.4 and the shading loop; the filters and fusion rules are
+// in occlusion_textures_filters.cpp. Definitions: vis/occlusion_textures.h.
 #include "vis/occlusion_textures.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -17,11 +21,13 @@ namespace vis {
 
 namespace {
 
+using geom::Vec3d;
+
 struct Abd {
   double a, b, d;
 };
 
-// Clips a convex polygon to d >= lo (keep_above) or d <= hi.
+// Clips a convex polygon to d >= bound (keep_above) or d <= bound.
 void clip(std::vector<Abd>& poly, double bound, bool keep_above, std::vector<Abd>& tmp) {
   tmp.clear();
   const size_t n = poly.size();
@@ -39,7 +45,7 @@ void clip(std::vector<Abd>& poly, double bound, bool keep_above, std::vector<Abd
   poly.swap(tmp);
 }
 
-// Sets the texels whose centre lies in the convex polygon (texel coordinates).
+// Sets the texels whose centre lies in the convex polygon (texel coordinates in a, b).
 uint64_t fill(const std::vector<Abd>& poly, int R, uint8_t* tex) {
   if (poly.size() < 3) return 0;
   double area2 = 0, x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
@@ -68,89 +74,135 @@ uint64_t fill(const std::vector<Abd>& poly, int R, uint8_t* tex) {
   return set;
 }
 
-// S at continuous texel coordinates (bilinear inside a texel: exact).
-double sat_at(const uint32_t* S, int R, double x, double y) {
-  x = std::clamp(x, 0.0, double(R)), y = std::clamp(y, 0.0, double(R));
-  const int i = std::min(R - 1, int(x)), j = std::min(R - 1, int(y));
-  const double fx = x - i, fy = y - j;
-  const size_t w = size_t(R) + 1;
-  const double s00 = S[j * w + i], s10 = S[j * w + i + 1], s01 = S[(j + 1) * w + i], s11 = S[(j + 1) * w + i + 1];
-  return (1 - fy) * ((1 - fx) * s00 + fx * s10) + fy * ((1 - fx) * s01 + fx * s11);
+// The light's frame: (a, b, d) of a world point, and the kernel of eq. 11.4.
+struct LightFrame {
+  bool sun = false;
+  Vec3d c{0, 0, 0}, U{0, 0, 0}, V{0, 0, 0}, n{0, 0, 0}, e1{0, 0, 0}, e2{0, 0, 0};
+  double uu = 0, uv = 0, vv = 0, det = 1;
+  double spread = 0;  // sun: 2·tan(α/2), the kernel side per unit of depth
+
+  Abd to_abd(const Vec3d& x) const {
+    if (sun) return {geom::dot(e1, x), geom::dot(e2, x), geom::dot(n, x)};
+    const Vec3d w = geom::sub(x, c);
+    const double pu = geom::dot(U, w), pv = geom::dot(V, w);
+    return {(vv * pu - uv * pv) / det, (uu * pv - uv * pu) / det, geom::dot(n, w)};
+  }
+  // The square where the rays from P to the light cross the plane at depth z < P.d: centre (a, b), side.
+  void kernel(const Abd& P, double z, double& ca, double& cb, double& side) const {
+    if (sun) {
+      ca = P.a, cb = P.b, side = (P.d - z) * spread;
+    } else {
+      const double t = z / P.d;
+      ca = t * P.a, cb = t * P.b, side = (P.d - z) / P.d;  // eq. 11.4, size(S) = 1 in (a, b) units
+    }
+  }
+};
+
+LightFrame rect_frame(const geom::Mesh& mesh, const ShadowLight& light) {
+  LightFrame f;
+  f.U = light.axes[0], f.V = light.axes[1], f.c = light_center(light);
+  f.n = geom::normalized(geom::cross(f.U, f.V));
+  if (!mesh.positions.empty()) {
+    Vec3d g{0, 0, 0};
+    for (const Vec3d& p : mesh.positions) g = geom::add(g, p);
+    g = geom::scale(g, 1.0 / double(mesh.positions.size()));
+    if (geom::dot(f.n, geom::sub(g, f.c)) < 0) f.n = geom::scale(f.n, -1);
+  }
+  f.uu = geom::dot(f.U, f.U), f.uv = geom::dot(f.U, f.V), f.vv = geom::dot(f.V, f.V);
+  f.det = f.uu * f.vv - f.uv * f.uv;
+  return f;
 }
 
-}  // namespace
-
-uint64_t estimate_occlusion_texture_bytes(int slices, int tex_res) {
-  const uint64_t r = uint64_t(std::max(tex_res, 0));
-  return uint64_t(std::max(slices, 0)) * (r * r + (r + 1) * (r + 1) * 4);
+LightFrame sun_frame(const OcclusionSun& sun) {
+  LightFrame f;
+  f.sun = true;
+  f.n = geom::normalized(sun.direction);
+  f.e1 = geom::normalized(geom::any_perpendicular(f.n));
+  f.e2 = geom::cross(f.n, f.e1);
+  f.spread = 2 * std::tan(sun.angle_rad / 2);
+  return f;
 }
 
-geom::Result<std::vector<float>> occlusion_texture_visibility(const geom::Mesh& mesh, const ViewSamples& views,
-                                                              const ShadowLight& light,
-                                                              const OcclusionTextureOptions& options,
-                                                              OcclusionTextureStats* stats) {
-  using geom::Vec3d;
-  if (light.kind != ShadowLightKind::kRect)
+geom::Status check_common(const geom::Mesh& mesh, const ViewSamples& views, const OcclusionTextureOptions& o) {
+  if (o.slices < 1 || o.slices > 64)
+    return geom::Status(geom::Error::kInvalidArgument, "slices: " + std::to_string(o.slices) + " is not in [1, 64]");
+  if (o.tex_res < 16 || o.tex_res > 4096)
     return geom::Status(geom::Error::kInvalidArgument,
-                        std::string("occlusion textures need a rect light, not a ") + to_string(light.kind) + " light");
-  if (geom::Status s = validate_shadow_light(light); !s) return s;
-  const int K = options.slices, R = options.tex_res;
-  if (K < 1 || K > 64)
-    return geom::Status(geom::Error::kInvalidArgument, "slices: " + std::to_string(K) + " is not in [1, 64]");
-  if (R < 16 || R > 4096)
-    return geom::Status(geom::Error::kInvalidArgument, "tex_res: " + std::to_string(R) + " is not in [16, 4096]");
+                        "tex_res: " + std::to_string(o.tex_res) + " is not in [16, 4096]");
   const size_t npix = size_t(views.width) * size_t(views.height);
   if (views.triangle.size() != npix || views.point.size() != npix)
     return geom::Status(geom::Error::kInvalidArgument, "view samples: wrong size");
   for (const geom::Tri& t : mesh.triangles)
     for (uint32_t v : t)
       if (v >= mesh.positions.size()) return geom::Status(geom::Error::kInvalidArgument, "triangle index out of range");
+  return geom::Status::ok();
+}
+
+geom::Result<std::vector<float>> shade(const geom::Mesh& mesh, const ViewSamples& views, const LightFrame& frame,
+                                       const OcclusionTextureOptions& options, OcclusionTextureStats* stats) {
   const geom::Progress* progress = options.progress;
   auto cancelled = [&] { return progress && progress->cancelled(); };
+  const int K = options.slices, R = options.tex_res;
   OcclusionTextureStats st;
   st.slices = K, st.tex_res = R;
 
-  // Frame: x − c = a·U + b·V + d·n.
-  const Vec3d U = light.axes[0], V = light.axes[1], c = light_center(light);
-  Vec3d n = geom::normalized(geom::cross(U, V));
-  if (!mesh.positions.empty()) {
-    Vec3d g{0, 0, 0};
-    for (const Vec3d& p : mesh.positions) g = geom::add(g, p);
-    g = geom::scale(g, 1.0 / double(mesh.positions.size()));
-    if (geom::dot(n, geom::sub(g, c)) < 0) n = geom::scale(n, -1);
-  }
-  const double uu = geom::dot(U, U), uv = geom::dot(U, V), vv = geom::dot(V, V), det = uu * vv - uv * uv;
-  auto to_abd = [&](const Vec3d& x) {
-    const Vec3d w = geom::sub(x, c);
-    const double pu = geom::dot(U, w), pv = geom::dot(V, w);
-    return Abd{(vv * pu - uv * pv) / det, (uu * pv - uv * pu) / det, geom::dot(n, w)};
-  };
   std::vector<Abd> vx(mesh.positions.size());
-  double a0 = 1e300, a1 = -1e300, b0 = 1e300, b1 = -1e300, z0 = 1e300, z1 = -1e300;
+  double z0 = 1e300, z1 = -1e300;
   for (size_t i = 0; i < vx.size(); ++i) {
-    vx[i] = to_abd(mesh.positions[i]);
-    a0 = std::min(a0, vx[i].a), a1 = std::max(a1, vx[i].a), b0 = std::min(b0, vx[i].b), b1 = std::max(b1, vx[i].b);
+    vx[i] = frame.to_abd(mesh.positions[i]);
     z0 = std::min(z0, vx[i].d), z1 = std::max(z1, vx[i].d);
   }
-  if (vx.empty()) a0 = b0 = z0 = 0, a1 = b1 = z1 = 1;
-  z0 = std::max(z0, 0.0);
+  if (vx.empty()) z0 = 0, z1 = 1;
+  if (!frame.sun) z0 = std::max(z0, 0.0);  // nothing behind the light's plane casts
   if (!(z1 > z0)) z1 = z0 + 1e-9 * (1 + std::abs(z0));
-  const double pad_a = 1e-9 * (1 + a1 - a0), pad_b = 1e-9 * (1 + b1 - b0);
-  a0 -= pad_a, a1 += pad_a, b0 -= pad_b, b1 += pad_b;
-  const double da = (a1 - a0) / R, db = (b1 - b0) / R, h = (z1 - z0) / K;
+  const double h = (z1 - z0) / K;
   auto plane = [&](int k) { return k == K ? z1 : z0 + k * h; };
-  st.depth_min = z0, st.depth_max = z1, st.texel_a = da, st.texel_b = db;
-  st.bytes = estimate_occlusion_texture_bytes(K, R);
 
-  // Slices: clip, project along n, fill (texel coordinates).
+  // Perspective: the COP at D behind the light, the frustum through the light window holding the vertices.
+  double D = 0;
+  if (options.projection == OcclusionProjection::kPerspective) {
+    const double scale = std::max({z1, std::sqrt(frame.uu), std::sqrt(frame.vv)});
+    D = 1e3 * scale;
+    for (const Abd& p : vx) {
+      const double m = std::max(std::abs(p.a), std::abs(p.b));
+      if (p.d >= z0 && m > 0.5) D = std::min(D, p.d / (2 * m - 1));
+    }
+    D = std::max(D, 1e-3 * scale);
+  }
+  auto proj = [&](double d) { return D > 0 ? D / (D + d) : 1.0; };  // (a, b) -> (u, v) at depth d
+
+  // Texture domain: square texels over the bounding box of the projected pieces in [z0, z1].
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  {
+    std::vector<Abd> poly, tmp;
+    for (const geom::Tri& tri : mesh.triangles) {
+      poly = {vx[tri[0]], vx[tri[1]], vx[tri[2]]};
+      clip(poly, z0, true, tmp);
+      if (!poly.empty()) clip(poly, z1, false, tmp);
+      for (const Abd& p : poly) {
+        const double g = proj(p.d);
+        u0 = std::min(u0, p.a * g), u1 = std::max(u1, p.a * g), v0 = std::min(v0, p.b * g), v1 = std::max(v1, p.b * g);
+      }
+    }
+  }
+  if (!(u1 >= u0)) u0 = v0 = 0, u1 = v1 = 1;
+  const double side = std::max(u1 - u0, v1 - v0), pad = 1e-9 * (1 + side);
+  u0 -= pad, v0 -= pad;
+  const double texel = (side + 2 * pad) / R;
+  st.depth_min = z0, st.depth_max = z1, st.texel = texel, st.cop_distance = D;
+  const double max_kernel = (frame.sun ? (z1 - z0) * frame.spread : 1.0) / texel;
+  const int levels = options.filter == OcclusionFilter::kSat ? 0 : box_filter_levels(R, max_kernel);
+  st.levels = levels;
+
+  // Slices: clip to the slab, project on its far plane, fill (texel coordinates).
   geom::Stopwatch clock;
   std::vector<uint8_t> tex(size_t(K) * R * R, 0);
-  std::atomic<uint64_t> pieces{0}, covered{0};
+  std::atomic<uint64_t> pieces{0};
   tbb::parallel_for(0, K, [&](int k) {
     if (cancelled()) return;
     const double lo = plane(k), hi = plane(k + 1);
     std::vector<Abd> poly, tmp;
-    uint64_t np = 0, nc = 0;
+    uint64_t np = 0;
     uint8_t* t = tex.data() + size_t(k) * R * R;
     for (const geom::Tri& tri : mesh.triangles) {
       const Abd &p = vx[tri[0]], &q = vx[tri[1]], &r = vx[tri[2]];
@@ -160,80 +212,134 @@ geom::Result<std::vector<float>> occlusion_texture_visibility(const geom::Mesh& 
       if (dmin < lo) clip(poly, lo, true, tmp);
       if (dmax > hi) clip(poly, hi, false, tmp);
       if (poly.size() < 3) continue;
-      for (Abd& v : poly) v.a = (v.a - a0) / da, v.b = (v.b - b0) / db;
+      for (Abd& v : poly) {
+        const double g = proj(v.d);
+        v.a = (v.a * g - u0) / texel, v.b = (v.b * g - v0) / texel;
+      }
       ++np;
-      nc += fill(poly, R, t);
+      fill(poly, R, t);
     }
-    pieces += np, covered += nc;
+    pieces += np;
   });
   if (cancelled()) return geom::Status(geom::Error::kCancelled, "occlusion textures cancelled");
+  if (options.successor_projection)  // §1.4, fig. 11.7: slab k also on slab k+1's far plane (downwards: originals)
+    for (int k = K - 1; k >= 1; --k) {
+      uint8_t* t = tex.data() + size_t(k) * R * R;
+      const uint8_t* s = tex.data() + size_t(k - 1) * R * R;
+      for (size_t i = 0; i < size_t(R) * R; ++i) t[i] |= s[i];
+    }
+  // Per slab the bounding box of its covered texels [x0, x1) × [y0, y1): a kernel outside it sees o = 0.
+  std::vector<std::array<int, 4>> cover(static_cast<size_t>(K));
+  std::atomic<uint64_t> covered{0};
+  tbb::parallel_for(0, K, [&](int k) {
+    const uint8_t* t = tex.data() + size_t(k) * R * R;
+    std::array<int, 4> bb{R, 0, R, 0};
+    uint64_t nc = 0;
+    for (int y = 0; y < R; ++y)
+      for (int x = 0; x < R; ++x)
+        if (t[size_t(y) * R + x]) {
+          ++nc;
+          bb = {std::min(bb[0], x), std::max(bb[1], x + 1), std::min(bb[2], y), std::max(bb[3], y + 1)};
+        }
+    cover[size_t(k)] = bb;
+    covered += nc;
+  });
   st.clipped_polygons = pieces, st.covered_texels = covered;
   st.ms_slices = clock.ms();
   if (progress) progress->report(0.3, "occlusion_textures");
 
-  // Summed-area tables.
+  // Filters (§1.2), one per slab.
   clock = geom::Stopwatch();
-  const size_t w = size_t(R) + 1;
-  std::vector<uint32_t> sat(size_t(K) * w * w, 0);
+  std::vector<BoxFilterTexture> filters(static_cast<size_t>(K));
+  std::atomic<bool> failed{false};
   tbb::parallel_for(0, K, [&](int k) {
-    const uint8_t* t = tex.data() + size_t(k) * R * R;
-    uint32_t* S = sat.data() + size_t(k) * w * w;
-    for (int y = 0; y < R; ++y) {
-      uint32_t row = 0;
-      for (int x = 0; x < R; ++x) {
-        row += t[size_t(y) * R + x];
-        S[(y + 1) * w + x + 1] = S[y * w + x + 1] + row;
-      }
+    auto f = build_box_filter(options.filter, R,
+                              std::span<const uint8_t>(tex.data() + size_t(k) * R * R, size_t(R) * R), levels);
+    if (!f) {
+      failed = true;
+      return;
     }
+    filters[size_t(k)] = std::move(*f);
   });
-  st.ms_sat = clock.ms();
+  if (failed) return geom::Status(geom::Error::kInvalidArgument, "occlusion textures: filter build failed");
+  st.bytes = tex.size();
+  for (const BoxFilterTexture& f : filters) st.bytes += f.bytes();
+  st.ms_filter = clock.ms();
   if (progress) progress->report(0.4, "occlusion_textures");
 
-  // Per view sample: kernels (eq. 11.4), box filters, fusion (eq. 11.5).
+  // Per view sample: kernels (eq. 11.4), box filters, the self-shadowing fade, fusion.
   clock = geom::Stopwatch();
+  const size_t npix = size_t(views.width) * size_t(views.height);
   std::vector<float> out(npix, std::numeric_limits<float>::quiet_NaN());
-  const double eps = 1e-9 * (1 + std::abs(z1));
-  std::atomic<uint64_t> lookups{0};
+  const double eps = 1e-9 * (1 + std::abs(z0) + std::abs(z1));
+  std::atomic<uint64_t> lookups{0}, skipped{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, views.height), [&](const tbb::blocked_range<int>& rows) {
     if (cancelled()) return;
-    uint64_t nl = 0;
+    uint64_t nl = 0, ns = 0;
+    double o[64];
     for (int y = rows.begin(); y < rows.end(); ++y)
       for (int x = 0; x < views.width; ++x) {
         const size_t j = size_t(y) * views.width + x;
         if (views.triangle[j] == kNoHit) continue;
-        const Abd P = to_abd(views.point[j]);
-        double vis = 1;
+        const Abd P = frame.to_abd(views.point[j]);
+        int used = 0;
         for (int k = 0; k < K; ++k) {
           const double z = plane(k + 1);
           if (!(z < P.d - eps)) break;
-          const double s = (P.d - z) / P.d;  // eq. 11.4, size(S) = 1 in (a, b) units
-          const double ca = (z / P.d) * P.a, cb = (z / P.d) * P.b;
-          const double x0 = (ca - s / 2 - a0) / da, x1 = (ca + s / 2 - a0) / da;
-          const double y0 = (cb - s / 2 - b0) / db, y1 = (cb + s / 2 - b0) / db;
-          const uint32_t* S = sat.data() + size_t(k) * w * w;
-          const double area = (x1 - x0) * (y1 - y0);
-          double o;
-          if (area < 1e-12) {
-            const double xm = (x0 + x1) / 2, ym = (y0 + y1) / 2;
-            const int ix = int(std::floor(xm)), iy = int(std::floor(ym));
-            o = ix >= 0 && iy >= 0 && ix < R && iy < R ? tex[(size_t(k) * R + iy) * R + ix] : 0;
-          } else {
-            o = (sat_at(S, R, x1, y1) - sat_at(S, R, x0, y1) - sat_at(S, R, x1, y0) + sat_at(S, R, x0, y0)) / area;
-            o = std::clamp(o, 0.0, 1.0);
+          double ca, cb, s;
+          frame.kernel(P, z, ca, cb, s);
+          const double g = proj(z), cx = (ca * g - u0) / texel, cy = (cb * g - v0) / texel, w = s * g / texel;
+          // Outside the slab's covered box, grown by the filters' reach (mipmap: 3 kernels, 1.5 texels), o is 0.
+          const std::array<int, 4>& bb = cover[size_t(k)];
+          const double reach = 3 * w + 2;
+          if (cx + reach <= bb[0] || cx - reach >= bb[1] || cy + reach <= bb[2] || cy - reach >= bb[3]) {
+            o[used++] = 0, ++ns;
+            continue;
           }
-          vis *= 1 - o;  // eq. 11.5
-          ++nl;
+          o[used++] = box_filter_mean(filters[size_t(k)], tex.data() + size_t(k) * R * R, cx, cy, w);
         }
-        out[j] = float(vis);
+        if (used > 0) o[used - 1] *= std::clamp((P.d - plane(used)) / h, 0.0, 1.0);  // fade the nearest slab in
+        nl += uint64_t(used);
+        out[j] = float(fuse_occlusion(options.fusion, std::span<const double>(o, size_t(used))));
       }
-    lookups += nl;
+    lookups += nl, skipped += ns;
   });
   if (cancelled()) return geom::Status(geom::Error::kCancelled, "occlusion textures cancelled");
-  st.lookups = lookups;
+  st.lookups = lookups, st.empty_lookups = skipped;
   st.ms_shade = clock.ms();
   if (progress) progress->report(1.0, "occlusion_textures");
   if (stats) *stats = st;
   return out;
+}
+
+}  // namespace
+
+geom::Result<std::vector<float>> occlusion_texture_visibility(const geom::Mesh& mesh, const ViewSamples& views,
+                                                              const ShadowLight& light,
+                                                              const OcclusionTextureOptions& options,
+                                                              OcclusionTextureStats* stats) {
+  if (light.kind != ShadowLightKind::kRect)
+    return geom::Status(geom::Error::kInvalidArgument,
+                        std::string("occlusion textures need a rect light, not a ") + to_string(light.kind) + " light");
+  VISCELL_RETURN_IF_ERROR(validate_shadow_light(light));
+  VISCELL_RETURN_IF_ERROR(check_common(mesh, views, options));
+  return shade(mesh, views, rect_frame(mesh, light), options, stats);
+}
+
+geom::Result<std::vector<float>> occlusion_texture_visibility(const geom::Mesh& mesh, const ViewSamples& views,
+                                                              const OcclusionSun& sun,
+                                                              const OcclusionTextureOptions& options,
+                                                              OcclusionTextureStats* stats) {
+  const Vec3d& d = sun.direction;
+  if (!(std::isfinite(d[0]) && std::isfinite(d[1]) && std::isfinite(d[2])) || !(geom::dot(d, d) > 0))
+    return geom::Status(geom::Error::kInvalidArgument, "sun direction must be finite and non-zero");
+  if (!(sun.angle_rad > 0 && sun.angle_rad < geom::kPi / 2))
+    return geom::Status(geom::Error::kInvalidArgument, "sun angle must be in (0, 90) degrees");
+  if (options.projection != OcclusionProjection::kOrthographic)
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "a distant light has no centre of projection: its slicing is orthographic");
+  VISCELL_RETURN_IF_ERROR(check_common(mesh, views, options));
+  return shade(mesh, views, sun_frame(sun), options, stats);
 }
 
 }  // namespace vis

@@ -1,8 +1,9 @@
-// vis::occlusion_texture_visibility (thesis ch. 11, orthographic slices, SAT,
-// probabilistic fusion) against the analytic visibility integral of an
-// aligned scene (ground, square occluder and rect light all parallel: the
-// occluded fraction of the light is the overlap of two squares) and against
-// vis::compute_shadows (exact, 32² grid light samples).
+// vis::occlusion_texture_visibility (thesis ch. 11: orthographic and
+// perspective slices, the three filters and fusion rules, rect and distant
+// lights) against the analytic visibility integral of an aligned scene
+// (ground, square occluder and light all parallel: the occluded fraction of
+// the light is the overlap of two squares) and against vis::compute_shadows
+// (exact, 32² grid light samples).
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -69,19 +70,26 @@ struct Solved {
   vis::OcclusionTextureStats st;
 };
 
-Solved solve(double h, int slices, int res, double size = 1) {
+vis::OcclusionTextureOptions opts(int slices, int res, vis::OcclusionFilter filter = vis::OcclusionFilter::kSat,
+                                  vis::OcclusionProjection projection = vis::OcclusionProjection::kOrthographic) {
+  vis::OcclusionTextureOptions o;
+  o.slices = slices, o.tex_res = res, o.filter = filter, o.projection = projection;
+  return o;
+}
+
+Solved solve_with(double h, const vis::OcclusionTextureOptions& o, double size = 1) {
   Solved s;
   s.mesh = scene(h);
   auto views = vis::compute_view_samples(s.mesh, camera());
   EXPECT_TRUE(views.is_ok());
   s.views = *views;
-  vis::OcclusionTextureOptions o;
-  o.slices = slices, o.tex_res = res;
   auto v = vis::occlusion_texture_visibility(s.mesh, s.views, light(size), o, &s.st);
   EXPECT_TRUE(v.is_ok()) << v.status().message();
   s.v = *v;
   return s;
 }
+
+Solved solve(double h, int slices, int res, double size = 1) { return solve_with(h, opts(slices, res), size); }
 
 bool on_ground(const Solved& s, size_t j) { return s.views.triangle[j] == 0 || s.views.triangle[j] == 1; }
 
@@ -207,8 +215,9 @@ void add_square(geom::Mesh& m, double x0, double x1, double y0, double y1, doubl
 
 // Eq. 11.5: with two occluders in different slabs, V is the product of the
 // V of each alone (same slabs and texels: both scenes hold the other one far
-// away, where its shadow misses the ground), not their minimum nor 1 − the sum.
-TEST(OcclusionTextures, TwoOccludersFuseByProduct) {
+// away, where its shadow misses the ground), not their minimum nor 1 − the sum;
+// --fusion sum and max give 1 − (o1 + o2) (clamped) and 1 − max(o1, o2).
+TEST(OcclusionTextures, TwoOccludersFuseByEachRule) {
   auto make = [](bool first, bool second) {
     geom::Mesh m;
     add_square(m, -3, 3, -3, 3, 0);                                    // ground: triangles 0, 1
@@ -217,40 +226,193 @@ TEST(OcclusionTextures, TwoOccludersFuseByProduct) {
     add_square(m, 8, 8.1, -0.5, 0.5, first ? 2 : 1);                   // the bounding box stays the same
     return m;
   };
-  std::vector<float> v[3];
+  std::vector<float> v[3], sum, max;
   std::vector<uint32_t> tri[3];
   const geom::Mesh meshes[3] = {make(true, false), make(false, true), make(true, true)};
-  vis::OcclusionTextureOptions o;
-  o.slices = 8, o.tex_res = 512;
+  vis::OcclusionTextureOptions o = opts(8, 512);
   for (int i = 0; i < 3; ++i) {
     auto views = vis::compute_view_samples(meshes[i], camera());
     ASSERT_TRUE(views.is_ok());
     auto r = vis::occlusion_texture_visibility(meshes[i], *views, light(), o);
     ASSERT_TRUE(r.is_ok()) << r.status().message();
     v[i] = *r, tri[i] = views->triangle;
+    if (i == 2) {
+      vis::OcclusionTextureOptions os = o, om = o;
+      os.fusion = vis::OcclusionFusion::kSum, om.fusion = vis::OcclusionFusion::kMax;
+      sum = *vis::occlusion_texture_visibility(meshes[i], *views, light(), os);
+      max = *vis::occlusion_texture_visibility(meshes[i], *views, light(), om);
+    }
   }
   size_t both = 0, compared = 0;
   for (size_t j = 0; j < v[2].size(); ++j) {
     if (tri[0][j] > 1 || tri[1][j] > 1 || tri[2][j] > 1) continue;  // ground in all three
     ++compared;
-    EXPECT_NEAR(v[2][j], double(v[0][j]) * v[1][j], 1e-6) << j;
-    if (v[0][j] > 0.1 && v[0][j] < 0.9 && v[1][j] > 0.1 && v[1][j] < 0.9) ++both;
+    const double a = v[0][j], b = v[1][j];
+    EXPECT_NEAR(v[2][j], a * b, 1e-6) << j;
+    EXPECT_NEAR(sum[j], std::max(0.0, a + b - 1), 1e-6) << j;  // 1 − ((1 − a) + (1 − b))
+    EXPECT_NEAR(max[j], std::min(a, b), 1e-6) << j;
+    if (a > 0.1 && a < 0.9 && b > 0.1 && b < 0.9) ++both;
   }
   EXPECT_GT(compared, 5000u);
-  EXPECT_GT(both, 50u);  // pixels where min and product differ by more than 0.01
+  EXPECT_GT(both, 50u);  // pixels where min, product and sum differ by more than 0.01
+}
+
+// §1.2: NBuffers and mipmaps in place of the exact SAT, and the perspective
+// slicing of §1.4, on the aligned scene. The slicing bias (0.0042 with SAT)
+// dominates; the approximate filters add their own error.
+TEST(OcclusionTextures, EveryFilterAndProjectionNearTheAnalyticIntegral) {
+  const double h = 0.5;
+  using F = vis::OcclusionFilter;
+  using P = vis::OcclusionProjection;
+  struct Case {
+    F f;
+    P p;
+    double mean, max;  // bounds: measured × about 1.4
+  };
+  // Measured (K 16, R 256), mean / max vs analytic: orthographic sat 0.0042 / 0.113, nbuffers 0.0042 / 0.125,
+  // mipmap 0.0122 / 0.375; perspective sat 0.0015 / 0.099, nbuffers 0.0021 / 0.108, mipmap 0.0050 / 0.172 (the
+  // perspective projection from the COP enlarges the occluder's image on the slab's far plane by
+  // (D + z_far) / (D + d) = 1.024, which offsets most of the kernel's shrinking by the slicing).
+  for (const Case& c :
+       {Case{F::kSat, P::kOrthographic, 0.006, 0.15}, Case{F::kNBuffers, P::kOrthographic, 0.006, 0.17},
+        Case{F::kMipmap, P::kOrthographic, 0.017, 0.5}, Case{F::kSat, P::kPerspective, 0.0025, 0.14},
+        Case{F::kNBuffers, P::kPerspective, 0.003, 0.15}, Case{F::kMipmap, P::kPerspective, 0.007, 0.24}}) {
+    const Solved s = solve_with(h, opts(16, 256, c.f, c.p));
+    const Errors a = against_analytic(s, h);
+    std::printf("%s %s: vs analytic mean %.5f max %.4f (levels %d, COP %.3f)\n", vis::to_string(c.f),
+                vis::to_string(c.p), a.mean, a.max, s.st.levels, s.st.cop_distance);
+    EXPECT_LT(a.mean, c.mean) << vis::to_string(c.f) << " " << vis::to_string(c.p);
+    EXPECT_LT(a.max, c.max) << vis::to_string(c.f) << " " << vis::to_string(c.p);
+    if (c.p == P::kPerspective) {
+      // The frustum through the light holds the ground's corners (±3, ±3) at depth 3: D = 3 / (2·3 − 1).
+      EXPECT_NEAR(s.st.cop_distance, 0.6, 1e-12);
+      // The light window [−½, ½]² spans the texture (up to the padding).
+      EXPECT_NEAR(s.st.texel * 256, 1.0, 1e-6);
+    } else {
+      EXPECT_EQ(s.st.cop_distance, 0.0);
+    }
+  }
+}
+
+// A distant square light straight down: a ground point (x, y) sees the
+// occluder's plane z = 1 through the square of side 2·tan(α/2)·1 centred at
+// (x, y).
+double analytic_sun_v(double x, double y, double h, double spread) {
+  const double s = spread * kOccZ;
+  return 1 - overlap(x - s / 2, x + s / 2, -h, h) * overlap(y - s / 2, y + s / 2, -h, h) / (s * s);
+}
+
+TEST(OcclusionTextures, SunNearTheAnalyticIntegral) {
+  const double h = 0.5, spread = 0.5;
+  const geom::Mesh m = scene(h);
+  auto views = vis::compute_view_samples(m, camera());
+  ASSERT_TRUE(views.is_ok());
+  vis::OcclusionSun sun;
+  sun.direction = {0, 0, -2};
+  sun.angle_rad = 2 * std::atan(spread / 2);
+  for (vis::OcclusionFilter f : {vis::OcclusionFilter::kSat, vis::OcclusionFilter::kNBuffers}) {
+    vis::OcclusionTextureOptions o = opts(16, 256, f);
+    vis::OcclusionTextureStats st;
+    auto v = vis::occlusion_texture_visibility(m, *views, sun, o, &st);
+    ASSERT_TRUE(v.is_ok()) << v.status().message();
+    EXPECT_DOUBLE_EQ(st.depth_min, -1.0);  // depth n·x, n = (0, 0, −1): the occluder at −1, the ground at 0
+    EXPECT_DOUBLE_EQ(st.depth_max, 0.0);
+    Errors e;
+    size_t penumbra = 0, lit_top = 0;
+    for (size_t j = 0; j < v->size(); ++j) {
+      if (views->triangle[j] == vis::kNoHit) continue;
+      if (views->triangle[j] > 1) {  // the occluder's top: nothing above it
+        EXPECT_EQ((*v)[j], 1.0f);
+        ++lit_top;
+        continue;
+      }
+      const Vec3d& p = views->point[j];
+      const double exact = analytic_sun_v(p[0], p[1], h, spread);
+      const double d = std::abs(double((*v)[j]) - exact);
+      e.mean += d, e.max = std::max(e.max, d), ++e.n;
+      penumbra += exact > 0.05 && exact < 0.95;
+    }
+    e.mean /= double(e.n);
+    std::printf("sun %s: vs analytic mean %.5f max %.4f over %zu ground pixels (%zu in the penumbra)\n",
+                vis::to_string(f), e.mean, e.max, e.n, penumbra);
+    EXPECT_GT(penumbra, 300u);
+    EXPECT_GT(lit_top, 200u);
+    EXPECT_LT(e.mean, 0.0025);  // measured sat 0.00078, nbuffers 0.0015
+    EXPECT_LT(e.max, 0.14);     // measured sat 0.046, nbuffers 0.096
+  }
+  vis::OcclusionTextureOptions persp =
+      opts(16, 256, vis::OcclusionFilter::kSat, vis::OcclusionProjection::kPerspective);
+  EXPECT_EQ(vis::occlusion_texture_visibility(m, *views, sun, persp).status().error(), geom::Error::kInvalidArgument);
+  sun.angle_rad = 0;
+  EXPECT_FALSE(vis::occlusion_texture_visibility(m, *views, sun, opts(16, 256)).is_ok());
+}
+
+// §1.4 light leaks: a plate tilted through four slabs fully hides the light
+// from the ground below it (exact V = 0); cut into slabs and projected on
+// their far planes it lets light through between the strips (orthographic);
+// projecting each slab on its successor closes those gaps.
+TEST(OcclusionTextures, ProjectionOnTheSuccessorClosesLightLeaks) {
+  geom::Mesh m;
+  add_square(m, -3, 3, -3, 3, 0);  // ground: triangles 0, 1
+  const uint32_t b = uint32_t(m.positions.size());
+  m.positions.insert(m.positions.end(), {{-2, -2, 1}, {2, -2, 1}, {2, 2, 2}, {-2, 2, 2}});  // z = 1.5 + y / 4
+  m.triangles.push_back({b, b + 1, b + 2});
+  m.triangles.push_back({b, b + 2, b + 3});
+  vis::ShadowCamera low;  // under the plate, looking at the ground beneath it
+  low.eye = {3.5, 0, 0.5}, low.target = {0, 0, 0}, low.fov_deg = 40, low.width = low.height = 256;
+  auto views = vis::compute_view_samples(m, low);
+  ASSERT_TRUE(views.is_ok());
+  auto leak = [&](vis::OcclusionProjection p, bool successor) {
+    vis::OcclusionTextureOptions o = opts(8, 512, vis::OcclusionFilter::kSat, p);
+    o.successor_projection = successor;
+    auto v = vis::occlusion_texture_visibility(m, *views, light(), o);
+    EXPECT_TRUE(v.is_ok());
+    double sum = 0;
+    size_t n = 0;
+    for (size_t j = 0; j < v->size(); ++j) {
+      const Vec3d& q = views->point[j];
+      if (views->triangle[j] > 1 || std::max(std::abs(q[0]), std::abs(q[1])) > 1) continue;  // ground, |x|,|y| <= 1
+      sum += (*v)[j], ++n;
+    }
+    EXPECT_GT(n, 1000u);
+    return sum / double(std::max<size_t>(n, 1));
+  };
+  // Exact: every ray from |x|, |y| <= 1 to the light crosses the plate (it spans the light's cone there).
+  const double ortho = leak(vis::OcclusionProjection::kOrthographic, false);
+  const double ortho_fixed = leak(vis::OcclusionProjection::kOrthographic, true);
+  const double persp = leak(vis::OcclusionProjection::kPerspective, false);
+  const double persp_fixed = leak(vis::OcclusionProjection::kPerspective, true);
+  std::printf(
+      "mean V under the tilted plate (exact 0): orthographic %.4f, + successor %.4f; perspective %.4f, + "
+      "successor %.4f\n",
+      ortho, ortho_fixed, persp, persp_fixed);
+  // Measured: orthographic 0.074 -> 0.0000 with the successor; perspective 0.074 -> 0.0000 (the COP does not help
+  // here: the plate's strips leak between slab planes, not along lines away from the light's centre).
+  EXPECT_GT(ortho, 0.03);  // the leak exists
+  EXPECT_LT(ortho_fixed, 0.001);
+  EXPECT_LT(persp_fixed, 0.001);
 }
 
 TEST(OcclusionTextures, SameResultForAnyThreadCount) {
-  const Solved a = solve(0.5, 16, 256);
-  Solved b;
-  {
-    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    b = solve(0.5, 16, 256);
-  }
-  ASSERT_EQ(a.v.size(), b.v.size());
-  for (size_t j = 0; j < a.v.size(); ++j)
-    if (!std::isnan(a.v[j])) ASSERT_EQ(a.v[j], b.v[j]) << j;
-  EXPECT_EQ(a.st.covered_texels, b.st.covered_texels);
+  using F = vis::OcclusionFilter;
+  for (F f : {F::kSat, F::kNBuffers, F::kMipmap})
+    for (auto p : {vis::OcclusionProjection::kOrthographic, vis::OcclusionProjection::kPerspective}) {
+      vis::OcclusionTextureOptions o = opts(16, 256, f, p);
+      o.successor_projection = p == vis::OcclusionProjection::kPerspective;
+      const Solved a = solve_with(0.5, o);
+      Solved b;
+      {
+        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+        b = solve_with(0.5, o);
+      }
+      ASSERT_EQ(a.v.size(), b.v.size());
+      size_t diff = 0;
+      for (size_t j = 0; j < a.v.size(); ++j)
+        if (!std::isnan(a.v[j])) diff += a.v[j] != b.v[j];
+      EXPECT_EQ(diff, 0u) << vis::to_string(f) << " " << vis::to_string(p);
+      EXPECT_EQ(a.st.covered_texels, b.st.covered_texels);
+      EXPECT_EQ(a.st.lookups, b.st.lookups);
+    }
 }
 
 TEST(OcclusionTextures, RefusesOtherLightsAndBadParameters) {

@@ -5,10 +5,13 @@
 // by the independent evaluation of check/simplify_check.h (sampled
 // viewpoints × face vertices, centroids and edge midpoints, and their
 // projections). The thesis (ch. 5 §5.1): a 4194-triangle city on 115 quads
-// at 0.1° with a half-space viewcell.
+// at 0.1° with a half-space viewcell. --forest: the 2D variant (geom/billboard_2d.h) on a generated
+// forest around a segment viewcell (thesis Fig. 5.20: under 2.3% of the geometry kept), every face's
+// projection checked by the exact predicate geom::is_valid_exact (2D) at its ends and 3 interior
+// points and measured from 257 viewpoints of the segment.
 //
 //   billboard_cloud_bench [--aligned] [--write-city NX NY FILE.obj] [--thetas] [--sizes] [--subdivided]
-//                         [--gap G] [--bins NT NP NR]
+//                         [--gap G] [--bins NT NP NR] [--forest TREES THETA_DEG]
 // --sizes: cities of 10x10, 20x21, 40x42 and 80x84 buildings; --subdivided: the 20x21 city with every
 // triangle split in 4, 0 to 3 times (the same surface).
 #include <cmath>
@@ -20,6 +23,7 @@
 #include <vector>
 
 #include "check/simplify_check.h"
+#include "geom/billboard_2d.h"
 #include "geom/billboard_cloud.h"
 #include "geom/io.h"
 #include "geom/stopwatch.h"
@@ -131,6 +135,56 @@ void print(const Row& r, bool measured) {
   std::fflush(stdout);
 }
 
+// A 2D forest: `trees` trees of two crossing segments (length 2, seeded random rotation) uniformly in the
+// annulus 15 ≤ r ≤ 300 around the segment viewcell [(−10, 0), (10, 0)].
+void forest(int trees, double theta_deg) {
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<std::array<geom::Vec2d, 2>> faces;
+  for (int t = 0; t < trees; ++t) {
+    const double r = std::sqrt(15.0 * 15 + u(rng) * (300.0 * 300 - 15.0 * 15)), a = 2 * geom::kPi * u(rng);
+    const double rot = geom::kPi * u(rng);
+    const geom::Vec2d c{r * std::cos(a), r * std::sin(a)};
+    for (double q : {rot, rot + geom::kPi / 2})
+      faces.push_back(
+          {geom::Vec2d{c[0] - std::cos(q), c[1] - std::sin(q)}, geom::Vec2d{c[0] + std::cos(q), c[1] + std::sin(q)}});
+  }
+  const geom::Viewcell2 cell = geom::Viewcell2::segment({-10, 0}, {10, 0});
+  geom::Billboard2Options o;
+  o.theta = geom::deg_to_rad(theta_deg);
+  geom::Billboard2Stats st;
+  geom::Stopwatch clock;
+  auto r = geom::billboard_cloud_2d(faces, cell, o, &st);
+  const double ms = clock.ms();
+  if (!r) {
+    std::fprintf(stderr, "error: %s\n", r.status().to_string().c_str());
+    std::exit(2);
+  }
+  // The check: every face's ends and 3 interior points, their projections decided exactly, and the angle
+  // measured from 257 viewpoints of the segment.
+  size_t invalid = 0, points = 0;
+  double worst = 0;
+  for (const auto& line : *r)
+    for (uint32_t f : line.faces)
+      for (double l : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+        const geom::Vec2d m = geom::lerp(faces[f][0], faces[f][1], l), s = geom::project_on_line(line, m);
+        auto ok = geom::is_valid_exact(cell, m, s, o.theta);
+        invalid += !ok.is_ok() || !*ok;
+        ++points;
+        for (int k = 0; k <= 256; ++k) {
+          const geom::Vec2d v{-10 + 20.0 * k / 256, 0}, a = geom::sub(m, v), b = geom::sub(s, v);
+          worst = std::max(worst, std::atan2(std::fabs(geom::cross(a, b)), geom::dot(a, b)));
+        }
+      }
+  size_t big = 0, in_big = 0;
+  for (const auto& line : *r)
+    if (line.faces.size() > 200) ++big, in_big += line.faces.size();
+  std::printf("| %d | %zu | %g | %zu | %.2f%% | %zu | %zu (%zu faces) | %.4g | %zu of %zu | %.0f | %.0f |\n", trees,
+              faces.size(), theta_deg, st.lines, 100.0 * double(st.lines) / double(faces.size()), st.own_lines, big,
+              in_big, geom::rad_to_deg(worst), invalid, points, st.validity_ms, ms);
+  std::fflush(stdout);
+}
+
 geom::Viewcell3 halfspace_in_front(double gap) {
   geom::Viewcell3 cell;
   cell.planes.push_back({{0, -gap, 0}, {0, -1, 0}, true});
@@ -144,11 +198,15 @@ int main(int argc, char** argv) {
   std::array<int, 3> bins{32, 16, 32};
   bool sizes = false, thetas = false, subdivisions = false;
   std::vector<std::string> write_city;
+  std::vector<std::pair<int, double>> forests;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--write-city" && i + 3 < argc) {
       write_city = {argv[i + 1], argv[i + 2], argv[i + 3]};
       i += 3;
+    } else if (a == "--forest" && i + 2 < argc) {
+      forests.push_back({std::atoi(argv[i + 1]), std::atof(argv[i + 2])});
+      i += 2;
     } else if (a == "--aligned") {
       g_aligned = true;
     } else if (a == "--gap" && i + 1 < argc) {
@@ -166,7 +224,7 @@ int main(int argc, char** argv) {
       std::fprintf(
           stderr,
           "usage: %s [--aligned] [--write-city NX NY FILE] [--thetas] [--sizes] [--subdivided] [--gap G] [--bins NT NP "
-          "NR]\n",
+          "NR] [--forest TREES THETA_DEG]\n",
           argv[0]);
       return 1;
     }
@@ -180,6 +238,13 @@ int main(int argc, char** argv) {
     std::printf("wrote %s: %zu triangles%s\n", write_city[2].c_str(), m.triangles.size(),
                 g_aligned ? " (aligned)" : "");
   }
+  if (!forests.empty())
+    std::printf(
+        "2D forest around the segment viewcell [(-10,0),(10,0)], trees in 15 <= r <= 300, 180 directions, 256 offset "
+        "bins\n| trees | faces | theta deg | lines | lines / faces | own lines | lines > 200 faces | measured deg | "
+        "exact invalid | validity ms | total ms |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
+        "|\n");
+  for (const auto& [n, t] : forests) forest(n, t);
   const char* header =
       "| triangles | theta deg | planes | measured deg | closed form deg | density ms | select ms | total ms |\n"
       "| --- | --- | --- | --- | --- | --- | --- | --- |\n";

@@ -1,23 +1,29 @@
 // `viscell bbc IN...`: batch billboard clouds, the original algorithm
 // (Décoret et al. 2003, --epsilon) or the view-dependent one of thesis ch. 5
 // §5.1 (a viewcell and --theta-deg), each output measured by the independent
-// evaluation of check/simplify_check.h.
+// evaluation of check/simplify_check.h; textured billboards in an atlas
+// (geom/billboard_texture.h) and side-by-side renders (bbc_render.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "batch_input.h"
+#include "bbc_render.h"
 #include "check/simplify_check.h"
 #include "cli.h"
 #include "geom/billboard_cloud.h"
+#include "geom/billboard_texture.h"
+#include "geom/file_util.h"
 #include "geom/io.h"
 #include "geom/stopwatch.h"
 #include "geom/validity.h"
 #include "geom/vec.h"
 #include "mesh_input.h"
+#include "vis/image_io.h"
 
 namespace cli {
 namespace {
@@ -62,11 +68,16 @@ class BbcCommand : public Command {
         "(a viewcell and --theta-deg T): every point of every face proven within T of its projection from\n"
         "every viewpoint (planes / half-spaces: exact from the vertices; points / polygons: certified\n"
         "bounds, unproven faces refused). Output: each billboard is its minimal-area rectangle as two\n"
-        "triangles with one material of a flat colour (the mean colour of its faces' materials and vertex\n"
-        "colours; a distinct hue per billboard when the input has none). Textures, the atlas and the texel\n"
-        "size are a later slice: the quads carry uvs but no texture. Every output is measured by the independent "
-        "evaluation of `simplify` (sampled viewpoints\n"
-        "x face points and their projections): max_error_deg in each asset's JSON row.");
+        "triangles. --textures atlas (default): an RGBA chart per billboard, rasterized from its faces\n"
+        "projected on it (material colour x vertex colour x PNG texture through the uvs, shading baked\n"
+        "from --light-dir; alpha 0 where no face projects), packed into atlas pages NAME_atlasK.png beside\n"
+        "the mesh (embedded in a .glb); OBJ+MTL carry map_Kd and map_d (the page's alpha is the mask), glTF\n"
+        "alphaMode MASK and doubleSided. Texel size: --texel-size, else per billboard 2 d tan(A/2) with d\n"
+        "its distance to the viewcell and A = --texel-deg (no viewcell: eps*R/2), scaled up alike when the\n"
+        "charts exceed --max-texels. --textures none: one flat colour per billboard. Every output is\n"
+        "measured by the independent evaluation of `simplify` (sampled viewpoints x face points and their\n"
+        "projections): max_error_deg and worst_viewpoint in each asset's JSON row; --render-worst writes\n"
+        "NAME.worst.png, the original and the cloud seen from that viewpoint side by side.");
     app.add_option("inputs", inputs_, "meshes or folders of meshes (" + geom::mesh_format_list() + ")")->required();
     add_in_format_option(app, in_format_);
     app.add_option("--out", out_, "output mesh (one input; default NAME.bbc.obj in the working folder)");
@@ -97,6 +108,40 @@ class BbcCommand : public Command {
     app.add_option("--viewpoint-density", density_, "evaluation: viewpoints per polygon edge and plane ring")
         ->check(CLI::Range(2, 256))
         ->capture_default_str();
+    app.add_option("--textures", textures_,
+                   "atlas: textured billboards (RGBA atlas pages); none: one flat colour per billboard")
+        ->check(CLI::IsMember({"atlas", "none"}))
+        ->capture_default_str();
+    app.add_option("--texel-size", tex_.texel_size,
+                   "world size of a texel for every billboard (0: from the viewcell and --texel-deg)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--texel-deg", texel_deg_,
+                   "the angle a texel may subtend from the nearest viewpoint (default: one pixel of a 60 deg, "
+                   "1024-row camera)")
+        ->check(CLI::Range(1e-6, 45.0))
+        ->capture_default_str();
+    app.add_option("--max-texels", tex_.max_texels,
+                   "cap on all charts' texels (4 bytes each); above it every texel grows alike")
+        ->check(CLI::Range(uint64_t(256), uint64_t(1) << 30))
+        ->capture_default_str();
+    app.add_option("--page-side", tex_.max_page_side, "largest atlas page side in texels")
+        ->check(CLI::Range(16, 16384))
+        ->capture_default_str();
+    app.add_option("--light-dir", light_,
+                   "direction of the light baked into the textures (two-sided Lambert, ambient 0.35); default: "
+                   "toward the viewcell's viewpoint nearest the scene, raised by 0.8 toward the up axis of "
+                   "--render-up (no viewcell: mostly from above)")
+        ->expected(3);
+    app.add_flag("--no-shading", no_shading_, "textures hold the faces' colours only (no baked light)");
+    app.add_flag("--draco", draco_, "glTF / GLB: KHR_draco_mesh_compression primitives");
+    app.add_flag("--render-worst", render_,
+                 "write NAME.worst.png beside each output: the original and the billboard cloud seen from the "
+                 "evaluation's worst viewpoint, side by side (the worst point marked)");
+    app.add_option("--render-res", render_res_, "size of each of the two renders")->expected(2)->capture_default_str();
+    app.add_option("--render-up", render_up_,
+                   "the renders' up direction (default +Y for glTF inputs, which are Y-up, else +Z)")
+        ->expected(3);
   }
 
   int execute(Run& run) override {
@@ -119,7 +164,11 @@ class BbcCommand : public Command {
                                    ? opts_.penalty_weight
                                    : (opts_.method == geom::BillboardMethod::kViewDependent ? 0.0 : 10.0);
     report["bins"] = {opts_.bins[0], opts_.bins[1], opts_.bins[2]};
-    report["textures"] = "none: flat colour per billboard (textures and atlas are a later slice)";
+    report["textures"] = textures_;
+    report["texel_deg"] = texel_deg_;
+    report["texel_size"] = tex_.texel_size;
+    report["max_texels"] = tex_.max_texels;
+    report["page_side"] = tex_.max_page_side;
     auto& rows = report["assets"] = nlohmann::json::array();
     size_t failed = 0, violated = 0;
     for (const auto& [in, out] : jobs) {
@@ -184,6 +233,17 @@ class BbcCommand : public Command {
     if (penalty_ >= 0) opts_.penalty_weight = penalty_;
     else if (penalty_ != -1) return geom::Status(geom::Error::kInvalidArgument, "--penalty must be >= 0");
     opts_.max_planes = max_planes_;
+    tex_.texel_angle = geom::deg_to_rad(texel_deg_);
+    if (render_res_.size() != 2 || render_res_[0] < 16 || render_res_[1] < 16 || render_res_[0] > 8192 ||
+        render_res_[1] > 8192)
+      return geom::Status(geom::Error::kInvalidArgument, "--render-res: two sizes in [16, 8192]");
+    if (render_ && (cell_.empty() || samples_ == 0))
+      return geom::Status(geom::Error::kInvalidArgument,
+                          "--render-worst needs the evaluation's worst viewpoint: a viewcell and --samples > 0");
+    if (!light_.empty() && no_shading_)
+      return geom::Status(geom::Error::kInvalidArgument, "give --light-dir or --no-shading, not both");
+    if (!light_.empty() && !(geom::norm(geom::Vec3d{light_[0], light_[1], light_[2]}) > 0))
+      return geom::Status(geom::Error::kInvalidArgument, "--light-dir must not be zero");
     return {};
   }
 
@@ -303,8 +363,64 @@ class BbcCommand : public Command {
       row["face_tests"] = {{"certified", st.tests},
                            {"refused_invalid", st.refused_invalid},
                            {"refused_undecided", st.refused_undecided}};
-    const geom::Mesh out_mesh = geom::billboard_mesh(*mesh, *res);
+    // Textures: the input's PNG textures, then the atlas and the textured quads.
+    std::vector<geom::RgbaImage> input_textures;
+    geom::BillboardTextureOptions tex = tex_;
+    tex.epsilon_abs = st.epsilon_abs;
+    tex.light = light_direction(st, up_axis(in));
+    tex.progress = opts_.progress;
+    read_textures(run, in, *mesh, input_textures, tex.material_textures, row);
+    geom::BillboardAtlas atlas;
+    std::vector<std::string> page_names, pngs;
+    geom::Mesh out_mesh;
+    if (textures_ == "atlas") {
+      StageTimer t(run, "textures");
+      geom::BillboardTextureStats ts;
+      auto a = geom::billboard_atlas(*mesh, *res, cell_, tex, &ts);
+      if (!a) return a.status();
+      atlas = std::move(*a);
+      const std::string stem = out.empty() ? fs::path(in).stem().string() : fs::path(out).stem().string();
+      for (size_t k = 0; k < atlas.pages.size(); ++k) {
+        page_names.push_back(stem + "_atlas" + std::to_string(k) + ".png");
+        auto png = vis::encode_png(to_png(atlas.pages[k]));
+        if (!png) return png.status();
+        pngs.push_back(std::move(*png));
+      }
+      out_mesh = geom::billboard_textured_mesh(*mesh, *res, atlas, page_names);
+      nlohmann::json sizes = nlohmann::json::array();
+      for (const auto& pg : atlas.pages) sizes.push_back({pg.width, pg.height});
+      size_t png_bytes = 0;
+      for (const auto& b : pngs) png_bytes += b.size();
+      row["texture"] = {{"pages", atlas.pages.size()},
+                        {"page_sizes", sizes},
+                        {"chart_texels", ts.chart_texels},
+                        {"texels", ts.page_texels},
+                        {"bytes_rgba8", ts.bytes},
+                        {"png_bytes", png_bytes},
+                        {"covered_texels", ts.covered_texels},
+                        {"texel_min", ts.texel_min},
+                        {"texel_max", ts.texel_max},
+                        {"texel_scale", ts.texel_scale},
+                        {"texel_rule", tex_.texel_size > 0 ? "--texel-size"
+                                       : cell_.empty()     ? "epsilon*R/2"
+                                                           : "2 d tan(texel_deg/2), d the distance to the viewcell"},
+                        {"light_dir", tex.light[0] == 0 && tex.light[1] == 0 && tex.light[2] == 0
+                                          ? nlohmann::json(nullptr)
+                                          : point_json(geom::normalized(tex.light))},
+                        {"textured_faces", ts.textured_faces},
+                        {"ms", ts.raster_ms}};
+      if (ts.texel_scale > 1)
+        run.warn("texel_size_capped", in + ": the charts exceeded --max-texels; every texel is " +
+                                          std::to_string(ts.texel_scale) + " times the size asked for");
+    } else {
+      out_mesh = geom::billboard_mesh(*mesh, *res);
+      row["texture"] = nullptr;
+    }
+    row["output_size"] = {
+        {"triangles", 2 * st.planes + st.kept},
+        {"texture_bytes_rgba8", row["texture"].is_null() ? 0 : row["texture"]["bytes_rgba8"].get<uint64_t>()}};
     row["max_error_deg"] = nullptr;
+    geom::Vec3d worst_viewpoint{0, 0, 0}, worst_point{0, 0, 0};
     if (samples_ > 0 && !cell_.empty()) {
       StageTimer t(run, "evaluate");
       geom::Stopwatch ec;
@@ -326,6 +442,8 @@ class BbcCommand : public Command {
         ++*violated;
         row["guarantee_violated"] = true;
       }
+      worst_viewpoint = ev.worst_viewpoint;
+      worst_point = ev.worst_point;
     }
     if (!out.empty()) {
       StageTimer t(run, "write");
@@ -336,14 +454,136 @@ class BbcCommand : public Command {
         return geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input");
       std::error_code ec;
       if (fs::path(out).has_parent_path()) fs::create_directories(fs::path(out).parent_path(), ec);
-      if (auto s = geom::write_mesh(out, out_mesh, wo); !s) return s;
-      run.add_output(out, geom::to_string(wo.format));
-      if (wo.format == geom::MeshFormat::kObj) {
-        const std::string mtl = (fs::path(out).parent_path() / (fs::path(out).stem().string() + ".mtl")).string();
-        if (fs::exists(mtl)) run.add_output(mtl, "mtl");
+      auto files = geom::encode_billboard_files(out_mesh, out, geom::to_string(wo.format), page_names, pngs, draco_);
+      if (!files) return files.status();
+      // The pages and the MTL first: the mesh appears last, once what it names is there.
+      for (size_t k = files->size(); k-- > 0;) {
+        const auto& f = (*files)[k];
+        if (auto s = geom::write_file_atomic(f.path, f.bytes); !s) return s;
+        run.add_output(f.path, f.kind);
       }
     }
+    if (render_ && !row["max_error_deg"].is_null()) {
+      StageTimer t(run, "render");
+      const std::string png = render_path(in, out);
+      const geom::Box3 box = geom::bounding_box(*mesh);
+      const geom::Vec3d up = up_axis(in);
+      RenderView view = view_of_box(worst_viewpoint, box.min, box.max, up, render_res_[0], render_res_[1]);
+      view.marker = worst_point;
+      view.mark = true;
+      geom::BillboardTextureOptions cloud_colour = tex;
+      if (textures_ == "atlas") {
+        // The cloud's materials: the pages, then the kept faces' (the input's from index 0 on).
+        std::vector<const geom::RgbaImage*> m;
+        for (const auto& pg : atlas.pages) m.push_back(&pg);
+        if (!mesh->materials.empty()) m.insert(m.end(), tex.material_textures.begin(), tex.material_textures.end());
+        cloud_colour.material_textures = m;
+      } else {
+        cloud_colour.material_textures.clear();
+      }
+      const auto a = render_mesh(*mesh, tex, 0, view);
+      const auto b = render_mesh(out_mesh, cloud_colour, textures_ == "atlas" ? 2 * res->billboards.size() : 0, view);
+      if (auto s = vis::write_png(png, side_by_side(a, b)); !s) return s;
+      run.add_output(png, "png");
+      row["render"] = {{"path", png},          {"eye", point_json(view.eye)}, {"target", point_json(view.target)},
+                       {"up", point_json(up)}, {"fov_deg", view.fov_deg},     {"size", {view.width, view.height}},
+                       {"left", "original"},   {"right", "billboard cloud"},  {"marked", "the worst point"}};
+    }
     return {};
+  }
+
+  // NAME.worst.png beside the output (or the input's name in the working folder).
+  static std::string render_path(const std::string& in, const std::string& out) {
+    if (out.empty()) return fs::path(in).stem().string() + ".worst.png";
+    return (fs::path(out).parent_path() / (fs::path(out).stem().string() + ".worst.png")).string();
+  }
+
+  static vis::PngImage to_png(const geom::RgbaImage& im) {
+    vis::PngImage p;
+    p.width = im.width, p.height = im.height, p.channels = 4;
+    p.pixels.resize(im.rgba.size());
+    for (size_t k = 0; k < im.rgba.size(); ++k) p.pixels[k] = float(im.rgba[k]) / 255.f;
+    return p;
+  }
+
+  // The up axis of the renders and of the default light: --render-up, +Y for glTF (Y-up), else +Z.
+  geom::Vec3d up_axis(const std::string& in) const {
+    if (render_up_.size() == 3) return {render_up_[0], render_up_[1], render_up_[2]};
+    const geom::MeshFormat f = in_format_.empty() ? geom::format_from_path(in) : *geom::parse_mesh_format(in_format_);
+    return f == geom::MeshFormat::kGltf || f == geom::MeshFormat::kGlb ? geom::Vec3d{0, 1, 0} : geom::Vec3d{0, 0, 1};
+  }
+
+  // The baked light: --light-dir, none, or from the viewcell's viewpoint nearest the scene centre,
+  // raised toward the up axis (a light from straight behind the viewer shows little relief).
+  geom::Vec3d light_direction(const geom::BillboardStats& st, const geom::Vec3d& up) const {
+    if (no_shading_) return {0, 0, 0};
+    if (light_.size() == 3) return {light_[0], light_[1], light_[2]};
+    const geom::Vec3d c = st.centre;
+    double best = std::numeric_limits<double>::infinity();
+    geom::Vec3d ref{0, 0, 0};
+    auto offer = [&](const geom::Vec3d& v) {
+      if (geom::dist(v, c) < best) best = geom::dist(v, c), ref = v;
+    };
+    for (const auto& p : cell_.points) offer(p);
+    for (const auto& pl : cell_.planes)
+      if (geom::norm(pl.normal) > 0) {
+        const geom::Vec3d u = geom::normalized(pl.normal);
+        offer(geom::axpy(c, -geom::dot(geom::sub(c, pl.point), u), u));
+      }
+    for (const auto& poly : cell_.polygons)
+      for (const auto& v : poly) offer(v);
+    const geom::Vec3d u = geom::norm(up) > 0 ? geom::normalized(up) : geom::Vec3d{0, 0, 1};
+    if (best < std::numeric_limits<double>::infinity() && best > 0)
+      return geom::axpy(geom::normalized(geom::sub(ref, c)), 0.8, u);
+    return geom::axpy(geom::normalized(geom::Vec3d{0.5, 0.3, 0}), 1.2, u);
+  }
+
+  // The input's base-colour textures that are PNG files (relative to the input); the others are named.
+  static void read_textures(Run& run, const std::string& in, const geom::Mesh& mesh,
+                            std::vector<geom::RgbaImage>& storage, std::vector<const geom::RgbaImage*>& per_material,
+                            nlohmann::json& row) {
+    storage.assign(mesh.materials.size(), geom::RgbaImage{});
+    per_material.assign(mesh.materials.size(), nullptr);
+    nlohmann::json missing = nlohmann::json::array(), unread = nlohmann::json::array();
+    size_t read = 0;
+    for (size_t m = 0; m < mesh.materials.size(); ++m) {
+      const std::string& t = mesh.materials[m].base_color_texture;
+      if (t.empty()) continue;
+      const fs::path p = fs::path(in).parent_path() / t;
+      if (!fs::exists(p)) {
+        missing.push_back(t);
+        continue;
+      }
+      if (geom::lower_extension(p.string()) != "png") {
+        unread.push_back(t);
+        continue;
+      }
+      auto png = vis::read_png(p.string());
+      if (!png) {
+        unread.push_back(t);
+        continue;
+      }
+      geom::RgbaImage& im = storage[m];
+      im.width = png->width, im.height = png->height;
+      im.rgba.resize(size_t(im.width) * size_t(im.height) * 4);
+      for (size_t q = 0; q < size_t(im.width) * size_t(im.height); ++q)
+        for (int k = 0; k < 4; ++k) {
+          const int c = png->channels;
+          const float v =
+              c >= 3 ? (k < 3 ? png->pixels[q * size_t(c) + size_t(k)] : (c == 4 ? png->pixels[q * 4 + 3] : 1.f))
+                     : (k < 3 ? png->pixels[q * size_t(c)] : (c == 2 ? png->pixels[q * 2 + 1] : 1.f));
+          im.rgba[4 * q + size_t(k)] = uint8_t(std::lround(std::clamp(v, 0.f, 1.f) * 255.f));
+        }
+      per_material[m] = &im;
+      ++read;
+    }
+    row["input_textures"] = {{"read", read}, {"missing", missing}, {"not_png", unread}};
+    if (!missing.empty())
+      run.warn("texture_missing", in + ": " + std::to_string(missing.size()) +
+                                      " texture file(s) not found; those faces use their base colour");
+    if (!unread.empty())
+      run.warn("texture_not_read", in + ": " + std::to_string(unread.size()) +
+                                       " texture(s) not PNG or unreadable; those faces use their base colour");
   }
 
   static void print_table(const nlohmann::json& rows) {
@@ -371,6 +611,12 @@ class BbcCommand : public Command {
   geom::Status last_status_;
   geom::Viewcell3 cell_;
   geom::BillboardOptions opts_;
+  geom::BillboardTextureOptions tex_;
+  std::string textures_ = "atlas";
+  double texel_deg_ = 60.0 / 1024;
+  std::vector<double> light_, render_up_;
+  std::vector<int> render_res_{512, 384};
+  bool no_shading_ = false, draco_ = false, render_ = false;
 };
 
 }  // namespace

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <string>
 
 #include "geom/billboard_cloud.h"
+#include "geom/billboard_texture.h"
 #include "geom/vec.h"
 
 namespace geom {
@@ -128,6 +130,43 @@ Mesh billboard_mesh(const Mesh& mesh, const BillboardCloud& cloud) {
     if (kept_material < 0 && !mesh.triangle_materials.empty() && mesh.triangle_materials[f] >= 0)
       m = mesh.triangle_materials[f] + mat_offset;
     out.triangle_materials.push_back(m);
+  }
+  return out;
+}
+
+}  // namespace geom
+
+namespace geom {
+
+Mesh billboard_textured_mesh(const Mesh& mesh, const BillboardCloud& cloud, const BillboardAtlas& atlas,
+                             const std::vector<std::string>& page_names) {
+  // The flat mesh has per billboard 4 vertices, 2 triangles and one material, then the kept faces
+  // with materials from index nb on: the quads' uvs and materials are replaced by the atlas'.
+  Mesh out = billboard_mesh(mesh, cloud);
+  const size_t nb = cloud.billboards.size(), np = atlas.pages.size();
+  std::vector<Material> mats;
+  for (size_t p = 0; p < np; ++p) {
+    Material m;
+    m.name = "billboard_atlas_" + std::to_string(p);
+    m.base_color_texture = p < page_names.size() ? page_names[p] : std::string();
+    mats.push_back(m);
+  }
+  mats.insert(mats.end(), out.materials.begin() + std::ptrdiff_t(nb), out.materials.end());
+  out.materials = std::move(mats);
+  for (size_t t = 0; t < out.triangles.size(); ++t) {
+    int32_t& m = out.triangle_materials[t];
+    if (t < 2 * nb) m = int32_t(atlas.charts[t / 2].page);
+    else if (m >= 0) m = m - int32_t(nb) + int32_t(np);
+  }
+  for (size_t i = 0; i < nb; ++i) {
+    const BillboardChart& ch = atlas.charts[i];
+    const RgbaImage& pg = atlas.pages[size_t(ch.page)];
+    const double corner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int k = 0; k < 4; ++k) {
+      const double a = corner[k][0], b = corner[k][1];
+      out.uvs[4 * i + size_t(k)] = {(ch.x + a * ch.width) / pg.width,
+                                    1 - (ch.y + (1 - b) * ch.height) / double(pg.height)};
+    }
   }
   return out;
 }

@@ -22,6 +22,7 @@
 #include "run_command.h"
 #include "test_files.h"
 #include "test_paths.h"
+#include "vis/image_io.h"
 
 namespace {
 
@@ -126,8 +127,9 @@ TEST(CliBbc, EpsilonOnSpotEveryFaceWithinEpsilonOfABillboard) {
   auto out = geom::read_mesh(dir.file("spot.obj"));
   ASSERT_TRUE(in.is_ok() && out.is_ok());
   EXPECT_EQ(out->triangles.size(), a["triangles_out"].get<size_t>());
-  EXPECT_EQ(out->materials.size(), a["planes"].get<size_t>());
+  EXPECT_EQ(out->materials.size(), a["texture"]["pages"].get<size_t>());  // one material per atlas page
   EXPECT_TRUE(fs::exists(dir.file("spot.mtl")));
+  EXPECT_TRUE(fs::exists(dir.file("spot_atlas0.png")));
   const auto boards = boards_of(*out);
   const size_t missing = faces_without_board(*in, boards, 1, [&](const geom::Tri& t, const Board& b) {
     for (uint32_t v : t)
@@ -251,6 +253,60 @@ TEST(CliBbc, ExitStatuses) {
   run_bbc({kSpot, "--epsilon", "0.1", "--out", dir.file("o.ply")}, r);
   EXPECT_EQ(r.exit_code, 1) << r.describe();
   EXPECT_FALSE(fs::exists(dir.file("o.obj")));
+}
+
+// The textured output: the MTL names the page for colour and mask, the page is the PNG the report
+// describes (its covered texels are the opaque ones), and the render of the worst viewpoint shows
+// the original and the cloud covering nearly the same pixels.
+TEST(CliBbc, TexturedOutputAndWorstViewpointRenderOnSpot) {
+  testing_files::TempDir dir;
+  std::vector<std::string> args = {
+      kSpot,          "--theta-deg", "1",  "--samples", "3000", "--out", dir.file("spot.obj"), "--render-worst",
+      "--render-res", "160",         "120"};
+  const auto hs = halfspace_one_diagonal_away(kSpot);
+  args.insert(args.end(), hs.begin(), hs.end());
+  CommandResult r;
+  const json j = run_bbc(args, r);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const json& a = j["assets"][0];
+  const json& t = a["texture"];
+  ASSERT_TRUE(t.is_object()) << a.dump();
+  std::ifstream mtl(dir.file("spot.mtl"));
+  const std::string m((std::istreambuf_iterator<char>(mtl)), std::istreambuf_iterator<char>());
+  EXPECT_NE(m.find("map_Kd spot_atlas0.png"), std::string::npos) << m;
+  EXPECT_NE(m.find("map_d spot_atlas0.png"), std::string::npos) << m;
+  uint64_t texels = 0, opaque = 0;
+  for (size_t k = 0; k < t["pages"].get<size_t>(); ++k) {
+    auto png = vis::read_png(dir.file("spot_atlas" + std::to_string(k) + ".png"));
+    ASSERT_TRUE(png.is_ok()) << png.status().to_string();
+    EXPECT_EQ(png->channels, 4);
+    EXPECT_EQ(png->width, t["page_sizes"][k][0].get<int>());
+    EXPECT_EQ(png->height, t["page_sizes"][k][1].get<int>());
+    texels += uint64_t(png->width) * uint64_t(png->height);
+    for (size_t q = 3; q < png->pixels.size(); q += 4) opaque += png->pixels[q] == 1.f;
+  }
+  EXPECT_EQ(texels, t["texels"].get<uint64_t>());
+  EXPECT_EQ(4 * texels, a["output_size"]["texture_bytes_rgba8"].get<uint64_t>());
+  EXPECT_EQ(opaque, t["covered_texels"].get<uint64_t>());
+  EXPECT_GT(opaque, texels / 20);  // charts are rectangles around thin projected shapes
+  // The render: original | 4 white columns | cloud.
+  auto img = vis::read_png(dir.file("spot.worst.png"));
+  ASSERT_TRUE(img.is_ok()) << img.status().to_string();
+  ASSERT_EQ(img->width, 2 * 160 + 4);
+  ASSERT_EQ(img->height, 120);
+  auto background = [&](int x, int y) {
+    const float* p = &img->pixels[(size_t(y) * size_t(img->width) + size_t(x)) * size_t(img->channels)];
+    return std::fabs(p[0] - 0.85f) < 0.01f && std::fabs(p[1] - 0.89f) < 0.01f && std::fabs(p[2] - 0.94f) < 0.01f;
+  };
+  size_t both = 0, either = 0;
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 160; ++x) {
+      const bool l = !background(x, y), rr = !background(x + 164, y);
+      both += l && rr;
+      either += l || rr;
+    }
+  EXPECT_GT(either, 160u * 120u / 20);  // the object is in view
+  EXPECT_GT(double(both), 0.8 * double(either)) << both << " of " << either;
 }
 
 // With no bound given the command still succeeds: the original method at

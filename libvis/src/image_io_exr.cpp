@@ -13,6 +13,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cstring>
 #include <limits>
@@ -286,6 +287,25 @@ Status invalid(const std::string& msg) { return Status(Error::kInvalidArgument, 
 
 }  // namespace
 
+namespace {
+
+// The file of `header` with the pixels of `fb`. Chunks are compressed on the cores --threads allows
+// (OpenEXR's own pool); the file is the same for any count.
+std::string encode_framebuffer(const Imf::Header& header, const Imf::FrameBuffer& fb, int height) {
+  detail::MemOStream os;
+  {
+    // The destructor writes the chunk offset table: keep it in this scope.
+    const int threads = tbb::this_task_arena::max_concurrency();
+    if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
+    Imf::OutputFile out(os, header, threads > 1 ? threads : 0);
+    out.setFrameBuffer(fb);
+    out.writePixels(height);
+  }
+  return std::move(os.bytes());
+}
+
+}  // namespace
+
 Result<std::string> encode_exr(const Image& image, const ExrWriteOptions& options) {
   if (image.width < 1 || image.height < 1)
     return invalid("EXR image size " + std::to_string(image.width) + "x" + std::to_string(image.height) + " is empty");
@@ -323,18 +343,7 @@ Result<std::string> encode_exr(const Image& image, const ExrWriteOptions& option
                                      sizeof(half) * size_t(image.width)));
       }
     }
-    detail::MemOStream os;
-    {
-      // The destructor writes the chunk offset table: keep it in this scope.
-      // Chunks compressed on the cores --threads allows (OpenEXR's own pool); the file is the same
-      // for any count.
-      const int threads = tbb::this_task_arena::max_concurrency();
-      if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
-      Imf::OutputFile out(os, header, threads > 1 ? threads : 0);
-      out.setFrameBuffer(fb);
-      out.writePixels(image.height);
-    }
-    return std::move(os.bytes());
+    return encode_framebuffer(header, fb, image.height);
   } catch (const std::bad_alloc&) {
     return Status(Error::kResourceLimit, "out of memory while encoding an EXR image");
   } catch (const std::exception& e) {
@@ -462,17 +471,27 @@ Result<std::string> encode_slicemap_exr(int width, int height, int words_per_col
       if (bits[p * wpc + wpc - 1] >> 32)
         return invalid("pixel (" + std::to_string(p % size_t(width)) + ", " + std::to_string(p / size_t(width)) +
                        ") has bits set in the dropped high half of its last word");
-  Image img;
-  img.width = width;
-  img.height = height;
-  img.channels.reserve(size_t(nc));
-  for (int c = 0; c < nc; ++c) {
-    ImageChannel& ch = img.add_channel(options.prefix + std::to_string(c), PixelType::kUint);
-    const size_t word = size_t(c / 2);
-    const int shift = (c % 2) * 32;
-    for (size_t p = 0; p < n; ++p) ch.u[p] = uint32_t(bits[p * wpc + word] >> shift);
+  // Each channel is a strided view of the words (the low half of word w is channel 2w on a
+  // little-endian machine): OpenEXR gathers the scanlines from them, no per-channel copy.
+  static_assert(std::endian::native == std::endian::little, "the channel views assume little-endian words");
+  try {
+    Imf::Header header(width, height);
+    header.compression() = to_imf(options.exr.compression);
+    Imf::FrameBuffer fb;
+    const size_t x_stride = wpc * sizeof(uint64_t), y_stride = x_stride * size_t(width);
+    for (int c = 0; c < nc; ++c) {
+      const std::string name = options.prefix + std::to_string(c);
+      if (name.size() > 255) return invalid("EXR channel name longer than 255 bytes");
+      header.channels().insert(name, Imf::Channel(Imf::UINT));
+      const char* base = reinterpret_cast<const char*>(bits + c / 2) + (c % 2) * sizeof(uint32_t);
+      fb.insert(name, Imf::Slice(Imf::UINT, const_cast<char*>(base), x_stride, y_stride));
+    }
+    return encode_framebuffer(header, fb, height);
+  } catch (const std::bad_alloc&) {
+    return Status(Error::kResourceLimit, "out of memory while encoding an EXR image");
+  } catch (const std::exception& e) {
+    return Status(Error::kInternal, std::string("OpenEXR failed to encode: ") + e.what());
   }
-  return encode_exr(img, options.exr);
 }
 
 Status write_slicemap_exr(const std::string& path, int width, int height, int words_per_column, const uint64_t* bits,

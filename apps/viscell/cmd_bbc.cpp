@@ -135,6 +135,10 @@ class BbcCommand : public Command {
         ->expected(3);
     app.add_flag("--no-shading", no_shading_, "textures hold the faces' colours only (no baked light)");
     app.add_flag("--draco", draco_, "glTF / GLB: KHR_draco_mesh_compression primitives");
+    app.add_flag("--out-mapping", mapping_,
+                 "write NAME.mapping.txt beside each output: every vertex of every assigned face and its projection "
+                 "('mx my mz sx sy sz' per line, once per vertex and billboard), for `viscell validity --mapping` "
+                 "(for plane and half-space viewcells the vertices decide the whole face)");
     app.add_flag("--render-worst", render_,
                  "write NAME.worst.png beside each output: the original and the billboard cloud seen from the "
                  "evaluation's worst viewpoint, side by side (the worst point marked)");
@@ -463,6 +467,29 @@ class BbcCommand : public Command {
         run.add_output(f.path, f.kind);
       }
     }
+    if (mapping_ && !out.empty()) {
+      StageTimer t(run, "mapping");
+      const std::string path = sibling(out, ".mapping.txt");
+      std::string text = "# viscell bbc: each vertex of an assigned face and its projection on the face's billboard\n";
+      // (billboard, vertex) once each, in that order.
+      std::vector<uint64_t> keys;
+      for (size_t f = 0; f < mesh->triangles.size(); ++f)
+        if (res->face_billboard[f] >= 0)
+          for (uint32_t v : mesh->triangles[f]) keys.push_back(uint64_t(res->face_billboard[f]) << 32 | v);
+      std::sort(keys.begin(), keys.end());
+      keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+      char line[160];
+      for (uint64_t k : keys) {
+        const geom::Vec3d& p = mesh->positions[uint32_t(k)];
+        const geom::Vec3d q = geom::project_on_billboard(res->billboards[size_t(k >> 32)], p);
+        std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g %.17g %.17g\n", p[0], p[1], p[2], q[0], q[1], q[2]);
+        text += line;
+      }
+      const size_t pairs = keys.size();
+      if (auto st2 = geom::write_file_atomic(path, text); !st2) return st2;
+      run.add_output(path, "mapping");
+      row["mapping"] = {{"path", path}, {"pairs", pairs}};
+    }
     if (render_ && !row["max_error_deg"].is_null()) {
       StageTimer t(run, "render");
       const std::string png = render_path(in, out);
@@ -495,7 +522,11 @@ class BbcCommand : public Command {
   // NAME.worst.png beside the output (or the input's name in the working folder).
   static std::string render_path(const std::string& in, const std::string& out) {
     if (out.empty()) return fs::path(in).stem().string() + ".worst.png";
-    return (fs::path(out).parent_path() / (fs::path(out).stem().string() + ".worst.png")).string();
+    return sibling(out, ".worst.png");
+  }
+  // The file beside `out` with its extension replaced by `suffix`.
+  static std::string sibling(const std::string& out, const std::string& suffix) {
+    return (fs::path(out).parent_path() / (fs::path(out).stem().string() + suffix)).string();
   }
 
   static vis::PngImage to_png(const geom::RgbaImage& im) {
@@ -616,7 +647,7 @@ class BbcCommand : public Command {
   double texel_deg_ = 60.0 / 1024;
   std::vector<double> light_, render_up_;
   std::vector<int> render_res_{512, 384};
-  bool no_shading_ = false, draco_ = false, render_ = false;
+  bool no_shading_ = false, draco_ = false, render_ = false, mapping_ = false;
 };
 
 }  // namespace

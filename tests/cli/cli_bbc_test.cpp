@@ -261,8 +261,8 @@ TEST(CliBbc, ExitStatuses) {
 TEST(CliBbc, TexturedOutputAndWorstViewpointRenderOnSpot) {
   testing_files::TempDir dir;
   std::vector<std::string> args = {
-      kSpot,          "--theta-deg", "1",  "--samples", "3000", "--out", dir.file("spot.obj"), "--render-worst",
-      "--render-res", "160",         "120"};
+      kSpot,          "--theta-deg", "1",   "--samples",    "3000", "--out", dir.file("spot.obj"), "--render-worst",
+      "--render-res", "160",         "120", "--out-mapping"};
   const auto hs = halfspace_one_diagonal_away(kSpot);
   args.insert(args.end(), hs.begin(), hs.end());
   CommandResult r;
@@ -307,6 +307,20 @@ TEST(CliBbc, TexturedOutputAndWorstViewpointRenderOnSpot) {
     }
   EXPECT_GT(either, 160u * 120u / 20);  // the object is in view
   EXPECT_GT(double(both), 0.8 * double(either)) << both << " of " << either;
+  // The mapping: `viscell validity` decides every vertex move exactly (for a half-space the vertices
+  // decide the faces) and measures the closed-form error.
+  ASSERT_TRUE(a["mapping"].is_object());
+  std::vector<std::string> v{testing_paths::viscell(),     "validity", "--theta-deg", "1", "--mapping",
+                             dir.file("spot.mapping.txt"), "--json"};
+  v.insert(v.end(), hs.begin(), hs.end());
+  auto vr = run_command(v, testing_cmd::with_timeout(300));
+  ASSERT_EQ(vr.exit_code, 0) << vr.describe();
+  const json vj = json::parse(vr.out);
+  EXPECT_EQ(vj["mapping"]["invalid_pairs"], 0);
+  EXPECT_EQ(vj["mapping"]["pairs"], a["mapping"]["pairs"]);
+  EXPECT_GE(vj["mapping"]["pairs"].get<size_t>(), 2930u);  // every vertex at least once
+  EXPECT_LE(vj["mapping"]["max_error"]["deg"].get<double>(), 1.0);
+  EXPECT_GT(vj["mapping"]["max_error"]["deg"].get<double>(), 0.5);
 }
 
 // With no bound given the command still succeeds: the original method at

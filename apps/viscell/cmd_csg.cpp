@@ -25,17 +25,17 @@ class CsgCommand : public Command {
     app.add_option("--op", op_, "union | intersection | difference (A minus B) | xor")
         ->check(CLI::IsMember(geom::enum_names(vis::kCsgOpNames)))
         ->capture_default_str();
-    app.add_option("--out", out_, "result: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout), .vdb (OpenVDB)");
+    add_grid_output_options(app, out_, "result");
     app.add_flag("--reference", reference_,
                  "also compute the exact volume of the same Boolean with CGAL corefinement (closed, "
                  "intersection-free meshes) and report the voxel volume's error");
   }
   int execute(Run& run) override {
     args_.mesh_path = a_path_;
-    const std::string ext = geom::lower_extension(out_);
-    if (geom::Status s = prepare_voxelize_output(args_, out_, ext); !s) return fail(s);
-    if (!out_.empty() && b_path_ != "-" && same_file(b_path_, out_))
-      return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
+    const std::string ext = out_.ext();
+    if (geom::Status s = prepare_voxelize_output(args_, out_.path, ext); !s) return fail(s);
+    if (!out_.path.empty() && b_path_ != "-" && same_file(b_path_, out_.path))
+      return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_.path + "'"));
     auto op = vis::parse_csg_op(op_);
     if (!op) return fail(for_flag("--op", op.status()));
     auto a = read_input_mesh(run, a_path_, args_.in_format);
@@ -83,12 +83,12 @@ class CsgCommand : public Command {
                         {"error", err},
                         {"relative_error", *exact != 0 ? err / std::fabs(*exact) : 0.0}};
     }
-    if (!out_.empty()) {
+    if (!out_.path.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_voxelize_output(out_, ext, *c, false, false, run); !s) return fail(s);
+        if (geom::Status s = write_voxelize_output(out_.path, ext, *c, false, false, run); !s) return fail(s);
       }
-      run.add_output(out_, ext);
+      run.add_output(out_.path, ext);
     }
     if (!run.common().json && !run.common().quiet) {
       std::printf("%s %s %s: volume %.6g (A %.6g, B %.6g)", a_path_.c_str(), r["op"].get<std::string>().c_str(),
@@ -103,7 +103,8 @@ class CsgCommand : public Command {
 
  private:
   VoxelizeArgs args_;
-  std::string a_path_, b_path_, op_ = "intersection", out_;
+  std::string a_path_, b_path_, op_ = "intersection";
+  GridOutput out_;
   bool reference_ = false;
 };
 

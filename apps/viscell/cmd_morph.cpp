@@ -23,7 +23,7 @@ class MorphCommand : public Command {
     auto* d =
         app.add_option("--dilate", dilate_, "set a voxel iff any voxel within ±RX, ±RY, ±RZ of it is set")->expected(3);
     e->excludes(d);
-    app.add_option("--out", out_, "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout), .vdb (OpenVDB)");
+    add_grid_output_options(app, out_, "output");
   }
   int execute(Run& run) override {
     if (erode_.empty() == dilate_.empty())
@@ -31,8 +31,8 @@ class MorphCommand : public Command {
     const std::vector<int>& r = erode_.empty() ? dilate_ : erode_;
     for (int x : r)
       if (x < 0) return fail(geom::Status(geom::Error::kInvalidArgument, "kernel radii must be ≥ 0"));
-    const std::string ext = geom::lower_extension(out_);
-    if (geom::Status s = prepare_voxelize_output(args_, out_, ext); !s) return fail(s);
+    const std::string ext = out_.ext();
+    if (geom::Status s = prepare_voxelize_output(args_, out_.path, ext); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::GridSpec g0;
@@ -52,12 +52,12 @@ class MorphCommand : public Command {
     rep["set_voxels"] = out->count_set();
     rep["volume_before"] = vis::slicemap_volume(*sm);
     rep["volume"] = vis::slicemap_volume(*out);
-    if (!out_.empty()) {
+    if (!out_.path.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_voxelize_output(out_, ext, *out, false, false, run); !s) return fail(s);
+        if (geom::Status s = write_voxelize_output(out_.path, ext, *out, false, false, run); !s) return fail(s);
       }
-      run.add_output(out_, ext);
+      run.add_output(out_.path, ext);
     }
     if (!run.common().json && !run.common().quiet)
       std::printf("%s: %s by ±(%d, %d, %d): %llu → %llu set voxels\n", args_.mesh_path.c_str(),
@@ -70,7 +70,7 @@ class MorphCommand : public Command {
  private:
   VoxelizeArgs args_;
   std::vector<int> erode_, dilate_;
-  std::string out_;
+  GridOutput out_;
 };
 
 }  // namespace

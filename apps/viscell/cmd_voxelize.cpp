@@ -162,6 +162,18 @@ nlohmann::json grid_json(const vis::GridSpec& g) {
           {"image", {{"width", g.width()}, {"height", g.height()}, {"slices", g.depth()}}}};
 }
 
+std::string GridOutput::ext() const { return format.empty() ? geom::lower_extension(path) : format; }
+
+void add_grid_output_options(CLI::App& app, GridOutput& out, const std::string& what) {
+  app.add_option("--out", out.path,
+                 what +
+                     ": .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout), .vdb (sparse OpenVDB BoolGrid "
+                     "\"voxels\", index (i, j, k), voxel centres in world units); - = standard output (with "
+                     "--out-format; the report then goes to standard error)");
+  app.add_option("--out-format", out.format, "output format, overriding the extension")
+      ->check(CLI::IsMember({"npy", "binvox", "exr", "vdb"}));
+}
+
 geom::Status prepare_voxelize_output(const VoxelizeArgs& a, const std::string& out, const std::string& ext) {
   if (out.empty()) return geom::Status::ok();
   if (geom::Status s = check_voxelize_output(out, ext, !a.eye.empty()); !s) return s;
@@ -254,20 +266,15 @@ class VoxelizeCommand : public Command {
   }
   void add_options(CLI::App& app) override {
     add_voxelize_options(app, args_);
-    app.add_option("--out", out_,
-                   "output: .npy (uint8 NX×NY×NZ), .binvox, .exr (GPU slicemap layout), .vdb (sparse OpenVDB "
-                   "BoolGrid \"voxels\", index (i, j, k), voxel centres in world units); - = standard output "
-                   "(with --out-format; the report then goes to standard error)");
-    app.add_option("--out-format", out_format_, "output format, overriding the extension")
-        ->check(CLI::IsMember({"npy", "binvox", "exr", "vdb"}));
+    add_grid_output_options(app, out_, "output");
     app.add_flag("--skip-32nd-bit", skip32_, ".exr: 31 cells per 32-bit channel (ch. 7 §3.6 sidebox)");
     app.add_flag("--npy-packed", npy_packed_,
                  ".npy: 8 voxels per byte, uint8 (NX, NY, ceil(NZ/8)); numpy.unpackbits(a, axis=2, "
                  "bitorder='little')[..., :NZ] is the dense grid");
   }
   int execute(Run& run) override {
-    const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
-    if (geom::Status s = prepare_voxelize_output(args_, out_, ext); !s) return fail(s);
+    const std::string ext = out_.ext();
+    if (geom::Status s = prepare_voxelize_output(args_, out_.path, ext); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::GridSpec grid;
@@ -286,7 +293,7 @@ class VoxelizeCommand : public Command {
     // The estimate, checked before anything is allocated (exit 4). Not counted: the .vdb tree and
     // its bytes (about 350 bytes per partly set 8³ block), unknown before the voxelization.
     uint64_t est = vis::estimate_voxelize_bytes(grid, opt, mesh->num_vertices(), mesh->num_triangles());
-    if (!out_.empty() && ext != "exr" && ext != "vdb")
+    if (!out_.path.empty() && ext != "exr" && ext != "vdb")
       // The .npy and binvox writers stream from the words: a slab of 64 planes of 64-bit rows
       // (8 bytes per NY·NZ) and two chunks.
       est += 10 * uint64_t(grid.res[1]) * uint64_t(grid.res[2]) + (uint64_t(32) << 20);
@@ -299,12 +306,12 @@ class VoxelizeCommand : public Command {
     run.add_timing("bin", st.ms_bin);
     run.add_timing("raster", st.ms_raster);
     warn_if_solid_of_open_mesh(*mesh, opt.mode, run);
-    if (!out_.empty()) {
+    if (!out_.path.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_voxelize_output(out_, ext, *sm, skip32_, npy_packed_, run); !s) return fail(s);
+        if (geom::Status s = write_voxelize_output(out_.path, ext, *sm, skip32_, npy_packed_, run); !s) return fail(s);
       }
-      run.add_output(out_, ext);
+      run.add_output(out_.path, ext);
     }
     auto& r = run.report();
     report_voxelization(grid, opt, st, r);
@@ -320,10 +327,9 @@ class VoxelizeCommand : public Command {
 
  private:
   VoxelizeArgs args_;
-  std::string out_;
+  GridOutput out_;
   bool skip32_ = false;
   bool npy_packed_ = false;
-  std::string out_format_;
 };
 
 }  // namespace

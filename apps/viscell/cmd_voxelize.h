@@ -50,6 +50,14 @@ geom::Status resolve_voxelize_args(const VoxelizeArgs& a, const geom::Mesh& mesh
 void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& options,
                          const vis::VoxelizeStats& stats, nlohmann::json& report);
 
+/// A grid output of `voxelize`, `morph` and `csg`: --out (`what` says what is written) and --out-format.
+struct GridOutput {
+  std::string path, format;
+  /// The format: --out-format, else the extension of --out.
+  std::string ext() const;
+};
+void add_grid_output_options(CLI::App& app, GridOutput& out, const std::string& what);
+
 /// The output formats (.npy, .binvox, .exr, .vdb), checked before any work is done.
 geom::Status check_voxelize_output(const std::string& path, const std::string& ext, bool perspective);
 /// Before reading the input: the output's format (check_voxelize_output),

@@ -292,3 +292,43 @@ TEST(CliTransmittance, ColouredFiltersAndAnOpaqueMaterialMatchTheCountedPlanes) 
 }
 
 }  // namespace
+
+namespace {
+
+// `--out - --out-format F` of morph and csg: the same bytes as the file the same command writes, the
+// JSON report on standard error; without --out-format "-" has no format (usage error).
+TEST(CliSlicemapOps, MorphAndCsgStreamTheirGridToStandardOutput) {
+  TempDir dir;
+  const std::vector<std::vector<std::string>> commands = {
+      {"morph", kBunny, "--dilate", "1", "1", "2", "--res", "30", "33", "41"},
+      {"csg", kSpot, kBunny, "--op", "union", "--res", "30", "33", "41"}};
+  for (const auto& c : commands) {
+    for (const char* fmt : {"npy", "binvox", "exr"}) {
+      SCOPED_TRACE(c[0] + std::string(" ") + fmt);
+      const std::string file = dir.file(std::string("g.") + fmt);
+      std::vector<std::string> to_file = c;
+      to_file.insert(to_file.begin(), testing_paths::viscell());
+      to_file.insert(to_file.end(), {"--out", file, "--quiet"});
+      ASSERT_EQ(run_command(to_file).exit_code, 0);
+      std::string cmd = "\"$0\"";
+      for (size_t i = 0; i < c.size(); ++i) cmd += " '" + c[i] + "'";
+      cmd += std::string(" --out - --out-format ") + fmt + " --json 2>\"$1\" >\"$2\"";
+      const auto r = run_command({"/bin/sh", "-c", cmd, testing_paths::viscell(), dir.file("report.json"),
+                                  dir.file(std::string("piped.") + fmt)});
+      ASSERT_EQ(r.exit_code, 0) << r.describe();
+      std::ifstream a(file, std::ios::binary), b(dir.file(std::string("piped.") + fmt), std::ios::binary);
+      const std::string fa((std::istreambuf_iterator<char>(a)), {}), fb((std::istreambuf_iterator<char>(b)), {});
+      EXPECT_GT(fa.size(), 100u);
+      EXPECT_TRUE(fa == fb) << fa.size() << " vs " << fb.size() << " bytes";
+      std::ifstream rep(dir.file("report.json"));
+      const json j = json::parse(rep);
+      EXPECT_GT(j["set_voxels"].get<uint64_t>(), 0u);
+    }
+    std::vector<std::string> bad = c;
+    bad.insert(bad.begin(), testing_paths::viscell());
+    bad.insert(bad.end(), {"--out", "-"});
+    EXPECT_EQ(run_command(bad).exit_code, 1);
+  }
+}
+
+}  // namespace

@@ -323,6 +323,57 @@ TEST(CliBbc, TexturedOutputAndWorstViewpointRenderOnSpot) {
   EXPECT_GT(vj["mapping"]["max_error"]["deg"].get<double>(), 0.5);
 }
 
+// An input texture is sampled through the uvs: a square with a PNG of four colour blocks comes out as
+// a chart whose opaque texels hold each of those colours on about a fifth of them (inside the blocks,
+// in whatever orientation the minimal rectangle takes); the same cloud as a Draco GLB reads back.
+TEST(CliBbc, InputTextureSampledThroughTheUvs) {
+  testing_files::TempDir dir;
+  {
+    std::ofstream obj(dir.file("sq.obj"));
+    obj << "mtllib sq.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl t\n"
+           "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
+    std::ofstream mtl(dir.file("sq.mtl"));
+    mtl << "newmtl t\nKd 1 1 1\nmap_Kd tex.png\n";
+  }
+  // 16×16 texels in four 8×8 blocks (bilinear sampling is one colour inside each, away from the block edges).
+  vis::PngImage tex;
+  tex.width = tex.height = 16;
+  tex.channels = 3;
+  const float block[4][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 0}};  // red green / blue yellow
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x)
+      for (int k = 0; k < 3; ++k) tex.pixels.push_back(block[(y / 8) * 2 + x / 8][k]);
+  ASSERT_TRUE(vis::write_png(dir.file("tex.png"), tex).is_ok());
+  CommandResult r;
+  const json j = run_bbc(
+      {dir.file("sq.obj"), "--epsilon", "0.1", "--texel-size", "0.01", "--no-shading", "--out", dir.file("o.obj")}, r);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const json& a = j["assets"][0];
+  EXPECT_EQ(a["input_textures"]["read"], 1);
+  EXPECT_EQ(a["texture"]["textured_faces"], 2);
+  auto png = vis::read_png(dir.file("o_atlas0.png"));
+  ASSERT_TRUE(png.is_ok());
+  const float want[4][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 0}};
+  size_t opaque = 0, count[4] = {0, 0, 0, 0};
+  for (size_t q = 0; q < size_t(png->width) * size_t(png->height); ++q) {
+    const float* p = &png->pixels[q * 4];
+    if (p[3] != 1.f) continue;
+    ++opaque;
+    for (int c = 0; c < 4; ++c)
+      if (std::fabs(p[0] - want[c][0]) < 0.05f && std::fabs(p[1] - want[c][1]) < 0.05f &&
+          std::fabs(p[2] - want[c][2]) < 0.05f)
+        ++count[c];
+  }
+  EXPECT_GE(opaque, 9000u);  // 100 × 100 texels of 0.01
+  for (int c = 0; c < 4; ++c) EXPECT_GT(count[c], opaque / 8) << c;
+  const json g = run_bbc({dir.file("sq.obj"), "--epsilon", "0.1", "--draco", "--out", dir.file("g.glb")}, r);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  auto back = geom::read_mesh(dir.file("g.glb"));
+  ASSERT_TRUE(back.is_ok()) << back.status().to_string();
+  EXPECT_EQ(back->triangles.size(), g["assets"][0]["triangles_out"].get<size_t>());
+  EXPECT_FALSE(fs::exists(dir.file("g_atlas0.png")));  // a GLB carries its pages
+}
+
 // With no bound given the command still succeeds: the original method at
 // ε = 0.01, with a warning; a viewcell without Θ is a usage error.
 TEST(CliBbc, NoBoundRunsTheOriginalMethodAtOnePercentAndSaysSo) {

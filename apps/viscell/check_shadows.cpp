@@ -40,7 +40,8 @@ class ShadowsCheckCommand : public Command {
     vis::ShadowStats st;
     auto ours = vis::compute_shadows(*mesh, *views, p.light, p.samples, p.options, &st);
     if (!ours) return fail(ours.status());
-    run.add_timing("shadows_total", st.ms_lists + st.ms_regions + st.ms_lut + st.ms_shadows);
+    run.add_timing("shadows_total",
+                   st.ms_lists + st.ms_silhouettes + st.ms_uniform + st.ms_regions + st.ms_lut + st.ms_shadows);
     options_.backface_culling = p.options.backface_culling;
     auto c = check::check_shadows_with_embree(*mesh, *views, p.samples, *ours, options_);
     if (!c) return fail(c.status());

@@ -12,8 +12,8 @@
 #include "geom/file_util.h"
 #include "geom/vec.h"
 #include "mesh_input.h"
+#include "shadows_occlusion_textures.h"
 #include "vis/image_io.h"
-#include "vis/occlusion_textures.h"
 
 namespace cli {
 
@@ -61,6 +61,10 @@ void add_shadow_options(CLI::App& app, ShadowArgs& a) {
       ->check(CLI::IsMember({"on", "off", "auto"}))
       ->capture_default_str();
   app.add_flag("--no-early-out", a.no_early_out, "test view samples whose mask is already full");
+  app.add_flag("--no-silhouette-marks", a.no_silhouette_marks,
+               "test every light sample of every listed view sample (thesis ch. 13 §3.3.2 off): by default only "
+               "the view samples in a silhouette edge's influence region get the per-sample test, the others one "
+               "exact test from the light's centre; never changes a bit");
 }
 
 geom::Status resolve_shadow_args(const ShadowArgs& a, uint64_t seed, ShadowProblem& p, nlohmann::json& auto_report) {
@@ -121,6 +125,7 @@ geom::Status resolve_shadow_args(const ShadowArgs& a, uint64_t seed, ShadowProbl
   if (!bound) return for_flag("--bound", bound.status());
   p.options.bound = *bound;
   p.options.early_out = !a.no_early_out;
+  p.options.silhouette_marks = !a.no_silhouette_marks;
   return geom::Status::ok();
 }
 
@@ -231,14 +236,20 @@ nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::Shado
           {"exact_fallbacks", s.exact_fallbacks},
           {"hidden_bits", s.hidden_bits},
           {"side_ball_masks", s.side_ball_masks},
+          {"restriction", s.restriction},
+          {"silhouette_edges", s.silhouette_edges},
+          {"edges_total", s.edges_total},
+          {"silhouette_region_texels", s.silhouette_region_texels},
+          {"penumbra_samples", s.penumbra_samples},
+          {"uniform_samples", s.uniform_samples},
+          {"uniform_hidden", s.uniform_hidden},
+          {"hard_fragments", s.hard_fragments},
           {"lut_res", s.lut_res},
           {"lut_bytes", s.lut_bytes},
           {"lut_lookups", s.lut_lookups}};
 }
 
-namespace {
-
-geom::Status write_v_image(const std::string& path, int width, int height, std::vector<float> v) {
+geom::Status write_v_image(const std::string& path, int width, int height, std::vector<float> v, const char* channel) {
   if (geom::lower_extension(path) == "png") {
     vis::PngImage img;
     img.width = width, img.height = height, img.channels = 1, img.pixels = std::move(v);
@@ -246,12 +257,21 @@ geom::Status write_v_image(const std::string& path, int width, int height, std::
   }
   vis::Image img;
   img.width = width, img.height = height;
-  img.add_channel("V", vis::PixelType::kFloat).f = std::move(v);
+  img.add_channel(channel, vis::PixelType::kFloat).f = std::move(v);
   return vis::write_exr(path, img);
 }
 
-geom::Status write_shadow_output(const std::string& path, const vis::HiddenMap& map, const vis::ViewSamples& views) {
-  return write_v_image(path, map.width, map.height, vis::visible_fraction(map, views));
+namespace {
+
+// V, or with --shade lambert|bent / --edge-filter the shaded image (EXR channel "shade").
+geom::Status write_shadow_output(const std::string& path, const geom::Mesh& mesh, const vis::HiddenMap& map,
+                                 const vis::ViewSamples& views, const vis::ShadowLight& light,
+                                 const vis::ShadingOptions& shading) {
+  std::vector<float> v = vis::visible_fraction(map, views);
+  if (shading.mode == vis::ShadowShading::kVisibility && !shading.edge_filter)
+    return write_v_image(path, map.width, map.height, std::move(v));
+  return write_v_image(path, map.width, map.height,
+                       vis::shade_visible_fraction(mesh, views, v, vis::light_center(light), shading), "shade");
 }
 
 class ShadowsCommand : public Command {
@@ -261,17 +281,18 @@ class ShadowsCommand : public Command {
   void add_options(CLI::App& app) override {
     add_shadow_options(app, args_);
     app.add_option("--out", out_, "the fraction of visible light samples: .exr (FLOAT V, NaN: no hit) or .png (grey)");
-    app.add_option("--slices", slices_,
-                   "occlusion-textures: slices K in [1, 64] of the scene's depth range along the light normal")
+    app.add_option("--shade", shade_,
+                   "what --out holds: visibility (V, the fraction of visible light samples) | lambert (V times "
+                   "max(0, n.l), n interpolated vertex normals, l towards the light's centre) | bent (V times the "
+                   "thesis' bent-normal term, ch. 13 §3.3.3: min over the faces around each vertex of l.n_F, "
+                   "blended with lambert by alpha = min(1, max(3 l_bend, 0)); no light leaks into light-back-facing "
+                   "faces); lambert and bent write EXR channel 'shade'")
+        ->check(CLI::IsMember(geom::enum_names(vis::kShadowShadingNames)))
         ->capture_default_str();
-    app.add_option("--tex-res", tex_res_,
-                   "occlusion-textures: occlusion texture resolution R (R x R per slice) in [16, 4096]")
-        ->capture_default_str();
-    app.add_option("--filter", filter_,
-                   "occlusion-textures: box filter; sat (summed-area tables, exact) only for now (mipmap and "
-                   "nbuffers: issue 21)")
-        ->check(CLI::IsMember({"sat"}))
-        ->capture_default_str();
+    app.add_flag("--edge-filter", edge_filter_,
+                 "thesis app. B: pixels whose value differs by more than 0.25 from a neighbour's get the "
+                 "(1/4, 1/2, 1/4) x (1/4, 1/2, 1/4) filter of their 3 x 3 neighbourhood (after --shade)");
+    add_occlusion_texture_options(app, occlusion_);
   }
   int execute(Run& run) override {
     if (!out_.empty()) {
@@ -281,7 +302,7 @@ class ShadowsCommand : public Command {
       if (args_.mesh_path != "-" && same_file(args_.mesh_path, out_))
         return fail(geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + out_ + "'"));
     }
-    if (args_.method == "occlusion-textures") return execute_occlusion_textures(run);
+    if (args_.method == "occlusion-textures") return run_occlusion_textures(run, args_, occlusion_, out_);
     ShadowProblem p;
     nlohmann::json chosen = nlohmann::json::object();
     if (geom::Status s = resolve_shadow_args(args_, run.common().seed, p, chosen); !s) return fail(s);
@@ -297,17 +318,24 @@ class ShadowsCommand : public Command {
     if (!map) return fail(map.status());
     run.add_timing("lists", st.ms_lists);
     run.add_timing("regions", st.ms_regions);
+    run.add_timing("silhouettes", st.ms_silhouettes);
+    run.add_timing("uniform", st.ms_uniform);
     run.add_timing("shadows", st.ms_shadows);
     if (st.lut_res > 0) run.add_timing("lut", st.ms_lut);
     if (!out_.empty()) {
       StageTimer t(run, "write");
-      if (geom::Status s = write_shadow_output(out_, *map, *views); !s) return fail(s);
+      vis::ShadingOptions shading;
+      shading.mode = *vis::parse_shadow_shading(shade_);
+      shading.edge_filter = edge_filter_;
+      if (geom::Status s = write_shadow_output(out_, *mesh, *map, *views, p.light, shading); !s) return fail(s);
       run.add_output(out_, geom::lower_extension(out_));
     }
     auto& r = run.report();
     r["auto"] = chosen;
     report_shadow_problem(p, r);
     r["stats"] = shadow_stats_json(vst, st);
+    r["shade"] = shade_;
+    r["edge_filter"] = edge_filter_;
     const double pairs = double(st.view_samples) * double(p.samples.size());
     r["hidden_fraction"] = pairs > 0 ? nlohmann::json(double(st.hidden_bits) / pairs) : nlohmann::json(nullptr);
     if (!run.common().json && !run.common().quiet)
@@ -320,94 +348,11 @@ class ShadowsCommand : public Command {
   }
 
  private:
-  // --method occlusion-textures (vis/occlusion_textures.h): same camera, light and outputs; V from the
-  // occlusion textures instead of light samples (--samples / --pattern are not used).
-  int execute_occlusion_textures(Run& run) {
-    if (args_.light.rect.empty())
-      return fail(geom::Status(geom::Error::kInvalidArgument,
-                               "--method occlusion-textures needs --light-rect (the only light it supports so far)"));
-    if (slices_ < 1 || slices_ > 64)
-      return fail(geom::Status(geom::Error::kInvalidArgument,
-                               "--slices: " + std::to_string(slices_) + " is not an integer in [1, 64]"));
-    if (tex_res_ < 16 || tex_res_ > 4096)
-      return fail(geom::Status(geom::Error::kInvalidArgument,
-                               "--tex-res: " + std::to_string(tex_res_) + " is not an integer in [16, 4096]"));
-    ShadowArgs a = args_;
-    a.method = "exact";  // the camera, light and options of the exact method; its samples are not used
-    a.samples = 1;
-    a.pattern = "grid";
-    ShadowProblem p;
-    nlohmann::json chosen = nlohmann::json::object();
-    if (geom::Status s = resolve_shadow_args(a, run.common().seed, p, chosen); !s) return fail(s);
-    if (geom::Status s =
-            run.check_memory(vis::estimate_occlusion_texture_bytes(slices_, tex_res_), "occlusion textures");
-        !s)
-      return fail(s);
-    auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
-    if (!mesh) return fail(mesh.status());
-    vis::ViewSampleStats vst;
-    auto views = [&] {
-      StageTimer t(run, "view_samples");
-      return vis::compute_view_samples(*mesh, p.camera, run.progress_sink(), &vst);
-    }();
-    if (!views) return fail(views.status());
-    vis::OcclusionTextureOptions o;
-    o.slices = slices_, o.tex_res = tex_res_, o.progress = run.progress_sink();
-    vis::OcclusionTextureStats st;
-    auto v = vis::occlusion_texture_visibility(*mesh, *views, p.light, o, &st);
-    if (!v) return fail(v.status());
-    run.add_timing("slices", st.ms_slices);
-    run.add_timing("sat", st.ms_sat);
-    run.add_timing("shade", st.ms_shade);
-    double sum = 0;
-    for (float x : *v)
-      if (!std::isnan(x)) sum += 1 - x;
-    if (!out_.empty()) {
-      StageTimer t(run, "write");
-      if (geom::Status s = write_v_image(out_, p.camera.width, p.camera.height, std::move(*v)); !s) return fail(s);
-      run.add_output(out_, geom::lower_extension(out_));
-    }
-    auto& r = run.report();
-    auto vj = [](const geom::Vec3d& x) { return nlohmann::json::array({x[0], x[1], x[2]}); };
-    r["camera"] = {{"eye", vj(p.camera.eye)},
-                   {"target", vj(p.camera.target)},
-                   {"up", vj(p.camera.up)},
-                   {"fov_deg", p.camera.fov_deg},
-                   {"fov_rad", geom::deg_to_rad(p.camera.fov_deg)},
-                   {"res", {p.camera.width, p.camera.height}}};
-    r["light"] = {{"kind", vis::to_string(p.light.kind)}, {"center", vj(vis::light_center(p.light))}};
-    r["method"] = "occlusion-textures";
-    r["occlusion_textures"] = {{"slices", st.slices},
-                               {"tex_res", st.tex_res},
-                               {"filter", filter_},
-                               {"fusion", "probabilistic"},
-                               {"projection", "orthographic"},
-                               {"depth_range", {st.depth_min, st.depth_max}},
-                               {"texel", {st.texel_a, st.texel_b}},
-                               {"clipped_polygons", st.clipped_polygons},
-                               {"covered_texels", st.covered_texels},
-                               {"lookups", st.lookups},
-                               {"bytes", st.bytes}};
-    r["stats"] = {{"view",
-                   {{"triangles", vst.triangles},
-                    {"culled_degenerate", vst.culled_degenerate},
-                    {"culled_outside", vst.culled_outside},
-                    {"crossing_eye_plane", vst.crossing_eye_plane},
-                    {"pixel_tests", vst.pixel_tests},
-                    {"hits", vst.hits}}},
-                  {"view_samples", vst.hits}};
-    r["hidden_fraction"] = vst.hits > 0 ? nlohmann::json(sum / double(vst.hits)) : nlohmann::json(nullptr);
-    if (!run.common().json && !run.common().quiet)
-      std::printf("%d x %d pixels (%llu hit), %d slices of %d^2: %.4f mean occlusion\n", p.camera.width,
-                  p.camera.height, (unsigned long long)vst.hits, st.slices, st.tex_res,
-                  vst.hits > 0 ? sum / double(vst.hits) : 0.0);
-    return kExitOk;
-  }
-
   ShadowArgs args_;
   std::string out_;
-  int slices_ = 16, tex_res_ = 256;
-  std::string filter_ = "sat";
+  OcclusionTextureArgs occlusion_;
+  std::string shade_ = "visibility";
+  bool edge_filter_ = false;
 };
 
 }  // namespace

@@ -24,6 +24,7 @@ struct ShadowArgs {
   std::string bound = "exact";
   std::string backface_culling = "auto";
   bool no_early_out = false;
+  bool no_silhouette_marks = false;
 };
 
 /// The resolved problem (before the mesh is read: camera, light, samples, options).
@@ -50,5 +51,8 @@ void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r);
 geom::Result<vis::ViewSamples> shadow_view_samples(Run& run, const geom::Mesh& mesh, const ShadowProblem& p,
                                                    uint64_t extra_bytes, const char* what, vis::ViewSampleStats* vst);
 nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::ShadowStats& s);
+/// Writes V as .png (8-bit grey) or .exr (FLOAT channel `channel`, NaN: no hit), by the extension.
+geom::Status write_v_image(const std::string& path, int width, int height, std::vector<float> v,
+                           const char* channel = "V");
 
 }  // namespace cli

@@ -25,91 +25,8 @@
 #include "soft_shadows_internal.h"
 
 namespace vis {
-namespace {
+namespace detail {
 
-using geom::Vec2d;
-using geom::Vec3d;
-
-// orient3d(base, a, b, s) for many s: the double value with a static error
-// bound, geom::orient3d when the bound cannot decide (or the magnitudes risk
-// underflow). The bound, 1e-14 times the permanent, is about 12 times
-// Shewchuk's orient3d bound (7 + 56ε)ε for the same three-term expansion.
-struct PlaneFilter {
-  Vec3d base, a, b;
-  double cx, cy, cz, px, py, pz;
-  void set(const Vec3d& base_, const Vec3d& a_, const Vec3d& b_) {
-    base = base_, a = a_, b = b_;
-    const double adx = a[0] - base[0], ady = a[1] - base[1], adz = a[2] - base[2];
-    const double bdx = b[0] - base[0], bdy = b[1] - base[1], bdz = b[2] - base[2];
-    const double t1 = ady * bdz, t2 = adz * bdy, t3 = adz * bdx, t4 = adx * bdz, t5 = adx * bdy, t6 = ady * bdx;
-    cx = t1 - t2, cy = t3 - t4, cz = t5 - t6;
-    px = std::fabs(t1) + std::fabs(t2), py = std::fabs(t3) + std::fabs(t4), pz = std::fabs(t5) + std::fabs(t6);
-  }
-  int sign(const Vec3d& s, uint64_t& fallbacks) const {
-    const double sx = s[0] - base[0], sy = s[1] - base[1], sz = s[2] - base[2];
-    const double det = sx * cx + sy * cy + sz * cz;
-    const double perm = std::fabs(sx) * px + std::fabs(sy) * py + std::fabs(sz) * pz;
-    if (perm > 1e-250 && perm < 1e250) {
-      const double eb = 1e-14 * perm;
-      if (det > eb) return 1;
-      if (det < -eb) return -1;
-    }
-    ++fallbacks;
-    return geom::orient3d(base, a, b, s);
-  }
-};
-
-struct Counters {
-  uint64_t fragments = 0, early_outs = 0, sample_tests = 0, fallbacks = 0, region_texels = 0, empty = 0;
-  uint64_t umbra = 0, lit = 0, lookups = 0;
-  void add(const Counters& o) {
-    fragments += o.fragments, early_outs += o.early_outs, sample_tests += o.sample_tests, fallbacks += o.fallbacks;
-    region_texels += o.region_texels, empty += o.empty, umbra += o.umbra, lit += o.lit, lookups += o.lookups;
-  }
-};
-
-// A ball containing every light sample (centre, radius).
-struct LightBall {
-  Vec3d c;
-  double r;
-};
-
-// The side of the plane of `f` (through f.base, f.a, f.b) every light sample
-// lies on strictly: 1 (orient3d > 0 for all), -1 (< 0 for all), 0 (the
-// plane may meet the ball: test each sample). The signed distance of the
-// ball's centre with the error bound of shadow_fragment's cone test.
-int ball_side(const PlaneFilter& f, const LightBall& ball) {
-  const Vec3d d = geom::sub(ball.c, f.base);
-  const double len = std::sqrt(f.cx * f.cx + f.cy * f.cy + f.cz * f.cz);
-  if (!(len > 0) || !std::isfinite(len)) return 0;
-  const double dn = std::fabs(d[0]) + std::fabs(d[1]) + std::fabs(d[2]);
-  const double dist = (d[0] * f.cx + d[1] * f.cy + d[2] * f.cz) / len;
-  const double err = 1e-10 * ((f.px + f.py + f.pz) * dn / len + dn + ball.r);
-  if (dist > ball.r + err) return 1;
-  if (dist < -(ball.r + err)) return -1;
-  return 0;
-}
-
-// The masks of one triangle: the samples strictly behind its plane (B) and
-// strictly in front (F), `words` words each.
-struct SideMasks {
-  const uint64_t* behind;
-  const uint64_t* front;
-};
-
-// One (view sample, triangle) fragment: ORs into `mask` the light samples s
-// whose closed segment [s, p] meets the closed triangle (a, b, c).
-//
-// Before any sample, the ball of the light samples against the three edge
-// planes through p (§3.3.2, umbra and lit parts): the signed distance of its
-// centre to each plane, with an error bound well above the rounding of the
-// normal and the dot product; all three inside by more than the radius: every
-// candidate is in the closed cone (umbra), one outside: none is (lit).
-//
-// With `lut` (the lut method), a fragment the ball test leaves open ANDs the
-// three looked-up edge-plane masks with the caster-plane side mask instead of
-// testing each sample (detail::lut_or_words); a plane the table cannot take
-// (zero normal) falls back to the exact samples.
 void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, SideMasks side,
                      std::span<const Vec3d> samples, const LightBall& ball, int words, uint64_t last_mask, bool culling,
                      const ShadowLut* lut, const uint64_t* zeros, uint64_t* mask, Counters& k) {
@@ -196,44 +113,6 @@ void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d
   }
 }
 
-bool mask_full(const uint64_t* m, int words, uint64_t last_mask) {
-  for (int w = 0; w + 1 < words; ++w)
-    if (m[w] != ~uint64_t(0)) return false;
-  return m[words - 1] == last_mask;
-}
-
-// The light grid: the far plane's frame, the box of the projected view
-// samples and the texel mapping floor((q − lo)·scale), clamped.
-struct LightGrid {
-  geom::PlaneFrame frame;
-  Vec3d c;
-  double hc = 0;  // height of c above the far plane
-  double x0 = 0, y0 = 0, sx = 1, sy = 1, margin = 0;
-  int gw = 1, gh = 1;
-  Vec2d project(const Vec3d& p) const {
-    const double k = hc / (hc - frame.height(p));
-    return frame.to_2d(geom::axpy(c, k, geom::sub(p, c)));
-  }
-  int col(double x) const { return std::clamp(int(std::floor((x - x0) * sx)), 0, gw - 1); }
-  int row(double y) const { return std::clamp(int(std::floor((y - y0) * sy)), 0, gh - 1); }
-  // The texel range [lo, hi] that contains every point within `margin` of [a, b]; false when empty.
-  bool cols(double a, double b, int& lo, int& hi) const { return range(a, b, x0, sx, gw, lo, hi); }
-  bool rows(double a, double b, int& lo, int& hi) const { return range(a, b, y0, sy, gh, lo, hi); }
-  bool range(double a, double b, double o, double s, int n, int& lo, int& hi) const {
-    const double fa = (a - margin - o) * s, fb = (b + margin - o) * s;
-    if (!(fb >= 0) || !(fa <= double(n))) return false;
-    lo = std::max(0, int(std::floor(std::max(fa, 0.0))));
-    hi = std::min(n - 1, int(std::floor(std::min(fb, double(n)))));
-    return lo <= hi;
-  }
-  // The y slab of row j (grown by the margin).
-  void slab(int j, double& lo, double& hi) const {
-    lo = y0 + double(j) / sy - margin;
-    hi = y0 + double(j + 1) / sy + margin;
-  }
-};
-
-// x-range of the convex polygon `poly` within the slab lo <= y <= hi.
 bool polygon_slab_range(const std::vector<Vec2d>& poly, double lo, double hi, double& xa, double& xb) {
   xa = INFINITY, xb = -INFINITY;
   const size_t n = poly.size();
@@ -252,9 +131,9 @@ bool polygon_slab_range(const std::vector<Vec2d>& poly, double lo, double hi, do
   return xa <= xb;
 }
 
-constexpr int kBandRows = 4;  // grid rows per parallel band of the shadow pass (results do not depend on it)
+}  // namespace detail
 
-}  // namespace
+using namespace detail;
 
 bool behind_receiver_plane(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& eye, const Vec3d& s) {
   const int se = geom::orient3d(a, b, c, eye), ss = geom::orient3d(a, b, c, s);
@@ -263,7 +142,7 @@ bool behind_receiver_plane(const Vec3d& a, const Vec3d& b, const Vec3d& c, const
 
 uint64_t estimate_shadow_bytes(const ViewSamples& views, size_t light_samples, size_t triangles, int lut_res) {
   const uint64_t words = (light_samples + 63) / 64, pixels = uint64_t(views.width) * uint64_t(views.height);
-  return pixels * (words * 8 + 16 + 24 + 8) + uint64_t(triangles) * (words * 16 + 200) + light_samples * 24 +
+  return pixels * (words * 8 + 16 + 24 + 8 + 24) + uint64_t(triangles) * (words * 16 + 200 + 250) + light_samples * 24 +
          (lut_res > 0 ? estimate_lut_bytes(light_samples, lut_res) : 0);
 }
 
@@ -461,29 +340,67 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   st.grid_width = g.gw, st.grid_height = g.gh;
   // Count pass, prefix sum, index array (pixel order within each list).
   const size_t ntex = size_t(g.gw) * size_t(g.gh);
-  std::vector<uint32_t> count(ntex + 1, 0), offset(ntex + 1, 0);
   std::vector<uint32_t> texel_of(npix, 0);
   for (size_t i = 0; i < npix; ++i)
-    if (state[i] == 1) {
-      texel_of[i] = uint32_t(size_t(g.row(q[i][1])) * size_t(g.gw) + size_t(g.col(q[i][0])));
-      ++count[texel_of[i]];
-    }
-  for (size_t k = 0; k < ntex; ++k) offset[k + 1] = offset[k] + count[k];
-  std::vector<uint32_t> index(listed);
-  {
-    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
-    for (size_t i = 0; i < npix; ++i)
-      if (state[i] == 1) index[fill[texel_of[i]]++] = uint32_t(i);
-  }
+    if (state[i] == 1) texel_of[i] = uint32_t(size_t(g.row(q[i][1])) * size_t(g.gw) + size_t(g.col(q[i][0])));
+  TexelLists lists;
+  lists.build(ntex, state, 1, texel_of);
   std::vector<uint32_t> near_list;
   for (size_t i = 0; i < npix; ++i)
     if (state[i] == 2) near_list.push_back(uint32_t(i));
   for (size_t k = 0; k < ntex; ++k) {
-    st.nonempty_lists += count[k] > 0;
-    st.max_list = std::max<uint64_t>(st.max_list, count[k]);
+    st.nonempty_lists += lists.count[k] > 0;
+    st.max_list = std::max<uint64_t>(st.max_list, lists.count[k]);
   }
   st.ms_lists = clock.ms();
   if (cancelled()) return geom::Status(geom::Error::kCancelled, "shadows cancelled");
+
+  // --- Restricted computations (§3.3.2, soft_shadows_restrict.cpp): the listed view samples outside every
+  // silhouette edge's influence region (state 3) are decided by one exact test from the light's centre.
+  geom::PenumbraOptions popt;
+  popt.bound = options.bound.bound;
+  popt.kgon_sides = options.bound.kgon_sides;
+  const double far_depth = D + m;
+  std::vector<uint64_t> centre_hidden;
+  Counters centre_counts;
+  if (!options.silhouette_marks) {
+    st.restriction = "off";
+  } else if (!shape || N < 2) {
+    st.restriction = "off: a point light (one sample)";
+  } else if (listed == 0) {
+    st.restriction = "off: no listed view sample";
+  } else {
+    clock = geom::Stopwatch();
+    const std::vector<int8_t> plane_side = plane_ball_sides(mesh, degenerate, ball);
+    if (ball_touches_mesh(mesh, degenerate, plane_side, ball, m)) {
+      st.restriction = "off: a triangle comes near the ball of the light samples";
+    } else {
+      st.restriction = "silhouettes";
+      const RestrictInput in{mesh, views, degenerate, plane_side, g,         lists,  *shape,
+                             popt, ball,  axis,       near_depth, far_depth, culling};
+      const SilhouetteEdges sil = silhouette_edges(mesh, degenerate, plane_side);
+      st.silhouette_edges = sil.edges.size();
+      st.edges_total = sil.edges_total;
+      std::vector<uint8_t> uniform(npix, 0);
+      for (size_t i = 0; i < npix; ++i) uniform[i] = state[i] == 1;
+      mark_penumbra_samples(in, sil, uniform, st.silhouette_region_texels);
+      for (size_t i = 0; i < npix; ++i)
+        if (uniform[i]) state[i] = 3, ++st.uniform_samples;
+      st.ms_silhouettes = clock.ms();
+      clock = geom::Stopwatch();
+      TexelLists uniform_lists;
+      uniform_lists.build(ntex, state, 3, texel_of);
+      centre_hidden.assign(npix, 0);
+      hard_shadows_from_center(in, uniform_lists, options.early_out, centre_hidden, centre_counts);
+      st.hard_fragments = centre_counts.fragments;
+      lists.build(ntex, state, 1, texel_of);  // the penumbra samples' lists for the per-sample pass
+      st.ms_uniform = clock.ms();
+    }
+    if (cancelled()) return geom::Status(geom::Error::kCancelled, "shadows cancelled");
+  }
+  const uint64_t penumbra_listed = listed - st.uniform_samples;
+  st.penumbra_samples = penumbra_listed;
+  const std::vector<uint32_t>& count = lists.count;
 
   // --- Regions (§3.1): per triangle, unbounded (0), culled (1), or a polygon in the frame (2).
   clock = geom::Stopwatch();
@@ -493,10 +410,7 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   std::vector<int> row0(nt, 0), row1(nt, -1);
   std::vector<uint8_t> why(nt, 0);  // 1 degenerate, 2 backface, 3 empty region, 4 no list
   std::vector<Counters> tri_counts(nt);
-  geom::PenumbraOptions popt;
-  popt.bound = options.bound.bound;
-  popt.kgon_sides = options.bound.kgon_sides;
-  const bool any_work = listed > 0 || !near_list.empty();
+  const bool any_work = penumbra_listed > 0 || !near_list.empty();
   // With culling, a triangle that no sample sees from behind hides nothing: its side masks decide.
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nt), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t t = r.begin(); t != r.end(); ++t) {
@@ -528,7 +442,7 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
         rnear[t] = 1;
         continue;
       }
-      if (listed == 0) {
+      if (penumbra_listed == 0) {
         why[t] = 3;
         continue;
       }
@@ -661,7 +575,7 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
         }
         for (int i = i0; i <= i1; ++i) {
           const size_t tex = size_t(j) * size_t(g.gw) + size_t(i);
-          for (uint32_t e = offset[tex]; e < offset[tex + 1]; ++e) test_sample(index[e], t, k);
+          for (uint32_t pix : lists.list(tex)) test_sample(pix, t, k);
         }
       }
     }
@@ -677,6 +591,15 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   st.lit_fragments = total.lit;
   st.lut_lookups = total.lookups;
   st.side_ball_masks = ball_sides.load();
+  st.exact_fallbacks += centre_counts.fallbacks;
+  // The uniform view samples: the centre's bit for every sample (their masks are empty so far: rule (a) hides
+  // none of them, since their own plane misses the ball on the eye's side).
+  for (size_t i = 0; i < npix && !centre_hidden.empty(); ++i) {
+    if (state[i] != 3 || !centre_hidden[i]) continue;
+    ++st.uniform_hidden;
+    uint64_t* mk = map.bits.data() + i * size_t(words);
+    for (int w = 0; w < words; ++w) mk[w] = w == words - 1 ? last_mask : ~uint64_t(0);
+  }
   for (uint64_t w : map.bits) st.hidden_bits += uint64_t(std::popcount(w));
   st.ms_shadows = clock.ms();
   if (stats_out) *stats_out = st;

@@ -156,6 +156,59 @@ TEST(ShadowsCli, LutMethodCloseToExact) {
   EXPECT_EQ(bad.exit_code, 1) << bad.describe();
 }
 
+// The silhouette-edge restriction (default) against --no-silhouette-marks: the same image, the counters in the
+// report; --shade bent and --edge-filter write the EXR channel "shade", V times a term in [0, 1].
+TEST(ShadowsCli, SilhouetteMarksSameImageAndShading) {
+  TempDir d;
+  const std::vector<std::string> light = {"--light-disc", "0.3", "0.2", "5", "0", "0", "-1", "0.9", "--samples", "200"};
+  std::vector<std::vector<float>> v;
+  for (bool marks : {true, false}) {
+    const std::string out = d.file(marks ? "on.exr" : "off.exr");
+    std::vector<std::string> a =
+        with(with({"shadows", scene(d), "--res", "40", "32", "--out", out, "--json"}, kCamera), light);
+    if (!marks) a.push_back("--no-silhouette-marks");
+    auto r = viscell(a);
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["stats"]["restriction"], marks ? "silhouettes" : "off");
+    if (marks) {
+      EXPECT_GT(j["stats"]["uniform_samples"].get<uint64_t>(), 100u);
+      EXPECT_GT(j["stats"]["penumbra_samples"].get<uint64_t>(), 10u);
+      EXPECT_EQ(j["stats"]["silhouette_edges"], 8);  // the two squares' boundaries
+      EXPECT_TRUE(j["timings_ms"].contains("silhouettes"));
+    }
+    auto img = vis::read_exr(out);
+    ASSERT_TRUE(img.is_ok()) << img.status().message();
+    v.push_back(img->channels[0].f);
+  }
+  ASSERT_EQ(v[0].size(), v[1].size());
+  for (size_t i = 0; i < v[0].size(); ++i)
+    if (!std::isnan(v[0][i]) || !std::isnan(v[1][i])) EXPECT_EQ(v[0][i], v[1][i]) << "pixel " << i;
+  const std::string out = d.file("bent.exr");
+  auto r = viscell(
+      with(with({"shadows", scene(d), "--res", "40", "32", "--out", out, "--shade", "bent", "--edge-filter", "--json"},
+                kCamera),
+           light));
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  EXPECT_EQ(json::parse(r.out)["shade"], "bent");
+  auto img = vis::read_exr(out);
+  ASSERT_TRUE(img.is_ok()) << img.status().message();
+  ASSERT_EQ(img->channels.size(), 1u);
+  EXPECT_EQ(img->channels[0].name, "shade");
+  size_t lit = 0;
+  for (size_t i = 0; i < v[0].size(); ++i) {
+    const float s = img->channels[0].f[i];
+    ASSERT_EQ(std::isnan(s), std::isnan(v[0][i]));
+    if (std::isnan(s)) continue;
+    EXPECT_GE(s, 0.0f);
+    EXPECT_LE(s, 1.0f);
+    lit += s > 0.5f;
+  }
+  EXPECT_GT(lit, 50u);
+  auto bad = viscell(with(with({"shadows", scene(d), "--res", "8", "8", "--shade", "phong"}, kCamera), light));
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+}
+
 TEST(ShadowsCli, BadInput) {
   TempDir d;
   const std::string s = scene(d);

@@ -1,8 +1,9 @@
 #pragma once
 /// Sample-based hard and soft shadows seen from a camera, on arbitrary
 /// receivers (thesis ch. 13: alias-free shadow-map lists, influence regions,
-/// volumetric lights). EXPERIMENTAL: issue 20 (the exact method and the
-/// lookup table `lut`; no bent normals or edge filter yet).
+/// volumetric lights). EXPERIMENTAL: issue 20 (the exact method, the
+/// lookup table `lut`, the silhouette-edge restriction; no bent normals or
+/// edge filter yet).
 ///
 /// Pipeline.
 ///  1. View samples (`compute_view_samples`): pixel (x, y) of a W × H camera
@@ -56,6 +57,29 @@
 ///     ShadowMethod. The caster-plane side masks (and the culling test) skip
 ///     the per-sample tests when the plane misses the ball of the light
 ///     samples (both methods; exact).
+///  5. Restricted computations (§3.3.2, ShadowOptions::silhouette_marks):
+///     a view sample that sees the light wholly lit or wholly hidden needs
+///     one test. The silhouette edges — boundary, non-manifold and
+///     inconsistently oriented edges (vertices welded by equal coordinates),
+///     and the manifold edges that some point of the ball B of the light
+///     samples sees as a contour (an adjacent plane meets B, or B lies on
+///     different sides of the two) — have their influence regions (that of
+///     the degenerate triangle (a, b, b), same bound) rasterized into the
+///     grid. A listed view sample p is a "penumbra" sample, tested per light
+///     sample as in 4., when it lies in such a region and B meets the edge's
+///     wedge seen from p (the points s whose segment [s, p] meets the edge
+///     away from p; a conservative double test), when its own plane meets B
+///     or B meets the wedge of an edge of its own triangle, or (culling) when it lies in the
+///     plane of a triangle whose plane meets B. Every other ("uniform")
+///     listed sample gets one exact test from the light's centre c (each
+///     triangle projected from c into their lists, the kernel of 4. with the
+///     one sample c), and that bit is every sample's: the hidden set of p is
+///     constant over the hull of the samples and c unless the segment to p
+///     crosses a silhouette edge, an edge of p's own triangle, the own plane
+///     or a triangle (soft_shadows_restrict.cpp gives the argument). Not
+///     used for point lights or when a triangle comes within B (+ margin).
+///     Bits equal to the per-sample test; with kLut the uniform samples get
+///     the exact bits.
 ///
 /// The result (the bit of light sample i at pixel j): hidden iff
 ///  (a) s_i lies strictly behind the plane of p_j's hit triangle, on the side
@@ -69,7 +93,7 @@
 ///      differ from the unculled answer only where p lies within rounding of
 ///      the surface, at a shared edge).
 /// Every step except the view samples' depth is decided exactly on the double
-/// points; the regions, lists, culling and early-out never change a bit of
+/// points; the regions, lists, culling, early-out and restriction never change a bit of
 /// kExact (with kLut the set of fragments decides which approximate bits can
 /// appear: a coarser region bound can add a few).
 /// Pixels whose ray hits nothing have an all-zero mask and V = NaN.
@@ -272,6 +296,12 @@ struct ShadowOptions {
   bool backface_culling = false;
   /// Skip view samples whose mask is full. Default on (never changes a bit).
   bool early_out = true;
+  /// Restricted computations (§3.3.2, step 5 above): only view samples in a
+  /// silhouette edge's influence region get the per-light-sample test; the
+  /// others are decided by one exact test from the light's centre. Default
+  /// on (never changes a bit). Off for point lights (one sample) and when a
+  /// triangle comes near the ball of the light samples.
+  bool silhouette_marks = true;
   /// Progress ("shadows") and cancellation (kCancelled); nullptr = none.
   const geom::Progress* progress = nullptr;
 };
@@ -302,10 +332,19 @@ struct ShadowStats {
   uint64_t exact_fallbacks = 0;      ///< signs the double filter left to geom::orient3d
   uint64_t hidden_bits = 0;          ///< set bits of the result
   uint64_t side_ball_masks = 0;      ///< caster planes that miss the light samples' ball: side masks without tests
-  int lut_res = 0;                   ///< kLut: the table's R (0: not used)
-  uint64_t lut_bytes = 0;            ///< kLut: the table's size
-  uint64_t lut_lookups = 0;          ///< kLut: edge-plane masks looked up
-  double ms_regions = 0, ms_lists = 0, ms_shadows = 0, ms_lut = 0;
+  /// Restricted computations (ShadowOptions::silhouette_marks): "silhouettes" when used, else why not.
+  const char* restriction = "off";
+  uint64_t silhouette_edges = 0;          ///< edges that can bound a penumbra (of edges_total)
+  uint64_t edges_total = 0;               ///< edges of the welded non-degenerate triangles
+  uint64_t silhouette_region_texels = 0;  ///< texels of their rasterized influence regions
+  uint64_t penumbra_samples = 0;          ///< listed view samples given the per-light-sample test
+  uint64_t uniform_samples = 0;           ///< listed view samples decided by one test from the light's centre
+  uint64_t uniform_hidden = 0;            ///< of those, hidden (every bit set)
+  uint64_t hard_fragments = 0;            ///< (uniform view sample, triangle) pairs tested from the centre
+  int lut_res = 0;                        ///< kLut: the table's R (0: not used)
+  uint64_t lut_bytes = 0;                 ///< kLut: the table's size
+  uint64_t lut_lookups = 0;               ///< kLut: edge-plane masks looked up
+  double ms_regions = 0, ms_lists = 0, ms_shadows = 0, ms_lut = 0, ms_silhouettes = 0, ms_uniform = 0;
 };
 
 /// Bytes compute_shadows allocates (masks, lists, per-triangle side masks).
@@ -323,6 +362,50 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
 
 /// V per pixel: visible samples / N, NaN where the ray hits nothing.
 std::vector<float> visible_fraction(const HiddenMap& map, const ViewSamples& views);
+
+/// Shading of the image (thesis ch. 13 §3.3.3, app. B). kVisibility: V as
+/// computed (SPEC.md's output). kLambert: V · max(0, n·l), n the normalized
+/// barycentric interpolation of the vertex normals (shading_vertex_normals)
+/// at the view sample, l = unit(c − p), c the light's centre. kBent: V ·
+/// max(0, α·l_f + (1 − α)·l_b), l_f the Lambert term, l_b the barycentric
+/// interpolation of bent_light_terms, α = min(1, max(bend_c·l_b, 0)): the
+/// thesis' bent normals, black on every light-back-facing face and
+/// continuous across the light's terminator.
+enum class ShadowShading { kVisibility, kLambert, kBent };
+inline constexpr geom::EnumName<ShadowShading> kShadowShadingNames[] = {
+    {ShadowShading::kVisibility, "visibility"}, {ShadowShading::kLambert, "lambert"}, {ShadowShading::kBent, "bent"}};
+inline geom::Result<ShadowShading> parse_shadow_shading(std::string_view name) {
+  return geom::parse_enum(kShadowShadingNames, name, "shading");
+}
+inline const char* to_string(ShadowShading m) { return geom::enum_name(kShadowShadingNames, m); }
+
+struct ShadingOptions {
+  ShadowShading mode = ShadowShading::kVisibility;
+  double bend_c = 3;  ///< the thesis' c ("c := 3 works well")
+  /// App. B: the (1/4, 1/2, 1/4) ⊗ (1/4, 1/2, 1/4) filter at discontinuities (edge_filter). Default off.
+  bool edge_filter = false;
+  double edge_threshold = 0.25;
+};
+
+/// Per corner (3 per triangle): the mesh's corner normals, else its vertex
+/// normals, else area-weighted face normals summed per vertex (welded by
+/// equal coordinates); normalized (zero where the sum is zero).
+std::vector<geom::Vec3d> shading_vertex_normals(const geom::Mesh& mesh);
+
+/// Per vertex v: l_bend(v) = min over the non-degenerate faces F around v
+/// (welded by equal coordinates) of dot(unit(light − v), n_F); 0 for a
+/// vertex of no such face.
+std::vector<double> bent_light_terms(const geom::Mesh& mesh, const geom::Vec3d& light);
+
+/// The shaded image (NaN stays NaN), then the edge filter when asked.
+std::vector<float> shade_visible_fraction(const geom::Mesh& mesh, const ViewSamples& views, std::span<const float> v,
+                                          const geom::Vec3d& light, const ShadingOptions& options);
+
+/// App. B: a pixel with a hit whose value differs by more than `threshold`
+/// from some 8-neighbour's gets (1/4, 1/2, 1/4) ⊗ (1/4, 1/2, 1/4) of its
+/// 3 × 3 neighbourhood, the weights of NaN or outside pixels left out and the
+/// rest renormalized; other pixels keep their value (one pass, from the input).
+std::vector<float> edge_filter(std::span<const float> img, int width, int height, double threshold);
 
 /// Rule (a) for one pair: whether s lies strictly behind the plane of the
 /// triangle (a, b, c) on the side away from the eye (exact).

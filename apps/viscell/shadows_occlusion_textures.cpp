@@ -42,6 +42,9 @@ void add_occlusion_texture_options(CLI::App& app, OcclusionTextureArgs& ot) {
   app.add_flag("--project-successor", ot.successor_projection,
                "occlusion-textures: also project each slice onto its successor, farther from the light (thesis §1.4 "
                "'light leaks': closes gaps of thin tilted geometry, umbrae slightly larger)");
+  app.add_flag("--no-receiver-plane", ot.no_receiver_plane,
+               "occlusion-textures: do not count the light behind the plane of the shaded triangle as hidden (by "
+               "default it is, as for the light-sample methods)");
   app.parse_complete_callback([&app, &ot] {
     const CLI::Option* m = app.get_option("--method");
     if (!ot.sun.empty() && (m->count() == 0 || m->as<std::string>() != "occlusion-textures"))
@@ -72,6 +75,7 @@ int run_occlusion_textures(Run& run, const ShadowArgs& args, const OcclusionText
   o.fusion = *vis::parse_occlusion_fusion(ot.fusion);
   o.projection = *vis::parse_occlusion_projection(ot.projection);
   o.successor_projection = ot.successor_projection;
+  o.receiver_plane = !ot.no_receiver_plane;
   vis::OcclusionSun sun_light;
   if (sun) {
     sun_light.direction = {ot.sun[0], ot.sun[1], ot.sun[2]};
@@ -139,6 +143,7 @@ int run_occlusion_textures(Run& run, const ShadowArgs& args, const OcclusionText
                              {"fusion", vis::to_string(o.fusion)},
                              {"projection", vis::to_string(o.projection)},
                              {"successor_projection", o.successor_projection},
+                             {"receiver_plane", o.receiver_plane},
                              {"cop_distance", st.cop_distance > 0 ? nlohmann::json(st.cop_distance) : nullptr},
                              {"levels", st.levels},
                              {"depth_range", {st.depth_min, st.depth_max}},

@@ -14,6 +14,7 @@ struct OcclusionTextureArgs {
   std::string fusion = "probabilistic";
   std::string projection = "orthographic";
   bool successor_projection = false;
+  bool no_receiver_plane = false;
   std::vector<double> sun;  ///< --light-sun DX DY DZ ANGLE_DEG
 };
 

@@ -77,7 +77,7 @@ uint64_t fill(const std::vector<Abd>& poly, int R, uint8_t* tex) {
 // The light's frame: (a, b, d) of a world point, and the kernel of eq. 11.4.
 struct LightFrame {
   bool sun = false;
-  Vec3d c{0, 0, 0}, U{0, 0, 0}, V{0, 0, 0}, n{0, 0, 0}, e1{0, 0, 0}, e2{0, 0, 0};
+  Vec3d corner{0, 0, 0}, c{0, 0, 0}, U{0, 0, 0}, V{0, 0, 0}, n{0, 0, 0}, e1{0, 0, 0}, e2{0, 0, 0};
   double uu = 0, uv = 0, vv = 0, det = 1;
   double spread = 0;  // sun: 2·tan(α/2), the kernel side per unit of depth
 
@@ -86,6 +86,35 @@ struct LightFrame {
     const Vec3d w = geom::sub(x, c);
     const double pu = geom::dot(U, w), pv = geom::dot(V, w);
     return {(vv * pu - uv * pv) / det, (uu * pv - uv * pu) / det, geom::dot(n, w)};
+  }
+  // The fraction of the light on the eye's side of the plane through P with normal m (m·(eye − P) > 0): the
+  // part of the light's parameter square [0, 1]² where the affine f = f0 + s·fu + t·fv is ≥ 0.
+  double front_fraction(const Vec3d& P, const Vec3d& m) const {
+    double f0, fu, fv;
+    if (sun) {  // towards the light: −n + x·e1 + y·e2, x, y ∈ [−spread/2, spread/2]
+      const double mn = geom::dot(m, n), m1 = geom::dot(m, e1), m2 = geom::dot(m, e2);
+      f0 = -mn - spread / 2 * (m1 + m2), fu = spread * m1, fv = spread * m2;
+    } else {  // the point corner + s·U + t·V of the light
+      f0 = geom::dot(m, geom::sub(corner, P)), fu = geom::dot(m, U), fv = geom::dot(m, V);
+    }
+    return square_fraction(f0, fu, fv);
+  }
+  static double square_fraction(double f0, double fu, double fv) {
+    const double sx[4] = {0, 1, 1, 0}, sy[4] = {0, 0, 1, 1};
+    double px[8], py[8];
+    int np = 0;
+    for (int i = 0; i < 4; ++i) {
+      const int j = (i + 1) % 4;
+      const double a = f0 + sx[i] * fu + sy[i] * fv, b = f0 + sx[j] * fu + sy[j] * fv;
+      if (a >= 0) px[np] = sx[i], py[np++] = sy[i];
+      if ((a >= 0) != (b >= 0)) {
+        const double t = a / (a - b);
+        px[np] = sx[i] + t * (sx[j] - sx[i]), py[np++] = sy[i] + t * (sy[j] - sy[i]);
+      }
+    }
+    double area2 = 0;
+    for (int i = 0; i < np; ++i) area2 += px[i] * py[(i + 1) % np] - px[(i + 1) % np] * py[i];
+    return std::clamp(area2 / 2, 0.0, 1.0);
   }
   // The square where the rays from P to the light cross the plane at depth z < P.d: centre (a, b), side.
   void kernel(const Abd& P, double z, double& ca, double& cb, double& side) const {
@@ -100,7 +129,7 @@ struct LightFrame {
 
 LightFrame rect_frame(const geom::Mesh& mesh, const ShadowLight& light) {
   LightFrame f;
-  f.U = light.axes[0], f.V = light.axes[1], f.c = light_center(light);
+  f.corner = light.origin, f.U = light.axes[0], f.V = light.axes[1], f.c = light_center(light);
   f.n = geom::normalized(geom::cross(f.U, f.V));
   if (!mesh.positions.empty()) {
     Vec3d g{0, 0, 0};
@@ -197,6 +226,28 @@ geom::Result<std::vector<float>> shade(const geom::Mesh& mesh, const ViewSamples
   // Slices: clip to the slab, project on its far plane, fill (texel coordinates).
   geom::Stopwatch clock;
   std::vector<uint8_t> tex(size_t(K) * R * R, 0);
+  // Triangles per slab (a slab range grown by one on each side; the test below decides), in triangle order.
+  std::vector<uint32_t> first(size_t(K) + 1, 0), list;
+  {
+    auto range = [&](const geom::Tri& tri, int& ka, int& kb) {
+      const double dmin = std::min({vx[tri[0]].d, vx[tri[1]].d, vx[tri[2]].d});
+      const double dmax = std::max({vx[tri[0]].d, vx[tri[1]].d, vx[tri[2]].d});
+      ka = int(std::clamp(std::floor((dmin - z0) / h) - 1, 0.0, double(K - 1)));
+      kb = int(std::clamp(std::floor((dmax - z0) / h) + 1, 0.0, double(K - 1)));
+    };
+    int ka, kb;
+    for (const geom::Tri& tri : mesh.triangles) {
+      range(tri, ka, kb);
+      for (int k = ka; k <= kb; ++k) ++first[size_t(k) + 1];
+    }
+    for (int k = 0; k < K; ++k) first[size_t(k) + 1] += first[size_t(k)];
+    list.resize(first[size_t(K)]);
+    std::vector<uint32_t> at(first.begin(), first.end() - 1);
+    for (uint32_t i = 0; i < mesh.triangles.size(); ++i) {
+      range(mesh.triangles[i], ka, kb);
+      for (int k = ka; k <= kb; ++k) list[at[size_t(k)]++] = i;
+    }
+  }
   std::atomic<uint64_t> pieces{0};
   tbb::parallel_for(0, K, [&](int k) {
     if (cancelled()) return;
@@ -204,7 +255,8 @@ geom::Result<std::vector<float>> shade(const geom::Mesh& mesh, const ViewSamples
     std::vector<Abd> poly, tmp;
     uint64_t np = 0;
     uint8_t* t = tex.data() + size_t(k) * R * R;
-    for (const geom::Tri& tri : mesh.triangles) {
+    for (uint32_t e = first[size_t(k)]; e < first[size_t(k) + 1]; ++e) {
+      const geom::Tri& tri = mesh.triangles[list[e]];
       const Abd &p = vx[tri[0]], &q = vx[tri[1]], &r = vx[tri[2]];
       const double dmin = std::min({p.d, q.d, r.d}), dmax = std::max({p.d, q.d, r.d});
       if (dmax < lo || dmin > hi || (k + 1 < K && dmin >= hi)) continue;
@@ -300,7 +352,15 @@ geom::Result<std::vector<float>> shade(const geom::Mesh& mesh, const ViewSamples
         }
         if (used > 0) o[used - 1] *= std::clamp((P.d - plane(used)) / h, 0.0, 1.0);  // fade the nearest slab in
         nl += uint64_t(used);
-        out[j] = float(fuse_occlusion(options.fusion, std::span<const double>(o, size_t(used))));
+        double vis = fuse_occlusion(options.fusion, std::span<const double>(o, size_t(used)));
+        if (options.receiver_plane) {  // SPEC's rule: light behind the receiver's plane, away from the eye, is hidden
+          const geom::Tri& t = mesh.triangles[views.triangle[j]];
+          const Vec3d &p0 = mesh.positions[t[0]], &p1 = mesh.positions[t[1]], &p2 = mesh.positions[t[2]];
+          Vec3d m = geom::cross(geom::sub(p1, p0), geom::sub(p2, p0));
+          if (geom::dot(m, geom::sub(views.eye, p0)) < 0) m = geom::scale(m, -1);
+          vis *= frame.front_fraction(views.point[j], m);
+        }
+        out[j] = float(vis);
       }
     lookups += nl, skipped += ns;
   });

@@ -136,16 +136,20 @@ geom::Result<BoxFilterTexture> build_box_filter(OcclusionFilter filter, int res,
         for (size_t x = 0; x < R; ++x) d[(y + 1) * n + x + 1] = texels[y * R + x] ? 1.0f : 0.0f;
     }
     for (int l = 0; l < L; ++l) {
-      const int n = f.level_size[l + 1], lo = -(1 << (l + 1)), step = 1 << l;
+      // Corner i of level l+1 is index i + 2^(l+1) there and i + 2^l in level l (m wide): level l+1 index x reads
+      // level l at x − 2^l and x (the shift by 2^l), zero outside [0, m).
+      const int n = f.level_size[l + 1], m = f.level_size[l], step = 1 << l;
+      const float* s = f.data.data() + f.level_offset[l];
       float* d = f.data.data() + f.level_offset[l + 1];
-      for (int y = 0; y < n; ++y)
+      auto at = [&](int x, int y) { return x < 0 || y < 0 || x >= m || y >= m ? 0.0f : s[size_t(y) * m + x]; };
+      for (int y = 0; y < n; ++y) {
+        const int y0 = y - step, y1 = y;
         for (int x = 0; x < n; ++x) {
-          const int i = x + lo, j = y + lo;
+          const int x0 = x - step, x1 = x;
           // Sums of four means of 2^l-squares: exact in float (counts below 2^24).
-          d[size_t(y) * n + x] = (nb_at(f, l, i, j) + nb_at(f, l, i + step, j) + nb_at(f, l, i, j + step) +
-                                  nb_at(f, l, i + step, j + step)) *
-                                 0.25f;
+          d[size_t(y) * n + x] = (at(x0, y0) + at(x1, y0) + at(x0, y1) + at(x1, y1)) * 0.25f;
         }
+      }
     }
     return f;
   }

@@ -393,6 +393,49 @@ TEST(OcclusionTextures, ProjectionOnTheSuccessorClosesLightLeaks) {
   EXPECT_LT(persp_fixed, 0.001);
 }
 
+// The receiver-plane term: a vertical wall x = 0 facing the eye (+x) under
+// the light [−½, ½]² sees exactly half of the light in front of its plane
+// (nothing occludes: the wall is parallel to the light's normal and projects
+// to nothing); a horizontal sun seen from the ground, half of its square.
+TEST(OcclusionTextures, ReceiverPlaneHidesTheLightBehindIt) {
+  geom::Mesh m;
+  m.positions = {{0, -1, 0.5}, {0, 1, 0.5}, {0, 1, 2}, {0, -1, 2}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  vis::ShadowCamera side;
+  side.eye = {5, 0, 1.2}, side.target = {0, 0, 1.2}, side.fov_deg = 40, side.width = side.height = 64;
+  auto views = vis::compute_view_samples(m, side);
+  ASSERT_TRUE(views.is_ok());
+  for (bool on : {true, false}) {
+    vis::OcclusionTextureOptions o = opts(8, 64);
+    o.receiver_plane = on;
+    auto v = vis::occlusion_texture_visibility(m, *views, light(), o);
+    ASSERT_TRUE(v.is_ok()) << v.status().message();
+    size_t n = 0;
+    for (size_t j = 0; j < v->size(); ++j)
+      if (views->triangle[j] != vis::kNoHit) {
+        ++n;
+        EXPECT_NEAR((*v)[j], on ? 0.5 : 1.0, 1e-6) << j;
+      }
+    EXPECT_GT(n, 500u);
+  }
+  const geom::Mesh g = scene(0.5);
+  auto gv = vis::compute_view_samples(g, camera());
+  ASSERT_TRUE(gv.is_ok());
+  vis::OcclusionSun sun;
+  sun.direction = {1, 0, 0}, sun.angle_rad = 0.3;
+  auto v = vis::occlusion_texture_visibility(g, *gv, sun, opts(8, 64));
+  ASSERT_TRUE(v.is_ok()) << v.status().message();
+  size_t n = 0;
+  for (size_t j = 0; j < v->size(); ++j) {
+    const Vec3d& p = gv->point[j];
+    // Ground away from the occluder's shadow (cast towards +x): only the plane term.
+    if (gv->triangle[j] > 1 || p[0] > -1 || std::abs(p[1]) < 1) continue;
+    ++n;
+    EXPECT_NEAR((*v)[j], 0.5, 1e-6) << p[0] << " " << p[1];
+  }
+  EXPECT_GT(n, 1000u);
+}
+
 TEST(OcclusionTextures, SameResultForAnyThreadCount) {
   using F = vis::OcclusionFilter;
   for (F f : {F::kSat, F::kNBuffers, F::kMipmap})

@@ -84,9 +84,13 @@
 ///  - kProbabilistic (eq. 11.5, default): V = Π_k (1 − o_k);
 ///  - kSum: V = max(0, 1 − Σ_k o_k) (additive, too dark);
 ///  - kMax: V = 1 − max_k o_k (one occluder only, too bright).
-/// NaN where the pixel's ray hits nothing. V is occlusion only: no
-/// receiver-plane term (unlike rule (a) of vis::compute_shadows) — a point
-/// whose plane hides part of the light keeps that part.
+/// Receiver plane (`receiver_plane`, default on): V is then multiplied by
+/// the fraction of the light on the eye's side of the plane of P's hit
+/// triangle (rect: of its area; sun: of its square of directions; exact, by
+/// clipping the light's parameter square), as rule (a) of
+/// vis::compute_shadows and SPEC.md count light behind that plane as hidden
+/// (the thesis combines V with the diffuse shading instead, §1.5). Off: occlusion
+/// by the slices only. NaN where the pixel's ray hits nothing.
 ///
 /// Exact (up to the texels, with kSat) for a light, planar occluders and
 /// receivers that are all parallel and occluders lying on slab far planes;
@@ -149,7 +153,8 @@ struct OcclusionTextureOptions {
   OcclusionFilter filter = OcclusionFilter::kSat;                       ///< §1.2
   OcclusionFusion fusion = OcclusionFusion::kProbabilistic;             ///< §1.3
   OcclusionProjection projection = OcclusionProjection::kOrthographic;  ///< §1.4 (perspective: rect lights)
-  bool successor_projection = false;         ///< §1.4 light leaks: slab k also into slab k+1
+  bool successor_projection = false;  ///< §1.4 light leaks: slab k also into slab k+1
+  bool receiver_plane = true;         ///< V × the light's fraction in front of the receiver's plane (see Fusion)
   const geom::Progress* progress = nullptr;  ///< stage "occlusion_textures", kCancelled
 };
 

@@ -73,8 +73,9 @@ class BbcCommand : public Command {
         "from --light-dir; alpha 0 where no face projects), packed into atlas pages NAME_atlasK.png beside\n"
         "the mesh (embedded in a .glb); OBJ+MTL carry map_Kd and map_d (the page's alpha is the mask), glTF\n"
         "alphaMode MASK and doubleSided. Texel size: --texel-size, else per billboard 2 d tan(A/2) with d\n"
-        "its distance to the viewcell and A = --texel-deg (no viewcell: eps*R/2), scaled up alike when the\n"
-        "charts exceed --max-texels. --textures none: one flat colour per billboard. Every output is\n"
+        "its distance to the viewcell and A = --texel-deg (default theta/2; no viewcell: eps*R/2), scaled\n"
+        "up alike when the charts exceed --max-texels. --textures none: one flat colour per billboard.\n"
+        "Every output is\n"
         "measured by the independent evaluation of `simplify` (sampled viewpoints x face points and their\n"
         "projections): max_error_deg and worst_viewpoint in each asset's JSON row; --render-worst writes\n"
         "NAME.worst.png, the original and the cloud seen from that viewpoint side by side.");
@@ -117,9 +118,10 @@ class BbcCommand : public Command {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     app.add_option("--texel-deg", texel_deg_,
-                   "the angle a texel may subtend from the nearest viewpoint (default: one pixel of a 60 deg, "
-                   "1024-row camera)")
-        ->check(CLI::Range(1e-6, 45.0))
+                   "the angle a texel may subtend from the nearest viewpoint (0, the default: theta/2 for the "
+                   "view-dependent method, so colour detail down to the error bound survives; the original "
+                   "method with a viewcell: 60/1024, one pixel of a 60 deg, 1024-row camera)")
+        ->check(CLI::Range(0.0, 45.0))
         ->capture_default_str();
     app.add_option("--max-texels", tex_.max_texels,
                    "cap on all charts' texels (4 bytes each); above it every texel grows alike")
@@ -237,6 +239,13 @@ class BbcCommand : public Command {
     if (penalty_ >= 0) opts_.penalty_weight = penalty_;
     else if (penalty_ != -1) return geom::Status(geom::Error::kInvalidArgument, "--penalty must be >= 0");
     opts_.max_planes = max_planes_;
+    // The texel angle: given, or half the error bound (the view-dependent method), or one pixel.
+    texel_deg_rule_ = texel_deg_ > 0 ? "--texel-deg"
+                      : opts_.method == geom::BillboardMethod::kViewDependent
+                          ? "theta/2"
+                          : "60/1024 (one pixel of a 60 deg, 1024-row camera)";
+    if (texel_deg_ <= 0)
+      texel_deg_ = opts_.method == geom::BillboardMethod::kViewDependent ? theta_deg_ / 2 : 60.0 / 1024;
     tex_.texel_angle = geom::deg_to_rad(texel_deg_);
     if (render_res_.size() != 2 || render_res_[0] < 16 || render_res_[1] < 16 || render_res_[0] > 8192 ||
         render_res_[1] > 8192)
@@ -408,6 +417,8 @@ class BbcCommand : public Command {
                         {"texel_rule", tex_.texel_size > 0 ? "--texel-size"
                                        : cell_.empty()     ? "epsilon*R/2"
                                                            : "2 d tan(texel_deg/2), d the distance to the viewcell"},
+                        {"texel_deg", texel_deg_},
+                        {"texel_deg_rule", texel_deg_rule_},
                         {"light_dir", tex.light[0] == 0 && tex.light[1] == 0 && tex.light[2] == 0
                                           ? nlohmann::json(nullptr)
                                           : point_json(geom::normalized(tex.light))},
@@ -644,7 +655,8 @@ class BbcCommand : public Command {
   geom::BillboardOptions opts_;
   geom::BillboardTextureOptions tex_;
   std::string textures_ = "atlas";
-  double texel_deg_ = 60.0 / 1024;
+  double texel_deg_ = 0;
+  std::string texel_deg_rule_;
   std::vector<double> light_, render_up_;
   std::vector<int> render_res_{512, 384};
   bool no_shading_ = false, draco_ = false, render_ = false, mapping_ = false;

@@ -290,8 +290,9 @@ Result<BillboardAtlas> billboard_atlas(const Mesh& mesh, const BillboardCloud& c
   for (size_t i = 0; i < nb; ++i) {
     BillboardChart& ch = atlas.charts[i];
     chart_size(i, want[i] * s, ch.width, ch.height);
-    ch.texel_u = len_u[i] / ch.width;
-    ch.texel_v = len_v[i] / ch.height;
+    // A degenerate rectangle (its faces project to a segment or a point) keeps a unit texel: no division by 0.
+    ch.texel_u = len_u[i] > 0 ? len_u[i] / ch.width : 1.0;
+    ch.texel_v = len_v[i] > 0 ? len_v[i] / ch.height : 1.0;
     st.chart_texels += uint64_t(ch.width) * uint64_t(ch.height);
     st.texel_min = std::min(st.texel_min, std::max(ch.texel_u, ch.texel_v));
     st.texel_max = std::max(st.texel_max, std::max(ch.texel_u, ch.texel_v));

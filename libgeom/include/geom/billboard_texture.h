@@ -28,7 +28,9 @@
 /// 2·d·tan(texel_angle/2) does, so each billboard gets that size with d the
 /// distance between its rectangle and the viewcell (a lower bound of every
 /// point's distance: exact for planes, half-spaces and points; for polygons
-/// the distance between the convex polygons, which is 0 if they cross).
+/// the distance between the convex polygons, which is 0 if they cross; a
+/// billboard inside a closed polyhedral viewcell gets its distance to the
+/// faces, not 0, so its texels are coarser than the rule asks there).
 /// Without a viewcell (the original method): ε·R/2. `texel_size` > 0 fixes
 /// it for all. A chart is at most `max_page_side` texels a side; when the
 /// charts together exceed `max_texels`, every texel is scaled up by the

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <numeric>
 #include <optional>
+#include <variant>
 
 #include "geom/predicates.h"
 #include "geom/stopwatch.h"
@@ -411,6 +412,28 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   std::vector<uint8_t> why(nt, 0);  // 1 degenerate, 2 backface, 3 empty region, 4 no list
   std::vector<Counters> tri_counts(nt);
   const bool any_work = penumbra_listed > 0 || !near_list.empty();
+  const bool box_first =
+      shape && popt.bound != geom::PenumbraBound::kAabb &&
+      (std::holds_alternative<geom::SphereLight>(*shape) || std::holds_alternative<geom::EllipsoidLight>(*shape));
+  geom::PenumbraOptions box_opt = popt;
+  box_opt.bound = geom::PenumbraBound::kAabb;
+  std::vector<uint8_t> box_dropped(nt, 0);
+  // Whether a polygon's conservative texels hold a non-empty list.
+  auto covers_a_list = [&](const std::vector<Vec2d>& pg) {
+    double ya = INFINITY, yb = -INFINITY;
+    for (const Vec2d& v : pg) ya = std::min(ya, v[1]), yb = std::max(yb, v[1]);
+    int j0, j1;
+    if (pg.empty() || !g.rows(ya, yb, j0, j1)) return false;
+    for (int j = j0; j <= j1; ++j) {
+      double lo, hi, xa, xb;
+      g.slab(j, lo, hi);
+      int i0, i1;
+      if (!polygon_slab_range(pg, lo, hi, xa, xb) || !g.cols(xa, xb, i0, i1)) continue;
+      for (int i = i0; i <= i1; ++i)
+        if (count[size_t(j) * size_t(g.gw) + size_t(i)] > 0) return true;
+    }
+    return false;
+  };
   // With culling, a triangle that no sample sees from behind hides nothing: its side masks decide.
   tbb::parallel_for(tbb::blocked_range<size_t>(0, nt), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t t = r.begin(); t != r.end(); ++t) {
@@ -454,6 +477,20 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
         }
         for (const Vec3d& v : tri) pg.push_back(g.project(v));
       } else {
+        // Spheres and ellipsoids: the box bound first (cheap, it contains every other bound); a triangle whose
+        // box covers no list is dropped before the dearer region (the same fragments, the same bits).
+        if (box_first) {
+          std::optional<geom::PenumbraRegion> box = geom::penumbra_region(tri, *shape, g.frame, box_opt);
+          if (!box) {
+            why[t] = 3;
+            continue;
+          }
+          if (!box->unbounded && !covers_a_list(box->polygon2)) {
+            why[t] = 4;
+            box_dropped[t] = 1;
+            continue;
+          }
+        }
         std::optional<geom::PenumbraRegion> reg = geom::penumbra_region(tri, *shape, g.frame, popt);
         if (!reg) {
           why[t] = 3;
@@ -500,6 +537,7 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
     st.culled_backface += why[t] == 2;
     st.culled_empty_region += why[t] == 3;
     st.culled_no_list += why[t] == 4;
+    st.box_dropped_regions += box_dropped[t];
     st.unbounded_regions += rkind[t] == 0;
     st.region_texels += tri_counts[t].region_texels;
     st.empty_lists_skipped += tri_counts[t].empty;

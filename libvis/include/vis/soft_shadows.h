@@ -313,6 +313,7 @@ struct ShadowStats {
   uint64_t culled_backface = 0;           ///< with culling: no light sample sees it from behind
   uint64_t culled_empty_region = 0;       ///< region empty or beyond the far plane
   uint64_t culled_no_list = 0;            ///< region covers no non-empty list
+  uint64_t box_dropped_regions = 0;       ///< of those, found by the box bound before the region (spheres, ellipsoids)
   uint64_t unbounded_regions = 0;         ///< triangles reaching the light's depth range
   uint64_t processed_triangles = 0;       ///< triangles tested against some list
   uint64_t view_samples = 0;              ///< pixels with a hit

@@ -52,7 +52,9 @@ void add_shadow_options(CLI::App& app, ShadowArgs& a) {
                  "per view sample); never changes a bit")
       ->capture_default_str();
   app.add_option("--bound", a.bound,
-                 "influence-region bound for sphere and ellipsoid lights: exact | kgon:K | hull | aabb")
+                 "influence-region bound for sphere and ellipsoid lights: auto (kgon:8 for them, measured fastest "
+                 "overall: half the region time of exact for 3-4% more fragments; exact for polygon lights) | exact "
+                 "| kgon:K | hull | aabb; never changes a bit of --method exact")
       ->capture_default_str();
   app.add_option("--backface-culling", a.backface_culling,
                  "only triangles a light sample sees from behind cast (thesis ch. 13 §2.3, no self-shadowing): on "
@@ -121,9 +123,20 @@ geom::Status resolve_shadow_args(const ShadowArgs& a, uint64_t seed, ShadowProbl
                           "--light-grid: '" + a.light_grid + "' is not an integer in [1, 16384] (or auto)");
     p.options.light_grid = g;
   }
-  auto bound = geom::parse_penumbra_bound(a.bound);
-  if (!bound) return for_flag("--bound", bound.status());
-  p.options.bound = *bound;
+  if (a.bound == "auto") {
+    const bool round =
+        p.light.kind == vis::ShadowLightKind::kSphere || p.light.kind == vis::ShadowLightKind::kEllipsoid;
+    p.options.bound = round ? geom::PenumbraBoundSpec{geom::PenumbraBound::kKgon, 8} : geom::PenumbraBoundSpec{};
+    auto_report["bound"] = {
+        {"chosen", geom::to_string(p.options.bound)},
+        {"reason", round ? "sphere or ellipsoid light: the 8-gon bound costs half the exact region's time for 3-4% "
+                           "more fragments (docs/BENCHMARKS.md); the bits do not depend on it"
+                         : "polygon light (or point): its exact region is a cheap hull"}};
+  } else {
+    auto bound = geom::parse_penumbra_bound(a.bound);
+    if (!bound) return for_flag("--bound", bound.status());
+    p.options.bound = *bound;
+  }
   p.options.early_out = !a.no_early_out;
   p.options.silhouette_marks = !a.no_silhouette_marks;
   return geom::Status::ok();

@@ -21,7 +21,7 @@ struct ShadowArgs {
   std::string method = "exact";
   int lut_res = 64;
   std::string light_grid = "auto";
-  std::string bound = "exact";
+  std::string bound = "auto";
   std::string backface_culling = "auto";
   bool no_early_out = false;
   bool no_silhouette_marks = false;

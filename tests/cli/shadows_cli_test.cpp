@@ -124,6 +124,8 @@ TEST(ShadowsCli, LutMethodCloseToExact) {
     ASSERT_EQ(r.exit_code, 0) << r.describe();
     const json j = json::parse(r.out);
     EXPECT_EQ(j["method"], method);
+    EXPECT_EQ(j["auto"]["bound"]["chosen"], "kgon:8");  // a sphere light
+    EXPECT_EQ(j["bound"], "kgon:8");
     if (std::string(method) == "lut") {
       EXPECT_EQ(j["lut_res"], 64);
       EXPECT_EQ(j["stats"]["lut_res"], 64);
@@ -137,6 +139,17 @@ TEST(ShadowsCli, LutMethodCloseToExact) {
     auto img = vis::read_exr(out);
     ASSERT_TRUE(img.is_ok()) << img.status().message();
     v.push_back(img->channels[0].f);
+  }
+  {  // the bound never changes a bit of the exact method
+    const std::string out = d.file("exact_bound.exr");
+    auto r = viscell(with(
+        with({"shadows", scene(d), "--res", "40", "32", "--bound", "exact", "--out", out, "--json"}, kCamera), light));
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    EXPECT_EQ(json::parse(r.out)["bound"], "exact");
+    auto img = vis::read_exr(out);
+    ASSERT_TRUE(img.is_ok()) << img.status().message();
+    for (size_t i = 0; i < v[0].size(); ++i)
+      if (!std::isnan(v[0][i])) EXPECT_EQ(img->channels[0].f[i], v[0][i]) << "pixel " << i;
   }
   ASSERT_EQ(v[0].size(), v[1].size());
   double sum = 0, worst = 0;
@@ -171,6 +184,7 @@ TEST(ShadowsCli, SilhouetteMarksSameImageAndShading) {
     ASSERT_EQ(r.exit_code, 0) << r.describe();
     const json j = json::parse(r.out);
     EXPECT_EQ(j["stats"]["restriction"], marks ? "silhouettes" : "off");
+    EXPECT_EQ(j["auto"]["bound"]["chosen"], "exact");  // a disc: a polygon light
     if (marks) {
       EXPECT_GT(j["stats"]["uniform_samples"].get<uint64_t>(), 100u);
       EXPECT_GT(j["stats"]["penumbra_samples"].get<uint64_t>(), 10u);

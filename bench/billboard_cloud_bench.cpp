@@ -11,7 +11,7 @@
 // points and measured from 257 viewpoints of the segment.
 //
 //   billboard_cloud_bench [--aligned] [--write-city NX NY FILE.obj] [--thetas] [--sizes] [--subdivided]
-//                         [--gap G] [--bins NT NP NR] [--forest TREES THETA_DEG]
+//                         [--gap G] [--bins NT NP NR] [--forest TREES THETA_DEG] [--forest-svg F.svg]
 // --sizes: cities of 10x10, 20x21, 40x42 and 80x84 buildings; --subdivided: the 20x21 city with every
 // triangle split in 4, 0 to 3 times (the same surface).
 #include <cmath>
@@ -137,6 +137,33 @@ void print(const Row& r, bool measured) {
 
 // A 2D forest: `trees` trees of two crossing segments (length 2, seeded random rotation) uniformly in the
 // annulus 15 ≤ r ≤ 300 around the segment viewcell [(−10, 0), (10, 0)].
+std::string g_forest_svg;  // --forest-svg: the last forest drawn as in the thesis' Fig. 5.20
+
+// The viewcell (blue), every face (grey), the faces of lines holding more than 100 (green) and those
+// lines' billboards (red).
+void write_forest_svg(const std::string& path, const std::vector<std::array<geom::Vec2d, 2>>& faces,
+                      const std::vector<geom::BillboardLine>& lines) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return;
+  std::fprintf(f,
+               "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"800\" height=\"800\" viewBox=\"-310 -310 620 "
+               "620\">\n<rect x=\"-310\" y=\"-310\" width=\"620\" height=\"620\" fill=\"#fff\"/>\n");
+  auto seg = [&](const geom::Vec2d& a, const geom::Vec2d& b, const char* c, double w) {
+    std::fprintf(f, "<line x1=\"%.3f\" y1=\"%.3f\" x2=\"%.3f\" y2=\"%.3f\" stroke=\"%s\" stroke-width=\"%g\"/>\n", a[0],
+                 -a[1], b[0], -b[1], c, w);
+  };
+  std::vector<char> big(faces.size(), 0);
+  for (const auto& l : lines)
+    if (l.faces.size() > 100)
+      for (uint32_t i : l.faces) big[i] = 1;
+  for (size_t i = 0; i < faces.size(); ++i) seg(faces[i][0], faces[i][1], big[i] ? "#2a2" : "#bbb", 0.8);
+  for (const auto& l : lines)
+    if (l.faces.size() > 100) seg(l.a, l.b, "#d22", 0.6);
+  seg({-10, 0}, {10, 0}, "#22d", 3);
+  std::fprintf(f, "</svg>\n");
+  std::fclose(f);
+}
+
 void forest(int trees, double theta_deg) {
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(0, 1);
@@ -176,6 +203,7 @@ void forest(int trees, double theta_deg) {
           worst = std::max(worst, std::atan2(std::fabs(geom::cross(a, b)), geom::dot(a, b)));
         }
       }
+  if (!g_forest_svg.empty()) write_forest_svg(g_forest_svg, faces, *r);
   size_t big = 0, in_big = 0;
   for (const auto& line : *r)
     if (line.faces.size() > 200) ++big, in_big += line.faces.size();
@@ -207,6 +235,8 @@ int main(int argc, char** argv) {
     } else if (a == "--forest" && i + 2 < argc) {
       forests.push_back({std::atoi(argv[i + 1]), std::atof(argv[i + 2])});
       i += 2;
+    } else if (a == "--forest-svg" && i + 1 < argc) {
+      g_forest_svg = argv[++i];
     } else if (a == "--aligned") {
       g_aligned = true;
     } else if (a == "--gap" && i + 1 < argc) {
@@ -224,7 +254,7 @@ int main(int argc, char** argv) {
       std::fprintf(
           stderr,
           "usage: %s [--aligned] [--write-city NX NY FILE] [--thetas] [--sizes] [--subdivided] [--gap G] [--bins NT NP "
-          "NR] [--forest TREES THETA_DEG]\n",
+          "NR] [--forest TREES THETA_DEG] [--forest-svg F.svg]\n",
           argv[0]);
       return 1;
     }

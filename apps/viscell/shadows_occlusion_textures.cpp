@@ -36,8 +36,13 @@ void add_occlusion_texture_options(CLI::App& app, OcclusionTextureArgs& ot) {
   app.add_option("--projection", ot.projection,
                  "occlusion-textures: slicing projection (thesis §1.4): orthographic (along the light normal) | "
                  "perspective (rect lights: from a centre of projection behind the light, the near plane fitted to "
-                 "it; fewer light leaks)")
-      ->check(CLI::IsMember(geom::enum_names(vis::kOcclusionProjectionNames)))
+                 "it; fewer light leaks) | auto (perspective for a rect light, orthographic for --light-sun: the "
+                 "smaller error on every scene measured, docs/ACCURACY.md)")
+      ->check(CLI::IsMember([] {
+        auto m = geom::enum_names(vis::kOcclusionProjectionNames);
+        m.push_back("auto");
+        return m;
+      }()))
       ->capture_default_str();
   app.add_flag("--project-successor", ot.successor_projection,
                "occlusion-textures: also project each slice onto its successor, farther from the light (thesis §1.4 "
@@ -73,7 +78,16 @@ int run_occlusion_textures(Run& run, const ShadowArgs& args, const OcclusionText
   o.slices = ot.slices, o.tex_res = ot.tex_res, o.progress = run.progress_sink();
   o.filter = *vis::parse_occlusion_filter(ot.filter);  // CLI11 checked the names
   o.fusion = *vis::parse_occlusion_fusion(ot.fusion);
-  o.projection = *vis::parse_occlusion_projection(ot.projection);
+  nlohmann::json chosen_projection;
+  if (ot.projection == "auto") {
+    o.projection = sun ? vis::OcclusionProjection::kOrthographic : vis::OcclusionProjection::kPerspective;
+    chosen_projection = {
+        {"chosen", vis::to_string(o.projection)},
+        {"reason", sun ? "a distant light has no centre of projection"
+                       : "rect light: perspective slicing had the smaller error on every scene measured"}};
+  } else {
+    o.projection = *vis::parse_occlusion_projection(ot.projection);
+  }
   o.successor_projection = ot.successor_projection;
   o.receiver_plane = !ot.no_receiver_plane;
   vis::OcclusionSun sun_light;
@@ -94,7 +108,7 @@ int run_occlusion_textures(Run& run, const ShadowArgs& args, const OcclusionText
   a.pattern = "grid";
   if (sun) a.light.point = {0, 0, 0};  // resolve_shadow_args needs some light; the sun replaces it below
   ShadowProblem p;
-  nlohmann::json chosen = nlohmann::json::object();
+  nlohmann::json chosen = nlohmann::json::object();  // the light-sample method's choices are not used
   if (geom::Status s = resolve_shadow_args(a, run.common().seed, p, chosen); !s) return fail(s);
   if (geom::Status s = run.check_memory(vis::estimate_occlusion_texture_bytes(ot.slices, ot.tex_res, o.filter),
                                         "occlusion textures");
@@ -137,6 +151,8 @@ int run_occlusion_textures(Run& run, const ShadowArgs& args, const OcclusionText
                   {"angle_rad", sun_light.angle_rad}};
   else r["light"] = {{"kind", vis::to_string(p.light.kind)}, {"center", ot_vec_json(vis::light_center(p.light))}};
   r["method"] = "occlusion-textures";
+  r["auto"] = nlohmann::json::object();
+  if (!chosen_projection.is_null()) r["auto"]["projection"] = chosen_projection;
   r["occlusion_textures"] = {{"slices", st.slices},
                              {"tex_res", st.tex_res},
                              {"filter", vis::to_string(o.filter)},

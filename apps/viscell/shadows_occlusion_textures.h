@@ -12,7 +12,7 @@ struct OcclusionTextureArgs {
   int slices = 16, tex_res = 256;
   std::string filter = "sat";
   std::string fusion = "probabilistic";
-  std::string projection = "orthographic";
+  std::string projection = "auto";
   bool successor_projection = false;
   bool no_receiver_plane = false;
   std::vector<double> sun;  ///< --light-sun DX DY DZ ANGLE_DEG

@@ -61,9 +61,11 @@ TEST(OcclusionTexturesCli, ExrAndPngMatchTheReportAndTheExactMethod) {
   EXPECT_EQ(o["fusion"], "probabilistic");
   EXPECT_EQ(o["depth_range"], json::array({2.0, 3.0}));  // occluder and ground, from the light plane
   EXPECT_GT(o["covered_texels"].get<uint64_t>(), 0u);
-  EXPECT_EQ(o["projection"], "orthographic");
+  EXPECT_EQ(o["projection"], "perspective");  // auto, for a rect light
+  EXPECT_EQ(j["auto"]["projection"]["chosen"], "perspective");
   EXPECT_EQ(o["successor_projection"], false);
-  EXPECT_TRUE(o["cop_distance"].is_null());
+  EXPECT_EQ(o["receiver_plane"], true);
+  EXPECT_NEAR(o["cop_distance"].get<double>(), 0.6, 1e-9);  // ground corners (±3, ±3) at depth 3: 3 / (2·3 − 1)
   for (const char* k : {"view_samples", "slices", "filter", "shade", "write", "total"})
     EXPECT_TRUE(j["timings_ms"].contains(k)) << k;
   auto exact = viscell(with(with({"shadows", s, "--samples", "1024", "--out", ex}, kView), kRect));
@@ -90,8 +92,8 @@ TEST(OcclusionTexturesCli, ExrAndPngMatchTheReportAndTheExactMethod) {
   EXPECT_EQ(j["stats"]["view_samples"], n);
   EXPECT_NEAR(j["hidden_fraction"].get<double>(), hidden / double(n), 1e-6);
   EXPECT_GT(penumbra, 50u);
-  EXPECT_LT(sum / double(n), 0.008);  // measured 0.0041 (the slicing's bias: the reference test)
-  EXPECT_LT(worst, 0.2);              // measured 0.123
+  EXPECT_LT(sum / double(n), 0.003);  // measured 0.0013 (perspective; orthographic 0.0041: the reference test)
+  EXPECT_LT(worst, 0.2);
   auto p = viscell(with(with({"shadows", s, "--method", "occlusion-textures", "--out", png, "--quiet"}, kView), kRect));
   ASSERT_EQ(p.exit_code, 0) << p.describe();
   auto img = vis::read_png(png);
@@ -164,6 +166,7 @@ TEST(OcclusionTexturesCli, SunAgainstAFarRectLight) {
   const json j = json::parse(r.out);
   EXPECT_EQ(j["light"]["kind"], "sun");
   EXPECT_EQ(j["light"]["direction"], json::array({0.0, 0.0, -1.0}));
+  EXPECT_EQ(j["occlusion_textures"]["projection"], "orthographic");  // auto, for a distant light
   auto e = viscell(with({"shadows", s, "--samples", "1024", "--light-rect", "-250", "-250", "1000", "500", "0", "0",
                          "0", "500", "0", "--out", ex},
                         kView));

@@ -8,6 +8,9 @@
 // Based on: Zhou, Grinspun, Zorin and Jacobson 2016 ("Mesh arrangements for
 // solid geometry"), with the fast winding numbers of Barill et al. 2018
 // (geom::WindingTree) in place of their exact cell labelling.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -94,7 +97,7 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
   a.pieces = refined.tris.size();
   // beta 4: worst error 0.016 near the surface (winding_test), far from the 1/2 threshold.
   const WindingTree tree(refined.points, refined.tris, 4.0);
-  // Per piece: keep (1), keep flipped (-1) or drop (0).
+  // Per piece: keep (1), keep flipped (-1), drop (0: outside, 2: inside, 3: sheet-like).
   std::vector<int> keep(refined.tris.size(), 0);
   std::vector<double> area(refined.tris.size(), 0);
   for (size_t f = 0; f < refined.tris.size(); ++f) {
@@ -104,34 +107,42 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
       continue;
     }
     const Vec3d &p = refined.points[t[0]], &q = refined.points[t[1]], &r = refined.points[t[2]];
-    const Vec3d n = cross(sub(q, p), sub(r, p));
-    const double twice_area = norm(n);
+    const double twice_area = norm(cross(sub(q, p), sub(r, p)));
     const double perimeter = norm(sub(q, p)) + norm(sub(r, q)) + norm(sub(p, r));
     if (!(twice_area > 0) || !(perimeter > 0)) {
       ++a.dropped_degenerate;
       continue;
     }
+    area[f] = 0.5 * twice_area;
+  }
+  // The piece's own decision from the winding numbers just in front of and behind it.
+  auto probe = [&](size_t f) {
+    const Tri& t = refined.tris[f];
+    const Vec3d &p = refined.points[t[0]], &q = refined.points[t[1]], &r = refined.points[t[2]];
+    const Vec3d n = cross(sub(q, p), sub(r, p));
+    const double twice_area = norm(n);
+    const double perimeter = norm(sub(q, p)) + norm(sub(r, q)) + norm(sub(p, r));
     // Probe points a hundredth of the inradius off the centroid: the piece's
     // own solid angle makes the jump of 1 between them, nothing else fits.
     const double delta = 0.01 * twice_area / perimeter;
     const Vec3d c{(p[0] + q[0] + r[0]) / 3, (p[1] + q[1] + r[1]) / 3, (p[2] + q[2] + r[2]) / 3};
     const Vec3d u = scale(n, delta / twice_area);
-    const double front = tree.at(add(c, u)), back = tree.at(sub(c, u));
+    double front, back;
+    tree.at_pair(add(c, u), sub(c, u), &front, &back);
     // A piece of a closed surface sees about 1 behind and 0 in front; a fin
     // or a stray sheet sees ±1/2 (its own jump alone) and is dropped, so a
     // clear margin around 1/2 is asked on both sides.
-    if (back >= 0.75 && front <= 0.25) keep[f] = 1;
-    else if (front >= 0.75 && back <= 0.25) keep[f] = -1;
-    else if (std::min(front, back) >= 0.5) keep[f] = 2;  // inside: dropped
-    else if (std::max(front, back) > 0.25) keep[f] = 3;  // sheet-like (an open part): dropped
-    else keep[f] = 0;                                    // outside: dropped
-    area[f] = 0.5 * twice_area;
-  }
+    if (back >= 0.75 && front <= 0.25) return 1;
+    if (front >= 0.75 && back <= 0.25) return -1;
+    if (std::min(front, back) >= 0.5) return 2;  // inside: dropped
+    if (std::max(front, back) > 0.25) return 3;  // sheet-like (an open part): dropped
+    return 0;                                    // outside: dropped
+  };
   // Patches: pieces joined by edges that exactly two pieces share, in
   // opposite directions. No intersection curve crosses a patch, so the
   // winding numbers on its two sides are the same all over it: one
-  // area-weighted vote per patch overrides the probes of slivers near the
-  // curves, whose offsets are the least reliable.
+  // area-weighted vote per patch decides all its pieces, and overrides the
+  // probes of slivers near the curves, whose offsets are the least reliable.
   UnionFind patches(refined.tris.size());
   {
     std::map<std::pair<uint32_t, uint32_t>, std::vector<size_t>> directed;
@@ -147,15 +158,54 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     }
   }
   {
-    std::map<uint32_t, std::array<double, 5>> votes;  // per patch root: area for keep -1, 0, 1, 2, 3
+    // A patch's largest pieces vote first (the probes of an untouched input triangle are the most
+    // reliable); the others are probed only where those do not agree: nearly all of a large patch
+    // then costs no probe.
+    constexpr size_t kFirstVoters = 16;
+    constexpr double kAgreement = 0.95;  // share of the voters' area the winner needs
+    std::map<uint32_t, std::vector<uint32_t>> members;
     for (size_t f = 0; f < refined.tris.size(); ++f)
-      if (area[f] > 0) votes[patches.find(uint32_t(f))][size_t(keep[f] + 1)] += area[f];
-    for (size_t f = 0; f < refined.tris.size(); ++f) {
-      if (!(area[f] > 0)) continue;
-      const auto& v = votes[patches.find(uint32_t(f))];
-      const int decided = int(std::max_element(v.begin(), v.end()) - v.begin()) - 1;
-      if (decided != keep[f]) ++a.overruled;
-      keep[f] = decided;
+      if (area[f] > 0) members[patches.find(uint32_t(f))].push_back(uint32_t(f));
+    std::vector<std::vector<uint32_t>*> groups;
+    for (auto& [root, fs] : members) {
+      std::stable_sort(fs.begin(), fs.end(), [&](uint32_t x, uint32_t y) { return area[x] > area[y]; });
+      groups.push_back(&fs);
+    }
+    std::vector<char> probed(refined.tris.size(), 0);
+    auto probe_all = [&](const std::vector<uint32_t>& list) {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 64), [&](const tbb::blocked_range<size_t>& rg) {
+        for (size_t i = rg.begin(); i != rg.end(); ++i) keep[list[i]] = probe(list[i]), probed[list[i]] = 1;
+      });
+    };
+    auto vote = [&](const std::vector<uint32_t>& fs, double* share) {
+      std::array<double, 5> v{};  // area for keep -1, 0, 1, 2, 3
+      double total = 0;
+      for (uint32_t f : fs)
+        if (probed[f]) v[size_t(keep[f] + 1)] += area[f], total += area[f];
+      const size_t best = size_t(std::max_element(v.begin(), v.end()) - v.begin());
+      *share = total > 0 ? v[best] / total : 0;
+      return int(best) - 1;
+    };
+    std::vector<uint32_t> first;
+    for (const auto* fs : groups)
+      first.insert(first.end(), fs->begin(), fs->begin() + std::min(fs->size(), kFirstVoters));
+    probe_all(first);
+    std::vector<uint32_t> rest;
+    for (const auto* fs : groups) {
+      double share;
+      vote(*fs, &share);
+      if (fs->size() > kFirstVoters && share < kAgreement)
+        rest.insert(rest.end(), fs->begin() + kFirstVoters, fs->end());
+    }
+    probe_all(rest);
+    for (const auto* fs : groups) {
+      double share;
+      const int decided = vote(*fs, &share);
+      for (uint32_t f : *fs) {
+        a.probed += probed[f];
+        if (probed[f] && decided != keep[f]) ++a.overruled;
+        keep[f] = decided;
+      }
     }
   }
   double total_area = 0;

@@ -80,8 +80,9 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
              std::to_string(a.dropped_inside) + " inside, " + std::to_string(a.dropped_outside) + " outside, " +
              std::to_string(a.dropped_sheet) + " open-sheet, " + std::to_string(a.dropped_coincident) +
              " coincident, " + std::to_string(a.dropped_degenerate) + " degenerate, " +
-             std::to_string(a.dropped_debris) + " in open debris (" + std::to_string(a.overruled) +
-             " pieces decided by their patch's vote against their own probes)" + oriented;
+             std::to_string(a.dropped_debris) + " in open debris (" + std::to_string(a.probed) +
+             " pieces probed, the others took their patch's vote; " + std::to_string(a.overruled) +
+             " decided by the vote against their own probes)" + oriented;
   // An open input (a range scan, a surface with large holes) is mostly
   // sheet: the selection would throw most of it away. Leave it to the next
   // fallback instead of returning a fragment of the input.

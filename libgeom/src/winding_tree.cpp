@@ -116,4 +116,48 @@ double WindingTree::at(const Vec3d& q) const {
   return w;
 }
 
+void WindingTree::at_pair(const Vec3d& a, const Vec3d& b, double* wa, double* wb) const {
+  *wa = *wb = 0;
+  if (nodes_.empty()) return;
+  const Vec3d* q[2] = {&a, &b};
+  double w[2] = {0, 0};
+  // Entries (node, which points need it: bit 0 a, bit 1 b). The depth-first pre-order, left child
+  // first, restricted to one point's bits is at()'s order for that point, so each sum adds the same
+  // terms in the same order.
+  struct Entry {
+    int32_t node;
+    int mask;
+  };
+  Entry stack[128];
+  int top = 0;
+  stack[top++] = {0, 3};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    const Node& n = nodes_[size_t(e.node)];
+    int descend = 0;
+    for (int k = 0; k < 2; ++k) {
+      if (!(e.mask >> k & 1)) continue;
+      const Vec3d d = sub(n.centre, *q[k]);
+      const double dist = norm(d);
+      if (dist > beta_ * n.radius) {
+        w[k] += dot(n.area_vector, d) / (4 * std::numbers::pi * dist * dist * dist);
+      } else if (n.left < 0) {
+        for (uint32_t i = n.first; i < n.first + n.count; ++i)
+          w[k] += solid_angle_fraction(sub(tri_points_[3 * i], *q[k]), sub(tri_points_[3 * i + 1], *q[k]),
+                                       sub(tri_points_[3 * i + 2], *q[k]));
+      } else {
+        descend |= 1 << k;
+      }
+    }
+    if (descend == 0) continue;
+    if (top + 2 > 128) {  // deeper than at() itself goes without its exact fallback: walk each point alone
+      *wa = at(a), *wb = at(b);
+      return;
+    }
+    stack[top++] = {n.right, descend};
+    stack[top++] = {n.left, descend};
+  }
+  *wa = w[0], *wb = w[1];
+}
+
 }  // namespace geom

@@ -30,6 +30,9 @@ class WindingTree {
   WindingTree(std::span<const Vec3d> points, std::span<const Tri> triangles, double beta = 2.0);
   /// The generalized winding number at q.
   double at(const Vec3d& q) const;
+  /// at(a) and at(b), the same bits, in one walk of the tree: each node is visited for the points
+  /// that at() would visit it for, in the same order (two probes beside one triangle share most nodes).
+  void at_pair(const Vec3d& a, const Vec3d& b, double* wa, double* wb) const;
   size_t nodes() const { return nodes_.size(); }
 
  private:

@@ -126,16 +126,17 @@ struct ArrangementStats {
   size_t pieces = 0;  ///< triangles after the exact remeshing
   size_t kept = 0, flipped = 0;
   size_t dropped_inside = 0, dropped_outside = 0, dropped_coincident = 0, dropped_degenerate = 0;
-  size_t overruled = 0;
+  size_t probed = 0;          ///< pieces whose winding numbers were probed (the rest took their patch's vote)
+  size_t overruled = 0;       ///< probed pieces decided by their patch's vote against their own probes
   size_t dropped_debris = 0;  ///< pieces of open components under 1e-3 of the area
   size_t dropped_sheet = 0;   ///< pieces that bound nothing (both sides near 1/2: open sheets)
   double sheet_area = 0;      ///< their area over the pieces' total area
 };
 /// Of the remeshed pieces (`source`: their input triangles), those with a
 /// winding number >= 3/4 on one side and <= 1/4 on the other (one vote per
-/// patch between intersection curves), oriented with the higher winding
-/// behind them; coincident pieces cancel in pairs of opposite orientation;
-/// small open debris goes. Points welded by exact position.
+/// patch between intersection curves: its 16 largest pieces, all of them where those disagree), oriented with the
+/// higher winding behind them; coincident pieces cancel in pairs of opposite orientation; small open debris goes.
+/// Points welded by exact position.
 Status arrangement_select(const Soup& refined, const std::vector<uint32_t>& source, ArrangementStats* stats, Soup* out,
                           std::vector<uint32_t>* out_source);
 

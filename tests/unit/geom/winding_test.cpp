@@ -79,6 +79,35 @@ TEST(WindingTree, MatchesTheExactSumOnRealMeshes) {
   }
 }
 
+// at_pair walks the tree once for two points: it must give at()'s bits for each, for pairs as the
+// arrangement probes them (both sides of a triangle, close together) and for pairs far apart (the
+// walks then share little: most nodes are visited for one point only).
+TEST(WindingTree, PairIsBitIdenticalToTwoSingleQueries) {
+  const Mesh m = shared_mesh("scans/stanford-bunny.obj");
+  if (m.triangles.empty()) GTEST_SKIP() << "stanford-bunny.obj not found";
+  for (double beta : {2.0, 4.0}) {
+    const geom::WindingTree tree(m.positions, m.triangles, beta);
+    const auto far = probe_points(m, 200, 11);
+    size_t checked = 0;
+    for (size_t f = 0; f < m.triangles.size(); f += 97) {
+      const geom::Tri& t = m.triangles[f];
+      const Vec3d &p = m.positions[t[0]], &q = m.positions[t[1]], &r = m.positions[t[2]];
+      const Vec3d n = geom::cross(geom::sub(q, p), geom::sub(r, p));
+      const Vec3d c{(p[0] + q[0] + r[0]) / 3, (p[1] + q[1] + r[1]) / 3, (p[2] + q[2] + r[2]) / 3};
+      const Vec3d u = geom::scale(n, 1e-4);
+      const std::pair<Vec3d, Vec3d> pairs[2] = {{geom::add(c, u), geom::sub(c, u)}, {c, far[f % far.size()]}};
+      for (const auto& [a, b] : pairs) {
+        double wa = -7, wb = -7;
+        tree.at_pair(a, b, &wa, &wb);
+        ASSERT_EQ(wa, tree.at(a)) << "triangle " << f;
+        ASSERT_EQ(wb, tree.at(b)) << "triangle " << f;
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 1000u);
+  }
+}
+
 TEST(WindingTree, CountsOverlappingShells) {
   Mesh m = test_meshes::box_between({0, 0, 0}, {2, 2, 2});
   test_meshes::append(m, test_meshes::box_between({1, 1, 1}, {3, 3, 3}));

@@ -319,50 +319,74 @@ geom::Result<std::vector<float>> shade(const geom::Mesh& mesh, const ViewSamples
   st.ms_filter = clock.ms();
   if (progress) progress->report(0.4, "occlusion_textures");
 
-  // Per view sample: kernels (eq. 11.4), box filters, the self-shadowing fade, fusion.
+  // Per view sample: kernels (eq. 11.4), box filters, the self-shadowing fade, fusion. Slab by slab (one table
+  // in cache at a time), each pixel's accumulator updated in slab order: the rule of fuse_occlusion, bit for bit.
   clock = geom::Stopwatch();
   const size_t npix = size_t(views.width) * size_t(views.height);
-  std::vector<float> out(npix, std::numeric_limits<float>::quiet_NaN());
   const double eps = 1e-9 * (1 + std::abs(z0) + std::abs(z1));
+  std::vector<Abd> pts(npix);
+  std::vector<uint8_t> used(npix, 0);  // slabs whose far plane lies strictly between the light and P
+  std::vector<double> acc(npix, options.fusion == OcclusionFusion::kProbabilistic ? 1.0 : 0.0);
+  auto rows_of = [&](auto&& body) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, views.height), [&](const tbb::blocked_range<int>& rows) {
+      if (cancelled()) return;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (size_t j = size_t(y) * views.width, e = j + size_t(views.width); j < e; ++j)
+          if (views.triangle[j] != kNoHit) body(j);
+    });
+  };
+  rows_of([&](size_t j) {
+    pts[j] = frame.to_abd(views.point[j]);
+    int n = 0;
+    while (n < K && plane(n + 1) < pts[j].d - eps) ++n;
+    used[j] = uint8_t(n);
+  });
   std::atomic<uint64_t> lookups{0}, skipped{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, views.height), [&](const tbb::blocked_range<int>& rows) {
-    if (cancelled()) return;
-    uint64_t nl = 0, ns = 0;
-    double o[64];
-    for (int y = rows.begin(); y < rows.end(); ++y)
-      for (int x = 0; x < views.width; ++x) {
-        const size_t j = size_t(y) * views.width + x;
-        if (views.triangle[j] == kNoHit) continue;
-        const Abd P = frame.to_abd(views.point[j]);
-        int used = 0;
-        for (int k = 0; k < K; ++k) {
-          const double z = plane(k + 1);
-          if (!(z < P.d - eps)) break;
+  for (int k = 0; k < K && !cancelled(); ++k) {
+    const double z = plane(k + 1), g = proj(z);
+    const BoxFilterTexture& filter = filters[size_t(k)];
+    const uint8_t* base = tex.data() + size_t(k) * R * R;
+    const std::array<int, 4>& bb = cover[size_t(k)];
+    std::atomic<uint64_t> nl{0}, ns{0};
+    tbb::parallel_for(tbb::blocked_range<int>(0, views.height), [&](const tbb::blocked_range<int>& rows) {
+      uint64_t l = 0, sk = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (size_t j = size_t(y) * views.width, e = j + size_t(views.width); j < e; ++j) {
+          if (views.triangle[j] == kNoHit || used[j] <= k) continue;
+          const Abd& P = pts[j];
           double ca, cb, s;
           frame.kernel(P, z, ca, cb, s);
-          const double g = proj(z), cx = (ca * g - u0) / texel, cy = (cb * g - v0) / texel, w = s * g / texel;
+          const double cx = (ca * g - u0) / texel, cy = (cb * g - v0) / texel, w = s * g / texel;
           // Outside the slab's covered box, grown by the filters' reach (mipmap: 3 kernels, 1.5 texels), o is 0.
-          const std::array<int, 4>& bb = cover[size_t(k)];
           const double reach = 3 * w + 2;
-          if (cx + reach <= bb[0] || cx - reach >= bb[1] || cy + reach <= bb[2] || cy - reach >= bb[3]) {
-            o[used++] = 0, ++ns;
-            continue;
+          double o = 0;
+          if (cx + reach <= bb[0] || cx - reach >= bb[1] || cy + reach <= bb[2] || cy - reach >= bb[3]) ++sk;
+          else o = box_filter_mean(filter, base, cx, cy, w);
+          ++l;
+          if (k == used[j] - 1) o *= std::clamp((P.d - z) / h, 0.0, 1.0);  // fade the nearest slab in
+          switch (options.fusion) {
+            case OcclusionFusion::kProbabilistic: acc[j] *= 1 - o; break;  // eq. 11.5
+            case OcclusionFusion::kSum: acc[j] += o; break;
+            case OcclusionFusion::kMax: acc[j] = std::max(acc[j], o); break;
           }
-          o[used++] = box_filter_mean(filters[size_t(k)], tex.data() + size_t(k) * R * R, cx, cy, w);
         }
-        if (used > 0) o[used - 1] *= std::clamp((P.d - plane(used)) / h, 0.0, 1.0);  // fade the nearest slab in
-        nl += uint64_t(used);
-        double vis = fuse_occlusion(options.fusion, std::span<const double>(o, size_t(used)));
-        if (options.receiver_plane) {  // SPEC's rule: light behind the receiver's plane, away from the eye, is hidden
-          const geom::Tri& t = mesh.triangles[views.triangle[j]];
-          const Vec3d &p0 = mesh.positions[t[0]], &p1 = mesh.positions[t[1]], &p2 = mesh.positions[t[2]];
-          Vec3d m = geom::cross(geom::sub(p1, p0), geom::sub(p2, p0));
-          if (geom::dot(m, geom::sub(views.eye, p0)) < 0) m = geom::scale(m, -1);
-          vis *= frame.front_fraction(views.point[j], m);
-        }
-        out[j] = float(vis);
-      }
+      nl += l, ns += sk;
+    });
     lookups += nl, skipped += ns;
+  }
+  std::vector<float> out(npix, std::numeric_limits<float>::quiet_NaN());
+  rows_of([&](size_t j) {
+    double vis = options.fusion == OcclusionFusion::kProbabilistic ? acc[j]
+                 : options.fusion == OcclusionFusion::kSum         ? std::max(0.0, 1 - acc[j])
+                                                                   : 1 - acc[j];
+    if (options.receiver_plane) {  // SPEC's rule: light behind the receiver's plane, away from the eye, is hidden
+      const geom::Tri& t = mesh.triangles[views.triangle[j]];
+      const Vec3d &p0 = mesh.positions[t[0]], &p1 = mesh.positions[t[1]], &p2 = mesh.positions[t[2]];
+      Vec3d m = geom::cross(geom::sub(p1, p0), geom::sub(p2, p0));
+      if (geom::dot(m, geom::sub(views.eye, p0)) < 0) m = geom::scale(m, -1);
+      vis *= frame.front_fraction(views.point[j], m);
+    }
+    out[j] = float(vis);
   });
   if (cancelled()) return geom::Status(geom::Error::kCancelled, "occlusion textures cancelled");
   st.lookups = lookups, st.empty_lookups = skipped;

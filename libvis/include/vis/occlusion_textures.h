@@ -27,9 +27,9 @@
 ///    the COP through x meets the light plane (the same for every slab). D is
 ///    the largest distance at which the frustum through the light still holds
 ///    every vertex: D = min over vertices with m = max(|a|, |b|) > ½ of
-///    d/(2m − 1), clamped to [1e-3, 1e3]·max(z1, |U|, |V|) (infinite: no
-///    vertex outside the light's prism, where the orthographic slicing is the
-///    same). Continuous surfaces tilted towards the light then break along
+///    d/(2m − 1), clamped to [1e-3, 1e3]·max(z1, |U|, |V|) (the upper end
+///    when no vertex lies outside the light's prism: nearly orthographic;
+///    stats.cop_distance). Continuous surfaces tilted towards the light then break along
 ///    lines through the COP, not along n: fewer light leaks (fig. 11.5), and
 ///    every kernel lies inside the frustum (fig. 11.6).
 /// The texture of every slab is a square domain of R × R square texels over
@@ -101,7 +101,8 @@
 /// independent, occluders in the slab of P are missed. Measured errors
 /// against Embree-equal references: docs/ACCURACY.md "Occlusion textures".
 ///
-/// Threads (TBB): slabs, then rows of pixels; identical for any thread count.
+/// Threads (TBB): slabs, then rows of pixels (the shading slab by slab, each
+/// pixel's fusion in slab order); identical for any thread count.
 
 #include <cstdint>
 #include <span>

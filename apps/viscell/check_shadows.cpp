@@ -10,6 +10,29 @@
 namespace cli {
 namespace {
 
+// Each pattern copy's pixels against Embree with that copy's samples (--decorrelate), the counts summed.
+geom::Result<check::ShadowCheckCounts> check_copies(const geom::Mesh& mesh, const vis::ViewSamples& views,
+                                                    const ShadowProblem& p, const vis::HiddenMap& ours, uint64_t seed,
+                                                    const check::ShadowCheckOptions& options) {
+  if (p.patterns.size() < 2) return check::check_shadows_with_embree(mesh, views, p.samples, ours, options);
+  const std::vector<uint32_t> of =
+      vis::decorrelation_pattern_of_pixels(views.width, views.height, int(p.patterns.size()), seed);
+  check::ShadowCheckCounts sum;
+  for (uint32_t k = 0; k < p.patterns.size(); ++k) {
+    auto c = check::check_shadows_with_embree(mesh, vis::views_of_pattern(views, of, k), p.patterns[k], ours, options);
+    if (!c) return c.status();
+    sum.view_samples += c->view_samples, sum.pairs += c->pairs, sum.ours_hidden += c->ours_hidden;
+    sum.embree_hidden += c->embree_hidden, sum.disagreements += c->disagreements;
+    sum.embree_wrong_at_edge_or_vertex += c->embree_wrong_at_edge_or_vertex, sum.tie += c->tie;
+    sum.embree_wrong_elsewhere += c->embree_wrong_elsewhere, sum.ours_wrong += c->ours_wrong;
+    sum.pixels_differing += c->pixels_differing, sum.tolerance = c->tolerance;
+    for (const auto& e : c->ours_wrong_examples)
+      if (int(sum.ours_wrong_examples.size()) < options.max_examples) sum.ours_wrong_examples.push_back(e);
+    sum.ms_build += c->ms_build, sum.ms_rays += c->ms_rays, sum.ms_classify += c->ms_classify;
+  }
+  return sum;
+}
+
 class ShadowsCheckCommand : public Command {
  public:
   const char* name() const override { return "shadows"; }
@@ -38,12 +61,12 @@ class ShadowsCheckCommand : public Command {
         "check shadows", &vst);
     if (!views) return fail(views.status());
     vis::ShadowStats st;
-    auto ours = vis::compute_shadows(*mesh, *views, p.light, p.samples, p.options, &st);
+    auto ours = solve_shadows(*mesh, *views, p, run.common().seed, &st);
     if (!ours) return fail(ours.status());
     run.add_timing("shadows_total",
                    st.ms_lists + st.ms_silhouettes + st.ms_uniform + st.ms_regions + st.ms_lut + st.ms_shadows);
     options_.backface_culling = p.options.backface_culling;
-    auto c = check::check_shadows_with_embree(*mesh, *views, p.samples, *ours, options_);
+    auto c = check_copies(*mesh, *views, p, *ours, run.common().seed, options_);
     if (!c) return fail(c.status());
     run.add_timing("embree_build", c->ms_build);
     run.add_timing("embree_rays", c->ms_rays);

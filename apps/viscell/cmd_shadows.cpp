@@ -63,6 +63,11 @@ void add_shadow_options(CLI::App& app, ShadowArgs& a) {
       ->check(CLI::IsMember({"on", "off", "auto"}))
       ->capture_default_str();
   app.add_flag("--no-early-out", a.no_early_out, "test view samples whose mask is already full");
+  app.add_option("--decorrelate", a.decorrelate,
+                 "per-pixel decorrelation (thesis ch. 13 §3.2): P translated copies of the light-sample pattern "
+                 "(offsets in [-h, h]^2, h = 0.5/sqrt(N), from --seed), each pixel one of them by a hash of (--seed, "
+                 "x, y); 1 = off, in [1, 64]")
+      ->capture_default_str();
   app.add_flag("--no-silhouette-marks", a.no_silhouette_marks,
                "test every light sample of every listed view sample (thesis ch. 13 §3.3.2 off): by default only "
                "the view samples in a silhouette edge's influence region get the per-sample test, the others one "
@@ -103,6 +108,14 @@ geom::Status resolve_shadow_args(const ShadowArgs& a, uint64_t seed, ShadowProbl
     p.pattern = pat;
   }
   p.samples = vis::light_sample_points(p.light, uv);
+  if (a.decorrelate < 1 || a.decorrelate > 64)
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--decorrelate: " + std::to_string(a.decorrelate) + " is not an integer in [1, 64]");
+  if (a.decorrelate > 1 && p.light.kind != vis::ShadowLightKind::kPoint) {
+    p.offsets = vis::decorrelation_offsets(a.decorrelate, uv.size(), seed);
+    for (const auto& d : p.offsets)
+      p.patterns.push_back(vis::light_sample_points(p.light, vis::translated_pattern(uv, d)));
+  }
   auto method = vis::parse_shadow_method(a.method);
   if (!method) return for_flag("--method", method.status());
   p.options.method = *method;
@@ -191,6 +204,14 @@ geom::Result<vis::ViewSamples> shadow_view_samples(Run& run, const geom::Mesh& m
   return vis::compute_view_samples(mesh, p.camera, run.progress_sink(), vst);
 }
 
+geom::Result<vis::HiddenMap> solve_shadows(const geom::Mesh& mesh, const vis::ViewSamples& views,
+                                           const ShadowProblem& p, uint64_t seed, vis::ShadowStats* st) {
+  if (p.patterns.size() < 2) return vis::compute_shadows(mesh, views, p.light, p.samples, p.options, st);
+  const std::vector<uint32_t> of =
+      vis::decorrelation_pattern_of_pixels(views.width, views.height, int(p.patterns.size()), seed);
+  return vis::compute_shadows_decorrelated(mesh, views, p.light, p.patterns, of, p.options, st);
+}
+
 void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r) {
   auto v = [](const geom::Vec3d& x) { return nlohmann::json::array({x[0], x[1], x[2]}); };
   r["camera"] = {{"eye", v(p.camera.eye)},
@@ -209,6 +230,10 @@ void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r) {
   } else {
     r["light_samples"] = nullptr;
   }
+  r["decorrelate"] = std::max<size_t>(1, p.patterns.size());
+  nlohmann::json offs = nlohmann::json::array();
+  for (const auto& d : p.offsets) offs.push_back({d[0], d[1]});
+  r["pattern_offsets"] = offs;
   r["method"] = vis::to_string(p.options.method);
   r["lut_res"] =
       p.options.method == vis::ShadowMethod::kLut ? nlohmann::json(p.options.lut_res) : nlohmann::json(nullptr);
@@ -328,7 +353,7 @@ class ShadowsCommand : public Command {
     if (!views) return fail(views.status());
     vis::ShadowStats st;
     p.options.progress = run.progress_sink();
-    auto map = vis::compute_shadows(*mesh, *views, p.light, p.samples, p.options, &st);
+    auto map = solve_shadows(*mesh, *views, p, run.common().seed, &st);
     if (!map) return fail(map.status());
     run.add_timing("lists", st.ms_lists);
     run.add_timing("regions", st.ms_regions);

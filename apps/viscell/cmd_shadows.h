@@ -25,6 +25,7 @@ struct ShadowArgs {
   std::string backface_culling = "auto";
   bool no_early_out = false;
   bool no_silhouette_marks = false;
+  int decorrelate = 1;
 };
 
 /// The resolved problem (before the mesh is read: camera, light, samples, options).
@@ -34,6 +35,9 @@ struct ShadowProblem {
   std::vector<geom::Vec3d> samples;
   std::string pattern;  ///< the effective pattern (auto resolved)
   vis::ShadowOptions options;
+  /// --decorrelate P > 1: the P translated copies of the samples (copy 0 = `samples`) and their (u, v) offsets.
+  std::vector<std::vector<geom::Vec3d>> patterns;
+  std::vector<std::array<double, 2>> offsets;
 };
 
 void add_shadow_options(CLI::App& app, ShadowArgs& a);
@@ -50,6 +54,9 @@ void report_shadow_problem(const ShadowProblem& p, nlohmann::json& r);
 /// samples (stage "view_samples"), as `shadows` and `check shadows` both start.
 geom::Result<vis::ViewSamples> shadow_view_samples(Run& run, const geom::Mesh& mesh, const ShadowProblem& p,
                                                    uint64_t extra_bytes, const char* what, vis::ViewSampleStats* vst);
+/// The masks of the problem: vis::compute_shadows, or per copy with --decorrelate.
+geom::Result<vis::HiddenMap> solve_shadows(const geom::Mesh& mesh, const vis::ViewSamples& views,
+                                           const ShadowProblem& p, uint64_t seed, vis::ShadowStats* st);
 nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::ShadowStats& s);
 /// Writes V as .png (8-bit grey) or .exr (FLOAT channel `channel`, NaN: no hit), by the extension.
 geom::Status write_v_image(const std::string& path, int width, int height, std::vector<float> v,

@@ -223,6 +223,24 @@ TEST(ShadowsCli, SilhouetteMarksSameImageAndShading) {
   EXPECT_EQ(bad.exit_code, 1) << bad.describe();
 }
 
+// --decorrelate: the check compares each pixel with Embree on its own copy of the samples.
+TEST(ShadowsCli, DecorrelatedCheckAgreesWithEmbree) {
+  TempDir d;
+  const std::vector<std::string> light = {"--light-rect", "-0.5", "-0.5",          "5", "1", "0", "0", "0", "1", "0",
+                                          "--samples",    "36",   "--decorrelate", "4"};
+  auto c = viscell(with(with({"check", "shadows", scene(d), "--res", "40", "32", "--json"}, kCamera), light));
+  ASSERT_EQ(c.exit_code, 0) << c.describe();
+  const json j = json::parse(c.out);
+  EXPECT_EQ(j["decorrelate"], 4);
+  EXPECT_EQ(j["pattern_offsets"].size(), 4u);
+  EXPECT_EQ(j["classes"]["ours_wrong"], 0);
+  EXPECT_EQ(j["stats"]["hidden_bits"], j["ours_hidden"]);
+  EXPECT_GT(j["ours_hidden"].get<uint64_t>(), 1000u);
+  auto bad = viscell(with(with({"shadows", scene(d), "--res", "8", "8", "--decorrelate", "0"}, kCamera),
+                          {"--light-point", "0", "0", "5"}));
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+}
+
 TEST(ShadowsCli, BadInput) {
   TempDir d;
   const std::string s = scene(d);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <random>
@@ -213,6 +214,49 @@ TEST(Shadows, LightGridSizeDoesNotChangeBits) {
     const Solved b = solve(p, o);
     EXPECT_EQ(a.map.bits, b.map.bits) << "grid " << g;
   }
+}
+
+// Per-pixel decorrelation: every bit equals brute force with the pixel's own copy of the pattern.
+TEST(Shadows, DecorrelatedCopiesEqualBruteForcePerPixel) {
+  Problem p = open_problem(vis::ShadowLightKind::kDisc, 40, 32, 25);
+  auto uv = vis::make_source_samples(vis::SamplePattern::kGrid, 25, 1);
+  ASSERT_TRUE(uv.is_ok());
+  const auto offsets = vis::decorrelation_offsets(5, uv->size(), 42);
+  ASSERT_EQ(offsets.size(), 5u);
+  EXPECT_EQ(offsets[0], (std::array<double, 2>{0, 0}));
+  std::vector<std::vector<Vec3d>> copies;
+  for (const auto& d : offsets) {
+    EXPECT_LE(std::max(std::fabs(d[0]), std::fabs(d[1])), 0.5 / 5);
+    copies.push_back(vis::light_sample_points(p.light, vis::translated_pattern(*uv, d)));
+  }
+  EXPECT_NE(copies[1], copies[2]);
+  auto views = vis::compute_view_samples(p.mesh, p.cam);
+  ASSERT_TRUE(views.is_ok());
+  const std::vector<uint32_t> of = vis::decorrelation_pattern_of_pixels(40, 32, 5, 42);
+  std::vector<int> used(5, 0);
+  for (uint32_t k : of) used[k] = 1;
+  EXPECT_EQ(std::count(used.begin(), used.end(), 1), 5);
+  vis::ShadowStats st;
+  auto map = vis::compute_shadows_decorrelated(p.mesh, *views, p.light, copies, of, {}, &st);
+  ASSERT_TRUE(map.is_ok()) << map.status().message();
+  EXPECT_GT(st.hidden_bits, 0u);
+  uint64_t bad = 0, differs_from_copy0 = 0;
+  for (size_t pix = 0; pix < of.size(); ++pix) {
+    const int x = int(pix % 40), y = int(pix / 40);
+    for (size_t i = 0; i < 25; ++i) {
+      const bool truth = check::exact_shadow_pair(p.mesh, *views, pix, copies[of[pix]][i], false);
+      bad += map->hidden(x, y, int(i)) != truth;
+      differs_from_copy0 += truth != check::exact_shadow_pair(p.mesh, *views, pix, copies[0][i], false);
+    }
+  }
+  EXPECT_EQ(bad, 0u);
+  EXPECT_GT(differs_from_copy0, 20u);  // the copies do change bits: the test can tell them apart
+  // One copy: the plain computation.
+  auto one = vis::compute_shadows_decorrelated(p.mesh, *views, p.light, std::span(copies).first(1),
+                                               std::vector<uint32_t>(of.size(), 0));
+  auto plain = vis::compute_shadows(p.mesh, *views, p.light, copies[0]);
+  ASSERT_TRUE(one.is_ok() && plain.is_ok());
+  EXPECT_EQ(one->bits, plain->bits);
 }
 
 // The view samples are the first hits: Embree's first hit agrees (same

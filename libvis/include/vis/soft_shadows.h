@@ -361,6 +361,25 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
                                         std::span<const geom::Vec3d> samples, const ShadowOptions& options = {},
                                         ShadowStats* stats = nullptr);
 
+/// Per-pixel decorrelation (thesis ch. 13 §3.2): P translated copies of the
+/// (u, v) pattern; pixel (x, y) uses copy splitmix64(seed ^ splitmix64(y·2^32
+/// + x)) mod P (all 0 when P <= 1).
+std::vector<uint32_t> decorrelation_pattern_of_pixels(int width, int height, int patterns, uint64_t seed);
+/// The translations: copy 0 (0, 0), copy k each component uniform in [−h, h]
+/// from a hash of (seed, k), h = 0.5/√N (a grid pattern stays in its cells).
+std::vector<std::array<double, 2>> decorrelation_offsets(int patterns, size_t num_samples, uint64_t seed);
+/// (u + du, v + dv), each wrapped into [0, 1).
+std::vector<SourceSample> translated_pattern(std::span<const SourceSample> uv, const std::array<double, 2>& d);
+/// The views with every pixel not of copy k set to no hit.
+ViewSamples views_of_pattern(const ViewSamples& views, std::span<const uint32_t> pattern_of_pixel, uint32_t k);
+/// compute_shadows per copy on its pixels (the bits of pixel i are about
+/// patterns[pattern_of_pixel[i]]); counters summed over the copies.
+geom::Result<HiddenMap> compute_shadows_decorrelated(const geom::Mesh& mesh, const ViewSamples& views,
+                                                     const ShadowLight& light,
+                                                     std::span<const std::vector<geom::Vec3d>> patterns,
+                                                     std::span<const uint32_t> pattern_of_pixel,
+                                                     const ShadowOptions& options = {}, ShadowStats* stats = nullptr);
+
 /// V per pixel: visible samples / N, NaN where the ray hits nothing.
 std::vector<float> visible_fraction(const HiddenMap& map, const ViewSamples& views);
 

@@ -2,8 +2,8 @@
 /// Sample-based hard and soft shadows seen from a camera, on arbitrary
 /// receivers (thesis ch. 13: alias-free shadow-map lists, influence regions,
 /// volumetric lights). EXPERIMENTAL: issue 20 (the exact method, the
-/// lookup table `lut`, the silhouette-edge restriction; no bent normals or
-/// edge filter yet).
+/// lookup table `lut`, the silhouette-edge restriction, bent normals, the
+/// app. B edge filter, per-pixel copies of the sample pattern).
 ///
 /// Pipeline.
 ///  1. View samples (`compute_view_samples`): pixel (x, y) of a W × H camera

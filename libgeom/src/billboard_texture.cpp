@@ -14,96 +14,20 @@
 #include <numeric>
 
 #include "geom/stopwatch.h"
+#include "internal/convex_distance.h"
 
 namespace geom {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double point_segment_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b) {
-  const Vec3d ab = sub(b, a);
-  const double l = dot(ab, ab);
-  const double t = l > 0 ? std::clamp(dot(sub(p, a), ab) / l, 0.0, 1.0) : 0.0;
-  return dist(p, axpy(a, t, ab));
-}
-
-// Ericson, Real-Time Collision Detection §5.1.9: closest points of two segments.
-double segment_segment_distance(const Vec3d& p1, const Vec3d& q1, const Vec3d& p2, const Vec3d& q2) {
-  const Vec3d d1 = sub(q1, p1), d2 = sub(q2, p2), r = sub(p1, p2);
-  const double a = dot(d1, d1), e = dot(d2, d2), f = dot(d2, r);
-  double s = 0, t = 0;
-  if (a <= 0 && e <= 0) return dist(p1, p2);
-  if (a <= 0) {
-    t = std::clamp(f / e, 0.0, 1.0);
-  } else {
-    const double c = dot(d1, r);
-    if (e <= 0) {
-      s = std::clamp(-c / a, 0.0, 1.0);
-    } else {
-      const double b = dot(d1, d2), den = a * e - b * b;
-      s = den > 0 ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;
-      t = (b * s + f) / e;
-      if (t < 0) t = 0, s = std::clamp(-c / a, 0.0, 1.0);
-      else if (t > 1) t = 1, s = std::clamp((b - c) / a, 0.0, 1.0);
-    }
-  }
-  return dist(axpy(p1, s, d1), axpy(p2, t, d2));
-}
-
-// Newell's normal of a planar polygon (not normalized; zero for a degenerate one).
-Vec3d polygon_normal(const std::vector<Vec3d>& poly) {
-  Vec3d n{0, 0, 0};
-  for (size_t i = 0; i < poly.size(); ++i) n = add(n, cross(poly[i], poly[(i + 1) % poly.size()]));
-  return n;
-}
-
-// Whether q, a point of the polygon's plane, lies inside the convex polygon (edges included).
-bool inside_convex(const std::vector<Vec3d>& poly, const Vec3d& n, const Vec3d& q) {
-  for (size_t i = 0; i < poly.size(); ++i) {
-    const Vec3d& a = poly[i];
-    const Vec3d& b = poly[(i + 1) % poly.size()];
-    if (dot(cross(sub(b, a), sub(q, a)), n) < 0) return false;
-  }
-  return true;
-}
-
+// The polygon distances of the texel rule (internal/convex_distance.h, shared with the simplification proof).
 double point_polygon_distance(const Vec3d& p, const std::vector<Vec3d>& poly) {
-  double best = kInf;
-  for (size_t i = 0; i < poly.size(); ++i)
-    best = std::min(best, point_segment_distance(p, poly[i], poly[(i + 1) % poly.size()]));
-  const Vec3d n = polygon_normal(poly);
-  const double l = norm(n);
-  if (l > 0 && poly.size() >= 3) {
-    const Vec3d u = scale(n, 1 / l);
-    const double h = dot(sub(p, poly[0]), u);
-    if (inside_convex(poly, n, axpy(p, -h, u))) best = std::min(best, std::fabs(h));
-  }
-  return best;
+  return detail::point_polygon_distance(p, poly, detail::newell_normal(poly));
 }
 
-// Whether segment [a, b] meets the convex polygon.
-bool segment_meets_polygon(const Vec3d& a, const Vec3d& b, const std::vector<Vec3d>& poly) {
-  const Vec3d n = polygon_normal(poly);
-  if (!(norm(n) > 0)) return false;
-  const double ha = dot(sub(a, poly[0]), n), hb = dot(sub(b, poly[0]), n);
-  if ((ha > 0 && hb > 0) || (ha < 0 && hb < 0) || ha == hb) return false;
-  return inside_convex(poly, n, lerp(a, b, ha / (ha - hb)));
-}
-
-// The distance between two convex planar polygons: 0 when an edge of one crosses the other, else the
-// least of the vertex-polygon and edge-edge distances.
 double polygon_polygon_distance(const std::vector<Vec3d>& a, const std::vector<Vec3d>& b) {
-  for (size_t i = 0; i < a.size(); ++i)
-    if (segment_meets_polygon(a[i], a[(i + 1) % a.size()], b)) return 0;
-  for (size_t i = 0; i < b.size(); ++i)
-    if (segment_meets_polygon(b[i], b[(i + 1) % b.size()], a)) return 0;
-  double best = kInf;
-  for (const Vec3d& p : a) best = std::min(best, point_polygon_distance(p, b));
-  for (const Vec3d& p : b) best = std::min(best, point_polygon_distance(p, a));
-  for (size_t i = 0; i < a.size(); ++i)
-    for (size_t j = 0; j < b.size(); ++j)
-      best = std::min(best, segment_segment_distance(a[i], a[(i + 1) % a.size()], b[j], b[(j + 1) % b.size()]));
-  return best;
+  return detail::polygon_distance(a, detail::newell_normal(a), b, detail::newell_normal(b));
 }
 
 // A viewpoint of the viewcell near `c` (the side a billboard is seen from): the nearest point, the

@@ -119,6 +119,11 @@ void Run::add_input(const std::string& path, const std::string& bytes, const std
 
 void Run::add_output(const std::string& path, const std::string& kind) {
   nlohmann::json o = {{"path", path}, {"kind", kind}};
+  if (path == "-") {  // standard output: nothing on disk to measure or hash
+    o["stdout"] = true;
+    report_["outputs"].push_back(o);
+    return;
+  }
   std::error_code ec;
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (!ec) {

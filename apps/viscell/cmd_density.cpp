@@ -39,7 +39,10 @@ class DensityCommand : public Command {
     app.add_option("--out", out_,
                    "density: .npy (uint8 (NX/2, NY/2, NZ/2) in natural order, values 0..8; uint32 for --kernel 8 "
                    "and more; odd sizes round up, cells past the grid count as empty) or .exr (the thesis' layout: "
-                   "channels D0, D1, … of 8 four-bit cells; --kernel 2 only)");
+                   "channels D0, D1, … of 8 four-bit cells; --kernel 2 only); - = standard output (with "
+                   "--out-format; the report then goes to standard error)");
+    app.add_option("--out-format", out_format_, "format of --out, overriding its extension (needed for --out -)")
+        ->check(CLI::IsMember({"npy", "exr"}));
     app.add_option("--normals", normals_out_,
                    ".npy of float32 (NX/2, NY/2, NZ/2, 3): outward unit normals −∇d/|∇d| (6-neighbour central "
                    "differences), 0 where the gradient is 0");
@@ -49,9 +52,15 @@ class DensityCommand : public Command {
     app.add_flag("--surface-area", area_, "also estimate the surface area from the slicemap (normal-weighted faces)");
   }
   int execute(Run& run) override {
-    const std::string ext = geom::lower_extension(out_), next = geom::lower_extension(normals_out_);
+    const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_,
+                      next = geom::lower_extension(normals_out_);
+    if (out_ == "-" && out_format_.empty())
+      return fail(geom::Status(geom::Error::kInvalidArgument, "--out -: standard output needs --out-format npy|exr"));
     if (!out_.empty() && ext != "npy" && ext != "exr")
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out '" + out_ + "': expected a .npy or .exr file"));
+    if (normals_out_ == "-")
+      return fail(
+          geom::Status(geom::Error::kInvalidArgument, "--normals: write the normals to a file (--out may be -)"));
     if (ext == "exr" && kernel_ != 2)
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out .exr holds the 4-bit layout of --kernel 2"));
     if (!normals_out_.empty() && next != "npy")
@@ -59,6 +68,8 @@ class DensityCommand : public Command {
           geom::Status(geom::Error::kInvalidArgument, "--normals '" + normals_out_ + "': expected a .npy file"));
     if (!normals_out_.empty() && kernel_ != 2)
       return fail(geom::Status(geom::Error::kInvalidArgument, "--normals: computed from the --kernel 2 density"));
+    if (out_ == "-")
+      if (geom::Status s = reserve_stdout_for_data_output(); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::GridSpec g0;
@@ -146,7 +157,7 @@ class DensityCommand : public Command {
 
  private:
   VoxelizeArgs args_;
-  std::string out_, normals_out_;
+  std::string out_, out_format_, normals_out_;
   int kernel_ = 2;
   bool area_ = false;
 };

@@ -138,7 +138,10 @@ class TransmittanceCommand : public Command {
     app.add_option("--receiver-res", receiver_res_, "receiver image W H")->expected(2)->capture_default_str();
     app.add_option("--out", out_,
                    "points: .csv; receiver: .exr (FLOAT channels T or R G B, N cells, O opaque cells, E Embree) "
-                   "or .png (T as grey, or RGB)");
+                   "or .png (T as grey, or RGB); - = standard output (with --out-format; the report then goes to "
+                   "standard error)");
+    app.add_option("--out-format", out_format_, "format of --out, overriding its extension (needed for --out -)")
+        ->check(CLI::IsMember({"csv", "exr", "png"}));
     app.add_option("--color", color_,
                    "grey: one slicemap, (1 − σ)^n | material: one slicemap per material, each cell a filter of the "
                    "material's base colour k passing (1 − σ) + σ·k per channel (R, G, B out)")
@@ -155,7 +158,10 @@ class TransmittanceCommand : public Command {
       return fail(geom::Status(geom::Error::kInvalidArgument, "give one of --light-point or --light-dir"));
     if (points_.empty() == receiver_.empty())
       return fail(geom::Status(geom::Error::kInvalidArgument, "give one of --points FILE or --receiver ..."));
-    const std::string ext = geom::lower_extension(out_);
+    const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
+    if (out_ == "-" && out_format_.empty())
+      return fail(
+          geom::Status(geom::Error::kInvalidArgument, "--out -: standard output needs --out-format csv|exr|png"));
     if (!out_.empty() && !points_.empty() && ext != "csv")
       return fail(geom::Status(geom::Error::kInvalidArgument, "--out with --points: expected a .csv file"));
     if (!out_.empty() && !receiver_.empty() && ext != "exr" && ext != "png")
@@ -180,6 +186,8 @@ class TransmittanceCommand : public Command {
           pts.push_back({c[0] + a * u[0] + b * v[0], c[1] + a * u[1] + b * v[1], c[2] + a * u[2] + b * v[2]});
         }
     }
+    if (out_ == "-")
+      if (geom::Status s = reserve_stdout_for_data_output(); !s) return fail(s);
     auto mesh = read_input_mesh(run, scene_, in_format_);
     if (!mesh) return fail(mesh.status());
     vis::VoxelizeOptions opt;
@@ -442,7 +450,7 @@ class TransmittanceCommand : public Command {
   }
 
  private:
-  std::string scene_, in_format_, points_, out_, color_ = "grey", opaque_;
+  std::string scene_, in_format_, points_, out_, out_format_, color_ = "grey", opaque_;
   std::vector<double> light_point_, light_dir_, receiver_;
   std::vector<int> res_{512, 512, 128};
   std::vector<int> receiver_res_{256, 256};

@@ -28,9 +28,10 @@ void add_common_options(CLI::App& app, cli::CommonOptions& c) {
 
 std::string usage_footer() {
   return "Files: - as a mesh input reads standard input (with --in-format); NAME.EXT.gz is read\n"
-         "decompressed. `convert IN - --out-format F` and `voxelize MESH --out - --out-format F` write\n"
-         "to standard output, and the summary or --json report then goes to standard error; data is\n"
-         "never written to a terminal. Outputs are written to a temporary file and renamed.\n\n"
+         "decompressed. `convert IN -` and `repair IN -` with --out-format F, and `--out - --out-format F`\n"
+         "of simplify, voxelize, morph, csg, density and transmittance write to standard output; the\n"
+         "summary or --json report then goes to standard error; data is never written to a terminal.\n"
+         "Outputs are written to a temporary file and renamed.\n\n"
          "Exit status: 0 success, 1 usage error, 2 bad input, 3 a check found mismatches,\n"
          "4 a resource limit would be exceeded, 5 internal error (a bug: please report it).\n"
          "`viscell help COMMAND` or `viscell COMMAND --help` explains one command.";

@@ -332,3 +332,47 @@ TEST(CliSlicemapOps, MorphAndCsgStreamTheirGridToStandardOutput) {
 }
 
 }  // namespace
+
+namespace {
+
+// density and transmittance stream their outputs too: `--out - --out-format F` gives the bytes of the
+// file the same command writes (npy, and the csv of points), and '-' without a format is a usage error.
+TEST(CliSlicemapOps, DensityAndTransmittanceStreamToStandardOutput) {
+  TempDir dir;
+  {
+    std::ofstream pts(dir.file("points.txt"));
+    pts << "0 0 0\n0.1 0.2 0.3\n-0.2 0.1 0.4\n0.3 -0.4 0.1\n";
+  }
+  const std::vector<std::pair<std::vector<std::string>, std::string>> commands = {
+      {{"density", kSpot, "--res", "40", "31", "27"}, "npy"},
+      {{"transmittance", kPine, "--light-dir", "0", "-1", "0", "--points", dir.file("points.txt"), "--res", "32"},
+       "csv"}};
+  for (const auto& [c, fmt] : commands) {
+    SCOPED_TRACE(c[0]);
+    const std::string file = dir.file("out." + fmt);
+    std::vector<std::string> to_file = c;
+    to_file.insert(to_file.begin(), testing_paths::viscell());
+    to_file.insert(to_file.end(), {"--out", file, "--quiet"});
+    ASSERT_EQ(run_command(to_file).exit_code, 0);
+    std::string cmd = "\"$0\"";
+    for (const std::string& a : c) cmd += " '" + a + "'";
+    cmd += " --out - --out-format " + fmt + " --json 2>\"$1\" >\"$2\"";
+    const auto r =
+        run_command({"/bin/sh", "-c", cmd, testing_paths::viscell(), dir.file("report.json"), dir.file("piped")});
+    ASSERT_EQ(r.exit_code, 0) << r.describe();
+    std::ifstream a(file, std::ios::binary), b(dir.file("piped"), std::ios::binary);
+    const std::string fa((std::istreambuf_iterator<char>(a)), {}), fb((std::istreambuf_iterator<char>(b)), {});
+    EXPECT_GT(fa.size(), 20u);
+    EXPECT_TRUE(fa == fb) << fa.size() << " vs " << fb.size() << " bytes";
+    std::ifstream rep(dir.file("report.json"));
+    const json j = json::parse(rep);
+    ASSERT_EQ(j["outputs"].size(), 1u);
+    EXPECT_EQ(j["outputs"][0]["path"], "-");
+    std::vector<std::string> bad = c;
+    bad.insert(bad.begin(), testing_paths::viscell());
+    bad.insert(bad.end(), {"--out", "-"});
+    EXPECT_EQ(run_command(bad).exit_code, 1);
+  }
+}
+
+}  // namespace

@@ -36,7 +36,8 @@ void add_occlusion_texture_options(CLI::App& app, OcclusionTextureArgs& ot) {
   app.add_option("--projection", ot.projection,
                  "occlusion-textures: slicing projection (thesis §1.4): orthographic (along the light normal) | "
                  "perspective (rect lights: from a centre of projection behind the light, the near plane fitted to "
-                 "it; fewer light leaks) | auto (perspective for a rect light, orthographic for --light-sun: the "
+                 "it; a smaller kernel bias; leaks are closed by --project-successor) | auto (perspective for a rect "
+                 "light, orthographic for --light-sun: the "
                  "smaller error on every scene measured, docs/ACCURACY.md)")
       ->check(CLI::IsMember([] {
         auto m = geom::enum_names(vis::kOcclusionProjectionNames);

@@ -70,6 +70,7 @@ Result<std::string> patch_glb(const std::string& glb, const std::vector<std::str
         im.erase("uri");
         im["bufferView"] = doc["bufferViews"].size() - 1;
         im["mimeType"] = "image/png";
+        break;  // the uri is gone: comparing it with the next names would insert "uri": null
       }
     }
   }

@@ -204,6 +204,11 @@ Result<BillboardAtlas> billboard_atlas(const Mesh& mesh, const BillboardCloud& c
     }
     return sum;
   };
+  // Every chart keeps at least one texel: below that the cap cannot be met at any scale.
+  if (uint64_t(nb) > o.max_texels)
+    return Status(Error::kResourceLimit, std::to_string(nb) + " billboards need at least " + std::to_string(nb) +
+                                             " texels; the texel cap (--max-texels) is " +
+                                             std::to_string(o.max_texels));
   double s = 1;
   if (uint64_t t = total_at(1); t > o.max_texels) {
     s = std::sqrt(double(t) / double(o.max_texels));
@@ -344,7 +349,7 @@ Result<BillboardAtlas> billboard_atlas(const Mesh& mesh, const BillboardCloud& c
     int wmax = 0;
     for (const BillboardChart& ch : atlas.charts)
       if (size_t(ch.page) == p) wmax = std::max(wmax, ch.x + ch.width + g);
-    im.width = std::max(4, (wmax + 3) / 4 * 4);
+    im.width = std::max(4, std::min(o.max_page_side, (wmax + 3) / 4 * 4));
     im.height = std::max(4, (page_height[p] + 3) / 4 * 4);
     im.rgba.assign(size_t(im.width) * size_t(im.height) * 4, 0);
     st.page_texels += uint64_t(im.width) * uint64_t(im.height);

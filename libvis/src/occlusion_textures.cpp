@@ -161,6 +161,9 @@ geom::Status check_common(const geom::Mesh& mesh, const ViewSamples& views, cons
   const size_t npix = size_t(views.width) * size_t(views.height);
   if (views.triangle.size() != npix || views.point.size() != npix)
     return geom::Status(geom::Error::kInvalidArgument, "view samples: wrong size");
+  for (const uint32_t t : views.triangle)
+    if (t != kNoHit && t >= mesh.triangles.size())
+      return geom::Status(geom::Error::kInvalidArgument, "view samples: not from this mesh (triangle out of range)");
   for (const geom::Tri& t : mesh.triangles)
     for (uint32_t v : t)
       if (v >= mesh.positions.size()) return geom::Status(geom::Error::kInvalidArgument, "triangle index out of range");

@@ -30,8 +30,9 @@
 ///    d/(2m − 1), clamped to [1e-3, 1e3]·max(z1, |U|, |V|) (the upper end
 ///    when no vertex lies outside the light's prism: nearly orthographic;
 ///    stats.cop_distance). Continuous surfaces tilted towards the light then break along
-///    lines through the COP, not along n: fewer light leaks (fig. 11.5), and
-///    every kernel lies inside the frustum (fig. 11.6).
+///    lines through the COP, not along n (fig. 11.5; the tilted plate of the
+///    reference tests leaks as much either way: --project-successor closes
+///    it), and every kernel lies inside the frustum (fig. 11.6).
 /// The texture of every slab is a square domain of R × R square texels over
 /// the bounding box of the projected clipped pieces (padded by 1e-9 of its
 /// size). A texel is covered iff its centre lies in (or on the boundary of)

@@ -2,10 +2,10 @@
 // every chart is recomputed here by a different route: the line through the
 // texel centre along the billboard's normal is intersected with each of its
 // faces (Möller–Trumbore on the original triangles), the hit nearest the
-// chart's side wins, and its colour and coverage must be the atlas texel's.
-// The colour rule has known answers (base colour × vertex colour × shading,
-// bilinear texture texels); distances to viewcells are compared with dense
-// brute-force sampling; charts must not overlap; the texel size must obey
+// chart's side wins, and its coverage and colour must be the atlas texel's
+// (the hit face's colour by the colour rule itself, which has known answers:
+// base colour × vertex colour × shading, bilinear texture texels); distances
+// to viewcells are compared with dense brute-force sampling; charts must not overlap; the texel size must obey
 // 2·d·tan(A/2); the pages are the same bits on one thread and on several;
 // the written files (glTF, GLB, OBJ) carry the mask and the pages.
 #include "geom/billboard_texture.h"
@@ -15,8 +15,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 
 #include "geom/billboard_cloud.h"
 #include "geom/file_util.h"
@@ -454,6 +456,53 @@ TEST(BillboardTexture, FilesCarryTheMaskAndThePages) {
   ASSERT_EQ(obj->size(), 3u);
   EXPECT_EQ((*obj)[1].kind, "mtl");
   EXPECT_NE((*obj)[1].bytes.find("map_Kd x_atlas0.png\nmap_d x_atlas0.png\n"), std::string::npos);
+}
+
+// A GLB of an atlas of several pages embeds every page: each image has a bufferView holding its
+// PNG's bytes and no uri (a uri and a bufferView together, or a null uri, are invalid glTF).
+TEST(BillboardTexture, GlbEmbedsEveryPageOfAManyPageAtlas) {
+  const geom::Mesh m = soup(200, 7);
+  const auto cloud = cloud_of(m, {}, 0, 0.005);
+  geom::BillboardTextureOptions o;
+  o.texel_size = 0.002;
+  o.max_page_side = 256;
+  auto a = geom::billboard_atlas(m, cloud, {}, o);
+  ASSERT_TRUE(a.is_ok());
+  ASSERT_GT(a->pages.size(), 1u);
+  std::vector<std::string> names, pngs;
+  for (size_t p = 0; p < a->pages.size(); ++p) {
+    names.push_back("x_atlas" + std::to_string(p) + ".png");
+    pngs.push_back(std::string("\x89PNG\r\n\x1a\n", 8) + "page " + std::to_string(p));
+  }
+  const geom::Mesh t = geom::billboard_textured_mesh(m, cloud, *a, names);
+  testing_files::TempDir dir;
+  auto b = geom::encode_billboard_files(t, dir.file("x.glb"), "glb", names, pngs, false);
+  ASSERT_TRUE(b.is_ok()) << b.status().to_string();
+  const std::string& glb = (*b)[0].bytes;
+  uint32_t jl;
+  std::memcpy(&jl, glb.data() + 12, 4);
+  const auto gd = nlohmann::json::parse(glb.substr(20, jl));
+  ASSERT_EQ(gd["images"].size(), a->pages.size());
+  std::set<std::string> seen;
+  for (const auto& im : gd["images"]) {
+    EXPECT_FALSE(im.contains("uri")) << im.dump();
+    ASSERT_TRUE(im.contains("bufferView")) << im.dump();
+    const auto& view = gd["bufferViews"][im["bufferView"].get<size_t>()];
+    seen.insert(glb.substr(28 + jl + view["byteOffset"].get<size_t>(), view["byteLength"].get<size_t>()));
+  }
+  EXPECT_EQ(seen, std::set<std::string>(pngs.begin(), pngs.end()));
+}
+
+// Every chart keeps a texel, so a cap below the billboard count cannot be met: refused, not looped on.
+TEST(BillboardTexture, TexelCapBelowTheBillboardCountIsAResourceError) {
+  const geom::Mesh m = soup(400, 11);
+  const auto cloud = cloud_of(m, {}, 0, 0.0005);
+  ASSERT_GT(cloud.billboards.size(), 256u);
+  geom::BillboardTextureOptions o;
+  o.max_texels = 256;
+  auto a = geom::billboard_atlas(m, cloud, {}, o);
+  ASSERT_FALSE(a.is_ok());
+  EXPECT_EQ(a.status().error(), geom::Error::kResourceLimit);
 }
 
 }  // namespace

@@ -283,6 +283,7 @@ nlohmann::json shadow_stats_json(const vis::ViewSampleStats& v, const vis::Shado
           {"uniform_samples", s.uniform_samples},
           {"uniform_hidden", s.uniform_hidden},
           {"hard_fragments", s.hard_fragments},
+          {"cluster_broadcasts", s.cluster_broadcasts},
           {"lut_res", s.lut_res},
           {"lut_bytes", s.lut_bytes},
           {"lut_lookups", s.lut_lookups}};

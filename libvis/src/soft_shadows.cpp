@@ -30,7 +30,8 @@ namespace detail {
 
 void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, SideMasks side,
                      std::span<const Vec3d> samples, const LightBall& ball, int words, uint64_t last_mask, bool culling,
-                     const ShadowLut* lut, const uint64_t* zeros, uint64_t* mask, Counters& k) {
+                     const ShadowLut* lut, const uint64_t* zeros, uint64_t* mask, Counters& k,
+                     const uint64_t* allowed) {
   const int sp = geom::orient3d(a, b, c, p);
   if (culling && sp < 0) return;  // p and every caster sample behind the plane: same side
   PlaneFilter e[3];
@@ -82,6 +83,7 @@ void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d
     else if (sp < 0) cand = ~side.behind[w] & valid;
     else cand = valid;
     cand &= ~mask[w];
+    if (allowed) cand &= allowed[w];  // the samples left to test; the others are broadcast afterwards
     if (!cand) continue;
     if (ball_class == 1) {
       mask[w] |= cand;
@@ -364,6 +366,8 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   const double far_depth = D + m;
   std::vector<uint64_t> centre_hidden;
   Counters centre_counts;
+  SampleClusters clusters;
+  std::vector<uint64_t> cluster_marks;
   if (!options.silhouette_marks) {
     st.restriction = "off";
   } else if (!shape || N < 2) {
@@ -384,7 +388,14 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
       st.edges_total = sil.edges_total;
       std::vector<uint8_t> uniform(npix, 0);
       for (size_t i = 0; i < npix; ++i) uniform[i] = state[i] == 1;
-      mark_penumbra_samples(in, sil, uniform, st.silhouette_region_texels);
+      // Per cluster of light samples likewise (32 clusters, N >= 128: at least four samples each; the exact method
+      // only, as a looked-up representative bit would carry the table's error to its whole cluster).
+      if (N >= 128 && options.method == ShadowMethod::kExact) {
+        clusters = make_sample_clusters(samples, 32);
+        cluster_marks.assign(npix, 0);
+      }
+      mark_penumbra_samples(in, sil, uniform, st.silhouette_region_texels, clusters.count ? &clusters : nullptr,
+                            &cluster_marks);
       for (size_t i = 0; i < npix; ++i)
         if (uniform[i]) state[i] = 3, ++st.uniform_samples;
       st.ms_silhouettes = clock.ms();
@@ -401,6 +412,27 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   }
   const uint64_t penumbra_listed = listed - st.uniform_samples;
   st.penumbra_samples = penumbra_listed;
+  // The penumbra samples' light samples left to test: the marked clusters' and each other cluster's representative.
+  std::vector<uint64_t> allowed;
+  std::vector<uint8_t> has_allowed;
+  const uint64_t all_clusters = clusters.count == 64 ? ~uint64_t(0) : (uint64_t(1) << clusters.count) - 1;
+  if (clusters.count > 0) {
+    allowed.assign(npix * size_t(words), 0);
+    has_allowed.assign(npix, 0);
+    for (size_t i = 0; i < npix; ++i) {
+      if (state[i] != 1 || cluster_marks[i] == all_clusters) continue;
+      has_allowed[i] = 1;
+      uint64_t* al = allowed.data() + i * size_t(words);
+      for (int c = 0; c < clusters.count; ++c) {
+        if (cluster_marks[i] >> c & 1) {
+          for (int w = 0; w < words; ++w) al[w] |= clusters.mask(c)[w];
+        } else {
+          al[clusters.rep[size_t(c)] / 64] |= uint64_t(1) << (clusters.rep[size_t(c)] % 64);
+          ++st.cluster_broadcasts;
+        }
+      }
+    }
+  }
   const std::vector<uint32_t>& count = lists.count;
 
   // --- Regions (§3.1): per triangle, unbounded (0), culled (1), or a polygon in the frame (2).
@@ -584,14 +616,16 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   const std::vector<uint64_t> zeros(size_t(words), 0);
   auto test_sample = [&](uint32_t pix, uint32_t t, Counters& k) {
     uint64_t* mk = map.bits.data() + size_t(pix) * size_t(words);
-    if (early_out && mask_full(mk, words, last_mask)) {
+    const uint64_t* al =
+        !has_allowed.empty() && has_allowed[pix] ? allowed.data() + size_t(pix) * size_t(words) : nullptr;
+    if (early_out && (al ? mask_covers(mk, al, words) : mask_full(mk, words, last_mask))) {
       ++k.early_outs;
       return;
     }
     if (views.triangle[pix] == t) return;  // the receiver's own triangle: rule (a)
     ++k.fragments;
     shadow_fragment(views.point[pix], P(t, 0), P(t, 1), P(t, 2), side_of(t), samples, ball, words, last_mask, culling,
-                    lut_ptr, zeros.data(), mk, k);
+                    lut_ptr, zeros.data(), mk, k, al);
   };
   tbb::parallel_for(0, bands + near_chunks, [&](int b) {
     if (cancelled()) return;
@@ -630,6 +664,17 @@ geom::Result<HiddenMap> compute_shadows(const geom::Mesh& mesh, const ViewSample
   st.lut_lookups = total.lookups;
   st.side_ball_masks = ball_sides.load();
   st.exact_fallbacks += centre_counts.fallbacks;
+  // The unmarked clusters of the penumbra samples: their representative's bit for every sample of the cluster.
+  for (size_t i = 0; i < npix && !has_allowed.empty(); ++i) {
+    if (!has_allowed[i]) continue;
+    uint64_t* mk = map.bits.data() + i * size_t(words);
+    for (int c = 0; c < clusters.count; ++c) {
+      if (cluster_marks[i] >> c & 1) continue;
+      const uint32_t r = clusters.rep[size_t(c)];
+      const bool hid = mk[r / 64] >> (r % 64) & 1;
+      for (int w = 0; w < words; ++w) mk[w] = hid ? mk[w] | clusters.mask(c)[w] : mk[w] & ~clusters.mask(c)[w];
+    }
+  }
   // The uniform view samples: the centre's bit for every sample (their masks are empty so far: rule (a) hides
   // none of them, since their own plane misses the ball on the eye's side).
   for (size_t i = 0; i < npix && !centre_hidden.empty(); ++i) {

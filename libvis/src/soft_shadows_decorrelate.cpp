@@ -103,6 +103,7 @@ geom::Result<HiddenMap> compute_shadows_decorrelated(const geom::Mesh& mesh, con
     sum.edges_total += st.edges_total, sum.silhouette_region_texels += st.silhouette_region_texels;
     sum.penumbra_samples += st.penumbra_samples, sum.uniform_samples += st.uniform_samples;
     sum.uniform_hidden += st.uniform_hidden, sum.hard_fragments += st.hard_fragments;
+    sum.cluster_broadcasts += st.cluster_broadcasts;
     sum.lut_lookups += st.lut_lookups;
     sum.ms_regions += st.ms_regions, sum.ms_lists += st.ms_lists, sum.ms_shadows += st.ms_shadows;
     sum.ms_lut += st.ms_lut, sum.ms_silhouettes += st.ms_silhouettes, sum.ms_uniform += st.ms_uniform;

@@ -102,7 +102,15 @@ struct SideMasks {
 // (zero normal) falls back to the exact samples.
 void shadow_fragment(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, SideMasks side,
                      std::span<const Vec3d> samples, const LightBall& ball, int words, uint64_t last_mask, bool culling,
-                     const ShadowLut* lut, const uint64_t* zeros, uint64_t* mask, Counters& k);
+                     const ShadowLut* lut, const uint64_t* zeros, uint64_t* mask, Counters& k,
+                     const uint64_t* allowed = nullptr);
+
+// Whether every bit of `allowed` is set in m.
+inline bool mask_covers(const uint64_t* m, const uint64_t* allowed, int words) {
+  for (int w = 0; w < words; ++w)
+    if ((m[w] & allowed[w]) != allowed[w]) return false;
+  return true;
+}
 
 inline bool mask_full(const uint64_t* m, int words, uint64_t last_mask) {
   for (int w = 0; w + 1 < words; ++w)
@@ -190,6 +198,18 @@ struct SilhouetteEdges {
 SilhouetteEdges silhouette_edges(const geom::Mesh& mesh, std::span<const uint8_t> degenerate,
                                  std::span<const int8_t> side);
 
+/// The light samples split into at most 64 spatial clusters (longest-axis
+/// median splits of the largest cluster, deterministic), each with a ball
+/// holding its samples, a representative (its first sample) and its bits.
+struct SampleClusters {
+  int count = 0, words = 0;
+  std::vector<LightBall> ball;
+  std::vector<uint32_t> rep;
+  std::vector<uint64_t> bits;  ///< count × words
+  const uint64_t* mask(int c) const { return bits.data() + size_t(c) * size_t(words); }
+};
+SampleClusters make_sample_clusters(std::span<const Vec3d> samples, int max_clusters);
+
 struct RestrictInput {
   const geom::Mesh& mesh;
   const ViewSamples& views;
@@ -212,8 +232,12 @@ struct RestrictInput {
 /// meeting the ball, or (culling) it lies in the plane of a triangle whose
 /// plane meets the ball. Returns how many of the candidates were cleared by
 /// the regions; `region_texels` the texels the regions covered.
+/// With `clusters` (count > 0), also per listed view sample the clusters of
+/// light samples that may be partly hidden (cluster_marks[pix], bit c): the
+/// same tests against each cluster's ball where the whole ball's test fails.
 uint64_t mark_penumbra_samples(const RestrictInput& in, const SilhouetteEdges& sil, std::vector<uint8_t>& uniform,
-                               uint64_t& region_texels);
+                               uint64_t& region_texels, const SampleClusters* clusters = nullptr,
+                               std::vector<uint64_t>* cluster_marks = nullptr);
 
 /// Bit 0 of hidden[pix] for every view sample in `uniform_lists`: whether the
 /// light's centre grid.c is hidden from it (rule (b), exact, by

@@ -36,7 +36,10 @@
 // e or edge of p's own triangle seen from p (the points s with [s, p]
 // meeting e away from p: ball_may_cross, conservative), tested for the view
 // samples in the texels of e's rasterized influence region only. For the others,
-// H(c) is every sample's bit.
+// H(c) is every sample's bit. The argument holds for any convex part of K: per
+// cluster of light samples (the hull of its samples, inside K and inside the
+// cluster's ball), a cluster whose ball meets none of the wedges, own planes
+// or edges of a penumbra sample is decided by one of its samples.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -174,6 +177,49 @@ struct BinnedRegions {
 
 }  // namespace
 
+SampleClusters make_sample_clusters(std::span<const Vec3d> samples, int max_clusters) {
+  std::vector<std::vector<uint32_t>> cl(1);
+  for (uint32_t i = 0; i < samples.size(); ++i) cl[0].push_back(i);
+  while (int(cl.size()) < max_clusters) {
+    size_t big = 0;
+    for (size_t c = 1; c < cl.size(); ++c)
+      if (cl[c].size() > cl[big].size()) big = c;
+    if (cl[big].size() < 2) break;
+    std::vector<uint32_t>& v = cl[big];
+    Vec3d lo = samples[v[0]], hi = lo;
+    for (uint32_t i : v)
+      for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], samples[i][k]), hi[k] = std::max(hi[k], samples[i][k]);
+    int ax = 0;
+    for (int k = 1; k < 3; ++k)
+      if (hi[k] - lo[k] > hi[ax] - lo[ax]) ax = k;
+    std::sort(v.begin(), v.end(), [&](uint32_t a, uint32_t b) {
+      return samples[a][ax] != samples[b][ax] ? samples[a][ax] < samples[b][ax] : a < b;
+    });
+    std::vector<uint32_t> upper(v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    v.resize(v.size() / 2);
+    std::sort(v.begin(), v.end());
+    std::sort(upper.begin(), upper.end());
+    cl.push_back(std::move(upper));
+  }
+  SampleClusters out;
+  out.count = int(cl.size());
+  out.words = int((samples.size() + 63) / 64);
+  out.bits.assign(size_t(out.count) * size_t(out.words), 0);
+  for (int c = 0; c < out.count; ++c) {
+    Vec3d m{0, 0, 0};
+    for (uint32_t i : cl[size_t(c)]) m = geom::add(m, samples[i]);
+    m = geom::scale(m, 1.0 / double(cl[size_t(c)].size()));
+    double r = 0;
+    for (uint32_t i : cl[size_t(c)]) {
+      r = std::max(r, geom::dist(m, samples[i]));
+      out.bits[size_t(c) * size_t(out.words) + i / 64] |= uint64_t(1) << (i % 64);
+    }
+    out.ball.push_back({m, r * (1 + 1e-9) + 1e-300});
+    out.rep.push_back(cl[size_t(c)][0]);
+  }
+  return out;
+}
+
 std::vector<int8_t> plane_ball_sides(const geom::Mesh& mesh, std::span<const uint8_t> degenerate,
                                      const LightBall& ball) {
   std::vector<int8_t> side(mesh.triangles.size(), 0);
@@ -254,7 +300,16 @@ SilhouetteEdges silhouette_edges(const geom::Mesh& mesh, std::span<const uint8_t
 }
 
 uint64_t mark_penumbra_samples(const RestrictInput& in, const SilhouetteEdges& sil, std::vector<uint8_t>& uniform,
-                               uint64_t& region_texels) {
+                               uint64_t& region_texels, const SampleClusters* clusters,
+                               std::vector<uint64_t>* cluster_marks) {
+  const int nc = clusters && cluster_marks ? clusters->count : 0;
+  const uint64_t all_clusters = nc == 64 ? ~uint64_t(0) : (uint64_t(1) << nc) - 1;
+  // The clusters whose ball the wedge of (a, b) seen from p may meet (called where the whole ball's test failed).
+  auto wedge_clusters = [&](const Vec3d& p, const Vec3d& a, const Vec3d& b, uint64_t have) {
+    for (int c = 0; c < nc; ++c)
+      if (!(have >> c & 1) && ball_may_cross(p, a, b, clusters->ball[size_t(c)])) have |= uint64_t(1) << c;
+    return have;
+  };
   const geom::Mesh& mesh = in.mesh;
   const LightGrid& g = in.grid;
   auto depth = [&](const Vec3d& x) { return geom::dot(in.axis, geom::sub(x, g.c)); };
@@ -264,9 +319,22 @@ uint64_t mark_penumbra_samples(const RestrictInput& in, const SilhouetteEdges& s
     for (size_t pix = r.begin(); pix != r.end(); ++pix) {
       if (!uniform[pix]) continue;
       const uint32_t t = in.views.triangle[pix];
+      const Vec3d& p = in.views.point[pix];
       bool ok = in.side[t] != 0;
-      for (int k = 0; k < 3 && ok; ++k)
-        ok = !ball_may_cross(in.views.point[pix], vertex(mesh, t, k), vertex(mesh, t, (k + 1) % 3), in.ball);
+      uint64_t cm = 0;
+      if (!ok && nc > 0) {  // the own plane meets the ball: the clusters it meets
+        PlaneFilter f;
+        f.set(vertex(mesh, t, 0), vertex(mesh, t, 1), vertex(mesh, t, 2));
+        for (int c = 0; c < nc; ++c)
+          if (ball_side(f, clusters->ball[size_t(c)]) == 0) cm |= uint64_t(1) << c;
+      }
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d &a = vertex(mesh, t, k), &b = vertex(mesh, t, (k + 1) % 3);
+        if (!ball_may_cross(p, a, b, in.ball)) continue;
+        ok = false;
+        cm = wedge_clusters(p, a, b, cm);
+      }
+      if (nc > 0) (*cluster_marks)[pix] = cm;
       if (!ok) uniform[pix] = 0;
     }
   });
@@ -317,15 +385,17 @@ uint64_t mark_penumbra_samples(const RestrictInput& in, const SilhouetteEdges& s
       }
       band_texels[b] += reg.for_each_texel(g, e, j0, j1, [&](size_t tex) {
         for (uint32_t pix : in.lists.list(tex)) {
-          if (!uniform[pix]) continue;
+          if (!uniform[pix] && (nc == 0 || (*cluster_marks)[pix] == all_clusters)) continue;
           const Vec3d& p = in.views.point[pix];
           bool mark;
           if (edge) {
             mark = ball_may_cross(p, a, bb, in.ball);
+            if (mark && nc > 0) (*cluster_marks)[pix] = wedge_clusters(p, a, bb, (*cluster_marks)[pix]);
           } else {
             mark = geom::orient3d(vertex(mesh, t, 0), vertex(mesh, t, 1), vertex(mesh, t, 2), p) == 0;
+            if (mark && nc > 0) (*cluster_marks)[pix] = all_clusters;
           }
-          if (mark) uniform[pix] = 0, ++band_marked[b];
+          if (mark && uniform[pix]) uniform[pix] = 0, ++band_marked[b];
         }
       });
     }

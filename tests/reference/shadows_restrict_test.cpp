@@ -126,9 +126,10 @@ TEST_P(RestrictLights, OpenSceneSameBits) {
   p.mesh = open_scene();
   p.cam = {{5, -6, 5}, {0, 0, 0.5}, {0, 0, 0}, 50, 48, 40};
   p.light = light_of(GetParam(), {-1, 1.5, 5});
-  p.samples = poisson_samples(p.light, 45, 7);
+  p.samples = poisson_samples(p.light, 150, 7);  // >= 128: clusters of light samples too
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_EQ(std::string(s.restriction), "silhouettes");
+  EXPECT_GT(s.cluster_broadcasts, 0u);
   EXPECT_GT(s.uniform_samples, s.listed_samples / 4);
   EXPECT_GT(s.uniform_hidden, 0u);
   EXPECT_GT(s.penumbra_samples, 0u);
@@ -142,9 +143,10 @@ TEST_P(RestrictLights, ClosedCastersWithCullingSameBits) {
   ASSERT_TRUE(geom::diagnose(p.mesh).closed);
   p.cam = {{4, -5, 4}, {0, 0, 0}, {0, 0, 0}, 45, 40, 32};
   p.light = light_of(GetParam(), {-1, 2, 5});
-  p.samples = poisson_samples(p.light, 70, 11);
+  p.samples = poisson_samples(p.light, 140, 11);
   p.culling = true;
   const vis::ShadowStats s = expect_same_bits(p);
+  EXPECT_GT(s.cluster_broadcasts, 0u);
   EXPECT_GT(s.uniform_samples, 0u);
   EXPECT_GT(s.uniform_hidden, 0u);
 }
@@ -156,7 +158,7 @@ TEST_P(RestrictLights, FarFromOriginSameBits) {
   for (Vec3d& x : p.mesh.positions) x = geom::add(x, shift);
   p.cam = {geom::add(shift, {5, -6, 5}), geom::add(shift, {0, 0, 0.5}), {0, 0, 0}, 50, 24, 20};
   p.light = light_of(GetParam(), geom::add(shift, {-1, 1.5, 5}));
-  p.samples = poisson_samples(p.light, 16, 3);
+  p.samples = poisson_samples(p.light, 128, 3);
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_GT(s.uniform_samples, 0u);
 }
@@ -169,27 +171,32 @@ INSTANTIATE_TEST_SUITE_P(Lights, RestrictLights,
 // Ties: boxes on integer and dyadic coordinates, a rect light whose 8 x 8 grid samples (dyadic) lie exactly in
 // the planes of box faces, a camera looking straight down the grid's axes (view samples on edges and planes).
 TEST(Restrict, LightSamplesInFacePlanesAndAxisAlignedViewSameBits) {
-  for (bool culling : {false, true}) {
-    SCOPED_TRACE(culling ? "culling" : "no culling");
-    Problem p;
-    p.mesh = test_meshes::box({-4, -4, -1}, {8, 8, 1});                                  // the floor slab, closed
-    test_meshes::append(p.mesh, test_meshes::box({0.125, -0.5, 0}, {0.25, 1, 1}));       // faces at x = 0.125, 0.375
-    test_meshes::append(p.mesh, test_meshes::box({-1.125, 0.375, 0}, {0.5, 0.5, 2}));    // x = -0.625, y = 0.375
-    test_meshes::append(p.mesh, test_meshes::box({-0.5, -0.5, 1.0}, {0.5, 0.25, 0.5}));  // floating
-    p.light.kind = vis::ShadowLightKind::kRect;
-    p.light.origin = {-1, -1, 4};
-    p.light.axes = {Vec3d{2, 0, 0}, Vec3d{0, 2, 0}, Vec3d{}};  // samples at x, y = -1 + (a + 0.5) / 4, exact
-    auto uv = vis::make_source_samples(vis::SamplePattern::kGrid, 64, 1);
-    ASSERT_TRUE(uv.is_ok());
-    p.samples = vis::light_sample_points(p.light, *uv);
-    p.cam = {{0, 0, 8}, {0, 0, 0}, {0, 1, 0}, 60, 40, 40};
-    p.culling = culling;
-    const vis::ShadowStats s = expect_same_bits(p);
-    EXPECT_GT(s.uniform_samples, 0u);
-    EXPECT_GT(s.penumbra_samples, 0u);
-    // A second view, oblique.
-    p.cam = {{3, -2.5, 2.5}, {0, 0, 0.5}, {0, 0, 0}, 60, 40, 40};
-    expect_same_bits(p);
+  for (int n : {8, 16}) {  // n x n grid samples (16 x 16 = 256: clusters of light samples too)
+    const double step = 2.0 / n;
+    auto at = [&](double k) { return -1 + (k + 0.5) * step; };  // a sample coordinate, exact (dyadic)
+    for (bool culling : {false, true}) {
+      SCOPED_TRACE(std::string(culling ? "culling" : "no culling") + ", n " + std::to_string(n));
+      Problem p;
+      p.mesh = test_meshes::box({-4, -4, -1}, {8, 8, 1});  // the floor slab, closed
+      test_meshes::append(p.mesh, test_meshes::box({at(n / 2), -0.5, 0}, {at(n / 2 + n / 8) - at(n / 2), 1, 1}));
+      test_meshes::append(p.mesh, test_meshes::box({-1.125, at(5 * n / 8), 0}, {at(n / 8) + 1.125, 0.5, 2}));
+      test_meshes::append(p.mesh, test_meshes::box({-0.5, -0.5, 1.0}, {0.5, 0.25, 0.5}));  // floating
+      p.light.kind = vis::ShadowLightKind::kRect;
+      p.light.origin = {-1, -1, 4};
+      p.light.axes = {Vec3d{2, 0, 0}, Vec3d{0, 2, 0}, Vec3d{}};  // samples at x, y = at(a), exact
+      auto uv = vis::make_source_samples(vis::SamplePattern::kGrid, n * n, 1);
+      ASSERT_TRUE(uv.is_ok());
+      p.samples = vis::light_sample_points(p.light, *uv);
+      EXPECT_EQ(p.samples[size_t(n / 2)][0], at(n / 2));  // a sample exactly in a box face's plane
+      p.cam = {{0, 0, 8}, {0, 0, 0}, {0, 1, 0}, 60, 40, 40};
+      p.culling = culling;
+      const vis::ShadowStats s = expect_same_bits(p);
+      EXPECT_GT(s.uniform_samples, 0u);
+      EXPECT_GT(s.penumbra_samples, 0u);
+      // A second view, oblique.
+      p.cam = {{3, -2.5, 2.5}, {0, 0, 0.5}, {0, 0, 0}, 60, 40, 40};
+      expect_same_bits(p);
+    }
   }
 }
 
@@ -218,7 +225,7 @@ TEST(Restrict, BrokenTopologySameBits) {
     p.mesh.triangles.insert(p.mesh.triangles.end(), {{b, b + 1, b + 2}, {b + 1, b, b + 3}, {b, b + 1, b + 4}});
   }
   p.light = light_of(vis::ShadowLightKind::kSphere, {-1, 1.5, 5});
-  p.samples = poisson_samples(p.light, 50, 5);
+  p.samples = poisson_samples(p.light, 130, 5);
   p.cam = {{5, -6, 5}, {0, 0, 0.5}, {0, 0, 0}, 50, 48, 40};
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_GT(s.uniform_samples, 0u);
@@ -276,7 +283,7 @@ void expect_real_mesh(const std::string& file, vis::ShadowLightKind kind, double
   p.light.radius = light_scale * r;
   if (kind == vis::ShadowLightKind::kRect)
     p.light.axes = {Vec3d{2 * light_scale * r, 0, 0}, Vec3d{0, 2 * light_scale * r, 0.3 * light_scale * r}, Vec3d{}};
-  p.samples = poisson_samples(p.light, 64, 5);
+  p.samples = poisson_samples(p.light, 256, 5);
   p.culling = geom::diagnose(p.mesh).closed;
   const vis::ShadowStats s = expect_same_bits(p, /*brute_force=*/false);
   EXPECT_GT(s.uniform_samples, s.listed_samples / 2);

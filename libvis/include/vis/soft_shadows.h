@@ -78,6 +78,10 @@
 ///     crosses a silhouette edge, an edge of p's own triangle, the own plane
 ///     or a triangle (soft_shadows_restrict.cpp gives the argument). Not
 ///     used for point lights or when a triangle comes within B (+ margin).
+///     The same per cluster of light samples (kExact, N >= 128: 32 spatial
+///     clusters, each with a ball): for a penumbra sample, a cluster whose
+///     ball none of those wedges, planes and edges meets is decided by its
+///     first sample, tested as in 4., and that bit is the cluster's.
 ///     Bits equal to the per-sample test; with kLut the uniform samples get
 ///     the exact bits.
 ///
@@ -342,6 +346,7 @@ struct ShadowStats {
   uint64_t uniform_samples = 0;           ///< listed view samples decided by one test from the light's centre
   uint64_t uniform_hidden = 0;            ///< of those, hidden (every bit set)
   uint64_t hard_fragments = 0;            ///< (uniform view sample, triangle) pairs tested from the centre
+  uint64_t cluster_broadcasts = 0;        ///< (penumbra sample, cluster of light samples) pairs decided by one sample
   int lut_res = 0;                        ///< kLut: the table's R (0: not used)
   uint64_t lut_bytes = 0;                 ///< kLut: the table's size
   uint64_t lut_lookups = 0;               ///< kLut: edge-plane masks looked up

@@ -74,7 +74,8 @@ class RepairCommand : public Command {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     app.add_option("--arrangement-time-limit", o_.arrangement_time_limit_s,
-                   "seconds after which the arrangement's exact remeshing stops (auto then wraps)")
+                   "seconds after which the arrangement's exact remeshing stops (auto then wraps); more than "
+                   "2000 intersecting pairs per second of it are not started")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     app.add_option("--max-triangles", o_.max_triangles,

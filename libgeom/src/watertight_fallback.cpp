@@ -67,6 +67,16 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   size_t total = 0;
   auto pairs = soup_self_intersections(base, SIZE_MAX, &total);
   if (!pairs) return pairs.status();
+  // The exact remeshing took 1.5-6.5 ms per intersecting pair on the bench meshes (2-core build
+  // machine): more pairs than the time limit allows at 0.5 ms each cannot finish within it, so the
+  // time is not spent finding that out (cycloidal: 63,479 pairs, 20 s, then the wrap anyway).
+  const double max_pairs = st.o.arrangement_time_limit_s * 2000;
+  if (double(total) > max_pairs)
+    return Status(Error::kResourceLimit,
+                  std::to_string(total) +
+                      " intersecting pairs: more than the exact remeshing does within its time limit " + "of " +
+                      std::to_string(st.o.arrangement_time_limit_s) + " s (" + std::to_string(size_t(max_pairs)) +
+                      " pairs at 0.5 ms each; --arrangement-time-limit raises it)");
   std::vector<uint32_t> source;
   auto refined = remesh_intersections(base, *pairs, &source, st.o.arrangement_time_limit_s);
   if (!refined) return refined.status();

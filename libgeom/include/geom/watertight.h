@@ -276,7 +276,8 @@ struct RepairOptions {
   int resolution = 128;
   /// Arrangement: the exact remeshing of the intersections stops after
   /// this many seconds (kResourceLimit; auto then goes on to the alpha
-  /// wrap). Default 20.
+  /// wrap), and is not started for more than 2000 intersecting pairs per
+  /// second of it (0.5 ms a pair; it took 1.5-6.5 ms on the bench meshes). Default 20.
   double arrangement_time_limit_s = 20;
   /// Alpha wrap: alpha and offset relative to the bounding-box diagonal;
   /// alpha 0 picks it from the input's scale (alpha_wrap_alpha below).

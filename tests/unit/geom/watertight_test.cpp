@@ -317,6 +317,23 @@ geom::Result<geom::RepairResult> repaired_by(const Mesh& m, geom::RepairFallback
   return r;
 }
 
+// More intersecting pairs than the time limit allows at 0.5 ms each: the arrangement is not
+// started (its reason says how many pairs) and auto goes on to the next fallback; with the default
+// limit the same cubes take the arrangement.
+TEST(RepairWatertight, ArrangementDeclinesMorePairsThanItsTimeLimitAllows) {
+  Mesh m = box_between({0, 0, 0}, {2, 2, 2});
+  append(m, box_between({1, 1, 1}, {3, 3, 3}));
+  auto o = fast_options();
+  o.arrangement_time_limit_s = 0.001;  // 2 pairs; the cubes' faces meet in more
+  auto r = geom::repair_watertight(m, o);
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_NE(r->fallback_used, "arrangement");
+  bool declined = false;
+  for (const std::string& a : r->fallback_attempts)
+    declined |= a.rfind("arrangement:", 0) == 0 && a.find("intersecting pairs: more than") != std::string::npos;
+  EXPECT_TRUE(declined) << ::testing::PrintToString(r->fallback_attempts);
+}
+
 // Two unit-overlapping cubes [0,2]^3 and [1,3]^3 in one mesh: their union
 // has volume 8 + 8 - 1 = 15, and every output triangle lies on its boundary
 // (analytic reference: a point of the union's boundary has a coordinate at

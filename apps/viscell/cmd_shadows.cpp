@@ -34,9 +34,9 @@ void add_shadow_options(CLI::App& app, ShadowArgs& a) {
                  "exact (each light sample tested exactly against each triangle: the default) | lut (the thesis' "
                  "lookup table of planes, faster, APPROXIMATE: a light sample within one table cell of an edge plane "
                  "can get the wrong bit; see --lut-res and docs/ACCURACY.md) | occlusion-textures (`viscell shadows` "
-                 "only, rect lights: the thesis ch. 11 plausible soft shadows, K orthographic slices along the light "
-                 "normal, box-filtered by summed-area tables, fused by prod(1 - o_k); APPROXIMATE, see --slices, "
-                 "--tex-res, --filter and docs/ACCURACY.md)")
+                 "only, --light-rect or --light-sun: the thesis ch. 11 plausible soft shadows, K slices of the scene "
+                 "seen from the light, box-filtered occlusion textures, fused per slice; APPROXIMATE, see --slices, "
+                 "--tex-res, --filter, --fusion, --projection and docs/ACCURACY.md)")
       ->check(CLI::IsMember([] {
         auto m = geom::enum_names(vis::kShadowMethodNames);
         m.push_back("occlusion-textures");

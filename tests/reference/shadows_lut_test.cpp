@@ -16,38 +16,13 @@
 #include "check/shadows_check.h"
 #include "geom/diagnostics.h"
 #include "geom/predicates.h"
+#include "shadow_scenes.h"
 #include "test_meshes.h"
 #include "vis/soft_shadows.h"
 
 namespace {
 
 using geom::Vec3d;
-
-vis::ShadowLight light_of(vis::ShadowLightKind kind, Vec3d at) {
-  vis::ShadowLight l;
-  l.kind = kind;
-  l.origin = at;
-  switch (kind) {
-    case vis::ShadowLightKind::kRect:
-      l.origin = geom::add(at, {-0.6, -0.4, 0});
-      l.axes = {Vec3d{1.2, 0, 0.1}, Vec3d{0, 0.8, 0}, Vec3d{0, 0, 0}};
-      break;
-    case vis::ShadowLightKind::kDisc:
-      l.axes[0] = {0.2, -0.1, -1};
-      l.radius = 0.7;
-      break;
-    case vis::ShadowLightKind::kSphere: l.radius = 0.5; break;
-    case vis::ShadowLightKind::kEllipsoid: l.axes = {Vec3d{0.6, 0.2, 0}, Vec3d{-0.1, 0.3, 0}, Vec3d{0, 0, 0.25}}; break;
-    case vis::ShadowLightKind::kPoint: break;
-  }
-  return l;
-}
-
-std::vector<Vec3d> samples_for(const vis::ShadowLight& l, int n, uint64_t seed) {
-  auto uv = vis::make_source_samples(vis::SamplePattern::kPoisson, n, seed);
-  EXPECT_TRUE(uv.is_ok());
-  return vis::light_sample_points(l, *uv);
-}
 
 bool bit(const std::vector<uint64_t>& m, size_t i) { return (m[i / 64] >> (i % 64)) & 1; }
 
@@ -56,8 +31,8 @@ class ShadowLutTable : public ::testing::TestWithParam<vis::ShadowLightKind> {};
 // Random planes through random points around the light: far samples exact,
 // near ones few (at most the samples within the cell error).
 TEST_P(ShadowLutTable, FarSamplesExactNearOnesBounded) {
-  const vis::ShadowLight light = light_of(GetParam(), {3, -2, 7});
-  const std::vector<Vec3d> samples = samples_for(light, 300, 5);
+  const vis::ShadowLight light = shadow_scenes::light(GetParam(), {3, -2, 7});
+  const std::vector<Vec3d> samples = shadow_scenes::poisson_samples(light, 300, 5);
   for (int res : {32, 64, 128}) {
     SCOPED_TRACE("res " + std::to_string(res));
     auto lut = vis::build_shadow_lut(light, samples, res);
@@ -101,12 +76,12 @@ INSTANTIATE_TEST_SUITE_P(Lights, ShadowLutTable,
                          [](const auto& info) { return std::string(vis::to_string(info.param)); });
 
 TEST(ShadowLut, RejectsBadInput) {
-  const vis::ShadowLight sphere = light_of(vis::ShadowLightKind::kSphere, {0, 0, 0});
-  const std::vector<Vec3d> s = samples_for(sphere, 16, 1);
+  const vis::ShadowLight sphere = shadow_scenes::light(vis::ShadowLightKind::kSphere, {0, 0, 0});
+  const std::vector<Vec3d> s = shadow_scenes::poisson_samples(sphere, 16, 1);
   EXPECT_FALSE(vis::build_shadow_lut(sphere, s, 33).is_ok());
   EXPECT_FALSE(vis::build_shadow_lut(sphere, s, 14).is_ok());
   EXPECT_FALSE(vis::build_shadow_lut(sphere, {}, 32).is_ok());
-  EXPECT_FALSE(vis::build_shadow_lut(light_of(vis::ShadowLightKind::kPoint, {0, 0, 0}), s, 32).is_ok());
+  EXPECT_FALSE(vis::build_shadow_lut(shadow_scenes::light(vis::ShadowLightKind::kPoint, {0, 0, 0}), s, 32).is_ok());
 }
 
 // --- The pipeline.
@@ -118,21 +93,6 @@ struct Problem {
   std::vector<Vec3d> samples;
   bool culling = false;
 };
-
-geom::Mesh open_scene() {
-  geom::Mesh m;
-  m.positions = {{-4, -4, 0}, {4, -4, 0}, {4, 4, 0}, {-4, 4, 0}};
-  m.triangles = {{0, 1, 2}, {0, 2, 3}};
-  test_meshes::append(m, test_meshes::box({-1.5, -1, 0}, {1, 1.2, 1.5}));
-  test_meshes::append(
-      m, test_meshes::transformed(test_meshes::icosphere(2), test_meshes::rotation(0, 0, 0), {1.2, -1.3, 0.9}, 0.6));
-  const uint32_t b = uint32_t(m.positions.size());
-  m.positions.push_back({-0.5, 1.0, 2.0});
-  m.positions.push_back({0.8, 1.6, 2.3});
-  m.positions.push_back({-0.2, 2.2, 1.8});
-  m.triangles.push_back({b, b + 1, b + 2});
-  return m;
-}
 
 struct Result {
   vis::ViewSamples views;
@@ -224,10 +184,10 @@ Comparison compare(const Problem& p, const Result& r) {
 
 Problem open_problem(vis::ShadowLightKind kind, int n) {
   Problem p;
-  p.mesh = open_scene();
+  p.mesh = shadow_scenes::open_scene({0, 0, 0}, /*small_box=*/false);
   p.cam = {{5, -6, 5}, {0, 0, 0.5}, {0, 0, 0}, 50, 40, 32};
-  p.light = light_of(kind, {-1, 1.5, 5});
-  p.samples = samples_for(p.light, n, 7);
+  p.light = shadow_scenes::light(kind, {-1, 1.5, 5});
+  p.samples = shadow_scenes::poisson_samples(p.light, n, 7);
   return p;
 }
 
@@ -261,8 +221,8 @@ TEST(ShadowLutPipeline, ClosedCastersWithCulling) {
   test_meshes::append(p.mesh, test_meshes::box({1.2, 0.5, -1}, {0.5, 0.5, 2.5}));
   ASSERT_TRUE(geom::diagnose(p.mesh).closed);
   p.cam = {{4, -5, 4}, {0, 0, 0}, {0, 0, 0}, 45, 40, 30};
-  p.light = light_of(vis::ShadowLightKind::kSphere, {-1, 2, 5});
-  p.samples = samples_for(p.light, 130, 11);
+  p.light = shadow_scenes::light(vis::ShadowLightKind::kSphere, {-1, 2, 5});
+  p.samples = shadow_scenes::poisson_samples(p.light, 130, 11);
   p.culling = true;
   const Result r = solve(p, 32);
   EXPECT_GT(r.stats.culled_backface, 0u);

@@ -12,6 +12,7 @@
 #include "check/shadows_check.h"
 #include "geom/diagnostics.h"
 #include "geom/io.h"
+#include "shadow_scenes.h"
 #include "test_meshes.h"
 #include "test_paths.h"
 #include "vis/soft_shadows.h"
@@ -27,56 +28,6 @@ struct Problem {
   std::vector<Vec3d> samples;
   bool culling = false;
 };
-
-// A ground quad, boxes, a floating tilted triangle and an icosphere (not closed: the ground).
-geom::Mesh open_scene(Vec3d shift = {0, 0, 0}) {
-  geom::Mesh m;
-  m.positions = {{-4, -4, 0}, {4, -4, 0}, {4, 4, 0}, {-4, 4, 0}};
-  m.triangles = {{0, 1, 2}, {0, 2, 3}};
-  test_meshes::append(m, test_meshes::box({-1.5, -1, 0}, {1, 1.2, 1.5}));
-  test_meshes::append(m, test_meshes::box({0.7, 0.4, 0.3}, {0.8, 0.6, 0.4}));
-  test_meshes::append(
-      m, test_meshes::transformed(test_meshes::icosphere(2), test_meshes::rotation(0, 0, 0), {1.2, -1.3, 0.9}, 0.6));
-  const uint32_t b = uint32_t(m.positions.size());
-  m.positions.push_back({-0.5, 1.0, 2.0});
-  m.positions.push_back({0.8, 1.6, 2.3});
-  m.positions.push_back({-0.2, 2.2, 1.8});
-  m.triangles.push_back({b, b + 1, b + 2});
-  for (Vec3d& p : m.positions) p = geom::add(p, shift);
-  return m;
-}
-
-vis::ShadowLight make_light(vis::ShadowLightKind kind, Vec3d at) {
-  vis::ShadowLight l;
-  l.kind = kind;
-  switch (kind) {
-    case vis::ShadowLightKind::kPoint: l.origin = at; break;
-    case vis::ShadowLightKind::kRect:
-      l.origin = geom::add(at, {-0.6, -0.4, 0});
-      l.axes = {Vec3d{1.2, 0, 0.1}, Vec3d{0, 0.8, 0}, Vec3d{0, 0, 0}};
-      break;
-    case vis::ShadowLightKind::kDisc:
-      l.origin = at;
-      l.axes[0] = {0.2, -0.1, -1};
-      l.radius = 0.7;
-      break;
-    case vis::ShadowLightKind::kSphere:
-      l.origin = at;
-      l.radius = 0.5;
-      break;
-    case vis::ShadowLightKind::kEllipsoid:
-      l.origin = at;
-      l.axes = {Vec3d{0.6, 0.2, 0}, Vec3d{-0.1, 0.3, 0}, Vec3d{0, 0, 0.25}};
-      break;
-  }
-  return l;
-}
-
-std::vector<Vec3d> samples_for(const vis::ShadowLight& l, int n, uint64_t seed) {
-  auto uv = vis::make_source_samples(vis::SamplePattern::kPoisson, n, seed);
-  EXPECT_TRUE(uv.is_ok());
-  return vis::light_sample_points(l, *uv);
-}
 
 struct Solved {
   vis::ViewSamples views;
@@ -114,14 +65,14 @@ uint64_t brute_force_mismatches(const Problem& p, const Solved& s) {
 
 Problem open_problem(vis::ShadowLightKind kind, int w, int h, int n, Vec3d shift = {0, 0, 0}) {
   Problem p;
-  p.mesh = open_scene(shift);
+  p.mesh = shadow_scenes::open_scene(shift);
   p.cam.eye = geom::add(shift, {5, -6, 5});
   p.cam.target = geom::add(shift, {0, 0, 0.5});
   p.cam.fov_deg = 50;
   p.cam.width = w;
   p.cam.height = h;
-  p.light = make_light(kind, geom::add(shift, {-1, 1.5, 5}));
-  p.samples = samples_for(p.light, n, 7);
+  p.light = shadow_scenes::light(kind, geom::add(shift, {-1, 1.5, 5}));
+  p.samples = shadow_scenes::poisson_samples(p.light, n, 7);
   return p;
 }
 
@@ -145,13 +96,13 @@ TEST_P(ShadowsBruteForce, FarFromOriginEqualsBruteForce) {
 TEST_P(ShadowsBruteForce, LightAmongTheObjectsEqualsBruteForce) {
   // The light between the boxes: view samples on every side of it (the near list, unbounded regions).
   Problem p = open_problem(GetParam(), 32, 24, 20);
-  p.light = make_light(GetParam(), {0.2, 0.0, 1.1});
+  p.light = shadow_scenes::light(GetParam(), {0.2, 0.0, 1.1});
   if (GetParam() == vis::ShadowLightKind::kRect) p.light.origin = {-0.4, -0.4, 1.1};
   p.light.radius = std::min(p.light.radius, 0.25);
   if (GetParam() == vis::ShadowLightKind::kEllipsoid)
     p.light.axes = {Vec3d{0.2, 0.05, 0}, Vec3d{-0.02, 0.1, 0}, Vec3d{0, 0, 0.08}};
   if (GetParam() == vis::ShadowLightKind::kRect) p.light.axes = {Vec3d{0.4, 0, 0.05}, Vec3d{0, 0.3, 0}, Vec3d{}};
-  p.samples = samples_for(p.light, 20, 3);
+  p.samples = shadow_scenes::poisson_samples(p.light, 20, 3);
   p.cam.eye = {0.5, -0.3, 1.4};  // among the objects too
   p.cam.target = {-3, 3, 0};
   p.cam.fov_deg = 100;
@@ -173,8 +124,8 @@ TEST(Shadows, ClosedCastersWithCullingEqualBruteForce) {
   test_meshes::append(p.mesh, test_meshes::box({1.2, 0.5, -1}, {0.5, 0.5, 2.5}));
   ASSERT_TRUE(geom::diagnose(p.mesh).closed);
   p.cam = {{4, -5, 4}, {0, 0, 0}, {0, 0, 0}, 45, 40, 30};
-  p.light = make_light(vis::ShadowLightKind::kSphere, {-1, 2, 5});
-  p.samples = samples_for(p.light, 70, 11);
+  p.light = shadow_scenes::light(vis::ShadowLightKind::kSphere, {-1, 2, 5});
+  p.samples = shadow_scenes::poisson_samples(p.light, 70, 11);
   p.culling = true;
   const Solved s = solve(p);
   EXPECT_GT(s.stats.culled_backface, 0u);
@@ -330,7 +281,7 @@ TEST(ShadowsEmbree, ClosedBunnyWithCulling) {
   l.origin = geom::add(c, {-0.8 * r, -0.6 * r, 1.2 * r});
   l.radius = 0.1 * r;
   p.light = l;
-  p.samples = samples_for(l, 64, 5);
+  p.samples = shadow_scenes::poisson_samples(l, 64, 5);
   p.culling = true;
   expect_agrees_with_embree(p, 10000);
 }
@@ -344,8 +295,8 @@ TEST(ShadowsEmbree, SpotWithRectLightNoCulling) {
   Problem p;
   p.mesh = std::move(*mesh);
   p.cam = {geom::add(c, {1.0 * r, -1.0 * r, 0.6 * r}), c, {0, 0, 0}, 40, 64, 64};
-  p.light = make_light(vis::ShadowLightKind::kRect, geom::add(c, {-0.5 * r, 0.3 * r, 1.5 * r}));
-  p.samples = samples_for(p.light, 64, 9);
+  p.light = shadow_scenes::light(vis::ShadowLightKind::kRect, geom::add(c, {-0.5 * r, 0.3 * r, 1.5 * r}));
+  p.samples = shadow_scenes::poisson_samples(p.light, 64, 9);
   expect_agrees_with_embree(p, 10000);
 }
 

@@ -14,6 +14,7 @@
 #include "check/shadows_check.h"
 #include "geom/diagnostics.h"
 #include "geom/io.h"
+#include "shadow_scenes.h"
 #include "test_meshes.h"
 #include "test_paths.h"
 #include "vis/soft_shadows.h"
@@ -79,54 +80,14 @@ vis::ShadowStats expect_same_bits(const Problem& p, bool brute_force = true) {
   return on.stats;
 }
 
-std::vector<Vec3d> poisson_samples(const vis::ShadowLight& l, int n, uint64_t seed) {
-  auto uv = vis::make_source_samples(vis::SamplePattern::kPoisson, n, seed);
-  EXPECT_TRUE(uv.is_ok());
-  return vis::light_sample_points(l, *uv);
-}
-
-vis::ShadowLight light_of(vis::ShadowLightKind kind, Vec3d at) {
-  vis::ShadowLight l;
-  l.kind = kind;
-  l.origin = at;
-  switch (kind) {
-    case vis::ShadowLightKind::kRect:
-      l.origin = geom::add(at, {-0.6, -0.4, 0});
-      l.axes = {Vec3d{1.2, 0, 0.1}, Vec3d{0, 0.8, 0}, Vec3d{0, 0, 0}};
-      break;
-    case vis::ShadowLightKind::kDisc: l.axes[0] = {0.2, -0.1, -1}, l.radius = 0.7; break;
-    case vis::ShadowLightKind::kSphere: l.radius = 0.5; break;
-    case vis::ShadowLightKind::kEllipsoid: l.axes = {Vec3d{0.6, 0.2, 0}, Vec3d{-0.1, 0.3, 0}, Vec3d{0, 0, 0.25}}; break;
-    case vis::ShadowLightKind::kPoint: break;
-  }
-  return l;
-}
-
-// Ground quad (open), two boxes, an icosphere and a floating triangle.
-geom::Mesh open_scene() {
-  geom::Mesh m;
-  m.positions = {{-4, -4, 0}, {4, -4, 0}, {4, 4, 0}, {-4, 4, 0}};
-  m.triangles = {{0, 1, 2}, {0, 2, 3}};
-  test_meshes::append(m, test_meshes::box({-1.5, -1, 0}, {1, 1.2, 1.5}));
-  test_meshes::append(m, test_meshes::box({0.7, 0.4, 0.3}, {0.8, 0.6, 0.4}));
-  test_meshes::append(
-      m, test_meshes::transformed(test_meshes::icosphere(2), test_meshes::rotation(0, 0, 0), {1.2, -1.3, 0.9}, 0.6));
-  const uint32_t b = uint32_t(m.positions.size());
-  m.positions.push_back({-0.5, 1.0, 2.0});
-  m.positions.push_back({0.8, 1.6, 2.3});
-  m.positions.push_back({-0.2, 2.2, 1.8});
-  m.triangles.push_back({b, b + 1, b + 2});
-  return m;
-}
-
 class RestrictLights : public ::testing::TestWithParam<vis::ShadowLightKind> {};
 
 TEST_P(RestrictLights, OpenSceneSameBits) {
   Problem p;
-  p.mesh = open_scene();
+  p.mesh = shadow_scenes::open_scene();
   p.cam = {{5, -6, 5}, {0, 0, 0.5}, {0, 0, 0}, 50, 48, 40};
-  p.light = light_of(GetParam(), {-1, 1.5, 5});
-  p.samples = poisson_samples(p.light, 150, 7);  // >= 128: clusters of light samples too
+  p.light = shadow_scenes::light(GetParam(), {-1, 1.5, 5});
+  p.samples = shadow_scenes::poisson_samples(p.light, 150, 7);  // >= 128: clusters of light samples too
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_EQ(std::string(s.restriction), "silhouettes");
   EXPECT_GT(s.cluster_broadcasts, 0u);
@@ -142,8 +103,8 @@ TEST_P(RestrictLights, ClosedCastersWithCullingSameBits) {
   test_meshes::append(p.mesh, test_meshes::box({1.2, 0.5, -1}, {0.5, 0.5, 2.5}));
   ASSERT_TRUE(geom::diagnose(p.mesh).closed);
   p.cam = {{4, -5, 4}, {0, 0, 0}, {0, 0, 0}, 45, 40, 32};
-  p.light = light_of(GetParam(), {-1, 2, 5});
-  p.samples = poisson_samples(p.light, 140, 11);
+  p.light = shadow_scenes::light(GetParam(), {-1, 2, 5});
+  p.samples = shadow_scenes::poisson_samples(p.light, 140, 11);
   p.culling = true;
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_GT(s.cluster_broadcasts, 0u);
@@ -154,11 +115,11 @@ TEST_P(RestrictLights, ClosedCastersWithCullingSameBits) {
 TEST_P(RestrictLights, FarFromOriginSameBits) {
   const Vec3d shift{1e5, -2e5, 3e4};
   Problem p;
-  p.mesh = open_scene();
+  p.mesh = shadow_scenes::open_scene();
   for (Vec3d& x : p.mesh.positions) x = geom::add(x, shift);
   p.cam = {geom::add(shift, {5, -6, 5}), geom::add(shift, {0, 0, 0.5}), {0, 0, 0}, 50, 24, 20};
-  p.light = light_of(GetParam(), geom::add(shift, {-1, 1.5, 5}));
-  p.samples = poisson_samples(p.light, 128, 3);
+  p.light = shadow_scenes::light(GetParam(), geom::add(shift, {-1, 1.5, 5}));
+  p.samples = shadow_scenes::poisson_samples(p.light, 128, 3);
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_GT(s.uniform_samples, 0u);
 }
@@ -224,8 +185,8 @@ TEST(Restrict, BrokenTopologySameBits) {
                             {{1.5, -1.5, 0.5}, {2.5, -1.5, 0.5}, {2, -1, 1.5}, {2, -2, 1.5}, {2, -1.5, 0.2}});
     p.mesh.triangles.insert(p.mesh.triangles.end(), {{b, b + 1, b + 2}, {b + 1, b, b + 3}, {b, b + 1, b + 4}});
   }
-  p.light = light_of(vis::ShadowLightKind::kSphere, {-1, 1.5, 5});
-  p.samples = poisson_samples(p.light, 130, 5);
+  p.light = shadow_scenes::light(vis::ShadowLightKind::kSphere, {-1, 1.5, 5});
+  p.samples = shadow_scenes::poisson_samples(p.light, 130, 5);
   p.cam = {{5, -6, 5}, {0, 0, 0.5}, {0, 0, 0}, 50, 48, 40};
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_GT(s.uniform_samples, 0u);
@@ -235,9 +196,9 @@ TEST(Restrict, BrokenTopologySameBits) {
 // A light that touches a triangle: the argument does not hold, the restriction is refused.
 TEST(Restrict, LightTouchingATriangleIsRefused) {
   Problem p;
-  p.mesh = open_scene();
-  p.light = light_of(vis::ShadowLightKind::kSphere, {-0.2, 1.6, 2.05});  // meets the floating triangle
-  p.samples = poisson_samples(p.light, 30, 2);
+  p.mesh = shadow_scenes::open_scene();
+  p.light = shadow_scenes::light(vis::ShadowLightKind::kSphere, {-0.2, 1.6, 2.05});  // meets the floating triangle
+  p.samples = shadow_scenes::poisson_samples(p.light, 30, 2);
   p.cam = {{5, -6, 5}, {0, 0, 0.5}, {0, 0, 0}, 50, 32, 24};
   const vis::ShadowStats s = expect_same_bits(p);
   EXPECT_EQ(std::string(s.restriction), "off: a triangle comes near the ball of the light samples");
@@ -246,10 +207,10 @@ TEST(Restrict, LightTouchingATriangleIsRefused) {
 
 TEST(Restrict, SameBitsAndCountersForAnyThreadCount) {
   Problem p;
-  p.mesh = open_scene();
+  p.mesh = shadow_scenes::open_scene();
   p.cam = {{5, -6, 5}, {0, 0, 0.5}, {0, 0, 0}, 50, 64, 48};
-  p.light = light_of(vis::ShadowLightKind::kDisc, {-1, 1.5, 5});
-  p.samples = poisson_samples(p.light, 130, 4);
+  p.light = shadow_scenes::light(vis::ShadowLightKind::kDisc, {-1, 1.5, 5});
+  p.samples = shadow_scenes::poisson_samples(p.light, 130, 4);
   auto v = vis::compute_view_samples(p.mesh, p.cam);
   ASSERT_TRUE(v.is_ok());
   Solved one, two;
@@ -283,7 +244,7 @@ void expect_real_mesh(const std::string& file, vis::ShadowLightKind kind, double
   p.light.radius = light_scale * r;
   if (kind == vis::ShadowLightKind::kRect)
     p.light.axes = {Vec3d{2 * light_scale * r, 0, 0}, Vec3d{0, 2 * light_scale * r, 0.3 * light_scale * r}, Vec3d{}};
-  p.samples = poisson_samples(p.light, 256, 5);
+  p.samples = shadow_scenes::poisson_samples(p.light, 256, 5);
   p.culling = geom::diagnose(p.mesh).closed;
   const vis::ShadowStats s = expect_same_bits(p, /*brute_force=*/false);
   EXPECT_GT(s.uniform_samples, s.listed_samples / 2);

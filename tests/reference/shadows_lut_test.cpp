@@ -86,13 +86,7 @@ TEST(ShadowLut, RejectsBadInput) {
 
 // --- The pipeline.
 
-struct Problem {
-  geom::Mesh mesh;
-  vis::ShadowCamera cam;
-  vis::ShadowLight light;
-  std::vector<Vec3d> samples;
-  bool culling = false;
-};
+using shadow_scenes::Problem;
 
 struct Result {
   vis::ViewSamples views;

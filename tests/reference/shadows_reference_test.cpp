@@ -21,13 +21,7 @@ namespace {
 
 using geom::Vec3d;
 
-struct Problem {
-  geom::Mesh mesh;
-  vis::ShadowCamera cam;
-  vis::ShadowLight light;
-  std::vector<Vec3d> samples;
-  bool culling = false;
-};
+using shadow_scenes::Problem;
 
 struct Solved {
   vis::ViewSamples views;

@@ -12,6 +12,15 @@
 
 namespace shadow_scenes {
 
+/// A shadow problem: casters and receivers, camera, light and its samples, culling.
+struct Problem {
+  geom::Mesh mesh;
+  vis::ShadowCamera cam;
+  vis::ShadowLight light;
+  std::vector<geom::Vec3d> samples;
+  bool culling = false;
+};
+
 /// A light of each kind near `at`: a 1.2 x 0.8 rectangle (tilted), a disc of radius 0.7, a sphere of
 /// radius 0.5, an ellipsoid, or the point itself.
 inline vis::ShadowLight light(vis::ShadowLightKind kind, geom::Vec3d at) {

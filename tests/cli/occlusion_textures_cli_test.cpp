@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "run_command.h"
+#include "shadow_cli.h"
 #include "test_files.h"
 #include "test_paths.h"
 #include "vis/image_io.h"
@@ -20,25 +21,11 @@ namespace {
 using nlohmann::json;
 using testing_files::TempDir;
 
-testing_cmd::CommandResult viscell(std::vector<std::string> args) {
-  args.insert(args.begin(), testing_paths::viscell());
-  return testing_cmd::run_command(args, testing_cmd::with_timeout(120));
-}
+using shadow_cli::viscell;
+using shadow_cli::with;
 
 // A ground square [-3, 3]² at z = 0 and an occluder [-0.5, 0.5]² at z = 1, both facing up.
-std::string scene(const TempDir& d) {
-  const std::string path = d.file("scene.obj");
-  testing_files::write_bytes(path,
-                             "v -3 -3 0\nv 3 -3 0\nv 3 3 0\nv -3 3 0\n"
-                             "v -0.5 -0.5 1\nv 0.5 -0.5 1\nv 0.5 0.5 1\nv -0.5 0.5 1\n"
-                             "f 1 2 3\nf 1 3 4\nf 5 6 7\nf 5 7 8\n");
-  return path;
-}
-
-std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
+std::string scene(const TempDir& d) { return shadow_cli::ground_and_square(d, 0.5, 1); }
 
 const std::vector<std::string> kView = {"--eye", "0",         "-5", "6",     "--target", "0", "0",
                                         "0",     "--fov-deg", "50", "--res", "96",       "80"};

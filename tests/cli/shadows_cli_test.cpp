@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "run_command.h"
+#include "shadow_cli.h"
 #include "test_files.h"
 #include "test_paths.h"
 #include "vis/image_io.h"
@@ -18,27 +19,13 @@ namespace {
 using nlohmann::json;
 using testing_files::TempDir;
 
-testing_cmd::CommandResult viscell(std::vector<std::string> args) {
-  args.insert(args.begin(), testing_paths::viscell());
-  return testing_cmd::run_command(args, testing_cmd::with_timeout(120));
-}
+using shadow_cli::viscell;
+using shadow_cli::with;
 
-// A ground square [-3, 3]² at z = 0 (facing up) and a floating square [-1, 1]² at z = 2 (facing up).
-std::string scene(const TempDir& d) {
-  const std::string path = d.file("scene.obj");
-  testing_files::write_bytes(path,
-                             "v -3 -3 0\nv 3 -3 0\nv 3 3 0\nv -3 3 0\n"
-                             "v -1 -1 2\nv 1 -1 2\nv 1 1 2\nv -1 1 2\n"
-                             "f 1 2 3\nf 1 3 4\nf 5 6 7\nf 5 7 8\n");
-  return path;
-}
+// A ground square [-3, 3]² at z = 0 and a floating square [-1, 1]² at z = 2, both facing up.
+std::string scene(const TempDir& d) { return shadow_cli::ground_and_square(d, 1, 2); }
 
 const std::vector<std::string> kCamera = {"--eye", "0", "-7", "7", "--target", "0", "0", "0", "--fov-deg", "60"};
-
-std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
 
 TEST(ShadowsCli, PointLightExrMatchesReportAndGeometry) {
   TempDir d;

@@ -119,6 +119,10 @@ struct SimplifyOptions {
   /// would pass this, simplification stops there (the result is proven and
   /// `SimplifyStats::stopped_by_memory` says so). 0 = no limit.
   size_t max_mapping_bytes = 0;
+  /// vd: return the whole simplification function in SimplifyResult::pieces (on the dragon at
+  /// ratio 0.1, tens of millions of pieces: a caller that only wants the mesh and the vertex images
+  /// says false). SimplifyStats::pieces and proven_error are computed either way.
+  bool keep_pieces = true;
   /// Progress ("simplify", in collapses) and cancellation; nullptr = none.
   const Progress* progress = nullptr;
 };

@@ -19,6 +19,9 @@ constexpr double kPlaneMargin = 1e-7;
 // Distances enter asin(δ/d) as lower bounds: shrink them by more than their rounding.
 constexpr double kDistanceShrink = 1 - 1e-12;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The plane distance shortcut decides only below Θ·(1 − this): the corners' closed forms are then
+// below Θ·(1 − kPlaneMargin) too, so the tight bound computed later takes the double path alone.
+constexpr double kShortcutMargin = 1e-6;
 
 double max_displacement(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q) {
   double r = 0;
@@ -55,14 +58,29 @@ PieceCertifier::PieceCertifier(const Viewcell3& cell, double theta, int max_subd
 }
 
 double PieceCertifier::plane_bound(const Plane& pl, const std::vector<Vec3d>& p, const std::vector<Vec3d>& q,
-                                   SimplifyStats& st, bool* invalid) const {
+                                   SimplifyStats& st, bool* invalid, bool* loose) const {
   // The homothety argument needs the whole piece strictly on one side.
   int side = 0;
+  double d = kInf;
   for (const Vec3d& x : p) {
-    const double h = dot(sub(x, pl.point), pl.normal);
+    const Vec3d dx = sub(x, pl.point);
+    const double h = dot(dx, pl.normal);
     const int s = h > 0 ? 1 : (h < 0 ? -1 : 0);
     if (s == 0 || (side != 0 && s != side)) return *invalid = true, kPi;
     side = s;
+    // |h| less a bound of its rounding (the dot, the difference, the normal's normalisation).
+    d = std::min(d, std::fabs(h) - 1e-14 * (std::fabs(dx[0]) + std::fabs(dx[1]) + std::fabs(dx[2])));
+  }
+  if (loose && theta_ > 0) {
+    // Distance: every viewpoint is at least min |h| from the piece (|h| is affine, so its minimum is
+    // at a corner) and no point moves further than its corners do (the map is affine): the angle is
+    // at most asin(r/d). Costs no closed form; the same decision as the corners' (they are below it).
+    const double r = max_displacement(p, q) * (1 + 1e-14);
+    d *= kDistanceShrink;
+    if (r < d) {
+      const double b = std::asin(r / d);
+      if (b <= theta_ * (1 - kShortcutMargin)) return ++st.pieces_distance, *loose = true, b;
+    }
   }
   double bound = 0;
   bool exact_valid = false;
@@ -209,6 +227,15 @@ double PieceCertifier::corner_bound(const std::vector<Vec3d>& p, const std::vect
 
 PieceCertifier::Verdict PieceCertifier::certify(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q,
                                                 SimplifyStats& st) const {
+  return decide(p, q, st, true);
+}
+
+double PieceCertifier::tight_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& st) const {
+  return decide(p, q, st, false).bound;
+}
+
+PieceCertifier::Verdict PieceCertifier::decide(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q,
+                                               SimplifyStats& st, bool shortcut) const {
   Verdict v;
   bool invalid = false;
   auto take = [&](double b) {
@@ -228,7 +255,8 @@ PieceCertifier::Verdict PieceCertifier::certify(const std::vector<Vec3d>& p, con
       invalid = true;
     }
   }
-  for (size_t i = 0; ok && i < planes_.size(); ++i) ok = take(plane_bound(planes_[i], p, q, st, &invalid));
+  for (size_t i = 0; ok && i < planes_.size(); ++i)
+    ok = take(plane_bound(planes_[i], p, q, st, &invalid, shortcut ? &v.loose : nullptr));
   for (size_t i = 0; ok && i < points_.size(); ++i) ok = take(corner_bound(p, q, &points_[i], st, &invalid));
   if (ok && !polygons_.empty()) take(corner_bound(p, q, nullptr, st, &invalid));
   v.proven = theta_ > 0 ? v.bound <= theta_ : v.bound < kPi;

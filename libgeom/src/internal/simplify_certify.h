@@ -20,9 +20,14 @@ class PieceCertifier {
     double bound = 0;      ///< an upper bound of the piece's error (radians), π when unbounded
     bool proven = true;    ///< theta > 0: bound ≤ theta
     bool invalid = false;  ///< theta > 0: the piece is known to exceed theta (not merely unproven)
+    /// A plane part was proven by the distance bound, looser than its closed form: `tight_bound`
+    /// gives the closed form's bound (the one reported), which needs no decision any more.
+    bool loose = false;
   };
   /// The convex piece with corners p[i] (original) and their images q[i].
   Verdict certify(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& stats) const;
+  /// The bound `certify` gives without the plane distance shortcut (thread-safe: `stats` is the caller's).
+  double tight_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& stats) const;
 
  private:
   struct Plane {
@@ -34,8 +39,10 @@ class PieceCertifier {
     Vec3d normal;  // unit
   };
   // Each part's bound; returns π when nothing proves it (and sets *invalid when a corner is known to exceed Θ).
+  // `loose` non-null: the distance bound may decide first (and then sets *loose).
   double plane_bound(const Plane& pl, const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& st,
-                     bool* invalid) const;
+                     bool* invalid, bool* loose) const;
+  Verdict decide(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& st, bool shortcut) const;
   // A point part (`point`), or all polygons together (nullptr).
   double corner_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, const Vec3d* point, SimplifyStats& st,
                       bool* invalid) const;

@@ -28,6 +28,7 @@ namespace {
 // bounding-box pruning of pieces (times its extent; pruning only, the cut itself is exact-consistent).
 constexpr double kFoldTolerance = 1e-12;
 constexpr double kPruneMargin = 1e-9;
+constexpr double kSideMargin = 1e-9;  // times the extent squared: see map_star
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 
@@ -70,10 +71,30 @@ struct Corner {
   Vec3d p;  // on the original surface
   Vec3d q;  // its image, on the current triangle
 };
-struct Piece {
+// The pieces on one triangle, flat: a head per piece, their corners one after the other (two
+// allocations per triangle instead of one per piece: the pieces are most of the memory and of the
+// allocator's time).
+struct PieceHead {
   uint32_t original = 0;
+  uint32_t size : 31 = 0;  // corners
+  // bound is the distance bound (or +inf with no Θ, nothing decided yet): the reported one is computed
+  // at the output, for the final pieces only.
+  uint32_t loose : 1 = 0;
   double bound = 0;
+};
+struct PieceList {
+  std::vector<PieceHead> heads;
   std::vector<Corner> corners;
+  void clear() { heads.clear(), corners.clear(); }
+  size_t bytes() const { return heads.capacity() * sizeof(PieceHead) + corners.capacity() * sizeof(Corner); }
+  // Copies into exactly the room it needs (the lists live long; the scratch it comes from is reused).
+  void store(const PieceList& from) {
+    heads.assign(from.heads.begin(), from.heads.end());
+    heads.shrink_to_fit();
+    corners.assign(from.corners.begin(), from.corners.end());
+    corners.shrink_to_fit();
+  }
+  void release() { *this = PieceList(); }
 };
 
 struct Candidate {
@@ -87,6 +108,16 @@ struct QueueEntry {
   double cost;
   uint32_t slot;
   bool operator<(const QueueEntry& o) const { return cost < o.cost; }
+};
+
+// A corner of an old piece in the star's projection, and an old piece there.
+struct Vert {
+  Vec3d p;
+  Vec2d x;
+};
+struct SrcPiece {
+  uint32_t original, begin, size;
+  Vec2d lo, hi;
 };
 
 // 2D frame of a star's projection.
@@ -652,14 +683,16 @@ class Collapser {
       ++st_.refused_fold;
       return false;
     }
-    std::vector<std::vector<Piece>> new_pieces(o_.cell ? kept.size() : 0);
-    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, kPruneMargin * extent, new_pieces)) return false;
+    std::vector<PieceList>& new_pieces = scratch_pieces_;
+    if (new_pieces.size() < kept.size()) new_pieces.resize(kept.size());
+    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, extent, new_pieces)) return false;
 
     if (o_.cell && o_.max_mapping_bytes) {
       // The mapping grows with every collapse: stop (the result so far is proven) before it outgrows the limit.
       size_t freed = 0, added = 0;
-      for (uint32_t t : old) freed += touched_[t] ? bytes_of(pieces_[t]) : 0;
-      for (const auto& l : new_pieces) added += bytes_of(l);
+      for (uint32_t t : old) freed += touched_[t] ? pieces_[t].bytes() : 0;
+      for (size_t i = 0; i < kept.size(); ++i)
+        added += new_pieces[i].heads.size() * sizeof(PieceHead) + new_pieces[i].corners.size() * sizeof(Corner);
       if (mapping_bytes_ - std::min(mapping_bytes_, freed) + added > o_.max_mapping_bytes) {
         memory_stop_ = true;
         return false;
@@ -679,9 +712,8 @@ class Collapser {
         l.erase(std::remove(l.begin(), l.end(), t), l.end());
       }
       if (o_.cell) {
-        mapping_bytes_ -= std::min(mapping_bytes_, bytes_of(pieces_[t]));
-        pieces_[t].clear();
-        pieces_[t].shrink_to_fit();
+        mapping_bytes_ -= std::min(mapping_bytes_, pieces_[t].bytes());
+        pieces_[t].release();
       }
     }
     for (uint32_t t : vtris_[b]) {
@@ -695,9 +727,9 @@ class Collapser {
     ++version_[a];
     if (o_.cell)
       for (size_t i = 0; i < kept.size(); ++i) {
-        if (touched_[kept[i]]) mapping_bytes_ -= std::min(mapping_bytes_, bytes_of(pieces_[kept[i]]));
-        mapping_bytes_ += bytes_of(new_pieces[i]);
-        pieces_[kept[i]] = std::move(new_pieces[i]);
+        if (touched_[kept[i]]) mapping_bytes_ -= std::min(mapping_bytes_, pieces_[kept[i]].bytes());
+        pieces_[kept[i]].store(new_pieces[i]);
+        mapping_bytes_ += pieces_[kept[i]].bytes();
         touched_[kept[i]] = 1;
       }
     ++st_.collapses;
@@ -724,21 +756,15 @@ class Collapser {
     return true;
   }
 
-  static size_t bytes_of(const std::vector<Piece>& l) {
-    size_t b = l.capacity() * sizeof(Piece);
-    for (const Piece& p : l) b += p.corners.capacity() * sizeof(Corner);
-    return b;
-  }
-
   // The pieces on triangle t: its own list once touched, else the identity on the input triangle.
-  const std::vector<Piece>& pieces_of(uint32_t t) {
+  const PieceList& pieces_of(uint32_t t) {
     if (touched_[t]) return pieces_[t];
-    identity_.resize(1);
-    Piece& p = identity_[0];
-    p.original = t;
-    p.bound = 0;
-    p.corners.clear();
-    for (uint32_t v : in_.triangles[t]) p.corners.push_back({in_.positions[v], in_.positions[v]});
+    identity_.clear();
+    PieceHead h;
+    h.original = t;
+    h.size = 3;
+    identity_.heads.push_back(h);
+    for (uint32_t v : in_.triangles[t]) identity_.corners.push_back({in_.positions[v], in_.positions[v]});
     return identity_;
   }
 
@@ -755,105 +781,157 @@ class Collapser {
   }
 
   // Cuts the old star's pieces along the new triangles and proves them; false when refused.
+  // Every old piece is projected once; then, triangle by triangle, only the pieces that reach it
+  // are clipped (its bounding box, then its inner edges: a piece wholly on the outer side of one
+  // gives nothing, a piece on the inner side of all is taken whole, as the clip would), and each
+  // new piece is proven as it is made, so that a refused collapse stops at its first unproven piece.
+  // The pieces, their order and their proofs are those of clipping every piece against every
+  // triangle and proving afterwards (Simplify.StarIndexClipsWhatBruteForceClips).
   template <class NewTri, class NewCorner>
   bool map_star(const std::vector<uint32_t>& old, const std::vector<uint32_t>& kept, NewTri new_tri,
-                NewCorner new_corner, const std::vector<std::array<Vec2d, 3>>& new2, const Frame& fr, double margin,
-                std::vector<std::vector<Piece>>& out) {
-    struct Vert {
-      Vec3d p;
-      Vec2d x;
-    };
-    std::vector<Vert> poly, next, base;
-    std::vector<std::array<bool, 3>> inner(kept.size());
-    for (size_t i = 0; i < kept.size(); ++i) {
-      const Tri f = new_tri(kept[i]);
-      for (int k = 0; k < 3; ++k)
-        inner[i][size_t(k)] = inner_edge(kept, new_tri, i, f[size_t(k)], f[size_t((k + 1) % 3)]);
-    }
+                NewCorner new_corner, const std::vector<std::array<Vec2d, 3>>& new2, const Frame& fr, double extent,
+                std::vector<PieceList>& out) {
+    // Bounding-box pruning margin (pruning only, the cut itself is exact-consistent), and the margin
+    // beyond which a piece is on the outer side of an inner edge even after earlier cuts rounded
+    // (sides are ≤ 4·extent² in the frame; the cuts' roundings are ~1e-15 of that).
+    const double margin = kPruneMargin * extent, side_margin = kSideMargin * extent * extent;
+    std::vector<SrcPiece>& src = scratch_src_;
+    std::vector<Vert>& verts = scratch_verts_;
+    src.clear(), verts.clear();
     for (uint32_t t : old) {
-      for (const Piece& piece : pieces_of(t)) {
-        Vec2d lo{kInf, kInf}, hi{-kInf, -kInf};
-        base.clear();
-        for (const Corner& c : piece.corners) {
-          const Vec2d x = fr.to2(c.q);
-          base.push_back({c.p, x});
+      const PieceList& l = pieces_of(t);
+      size_t c = 0;
+      for (const PieceHead& h : l.heads) {
+        SrcPiece sp{h.original, uint32_t(verts.size()), h.size, {kInf, kInf}, {-kInf, -kInf}};
+        for (size_t j = 0; j < h.size; ++j, ++c) {
+          const Corner& cr = l.corners[c];
+          const Vec2d x = fr.to2(cr.q);
+          verts.push_back({cr.p, x});
           for (int k = 0; k < 2; ++k)
-            lo[size_t(k)] = std::min(lo[size_t(k)], x[size_t(k)]),
-            hi[size_t(k)] = std::max(hi[size_t(k)], x[size_t(k)]);
+            sp.lo[size_t(k)] = std::min(sp.lo[size_t(k)], x[size_t(k)]),
+            sp.hi[size_t(k)] = std::max(sp.hi[size_t(k)], x[size_t(k)]);
         }
-        for (size_t i = 0; i < kept.size(); ++i) {
-          const auto& tri = new2[i];
-          bool apart = false;
-          for (int k = 0; k < 2 && !apart; ++k) {
-            const double tlo = std::min({tri[0][size_t(k)], tri[1][size_t(k)], tri[2][size_t(k)]});
-            const double thi = std::max({tri[0][size_t(k)], tri[1][size_t(k)], tri[2][size_t(k)]});
-            apart = hi[size_t(k)] < tlo - margin || lo[size_t(k)] > thi + margin;
+        src.push_back(sp);
+      }
+    }
+    std::vector<Vert>& poly = scratch_poly_;
+    std::vector<Vert>& next = scratch_next_;
+    for (size_t i = 0; i < kept.size(); ++i) {
+      out[i].clear();
+      const auto& tri = new2[i];
+      const Tri f = new_tri(kept[i]);
+      // The inner edges (the outline is the old star's too), each with its ends in one order from
+      // both sides, so that the two triangles split a piece at bitwise the same points.
+      struct Edge {
+        Vec2d A, B;
+        bool forward;
+      };
+      Edge edges[3];
+      int n_edges = 0;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t ia = f[size_t(k)], ib = f[size_t((k + 1) % 3)];
+        if (!inner_edge(kept, new_tri, i, ia, ib)) continue;
+        const bool forward = ia < ib;
+        edges[n_edges++] = {forward ? tri[size_t(k)] : tri[size_t((k + 1) % 3)],
+                            forward ? tri[size_t((k + 1) % 3)] : tri[size_t(k)], forward};
+      }
+      auto side = [](const Edge& e, const Vec2d& x) {
+        return e.forward ? orient2(e.A, e.B, x) : -orient2(e.A, e.B, x);
+      };
+      Vec2d tlo, thi;
+      for (int k = 0; k < 2; ++k) {
+        tlo[size_t(k)] = std::min({tri[0][size_t(k)], tri[1][size_t(k)], tri[2][size_t(k)]});
+        thi[size_t(k)] = std::max({tri[0][size_t(k)], tri[1][size_t(k)], tri[2][size_t(k)]});
+      }
+      const Vec3d v0 = new_corner(f[0]), v1 = new_corner(f[1]), v2 = new_corner(f[2]);
+      for (const SrcPiece& sp : src) {
+        bool apart = false;
+        for (int k = 0; k < 2 && !apart; ++k)
+          apart = sp.hi[size_t(k)] < tlo[size_t(k)] - margin || sp.lo[size_t(k)] > thi[size_t(k)] + margin;
+        if (apart) continue;
+        const Vert* base = &verts[sp.begin];
+        // Wholly outside one inner edge: the first cut keeps nothing (strictly outside), a later one
+        // nothing either (outside by more than the earlier cuts' rounding).
+        bool outside = false, whole = true;
+        for (int e = 0; e < n_edges && !outside; ++e) {
+          double lo = kInf, hi = -kInf;
+          for (size_t j = 0; j < sp.size; ++j) {
+            const double sd = side(edges[e], base[j].x);
+            lo = std::min(lo, sd), hi = std::max(hi, sd);
           }
-          if (apart) continue;
-          poly = base;
-          // Sutherland–Hodgman against the star's inner edges only (the outline is the old star's too).
-          // Each inner edge is evaluated with its ends in one order from both sides, so the two
-          // triangles split a piece at bitwise the same points: the cut loses and duplicates nothing.
-          const Tri f = new_tri(kept[i]);
-          for (int k = 0; k < 3 && poly.size() >= 3; ++k) {
-            const uint32_t ia = f[size_t(k)], ib = f[size_t((k + 1) % 3)];
-            if (!inner[i][size_t(k)]) continue;
-            const bool forward = ia < ib;
-            const Vec2d& A = forward ? tri[size_t(k)] : tri[size_t((k + 1) % 3)];
-            const Vec2d& B = forward ? tri[size_t((k + 1) % 3)] : tri[size_t(k)];
-            auto side = [&](const Vec2d& x) { return forward ? orient2(A, B, x) : -orient2(A, B, x); };
+          outside = e == 0 ? hi < 0 : hi < -side_margin;
+          whole = whole && lo >= 0;
+        }
+        if (outside) continue;
+        poly.assign(base, base + sp.size);
+        if (!whole) {
+          // Sutherland–Hodgman against the inner edges.
+          for (int e = 0; e < n_edges && poly.size() >= 3; ++e) {
             next.clear();
             for (size_t j = 0; j < poly.size(); ++j) {
               const Vert& P = poly[j];
               const Vert& Q = poly[(j + 1) % poly.size()];
-              const double sp = side(P.x), sq = side(Q.x);
-              if (sp >= 0) next.push_back(P);
-              if ((sp > 0 && sq < 0) || (sp < 0 && sq > 0)) {
+              const double s0 = side(edges[e], P.x), s1 = side(edges[e], Q.x);
+              if (s0 >= 0) next.push_back(P);
+              if ((s0 > 0 && s1 < 0) || (s0 < 0 && s1 > 0)) {
                 // From either side the same s: the values only change sign.
-                const double s = sp / (sp - sq);
+                const double s = s0 / (s0 - s1);
                 next.push_back({lerp(P.p, Q.p, s), {P.x[0] + s * (Q.x[0] - P.x[0]), P.x[1] + s * (Q.x[1] - P.x[1])}});
               }
             }
             std::swap(poly, next);
           }
-          if (poly.size() < 3) continue;
-          double area2 = 0;
-          for (size_t j = 0; j < poly.size(); ++j) {
-            const Vec2d& P = poly[j].x;
-            const Vec2d& Q = poly[(j + 1) % poly.size()].x;
-            area2 += P[0] * Q[1] - P[1] * Q[0];
-          }
-          if (!(area2 > 0)) continue;  // measure zero: its points are on the neighbours' closed pieces
-          Piece np;
-          np.original = piece.original;
-          const Vec3d v0 = new_corner(f[0]), v1 = new_corner(f[1]), v2 = new_corner(f[2]);
-          for (const Vert& vv : poly) {
-            const auto l = barycentric(tri[0], tri[1], tri[2], vv.x);
-            const Vec3d q = {l[0] * v0[0] + l[1] * v1[0] + l[2] * v2[0], l[0] * v0[1] + l[1] * v1[1] + l[2] * v2[1],
-                             l[0] * v0[2] + l[1] * v1[2] + l[2] * v2[2]};
-            if (!np.corners.empty() && np.corners.back().p == vv.p) continue;
-            np.corners.push_back({vv.p, q});
-          }
-          if (np.corners.size() >= 2 && np.corners.front().p == np.corners.back().p) np.corners.pop_back();
-          if (np.corners.size() < 3) continue;
-          out[i].push_back(std::move(np));
         }
+        if (poly.size() < 3) continue;
+        double area2 = 0;
+        for (size_t j = 0; j < poly.size(); ++j) {
+          const Vec2d& P = poly[j].x;
+          const Vec2d& Q = poly[(j + 1) % poly.size()].x;
+          area2 += P[0] * Q[1] - P[1] * Q[0];
+        }
+        if (!(area2 > 0)) continue;  // measure zero: its points are on the neighbours' closed pieces
+        PieceList& l = out[i];
+        const size_t first = l.corners.size();
+        for (const Vert& vv : poly) {
+          const auto w = barycentric(tri[0], tri[1], tri[2], vv.x);
+          const Vec3d q = {w[0] * v0[0] + w[1] * v1[0] + w[2] * v2[0], w[0] * v0[1] + w[1] * v1[1] + w[2] * v2[1],
+                           w[0] * v0[2] + w[1] * v1[2] + w[2] * v2[2]};
+          if (l.corners.size() > first && l.corners.back().p == vv.p) continue;
+          l.corners.push_back({vv.p, q});
+        }
+        if (l.corners.size() - first >= 2 && l.corners[first].p == l.corners.back().p) l.corners.pop_back();
+        if (l.corners.size() - first < 3) {
+          l.corners.resize(first);
+          continue;
+        }
+        PieceHead h;
+        h.original = sp.original;
+        h.size = uint32_t(l.corners.size() - first) & 0x7fffffffu;
+        if (!prove(l.corners.data() + first, h)) return false;
+        l.heads.push_back(h);
       }
     }
-    // Prove every new piece.
-    for (auto& list : out)
-      for (Piece& piece : list) {
-        scratch_p_.clear();
-        scratch_q_.clear();
-        for (const Corner& c : piece.corners) scratch_p_.push_back(c.p), scratch_q_.push_back(c.q);
-        const auto v = certifier_->certify(scratch_p_, scratch_q_, st_);
-        if (theta_ > 0 && !v.proven) {
-          if (v.invalid) ++st_.refused_error;
-          else ++st_.refused_undecided;
-          return false;
-        }
-        piece.bound = v.bound;
-      }
+    return true;
+  }
+
+  // Proves one new piece (its bound into h); false when the collapse is refused. Without Θ nothing
+  // is decided: the bound is computed at the output, for the final pieces only.
+  bool prove(const Corner* c, PieceHead& h) {
+    if (!(theta_ > 0)) {
+      h.bound = kInf, h.loose = 1;
+      return true;
+    }
+    scratch_p_.clear();
+    scratch_q_.clear();
+    for (size_t j = 0; j < h.size; ++j) scratch_p_.push_back(c[j].p), scratch_q_.push_back(c[j].q);
+    const auto v = certifier_->certify(scratch_p_, scratch_q_, st_);
+    if (!v.proven) {
+      if (v.invalid) ++st_.refused_error;
+      else ++st_.refused_undecided;
+      return false;
+    }
+    h.bound = v.bound;
+    h.loose = v.loose ? 1 : 0;
     return true;
   }
 
@@ -992,19 +1070,49 @@ class Collapser {
     }
     st_.output_triangles = m.triangles.size();
     if (o_.cell) {
+      // The bounds left to the output (no Θ, or the distance shortcut): the final pieces' closed forms,
+      // on threads (each triangle's own; the maximum below does not depend on the order).
+      tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(tris_.size()), 256),
+                        [&](const tbb::blocked_range<uint32_t>& range) {
+                          SimplifyStats unused;
+                          std::vector<Vec3d> p, q;
+                          for (uint32_t t = range.begin(); t != range.end(); ++t) {
+                            if (!tri_alive_[t] || !touched_[t]) continue;
+                            PieceList& l = pieces_[t];
+                            size_t c = 0;
+                            for (PieceHead& h : l.heads) {
+                              if (h.loose) {
+                                p.clear(), q.clear();
+                                for (size_t j = 0; j < h.size; ++j)
+                                  p.push_back(l.corners[c + j].p), q.push_back(l.corners[c + j].q);
+                                h.bound = std::min(h.bound, certifier_->tight_bound(p, q, unused));
+                                h.loose = 0;
+                              }
+                              c += h.size;
+                            }
+                          }
+                        });
       double proven = 0;
+      size_t count = 0;
       for (uint32_t t = 0; t < tris_.size(); ++t) {
         if (!tri_alive_[t]) continue;
-        for (const Piece& p : pieces_of(t)) {
-          MappedPiece mp;
-          mp.original_triangle = p.original;
-          mp.triangle = tri_remap[t];
-          for (const Corner& c : p.corners) mp.points.push_back(c.p), mp.images.push_back(c.q);
-          proven = std::max(proven, p.bound);
-          r.pieces.push_back(std::move(mp));
+        const PieceList& l = pieces_of(t);
+        size_t c = 0;
+        for (const PieceHead& h : l.heads) {
+          proven = std::max(proven, h.bound);
+          ++count;
+          if (o_.keep_pieces) {
+            MappedPiece mp;
+            mp.original_triangle = h.original;
+            mp.triangle = tri_remap[t];
+            for (size_t j = 0; j < h.size; ++j)
+              mp.points.push_back(l.corners[c + j].p), mp.images.push_back(l.corners[c + j].q);
+            r.pieces.push_back(std::move(mp));
+          }
+          c += h.size;
         }
       }
-      st_.pieces = r.pieces.size();
+      st_.pieces = count;
       st_.proven_error = proven;
       r.vertex_images = image_;
     }
@@ -1044,8 +1152,11 @@ class Collapser {
   std::vector<uint32_t> free_slots_;
   std::vector<QueueEntry>* bulk_ = nullptr;  // where queue_all_edges collects the first entries
   size_t alive_tris_ = 0;
-  std::vector<std::vector<Piece>> pieces_;
-  std::vector<Piece> identity_;                    // scratch of pieces_of
+  std::vector<PieceList> pieces_;
+  PieceList identity_;                     // scratch of pieces_of
+  std::vector<PieceList> scratch_pieces_;  // the new star's pieces, before they are kept
+  std::vector<SrcPiece> scratch_src_;      // scratch of map_star
+  std::vector<Vert> scratch_verts_, scratch_poly_, scratch_next_;
   std::vector<Vec3d> scratch_p_, scratch_q_;       // scratch of the certification
   std::vector<std::vector<uint32_t>> tri_images_;  // input vertices whose image lies on the triangle
   std::vector<Vec3d> image_;

@@ -16,6 +16,7 @@ struct CollapseOptions {
   int passes = 1;  ///< vd with a bound: passes at Θ/2^(passes-1), ..., Θ
   CollapseOrder order = CollapseOrder::kBatched;
   size_t max_mapping_bytes = 0;  ///< vd: stop collapsing before the mapping outgrows this (0 = no limit)
+  bool keep_pieces = true;       ///< vd: return the whole mapping (SimplifyResult::pieces)
   const Progress* progress = nullptr;
 };
 

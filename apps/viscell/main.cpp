@@ -54,9 +54,10 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(commands[i]->name(), commands[i]->summary());
     commands[i]->add_options(*sub);
     add_common_options(*sub, common[i]);
-    // A command's own footer (its notes) comes before the exit statuses.
+    // A command's own footer (its notes) comes before the exit statuses. CLI11 gives a new
+    // subcommand its parent's footer: that one is not the command's own.
     const std::string own = sub->get_footer();
-    sub->footer(own.empty() ? usage_footer() : own + "\n\n" + usage_footer());
+    sub->footer(own.empty() || own == usage_footer() ? usage_footer() : own + "\n\n" + usage_footer());
     subs.push_back(sub);
   }
   std::string help_topic;

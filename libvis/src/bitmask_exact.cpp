@@ -29,7 +29,8 @@ bool segment_in_plane_meets(const Job& j, const Vec3d& s, const Vec3d& r) {
 
 /// The planes through R and the triangle's edges, and their filter bounds
 /// over the samples.
-void edge_planes(const Context& c, const Job& j, const Vec3d& R, FilteredPlane (&e)[3], double (&eb)[3]) {
+[[gnu::always_inline]] inline void edge_planes(const Context& c, const Job& j, const Vec3d& R, FilteredPlane (&e)[3],
+                                               double (&eb)[3]) {
   const std::array<double, 3> cm = c.cmax_from(R);
   for (int k = 0; k < 3; ++k) {
     e[k].set(R, j.v[size_t(k)], j.v[size_t((k + 1) % 3)]);

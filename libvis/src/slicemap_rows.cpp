@@ -63,26 +63,35 @@ void RowSlab::fill(int x0) {
     return;
   }
   if (axis == order_[1]) {
-    // 64 columns along fast, their words transposed. Gathered with the slow index innermost:
-    // neighbouring slow indices are neighbouring columns in memory (the fast axis is not).
+    // 64 columns along fast, their words transposed, one (fast word, slow index) pair per task.
+    // The 64 columns' words are gathered 16 at a time into a block that stays in L1 (a buffer per
+    // task of the whole slab cost fresh zeroed pages on every call).
     const int mid_words = std::min((n_mid_ + 63) / 64, s_.words_per_column());
-    tbb::parallel_for(size_t(0), W, [&](size_t fb) {
-      std::vector<uint64_t> g(size_t(height) * size_t(mid_words) * 64);  // g[xl][mw][t]
+    constexpr int kChunk = 16;
+    tbb::parallel_for(0, int(W) * height, [&](int task) {
+      const size_t fb = size_t(task / height);
+      const int xl = task % height;
+      const uint64_t* cols[64];
       for (int t = 0; t < 64; ++t) {
         const int f = int(fb) * 64 + t;
-        for (int xl = 0; xl < height; ++xl) {
-          uint64_t* dst = g.data() + size_t(xl) * size_t(mid_words) * 64 + size_t(t);
-          const uint64_t* col = f < n_fast_ ? column_at(x0 + xl, 0, f) : nullptr;
-          for (int mw = 0; mw < mid_words; ++mw) dst[size_t(mw) * 64] = col ? col[mw] : 0;
-        }
+        cols[t] = f < n_fast_ ? column_at(x0 + xl, 0, f) : nullptr;
       }
-      for (int xl = 0; xl < height; ++xl)
-        for (int mw = 0; mw < mid_words; ++mw) {
-          uint64_t* block = g.data() + (size_t(xl) * size_t(mid_words) + size_t(mw)) * 64;
+      uint64_t gathered[64][kChunk];
+      uint64_t block[64];
+      for (int mw0 = 0; mw0 < mid_words; mw0 += kChunk) {
+        const int n = std::min(kChunk, mid_words - mw0);
+        for (int t = 0; t < 64; ++t) {
+          if (cols[t]) std::memcpy(gathered[t], cols[t] + mw0, size_t(n) * sizeof(uint64_t));
+          else std::memset(gathered[t], 0, size_t(n) * sizeof(uint64_t));
+        }
+        for (int m = 0; m < n; ++m) {
+          for (int t = 0; t < 64; ++t) block[t] = gathered[t][m];
           transpose_bits64(block);
+          const int mw = mw0 + m;
           for (int b = 0; b < 64 && mw * 64 + b < n_mid_; ++b)
             rows[(size_t(xl) * n_mid_ + size_t(mw * 64 + b)) * W + fb] = block[b];
         }
+      }
     });
     return;
   }

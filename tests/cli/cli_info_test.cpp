@@ -235,6 +235,14 @@ TEST(InfoCli, HelpGoesToStdout) {
       EXPECT_NE(r.out.find("--json"), std::string::npos) << "help of info should list --json: " << r.out;
     }
   }
+  // The exit statuses once per help text, with or without a command's own notes (CLI11 hands a
+  // new subcommand its parent's footer: it was printed twice).
+  for (const char* command : {"info", "visibility", "simplify"}) {
+    CommandResult r = run_command({testing_paths::viscell(), command, "--help"});
+    const size_t first = r.out.find("Exit status:");
+    EXPECT_NE(first, std::string::npos) << command;
+    EXPECT_EQ(r.out.find("Exit status:", first + 1), std::string::npos) << command << " --help:\n" << r.out;
+  }
   // The top-level help lists the convert command too.
   CommandResult r = run_command({testing_paths::viscell(), "--help"});
   EXPECT_NE(r.out.find("convert"), std::string::npos) << r.out;

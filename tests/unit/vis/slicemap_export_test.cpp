@@ -90,7 +90,7 @@ TEST(SlicemapExport, EveryAxisMatchesTheVoxelByVoxelEncoders) {
 TEST(SlicemapExport, SmallAndPerspectiveGrids) {
   TempDir dir;
   const geom::Mesh sphere = test_meshes::icosphere(2);
-  for (std::array<int, 3> res : {std::array<int, 3>{1, 1, 1}, {3, 64, 65}, {64, 1, 128}}) {
+  for (std::array<int, 3> res : {std::array<int, 3>{1, 1, 1}, {3, 64, 65}, {64, 1, 128}, {2, 67, 1100}}) {
     const vis::Slicemap s = solid(sphere, vis::grid_around(sphere, res, 2));
     SCOPED_TRACE(std::to_string(res[0]) + "x" + std::to_string(res[1]) + "x" + std::to_string(res[2]));
     expect_files_match_reference(s, dir);

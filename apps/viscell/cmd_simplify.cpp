@@ -183,6 +183,8 @@ class SimplifyCommand : public Command {
     opts_.progress = run.progress_sink();
     // The mapping is what grows: give it half of --max-memory (the rest is the meshes and the evaluation).
     opts_.max_mapping_bytes = run.memory_limit() / 2;
+    // The whole mapping is only sampled by the evaluation (the mapping file is per vertex).
+    opts_.keep_pieces = samples_ > 0 && !cell_.empty();
     auto& rows = run.report()["assets"] = nlohmann::json::array();
     run.report()["method"] = geom::to_string(opts_.method);
     run.report()["theta_deg"] = opts_.theta > 0 ? nlohmann::json(theta_deg_) : nlohmann::json(nullptr);
@@ -306,24 +308,28 @@ class SimplifyCommand : public Command {
 
   // The simplification function sampled at every piece's corners and centroid (evenly thinned to --samples).
   check::PointImages mapping_samples(const geom::SimplifyResult& r) const {
-    check::PointImages all;
+    size_t total = 0;
+    for (const auto& p : r.pieces) total += p.points.size() + 1;
+    // Sample k of the sequence is its (k·total/samples)-th pair: picked while walking, without
+    // building the whole sequence (tens of millions of pairs on a large mesh).
+    const size_t n = std::min(total, samples_);
+    check::PointImages kept;
+    kept.points.reserve(n);
+    kept.images.reserve(n);
+    size_t at = 0, k = 0;
+    auto take = [&](const geom::Vec3d& m, const geom::Vec3d& s) {
+      if (k < n && at == (n == total ? k : k * total / samples_))
+        kept.points.push_back(m), kept.images.push_back(s), ++k;
+      ++at;
+    };
     for (const auto& p : r.pieces) {
       geom::Vec3d cp{0, 0, 0}, cq{0, 0, 0};
       for (size_t i = 0; i < p.points.size(); ++i) {
-        all.points.push_back(p.points[i]);
-        all.images.push_back(p.images[i]);
+        take(p.points[i], p.images[i]);
         cp = geom::axpy(cp, 1.0 / double(p.points.size()), p.points[i]);
         cq = geom::axpy(cq, 1.0 / double(p.points.size()), p.images[i]);
       }
-      all.points.push_back(cp);
-      all.images.push_back(cq);
-    }
-    if (all.points.size() <= samples_) return all;
-    check::PointImages kept;
-    for (size_t i = 0; i < samples_; ++i) {
-      const size_t k = i * all.points.size() / samples_;
-      kept.points.push_back(all.points[k]);
-      kept.images.push_back(all.images[k]);
+      take(cp, cq);
     }
     return kept;
   }

@@ -226,8 +226,8 @@ double PieceCertifier::corner_bound(const std::vector<Vec3d>& p, const std::vect
 }
 
 PieceCertifier::Verdict PieceCertifier::certify(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q,
-                                                SimplifyStats& st) const {
-  return decide(p, q, st, true);
+                                                SimplifyStats& st, bool shortcut) const {
+  return decide(p, q, st, shortcut);
 }
 
 double PieceCertifier::tight_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& st) const {

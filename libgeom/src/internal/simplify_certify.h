@@ -25,7 +25,9 @@ class PieceCertifier {
     bool loose = false;
   };
   /// The convex piece with corners p[i] (original) and their images q[i].
-  Verdict certify(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& stats) const;
+  /// shortcut = false: no plane distance shortcut (the reference the tests compare with).
+  Verdict certify(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& stats,
+                  bool shortcut = true) const;
   /// The bound `certify` gives without the plane distance shortcut (thread-safe: `stats` is the caller's).
   double tight_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& stats) const;
 

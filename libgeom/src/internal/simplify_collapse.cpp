@@ -129,9 +129,8 @@ double orient2(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
   return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
 }
 
-// Clamped barycentric coordinates of x in (a, b, c) (ccw, non-degenerate).
-std::array<double, 3> barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec2d& x) {
-  const double area = orient2(a, b, c);
+// Clamped barycentric coordinates of x in (a, b, c) (ccw, non-degenerate; area = orient2(a, b, c)).
+inline std::array<double, 3> barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec2d& x, double area) {
   std::array<double, 3> l = {orient2(b, c, x) / area, orient2(c, a, x) / area, orient2(a, b, x) / area};
   for (double& v : l) v = std::max(v, 0.0);
   const double s = l[0] + l[1] + l[2];
@@ -139,6 +138,9 @@ std::array<double, 3> barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c
     for (double& v : l) v /= s;
   else l = {1.0 / 3, 1.0 / 3, 1.0 / 3};
   return l;
+}
+std::array<double, 3> barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec2d& x) {
+  return barycentric(a, b, c, x, orient2(a, b, c));
 }
 double min_barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec2d& x) {
   const double area = orient2(a, b, c);
@@ -844,16 +846,18 @@ class Collapser {
         thi[size_t(k)] = std::max({tri[0][size_t(k)], tri[1][size_t(k)], tri[2][size_t(k)]});
       }
       const Vec3d v0 = new_corner(f[0]), v1 = new_corner(f[1]), v2 = new_corner(f[2]);
+      const double area = orient2(tri[0], tri[1], tri[2]);
+      const bool brute = o_.brute_force_star;
       for (const SrcPiece& sp : src) {
         bool apart = false;
-        for (int k = 0; k < 2 && !apart; ++k)
+        for (int k = 0; k < 2 && !apart && !brute; ++k)
           apart = sp.hi[size_t(k)] < tlo[size_t(k)] - margin || sp.lo[size_t(k)] > thi[size_t(k)] + margin;
         if (apart) continue;
         const Vert* base = &verts[sp.begin];
         // Wholly outside one inner edge: the first cut keeps nothing (strictly outside), a later one
         // nothing either (outside by more than the earlier cuts' rounding).
-        bool outside = false, whole = true;
-        for (int e = 0; e < n_edges && !outside; ++e) {
+        bool outside = false, whole = !brute;
+        for (int e = 0; e < n_edges && !outside && !brute; ++e) {
           double lo = kInf, hi = -kInf;
           for (size_t j = 0; j < sp.size; ++j) {
             const double sd = side(edges[e], base[j].x);
@@ -893,7 +897,7 @@ class Collapser {
         PieceList& l = out[i];
         const size_t first = l.corners.size();
         for (const Vert& vv : poly) {
-          const auto w = barycentric(tri[0], tri[1], tri[2], vv.x);
+          const auto w = barycentric(tri[0], tri[1], tri[2], vv.x, area);
           const Vec3d q = {w[0] * v0[0] + w[1] * v1[0] + w[2] * v2[0], w[0] * v0[1] + w[1] * v1[1] + w[2] * v2[1],
                            w[0] * v0[2] + w[1] * v1[2] + w[2] * v2[2]};
           if (l.corners.size() > first && l.corners.back().p == vv.p) continue;
@@ -907,10 +911,18 @@ class Collapser {
         PieceHead h;
         h.original = sp.original;
         h.size = uint32_t(l.corners.size() - first) & 0x7fffffffu;
-        if (!prove(l.corners.data() + first, h)) return false;
+        if (!brute && !prove(l.corners.data() + first, h)) return false;
         l.heads.push_back(h);
       }
     }
+    if (o_.brute_force_star)
+      for (size_t i = 0; i < kept.size(); ++i) {
+        size_t c = 0;
+        for (PieceHead& h : out[i].heads) {
+          if (!prove(out[i].corners.data() + c, h)) return false;
+          c += h.size;
+        }
+      }
     return true;
   }
 
@@ -924,7 +936,7 @@ class Collapser {
     scratch_p_.clear();
     scratch_q_.clear();
     for (size_t j = 0; j < h.size; ++j) scratch_p_.push_back(c[j].p), scratch_q_.push_back(c[j].q);
-    const auto v = certifier_->certify(scratch_p_, scratch_q_, st_);
+    const auto v = certifier_->certify(scratch_p_, scratch_q_, st_, !o_.brute_force_star);
     if (!v.proven) {
       if (v.invalid) ++st_.refused_error;
       else ++st_.refused_undecided;

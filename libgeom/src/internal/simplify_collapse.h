@@ -17,6 +17,10 @@ struct CollapseOptions {
   CollapseOrder order = CollapseOrder::kBatched;
   size_t max_mapping_bytes = 0;  ///< vd: stop collapsing before the mapping outgrows this (0 = no limit)
   bool keep_pieces = true;       ///< vd: return the whole mapping (SimplifyResult::pieces)
+  /// vd, for the tests: clip every old piece of a star against every new triangle (no bounding
+  /// boxes, no inner-edge sides) and prove them all afterwards with the closed forms only (no plane
+  /// distance shortcut), as before the star's index.
+  bool brute_force_star = false;
   const Progress* progress = nullptr;
 };
 

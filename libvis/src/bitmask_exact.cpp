@@ -23,6 +23,23 @@ namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
+/// What exact_slab needs of the source patch alone, computed once per row instead of per fragment.
+struct SlabConstants {
+  Vec3d wu, wv;  ///< (V × ns) / |ns|², (ns × U) / |ns|²: the (u, v) of a point d = X − C are d·wu, d·wv
+  double k[3];   ///< 4.5 (|C_q| + |U_q| + |V_q|) + 4.5 (|U_q| + |V_q|): the patch's part of the bound t
+  double edge;   ///< the shorter patch edge
+  explicit SlabConstants(const Context& c) {
+    const Patch& P = c.source;
+    const Vec3d a = cross(P.v, c.ns), b = cross(c.ns, P.u);
+    for (int q = 0; q < 3; ++q) {
+      wu[size_t(q)] = a[size_t(q)] / c.nss, wv[size_t(q)] = b[size_t(q)] / c.nss;
+      k[q] = 4.5 * (std::fabs(P.corner[size_t(q)]) + std::fabs(P.u[size_t(q)]) + std::fabs(P.v[size_t(q)])) +
+             4.5 * (std::fabs(P.u[size_t(q)]) + std::fabs(P.v[size_t(q)]));
+    }
+    edge = std::sqrt(std::min(dot(P.u, P.u), dot(P.v, P.v)));
+  }
+};
+
 bool segment_in_plane_meets(const Job& j, const Vec3d& s, const Vec3d& r) {
   return geom::segment_meets_triangle(s, r, j.v[0], j.v[1], j.v[2]);
 }
@@ -39,8 +56,8 @@ bool segment_in_plane_meets(const Job& j, const Vec3d& s, const Vec3d& r) {
 }
 
 /// Slab fragment; false when R lies in the triangle's plane (not decided here).
-bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array<double, 2>& off, uint64_t* out,
-                BandStats& st) {
+bool exact_slab(const Context& c, const SlabConstants& K, const Job& j, const Vec3d& R,
+                const std::array<double, 2>& off, uint64_t* out, BandStats& st) {
   FilteredPlane e[3];
   double eb[3];
   edge_planes(c, j, R, e, eb);
@@ -59,9 +76,7 @@ bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array
     const Vec3d& n = e[k].n;
     a[k] = sigma * dot(n, P.u), b[k] = sigma * dot(n, P.v), g0[k] = sigma * dot(n, CR);
     double t = 0;
-    for (int q = 0; q < 3; ++q)
-      t += std::fabs(n[q]) * (4.5 * (std::fabs(P.corner[q]) + std::fabs(P.u[q]) + std::fabs(P.v[q])) +
-                              4.5 * (std::fabs(P.u[q]) + std::fabs(P.v[q])) + 4 * std::fabs(CR[q]));
+    for (int q = 0; q < 3; ++q) t += std::fabs(n[q]) * (K.k[q] + 4 * std::fabs(CR[q]));
     E[k] = 2 * (eb[k] + kEps * t + 3 * kEps * (1.5 * std::fabs(a[k]) + 1.5 * std::fabs(b[k]) + std::fabs(g0[k])));
   }
   auto g = [&](int k, double u, double v) { return a[k] * u + b[k] * v + g0[k]; };
@@ -75,12 +90,13 @@ bool exact_slab(const Context& c, const Job& j, const Vec3d& R, const std::array
     const double t = hr / (hr - j.hv[size_t(k)]);
     tmax = std::max(tmax, t);
     const Vec3d d = sub({R[0] + t * (X[0] - R[0]), R[1] + t * (X[1] - R[1]), R[2] + t * (X[2] - R[2])}, P.corner);
-    const double pu = dot(cross(d, P.v), c.ns) / c.nss, pv = dot(cross(P.u, d), c.ns) / c.nss;
+    // (d × V)·ns / |ns|² and (U × d)·ns / |ns|², as triple products: equal up to rounding, far
+    // below the margin mg.
+    const double pu = dot(d, K.wu), pv = dot(d, K.wv);
     u0 = std::min(u0, pu), u1 = std::max(u1, pu), v0 = std::min(v0, pv), v1 = std::max(v1, pv);
   }
-  const double edge = std::sqrt(std::min(dot(P.u, P.u), dot(P.v, P.v)));
   const double mg = 1e-6 * (1 + std::max({std::fabs(u0), std::fabs(u1), std::fabs(v0), std::fabs(v1)})) +
-                    1e-10 * tmax * c.scale / edge;
+                    1e-10 * tmax * c.scale / K.edge;
   u0 -= mg + off[0], u1 += mg - off[0], v0 -= mg + off[1], v1 += mg - off[1];  // in undisplaced (u, v)
   if (u1 < 0 || v1 < 0 || u0 > 1 || v0 > 1) {
     ++st.backprojection_misses;
@@ -182,12 +198,13 @@ void exact_general(const Context& c, const Job& j, const Vec3d& R, const std::ar
 }  // namespace
 
 void exact_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap& map, BandStats& st) {
+  const SlabConstants K(c);
   for (int x = xa; x <= xb; ++x) {
     uint64_t* out = map.texel(x, y);
     if (!take_fragment(c, out, st)) continue;
     const Vec3d R = c.points->texel(x, y);
     const std::array<double, 2> off = c.offset(x, y);
-    if (c.in_slab(j, c.height(R)) && exact_slab(c, j, R, off, out, st)) {
+    if (c.in_slab(j, c.height(R)) && exact_slab(c, K, j, R, off, out, st)) {
       ++st.fast_fragments;
       continue;
     }

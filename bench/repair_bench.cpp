@@ -4,11 +4,16 @@
 // fallback chosen on the command line (default auto: the arrangement, then
 // the alpha wrap); success = every check of verify_watertight passes and
 // the output is within the default --max-deviation of the input. Prints a
-// markdown table and a summary.
+// markdown table and a summary. "area kept": RepairResult::input_area_kept
+// (input triangles whose three corner positions are an output triangle's,
+// by area). Stage times: the input's diagnosis, the local steps, the
+// fallbacks (with their own inner checks), every verification, and the
+// measures (Hausdorff, area kept, sites).
 //
 // Usage: repair_bench [--fallback auto|arrangement|alpha-wrap|vote|winding|off] [--resolution N]
-//                     [--open-surfaces auto|shell|fill|refuse] [--no-tetgen] [--details] [MESH...]
-//                     (paths relative to shared/data; --details: every step's detail on stderr)
+//                     [--open-surfaces auto|shell|fill|refuse] [--no-tetgen] [--details] [--out DIR] [MESH...]
+//                     (paths relative to shared/data; --details: every step's detail on stderr;
+//                     --out: each output written to DIR as OFF, for comparing runs with cmp)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -55,6 +60,7 @@ int main(int argc, char** argv) {
   int resolution = 128;
   bool tetgen = true;
   bool details = false;
+  std::string out_dir;
   geom::OpenSurfaces open_surfaces = geom::OpenSurfaces::kAuto;
   std::vector<std::string> meshes;
   for (int i = 1; i < argc; ++i) {
@@ -71,6 +77,8 @@ int main(int argc, char** argv) {
       tetgen = false;
     } else if (!std::strcmp(argv[i], "--details")) {
       details = true;
+    } else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) {
+      out_dir = argv[++i];
     } else if (!std::strcmp(argv[i], "--open-surfaces") && i + 1 < argc) {
       auto p = geom::parse_open_surfaces(argv[++i]);
       if (!p) {
@@ -85,8 +93,8 @@ int main(int argc, char** argv) {
   if (meshes.empty()) meshes.assign(std::begin(kDefault), std::end(kDefault));
   std::printf(
       "| mesh | T in | defects found | steps that changed it | fallback | T out | checks | time s (slowest step) | "
-      "Hausdorff / diag | volume in -> out |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+      "diagnose / local / fallbacks / verify / measure s | Hausdorff / diag | area kept | volume in -> out |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   size_t ok = 0, small = 0;
   std::vector<double> times, small_times;
   for (const auto& rel : meshes) {
@@ -114,9 +122,22 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "%s: %s (%.2f s): %s\n", rel.c_str(), s.name.c_str(), s.ms / 1000, s.detail.c_str());
     std::vector<std::string> changed;
     const geom::RepairStep* slow = nullptr;
+    double local_ms = 0, fallback_ms = 0;
     for (const auto& s : r->steps) {
       if (s.changed) changed.push_back(s.name);
       if (!slow || s.ms > slow->ms) slow = &s;
+      (s.name.rfind("fallback_", 0) == 0 ? fallback_ms : local_ms) += s.ms;
+    }
+    char stages[96];
+    std::snprintf(stages, sizeof stages, "%.2f / %.2f / %.2f / %.2f / %.2f", r->diagnose_ms / 1000, local_ms / 1000,
+                  fallback_ms / 1000, r->verify_total_ms / 1000, r->measure_ms / 1000);
+    if (!out_dir.empty()) {
+      std::string name = rel;
+      std::replace(name.begin(), name.end(), '/', '_');
+      geom::WriteOptions wo;
+      wo.format = geom::MeshFormat::kOff;
+      if (geom::Status ws = geom::write_mesh(out_dir + "/" + name + ".off", r->mesh, wo); !ws)
+        std::fprintf(stderr, "%s: %s\n", rel.c_str(), ws.to_string().c_str());
     }
     char slowest[96];
     if (slow && slow->ms > r->verify_ms)
@@ -138,13 +159,13 @@ int main(int argc, char** argv) {
     char vol[96];
     std::snprintf(vol, sizeof vol, "%s -> %s", r->volume_before ? std::to_string(*r->volume_before).c_str() : "none",
                   r->volume_after ? std::to_string(*r->volume_after).c_str() : "none");
-    std::printf("| %s | %zu | %s | %s | %s | %zu | %s | %.2f (%s) | %.2e | %s |\n", rel.c_str(), m->num_triangles(),
-                join(r->before.defects()).c_str(), join(changed).c_str(), r->fallback_used.c_str(),
+    std::printf("| %s | %zu | %s | %s | %s | %zu | %s | %.2f (%s) | %s | %.2e | %.4f | %s |\n", rel.c_str(),
+                m->num_triangles(), join(r->before.defects()).c_str(), join(changed).c_str(), r->fallback_used.c_str(),
                 r->mesh.num_triangles(),
                 pass                 ? "pass"
                 : r->verify.passed() ? "FAIL: deviation"
                                      : ("FAIL: " + join(r->verify.failures())).c_str(),
-                t, slowest, hd, vol);
+                t, slowest, stages, hd, r->input_area_kept, vol);
     std::fflush(stdout);
   }
   auto median = [](std::vector<double> v) {

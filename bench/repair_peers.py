@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""bench/repair_peers: `viscell repair` (its default) against MeshFix (pymeshfix
-from PyPI) on the real broken meshes of ../shared/data, in one run.
+"""bench/repair_peers: `viscell repair` (its default, and its CGAL alpha wrap,
+`--fallback alpha-wrap`) against MeshFix (pymeshfix from PyPI) on the real
+broken meshes of ../shared/data, in one run.
 
 Both outputs are judged by the same verification: the peer's output goes
 through `viscell repair OUT X --fallback off`, which returns a mesh that needs
@@ -8,6 +9,12 @@ no step unchanged and verifies it in full (closed, manifold, outward,
 intersection-free, three-axis voxels, TetGen); the peer passes when that
 leaves its mesh unchanged and every check passes. Times: ours is the JSON
 `timings_ms.repair` (reading excluded), MeshFix's the `MeshFix.repair()` call.
+
+"area kept": the area of the input's triangles whose three corner positions
+are, bit for bit, those of an output triangle (orientation ignored), over
+the input's area; computed here, in numpy, for every tool from the OFF
+files (ours also reports it in its JSON: the two must agree, which the
+script checks).
 
 pymeshfix lives in a benchmark-only virtual environment this script creates
 (build/venv-bench, with Debian's numpy through --system-site-packages); the
@@ -85,6 +92,37 @@ def viscell_json(cmd):
         return r.returncode, {"error": r.stderr.strip().splitlines()[-1:] or ["no output"]}
 
 
+def area_kept(v_in, f_in, v_out, f_out):
+    """Input area kept (see the module doc): each triangle as its three
+    corners sorted lexicographically, matched exactly."""
+    import numpy as np
+
+    def keys(v, f):
+        c = v[f]  # (T, 3 corners, 3 coordinates)
+        order = np.lexsort((c[:, :, 2], c[:, :, 1], c[:, :, 0]), axis=1)
+        c = np.take_along_axis(c, order[:, :, None], axis=1)
+        return np.ascontiguousarray(c.reshape(len(f), 9)).view(np.dtype((np.void, 72))).ravel()
+
+    if len(f_in) == 0:
+        return float("nan")
+    a = v_in[f_in]
+    area = 0.5 * np.linalg.norm(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]), axis=1)
+    if len(f_out) == 0:
+        return 0.0
+    found = np.isin(keys(v_in, f_in), keys(v_out, f_out))
+    return float(area[found].sum() / area.sum()) if area.sum() > 0 else 1.0
+
+
+def run_ours(a, src, base, extra):
+    """viscell repair SRC -> base.off with `extra` options: (passed, seconds, fallback, T out, area kept, JSON's
+    area kept)."""
+    rc, js = viscell_json([a.viscell, "repair", src, base + ".off", "--json"] + extra)
+    ok = rc == 0 and js.get("checks", {}).get("passed", False)
+    secs = js.get("timings_ms", {}).get("repair", float("nan")) / 1000
+    return ok, secs, js.get("fallback_used", "-"), js.get("change", {}).get("triangles", 0), \
+        js.get("change", {}).get("input_area_kept", float("nan")), rc
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--viscell", default=os.path.join(ROOT, "build", "viscell"))
@@ -95,45 +133,69 @@ def main():
     import pymeshfix
 
     tmp = tempfile.mkdtemp(prefix="repair-peers-")
-    print("| mesh | T in | ours: fallback | ours: T out | ours: verified | ours s | MeshFix: T out | "
-          "MeshFix: verified | MeshFix s |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    ours_ok = peer_ok = 0
-    ours_t, peer_t = [], []
+    print(f"load average at the start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print("| mesh | T in | ours: fallback | ours: T out | ours: verified | ours s | ours: area kept | "
+          "alpha wrap: T out | alpha wrap: verified | alpha wrap s | alpha wrap: area kept | "
+          "MeshFix: T out | MeshFix: verified | MeshFix s | MeshFix: area kept |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    ok = {"ours": 0, "wrap": 0, "meshfix": 0}
+    secs = {"ours": [], "wrap": [], "meshfix": []}
+    kept = {"ours": [], "wrap": [], "meshfix": []}
+    mismatches = []
     for rel in a.meshes:
         src = os.path.join(a.data, rel)
         base = os.path.join(tmp, rel.replace("/", "_"))
-        rc, ours = viscell_json([a.viscell, "repair", src, base + ".ours.ply", "--json"])
-        o_ok = rc == 0 and ours.get("checks", {}).get("passed", False)
-        o_s = ours.get("timings_ms", {}).get("repair", float("nan")) / 1000
-        # MeshFix on the same triangles (OFF through viscell: every input format).
+        # The input's triangles as viscell reads them (OFF: every input format).
         subprocess.run([a.viscell, "convert", src, base + ".in.off", "-q"], check=True)
-        v, f = read_off(base + ".in.off")
-        # Welded at exactly equal positions, as trimesh loads it (OBJ and
-        # glTF split vertices at UV seams; MeshFix would see the seams as holes).
-        v, inv = np.unique(v, axis=0, return_inverse=True)
-        f = inv.reshape(-1)[f]
+        v_in, f_in = read_off(base + ".in.off")
+        row = {}
+        for tool, extra in (("ours", []), ("wrap", ["--fallback", "alpha-wrap"])):
+            o_ok, o_s, fb, t_out, js_kept, rc = run_ours(a, src, base + "." + tool, extra)
+            k = float("nan")
+            if os.path.exists(base + "." + tool + ".off"):
+                v_o, f_o = read_off(base + "." + tool + ".off")
+                k = area_kept(v_in, f_in, v_o, f_o)
+                if not abs(k - js_kept) <= 1e-9:
+                    mismatches.append(f"{rel} {tool}: numpy {k} vs JSON {js_kept}")
+            row[tool] = (fb, t_out, o_ok, o_s, k)
+        # MeshFix on the same triangles, welded at exactly equal positions, as
+        # trimesh loads it (OBJ and glTF split vertices at UV seams; MeshFix
+        # would see the seams as holes): welding moves no position.
+        v, inv = np.unique(v_in, axis=0, return_inverse=True)
+        f = inv.reshape(-1)[f_in]
         t0 = time.perf_counter()
         mf = pymeshfix.MeshFix(v, f)
         mf.repair()
         p_s = time.perf_counter() - t0
-        pv, pf = mf.points, mf.faces
+        pv, pf = np.asarray(mf.points, dtype=np.float64), np.asarray(mf.faces, dtype=np.int64).reshape(-1, 3)
         p_ok = False
         if len(pf):
             write_off(base + ".meshfix.off", pv, pf)
             prc, chk = viscell_json([a.viscell, "repair", base + ".meshfix.off", base + ".meshfix.check.off",
                                      "--fallback", "off", "--json"])
             p_ok = prc == 0 and chk.get("unchanged", False) and chk.get("checks", {}).get("passed", False)
-        ours_ok += o_ok
-        peer_ok += p_ok
-        ours_t.append(o_s)
-        peer_t.append(p_s)
-        print(f"| {rel} | {len(f)} | {ours.get('fallback_used', '-')} | "
-              f"{ours.get('change', {}).get('triangles', '-')} | {'yes' if o_ok else 'no'} | {o_s:.2f} | "
-              f"{len(pf)} | {'yes' if p_ok else 'no'} | {p_s:.3f} |", flush=True)
+        row["meshfix"] = ("-", len(pf), p_ok, p_s, area_kept(v_in, f_in, pv, pf))
+        for tool in row:
+            ok[tool] += row[tool][2]
+            secs[tool].append(row[tool][3])
+            kept[tool].append(row[tool][4])
+
+        def cells(tool, fallback=False):
+            fb, t_out, t_ok, t_s, k = row[tool]
+            return ([fb] if fallback else []) + [str(t_out), "yes" if t_ok else "no", f"{t_s:.2f}", f"{k:.4f}"]
+
+        print("| " + " | ".join([rel, str(len(f_in))] + cells("ours", True) + cells("wrap") + cells("meshfix")) +
+              " |", flush=True)
     n = len(a.meshes)
-    print(f"\nverified: ours {ours_ok} / {n}, MeshFix {peer_ok} / {n}; median s: ours "
-          f"{statistics.median(ours_t):.2f}, MeshFix {statistics.median(peer_t):.3f}")
+    print(f"\nverified: ours {ok['ours']} / {n}, alpha wrap {ok['wrap']} / {n}, MeshFix {ok['meshfix']} / {n}")
+    for tool, name in (("ours", "ours"), ("wrap", "alpha wrap"), ("meshfix", "MeshFix")):
+        print(f"{name}: median {statistics.median(secs[tool]):.2f} s, worst {max(secs[tool]):.2f} s, "
+              f"median area kept {statistics.median(kept[tool]):.4f}")
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    if mismatches:
+        print("area kept: numpy and viscell's JSON disagree on:\n  " + "\n  ".join(mismatches))
+    else:
+        print("area kept: numpy and viscell's JSON agree on every output (1e-9)")
 
 
 if __name__ == "__main__":

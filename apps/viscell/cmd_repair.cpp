@@ -98,6 +98,10 @@ class RepairCommand : public Command {
     app.add_option("--hausdorff-samples", o_.hausdorff_samples,
                    "area-weighted sample points per side of the Hausdorff distance (plus every vertex)")
         ->capture_default_str();
+    app.add_option("--self-intersection-max-pairs", o_.self_intersection_max_pairs,
+                   "with a fallback, CGAL's experimental self-intersection removal is not attempted on more "
+                   "intersecting pairs than this (0: no limit)")
+        ->capture_default_str();
     app.add_option("--self-intersection-time-limit", o_.self_intersection_time_limit_s,
                    "seconds after which CGAL's experimental self-intersection removal is stopped")
         ->check(CLI::PositiveNumber)
@@ -173,7 +177,9 @@ class RepairCommand : public Command {
                        {"triangles_after", s.triangles_after}});
       run.add_timing(s.name, s.ms);
     }
-    run.add_timing("verify", res->verify_ms);
+    run.add_timing("diagnose", res->diagnose_ms);
+    run.add_timing("verify", res->verify_total_ms);
+    run.add_timing("measure", res->measure_ms);
     r["steps"] = steps;
     r["fallback_used"] = res->fallback_used;
     // A surface rebuilt from scratch is not the input's triangles: say so.
@@ -236,6 +242,7 @@ class RepairCommand : public Command {
                                      : nlohmann::json(nullptr)},
                    {"volume_before", opt(res->volume_before)},
                    {"volume_after", opt(res->volume_after)},
+                   {"input_area_kept", res->input_area_kept},
                    {"vertices", res->mesh.num_vertices()},
                    {"triangles", res->mesh.num_triangles()},
                    {"max_deviation", o_.max_deviation},

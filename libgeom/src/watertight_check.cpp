@@ -357,6 +357,12 @@ Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& 
 }
 
 Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o) {
+  return detail::verify_watertight(mesh, o, /*until_failure=*/false);
+}
+
+namespace detail {
+
+Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o, bool until_failure) {
   VISCELL_RETURN_IF_ERROR(detail::check_input(mesh));
   VerifyReport v;
   const MeshDiagnostics d = diagnose(mesh);
@@ -373,12 +379,23 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o)
     v.voxels_agree = v.tetgen_ok = false;
     return v;
   }
+  // The checks after the first failed stage (topology, self-intersections,
+  // voxels, TetGen) are not run when until_failure: the result fails anyway.
+  auto give_up = [&](bool failed, bool voxels_run) {
+    if (!(until_failure && failed)) return false;
+    if (!voxels_run) v.voxels_agree = false;
+    v.tetgen_ok = false;
+    v.tetgen_message = "not run: an earlier check failed";
+    return true;
+  };
+  if (give_up(!(v.closed && v.manifold && v.no_degenerate && v.oriented && v.outward), false)) return v;
   size_t total = 0;
   Stopwatch clock;
   auto pairs = detail::soup_self_intersections(to_soup(mesh), 1, &total);
   if (!pairs) return pairs.status();
   v.self_intersection_free = total == 0;
   v.ms_self_intersections = clock.lap_ms();
+  if (give_up(!v.self_intersection_free, false)) return v;
   if (o.voxel_resolution > 0) {
     auto g = parity_voxelize(mesh, o.voxel_resolution);
     if (!g) return g.status();
@@ -388,6 +405,7 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o)
     v.outward = v.outward && v.winding_violations == 0;
   }
   v.ms_voxels = clock.lap_ms();
+  if (give_up(!v.voxels_agree || !v.outward, true)) return v;
   if (o.tetgen) {
     if (!(v.closed && v.no_degenerate)) {
       v.tetgen_ok = false;
@@ -413,5 +431,7 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o)
   v.ms_tetgen = clock.lap_ms();
   return v;
 }
+
+}  // namespace detail
 
 }  // namespace geom

@@ -8,10 +8,12 @@
 // Sorkine-Hornung 2013 (generalized winding number).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 #include <vector>
 
+#include "geom/stopwatch.h"
 #include "geom/vec.h"
 #include "internal/repair_field.h"
 #include "internal/watertight_steps.h"
@@ -57,6 +59,7 @@ Status alpha_wrap(const RepairState& st, const Mesh& base, RepairStep& s, Soup* 
 // winding number, then cleaned by the local steps; the input's attributes
 // follow the triangles that survive unsplit.
 Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
+  Stopwatch clock;
   Soup base{st.w.pts, st.w.tris};
   std::string oriented;
   if (!is_polygon_mesh(base.tris)) {
@@ -77,6 +80,7 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
                       " intersecting pairs: more than the exact remeshing does within its time limit " + "of " +
                       std::to_string(st.o.arrangement_time_limit_s) + " s (" + std::to_string(size_t(max_pairs)) +
                       " pairs at 0.5 ms each; --arrangement-time-limit raises it)");
+  const double pairs_ms = clock.lap_ms();
   std::vector<uint32_t> source;
   auto refined = remesh_intersections(base, *pairs, &source, st.o.arrangement_time_limit_s);
   if (!refined) return refined.status();
@@ -84,7 +88,9 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   ArrangementStats a;
   Soup sel;
   std::vector<uint32_t> sel_source;
+  const double remesh_ms = clock.lap_ms();
   VISCELL_RETURN_IF_ERROR(arrangement_select(*refined, source, &a, &sel, &sel_source));
+  const double select_ms = clock.lap_ms();
   s.detail = std::to_string(total) + " intersecting pairs remeshed exactly into " + std::to_string(a.pieces) +
              " pieces; kept " + std::to_string(a.kept) + " (" + std::to_string(a.flipped) + " flipped), dropped " +
              std::to_string(a.dropped_inside) + " inside, " + std::to_string(a.dropped_outside) + " outside, " +
@@ -121,6 +127,10 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   for (const RepairStep& c : cleaned->steps)
     if (c.changed) steps += (steps.empty() ? "" : ", ") + c.name;
   s.detail += "; then the local steps again: " + (steps.empty() ? std::string("none needed") : steps);
+  char times[160];
+  std::snprintf(times, sizeof times, " (s: pairs %.2f, remeshing %.2f, selection %.2f, local steps %.2f)",
+                pairs_ms / 1000, remesh_ms / 1000, select_ms / 1000, clock.lap_ms() / 1000);
+  s.detail += times;
   *out = std::move(cleaned->mesh);
   return Status::ok();
 }

@@ -35,12 +35,14 @@ Status check_request(const Mesh& mesh, const RepairOptions& o) {
 }
 
 Status diagnose_input(const Mesh& mesh, const RepairOptions& o, RepairResult& res) {
+  const Stopwatch clock;
   CheckOptions co;
   co.voxel_resolution = o.verify.voxel_resolution;
   auto before = check_watertight(mesh, co);
   if (!before) return before.status();
   res.before = std::move(*before);
   res.volume_before = res.before.diag.volume;
+  res.diagnose_ms = clock.ms();
   return Status::ok();
 }
 
@@ -77,18 +79,21 @@ void take_output(RepairState& st, RepairResult& res) {
   }
 }
 
-Status verify_output(const RepairOptions& o, RepairResult& res) {
+// `more_to_try`: a fallback follows if this output fails, so the checks
+// stop at the first failure (the next output is verified in full).
+Status verify_output(const RepairOptions& o, RepairResult& res, bool more_to_try) {
   const Stopwatch clock;
-  auto ver = verify_watertight(res.mesh, o.verify);
+  auto ver = detail::verify_watertight(res.mesh, o.verify, more_to_try);
   if (!ver) return ver.status();
   res.verify = *ver;
   res.verify_ms = clock.ms();
+  res.verify_total_ms += res.verify_ms;
   return Status::ok();
 }
 
 // Replaces the output by the surface of fallback `method` applied to
 // `local` (the local steps' output) and verifies that instead.
-Status fall_back(const RepairState& st, RepairFallback method, const Mesh& local, RepairResult& res) {
+Status fall_back(const RepairState& st, RepairFallback method, const Mesh& local, bool more_to_try, RepairResult& res) {
   const RepairOptions& o = st.o;
   if (st.cancelled()) return Status(Error::kCancelled, "repair cancelled");
   const Stopwatch clock;
@@ -107,7 +112,7 @@ Status fall_back(const RepairState& st, RepairFallback method, const Mesh& local
     res.verify = VerifyReport{};
     return Status::ok();
   }
-  return verify_output(o, res);
+  return verify_output(o, res, more_to_try);
 }
 
 // Volume of the output and its Hausdorff distance to the input.
@@ -120,14 +125,28 @@ void measure_change(const Mesh& mesh, const RepairOptions& o, RepairResult& res)
     res.hausdorff_in_to_out = res.hausdorff_out_to_in = 0.0;
     return;
   }
-  auto a = detail::hausdorff_one_sided(detail::to_soup(mesh), detail::to_soup(res.mesh), o.hausdorff_samples);
-  auto b = detail::hausdorff_one_sided(detail::to_soup(res.mesh), detail::to_soup(mesh), o.hausdorff_samples);
+  // The triangles both meshes have are at distance 0 from the other: not queried.
+  const std::vector<char> in_out = detail::triangles_found_in(mesh, res.mesh);
+  const std::vector<char> out_in = detail::triangles_found_in(res.mesh, mesh);
+  auto a = detail::hausdorff_one_sided(detail::to_soup(mesh), detail::to_soup(res.mesh), o.hausdorff_samples, &in_out);
+  auto b = detail::hausdorff_one_sided(detail::to_soup(res.mesh), detail::to_soup(mesh), o.hausdorff_samples, &out_in);
   if (a) res.hausdorff_in_to_out = *a;
   if (b) res.hausdorff_out_to_in = *b;
   if (o.max_deviation > 0 && a && b) {
     const Box3 box = bounding_box(mesh);
     res.within_deviation = std::max(*a, *b) <= o.max_deviation * dist(box.min, box.max);
   }
+}
+
+// Every measure of the change, timed: Hausdorff, volume, input area kept
+// and the sites.
+Status measure(const Mesh& mesh, const RepairOptions& o, RepairResult& res) {
+  const Stopwatch clock;
+  measure_change(mesh, o, res);
+  res.input_area_kept = res.unchanged ? 1.0 : detail::input_area_kept(mesh, res.mesh);
+  VISCELL_RETURN_IF_ERROR(detail::report_sites(mesh, o, res));
+  res.measure_ms = clock.ms();
+  return Status::ok();
 }
 
 // The fallbacks to try in order: auto is the arrangement (it keeps the
@@ -149,7 +168,7 @@ Status run_fallbacks(const RepairState& st, RepairResult& res) {
   const bool automatic = chain.size() > 1;
   for (size_t i = 0; i < chain.size(); ++i) {
     const std::string name = to_string(chain[i]);
-    Status r = fall_back(st, chain[i], local, res);
+    Status r = fall_back(st, chain[i], local, automatic && i + 1 < chain.size(), res);
     const bool next =
         r.error() == Error::kInternal || r.error() == Error::kResourceLimit || r.error() == Error::kCheckFailed;
     if (!r && !(automatic && next && i + 1 < chain.size())) return r;
@@ -206,9 +225,8 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
     // Policy refuse: nothing closes the surface; the result fails its
     // verification (not closed) and no fallback runs.
     take_output(st, res);
-    VISCELL_RETURN_IF_ERROR(verify_output(o, res));
-    measure_change(mesh, o, res);
-    VISCELL_RETURN_IF_ERROR(report_sites(mesh, o, res));
+    VISCELL_RETURN_IF_ERROR(verify_output(o, res, /*more_to_try=*/false));
+    VISCELL_RETURN_IF_ERROR(measure(mesh, o, res));
     return res;
   }
   const MeshDiagnostics d = st.diagnose_work();
@@ -225,10 +243,9 @@ Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o)
       run_step(st, res, "orient_outward", needed && o.orient && st.is_mesh && closed, orient_outward));
 
   take_output(st, res);
-  VISCELL_RETURN_IF_ERROR(verify_output(o, res));
+  VISCELL_RETURN_IF_ERROR(verify_output(o, res, /*more_to_try=*/!fallback_chain(o.fallback).empty()));
   VISCELL_RETURN_IF_ERROR(run_fallbacks(st, res));
-  measure_change(mesh, o, res);
-  VISCELL_RETURN_IF_ERROR(report_sites(mesh, o, res));
+  VISCELL_RETURN_IF_ERROR(measure(mesh, o, res));
   return res;
 }
 

@@ -13,6 +13,9 @@
 // beside each triangle (the mean of the two probes, Jacobson et al. 2013,
 // evaluated fast as in Barill et al. 2018): about 1/2 on a closed surface or
 // one with holes, about 0 on a sheet.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -90,22 +93,37 @@ void classify(const Work& w, Components& c) {
   constexpr size_t kProbes = 2000;
   std::vector<size_t> size(c.count(), 0), seen(c.count(), 0);
   for (uint32_t f = 0; f < w.tris.size(); ++f) ++size[c.of[f]];
+  std::vector<uint32_t> probed;
   for (uint32_t f = 0; f < w.tris.size(); ++f) {
     const uint32_t k = c.of[f];
     if (c.boundary[k] == 0) continue;
     const size_t stride = (size[k] + kProbes - 1) / kProbes;
-    if (seen[k]++ % stride != 0) continue;
-    const Tri& t = w.tris[f];
-    const Vec3d &p = w.pts[t[0]], &q = w.pts[t[1]], &r = w.pts[t[2]];
-    const Vec3d n = cross(sub(q, p), sub(r, p));
-    const double twice_area = norm(n);
-    const double perimeter = dist(p, q) + dist(q, r) + dist(r, p);
-    if (!(twice_area > 0) || !(perimeter > 0)) continue;
-    const Vec3d u = scale(n, 0.01 / perimeter);  // |u| = 0.01 * twice_area / perimeter
-    const Vec3d centre{(p[0] + q[0] + r[0]) / 3, (p[1] + q[1] + r[1]) / 3, (p[2] + q[2] + r[2]) / 3};
-    const double rest = 0.5 * (tree.at(add(centre, u)) + tree.at(sub(centre, u)));
-    c.area[k] += 0.5 * twice_area;
-    if (std::abs(rest) < 0.25) c.sheet_area[k] += 0.5 * twice_area;
+    if (seen[k]++ % stride == 0) probed.push_back(f);
+  }
+  // The probes on threads (one walk of the tree per pair), the sums in
+  // triangle order: the same bits for any thread count.
+  std::vector<double> rest(probed.size(), 0), twice_area(probed.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, probed.size(), 16), [&](const tbb::blocked_range<size_t>& rg) {
+    for (size_t i = rg.begin(); i != rg.end(); ++i) {
+      const Tri& t = w.tris[probed[i]];
+      const Vec3d &p = w.pts[t[0]], &q = w.pts[t[1]], &r = w.pts[t[2]];
+      const Vec3d n = cross(sub(q, p), sub(r, p));
+      const double perimeter = dist(p, q) + dist(q, r) + dist(r, p);
+      const double ta = norm(n);
+      if (!(ta > 0) || !(perimeter > 0)) continue;  // twice_area stays 0: not counted
+      twice_area[i] = ta;
+      const Vec3d u = scale(n, 0.01 / perimeter);  // |u| = 0.01 * twice_area / perimeter
+      const Vec3d centre{(p[0] + q[0] + r[0]) / 3, (p[1] + q[1] + r[1]) / 3, (p[2] + q[2] + r[2]) / 3};
+      double front, back;
+      tree.at_pair(add(centre, u), sub(centre, u), &front, &back);
+      rest[i] = 0.5 * (front + back);
+    }
+  });
+  for (size_t i = 0; i < probed.size(); ++i) {
+    if (!(twice_area[i] > 0)) continue;
+    const uint32_t k = c.of[probed[i]];
+    c.area[k] += 0.5 * twice_area[i];
+    if (std::abs(rest[i]) < 0.25) c.sheet_area[k] += 0.5 * twice_area[i];
   }
 }
 

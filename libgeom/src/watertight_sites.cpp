@@ -7,7 +7,6 @@
 // step re-indexed but did not move is unchanged.
 #include <algorithm>
 #include <array>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -25,13 +24,27 @@ Corners corners(const Mesh& m, const Tri& t) {
   return c;
 }
 
+}  // namespace
+
+std::vector<char> triangles_found_in(const Mesh& a, const Mesh& b) {
+  std::vector<Corners> in_b;
+  in_b.reserve(b.triangles.size());
+  for (const Tri& t : b.triangles) in_b.push_back(corners(b, t));
+  std::sort(in_b.begin(), in_b.end());
+  std::vector<char> found(a.triangles.size());
+  for (size_t f = 0; f < a.triangles.size(); ++f)
+    found[f] = std::binary_search(in_b.begin(), in_b.end(), corners(a, a.triangles[f]));
+  return found;
+}
+
+namespace {
+
 // The triangles of `a` whose corners are not a triangle of `b`.
 std::vector<uint32_t> not_in(const Mesh& a, const Mesh& b) {
-  std::set<Corners> in_b;
-  for (const Tri& t : b.triangles) in_b.insert(corners(b, t));
+  const std::vector<char> found = triangles_found_in(a, b);
   std::vector<uint32_t> out;
   for (uint32_t f = 0; f < a.triangles.size(); ++f)
-    if (!in_b.count(corners(a, a.triangles[f]))) out.push_back(f);
+    if (!found[f]) out.push_back(f);
   return out;
 }
 
@@ -64,6 +77,19 @@ size_t total_defects(const WatertightReport& b) {
 
 }  // namespace
 
+double input_area_kept(const Mesh& input, const Mesh& output) {
+  const std::vector<char> found = triangles_found_in(input, output);
+  double kept = 0, total = 0;
+  for (size_t f = 0; f < input.triangles.size(); ++f) {
+    const Tri& t = input.triangles[f];
+    const Vec3d &a = input.positions[t[0]], &b = input.positions[t[1]], &c = input.positions[t[2]];
+    const double area = 0.5 * norm(cross(sub(b, a), sub(c, a)));
+    total += area;
+    if (found[f]) kept += area;
+  }
+  return total > 0 ? kept / total : 1.0;
+}
+
 Status report_sites(const Mesh& input, const RepairOptions& o, RepairResult& res) {
   res.sites.clear();
   res.sites_total = total_defects(res.before);
@@ -83,16 +109,17 @@ Status report_sites(const Mesh& input, const RepairOptions& o, RepairResult& res
   std::nth_element(len.begin(), len.begin() + len.size() / 2, len.end());
   const double margin = 2 * len[len.size() / 2];
   constexpr size_t kMaxPoints = 4000;
-  // Per site the sample points of its new and removed triangles, gathered
-  // for one distance query per surface (one AABB tree each).
-  std::vector<Vec3d> added, removed;
+  // Per site the triangles whose points (corners and centroid) measure its
+  // deviation; a triangle near several sites is measured once (one AABB
+  // tree per surface, one query per point).
+  std::vector<uint32_t> added, removed;
   std::vector<size_t> added_at{0}, removed_at{0};
   for (size_t i = 0; i < n; ++i) {
     SiteRepair sr;
     sr.site = res.before.sites[i];
     const double reach = sr.site.radius + margin;
-    // Vertices and centroids of the triangles of `ids` in `m` near the site.
-    auto near = [&](const Mesh& m, const std::vector<uint32_t>& ids, size_t* count, std::vector<Vec3d>& pts) {
+    // The triangles of `ids` in `m` near the site, at most kMaxPoints / 4 of them (evenly spaced).
+    auto near = [&](const Mesh& m, const std::vector<uint32_t>& ids, size_t* count, std::vector<uint32_t>& tris) {
       std::vector<uint32_t> hit;
       for (uint32_t f : ids) {
         const Tri& t = m.triangles[f];
@@ -103,11 +130,7 @@ Status report_sites(const Mesh& input, const RepairOptions& o, RepairResult& res
       }
       *count = hit.size();
       const size_t stride = std::max<size_t>(1, (hit.size() * 4 + kMaxPoints - 1) / kMaxPoints);
-      for (size_t j = 0; j < hit.size(); j += stride) {
-        const Tri& t = m.triangles[hit[j]];
-        for (uint32_t v : t) pts.push_back(m.positions[v]);
-        pts.push_back(scale(add(add(m.positions[t[0]], m.positions[t[1]]), m.positions[t[2]]), 1.0 / 3));
-      }
+      for (size_t j = 0; j < hit.size(); j += stride) tris.push_back(hit[j]);
     };
     near(res.mesh, fresh, &sr.new_triangles, added);
     near(input, gone, &sr.removed_triangles, removed);
@@ -125,16 +148,31 @@ Status report_sites(const Mesh& input, const RepairOptions& o, RepairResult& res
     }
     res.sites.push_back(std::move(sr));
   }
-  auto take_max = [&](const Mesh& target, const std::vector<Vec3d>& pts, const std::vector<size_t>& at) -> Status {
-    if (pts.empty() || target.triangles.empty()) return Status::ok();
+  // The farthest of the points of the triangles `tris` of `m` from `target`, per site.
+  auto take_max = [&](const Mesh& m, const std::vector<uint32_t>& tris, const std::vector<size_t>& at,
+                      const Mesh& target) -> Status {
+    if (tris.empty() || target.triangles.empty()) return Status::ok();
+    std::vector<uint32_t> unique = tris;
+    std::sort(unique.begin(), unique.end());
+    unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
+    std::vector<Vec3d> pts;
+    pts.reserve(unique.size() * 4);
+    for (uint32_t f : unique) {
+      const Tri& t = m.triangles[f];
+      for (uint32_t v : t) pts.push_back(m.positions[v]);
+      pts.push_back(scale(add(add(m.positions[t[0]], m.positions[t[1]]), m.positions[t[2]]), 1.0 / 3));
+    }
     auto d = point_distances(to_soup(target), pts);
     if (!d) return d.status();
     for (size_t i = 0; i < n; ++i)
-      for (size_t j = at[i]; j < at[i + 1]; ++j) res.sites[i].deviation = std::max(res.sites[i].deviation, (*d)[j]);
+      for (size_t j = at[i]; j < at[i + 1]; ++j) {
+        const size_t u = size_t(std::lower_bound(unique.begin(), unique.end(), tris[j]) - unique.begin());
+        for (size_t k = 0; k < 4; ++k) res.sites[i].deviation = std::max(res.sites[i].deviation, (*d)[4 * u + k]);
+      }
     return Status::ok();
   };
-  VISCELL_RETURN_IF_ERROR(take_max(input, added, added_at));
-  VISCELL_RETURN_IF_ERROR(take_max(res.mesh, removed, removed_at));
+  VISCELL_RETURN_IF_ERROR(take_max(res.mesh, added, added_at, input));
+  VISCELL_RETURN_IF_ERROR(take_max(input, removed, removed_at, res.mesh));
   return Status::ok();
 }
 

@@ -184,6 +184,16 @@ std::string reject_self_intersection_result(const RepairState& st, const Soup& s
 }  // namespace
 
 Status remove_self_intersections(RepairState& st, RepairStep& s) {
+  // Many intersections are beyond the local removal (it resolved 4 and 13
+  // pairs on the bench meshes, none of 85 or more, spending up to its time
+  // limit and one iteration more on those): with a fallback to follow, it
+  // is not attempted and the surface is left as it is.
+  const size_t max_pairs = st.o.self_intersection_max_pairs;
+  if (st.o.fallback != RepairFallback::kOff && max_pairs > 0 && st.si > max_pairs) {
+    s.detail = "not attempted: " + std::to_string(st.si) + " intersecting pairs, more than " +
+               std::to_string(max_pairs) + " (--self-intersection-max-pairs); left to the fallback";
+    return Status::ok();
+  }
   s.applied = true;
   Soup soup{st.w.pts, st.w.tris};
   bool resolved = false;

@@ -243,9 +243,14 @@ struct RepairOptions {
   /// intersection remains, it opened no hole and it changed the surface
   /// area by at most self_intersection_max_area_change (relative). Default
   /// on, 5 s, 0.01.
+  /// With a fallback (not kOff), it is not attempted on more than
+  /// self_intersection_max_pairs intersecting pairs (0: no limit; default
+  /// 64): on the bench meshes it resolved 4 and 13 pairs and none of 85 or
+  /// more, where it spent up to its time limit for nothing.
   bool remove_self_intersections = true;
   double self_intersection_time_limit_s = 5;
   double self_intersection_max_area_change = 0.01;
+  size_t self_intersection_max_pairs = 64;
   /// PMP::orient_to_bound_a_volume. Default on.
   bool orient = true;
   /// Open surfaces (boundary edges left after stitching). Default kAuto:
@@ -370,6 +375,18 @@ struct RepairResult {
   /// every defect by kind (the diagnosis locates at most 20 per kind).
   std::vector<SiteRepair> sites;
   size_t sites_total = 0;
+  /// Input area kept: the area of the input triangles whose three corner
+  /// positions are, bit for bit, those of an output triangle (orientation
+  /// ignored: a reversed triangle is the same surface), over the area of
+  /// every input triangle (duplicates and degenerate ones included; a
+  /// duplicate counts as kept when its corners are in the output). 1 when
+  /// the output is the input; near 0 after a rebuilding fallback.
+  double input_area_kept = 1;
+  /// Milliseconds of the input's diagnosis, of every verification together
+  /// (the local steps' output and each fallback's; verify_ms is the last
+  /// one alone), and of the measures of change (Hausdorff, input area kept,
+  /// sites).
+  double diagnose_ms = 0, verify_total_ms = 0, measure_ms = 0;
 };
 
 /// Diagnoses, repairs (the steps of RepairOptions, in that order), falls

@@ -108,6 +108,11 @@ Result<std::vector<double>> point_distances(const Soup& target, const std::vecto
 /// every vertex of `a` and `samples` points spread over a's triangles in
 /// proportion to area (fixed seed). A lower bound of the true distance; the
 /// soups are triangle sets (need not be meshes).
-Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples);
+/// `in_b` (optional, one per triangle of a): the triangle is also one of b
+/// (the same corner positions): its samples and corners lie on b, at
+/// distance 0, and are not queried (they are still drawn, so that the other
+/// triangles' samples do not move).
+Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples,
+                                   const std::vector<char>* in_b = nullptr);
 
 }  // namespace geom::detail

@@ -8,7 +8,10 @@
 #include <CGAL/Polygon_mesh_processing/polygon_mesh_to_polygon_soup.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/alpha_wrap_3.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <random>
@@ -26,6 +29,19 @@ using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
 P pt(const Vec3d& v) { return P(v[0], v[1], v[2]); }
+
+// Distances from `points` to the tree's triangles, on threads (each query
+// is independent and exact: the same values for any thread count). The
+// first query builds the tree and its search tree before the others start.
+std::vector<double> distances(const Tree& tree, const std::vector<Vec3d>& points) {
+  std::vector<double> d(points.size());
+  if (points.empty()) return d;
+  d[0] = std::sqrt(tree.squared_distance(pt(points[0])));
+  tbb::parallel_for(tbb::blocked_range<size_t>(1, points.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) d[i] = std::sqrt(tree.squared_distance(pt(points[i])));
+  });
+  return d;
+}
 
 }  // namespace
 
@@ -56,16 +72,13 @@ Result<std::vector<double>> point_distances(const Soup& target, const std::vecto
     if (tb.empty()) return Status(Error::kInvalidArgument, "distance to a mesh of degenerate triangles");
     Tree tree(tb.begin(), tb.end());
     tree.accelerate_distance_queries();
-    std::vector<double> d;
-    d.reserve(points.size());
-    for (const Vec3d& q : points) d.push_back(std::sqrt(tree.squared_distance(pt(q))));
-    return d;
+    return distances(tree, points);
   } catch (const std::exception& e) {
     return Status(Error::kInternal, std::string("CGAL distance query failed: ") + e.what());
   }
 }
 
-Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples) {
+Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples, const std::vector<char>* in_b) {
   if (a.tris.empty() || b.tris.empty()) return Status(Error::kInvalidArgument, "Hausdorff distance of an empty mesh");
   try {
     Triangles tb;
@@ -77,21 +90,22 @@ Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples)
     if (tb.empty()) return Status(Error::kInvalidArgument, "Hausdorff distance to a mesh of degenerate triangles");
     Tree tree(tb.begin(), tb.end());
     tree.accelerate_distance_queries();
-    double worst2 = 0;
-    auto probe = [&](const Vec3d& q) {
-      const double d2 = tree.squared_distance(pt(q));
-      if (d2 > worst2) worst2 = d2;
-    };
+    // The probe points first (the samples in their fixed order), then
+    // their distances on threads; the largest is the same for any order.
+    std::vector<Vec3d> probes;
+    auto probe = [&](const Vec3d& q) { probes.push_back(q); };
     // Every vertex of a, then `samples` points spread over a's triangles in
     // proportion to their area (stratified: a triangle of area w gets about
     // samples * w / total points), each uniform in its triangle (fixed seed).
     // Only the vertices of triangles: an unreferenced point is not part of
     // the surface (lato000.ply has 192).
+    // A corner of a triangle that b has too is a vertex of b: distance 0.
+    auto on_b = [&](size_t f) { return in_b && (*in_b)[f]; };
     std::vector<char> used(a.points.size(), 0);
-    for (const Tri& t : a.tris)
-      for (uint32_t v : t) used[v] = 1;
+    for (size_t f = 0; f < a.tris.size(); ++f)
+      for (uint32_t v : a.tris[f]) used[v] = used[v] == 2 || on_b(f) ? 2 : 1;
     for (size_t i = 0; i < a.points.size(); ++i)
-      if (used[i]) probe(a.points[i]);
+      if (used[i] == 1) probe(a.points[i]);
     std::vector<double> area(a.tris.size());
     double total = 0;
     for (size_t f = 0; f < a.tris.size(); ++f) {
@@ -109,11 +123,13 @@ Result<double> hausdorff_one_sided(const Soup& a, const Soup& b, size_t samples)
       for (; carry >= 1; carry -= 1) {
         double r1 = std::sqrt(uni(rng)), r2 = uni(rng);
         const double w0 = 1 - r1, w1 = r1 * (1 - r2), w2 = r1 * r2;
-        probe({w0 * p0[0] + w1 * p1[0] + w2 * p2[0], w0 * p0[1] + w1 * p1[1] + w2 * p2[1],
-               w0 * p0[2] + w1 * p1[2] + w2 * p2[2]});
+        if (!on_b(f))
+          probe({w0 * p0[0] + w1 * p1[0] + w2 * p2[0], w0 * p0[1] + w1 * p1[1] + w2 * p2[1],
+                 w0 * p0[2] + w1 * p1[2] + w2 * p2[2]});
       }
     }
-    return std::sqrt(worst2);
+    const std::vector<double> d = distances(tree, probes);
+    return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
   } catch (const std::exception& e) {
     return Status(Error::kInternal, std::string("CGAL AABB distance failed: ") + e.what());
   }

@@ -23,6 +23,10 @@ namespace geom::detail {
 Status check_input(const Mesh& m);
 /// Repeated index or exactly collinear corners.
 bool zero_area(const Mesh& m, const Tri& t);
+/// geom::verify_watertight; with until_failure, the checks after the first
+/// stage that fails (topology, self-intersections, voxels, TetGen) are not
+/// run and count as failed (TetGen's message says so).
+Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o, bool until_failure);
 
 inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
 inline Soup to_soup(const Mesh& m) { return Soup{m.positions, m.triangles}; }
@@ -119,6 +123,12 @@ Status run_fallback(const RepairState& st, RepairFallback method, const Mesh& ba
 /// Fills res.sites and res.sites_total from res.before, res.mesh and
 /// res.steps (call last).
 Status report_sites(const Mesh& input, const RepairOptions& o, RepairResult& res);
+/// Per triangle of `a`: whether its three corner positions (bit for bit, in
+/// any order) are those of a triangle of `b`.
+std::vector<char> triangles_found_in(const Mesh& a, const Mesh& b);
+/// RepairResult::input_area_kept of `output` against `input` (1 for an
+/// input of zero area).
+double input_area_kept(const Mesh& input, const Mesh& output);
 
 // --- watertight_arrangement.cpp ---
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "bitmask_hough_row.h"
 #include "bitmask_internal.h"
 #include "geom/vec.h"
 
@@ -87,13 +88,7 @@ int HoughTable::theta_guess(double nx, double ny) const {
 namespace detail {
 namespace {
 
-// The edge functions of the slab fast path at a texel point R: for edge k,
-// a_k·u + b_k·v + g_k = n_k·(C + uU + vV − R) with n_k = (V_k − R)×(V_k+1 − R),
-// and the orientation of the triangle seen from R. All are affine in R.
-struct EdgeLines {
-  double a[3], b[3], g[3], orient, hr;
-  double qr;  ///< (R − C)·wv
-};
+// The edge functions (EdgeLines) at texel point R.
 EdgeLines edge_lines(const Context& c, const Job& j, const Vec3d& R) {
   EdgeLines L;
   const Vec3d CR = sub(c.source.corner, R);
@@ -117,22 +112,6 @@ struct Hints {
   bool t_row = false;  // h_R is constant along the row: the projection factors t are too
   double t[3] = {0, 0, 0};
 };
-
-// A slab fragment whose table texels are known and prefetched; its OR into
-// the map is done a few fragments later, when they have arrived.
-struct Lookup {
-  uint64_t* out = nullptr;
-  size_t at[3] = {0, 0, 0};      // texel offsets within a word plane
-  uint64_t free[3] = {0, 0, 0};  // all ones for edges that constrain nothing
-  int w0 = 0, w1 = -1;
-};
-
-void finish(const Context& c, const Lookup& q) {
-  for (int w = q.w0; w <= q.w1; ++w) {
-    const uint64_t* t = c.table->word_plane(w);
-    q.out[w] |= (t[q.at[0]] | q.free[0]) & (t[q.at[1]] | q.free[1]) & (t[q.at[2]] | q.free[2]);
-  }
-}
 
 // Slab fragment from its edge functions; false when the backprojection is
 // degenerate (R in the triangle's plane). Fills q (w0 > w1: nothing to OR)
@@ -282,6 +261,12 @@ void normalize(EdgeLines& L, EdgeLines* d) {
 
 }  // namespace
 
+void general_fragment(const Context& c, const Job& j, int x, int y, uint64_t* out) {
+  FragmentLine lines[5];
+  const int n = general_lines(c, j, c.points->texel(x, y), c.offset(x, y), lines);
+  if (n >= 0) or_lines(c, lines, n, 0, c.words - 1, out);
+}
+
 HoughFragment hough_fragment(const Context& c, const Job& j, int x, int y) {
   HoughFragment f;
   const Vec3d R = c.points->texel(x, y);
@@ -308,13 +293,19 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
   // On a planar receiver the edge functions are affine along the row: take
   // them at xa and xa + 1 and step (one multiply-add per coefficient).
   const bool affine = c.options->stepped_rows && c.options->receiver_heights.empty() && xb > xa;
-  EdgeLines L0{}, dL{};
+  RowSteps rs;
+  EdgeLines &L0 = rs.L0, &dL = rs.dL;
   if (affine) {
     L0 = edge_lines(c, j, c.points->texel(xa, y));
     const EdgeLines L1 = edge_lines(c, j, c.points->texel(xa + 1, y));
     for (int k = 0; k < 3; ++k) dL.a[k] = L1.a[k] - L0.a[k], dL.b[k] = L1.b[k] - L0.b[k], dL.g[k] = L1.g[k] - L0.g[k];
     dL.orient = L1.orient - L0.orient, dL.hr = L1.hr - L0.hr, dL.qr = L1.qr - L0.qr;
     normalize(L0, &dL);
+    if (dL.hr == 0) {  // source and receiver parallel (or this row is)
+      rs.t_row = true;
+      for (int k = 0; k < 3; ++k) rs.t[k] = L0.hr / (L0.hr - j.hv[size_t(k)]);
+    }
+    if (hough_avx2_enabled()) return hough_row_avx2(c, j, y, xa, xb, rs, map, st);
   }
   Hints hints;
   // A ring of slab fragments in flight: each is ORed kDepth fragments after its
@@ -322,10 +313,8 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
   constexpr int kDepth = 4;
   Lookup ring[kDepth];
   int pending = 0;
-  if (affine && dL.hr == 0) {  // source and receiver parallel (or this row is)
-    hints.t_row = true;
-    for (int k = 0; k < 3; ++k) hints.t[k] = L0.hr / (L0.hr - j.hv[size_t(k)]);
-  }
+  hints.t_row = rs.t_row;
+  for (int k = 0; k < 3; ++k) hints.t[k] = rs.t[k];
   for (int x = xa; x <= xb; ++x) {
     uint64_t* out = map.texel(x, y);
     if (!take_fragment(c, out, st)) continue;
@@ -350,9 +339,7 @@ void hough_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
     }
     slot.w0 = 0, slot.w1 = -1;  // finished above; nothing in flight here
     ++pending;
-    FragmentLine lines[5];
-    const int n = general_lines(c, j, c.points->texel(x, y), off, lines);
-    if (n >= 0) or_lines(c, lines, n, 0, c.words - 1, out);
+    general_fragment(c, j, x, y, out);
   }
   for (int q = std::max(0, pending - kDepth); q < pending; ++q) finish(c, ring[q % kDepth]);
 }

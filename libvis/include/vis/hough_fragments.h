@@ -24,6 +24,17 @@ namespace detail {
 struct Prepared;
 }
 
+/// The kernel of compute_hidden_samples' stepped Hough rows (process-wide):
+/// kAuto takes the AVX2 form (4 texels per operation) where the CPU has
+/// AVX2, kScalar the scalar one. Both give the same bits; the switch exists
+/// so that tests and benchmarks can compare them. The initial value is
+/// kScalar when the environment variable VISCELL_HOUGH_KERNEL is "scalar".
+enum class HoughKernel { kAuto, kScalar };
+void set_hough_kernel(HoughKernel kernel);
+HoughKernel hough_kernel();
+/// Whether this CPU runs the AVX2 kernel (kAuto uses it).
+bool hough_avx2_available();
+
 class HoughFragments {
  public:
   /// Arguments as for compute_hidden_samples (the same checks); options.method

@@ -115,6 +115,10 @@ def main():
         for m in ["qem", "openmesh", "meshopt"]:
             r = run([dragon, "--method", m, "--ratio", "0.1", "--samples", "0"])
             thr.append((m, r))
+        # vd with a half-space 1 below the dragon (5 of its sizes), Θ = 0.5°: ~3 min, ~7 GB (the mapping).
+        r = run([dragon, "--method", "vd", "--ratio", "0.1", "--samples", "0", "--theta-deg", "0.5",
+                 "--halfspace", "0", "-1", "0", "0", "-1", "0"])
+        thr.append(("vd (half-space y<-1, Θ 0.5°)", r))
 
     def fmt(x, d=4):
         return "-" if x is None else ("%.*g" % (d, x))
@@ -145,10 +149,10 @@ def main():
                                                    fmt(r["measured_error_deg"]), r["time_ms"]))
     if thr:
         md += ["", "Throughput, dragon (%d triangles) at ratio 0.1:" % thr[0][1]["triangles_in"], "",
-               "| method | triangles out | ms | input triangles/s |", "|---|---|---|---|"]
+               "| method | triangles out | proven° | ms | input triangles/s |", "|---|---|---|---|---|"]
         for m, r in thr:
-            md.append("| %s | %d | %.0f | %.3g |" % (m, r["triangles_out"], r["time_ms"],
-                                                    r["triangles_in"] / (r["time_ms"] / 1000)))
+            md.append("| %s | %d | %s | %.0f | %.3g |" % (m, r["triangles_out"], fmt(r["proven_error_deg"]),
+                                                         r["time_ms"], r["triangles_in"] / (r["time_ms"] / 1000)))
     with open(os.path.join(DOCS, "simplify_study.md"), "w") as f:
         f.write("\n".join(md) + "\n")
     plot_svg(os.path.join(DOCS, "simplify_study.csv"), os.path.join(DOCS, "simplify_error_vs_triangles.svg"))

@@ -23,7 +23,11 @@
 /// stars share their outline and are both projected one-to-one onto a plane
 /// (the area-weighted normal of the star; the collapse is refused when a
 /// triangle would fold in that projection), and each piece of the old star is
-/// cut along the new triangles there and lifted onto them.
+/// cut along the new triangles there and lifted onto them (only against the
+/// new triangles it reaches: bounding boxes, then the sides of their inner
+/// edges; the pieces are those of cutting every piece against every triangle).
+/// The pieces are stored flat per triangle: ~30 per input triangle at ratio
+/// 0.1 (27.7 M, 5.6 GB on the 871k-triangle dragon).
 ///
 /// The decision. A collapse is accepted when every new piece is proven to
 /// stay within Θ (for every viewpoint of the viewcell, the angle between the
@@ -34,7 +38,12 @@
 ///    whose corners are valid is therefore valid everywhere (the thesis'
 ///    "extents vary linearly" for hyperplane viewcells). Each corner is
 ///    decided by the double closed form with a relative margin, and by the
-///    exact predicate (`is_valid_exact`) inside the margin.
+///    exact predicate (`is_valid_exact`) inside the margin. Before the corners,
+///    the distance bound asin(max |image − point| / min height above the
+///    plane) decides the pieces it proves well below Θ (the same decision:
+///    the corners' errors are below it); their closed-form bound, the one
+///    reported, is computed once at the end, for the final pieces only.
+///    Without Θ nothing is decided, and every bound is computed at the end.
 ///  - points and polygons (a closed polyhedron's volume included): a bound.
 ///    First the distance bound asin(max |image − point| / distance to the
 ///    viewcell); then a half-space that contains the viewcell and not the
@@ -139,7 +148,7 @@ struct SimplifyStats {
   /// Piece corners or pieces decided by each path (vd).
   size_t corners_double = 0;     ///< plane closed form, outside the margin
   size_t corners_exact = 0;      ///< plane: inside the margin, exact predicate
-  size_t pieces_distance = 0;    ///< proven by the distance bound
+  size_t pieces_distance = 0;    ///< proven by the distance bound (planes: before their corners)
   size_t pieces_halfspace = 0;   ///< proven by a separating half-space
   size_t pieces_subdivided = 0;  ///< proven by corner errors + asin(δ/d), after subdivision
   size_t pieces = 0;             ///< pieces of the final mapping

@@ -123,6 +123,9 @@ TEST(CliRepair, DefaultArrangementKeepsTheInputSurface) {
   EXPECT_TRUE(w.j["warnings"].empty());  // the input's own triangles: nothing replaced
   EXPECT_EQ(w.j["change"]["triangles"].get<int>(), 12);
   EXPECT_NEAR(w.j["change"]["volume_after"].get<double>(), 1.0, 1e-12);
+  // The cube's six faces kept, the 0.98 x 0.98 wall gone.
+  EXPECT_NEAR(w.j["change"]["input_area_kept"].get<double>(), 6 / (6 + 0.98 * 0.98), 1e-12);
+  for (const char* stage : {"diagnose", "verify", "measure"}) EXPECT_TRUE(w.j["timings_ms"].contains(stage)) << stage;
   auto b = repair("self_intersecting/repair_two_boxes.off", process_dir().file("two_auto.off"), {});
   ASSERT_EQ(b.r.exit_code, 0) << b.r.describe();
   EXPECT_EQ(b.j["fallback_used"], "arrangement");

@@ -70,13 +70,16 @@ def main():
         rows = []
         outputs = [("npy (uint8)", "d.npy", []), ("npy --npy-packed", "p.npy", ["--npy-packed"]),
                    ("binvox", "d.binvox", []), ("exr (GPU layout)", "d.exr", []),
+                   ("exr --exr-compression rle", "r.exr", ["--exr-compression", "rle"]),
+                   ("exr --exr-compression none", "n.exr", ["--exr-compression", "none"]),
                    ("npy (uint8) --fsync", "f.npy", ["--fsync"])]
         for label, name, extra in outputs:
             out = os.path.join(tmp, name)
-            ms = []
+            ms, total = [], []
             for _ in range(repeat):
                 rep = viscell(["voxelize", dragon, "--res", str(res), "--mode", "solid", "--out", out] + extra)
                 ms.append(rep["timings_ms"]["write"])
+                total.append(rep["timings_ms"]["total"])
             size = os.path.getsize(out)
             blob = open(out, "rb").read()
             if name.endswith(".npy"):
@@ -90,7 +93,7 @@ def main():
                 ref = timed(lambda: raw_write(ref_path, blob), repeat, fresh=ref_path)
                 ref_name = "write()"
             del blob
-            rows.append((label, size, statistics.median(ms), ref_name, ref))
+            rows.append((label, size, statistics.median(ms), ref_name, ref, statistics.median(total)))
             os.remove(out)
         for f in ("ref.npy", "ref.bin"):
             if os.path.exists(os.path.join(tmp, f)):
@@ -117,12 +120,12 @@ def main():
         np_load = timed(lambda: np.load(os.path.join(tmp, "big.npy")), repeat)
 
         print("| output of voxelize --res %d --mode solid | bytes | viscell write ms | raw write of the same bytes | "
-              "ms | ratio |" % res)
-        print("|---|---|---|---|---|---|")
-        for label, size, ms, ref_name, ref in rows:
-            print("| %s | %d | %.0f | %s | %.0f | %.2f |" % (label, size, ms, ref_name, ref, ms / ref))
+              "ms | ratio | whole command ms (read + voxelize + write) |" % res)
+        print("|---|---|---|---|---|---|---|")
+        for label, size, ms, ref_name, ref, tot in rows:
+            print("| %s | %d | %.0f | %s | %.0f | %.2f | %.0f |" % (label, size, ms, ref_name, ref, ms / ref, tot))
         for label, ms in dd.items():
-            print("| (disk) %s, 1 GiB | %d | - | - | %.0f | - |" % (label, 1 << 30, ms))
+            print("| (disk) %s, 1 GiB | %d | - | - | %.0f | - | - |" % (label, 1 << 30, ms))
         print()
         print("| reader (viscell info, stage read) | bytes | ms | MB/s |")
         print("|---|---|---|---|")

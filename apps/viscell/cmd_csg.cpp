@@ -86,7 +86,8 @@ class CsgCommand : public Command {
     if (!out_.path.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_voxelize_output(out_.path, ext, *c, false, false, run); !s) return fail(s);
+        if (geom::Status s = write_voxelize_output(out_.path, ext, *c, false, false, run, exr_compression(out_)); !s)
+          return fail(s);
       }
       run.add_output(out_.path, ext);
     }

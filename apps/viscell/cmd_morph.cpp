@@ -55,7 +55,8 @@ class MorphCommand : public Command {
     if (!out_.path.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_voxelize_output(out_.path, ext, *out, false, false, run); !s) return fail(s);
+        if (geom::Status s = write_voxelize_output(out_.path, ext, *out, false, false, run, exr_compression(out_)); !s)
+          return fail(s);
       }
       run.add_output(out_.path, ext);
     }

@@ -172,6 +172,16 @@ void add_grid_output_options(CLI::App& app, GridOutput& out, const std::string& 
                      "--out-format; the report then goes to standard error)");
   app.add_option("--out-format", out.format, "output format, overriding the extension")
       ->check(CLI::IsMember({"npy", "binvox", "exr", "vdb"}));
+  app.add_option("--exr-compression", out.exr_compression,
+                 ".exr: lossless compression of the channels, the same cells whichever: zip (smallest), rle "
+                 "(about 2x faster to write, a few times larger), none (fastest, 1 bit per cell), piz, zips")
+      ->check(CLI::IsMember(geom::enum_names(vis::kExrCompressionNames)))
+      ->capture_default_str();
+}
+
+vis::ExrCompression exr_compression(const GridOutput& out) {
+  auto c = geom::parse_enum(vis::kExrCompressionNames, out.exr_compression, "EXR compression");
+  return c ? *c : vis::ExrCompression::kZip;
 }
 
 geom::Status prepare_voxelize_output(const VoxelizeArgs& a, const std::string& out, const std::string& ext) {
@@ -221,7 +231,7 @@ geom::Status check_voxelize_output(const std::string& path, const std::string& e
 }
 
 geom::Status write_voxelize_output(const std::string& path, const std::string& ext, const vis::Slicemap& s,
-                                   bool skip_32nd_bit, bool npy_packed, Run& run) {
+                                   bool skip_32nd_bit, bool npy_packed, Run& run, vis::ExrCompression exr_compression) {
   const vis::GridSpec& g = s.grid();
   if (ext == "npy") return vis::write_slicemap_npy(path, s, npy_packed);
   if (ext == "vdb") return vis::write_slicemap_vdb(path, s);
@@ -252,7 +262,7 @@ geom::Status write_voxelize_output(const std::string& path, const std::string& e
       img.add_channel("Near", vis::PixelType::kFloat).f = std::move(nearv);
       img.add_channel("Far", vis::PixelType::kFloat).f = std::move(farv);
     }
-    return vis::write_exr(path, img);
+    return vis::write_exr(path, img, {exr_compression});
   }
 }
 
@@ -309,7 +319,10 @@ class VoxelizeCommand : public Command {
     if (!out_.path.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_voxelize_output(out_.path, ext, *sm, skip32_, npy_packed_, run); !s) return fail(s);
+        if (geom::Status s =
+                write_voxelize_output(out_.path, ext, *sm, skip32_, npy_packed_, run, exr_compression(out_));
+            !s)
+          return fail(s);
       }
       run.add_output(out_.path, ext);
     }

@@ -9,6 +9,7 @@
 #include "geom/diagnostics.h"
 #include "geom/mesh.h"
 #include "vis/grid.h"
+#include "vis/image_io.h"
 #include "vis/slicemap.h"
 
 namespace cli {
@@ -53,6 +54,7 @@ void report_voxelization(const vis::GridSpec& grid, const vis::VoxelizeOptions& 
 /// A grid output of `voxelize`, `morph` and `csg`: --out (`what` says what is written) and --out-format.
 struct GridOutput {
   std::string path, format;
+  std::string exr_compression = "zip";  ///< --exr-compression: a name of vis::kExrCompressionNames
   /// The format: --out-format, else the extension of --out.
   std::string ext() const;
 };
@@ -72,7 +74,10 @@ void warn_if_solid_of_open_mesh(const geom::Mesh& mesh, vis::VoxelMode mode, Run
 /// Writes a slicemap to a path accepted by check_voxelize_output (`ext` its
 /// format); .exr is the GPU slicemap layout of SPEC.md.
 geom::Status write_voxelize_output(const std::string& path, const std::string& ext, const vis::Slicemap& s,
-                                   bool skip_32nd_bit, bool npy_packed, Run& run);
+                                   bool skip_32nd_bit, bool npy_packed, Run& run,
+                                   vis::ExrCompression exr_compression = vis::ExrCompression::kZip);
+/// The --exr-compression of `out` (checked by the option's IsMember).
+vis::ExrCompression exr_compression(const GridOutput& out);
 
 /// The grid as JSON (min, max, res, axis, cell size; perspective: the camera,
 /// its frame and the depth range).

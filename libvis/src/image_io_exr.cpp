@@ -270,6 +270,8 @@ Imf::Compression to_imf(ExrCompression c) {
     case ExrCompression::kNone: return Imf::NO_COMPRESSION;
     case ExrCompression::kZip: return Imf::ZIP_COMPRESSION;
     case ExrCompression::kPiz: return Imf::PIZ_COMPRESSION;
+    case ExrCompression::kRle: return Imf::RLE_COMPRESSION;
+    case ExrCompression::kZips: return Imf::ZIPS_COMPRESSION;
   }
   return Imf::ZIP_COMPRESSION;
 }

@@ -14,6 +14,7 @@
 #include "test_files.h"
 #include "test_meshes.h"
 #include "test_paths.h"
+#include "vis/image_io.h"
 
 namespace {
 
@@ -341,3 +342,73 @@ TEST(CliVoxelize, SolidOfAnOpenMeshWarns) {
   EXPECT_TRUE(voxelize_warnings({"voxelize"}, open, "surface").empty());
   EXPECT_TRUE(voxelize_warnings({"voxelize"}, testing_paths::shared("cad/spot.obj"), "solid").empty());
 }
+
+namespace {
+
+// Every --exr-compression holds the same cells: each file decoded by OpenEXR, its channels read as
+// SPEC lays them out (pixel (i, j) of an NX×NY image, bit b of channel S_c = cell k = 32c + b along
+// z), against the .npy of the same command (another writer, one byte per voxel).
+TEST(CliVoxelize, EveryExrCompressionHoldsTheSameCells) {
+  const std::string mesh = testing_paths::shared("scans/bunny-closed.off");
+  const std::string npy = process_dir().file("bunny_cells.npy");
+  auto base_args = [&](const std::string& out) {
+    return std::vector<std::string>{testing_paths::viscell(),
+                                    "voxelize",
+                                    mesh,
+                                    "--res",
+                                    "37",
+                                    "40",
+                                    "45",
+                                    "--mode",
+                                    "solid",
+                                    "--quiet",
+                                    "--out",
+                                    out};
+  };
+  auto r = run_command(base_args(npy));
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  auto arr = vis::read_npy(npy);
+  ASSERT_TRUE(arr.is_ok()) << arr.status().message();
+  ASSERT_EQ(arr->shape, (std::vector<uint64_t>{37, 40, 45}));
+  const std::vector<uint8_t>& cells = *arr->get<uint8_t>();
+  uint64_t set = 0;
+  for (uint8_t v : cells) set += v;
+  ASSERT_GT(set, 1000u);
+  std::vector<uintmax_t> sizes;
+  for (std::string c : {"zip", "rle", "none", "piz", "zips"}) {
+    SCOPED_TRACE(c);
+    const std::string exr = process_dir().file("bunny_cells_" + c + ".exr");
+    auto args = base_args(exr);
+    args.insert(args.end(), {"--exr-compression", c});
+    auto rc = run_command(args);
+    ASSERT_EQ(rc.exit_code, 0) << rc.describe();
+    auto img = vis::read_exr(exr);
+    ASSERT_TRUE(img.is_ok()) << img.status().message();
+    ASSERT_EQ(img->width, 37);
+    ASSERT_EQ(img->height, 40);
+    ASSERT_EQ(img->channels.size(), 2u);  // 45 cells: two 32-bit channels
+    uint64_t mismatches = 0;
+    for (int j = 0; j < 40; ++j)
+      for (int i = 0; i < 37; ++i)
+        for (int k = 0; k < 64; ++k) {
+          const vis::ImageChannel* ch = nullptr;
+          for (const vis::ImageChannel& x : img->channels)
+            if (x.name == "S" + std::to_string(k / 32)) ch = &x;
+          ASSERT_NE(ch, nullptr);
+          const bool bit = (ch->u[size_t(j) * 37 + size_t(i)] >> (k % 32)) & 1;
+          const bool want = k < 45 && cells[(size_t(i) * 40 + size_t(j)) * 45 + size_t(k)] != 0;
+          mismatches += bit != want;
+        }
+    EXPECT_EQ(mismatches, 0u);
+    sizes.push_back(std::filesystem::file_size(exr));
+  }
+  // Each method really was applied: none is the largest, zip and rle differ.
+  EXPECT_LT(sizes[0], sizes[2]) << "zip should be smaller than no compression";
+  EXPECT_LT(sizes[1], sizes[2]) << "rle should be smaller than no compression";
+  EXPECT_NE(sizes[0], sizes[1]);
+  auto bad = run_command(
+      {testing_paths::viscell(), "voxelize", mesh, "--exr-compression", "lzma", "--out", process_dir().file("x.exr")});
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+}
+
+}  // namespace

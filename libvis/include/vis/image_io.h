@@ -32,6 +32,7 @@
 #include <variant>
 #include <vector>
 
+#include "geom/enum_names.h"
 #include "geom/status.h"
 
 namespace vis {
@@ -80,7 +81,15 @@ enum class ExrCompression {
   kNone,  ///< uncompressed scanlines
   kZip,   ///< zlib in blocks of 16 scanlines (lossless; the default)
   kPiz,   ///< wavelet + Huffman (lossless; often smaller for HALF/FLOAT)
+  kRle,   ///< run lengths of bytes, one scanline per chunk (lossless; fast, larger than zip)
+  kZips,  ///< zlib per scanline (lossless)
 };
+/// Names for command lines: none, zip, piz, rle, zips.
+inline constexpr geom::EnumName<ExrCompression> kExrCompressionNames[] = {{ExrCompression::kNone, "none"},
+                                                                          {ExrCompression::kZip, "zip"},
+                                                                          {ExrCompression::kPiz, "piz"},
+                                                                          {ExrCompression::kRle, "rle"},
+                                                                          {ExrCompression::kZips, "zips"}};
 
 struct ExrWriteOptions {
   ExrCompression compression = ExrCompression::kZip;

@@ -76,6 +76,9 @@ class SimplifyCommand : public Command {
                    "vd with points or polygons: subdivisions of a piece before a collapse counts as undecided")
         ->check(CLI::Range(0, 8))
         ->capture_default_str();
+    app.add_flag("--closest-images", opts_.closest_images,
+                 "vd with a bound: map pieces by orthogonal projection onto their triangle where that is proven "
+                 "(no drift along the surface), else by the star's projection");
     app.add_option("--passes", opts_.passes, "vd with a bound: passes at theta/2^(passes-1), ..., theta/2, theta")
         ->check(CLI::Range(1, 8))
         ->capture_default_str();
@@ -236,6 +239,7 @@ class SimplifyCommand : public Command {
                     {"pieces_distance", st.pieces_distance},
                     {"pieces_halfspace", st.pieces_halfspace},
                     {"pieces_subdivided", st.pieces_subdivided},
+                    {"pieces_relaxed", st.pieces_relaxed},
                     {"pieces", st.pieces}};
     row["stopped_by_memory"] = st.stopped_by_memory;
     row["mapping_bytes"] = st.mapping_bytes;

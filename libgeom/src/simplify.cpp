@@ -48,6 +48,7 @@ Result<SimplifyResult> simplify(const Mesh& input, const Viewcell3& viewcell, co
       co.order = options.order;
       co.max_mapping_bytes = options.max_mapping_bytes;
       co.keep_pieces = options.keep_pieces;
+      co.closest_images = options.closest_images;
       co.progress = options.progress;
       return detail::collapse_simplify(input, co, st);  // seams are the engine's (it slides along them)
     }

@@ -132,6 +132,10 @@ struct SimplifyOptions {
   /// ratio 0.1, tens of millions of pieces: a caller that only wants the mesh and the vertex images
   /// says false). SimplifyStats::pieces and proven_error are computed either way.
   bool keep_pieces = true;
+  /// vd with Θ: map each new piece by the orthogonal projection of its original points onto its
+  /// triangle's plane when they all land inside it and that is proven (else the star projection).
+  /// The star projections drift along the surface collapse after collapse; this map does not.
+  bool closest_images = false;
   /// Progress ("simplify", in collapses) and cancellation; nullptr = none.
   const Progress* progress = nullptr;
 };
@@ -151,6 +155,7 @@ struct SimplifyStats {
   size_t pieces_distance = 0;    ///< proven by the distance bound (planes: before their corners)
   size_t pieces_halfspace = 0;   ///< proven by a separating half-space
   size_t pieces_subdivided = 0;  ///< proven by corner errors + asin(δ/d), after subdivision
+  size_t pieces_relaxed = 0;     ///< closest_images: new pieces mapped by the orthogonal projection
   size_t pieces = 0;             ///< pieces of the final mapping
   bool reached_target = false;
   bool stopped_by_memory = false;  ///< vd: stopped at max_mapping_bytes

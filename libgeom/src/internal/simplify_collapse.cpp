@@ -911,6 +911,10 @@ class Collapser {
         PieceHead h;
         h.original = sp.original;
         h.size = uint32_t(l.corners.size() - first) & 0x7fffffffu;
+        if (o_.closest_images && !brute && relax(l.corners.data() + first, h, fr, tri, area, v0, v1, v2)) {
+          l.heads.push_back(h);
+          continue;
+        }
         if (!brute && !prove(l.corners.data() + first, h)) return false;
         l.heads.push_back(h);
       }
@@ -923,6 +927,40 @@ class Collapser {
           c += h.size;
         }
       }
+    return true;
+  }
+
+  // closest_images: the piece mapped instead by the orthogonal projection of its original points onto
+  // the new triangle's plane (affine, so its corners define it), when all of them land inside the
+  // triangle and that map is proven; then true, with the images replaced. The successive map drifts
+  // along the surface with every collapse, and a drift across the view counts fully.
+  bool relax(Corner* c, PieceHead& h, const Frame& fr, const std::array<Vec2d, 3>& tri, double area, const Vec3d& v0,
+             const Vec3d& v1, const Vec3d& v2) {
+    if (!(theta_ > 0)) return false;
+    const Vec3d nn = cross(sub(v1, v0), sub(v2, v0));
+    const double nl = norm(nn);
+    if (!(nl > 0)) return false;
+    const Vec3d un = axpy({0, 0, 0}, 1 / nl, nn);
+    scratch_p_.clear(), scratch_q_.clear();
+    for (size_t j = 0; j < h.size; ++j) {
+      const Vec3d& p = c[j].p;
+      const Vec2d x = fr.to2(axpy(p, -dot(sub(p, v0), un), un));
+      if (!(min_barycentric(tri[0], tri[1], tri[2], x) >= 0)) return false;
+      const auto w = barycentric(tri[0], tri[1], tri[2], x, area);
+      scratch_p_.push_back(p);
+      scratch_q_.push_back({w[0] * v0[0] + w[1] * v1[0] + w[2] * v2[0], w[0] * v0[1] + w[1] * v1[1] + w[2] * v2[1],
+                            w[0] * v0[2] + w[1] * v1[2] + w[2] * v2[2]});
+    }
+    SimplifyStats trial;  // a refusal here is no refusal: the successive map is tried next
+    const auto v = certifier_->certify(scratch_p_, scratch_q_, trial);
+    if (!v.proven) return false;
+    st_.corners_double += trial.corners_double, st_.corners_exact += trial.corners_exact;
+    st_.pieces_distance += trial.pieces_distance, st_.pieces_halfspace += trial.pieces_halfspace;
+    st_.pieces_subdivided += trial.pieces_subdivided;
+    for (size_t j = 0; j < h.size; ++j) c[j].q = scratch_q_[j];
+    h.bound = v.bound;
+    h.loose = v.loose ? 1 : 0;
+    ++st_.pieces_relaxed;
     return true;
   }
 
@@ -1127,6 +1165,21 @@ class Collapser {
       st_.pieces = count;
       st_.proven_error = proven;
       r.vertex_images = image_;
+      if (o_.closest_images) {
+        // The pieces' maps are no longer the star projections the vertex images follow: each input
+        // vertex takes the image of a final piece corner at it (proven with that piece).
+        for (uint32_t t = 0; t < tris_.size(); ++t) {
+          if (!tri_alive_[t] || !touched_[t]) continue;
+          const PieceList& l = pieces_[t];
+          size_t c = 0;
+          for (const PieceHead& h : l.heads) {
+            for (size_t j = 0; j < h.size; ++j)
+              for (uint32_t v : in_.triangles[h.original])
+                if (l.corners[c + j].p == in_.positions[v]) r.vertex_images[v] = l.corners[c + j].q;
+            c += h.size;
+          }
+        }
+      }
     }
     return r;
   }

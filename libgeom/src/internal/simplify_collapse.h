@@ -21,6 +21,7 @@ struct CollapseOptions {
   /// boxes, no inner-edge sides) and prove them all afterwards with the closed forms only (no plane
   /// distance shortcut), as before the star's index.
   bool brute_force_star = false;
+  bool closest_images = false;  ///< vd: SimplifyOptions::closest_images
   const Progress* progress = nullptr;
 };
 

@@ -87,7 +87,9 @@ TEST(Simplify, StarIndexClipsWhatBruteForceClips) {
       const Outcome fast = run(mesh, *k.cell, geom::deg_to_rad(k.theta_deg), k.target, false);
       const Outcome brute = run(mesh, *k.cell, geom::deg_to_rad(k.theta_deg), k.target, true);
       EXPECT_GT(fast.st.collapses, 100u);
-      if (k.theta_deg > 0 && k.target == 0) EXPECT_GT(fast.st.refused_error + fast.st.refused_undecided, 0u);
+      if (k.theta_deg > 0 && k.target == 0) {
+        EXPECT_GT(fast.st.refused_error + fast.st.refused_undecided, 0u);
+      }
       expect_same(fast, brute);
     }
   }

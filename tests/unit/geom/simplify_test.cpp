@@ -139,6 +139,53 @@ TEST(Simplify, VdIsValidEverywhereOnASphere) {
     }
 }
 
+TEST(Simplify, ClosestImagesStayValidEverywhere) {
+  // The pieces mapped by orthogonal projection instead of the star's: rechecked exactly as above, and
+  // each input vertex's image (the mapping file) too, since it is now a corner of such a piece.
+  const geom::Mesh sphere = test_meshes::icosphere(2);
+  for (const Case& k : viewcells()) {
+    if (std::string(k.name) == "box") continue;  // the polygon path is the same code after the map
+    SCOPED_TRACE(k.name);
+    geom::SimplifyOptions o;
+    o.theta = geom::deg_to_rad(k.theta_deg);
+    o.closest_images = true;
+    geom::SimplifyStats st;
+    auto r = geom::simplify(sphere, k.cell, o, &st);
+    ASSERT_TRUE(r) << r.status().to_string();
+    EXPECT_LT(st.output_triangles, sphere.num_triangles());
+    EXPECT_GT(st.pieces_relaxed, 0u) << "no piece took the orthogonal projection: the test proves little";
+    EXPECT_LE(st.proven_error, o.theta);
+    const Checked c = recheck(sphere, *r, k.cell, o.theta, k.recheck_points);
+    EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
+    EXPECT_LT(c.max_offset, 1e-12);
+    EXPECT_LT(c.worst_coverage, 1e-6);
+    ASSERT_EQ(r->vertex_images.size(), sphere.positions.size());
+    size_t invalid = 0;
+    double offset = 0;
+    for (size_t v = 0; v < sphere.positions.size(); ++v) {
+      auto ok = geom::is_valid_exact(k.cell, sphere.positions[v], r->vertex_images[v], o.theta);
+      if (!ok || !*ok) ++invalid;
+      double d = 1e300;
+      for (const auto& t : r->mesh.triangles)
+        d = std::min(d, point_triangle_distance(r->vertex_images[v], r->mesh.positions[t[0]], r->mesh.positions[t[1]],
+                                                r->mesh.positions[t[2]]));
+      offset = std::max(offset, d);
+    }
+    EXPECT_EQ(invalid, 0u);
+    EXPECT_LT(offset, 1e-12);
+    // And it is the image of a proven piece: some piece has the vertex as a corner with that image.
+    std::map<std::array<double, 3>, std::set<std::array<double, 3>>> corner_images;
+    for (const auto& p : r->pieces)
+      for (size_t j = 0; j < p.points.size(); ++j) corner_images[p.points[j]].insert(p.images[j]);
+    size_t unproven = 0;
+    for (size_t v = 0; v < sphere.positions.size(); ++v) {
+      const auto it = corner_images.find(sphere.positions[v]);
+      if (it == corner_images.end() || !it->second.count(r->vertex_images[v])) ++unproven;
+    }
+    EXPECT_EQ(unproven, 0u);
+  }
+}
+
 TEST(Simplify, VdOnARealClosedMeshStaysClosedAndValid) {
   auto mesh = geom::read_mesh(testing_paths::shared("cad/gears.stl"));
   ASSERT_TRUE(mesh) << mesh.status().to_string();

@@ -124,8 +124,11 @@ class GpuVisibilityCommand : public Command {
   }
   void add_options(CLI::App& app) override {
     add_visibility_options(app, args_, true, true, /*with_rules=*/false);
-    app.add_option("--out-hidden", out_hidden_, "hidden samples: .npy (uint64 H×W×ceil(N/64)) or .exr (UINT)");
-    app.add_option("--out-shadow", out_shadow_, "fraction of visible samples: .exr (FLOAT V) or .png (grey)");
+    app.add_option("--out-hidden", out_hidden_,
+                   "hidden samples: .npy (uint64 H×W×ceil(N/64)) or .exr (UINT); - = standard output (--out-format)");
+    app.add_option("--out-shadow", out_shadow_,
+                   "fraction of visible samples: .exr (FLOAT V) or .png (grey); - = standard output (--out-format)");
+    add_visibility_out_format_option(app, args_);
   }
   int execute(Run& run) override {
 #ifndef VISCELL_HAVE_GL
@@ -165,7 +168,7 @@ class GpuVisibilityCommand : public Command {
     run.add_timing("upload", st.ms_upload);
     run.add_timing("draw", st.ms_draw);
     run.add_timing("readback", st.ms_readback);
-    if (geom::Status s = write_visibility_outputs(run, out_hidden_, out_shadow_, p, *map); !s) return fail(s);
+    if (geom::Status s = write_visibility_outputs(run, args_, out_hidden_, out_shadow_, p, *map); !s) return fail(s);
     uint64_t hidden = 0;
     for (uint64_t w : map->bits) hidden += uint64_t(__builtin_popcountll(w));
     auto& r = run.report();

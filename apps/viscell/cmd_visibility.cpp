@@ -341,36 +341,60 @@ void report_visibility_problem(const VisibilityArgs& a, const VisibilityProblem&
         {"normal", {points.receiver_normal()[0], points.receiver_normal()[1], points.receiver_normal()[2]}}};
 }
 
+std::string visibility_output_format(const VisibilityArgs& a, const std::string& path) {
+  return path == "-" ? a.out_format : geom::lower_extension(path);
+}
+
+void add_visibility_out_format_option(CLI::App& app, VisibilityArgs& a) {
+  app.add_option("--out-format", a.out_format,
+                 "format of the map output given as - (standard output): npy or exr for --out-hidden, exr or png "
+                 "for --out-shadow; --out-rays - is ply")
+      ->check(CLI::IsMember({"npy", "exr", "png"}));
+}
+
 geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string& hidden, const std::string& shadow,
                                       const std::string& rays) {
   const std::string* outputs[3] = {&hidden, &shadow, &rays};
+  const char* flags[3] = {"--out-hidden", "--out-shadow", "--out-rays"};
+  int to_stdout = 0;
   for (int k = 0; k < 3; ++k) {
     const std::string& o = *outputs[k];
     if (o.empty()) continue;
-    const std::string ext = geom::lower_extension(o);
+    if (o == "-") ++to_stdout;
+    if (o == "-" && k < 2 && a.out_format.empty())
+      return geom::Status(
+          geom::Error::kInvalidArgument,
+          std::string(flags[k]) + " -: standard output needs --out-format " + (k == 0 ? "npy|exr" : "exr|png"));
+    const std::string ext = k == 2 && o == "-" ? "ply" : visibility_output_format(a, o);
     const bool ok = k == 0 ? (ext == "npy" || ext == "exr") : k == 1 ? (ext == "exr" || ext == "png") : ext == "ply";
-    if (!ok) return geom::Status(geom::Error::kInvalidArgument, "'" + o + "': unsupported output extension");
+    if (!ok)
+      return geom::Status(geom::Error::kInvalidArgument,
+                          std::string(flags[k]) + " '" + o + "': unsupported output format '" + ext + "'");
     for (const std::string& in : {a.mesh_path, a.source_mask, a.source_texture, a.receiver_height, a.pattern})
-      if (!in.empty() && in != "-" && same_file(in, o))
+      if (!in.empty() && in != "-" && o != "-" && same_file(in, o))
         return geom::Status(geom::Error::kInvalidArgument, "refusing to overwrite the input '" + o + "'");
   }
+  if (to_stdout > 1)
+    return geom::Status(geom::Error::kInvalidArgument, "only one output can go to standard output (-)");
+  if (to_stdout == 1) VISCELL_RETURN_IF_ERROR(reserve_stdout_for_data_output());
   return geom::Status::ok();
 }
 
 namespace {
 
-geom::Status write_hidden_map(const std::string& path, const vis::HiddenMap& map) {
-  if (geom::lower_extension(path) == "npy") {
+geom::Status write_hidden_map(const std::string& path, const std::string& format, const vis::HiddenMap& map) {
+  if (format == "npy") {
     const uint64_t shape[3] = {uint64_t(map.height), uint64_t(map.width), uint64_t(map.words)};
     return vis::write_npy<uint64_t>(path, shape, map.bits);
   }
   return vis::write_slicemap_exr(path, map.width, map.height, map.words, map.bits.data());
 }
 
-geom::Status write_shadow_image(const std::string& path, const VisibilityProblem& p, const vis::HiddenMap& map) {
+geom::Status write_shadow_image(const std::string& path, const std::string& format, const VisibilityProblem& p,
+                                const vis::HiddenMap& map) {
   const bool rgb = p.colors.has_value();
   std::vector<float> v = rgb ? vis::colored_shadow(map, *p.colors) : vis::shadow_from_hidden(map);
-  if (geom::lower_extension(path) == "png") {
+  if (format == "png") {
     vis::PngImage img;
     img.width = p.width, img.height = p.height, img.channels = rgb ? 3 : 1, img.pixels = std::move(v);
     return vis::write_png(path, img);
@@ -392,17 +416,20 @@ geom::Status write_shadow_image(const std::string& path, const VisibilityProblem
 
 }  // namespace
 
-geom::Status write_visibility_outputs(Run& run, const std::string& hidden, const std::string& shadow,
-                                      const VisibilityProblem& p, const vis::HiddenMap& map) {
+geom::Status write_visibility_outputs(Run& run, const VisibilityArgs& a, const std::string& hidden,
+                                      const std::string& shadow, const VisibilityProblem& p,
+                                      const vis::HiddenMap& map) {
   if (!hidden.empty()) {
     StageTimer t(run, "write");
-    VISCELL_RETURN_IF_ERROR(write_hidden_map(hidden, map));
-    run.add_output(hidden, geom::lower_extension(hidden));
+    const std::string format = visibility_output_format(a, hidden);
+    VISCELL_RETURN_IF_ERROR(write_hidden_map(hidden, format, map));
+    run.add_output(hidden, format);
   }
   if (!shadow.empty()) {
     StageTimer t(run, "write");
-    VISCELL_RETURN_IF_ERROR(write_shadow_image(shadow, p, map));
-    run.add_output(shadow, geom::lower_extension(shadow));
+    const std::string format = visibility_output_format(a, shadow);
+    VISCELL_RETURN_IF_ERROR(write_shadow_image(shadow, format, p, map));
+    run.add_output(shadow, format);
   }
   return geom::Status::ok();
 }
@@ -415,10 +442,13 @@ class VisibilityCommand : public Command {
   const char* summary() const override { return "bitmask visibility sampling between a source and a receiver patch"; }
   void add_options(CLI::App& app) override {
     add_visibility_options(app, args_);
-    app.add_option("--out-hidden", out_hidden_, "hidden samples: .npy (uint64 H×W×ceil(N/64)) or .exr (UINT)");
+    app.add_option("--out-hidden", out_hidden_,
+                   "hidden samples: .npy (uint64 H×W×ceil(N/64)) or .exr (UINT); - = standard output (with "
+                   "--out-format; the report then goes to standard error)");
     app.add_option("--out-shadow", out_shadow_,
                    "fraction of visible samples: .exr (FLOAT V) or .png (grey); with --source-texture the coloured "
-                   "shadow sum_c colour_c * visible_c / N: .exr (FLOAT R G B) or .png (RGB)");
+                   "shadow sum_c colour_c * visible_c / N: .exr (FLOAT R G B) or .png (RGB); - = standard output");
+    add_visibility_out_format_option(app, args_);
     CLI::Option* rays = app.add_option(
         "--out-rays", out_rays_,
         "unblocked (visible) rays as line segments: .ply (ascii; vertex 2k the sample's end, 2k+1 the texel's end; "
@@ -451,7 +481,7 @@ class VisibilityCommand : public Command {
                                          &st);
     }();
     if (!map) return fail(map.status());
-    if (geom::Status s = write_visibility_outputs(run, out_hidden_, out_shadow_, p, *map); !s) return fail(s);
+    if (geom::Status s = write_visibility_outputs(run, args_, out_hidden_, out_shadow_, p, *map); !s) return fail(s);
     auto& r = run.report();
     if (!out_rays_.empty()) {
       StageTimer t(run, "rays");

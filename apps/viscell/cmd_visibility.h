@@ -27,6 +27,8 @@ struct VisibilityArgs {
   bool swap = false, decorrelate = false;
   /// cpu: row-stepped edge functions; glsl (alias llvmpipe): per texel, as the GLSL reference.
   std::string rules = "cpu";
+  /// --out-format: the format of the one map output written to standard output ("-").
+  std::string out_format;
 };
 
 /// The resolved problem, as compute_hidden_samples takes it. Not copyable:
@@ -75,16 +77,22 @@ std::string culling_unsafe_reason(const geom::MeshDiagnostics& d);
 /// `--backface-culling on` refused (exit 1) for casters it would give wrong bits for; `unsafe`
 /// gets culling_unsafe_reason(d) (empty: safe).
 geom::Status refuse_unsafe_culling(const std::string& choice, const geom::MeshDiagnostics& d, std::string& unsafe);
-/// The output paths' extensions (hidden .npy/.exr, shadow .exr/.png, rays
-/// .ply; empty = not asked) and that none is an input file.
+/// The output paths' formats (hidden .npy/.exr, shadow .exr/.png, rays
+/// .ply; empty = not asked; "-" = standard output, in a.out_format for a
+/// map, at most one), that none is an input file; then standard output is
+/// reserved for a "-" output (the report goes to standard error).
 geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string& hidden, const std::string& shadow,
                                       const std::string& rays);
+/// The format of a map output: a.out_format for "-", else the extension.
+std::string visibility_output_format(const VisibilityArgs& a, const std::string& path);
+/// --out-format, for the commands that write --out-hidden / --out-shadow.
+void add_visibility_out_format_option(CLI::App& app, VisibilityArgs& a);
 /// Writes the outputs asked for (empty path: not asked), each timed as
 /// "write" and listed in the report: --out-hidden .npy (uint64 H × W ×
 /// words) or .exr (UINT channels S0, S1, …); --out-shadow the fraction of
 /// visible samples (.exr FLOAT V, .png grey), RGB for a coloured source.
-geom::Status write_visibility_outputs(Run& run, const std::string& hidden, const std::string& shadow,
-                                      const VisibilityProblem& p, const vis::HiddenMap& map);
+geom::Status write_visibility_outputs(Run& run, const VisibilityArgs& a, const std::string& hidden,
+                                      const std::string& shadow, const VisibilityProblem& p, const vis::HiddenMap& map);
 /// The stats as a JSON object.
 nlohmann::json visibility_stats_json(const vis::VisibilityStats& s);
 /// The problem's description for the report: orientation, effective samples,

@@ -28,9 +28,10 @@ void add_common_options(CLI::App& app, cli::CommonOptions& c) {
 
 std::string usage_footer() {
   return "Files: - as a mesh input reads standard input (with --in-format); NAME.EXT.gz is read\n"
-         "decompressed. `convert IN -` and `repair IN -` with --out-format F, and `--out - --out-format F`\n"
-         "of simplify, voxelize, morph, csg, density and transmittance write to standard output; the\n"
-         "summary or --json report then goes to standard error; data is never written to a terminal.\n"
+         "decompressed. `convert IN -` and `repair IN -` with --out-format F, `--out - --out-format F`\n"
+         "of simplify, voxelize, morph, csg, density and transmittance, and `--out-hidden -` or\n"
+         "`--out-shadow -` of visibility with --out-format F write to standard output; the summary or\n"
+         "--json report then goes to standard error; data is never written to a terminal.\n"
          "Outputs are written to a temporary file and renamed.\n\n"
          "Exit status: 0 success, 1 usage error, 2 bad input, 3 a check found mismatches,\n"
          "4 a resource limit would be exceeded, 5 internal error (a bug: please report it).\n"

@@ -636,3 +636,37 @@ TEST(CliVisibility, HelpDescribesEveryNewOption) {
 }
 
 }  // namespace
+
+namespace {
+
+// `--out-hidden -` / `--out-shadow -` with --out-format: the same bytes as the file the same
+// command writes, the report alone on standard error; refused without a format or twice.
+TEST(CliVisibility, MapsToStandardOutputAreTheFilesBytes) {
+  for (const auto& [flag, format] : std::vector<std::pair<std::string, std::string>>{
+           {"--out-hidden", "npy"}, {"--out-hidden", "exr"}, {"--out-shadow", "png"}, {"--out-shadow", "exr"}}) {
+    SCOPED_TRACE(flag + " " + format);
+    const std::string file = process_dir().file("stdout_map." + format);
+    auto to_file = run_command(args("visibility", tilted_obj(), 100, 7, 3) + std::vector<std::string>{flag, file});
+    ASSERT_EQ(to_file.exit_code, 0) << to_file.describe();
+    auto piped = run_command(args("visibility", tilted_obj(), 100, 7, 3) +
+                             std::vector<std::string>{flag, "-", "--out-format", format});
+    ASSERT_EQ(piped.exit_code, 0) << piped.describe();
+    EXPECT_EQ(piped.out, testing_files::read_bytes(file));
+    const json report = json::parse(piped.err);
+    ASSERT_EQ(report["outputs"].size(), 1u) << report["outputs"].dump();
+    EXPECT_EQ(report["outputs"][0]["path"], "-");
+    EXPECT_EQ(report["outputs"][0]["stdout"], true);
+  }
+  auto no_format =
+      run_command(args("visibility", tilted_obj(), 100, 7, 3) + std::vector<std::string>{"--out-hidden", "-"});
+  EXPECT_EQ(no_format.exit_code, 1) << no_format.describe();
+  EXPECT_NE(no_format.err.find("--out-format"), std::string::npos) << no_format.err;
+  auto twice = run_command(args("visibility", tilted_obj(), 100, 7, 3) +
+                           std::vector<std::string>{"--out-hidden", "-", "--out-shadow", "-", "--out-format", "exr"});
+  EXPECT_EQ(twice.exit_code, 1) << twice.describe();
+  auto wrong = run_command(args("visibility", tilted_obj(), 100, 7, 3) +
+                           std::vector<std::string>{"--out-shadow", "-", "--out-format", "npy"});
+  EXPECT_EQ(wrong.exit_code, 1) << wrong.describe();
+}
+
+}  // namespace

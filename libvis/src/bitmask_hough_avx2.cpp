@@ -73,10 +73,32 @@ const Boundaries& boundaries(const HoughTable& tab) {
   return b;
 }
 
+// The words of v-bands [b0, b1] (Context::band_wlo/whi's min and max over
+// them) as a sparse table: lo[k][b] over bands [b, b + 2^k), so that any
+// range is two overlapping entries; rebuilt per thread when the bands change.
+struct BandRanges {
+  std::array<int, Context::kBands> wlo{}, whi{};
+  bool built = false;
+  int lo[7][Context::kBands], hi[7][Context::kBands];
+};
+const BandRanges& band_ranges(const Context& c) {
+  thread_local BandRanges r;
+  if (!r.built || r.wlo != c.band_wlo || r.whi != c.band_whi) {
+    r.wlo = c.band_wlo, r.whi = c.band_whi, r.built = true;
+    for (int b = 0; b < Context::kBands; ++b) r.lo[0][b] = r.wlo[size_t(b)], r.hi[0][b] = r.whi[size_t(b)];
+    for (int k = 1; k < 7; ++k)
+      for (int b = 0; b + (1 << k) <= Context::kBands; ++b) {
+        r.lo[k][b] = std::min(r.lo[k - 1][b], r.lo[k - 1][b + (1 << (k - 1))]);
+        r.hi[k][b] = std::max(r.hi[k - 1][b], r.hi[k - 1][b + (1 << (k - 1))]);
+      }
+  }
+  return r;
+}
+
 // A θ texel near that of direction (nx, ny): atan2 by an odd least-squares
 // polynomial (degree 11, within 5e-6 rad), scaled to [0, T − 1]. Only
 // where the check of its boundaries starts, so its error does not matter.
-VIS_AVX2 inline __m128i theta_guess(V nx, V ny, int T) {
+VIS_AVX2 inline __m128i theta_guess(V nx, V ny, int T, V per_radian) {
   const V sign = _mm256_set1_pd(-0.0);
   const V ax = _mm256_andnot_pd(sign, nx), ay = _mm256_andnot_pd(sign, ny);
   const V mx = _mm256_max_pd(ax, ay), mn = _mm256_min_pd(ax, ay);
@@ -91,7 +113,7 @@ VIS_AVX2 inline __m128i theta_guess(V nx, V ny, int T) {
   a = _mm256_blendv_pd(a, _mm256_sub_pd(_mm256_set1_pd(geom::kPi), a),
                        _mm256_cmp_pd(nx, _mm256_setzero_pd(), _CMP_LT_OQ));
   a = _mm256_or_pd(a, _mm256_and_pd(ny, sign));  // copysign(a, ny), a ≥ 0
-  const V f = _mm256_mul_pd(_mm256_add_pd(a, _mm256_set1_pd(geom::kPi)), _mm256_set1_pd(T / (2 * geom::kPi)));
+  const V f = _mm256_mul_pd(_mm256_add_pd(a, _mm256_set1_pd(geom::kPi)), per_radian);
   const __m128i i = _mm256_cvttpd_epi32(f);  // NaN (inactive lanes): INT_MIN, clamped
   return _mm_min_epi32(_mm_max_epi32(i, _mm_setzero_si128()), _mm_set1_epi32(T - 1));
 }
@@ -111,8 +133,11 @@ VIS_AVX2 void hough_row_avx2(const Context& c, const Job& j, int y, int xa, int 
   const V half_diag = _mm256_set1_pd(std::numbers::sqrt2 / 2);
   const V rscale = _mm256_set1_pd(rres / std::numbers::sqrt2);
   const V rmax = _mm256_set1_pd(double(rres - 1));
+  const V per_radian = _mm256_set1_pd(tab.theta_res() / (2 * geom::kPi));  // θ texels per radian
   const V bands = _mm256_set1_pd(double(Context::kBands)), band_max = _mm256_set1_pd(double(Context::kBands - 1));
   const Boundaries& bd = boundaries(tab);
+  const BandRanges& br = band_ranges(c);
+  const bool row_in_slab = rs.t_row && c.in_slab(j, L0.hr);
   // A ring of groups of four lookups: a group is ORed kGroups − 1 groups
   // after its table words were prefetched.
   constexpr int kGroups = 4;
@@ -132,12 +157,18 @@ VIS_AVX2 void hough_row_avx2(const Context& c, const Job& j, int y, int xa, int 
     alignas(32) double hr_l[4], orient_l[4];
     _mm256_store_pd(hr_l, hr), _mm256_store_pd(orient_l, orient);
     // Slab lanes (hough_slab's path); the others are clipped fragments, done here in scalar code.
+    // With h_R constant along the row (t_row), so is in_slab.
     unsigned slab = 0;
-    for (unsigned m = take; m; m &= m - 1) {
-      const int l = std::countr_zero(m);
-      if (c.in_slab(j, hr_l[l]) && orient_l[l] != 0) slab |= 1u << l;
-      else general_fragment(c, j, x0 + l, y, out[l]);
+    if (rs.t_row) {
+      if (row_in_slab) slab = take & mask_of(_mm256_cmp_pd(orient, zero, _CMP_NEQ_UQ));  // orient != 0
+    } else {
+      for (unsigned m = take; m; m &= m - 1) {
+        const int l = std::countr_zero(m);
+        if (c.in_slab(j, hr_l[l]) && orient_l[l] != 0) slab |= 1u << l;
+      }
     }
+    for (unsigned m = take & ~slab; m; m &= m - 1)
+      general_fragment(c, j, x0 + std::countr_zero(m), y, out[std::countr_zero(m)]);
     st.fast_fragments += uint64_t(std::popcount(slab));
     if (!slab) continue;
     V off0 = zero, off1 = zero;
@@ -174,8 +205,13 @@ VIS_AVX2 void hough_row_avx2(const Context& c, const Job& j, int y, int xa, int 
     for (unsigned m = slab; m; m &= m - 1) {
       const int l = std::countr_zero(m);
       int lo = c.words, hi = -1;
-      for (int b = b0[l]; b <= b1[l]; ++b)
-        lo = std::min(lo, c.band_wlo[size_t(b)]), hi = std::max(hi, c.band_whi[size_t(b)]);
+      if (b0[l] >= 0 && b0[l] <= b1[l]) {  // clamped to [0, kBands − 1] unless v is NaN
+        const int level = 31 - std::countl_zero(unsigned(b1[l] - b0[l] + 1)), last = b1[l] - (1 << level) + 1;
+        lo = std::min(br.lo[level][b0[l]], br.lo[level][last]), hi = std::max(br.hi[level][b0[l]], br.hi[level][last]);
+      } else {
+        for (int b = b0[l]; b <= b1[l]; ++b)
+          lo = std::min(lo, c.band_wlo[size_t(b)]), hi = std::max(hi, c.band_whi[size_t(b)]);
+      }
       w0[l] = lo, w1[l] = hi;
       if (lo > hi) slab &= ~(1u << l);
     }
@@ -209,7 +245,7 @@ VIS_AVX2 void hough_row_avx2(const Context& c, const Job& j, int y, int xa, int 
       const __m128i rk = _mm256_cvttpd_epi32(_mm256_min_pd(rmax, _mm256_max_pd(zero, f)));
       // θ: the guess's texel where its boundaries bracket the direction
       // (B_i × n ≥ 0 > B_i+1 × n, as theta_bin decides it), else theta_bin's walk from it.
-      const __m128i guess = theta_guess(nx, ny, tab.theta_res());
+      const __m128i guess = theta_guess(nx, ny, tab.theta_res(), per_radian);
       _mm_store_si128(reinterpret_cast<__m128i*>(theta[k]), guess);
       // Lane l's (B_i, B_i+1) = (x, y, x', y'), transposed to four vectors.
       const double* xy = bd.xy.data();

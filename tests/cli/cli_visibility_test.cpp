@@ -670,3 +670,49 @@ TEST(CliVisibility, MapsToStandardOutputAreTheFilesBytes) {
 }
 
 }  // namespace
+
+namespace {
+
+// Slab fragments set up four at a time in AVX2 registers give the bits and counts of one at a time
+// (VISCELL_EXACT_SETUP=scalar), on a real mesh and on planes through texel centres, slivers and
+// edge-on triangles.
+TEST(CliVisibility, ExactSetupFourAtATimeEqualsOneAtATime) {
+  const std::string stiff = process_dir().file("stiff_exact.obj");
+  // clang-format off
+  testing_files::write_bytes(stiff,
+      "v 0.3125 0.1 0.5\nv 0.3125 0.9 0.8\nv 0.3125 0.5 1.5\n"        // plane x = a texel centre
+      "v 0.2 0.2 1\nv 0.8 0.8 1\nv 0.5 0.5000001 1\n"                 // sliver
+      "v 0.1 0.1 0.7\nv 0.9 0.2 1.3\nv 0.4 0.9 1.0\n"                 // tilted
+      "v 0.0625 0.0625 1.9\nv 0.9375 0.0625 1.9\nv 0.5 0.9375 0.1\n"  // nearly spans the slab
+      "v 0.6 0.1 0.4\nv 0.6 0.1 1.6\nv 0.6 0.7 1.0\n"                 // edge-on, along y
+      "f 1 2 3\nf 4 5 6\nf 7 8 9\nf 10 11 12\nf 13 14 15\n");
+  const std::vector<std::vector<std::string>> scenes = {
+      {"visibility", stiff, "--source", "0", "0", "0", "1", "0", "0", "0", "1", "0", "--receiver", "0", "0", "2",
+       "1", "0", "0", "0", "1", "0", "--receiver-res", "8", "8", "--samples", "256"},
+      {"visibility", testing_paths::shared("cad/spot.obj"), "--source", "-0.65", "-0.55", "2", "1.3", "0", "0", "0",
+       "1.1", "0", "--receiver", "-1.5", "-1.5", "-1.5", "3", "0", "0", "0", "3", "0", "--receiver-res", "24", "20",
+       "--samples", "100"}};
+  // clang-format on
+  for (size_t i = 0; i < scenes.size(); ++i) {
+    SCOPED_TRACE("scene " + std::to_string(i));
+    std::string bytes[2];
+    json stats[2];
+    for (int scalar = 0; scalar < 2; ++scalar) {
+      const std::string out = process_dir().file("setup_" + std::to_string(i) + "_" + std::to_string(scalar) + ".npy");
+      std::vector<std::string> argv{testing_paths::viscell()};
+      argv.insert(argv.end(), scenes[i].begin(), scenes[i].end());
+      argv.insert(argv.end(), {"--json", "--out-hidden", out});
+      testing_cmd::CommandOptions opt;
+      if (scalar) opt.extra_env.push_back("VISCELL_EXACT_SETUP=scalar");
+      auto r = run_command(argv, opt);
+      ASSERT_EQ(r.exit_code, 0) << r.describe();
+      stats[scalar] = json::parse(r.out)["stats"];
+      bytes[scalar] = testing_files::read_bytes(out);
+    }
+    EXPECT_EQ(bytes[0], bytes[1]);
+    EXPECT_EQ(stats[0], stats[1]);
+    EXPECT_GT(stats[0]["hidden_bits"].get<uint64_t>(), 0u);
+  }
+}
+
+}  // namespace

@@ -28,7 +28,8 @@ namespace {
 // bounding-box pruning of pieces (times its extent; pruning only, the cut itself is exact-consistent).
 constexpr double kFoldTolerance = 1e-12;
 constexpr double kPruneMargin = 1e-9;
-constexpr double kSideMargin = 1e-9;  // times the extent squared: see map_star
+constexpr double kSideMargin = 1e-9;   // times the extent squared: see map_star
+constexpr double kRelaxedArea = 0.01;  // closest_images: the least image area, relative to the star map's
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 
@@ -911,7 +912,7 @@ class Collapser {
         PieceHead h;
         h.original = sp.original;
         h.size = uint32_t(l.corners.size() - first) & 0x7fffffffu;
-        if (o_.closest_images && !brute && relax(l.corners.data() + first, h, fr, tri, area, v0, v1, v2)) {
+        if (o_.closest_images && !brute && relax(l.corners.data() + first, h, fr, tri, area, area2, v0, v1, v2)) {
           l.heads.push_back(h);
           continue;
         }
@@ -934,23 +935,34 @@ class Collapser {
   // the new triangle's plane (affine, so its corners define it), when all of them land inside the
   // triangle and that map is proven; then true, with the images replaced. The successive map drifts
   // along the surface with every collapse, and a drift across the view counts fully.
-  bool relax(Corner* c, PieceHead& h, const Frame& fr, const std::array<Vec2d, 3>& tri, double area, const Vec3d& v0,
-             const Vec3d& v1, const Vec3d& v2) {
+  // Its image must keep the orientation and a fair share of the star projection's area: later stars
+  // drop pieces whose image has no area (true of the star projections, one-to-one, not of this map).
+  bool relax(Corner* c, PieceHead& h, const Frame& fr, const std::array<Vec2d, 3>& tri, double area, double star_area2,
+             const Vec3d& v0, const Vec3d& v1, const Vec3d& v2) {
     if (!(theta_ > 0)) return false;
     const Vec3d nn = cross(sub(v1, v0), sub(v2, v0));
     const double nl = norm(nn);
     if (!(nl > 0)) return false;
     const Vec3d un = axpy({0, 0, 0}, 1 / nl, nn);
     scratch_p_.clear(), scratch_q_.clear();
+    scratch_x_.clear();
     for (size_t j = 0; j < h.size; ++j) {
       const Vec3d& p = c[j].p;
       const Vec2d x = fr.to2(axpy(p, -dot(sub(p, v0), un), un));
       if (!(min_barycentric(tri[0], tri[1], tri[2], x) >= 0)) return false;
+      scratch_x_.push_back(x);
       const auto w = barycentric(tri[0], tri[1], tri[2], x, area);
       scratch_p_.push_back(p);
       scratch_q_.push_back({w[0] * v0[0] + w[1] * v1[0] + w[2] * v2[0], w[0] * v0[1] + w[1] * v1[1] + w[2] * v2[1],
                             w[0] * v0[2] + w[1] * v1[2] + w[2] * v2[2]});
     }
+    double area2 = 0;
+    for (size_t j = 0; j < scratch_x_.size(); ++j) {
+      const Vec2d& P = scratch_x_[j];
+      const Vec2d& Q = scratch_x_[(j + 1) % scratch_x_.size()];
+      area2 += P[0] * Q[1] - P[1] * Q[0];
+    }
+    if (!(area2 > kRelaxedArea * star_area2)) return false;
     SimplifyStats trial;  // a refusal here is no refusal: the successive map is tried next
     const auto v = certifier_->certify(scratch_p_, scratch_q_, trial);
     if (!v.proven) return false;
@@ -1223,6 +1235,7 @@ class Collapser {
   std::vector<SrcPiece> scratch_src_;      // scratch of map_star
   std::vector<Vert> scratch_verts_, scratch_poly_, scratch_next_;
   std::vector<Vec3d> scratch_p_, scratch_q_;       // scratch of the certification
+  std::vector<Vec2d> scratch_x_;                   // scratch of relax
   std::vector<std::vector<uint32_t>> tri_images_;  // input vertices whose image lies on the triangle
   std::vector<Vec3d> image_;
   std::vector<Vec2d> uvs_;

@@ -140,9 +140,15 @@ TEST(Simplify, VdIsValidEverywhereOnASphere) {
 }
 
 TEST(Simplify, ClosestImagesStayValidEverywhere) {
-  // The pieces mapped by orthogonal projection instead of the star's: rechecked exactly as above, and
-  // each input vertex's image (the mapping file) too, since it is now a corner of such a piece.
-  const geom::Mesh sphere = test_meshes::icosphere(2);
+  // The pieces mapped by orthogonal projection instead of the star's, original triangles made one
+  // piece again: rechecked exactly as above (the coverage check sees a triangle merged while some of
+  // its pieces lay outside the star), and each input vertex's image (the mapping file) too, since it
+  // is now a corner of such a piece.
+  // A bumpy sphere: orthogonal projections onto the coarse triangles are then often too far.
+  geom::Mesh sphere = test_meshes::icosphere(3);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> bump(0.97, 1.03);
+  for (Vec3d& p : sphere.positions) p = geom::scale(p, bump(rng));
   for (const Case& k : viewcells()) {
     if (std::string(k.name) == "box") continue;  // the polygon path is the same code after the map
     SCOPED_TRACE(k.name);

@@ -14,7 +14,10 @@ leaves its mesh unchanged and every check passes. Times: ours is the JSON
 are, bit for bit, those of an output triangle (orientation ignored), over
 the input's area; computed here, in numpy, for every tool from the OFF
 files (ours also reports it in its JSON: the two must agree, which the
-script checks).
+script checks). pymeshfix returns positions rounded to about six
+significant digits (horse: every vertex 1.9e-6 to 2.0e-6 of the diagonal
+from the input's), so MeshFix's last column also counts a corner within
+1e-5 of the diagonal of an input vertex as that vertex.
 
 pymeshfix lives in a benchmark-only virtual environment this script creates
 (build/venv-bench, with Debian's numpy through --system-site-packages); the
@@ -113,6 +116,30 @@ def area_kept(v_in, f_in, v_out, f_out):
     return float(area[found].sum() / area.sum()) if area.sum() > 0 else 1.0
 
 
+def area_kept_near(v_in, f_in, v_out, f_out, tol):
+    """As area_kept, but an output corner within `tol` of an input vertex
+    counts as that vertex (pymeshfix rounds the positions it returns): the
+    output's corners snapped to the nearest input vertex (scipy KD-tree),
+    triangles matched by their vertex ids."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    if len(f_in) == 0:
+        return float("nan")
+    a = v_in[f_in]
+    area = 0.5 * np.linalg.norm(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]), axis=1)
+    if len(f_out) == 0:
+        return 0.0
+    uniq, inv = np.unique(v_in, axis=0, return_inverse=True)
+    ids_in = np.sort(inv.reshape(-1)[f_in], axis=1)
+    d, near = cKDTree(uniq).query(v_out)
+    near = np.where(d <= tol, near, -1 - np.arange(len(v_out)))  # far corners match nothing
+    ids_out = np.sort(near[f_out], axis=1)
+    key = lambda x: np.ascontiguousarray(x.astype(np.int64)).view(np.dtype((np.void, 24))).ravel()
+    found = np.isin(key(ids_in), key(ids_out))
+    return float(area[found].sum() / area.sum()) if area.sum() > 0 else 1.0
+
+
 def run_ours(a, src, base, extra):
     """viscell repair SRC -> base.off with `extra` options: (passed, seconds, fallback, T out, area kept, JSON's
     area kept)."""
@@ -136,8 +163,8 @@ def main():
     print(f"load average at the start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print("| mesh | T in | ours: fallback | ours: T out | ours: verified | ours s | ours: area kept | "
           "alpha wrap: T out | alpha wrap: verified | alpha wrap s | alpha wrap: area kept | "
-          "MeshFix: T out | MeshFix: verified | MeshFix s | MeshFix: area kept |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "MeshFix: T out | MeshFix: verified | MeshFix s | MeshFix: area kept | MeshFix: area kept, 1e-5 diag |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     ok = {"ours": 0, "wrap": 0, "meshfix": 0}
     secs = {"ours": [], "wrap": [], "meshfix": []}
     kept = {"ours": [], "wrap": [], "meshfix": []}
@@ -175,6 +202,8 @@ def main():
                                      "--fallback", "off", "--json"])
             p_ok = prc == 0 and chk.get("unchanged", False) and chk.get("checks", {}).get("passed", False)
         row["meshfix"] = ("-", len(pf), p_ok, p_s, area_kept(v_in, f_in, pv, pf))
+        diag = float(np.linalg.norm(v_in.max(axis=0) - v_in.min(axis=0)))
+        near = area_kept_near(v_in, f_in, pv, pf, 1e-5 * diag)
         for tool in row:
             ok[tool] += row[tool][2]
             secs[tool].append(row[tool][3])
@@ -184,8 +213,8 @@ def main():
             fb, t_out, t_ok, t_s, k = row[tool]
             return ([fb] if fallback else []) + [str(t_out), "yes" if t_ok else "no", f"{t_s:.2f}", f"{k:.4f}"]
 
-        print("| " + " | ".join([rel, str(len(f_in))] + cells("ours", True) + cells("wrap") + cells("meshfix")) +
-              " |", flush=True)
+        print("| " + " | ".join([rel, str(len(f_in))] + cells("ours", True) + cells("wrap") + cells("meshfix") +
+                                [f"{near:.4f}"]) + " |", flush=True)
     n = len(a.meshes)
     print(f"\nverified: ours {ok['ours']} / {n}, alpha wrap {ok['wrap']} / {n}, MeshFix {ok['meshfix']} / {n}")
     for tool, name in (("ours", "ours"), ("wrap", "alpha wrap"), ("meshfix", "MeshFix")):

@@ -27,6 +27,9 @@
 // --defaults-only: per method only the region `viscell visibility` picks with
 // its default --bound auto / --backface-culling auto (one-sided + culling for
 // closed outward casters, else the hull).
+// --hough-kernel auto|scalar|both: the stepped Hough rows' kernel (vis::set_hough_kernel;
+// auto = AVX2 where the CPU has it); both: each Hough row twice, scalar then auto, against
+// the same Embree run (same bits: the rows' mismatch columns agree).
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -41,6 +44,7 @@
 
 #include "bench_args.h"
 #include "check/embree_reference.h"
+#include "vis/hough_fragments.h"
 #include "visibility_scenes.h"
 
 namespace {
@@ -64,6 +68,7 @@ struct Variant {
   vis::BitmaskMethod method;
   vis::RegionBound bound;
   bool backface;
+  bool scalar = false;  ///< the scalar Hough row kernel (--hough-kernel)
 };
 
 struct EmbreeRun {
@@ -119,13 +124,14 @@ void usage() {
                "usage: visibility_bench [--scene spot|bunny|pine|office|all|LIST] [--samples 1024,...]\n"
                "         [--res 512] [--hough-res 512] [--reps 3] [--threads N] [--csv FILE]\n"
                "         [--data DIR] [--no-exact] [--no-hough] [--no-embree] [--defaults-only]\n"
+               "         [--hough-kernel auto|scalar|both]\n"
                "       visibility_bench --write-office FILE\n");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string data = VISCELL_SHARED_DATA, scene_list = "all", csv_path, office_path;
+  std::string data = VISCELL_SHARED_DATA, scene_list = "all", csv_path, office_path, hough_kernel = "auto";
   int res = 512, hough = 512, reps = 3, threads = 0;
   std::vector<int> counts{1024};
   bool exact = true, hough_on = true, embree = true, defaults_only = false;
@@ -147,7 +153,10 @@ int main(int argc, char** argv) {
     else if (a == "--scene" && has_value) scene_list = value();
     else if (a == "--csv" && has_value) csv_path = value();
     else if (a == "--write-office" && has_value) office_path = value();
-    else if (a == "--samples") ok = has_value && parse_int_list(value(), counts);
+    else if (a == "--hough-kernel" && has_value) {
+      hough_kernel = value();
+      ok = hough_kernel == "auto" || hough_kernel == "scalar" || hough_kernel == "both";
+    } else if (a == "--samples") ok = has_value && parse_int_list(value(), counts);
     else if (a == "--res") ok = int_value(res, 1, 1 << 15);
     else if (a == "--hough-res") ok = int_value(hough, 4, 8192);
     else if (a == "--reps") ok = int_value(reps, 1, 1000);
@@ -243,7 +252,19 @@ int main(int argc, char** argv) {
         ref = std::move(*r);
         csv_row("embree rtcOccluded16", ref.time, 0, 0, "1.00", "-");
       }
+      std::vector<Variant> runs;  // with --hough-kernel both, each Hough variant scalar first
       for (const Variant& v : variants) {
+        if (v.method == vis::BitmaskMethod::kHough && hough_kernel != "auto") {
+          Variant s = v;
+          s.name += " scalar";
+          s.scalar = true;
+          runs.push_back(s);
+          if (hough_kernel == "scalar") continue;
+        }
+        runs.push_back(v);
+      }
+      for (const Variant& v : runs) {
+        vis::set_hough_kernel(v.scalar ? vis::HoughKernel::kScalar : vis::HoughKernel::kAuto);
         vis::VisibilityOptions o;
         o.method = v.method;
         o.bound = v.bound;

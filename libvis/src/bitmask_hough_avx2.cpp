@@ -5,10 +5,11 @@
 // with one IEEE sqrt and one IEEE divide per edge (correctly rounded, so
 // the same bits in a lane as in a scalar register), min/max with the
 // operand order of std::min/std::max, truncation to int; no FMA (the
-// build has -ffp-contract=off and no fma intrinsic is used). θ's texel is
-// checked for all lanes at the previous fragment's texel; lanes that
-// moved walk in scalar code (theta_bin's answer does not depend on where
-// the walk starts). Clipped fragments, the band loop and the ORs stay scalar.
+// build has -ffp-contract=off and no fma intrinsic is used). θ's texel: a
+// vector atan guess, kept where its two boundary directions bracket the
+// direction as theta_bin decides it, else theta_bin's walk from it (its
+// answer does not depend on where the walk starts). Clipped fragments and
+// the ORs stay scalar.
 #include <immintrin.h>
 
 #include <atomic>

@@ -162,7 +162,8 @@ std::optional<BillboardDecision> Builder::test(uint32_t f, const Plane& P) const
     }
   ++tests_;
   SimplifyStats s;
-  const auto verdict = certifier_->certify(p, q, s);
+  // Without the plane distance shortcut: a billboard's bound is the closed forms' (the tight one).
+  const auto verdict = certifier_->certify(p, q, s, /*shortcut=*/false);
   if (!verdict.proven) {
     ++(verdict.invalid ? refused_invalid_ : refused_undecided_);
     return std::nullopt;

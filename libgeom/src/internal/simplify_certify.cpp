@@ -71,7 +71,8 @@ double PieceCertifier::plane_bound(const Plane& pl, const std::vector<Vec3d>& p,
     // |h| less a bound of its rounding (the dot, the difference, the normal's normalisation).
     d = std::min(d, std::fabs(h) - 1e-14 * (std::fabs(dx[0]) + std::fabs(dx[1]) + std::fabs(dx[2])));
   }
-  if (loose && theta_ > 0) {
+  // A half-space's viewers are on the normal's side: a piece there can have them arbitrarily near.
+  if (loose && theta_ > 0 && !(pl.halfspace && side > 0)) {
     // Distance: every viewpoint is at least min |h| from the piece (|h| is affine, so its minimum is
     // at a corner) and no point moves further than its corners do (the map is affine): the angle is
     // at most asin(r/d). Costs no closed form; the same decision as the corners' (they are below it).

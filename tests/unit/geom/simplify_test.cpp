@@ -139,6 +139,29 @@ TEST(Simplify, VdIsValidEverywhereOnASphere) {
     }
 }
 
+// A half-space whose viewers reach into the mesh: pieces on the viewers' side can be seen from
+// arbitrarily near (error π) and must never be proven by the plane distance bound (a review found
+// the distance shortcut accepting them with asin(r/d)).
+TEST(Simplify, HalfspaceThroughTheMeshProvesNothingOnItsViewersSide) {
+  const geom::Mesh sphere = test_meshes::icosphere(2);
+  geom::Viewcell3 cell;
+  cell.planes.push_back({{0, 0, 0.5}, {0, 0, 1}, true});  // viewers at z >= 0.5
+  geom::SimplifyOptions o;
+  o.theta = geom::deg_to_rad(10.0);
+  geom::SimplifyStats st;
+  auto r = geom::simplify(sphere, cell, o, &st);
+  ASSERT_TRUE(r) << r.status().to_string();
+  EXPECT_LT(st.output_triangles, sphere.num_triangles()) << "the cap below the plane should still simplify";
+  EXPECT_LE(st.proven_error, o.theta);
+  const Checked c = recheck(sphere, *r, cell, o.theta, 3000);
+  EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
+  EXPECT_LT(c.worst_coverage, 1e-6);
+  // Every output vertex above the plane is an input vertex: nothing there may move.
+  std::set<std::array<double, 3>> input(sphere.positions.begin(), sphere.positions.end());
+  for (const Vec3d& v : r->mesh.positions)
+    if (v[2] > 0.5) EXPECT_TRUE(input.count(v)) << v[0] << " " << v[1] << " " << v[2];
+}
+
 TEST(Simplify, ClosestImagesStayValidEverywhere) {
   // The pieces mapped by orthogonal projection instead of the star's, original triangles made one
   // piece again: rechecked exactly as above (the coverage check sees a triangle merged while some of

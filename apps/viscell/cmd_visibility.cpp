@@ -376,6 +376,9 @@ geom::Status check_visibility_outputs(const VisibilityArgs& a, const std::string
   }
   if (to_stdout > 1)
     return geom::Status(geom::Error::kInvalidArgument, "only one output can go to standard output (-)");
+  if (!a.out_format.empty() && hidden != "-" && shadow != "-")
+    return geom::Status(geom::Error::kInvalidArgument,
+                        "--out-format is the format of the map given as - (a file's format is its extension)");
   if (to_stdout == 1) VISCELL_RETURN_IF_ERROR(reserve_stdout_for_data_output());
   return geom::Status::ok();
 }

@@ -197,14 +197,22 @@ std::vector<std::string> WatertightReport::defects() const {
 
 std::vector<std::string> VerifyReport::failures() const {
   std::vector<std::string> f;
-  if (!closed) f.push_back("closed");
-  if (!manifold) f.push_back("manifold");
-  if (!no_degenerate) f.push_back("no_degenerate");
-  if (!oriented) f.push_back("oriented");
-  if (!outward) f.push_back("outward");
-  if (!self_intersection_free) f.push_back("self_intersection_free");
-  if (!voxels_agree) f.push_back("voxels_agree");
-  if (!tetgen_ok) f.push_back("tetgen");
+  auto failed = [&](bool ok, const char* name) {
+    if (!ok && std::find(not_run.begin(), not_run.end(), name) == not_run.end()) f.push_back(name);
+  };
+  failed(closed, "closed");
+  failed(manifold, "manifold");
+  failed(no_degenerate, "no_degenerate");
+  failed(oriented, "oriented");
+  failed(outward, "outward");
+  failed(self_intersection_free, "self_intersection_free");
+  failed(voxels_agree, "voxels_agree");
+  failed(tetgen_ok, "tetgen");
+  if (!not_run.empty()) {
+    std::string s = "not run:";
+    for (const std::string& n : not_run) s += " " + n;
+    f.push_back(s);
+  }
   return f;
 }
 
@@ -383,11 +391,14 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o,
   // voxels, TetGen) are not run when until_failure: the result fails anyway.
   auto give_up = [&](bool failed, bool voxels_run) {
     if (!(until_failure && failed)) return false;
-    if (!voxels_run) v.voxels_agree = false;
+    if (!voxels_run) v.voxels_agree = false, v.not_run.push_back("voxels_agree");
     v.tetgen_ok = false;
+    v.not_run.push_back("tetgen");
     v.tetgen_message = "not run: an earlier check failed";
     return true;
   };
+  if (!(v.closed && v.manifold && v.no_degenerate && v.oriented && v.outward) && until_failure)
+    v.not_run.push_back("self_intersection_free");  // v.self_intersection_free stays false
   if (give_up(!(v.closed && v.manifold && v.no_degenerate && v.oriented && v.outward), false)) return v;
   size_t total = 0;
   Stopwatch clock;

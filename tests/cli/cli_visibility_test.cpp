@@ -667,6 +667,11 @@ TEST(CliVisibility, MapsToStandardOutputAreTheFilesBytes) {
   auto wrong = run_command(args("visibility", tilted_obj(), 100, 7, 3) +
                            std::vector<std::string>{"--out-shadow", "-", "--out-format", "npy"});
   EXPECT_EQ(wrong.exit_code, 1) << wrong.describe();
+  // A file's format is its extension: --out-format beside no - output would be ignored, so it is refused.
+  auto ignored =
+      run_command(args("visibility", tilted_obj(), 100, 7, 3) +
+                  std::vector<std::string>{"--out-hidden", process_dir().file("x.exr"), "--out-format", "npy"});
+  EXPECT_EQ(ignored.exit_code, 1) << ignored.describe();
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -401,6 +402,13 @@ TEST(CliVoxelize, EveryExrCompressionHoldsTheSameCells) {
         }
     EXPECT_EQ(mismatches, 0u);
     sizes.push_back(std::filesystem::file_size(exr));
+    // The header's compression attribute (name, type, size 1, the method's number).
+    const std::string bytes = testing_files::read_bytes(exr);
+    const std::string attr("compression\0compression\0\x01\0\0\0", 28);
+    const size_t at = bytes.find(attr);
+    ASSERT_NE(at, std::string::npos);
+    const std::map<std::string, int> method = {{"none", 0}, {"rle", 1}, {"zips", 2}, {"zip", 3}, {"piz", 4}};
+    EXPECT_EQ(int(uint8_t(bytes[at + attr.size()])), method.at(c));
   }
   // Each method really was applied: none is the largest, zip and rle differ.
   EXPECT_LT(sizes[0], sizes[2]) << "zip should be smaller than no compression";

@@ -171,11 +171,14 @@ struct VerifyReport {
   std::string tetgen_message;
   size_t voxel_disagreements = 0, winding_violations = 0;
   double ms_self_intersections = 0, ms_voxels = 0, ms_tetgen = 0;  ///< time per check
+  /// Checks not run because an earlier one failed (verification stopped early): their flags read
+  /// false, and failures() names them apart.
+  std::vector<std::string> not_run;
   bool passed() const {
     return closed && manifold && no_degenerate && oriented && outward && self_intersection_free && voxels_agree &&
            tetgen_ok;
   }
-  /// Names of the failed checks.
+  /// Names of the failed checks, then "not run: …" for those after an early stop.
   std::vector<std::string> failures() const;
 };
 

@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "geom/vec.h"
 #include "geom/watertight.h"
@@ -161,6 +162,13 @@ TEST(RepairMeasures, VerificationUntilFailure) {
   EXPECT_FALSE(quick->tetgen_run);
   EXPECT_EQ(quick->closed, full->closed);
   EXPECT_EQ(quick->manifold, full->manifold);
+  // The checks it skipped are named apart, not reported as failed.
+  EXPECT_EQ(quick->not_run, (std::vector<std::string>{"voxels_agree", "tetgen"}));
+  EXPECT_EQ(quick->failures(), (std::vector<std::string>{"self_intersection_free", "not run: voxels_agree tetgen"}));
+  EXPECT_TRUE(full->not_run.empty());
+  const std::vector<std::string> all = full->failures();
+  EXPECT_EQ(std::count(all.begin(), all.end(), "self_intersection_free"), 1);
+  EXPECT_EQ(std::count_if(all.begin(), all.end(), [](const std::string& f) { return f.rfind("not run", 0) == 0; }), 0);
 
   const Mesh cube = box_between({0, 0, 0}, {1, 1, 1});
   full = geom::verify_watertight(cube, vo);

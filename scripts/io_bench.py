@@ -72,11 +72,17 @@ def main():
                    ("binvox", "d.binvox", []), ("exr (GPU layout)", "d.exr", []),
                    ("exr --exr-compression rle", "r.exr", ["--exr-compression", "rle"]),
                    ("exr --exr-compression none", "n.exr", ["--exr-compression", "none"]),
-                   ("npy (uint8) --fsync", "f.npy", ["--fsync"])]
+                   ("npy (uint8) --fsync", "f.npy", ["--fsync"]),
+                   ("npy (uint8), over the previous run's file", "o.npy", [])]
         for label, name, extra in outputs:
             out = os.path.join(tmp, name)
             ms, total = [], []
             for _ in range(repeat):
+                # A new file, as np.save's reference writes one, except on the row that overwrites: the
+                # old file's dirty pages cannot be dropped before the rename, and the kernel throttles
+                # the writer while they are written back.
+                if "previous" not in label and os.path.exists(out):
+                    os.remove(out)
                 rep = viscell(["voxelize", dragon, "--res", str(res), "--mode", "solid", "--out", out] + extra)
                 ms.append(rep["timings_ms"]["write"])
                 total.append(rep["timings_ms"]["total"])

@@ -118,7 +118,7 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   again.fallback = RepairFallback::kOff;
   again.open_surfaces = OpenSurfaces::kFill;  // the slivers' tiny holes; open sheets were declined above
   again.hausdorff = false;
-  again.max_site_reports = 0;  // the caller reports the sites of the final output
+  again.max_site_reports = 0;   // the caller reports the sites of the final output
   again.verify.tetgen = false;  // the caller verifies the result in full
   again.verify.voxel_resolution = 0;
   again.progress = nullptr;

@@ -95,6 +95,14 @@ def viscell_json(cmd):
         return r.returncode, {"error": r.stderr.strip().splitlines()[-1:] or ["no output"]}
 
 
+def triangle_areas(v, f):
+    """The area of each triangle f of positions v."""
+    import numpy as np
+
+    a = v[f]
+    return 0.5 * np.linalg.norm(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]), axis=1)
+
+
 def area_kept(v_in, f_in, v_out, f_out):
     """Input area kept (see the module doc): each triangle as its three
     corners sorted lexicographically, matched exactly."""
@@ -108,8 +116,7 @@ def area_kept(v_in, f_in, v_out, f_out):
 
     if len(f_in) == 0:
         return float("nan")
-    a = v_in[f_in]
-    area = 0.5 * np.linalg.norm(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]), axis=1)
+    area = triangle_areas(v_in, f_in)
     if len(f_out) == 0:
         return 0.0
     found = np.isin(keys(v_in, f_in), keys(v_out, f_out))
@@ -126,8 +133,7 @@ def area_kept_near(v_in, f_in, v_out, f_out, tol):
 
     if len(f_in) == 0:
         return float("nan")
-    a = v_in[f_in]
-    area = 0.5 * np.linalg.norm(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]), axis=1)
+    area = triangle_areas(v_in, f_in)
     if len(f_out) == 0:
         return 0.0
     uniq, inv = np.unique(v_in, axis=0, return_inverse=True)

@@ -18,6 +18,7 @@
 #include "geom/watertight.h"
 #include "internal/repair_bridge.h"
 #include "internal/watertight_steps.h"
+#include "repair_options.h"
 #include "test_meshes.h"
 
 namespace {
@@ -28,12 +29,7 @@ using geom::Vec3d;
 using test_meshes::append;
 using test_meshes::box_between;
 
-geom::RepairOptions fast_options() {
-  geom::RepairOptions o;
-  o.verify.voxel_resolution = 16;
-  o.hausdorff_samples = 2000;
-  return o;
-}
+using test_repair::fast_options;
 
 // Two cubes [0,2]^3 and [1,3]^3 in one mesh: they intersect.
 Mesh overlapping_cubes() {

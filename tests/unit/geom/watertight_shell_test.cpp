@@ -17,6 +17,7 @@
 #include "geom/vec.h"
 #include "geom/watertight.h"
 #include "point_distance_brute_force.h"
+#include "repair_options.h"
 #include "test_meshes.h"
 
 namespace {
@@ -52,12 +53,7 @@ Mesh height_field(int n, double amp, bool far = false) {
   return m;
 }
 
-geom::RepairOptions fast_options() {
-  geom::RepairOptions o;
-  o.verify.voxel_resolution = 32;
-  o.hausdorff_samples = 5000;
-  return o;
-}
+geom::RepairOptions fast_options() { return test_repair::fast_options(32, 5000); }
 
 // Each input triangle, as the cyclic sequence of its corner positions
 // (bit for bit, orientation included), is an output triangle with the same

@@ -14,6 +14,7 @@
 #include "geom/vec.h"
 #include "geom/watertight.h"
 #include "point_distance_brute_force.h"
+#include "repair_options.h"
 #include "test_meshes.h"
 
 namespace {
@@ -22,12 +23,7 @@ using geom::Mesh;
 using geom::Tri;
 using geom::Vec3d;
 
-geom::RepairOptions fast_options() {
-  geom::RepairOptions o;
-  o.verify.voxel_resolution = 16;
-  o.hausdorff_samples = 2000;
-  return o;
-}
+using test_repair::fast_options;
 
 std::array<Vec3d, 3> corners(const Mesh& m, const Tri& t) {
   std::array<Vec3d, 3> c{m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]};

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "geom/diagnostics.h"
+#include "repair_options.h"
 #include "test_meshes.h"
 
 namespace {
@@ -36,12 +37,7 @@ Mesh inner_wall() {
   return m;
 }
 
-geom::RepairOptions fast_options() {
-  geom::RepairOptions o;
-  o.verify.voxel_resolution = 16;
-  o.hausdorff_samples = 5000;
-  return o;
-}
+geom::RepairOptions fast_options() { return test_repair::fast_options(16, 5000); }
 
 TEST(ParityVoxelize, BoxMatchesAnalyticInsideOnEveryAxis) {
   // Bounds off the voxel-centre lattice, so the analytic strict test is exact.

@@ -44,9 +44,7 @@ class GpuVoxelizeCommand : public Command {
   }
   void add_options(CLI::App& app) override {
     add_voxelize_options(app, args_);
-    app.add_option("--out", out_, "output: .npy, .binvox, .exr (GPU slicemap layout), .vdb; - = standard output");
-    app.add_option("--out-format", out_format_, "output format, overriding the extension")
-        ->check(CLI::IsMember({"npy", "binvox", "exr", "vdb"}));
+    add_grid_output_options(app, out_, "output");
     app.add_flag("--npy-packed", npy_packed_, ".npy: 8 voxels per byte, as for voxelize");
   }
   int execute(Run& run) override {
@@ -54,8 +52,8 @@ class GpuVoxelizeCommand : public Command {
     (void)run;
     return fail(no_gl_harness());
 #else
-    const std::string ext = out_format_.empty() ? geom::lower_extension(out_) : out_format_;
-    if (geom::Status s = prepare_voxelize_output(args_, out_, ext); !s) return fail(s);
+    const std::string ext = out_.ext();
+    if (geom::Status s = prepare_voxelize_output(args_, out_.path, ext); !s) return fail(s);
     auto mesh = read_input_mesh(run, args_.mesh_path, args_.in_format, /*allow_empty=*/true);
     if (!mesh) return fail(mesh.status());
     vis::GridSpec grid;
@@ -77,12 +75,14 @@ class GpuVoxelizeCommand : public Command {
     run.add_timing("upload", st.ms_upload);
     run.add_timing("draw", st.ms_draw);
     run.add_timing("readback", st.ms_readback);
-    if (!out_.empty()) {
+    if (!out_.path.empty()) {
       {
         StageTimer t(run, "write");
-        if (geom::Status s = write_voxelize_output(out_, ext, *sm, false, npy_packed_, run); !s) return fail(s);
+        if (geom::Status s = write_voxelize_output(out_.path, ext, *sm, false, npy_packed_, run, exr_compression(out_));
+            !s)
+          return fail(s);
       }
-      run.add_output(out_, ext);
+      run.add_output(out_.path, ext);
     }
     warn_if_solid_of_open_mesh(*mesh, opt.mode, run);
     auto& r = run.report();
@@ -106,7 +106,7 @@ class GpuVoxelizeCommand : public Command {
 
  private:
   VoxelizeArgs args_;
-  std::string out_, out_format_;
+  GridOutput out_;
   bool npy_packed_ = false;
 };
 

@@ -15,6 +15,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <string_view>
 
@@ -30,6 +31,14 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
   const char* v = std::getenv("VISCELL_EXACT_SETUP");
   return v && std::string_view(v) == "scalar";
 }
+
+#if defined(__x86_64__) || defined(__i386__)
+/// Whether the AVX2 paths run: the CPU has AVX2 and VISCELL_EXACT_SETUP is not "scalar".
+bool use_avx2() {
+  static const bool on = __builtin_cpu_supports("avx2") && !scalar_exact_setup();
+  return on;
+}
+#endif
 
 /// What exact_slab needs of the source patch alone, computed once per row instead of per fragment.
 struct SlabConstants {
@@ -194,6 +203,26 @@ __attribute__((target("avx2"))) void slab_setup4(const Context& c, const SlabCon
   }
 }
 
+// Four samples of a straddling cell (su, sv: their undisplaced (u, v)): per lane the scalar loop's
+// edge values and comparisons, in bits 0–3 "inside all three edges by more than E", in bits 4–7
+// "outside one by more than E".
+__attribute__((target("avx2"))) unsigned straddle4(const double* su, const double* sv, const std::array<double, 2>& off,
+                                                   const SlabSetup& s) {
+  v4d u, v;
+  std::memcpy(&u, su, sizeof u);
+  std::memcpy(&v, sv, sizeof v);
+  u += off[0], v += off[1];
+  using v4l = int64_t __attribute__((vector_size(32)));
+  v4l in = {-1, -1, -1, -1}, out = {0, 0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    const v4d g = s.a[k] * u + s.b[k] * v + s.g0[k];
+    in &= g > s.E[k];
+    out |= g < -s.E[k];
+  }
+  unsigned m = 0;
+  for (int l = 0; l < 4; ++l) m |= (in[l] ? 1u : 0u) << l | (out[l] ? 1u : 0u) << (4 + l);
+  return m;
+}
 #endif  // x86
 
 /// A slab fragment's samples from its setup (σ ≠ 0).
@@ -248,7 +277,23 @@ void slab_cells(const Context& c, const SlabConstants& K, const SlabSetup& s, co
       const double* su = c.cell_u.data() + cell.sfirst;
       const double* sv = c.cell_v.data() + cell.sfirst;
       const uint32_t* si = c.cell_index.data() + cell.sfirst;
-      for (uint32_t q = 0; q < cell.scount; ++q) {
+      uint32_t q = 0;
+#ifdef VISCELL_EXACT_AVX2
+      if (use_avx2())
+        for (; q + 4 <= cell.scount; q += 4) {
+          const unsigned m = straddle4(su + q, sv + q, off, s);
+          for (uint32_t l = 0; l < 4; ++l) {
+            const uint32_t i = si[q + l];
+            out[i >> 6] |= uint64_t(m >> l & 1) << (i & 63);
+            if ((m >> l | m >> (4 + l)) & 1) continue;
+            const Vec3d S = c.decorrelate ? P.at(su[q + l] + off[0], sv[q + l] + off[1]) : c.S[i];
+            bool hit = true;
+            for (int k = 0; k < 3 && hit; ++k) hit = sigma * s.e[k].sign(S, s.eb[k], st.exact_fallbacks) >= 0;
+            out[i >> 6] |= uint64_t(hit) << (i & 63);
+          }
+        }
+#endif
+      for (; q < cell.scount; ++q) {
         const double u = su[q] + off[0], v = sv[q] + off[1];
         const double g0v = g(0, u, v), g1v = g(1, u, v), g2v = g(2, u, v);
         const bool in = (g0v > E[0]) & (g1v > E[1]) & (g2v > E[2]);
@@ -320,7 +365,7 @@ void exact_row(const Context& c, const Job& j, int y, int xa, int xb, HiddenMap&
   SlabSetup setups[4];
   int n = 0;
 #ifdef VISCELL_EXACT_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2") && !scalar_exact_setup();
+  const bool avx2 = use_avx2();
 #else
   constexpr bool avx2 = false;
 #endif

@@ -20,7 +20,7 @@ PACKAGES=(
   libpng-dev libtinygltf-dev libssl-dev zlib1g-dev libmeshoptimizer-dev libfast-float-dev gltfpack
   libopenvdb-dev libopenvdb-tools
   libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
-  python3 python3-numpy python3-matplotlib python3-yaml snakemake parallel chromium
+  python3 python3-numpy python3-matplotlib python3-scipy python3-yaml snakemake parallel chromium
 )
 
 missing=()

@@ -233,6 +233,8 @@ geom::Status check_voxelize_output(const std::string& path, const std::string& e
 geom::Status write_voxelize_output(const std::string& path, const std::string& ext, const vis::Slicemap& s,
                                    bool skip_32nd_bit, bool npy_packed, Run& run, vis::ExrCompression exr_compression) {
   const vis::GridSpec& g = s.grid();
+  if (ext != "exr" && exr_compression != vis::ExrCompression::kZip)
+    run.warn("exr_compression_unused", "--exr-compression applies to .exr outputs; this one is ." + ext);
   if (ext == "npy") return vis::write_slicemap_npy(path, s, npy_packed);
   if (ext == "vdb") return vis::write_slicemap_vdb(path, s);
   if (ext == "binvox") {

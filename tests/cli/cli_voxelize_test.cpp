@@ -414,6 +414,10 @@ TEST(CliVoxelize, EveryExrCompressionHoldsTheSameCells) {
   EXPECT_LT(sizes[0], sizes[2]) << "zip should be smaller than no compression";
   EXPECT_LT(sizes[1], sizes[2]) << "rle should be smaller than no compression";
   EXPECT_NE(sizes[0], sizes[1]);
+  auto unused = run_command({testing_paths::viscell(), "voxelize", mesh, "--res", "16", "--exr-compression", "rle",
+                             "--out", process_dir().file("cells_rle.npy"), "--json"});
+  ASSERT_EQ(unused.exit_code, 0) << unused.describe();
+  EXPECT_EQ(json::parse(unused.out)["warnings"][0]["code"], "exr_compression_unused") << unused.out;
   auto bad = run_command(
       {testing_paths::viscell(), "voxelize", mesh, "--exr-compression", "lzma", "--out", process_dir().file("x.exr")});
   EXPECT_EQ(bad.exit_code, 1) << bad.describe();

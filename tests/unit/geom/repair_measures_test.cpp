@@ -128,6 +128,12 @@ TEST(RepairMeasures, HausdorffSkipsTheSharedTriangles) {
   ASSERT_TRUE(masked && full);
   EXPECT_NEAR(*masked, h, 1e-15);
   EXPECT_NEAR(*full, h, 1e-15);
+  // The mask is what decides: marking the lifted triangle as shared (it is not) skips it, and the
+  // distance drops to that of the triangle both have.
+  const std::vector<char> wrong{0, 1};
+  auto skipped = geom::detail::hausdorff_one_sided(a, b, 1000, &wrong);
+  ASSERT_TRUE(skipped);
+  EXPECT_EQ(*skipped, 0.0);
   // Every triangle of a shared: nothing is queried, the distance is 0.
   geom::detail::Soup only_t0{a.points, {{0, 1, 2}}};
   const std::vector<char> all{1};
@@ -209,8 +215,11 @@ TEST(RepairMeasures, SelfIntersectionRemovalNotAttemptedOnManyPairs) {
   o.fallback = geom::RepairFallback::kOff;
   r = geom::repair_watertight(cubes, o);
   ASSERT_TRUE(r) << r.status().to_string();
+  step = nullptr;
   for (const auto& s : r->steps)
-    if (s.name == "remove_self_intersections") EXPECT_TRUE(s.applied) << s.detail;
+    if (s.name == "remove_self_intersections") step = &s;
+  ASSERT_NE(step, nullptr);
+  EXPECT_TRUE(step->applied) << step->detail;
 }
 
 }  // namespace

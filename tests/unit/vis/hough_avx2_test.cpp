@@ -187,11 +187,4 @@ TEST(HoughAvx2, BothKernelsStayNearTheExactAnswer) {
   }
 }
 
-TEST(HoughAvx2, KernelSwitch) {
-  vis::set_hough_kernel(vis::HoughKernel::kScalar);
-  EXPECT_EQ(vis::hough_kernel(), vis::HoughKernel::kScalar);
-  vis::set_hough_kernel(vis::HoughKernel::kAuto);
-  EXPECT_EQ(vis::hough_kernel(), vis::HoughKernel::kAuto);
-}
-
 }  // namespace

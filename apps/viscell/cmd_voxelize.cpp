@@ -174,7 +174,8 @@ void add_grid_output_options(CLI::App& app, GridOutput& out, const std::string& 
       ->check(CLI::IsMember({"npy", "binvox", "exr", "vdb"}));
   app.add_option("--exr-compression", out.exr_compression,
                  ".exr: lossless compression of the channels, the same cells whichever: zip (smallest), rle "
-                 "(about 2x faster to write, a few times larger), none (fastest, 1 bit per cell), piz, zips")
+                 "(about 1.5x faster to write, about 3x larger), none (fastest, 1 bit per cell), piz, zips "
+                 "(docs/BENCHMARKS.md, File I/O)")
       ->check(CLI::IsMember(geom::enum_names(vis::kExrCompressionNames)))
       ->capture_default_str();
 }

@@ -13,7 +13,7 @@
 
 namespace cli {
 
-std::string sha256_hex(const std::string& bytes) {
+std::string sha256_hex(std::string_view bytes) {
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int len = 0;
   EVP_Digest(bytes.data(), bytes.size(), md, &len, EVP_sha256(), nullptr);
@@ -111,9 +111,9 @@ Run::Run(std::string command, const CommonOptions& common) : command_(std::move(
   memory_limit_ = lim ? *lim : 0;
 }
 
-void Run::add_input(const std::string& path, const std::string& bytes) { add_input(path, bytes, sha256_hex(bytes)); }
+void Run::add_input(const std::string& path, std::string_view bytes) { add_input(path, bytes, sha256_hex(bytes)); }
 
-void Run::add_input(const std::string& path, const std::string& bytes, const std::string& sha256) {
+void Run::add_input(const std::string& path, std::string_view bytes, const std::string& sha256) {
   report_["inputs"].push_back({{"path", path}, {"bytes", bytes.size()}, {"sha256", sha256}});
 }
 
@@ -132,7 +132,7 @@ void Run::add_output(const std::string& path, const std::string& kind) {
     // 130-260 MB/s on our machines, so a large output is left to the user to hash.
     if (size <= kMaxHashedOutputBytes) {
       const auto t0 = std::chrono::steady_clock::now();
-      if (auto bytes = geom::read_file(path)) o["sha256"] = sha256_hex(*bytes);
+      if (auto bytes = geom::map_file(path)) o["sha256"] = sha256_hex(bytes->view());
       add_timing("hash", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     } else {
       o["sha256"] = nullptr;

@@ -54,9 +54,9 @@ class Run {
   nlohmann::json& report() { return report_; }  ///< the command's own results go here
 
   /// Records an input in the report (path, bytes, sha256).
-  void add_input(const std::string& path, const std::string& bytes);
+  void add_input(const std::string& path, std::string_view bytes);
   /// The same with its sha256 already computed (read_input_mesh hashes while it parses).
-  void add_input(const std::string& path, const std::string& bytes, const std::string& sha256);
+  void add_input(const std::string& path, std::string_view bytes, const std::string& sha256);
   /// Records an output file in the report (path, kind, bytes, sha256 of the written file).
   /// Lists an output with its size and, up to kMaxHashedOutputBytes, its sha256 (stage "hash").
   void add_output(const std::string& path, const std::string& kind);
@@ -134,7 +134,7 @@ geom::Status for_flag(const std::string& flag, const geom::Status& s);
 geom::Result<uint64_t> parse_memory_size(const std::string& text);
 
 /// Hex SHA-256 of a byte string (OpenSSL), for the report's inputs and outputs.
-std::string sha256_hex(const std::string& bytes);
+std::string sha256_hex(std::string_view bytes);
 
 /// Resolves `path` and `other` to the same file (both must exist).
 bool same_file(const std::string& a, const std::string& b);

@@ -42,17 +42,18 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
     }
     if (!ec) VISCELL_RETURN_IF_ERROR(run.check_memory(3 * size, "reading '" + path + "'"));
   }
-  auto bytes = geom::read_file(path, ro.max_file_bytes);
+  // Mapped, not copied: a copy into fresh memory costs about as much as the parse (page faults).
+  auto bytes = geom::map_file(path, ro.max_file_bytes);
   if (!bytes) return bytes.status();
-  // SHA-256 runs at 130-260 MB/s: hashed on another thread while the file is parsed.
-  // (a future: joined even if parsing throws)
-  auto hasher = std::async(std::launch::async, [&] { return sha256_hex(*bytes); });
+  const std::string_view view = bytes->view();
+  // Hashed on another thread while the file is parsed (a future: joined even if parsing throws).
+  auto hasher = std::async(std::launch::async, [view] { return sha256_hex(view); });
   std::vector<geom::Warning> warnings;
   ro.warnings = &warnings;
   geom::Stopwatch parse_clock;
-  auto mesh = geom::parse_mesh(*bytes, path == "-" ? "<stdin>" : path, ro);
+  auto mesh = geom::parse_mesh(view, path == "-" ? "<stdin>" : path, ro);
   run.add_timing("parse", parse_clock.ms());  // within "read", which also waits for the hash
-  run.add_input(path, *bytes, hasher.get());
+  run.add_input(path, view, hasher.get());
   for (const geom::Warning& w : warnings) run.warn(w);
   return mesh;
 }

@@ -2,6 +2,8 @@
 #include "geom/file_util.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -99,6 +101,73 @@ Result<std::string> read_file(const std::string& path, uint64_t max_bytes) {
   if (size > 0 && !in.read(data.data(), size)) return Status(Error::kIo, "read failed", FileLoc{path});
   if (has_gz_suffix(path)) return gunzip(data, path, max_bytes);
   return data;
+}
+
+FileBytes::FileBytes(std::string owned) : owned_(std::move(owned)) {
+  data_ = owned_.data();
+  size_ = owned_.size();
+}
+
+FileBytes::FileBytes(FileBytes&& o) noexcept { *this = std::move(o); }
+
+FileBytes& FileBytes::operator=(FileBytes&& o) noexcept {
+  if (this == &o) return *this;
+  release();
+  mapped_ = o.mapped_;
+  size_ = o.size_;
+  if (mapped_) {
+    data_ = o.data_;
+  } else {
+    owned_ = std::move(o.owned_);
+    data_ = owned_.data();
+  }
+  o.mapped_ = false;
+  o.owned_.clear();
+  o.data_ = "";
+  o.size_ = 0;
+  return *this;
+}
+
+FileBytes::~FileBytes() { release(); }
+
+void FileBytes::release() {
+  if (mapped_) ::munmap(const_cast<char*>(data_), size_);
+  mapped_ = false;
+  owned_.clear();
+  data_ = "";
+  size_ = 0;
+}
+
+Result<FileBytes> map_file(const std::string& path, uint64_t max_bytes) {
+  auto by_reading = [&]() -> Result<FileBytes> {
+    Result<std::string> bytes = read_file(path, max_bytes);
+    if (!bytes) return bytes.status();
+    return FileBytes(std::move(*bytes));
+  };
+  if (path == "-" || has_gz_suffix(path)) return by_reading();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return by_reading();  // read_file names the error
+  struct stat st {};
+  // Only non-empty regular files are mapped (pipes, devices and /proc files report no size).
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size <= 0) {
+    ::close(fd);
+    return by_reading();
+  }
+  if (uint64_t(st.st_size) > max_bytes) {
+    ::close(fd);
+    return Status(Error::kResourceLimit,
+                  "file of " + std::to_string(st.st_size) + " bytes exceeds the limit of " + std::to_string(max_bytes),
+                  FileLoc{path});
+  }
+  // MAP_POPULATE maps the cached pages now, instead of one page fault per 4 KiB while parsing.
+  void* m = ::mmap(nullptr, size_t(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+  ::close(fd);
+  if (m == MAP_FAILED) return by_reading();
+  FileBytes f;
+  f.data_ = static_cast<const char*>(m);
+  f.size_ = size_t(st.st_size);
+  f.mapped_ = true;
+  return f;
 }
 
 namespace {

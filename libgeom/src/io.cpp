@@ -63,7 +63,7 @@ Status check_float32_positions(const Mesh& m, const char* why) {
 }
 }  // namespace detail
 
-Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const ReadOptions& o) {
+Result<Mesh> parse_mesh(std::string_view bytes, const std::string& path, const ReadOptions& o) {
   MeshFormat f = o.format == MeshFormat::kAuto ? format_from_path(path) : o.format;
   Result<Mesh> r =
       Status(Error::kUnsupported,
@@ -89,9 +89,9 @@ Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const
 Result<Mesh> read_mesh(const std::string& path, const ReadOptions& o) {
   if (path == "-" && o.format == MeshFormat::kAuto)
     return Status(Error::kInvalidArgument, "reading standard input needs a mesh format (it has no extension)");
-  Result<std::string> bytes = read_file(path, o.max_file_bytes);
+  Result<FileBytes> bytes = map_file(path, o.max_file_bytes);
   if (!bytes) return bytes.status();
-  return parse_mesh(*bytes, path == "-" ? std::string("<stdin>") : path, o);
+  return parse_mesh(bytes->view(), path == "-" ? std::string("<stdin>") : path, o);
 }
 
 Status write_mesh(const std::string& path, const Mesh& mesh, const WriteOptions& o) {

@@ -118,7 +118,7 @@ Result<std::unique_ptr<draco::Mesh>> decode_draco_mesh(const char* data, size_t 
 
 }  // namespace
 
-Result<Mesh> parse_drc(const std::string& bytes, const std::string& path) {
+Result<Mesh> parse_drc(std::string_view bytes, const std::string& path) {
   const FileLoc loc{path};
   try {
     Result<std::unique_ptr<draco::Mesh>> decoded = decode_draco_mesh(bytes.data(), bytes.size(), "Draco", loc);

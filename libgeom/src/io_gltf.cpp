@@ -783,7 +783,7 @@ bool drop_draco_indices_glb(std::string* glb) {
 
 }  // namespace
 
-Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary) {
+Result<Mesh> parse_gltf(std::string_view bytes, const std::string& path, bool binary) {
   const FileLoc loc{path};
   try {
     if (bytes.size() > std::numeric_limits<unsigned int>::max())
@@ -799,21 +799,21 @@ Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool 
     tinygltf::Model model;
     std::string err, warn;
     std::string rewritten;
-    const std::string* input = &bytes;
+    std::string_view input = bytes;
     if (bytes.find("EXT_meshopt_compression") != std::string::npos) {
       bool changed = false;
       VISCELL_RETURN_IF_ERROR(decode_meshopt_gltf(bytes, binary, base_dir, loc, &rewritten, &changed));
-      if (changed) input = &rewritten, binary = true;
+      if (changed) input = rewritten, binary = true;
     }
-    if (input->find("KHR_draco_mesh_compression") != std::string::npos) {
-      if (input != &rewritten) rewritten = bytes;
-      if (binary ? drop_draco_indices_glb(&rewritten) : drop_draco_indices(&rewritten)) input = &rewritten;
+    if (input.find("KHR_draco_mesh_compression") != std::string::npos) {
+      if (input.data() != rewritten.data()) rewritten = input;
+      if (binary ? drop_draco_indices_glb(&rewritten) : drop_draco_indices(&rewritten)) input = rewritten;
     }
     const bool ok =
-        binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(input->data()),
-                                             static_cast<unsigned int>(input->size()), base_dir)
-               : loader.LoadASCIIFromString(&model, &err, &warn, input->data(),
-                                            static_cast<unsigned int>(input->size()), base_dir);
+        binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(input.data()),
+                                             static_cast<unsigned int>(input.size()), base_dir)
+               : loader.LoadASCIIFromString(&model, &err, &warn, input.data(), static_cast<unsigned int>(input.size()),
+                                            base_dir);
     if (!ok) {
       std::string why = join_lines(err.empty() ? warn : err);
       return bad_input(std::string(binary ? "GLB" : "glTF") + ": " + (why.empty() ? "cannot be parsed" : why), loc);

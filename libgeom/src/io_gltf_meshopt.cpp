@@ -22,7 +22,7 @@ namespace {
 
 using json = nlohmann::json;
 
-uint32_t get_u32(const std::string& s, size_t at) {
+uint32_t get_u32(std::string_view s, size_t at) {
   uint32_t v = 0;
   for (int i = 0; i < 4; ++i) v |= uint32_t(uint8_t(s[at + size_t(i)])) << (8 * i);
   return v;
@@ -37,7 +37,7 @@ struct Asset {
   std::string bin;  // the GLB's BIN chunk (empty for .gltf)
 };
 
-Result<Asset> split_asset(const std::string& bytes, bool binary, const FileLoc& loc) {
+Result<Asset> split_asset(std::string_view bytes, bool binary, const FileLoc& loc) {
   Asset a;
   std::string text;
   if (binary) {
@@ -181,7 +181,7 @@ void drop_extension_name(json& doc, const char* key, const char* name) {
 
 }  // namespace
 
-Status decode_meshopt_gltf(const std::string& bytes, bool binary, const std::string& base_dir, const FileLoc& loc,
+Status decode_meshopt_gltf(std::string_view bytes, bool binary, const std::string& base_dir, const FileLoc& loc,
                            std::string* glb, bool* changed) {
   *changed = false;
   Result<Asset> asset = split_asset(bytes, binary, loc);

@@ -174,7 +174,7 @@ Mesh finish_obj(ObjParts&& p, const std::string& path, std::vector<Warning>& war
 
 // The line-by-line reader: the reference, and the one that says what is
 // wrong where (the fast path hands it every file it gives up on).
-Result<ObjParts> parse_obj_lines(const std::string& bytes, const std::string& path) {
+Result<ObjParts> parse_obj_lines(std::string_view bytes, const std::string& path) {
   if (int64_t bad = first_invalid_utf8(bytes); bad >= 0)
     return bad_input("not a text file: invalid UTF-8 or NUL byte", FileLoc{path, 0, bad});
   ObjParts parts;
@@ -293,11 +293,11 @@ Result<ObjParts> parse_obj_lines(const std::string& bytes, const std::string& pa
 
 }  // namespace
 
-Result<ObjParts> parse_obj_parts_by_lines(const std::string& bytes, const std::string& path) {
+Result<ObjParts> parse_obj_parts_by_lines(std::string_view bytes, const std::string& path) {
   return parse_obj_lines(bytes, path);
 }
 
-Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
+Result<Mesh> parse_obj(std::string_view bytes, const std::string& path, std::vector<Warning>& warnings) {
   if (std::optional<ObjParts> fast = parse_obj_fast(bytes)) return finish_obj(std::move(*fast), path, warnings);
   auto parts = parse_obj_lines(bytes, path);
   if (!parts) return parts.status();

@@ -254,7 +254,7 @@ inline bool resolve(int64_t& k, int64_t before, int64_t total) {
 
 }  // namespace
 
-std::optional<ObjParts> parse_obj_fast(const std::string& bytes, size_t chunk_bytes) {
+std::optional<ObjParts> parse_obj_fast(std::string_view bytes, size_t chunk_bytes) {
   // Chunks of about chunk_bytes (at least one, at most 4096), each ending after a line break.
   const auto cut = split_at_line_breaks(bytes.data(), bytes.size(), chunk_bytes);
   const size_t count = cut.size();

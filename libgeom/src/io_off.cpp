@@ -56,7 +56,7 @@ bool parse_keyword(std::string_view k, Keyword& kw) {
 
 }  // namespace
 
-Result<Mesh> parse_off(const std::string& bytes, const std::string& path, size_t chunk_bytes, bool* read_in_parallel) {
+Result<Mesh> parse_off(std::string_view bytes, const std::string& path, size_t chunk_bytes, bool* read_in_parallel) {
   if (read_in_parallel) *read_in_parallel = false;
   VISCELL_RETURN_IF_ERROR(check_utf8_text(bytes, 0, path, ""));
   const size_t bom = bytes.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;

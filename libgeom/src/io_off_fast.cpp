@@ -64,7 +64,7 @@ bool next_index(const char*& p, const char* e, int64_t limit, int64_t& v) {
 
 }  // namespace
 
-bool parse_off_body_fast(const std::string& bytes, size_t body, int64_t nv, int64_t nf, Mesh& m, size_t chunk_bytes) {
+bool parse_off_body_fast(std::string_view bytes, size_t body, int64_t nv, int64_t nf, Mesh& m, size_t chunk_bytes) {
   const char* data = bytes.data() + body;
   const size_t n = bytes.size() - body;
   if (std::memchr(data, '#', n)) return false;  // comments: the line reader

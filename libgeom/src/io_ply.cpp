@@ -24,7 +24,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "internal/formats.h"
@@ -112,7 +114,7 @@ enum class Encoding { kNone, kAscii, kLittle, kBig };
 class BinarySource {
  public:
   static constexpr bool kBinary = true;
-  BinarySource(const std::string& s, size_t pos, bool swap, const std::string& path)
+  BinarySource(std::string_view s, size_t pos, bool swap, const std::string& path)
       : s_(s), pos_(pos), swap_(swap), path_(path) {}
 
   Status begin_record(const Element&, int64_t) {
@@ -197,7 +199,7 @@ class BinarySource {
                      FileLoc{path_, 0, static_cast<int64_t>(pos_)});
   }
 
-  const std::string& s_;
+  std::string_view s_;
   size_t pos_;
   size_t record_ = 0;
   bool swap_;
@@ -304,6 +306,127 @@ inline void store_vertex_value(const Property& p, size_t i, double v, Body& body
   }
 }
 
+// The value at p of C++ type T in the file's byte order (fixed-size loads the compiler inlines).
+template <class T>
+inline T load_as(const unsigned char* p, bool swap) {
+  using U = std::conditional_t<
+      sizeof(T) == 1, uint8_t,
+      std::conditional_t<sizeof(T) == 2, uint16_t, std::conditional_t<sizeof(T) == 4, uint32_t, uint64_t>>>;
+  U u;
+  std::memcpy(&u, p, sizeof u);
+  if (swap) {
+    if constexpr (sizeof(U) == 2) u = __builtin_bswap16(u);
+    if constexpr (sizeof(U) == 4) u = __builtin_bswap32(u);
+    if constexpr (sizeof(U) == 8) u = __builtin_bswap64(u);
+  }
+  return std::bit_cast<T>(u);
+}
+
+// Calls f(T{}) with the C++ type of PLY type t; false (f not called) for kInvalid.
+template <class F>
+bool with_cpp_type(PlyType t, F&& f) {
+  switch (t) {
+    case PlyType::kInt8: f(int8_t{}); return true;
+    case PlyType::kUint8: f(uint8_t{}); return true;
+    case PlyType::kInt16: f(int16_t{}); return true;
+    case PlyType::kUint16: f(uint16_t{}); return true;
+    case PlyType::kInt32: f(int32_t{}); return true;
+    case PlyType::kUint32: f(uint32_t{}); return true;
+    case PlyType::kFloat32: f(float{}); return true;
+    case PlyType::kFloat64: f(double{}); return true;
+    case PlyType::kInvalid: return false;
+  }
+  return false;
+}
+
+// Where a vertex property's values go: every `stride`-th double of d, or float of f divided by
+// `scale` (colours), as store_vertex_value stores them one at a time.
+struct VertexColumn {
+  size_t off = 0;
+  PlyType type = PlyType::kInvalid;
+  double* d = nullptr;
+  float* f = nullptr;
+  size_t stride = 0;
+  double scale = 1;
+};
+
+VertexColumn vertex_column(const Property& p, size_t off, Body& body, bool has_normals, bool has_uvs, bool has_colors,
+                           bool has_alpha) {
+  VertexColumn c;
+  c.off = off;
+  c.type = p.type;
+  auto pos = [&](std::vector<Vec3d>& v, int k) { c.d = v.data()->data() + k, c.stride = 3; };
+  auto col = [&](int k) {
+    c.f = body.colors.data()->data() + k, c.stride = 4;
+    c.scale = color_scale(p.type);
+  };
+  switch (p.role) {
+    case Role::kX: pos(body.positions, 0); break;
+    case Role::kY: pos(body.positions, 1); break;
+    case Role::kZ: pos(body.positions, 2); break;
+    case Role::kNx:
+      if (has_normals) pos(body.normals, 0);
+      break;
+    case Role::kNy:
+      if (has_normals) pos(body.normals, 1);
+      break;
+    case Role::kNz:
+      if (has_normals) pos(body.normals, 2);
+      break;
+    case Role::kU:
+      if (has_uvs) c.d = body.uvs.data()->data(), c.stride = 2;
+      break;
+    case Role::kV:
+      if (has_uvs) c.d = body.uvs.data()->data() + 1, c.stride = 2;
+      break;
+    case Role::kR:
+      if (has_colors) col(0);
+      break;
+    case Role::kG:
+      if (has_colors) col(1);
+      break;
+    case Role::kB:
+      if (has_colors) col(2);
+      break;
+    case Role::kA:
+      if (has_colors && has_alpha) col(3);
+      break;
+    default: break;
+  }
+  return c;
+}
+
+// Faces of one integer-typed index list among scalars (pre / post bytes before and after it), all
+// valid: appends them and returns the bytes read; nullopt at the first record that is not plainly
+// valid (truncated, a count below 3, an index out of range), which the general loop then reports.
+template <class C, class I>
+std::optional<size_t> read_faces_typed(const unsigned char* p0, size_t left, int64_t count, size_t pre, size_t post,
+                                       bool swap, uint64_t nv, Body& body) {
+  const unsigned char* at = p0;
+  const unsigned char* end = p0 + left;
+  for (int64_t r = 0; r < count; ++r) {
+    if (size_t(end - at) < pre + sizeof(C)) return std::nullopt;
+    at += pre;
+    const C c = load_as<C>(at, swap);
+    at += sizeof(C);
+    if constexpr (std::is_signed_v<C>)
+      if (c < 0) return std::nullopt;
+    const uint64_t n = uint64_t(c);
+    if (n < 3 || n > size_t(end - at) / sizeof(I)) return std::nullopt;
+    for (uint64_t k = 0; k < n; ++k, at += sizeof(I)) {
+      const I v = load_as<I>(at, swap);
+      if constexpr (std::is_signed_v<I>)
+        if (v < 0) return std::nullopt;
+      if (uint64_t(v) >= nv) return std::nullopt;
+      body.corners.push_back(uint32_t(v));
+    }
+    body.start.push_back(body.corners.size());
+    if (size_t(end - at) < post) return std::nullopt;
+    at += post;
+  }
+  return size_t(at - p0);
+}
+
 // Binary elements of a fixed layout without a Status per value: vertices of scalars, and faces of
 // one vertex index list among scalars. Returns false (nothing consumed) for any other layout or a
 // truncated element, which the general path then reads and reports.
@@ -320,21 +443,33 @@ bool read_binary_fast(BinarySource& src, const Element& e, Body& body, bool has_
       size += type_size(p.type);
     }
     if (size == 0 || uint64_t(e.count) > src.left() / size) return false;
+    if (uint64_t(e.count) != nv) return false;  // a second vertex element: the general path
     const unsigned char* base = src.here();
     const size_t start = src.offset();
-    for (int64_t r = 0; r < e.count; ++r) {
-      const unsigned char* rec = base + size_t(r) * size;
-      for (const auto& [off, p] : used)
-        store_vertex_value(*p, size_t(r), BinarySource::value(p->type, rec + off, swap), body, has_normals, has_uvs,
-                           has_colors, has_alpha);
-      const Vec3d& q = body.positions[size_t(r)];
+    const size_t n = size_t(e.count);
+    // Column by column, property order (a repeated role keeps the last, as one record at a time would).
+    for (const auto& [off, p] : used) {
+      const VertexColumn c = vertex_column(*p, off, body, has_normals, has_uvs, has_colors, has_alpha);
+      if (!c.d && !c.f) continue;
+      with_cpp_type(c.type, [&](auto tag) {
+        using T = decltype(tag);
+        const unsigned char* q = base + c.off;
+        if (c.d)
+          for (size_t r = 0; r < n; ++r, q += size) c.d[r * c.stride] = static_cast<double>(load_as<T>(q, swap));
+        else
+          for (size_t r = 0; r < n; ++r, q += size)
+            c.f[r * c.stride] = static_cast<float>(static_cast<double>(load_as<T>(q, swap)) / c.scale);
+      });
+    }
+    for (size_t r = 0; r < n; ++r) {
+      const Vec3d& q = body.positions[r];
       if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
-        *status = bad_input("vertex " + std::to_string(r) + " has a non-finite coordinate",
-                            src.loc_at(start + size_t(r) * size));
+        *status =
+            bad_input("vertex " + std::to_string(r) + " has a non-finite coordinate", src.loc_at(start + r * size));
         return true;
       }
     }
-    src.advance(size_t(e.count) * size);
+    src.advance(n * size);
     return true;
   }
   if (e.kind != ElementKind::kFace) return false;
@@ -345,6 +480,29 @@ bool read_binary_fast(BinarySource& src, const Element& e, Body& body, bool has_
       list = &p;
     }
   if (!list) return false;
+  if (!is_float_type(list->count_type) && !is_float_type(list->type)) {
+    size_t pre = 0, post = 0;
+    bool before = true;
+    for (const Property& p : e.props)
+      if (p.is_list) before = false;
+      else (before ? pre : post) += type_size(p.type);
+    const size_t corners0 = body.corners.size(), start0 = body.start.size();
+    std::optional<size_t> used;
+    with_cpp_type(list->count_type, [&](auto ct) {
+      with_cpp_type(list->type, [&](auto it) {
+        if constexpr (std::is_integral_v<decltype(ct)> && std::is_integral_v<decltype(it)>)
+          used =
+              read_faces_typed<decltype(ct), decltype(it)>(src.here(), src.left(), e.count, pre, post, swap, nv, body);
+      });
+    });
+    if (used) {
+      if (e.count > 0) body.tex_ok = false;  // faces without texcoords clear it, as in the general path
+      src.advance(*used);
+      return true;
+    }
+    body.corners.resize(corners0);  // the record-by-record loop below names what is wrong
+    body.start.resize(start0);
+  }
   const unsigned char* p0 = src.here();
   const unsigned char* end = p0 + src.left();
   const unsigned char* at = p0;
@@ -581,7 +739,7 @@ struct AsciiChunk {
 // one index list and scalars, other elements of scalars; false (nothing
 // kept) for anything else, or for any value, count or index AsciiSource
 // would read differently or refuse, which then reads the body itself.
-bool read_ascii_fast(const std::string& bytes, size_t body_start, size_t chunk_bytes,
+bool read_ascii_fast(std::string_view bytes, size_t body_start, size_t chunk_bytes,
                      const std::vector<Element>& elements, Body& body, bool has_normals, bool has_uvs, bool has_colors,
                      bool has_alpha) {
   std::vector<int64_t> first{0};  // records of element k: [first[k], first[k + 1])
@@ -699,14 +857,14 @@ uint8_t to_u8(float c) {
 
 }  // namespace
 
-Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings,
+Result<Mesh> parse_ply(std::string_view bytes, const std::string& path, std::vector<Warning>& warnings,
                        size_t ascii_chunk_bytes, bool* read_in_parallel) {
   // CAD exporters write headers whose lines end in CR alone (Mac line ends), binary data after them:
   // read such a header (and an ASCII body) as if its line ends were LF.
   if (bytes.size() > 4 && bytes.compare(0, 4, "ply\r") == 0 && bytes[4] != '\n') {
     const size_t end = bytes.find("end_header\r");
     if (end != std::string::npos) {
-      std::string fixed = bytes;
+      std::string fixed(bytes);
       const bool ascii = fixed.find("format ascii", 0) < end;
       std::replace(fixed.begin(), ascii ? fixed.end() : fixed.begin() + std::ptrdiff_t(end + 11), '\r', '\n');
       warnings.push_back(

@@ -97,7 +97,7 @@ bool iequals(std::string_view a, std::string_view b) {
   return true;
 }
 
-bool starts_with_solid(const std::string& s) {
+bool starts_with_solid(std::string_view s) {
   size_t i = 0;
   while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r' || s[i] == '\n')) ++i;
   return s.size() - i >= 5 && iequals(std::string_view(s).substr(i, 5), "solid") &&
@@ -114,7 +114,7 @@ std::optional<Vec4f> facet_color(uint16_t a, bool materialise) {
   return materialise ? Vec4f{lo, mid, hi, 1.f} : Vec4f{hi, mid, lo, 1.f};
 }
 
-Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uint32_t count,
+Result<Mesh> parse_binary(std::string_view bytes, const std::string& path, uint32_t count,
                           std::vector<Warning>& warnings) {
   Mesh m;
   const bool materialise = std::string_view(bytes).substr(0, 80).find("COLOR=") != std::string_view::npos;
@@ -166,7 +166,7 @@ Result<Mesh> parse_binary(const std::string& bytes, const std::string& path, uin
   return m;
 }
 
-Result<Mesh> parse_ascii(const std::string& bytes, const std::string& path) {
+Result<Mesh> parse_ascii(std::string_view bytes, const std::string& path) {
   VISCELL_RETURN_IF_ERROR(check_utf8_text(bytes, 0, path, " in an ascii STL file"));
   TextScanner sc(bytes, path);
   std::string_view tok;
@@ -253,7 +253,7 @@ Vec3d facet_normal(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
 
 }  // namespace
 
-Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings) {
+Result<Mesh> parse_stl(std::string_view bytes, const std::string& path, std::vector<Warning>& warnings) {
   const uint64_t size = bytes.size();
   if (size >= 84) {
     const uint32_t count = load_u32_le(bytes.data() + 80);

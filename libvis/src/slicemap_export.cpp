@@ -7,6 +7,7 @@
 #include <bit>
 #include <cstring>
 #include <future>
+#include <optional>
 #include <vector>
 
 #include "geom/file_util.h"
@@ -84,12 +85,31 @@ Status write_slicemap_npy(const std::string& path, const Slicemap& s, bool packe
   geom::Result<geom::AtomicWriter> w = geom::AtomicWriter::open(path);
   if (!w) return w.status();
   VISCELL_RETURN_IF_ERROR(w->write(encode_npy_header("|u1", shape)));
-  detail::RowSlab slab(s, {0, 1, 2});
+  // With z as the column axis (u = x, v = y) a row is a column's words, read in place (one copy
+  // fewer); otherwise the slab transposes 64 slow indices at a time.
+  const bool rows_are_columns = s.grid().axis == 2;
+  std::optional<detail::RowSlab> slab;
+  if (!rows_are_columns) slab.emplace(s, std::array<int, 3>{0, 1, 2});
+  const int words = (nz + 63) / 64;
+  const uint64_t last_mask = (nz % 64) ? (uint64_t(1) << (nz % 64)) - 1 : ~uint64_t(0);
+  // Row (x, y) into dst: the column's bits past nz are not part of the grid (masked, as the slab does).
+  auto put_column = [&](int x, int y, uint8_t* dst) {
+    const uint64_t* col = s.column(x, y);
+    const uint64_t last = col[words - 1] & last_mask;
+    const size_t full = size_t(words - 1);
+    if (packed) {
+      std::memcpy(dst, col, full * 8);
+      std::memcpy(dst + full * 8, &last, row_bytes - full * 8);
+    } else {
+      spread_row(col, int(64 * full), dst);
+      spread_row(&last, nz - int(64 * full), dst + 64 * full);
+    }
+  };
   const size_t plane_bytes = size_t(ny) * row_bytes;
   const int planes_per_chunk = int(std::clamp<size_t>(kChunkBytes / std::max<size_t>(plane_bytes, 1), 1, 64));
   DoubleBufferedWriter out(*w);
   for (int x0 = 0; x0 < nx; x0 += detail::RowSlab::kHeight) {
-    slab.fill(x0);
+    if (slab) slab->fill(x0);
     const int height = std::min(detail::RowSlab::kHeight, nx - x0);
     for (int p0 = 0; p0 < height; p0 += planes_per_chunk) {
       const int planes = std::min(planes_per_chunk, height - p0);
@@ -98,8 +118,9 @@ Status write_slicemap_npy(const std::string& path, const Slicemap& s, bool packe
       tbb::parallel_for(0, planes * ny, [&](int task) {
         const int xl = p0 + task / ny, y = task % ny;
         uint8_t* dst = buf.data() + size_t(task) * row_bytes;
-        if (packed) std::memcpy(dst, slab.row(xl, y), row_bytes);
-        else spread_row(slab.row(xl, y), nz, dst);
+        if (!slab) put_column(x0 + xl, y, dst);
+        else if (packed) std::memcpy(dst, slab->row(xl, y), row_bytes);
+        else spread_row(slab->row(xl, y), nz, dst);
       });
       VISCELL_RETURN_IF_ERROR(out.submit());
     }

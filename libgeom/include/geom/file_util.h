@@ -19,6 +19,40 @@ inline constexpr uint64_t kMaxFileBytes = uint64_t(16) << 30;
 /// kResourceLimit when it (decompressed) is larger than `max_bytes`.
 Result<std::string> read_file(const std::string& path, uint64_t max_bytes = kMaxFileBytes);
 
+/// A whole file's bytes, read-only: a private memory map of a regular file
+/// (no copy: the page cache's pages are mapped; the input's parse reads
+/// them where the kernel holds them), or an owned string for standard
+/// input, a .gz (decompressed) and files that cannot be mapped. A file
+/// truncated by another process while mapped is undefined behaviour for
+/// every mmap reader (SIGBUS); inputs are not expected to change meanwhile.
+class FileBytes {
+ public:
+  FileBytes() = default;
+  explicit FileBytes(std::string owned);
+  FileBytes(FileBytes&& o) noexcept;
+  FileBytes& operator=(FileBytes&& o) noexcept;
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+  ~FileBytes();
+
+  std::string_view view() const { return {data_, size_}; }
+  const char* data() const { return data_; }
+  size_t size() const { return size_; }
+  bool mapped() const { return mapped_; }
+
+ private:
+  friend Result<FileBytes> map_file(const std::string& path, uint64_t max_bytes);
+  void release();
+  std::string owned_;
+  const char* data_ = "";
+  size_t size_ = 0;
+  bool mapped_ = false;
+};
+
+/// read_file's bytes without copying them where the file can be mapped
+/// (same errors, same .gz and "-" handling).
+Result<FileBytes> map_file(const std::string& path, uint64_t max_bytes = kMaxFileBytes);
+
 /// Reads `path` whole and returns decode(bytes, path, args...): the read_X
 /// of every decode_X (the file's errors, or the decoder's naming `path`).
 template <class Decode, class... Args>

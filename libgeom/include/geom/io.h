@@ -70,7 +70,7 @@ Result<Mesh> read_mesh(const std::string& path, const ReadOptions& options = {})
 
 /// Parses a mesh from bytes already in memory; `path` is used for messages
 /// and to resolve relative references (MTL files, glTF buffers).
-Result<Mesh> parse_mesh(const std::string& bytes, const std::string& path, const ReadOptions& options);
+Result<Mesh> parse_mesh(std::string_view bytes, const std::string& path, const ReadOptions& options);
 
 /// Writes `mesh` to `path` atomically. OBJ writes a sibling `.mtl` when the
 /// mesh has materials.

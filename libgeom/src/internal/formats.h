@@ -14,31 +14,31 @@
 
 namespace geom::detail {
 
-Result<Mesh> parse_obj(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
+Result<Mesh> parse_obj(std::string_view bytes, const std::string& path, std::vector<Warning>& warnings);
 /// An ascii body is read on threads, in chunks of about `ascii_chunk_bytes`,
 /// where its layout allows (0: the record-by-record reader, the reference the
 /// tests compare with); `read_in_parallel` says whether it was.
-Result<Mesh> parse_ply(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings,
+Result<Mesh> parse_ply(std::string_view bytes, const std::string& path, std::vector<Warning>& warnings,
                        size_t ascii_chunk_bytes = size_t(1) << 20, bool* read_in_parallel = nullptr);
 /// A plain OFF body (no comment, triangles only) is read on threads in chunks of about
 /// `chunk_bytes` (0: the line-by-line reader, the reference the tests compare with);
 /// `read_in_parallel` says whether it was.
-Result<Mesh> parse_off(const std::string& bytes, const std::string& path, size_t chunk_bytes = size_t(1) << 20,
+Result<Mesh> parse_off(std::string_view bytes, const std::string& path, size_t chunk_bytes = size_t(1) << 20,
                        bool* read_in_parallel = nullptr);
 /// The body of a plain OFF (keyword "OFF") from byte `body` on: true when it was read into `m`
 /// (positions and triangles); false leaves `m` empty for the line reader (io_off_fast.cpp).
-bool parse_off_body_fast(const std::string& bytes, size_t body, int64_t nv, int64_t nf, Mesh& m, size_t chunk_bytes);
-Result<Mesh> parse_stl(const std::string& bytes, const std::string& path, std::vector<Warning>& warnings);
-Result<Mesh> parse_gltf(const std::string& bytes, const std::string& path, bool binary);
+bool parse_off_body_fast(std::string_view bytes, size_t body, int64_t nv, int64_t nf, Mesh& m, size_t chunk_bytes);
+Result<Mesh> parse_stl(std::string_view bytes, const std::string& path, std::vector<Warning>& warnings);
+Result<Mesh> parse_gltf(std::string_view bytes, const std::string& path, bool binary);
 /// "%20" and the like decoded, as glTF uris are percent-encoded.
 std::string uri_decode(const std::string& s);
 /// EXT_meshopt_compression: when a bufferView of the asset (`binary`: a GLB) is compressed, `*glb`
 /// becomes the same asset as a GLB with one buffer holding every bufferView decoded (meshoptimizer's
 /// decoders and filters) and `*changed` is set; external buffers are read from `base_dir`
 /// (io_gltf_meshopt.cpp). Errors: kBadInput naming `loc`.
-Status decode_meshopt_gltf(const std::string& bytes, bool binary, const std::string& base_dir, const FileLoc& loc,
+Status decode_meshopt_gltf(std::string_view bytes, bool binary, const std::string& base_dir, const FileLoc& loc,
                            std::string* glb, bool* changed);
-Result<Mesh> parse_drc(const std::string& bytes, const std::string& path);
+Result<Mesh> parse_drc(std::string_view bytes, const std::string& path);
 
 /// A KHR_draco_mesh_compression primitive decoded: per glTF attribute name
 /// (POSITION, NORMAL, TEXCOORD_0, COLOR_0, ...) the value of every point as

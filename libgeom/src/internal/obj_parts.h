@@ -36,8 +36,8 @@ struct ObjParts {
 /// line-by-line reader reads the file again and says what is wrong where.
 /// When it succeeds the parts are identical to the line-by-line reader's.
 /// `chunk_bytes`: the chunk size aimed at (tests cut small files into many).
-std::optional<ObjParts> parse_obj_fast(const std::string& bytes, size_t chunk_bytes = size_t(1) << 20);
+std::optional<ObjParts> parse_obj_fast(std::string_view bytes, size_t chunk_bytes = size_t(1) << 20);
 /// The line-by-line reader's parts (the reference the fast path is tested against).
-Result<ObjParts> parse_obj_parts_by_lines(const std::string& bytes, const std::string& path);
+Result<ObjParts> parse_obj_parts_by_lines(std::string_view bytes, const std::string& path);
 
 }  // namespace geom::detail

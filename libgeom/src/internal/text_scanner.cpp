@@ -97,7 +97,7 @@ std::string describe_byte(unsigned char c) {
   return s;
 }
 
-int64_t line_of_offset(const std::string& s, size_t off) {
+int64_t line_of_offset(std::string_view s, size_t off) {
   return 1 + std::count(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(std::min(off, s.size())), '\n');
 }
 
@@ -130,7 +130,7 @@ int64_t first_invalid_utf8(std::string_view s) {
   return -1;
 }
 
-Status check_utf8_text(const std::string& bytes, size_t start, const std::string& path, std::string_view where) {
+Status check_utf8_text(std::string_view bytes, size_t start, const std::string& path, std::string_view where) {
   const int64_t bad = first_invalid_utf8(std::string_view(bytes).substr(start));
   if (bad < 0) return Status::ok();
   const size_t off = start + static_cast<size_t>(bad);

@@ -14,7 +14,7 @@ namespace geom::detail {
 
 class TextScanner {
  public:
-  TextScanner(const std::string& bytes, std::string path, size_t start = 0)
+  TextScanner(std::string_view bytes, std::string path, size_t start = 0)
       : s_(bytes), path_(std::move(path)), pos_(start) {}
 
   /// Moves to the next line that is not empty; `comment` starts a comment to
@@ -39,7 +39,7 @@ class TextScanner {
   static bool to_int64(std::string_view tok, int64_t& out);
 
  private:
-  const std::string& s_;
+  std::string_view s_;
   std::string path_;
   size_t pos_ = 0;
   int64_t line_no_ = 0;
@@ -55,13 +55,13 @@ std::string quoted(std::string_view t);
 /// "0x1f" for a byte in messages.
 std::string describe_byte(unsigned char c);
 /// 1-based line number of byte offset `off` in `s`.
-int64_t line_of_offset(const std::string& s, size_t off);
+int64_t line_of_offset(std::string_view s, size_t off);
 
 /// Checks that `bytes` is valid UTF-8 without NUL; returns the offset of the
 /// first invalid byte, or -1. Text formats reject binary garbage with it.
 int64_t first_invalid_utf8(std::string_view bytes);
 /// kBadInput "byte 0x.. is not UTF-8 text<where>" with the line and offset of
 /// the first invalid byte of `bytes` from `start` on; ok when there is none.
-Status check_utf8_text(const std::string& bytes, size_t start, const std::string& path, std::string_view where);
+Status check_utf8_text(std::string_view bytes, size_t start, const std::string& path, std::string_view where);
 
 }  // namespace geom::detail

@@ -1,8 +1,13 @@
 // Mesh diagnostics: counts, topology defects, orientation, area, volume.
 #include "geom/diagnostics.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 
 #include "geom/predicates.h"
@@ -45,33 +50,59 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
   for (size_t v = 0; v < nv; ++v)
     if (used[v] && vuf.find(uint32_t(v)) == v) ++d.components;
 
-  // Degenerate and duplicate triangles.
-  std::vector<Tri> sorted(nt);
-  for (size_t t = 0; t < nt; ++t) {
-    const Tri& tr = mesh.triangles[t];
-    sorted[t] = tr;
-    std::sort(sorted[t].begin(), sorted[t].end());
-    if (tr[0] == tr[1] || tr[1] == tr[2] || tr[0] == tr[2] ||
-        collinear(mesh.positions[tr[0]], mesh.positions[tr[1]], mesh.positions[tr[2]]))
-      ++d.degenerate_triangles;
-  }
+  // Degenerate and duplicate triangles: the corner-sorted triangles bucketed by their smallest
+  // vertex (a counting sort), then each small bucket sorted, so that equal ones are neighbours.
   {
-    std::vector<Tri> s = sorted;
-    std::sort(s.begin(), s.end());
-    for (size_t i = 1; i < s.size(); ++i)
-      if (s[i] == s[i - 1]) ++d.duplicate_triangles;
+    std::vector<uint32_t> start(nv + 1, 0);
+    for (size_t t = 0; t < nt; ++t) {
+      const Tri& tr = mesh.triangles[t];
+      ++start[std::min({tr[0], tr[1], tr[2]}) + 1];
+      if (tr[0] == tr[1] || tr[1] == tr[2] || tr[0] == tr[2] ||
+          collinear(mesh.positions[tr[0]], mesh.positions[tr[1]], mesh.positions[tr[2]]))
+        ++d.degenerate_triangles;
+    }
+    for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+    std::vector<Tri> sorted(nt);
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (const Tri& tr : mesh.triangles) {
+      Tri s = tr;
+      std::sort(s.begin(), s.end());
+      sorted[fill[s[0]]++] = s;
+    }
+    d.duplicate_triangles = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, nv), size_t(0),
+        [&](const tbb::blocked_range<size_t>& r, size_t n) {
+          for (size_t v = r.begin(); v != r.end(); ++v) {
+            auto first = sorted.begin() + start[v], last = sorted.begin() + start[v + 1];
+            std::sort(first, last);
+            for (auto it = first; it != last && it + 1 != last; ++it) n += *it == *(it + 1);
+          }
+          return n;
+        },
+        std::plus<size_t>());
   }
 
-  // Edges from triangle sides.
+  // Edges from triangle sides, in (lo, hi, tri) order: bucketed by lo, each bucket sorted.
   std::vector<Side> sides;
-  sides.reserve(3 * nt);
-  for (size_t t = 0; t < nt; ++t)
-    for (int k = 0; k < 3; ++k) {
-      uint32_t a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];
-      if (a == b) continue;
-      sides.push_back({std::min(a, b), std::max(a, b), uint32_t(t), a < b});
-    }
-  std::sort(sides.begin(), sides.end());
+  {
+    std::vector<uint32_t> start(nv + 1, 0);
+    for (const Tri& tr : mesh.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = tr[k], b = tr[(k + 1) % 3];
+        if (a != b) ++start[std::min(a, b) + 1];
+      }
+    for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+    sides.resize(start[nv]);
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (size_t t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];
+        if (a != b) sides[fill[std::min(a, b)]++] = {std::min(a, b), std::max(a, b), uint32_t(t), a < b};
+      }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t v = r.begin(); v != r.end(); ++v) std::sort(sides.begin() + start[v], sides.begin() + start[v + 1]);
+    });
+  }
 
   // Corner (t, k) union-find for fans around vertices; corners of one
   // triangle at the same vertex (degenerate triangles) belong together.

@@ -104,14 +104,14 @@ class ValidateGpuCommand : public Command {
  private:
   geom::Result<vis::PackedBits> read_gpu(Run& run) {
     StageTimer t(run, "read_gpu");
-    auto bytes = geom::read_file(gpu_path_);
+    auto bytes = geom::map_file(gpu_path_);
     if (!bytes) return bytes.status();
-    run.add_input(gpu_path_, *bytes);
-    if (!raw_.empty()) return check::decode_gpu_raw(*bytes, gpu_path_, raw_[0], raw_[1], raw_[2]);
+    run.add_input(gpu_path_, bytes->view());
+    if (!raw_.empty()) return check::decode_gpu_raw(bytes->view(), gpu_path_, raw_[0], raw_[1], raw_[2]);
     if (geom::lower_extension(gpu_path_) != "exr")
       return geom::Status(geom::Error::kInvalidArgument,
                           "--gpu '" + gpu_path_ + "': expected an .exr file, or --raw W H CHANNELS");
-    return vis::decode_slicemap_exr(*bytes, gpu_path_);
+    return vis::decode_slicemap_exr(bytes->view(), gpu_path_);
   }
 
   geom::Status write_heatmap(Run& run, int width, int height, const std::vector<uint32_t>& counts) {

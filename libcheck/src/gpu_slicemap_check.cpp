@@ -362,7 +362,7 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
   return out;
 }
 
-geom::Result<vis::PackedBits> decode_gpu_raw(const std::string& bytes, const std::string& name, int width, int height,
+geom::Result<vis::PackedBits> decode_gpu_raw(std::string_view bytes, const std::string& name, int width, int height,
                                              int channels) {
   if (width < 1 || height < 1 || channels < 1)
     return geom::Status(geom::Error::kInvalidArgument, "raw dump sizes must be at least 1");

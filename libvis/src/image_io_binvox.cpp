@@ -119,7 +119,7 @@ Status write_binvox(const std::string& path, const VoxelGrid& grid) {
   return geom::write_file_atomic(path, *bytes);
 }
 
-Result<VoxelGrid> decode_binvox(const std::string& bytes, const std::string& name, const BinvoxReadOptions& options) {
+Result<VoxelGrid> decode_binvox(std::string_view bytes, const std::string& name, const BinvoxReadOptions& options) {
   auto bad_line = [&](const std::string& msg, int64_t line) { return geom::bad_input(msg, FileLoc{name, line, -1}); };
   auto bad_byte = [&](const std::string& msg, size_t at) {
     return geom::bad_input(msg, FileLoc{name, 0, int64_t(at)});

@@ -65,7 +65,7 @@ namespace {
 // into OpenEXR's own line buffers, such a chunk stays in bounds.
 class MemIStream final : public Imf::IStream {
  public:
-  MemIStream(const std::string& bytes, const std::string& name)
+  MemIStream(std::string_view bytes, const std::string& name)
       : Imf::IStream(name.c_str()), data_(bytes.data()), size_(bytes.size()) {}
   bool isMemoryMapped() const override { return false; }
   bool read(char c[], int n) override {
@@ -105,7 +105,7 @@ class MemOStream final : public Imf::OStream {
   uint64_t pos_ = 0;
 };
 
-int32_t le_i32(const std::string& b, size_t at) {
+int32_t le_i32(std::string_view b, size_t at) {
   uint32_t v = uint32_t(uint8_t(b[at])) | uint32_t(uint8_t(b[at + 1])) << 8 | uint32_t(uint8_t(b[at + 2])) << 16 |
                uint32_t(uint8_t(b[at + 3])) << 24;
   return int32_t(v);
@@ -161,7 +161,7 @@ uint64_t max_compression_ratio(int compression) {
 
 // Walks the single-part header with bounds checks so that sizes claimed by
 // the file are compared with the bytes present before anything is allocated.
-Status walk_exr_header(const std::string& b, const std::string& name, ExrHeaderFacts& facts) {
+Status walk_exr_header(std::string_view b, const std::string& name, ExrHeaderFacts& facts) {
   auto bad = [&](const std::string& msg, size_t at) { return geom::bad_input(msg, FileLoc{name, 0, int64_t(at)}); };
   if (b.size() < 8 || le_i32(b, 0) != 20000630) return bad("not an OpenEXR file (bad magic number)", 0);
   int32_t version = le_i32(b, 4);
@@ -362,7 +362,7 @@ Status write_exr(const std::string& path, const Image& image, const ExrWriteOpti
   return geom::write_file_atomic(path, *bytes);
 }
 
-Result<Image> decode_exr(const std::string& bytes, const std::string& name, const ExrReadOptions& options) {
+Result<Image> decode_exr(std::string_view bytes, const std::string& name, const ExrReadOptions& options) {
   detail::ExrHeaderFacts facts;
   VISCELL_RETURN_IF_ERROR(detail::walk_exr_header(bytes, name, facts));
 
@@ -506,7 +506,7 @@ Status write_slicemap_exr(const std::string& path, int width, int height, int wo
   return geom::write_file_atomic(path, *bytes);
 }
 
-Result<PackedBits> decode_slicemap_exr(const std::string& bytes, const std::string& name, const std::string& prefix,
+Result<PackedBits> decode_slicemap_exr(std::string_view bytes, const std::string& name, const std::string& prefix,
                                        const ExrReadOptions& options) {
   Result<Image> img = decode_exr(bytes, name, options);
   if (!img) return img.status();

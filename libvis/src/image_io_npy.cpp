@@ -58,7 +58,7 @@ std::string shape_text(std::span<const uint64_t> shape) {
 // {'descr': '<u4', 'fortran_order': False, 'shape': (3, 4), }
 class HeaderParser {
  public:
-  HeaderParser(const std::string& bytes, size_t begin, size_t end, const std::string& name)
+  HeaderParser(std::string_view bytes, size_t begin, size_t end, const std::string& name)
       : b_(bytes), pos_(begin), end_(end), name_(name) {}
 
   Status parse(std::string& descr, bool& fortran, std::vector<uint64_t>& shape) {
@@ -173,7 +173,7 @@ class HeaderParser {
     return Status::ok();
   }
 
-  const std::string& b_;
+  std::string_view b_;
   size_t pos_, end_;
   const std::string& name_;
 };
@@ -289,7 +289,7 @@ Result<std::string> encode_impl(std::span<const uint64_t> shape, std::span<const
 
 }  // namespace
 
-Result<NpyArray> decode_npy(const std::string& bytes, const std::string& name) {
+Result<NpyArray> decode_npy(std::string_view bytes, const std::string& name) {
   auto bad = [&](const std::string& msg, size_t at) { return geom::bad_input(msg, FileLoc{name, 0, int64_t(at)}); };
   if (bytes.size() < kMagicLen || bytes.compare(0, kMagicLen, kMagic, kMagicLen) != 0)
     return bad("not a .npy file (bad magic; expected \\x93NUMPY)", 0);

@@ -25,7 +25,7 @@ namespace {
 // that drives it. The callbacks and those functions hold only trivially
 // destructible locals, so no destructor is skipped by the jump.
 struct PngIo {
-  const std::string* in = nullptr;  // reading
+  const std::string_view* in = nullptr;  // reading
   size_t pos = 0;
   std::string* out = nullptr;  // writing
   char message[256] = {0};
@@ -261,7 +261,7 @@ PngReadOutcome png_read_all(png_structp png, png_infop info, uint64_t max_pixels
 
 }  // namespace
 
-Result<PngImage> decode_png(const std::string& bytes, const std::string& name, const PngReadOptions& options) {
+Result<PngImage> decode_png(std::string_view bytes, const std::string& name, const PngReadOptions& options) {
   if (bytes.size() < 8 || png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) != 0)
     return geom::bad_input("not a PNG file (bad signature)", FileLoc{name, 0, 0});
   PngIo io;

@@ -98,7 +98,7 @@ geom::Result<GpuSlicemapCounts> compare_gpu_slicemap(const geom::Mesh& mesh, con
 /// pixel (u, v) at (v · width + u) · channels + c, bit b of channel c being
 /// cell 32c + b (the EXR layout's channels S0, S1, …). Errors: kBadInput
 /// (size differs from the product), kInvalidArgument (a size < 1).
-geom::Result<vis::PackedBits> decode_gpu_raw(const std::string& bytes, const std::string& name, int width, int height,
+geom::Result<vis::PackedBits> decode_gpu_raw(std::string_view bytes, const std::string& name, int width, int height,
                                              int channels);
 
 }  // namespace check

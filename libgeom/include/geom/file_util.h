@@ -53,14 +53,14 @@ class FileBytes {
 /// (same errors, same .gz and "-" handling).
 Result<FileBytes> map_file(const std::string& path, uint64_t max_bytes = kMaxFileBytes);
 
-/// Reads `path` whole and returns decode(bytes, path, args...): the read_X
+/// Maps `path` whole and returns decode(bytes, path, args...): the read_X
 /// of every decode_X (the file's errors, or the decoder's naming `path`).
 template <class Decode, class... Args>
 auto decode_file(const std::string& path, uint64_t max_bytes, Decode&& decode, const Args&... args)
-    -> decltype(decode(std::string(), path, args...)) {
-  Result<std::string> bytes = read_file(path, max_bytes);
+    -> decltype(decode(std::string_view(), path, args...)) {
+  Result<FileBytes> bytes = map_file(path, max_bytes);
   if (!bytes) return bytes.status();
-  return decode(*bytes, path, args...);
+  return decode(bytes->view(), path, args...);
 }
 
 /// Makes standard output the data stream of "-" outputs: what the process

@@ -126,7 +126,7 @@ geom::Status write_exr(const std::string& path, const Image& image, const ExrWri
 /// the buffer on some corrupt chunks otherwise).
 /// Errors: kBadInput, kUnsupported (deep, multi-part, subsampled channels),
 /// kResourceLimit.
-geom::Result<Image> decode_exr(const std::string& bytes, const std::string& name, const ExrReadOptions& options = {});
+geom::Result<Image> decode_exr(std::string_view bytes, const std::string& name, const ExrReadOptions& options = {});
 /// `geom::read_file(path)` + `decode_exr`.
 geom::Result<Image> read_exr(const std::string& path, const ExrReadOptions& options = {});
 
@@ -175,7 +175,7 @@ geom::Result<std::string> encode_slicemap_exr(int width, int height, int words_p
 /// errors of `decode_exr`.
 geom::Result<PackedBits> read_slicemap_exr(const std::string& path, const std::string& prefix = "S",
                                            const ExrReadOptions& options = {});
-geom::Result<PackedBits> decode_slicemap_exr(const std::string& bytes, const std::string& name,
+geom::Result<PackedBits> decode_slicemap_exr(std::string_view bytes, const std::string& name,
                                              const std::string& prefix = "S", const ExrReadOptions& options = {});
 
 // ---------------------------------------------------------------------------
@@ -239,8 +239,7 @@ struct PngReadOptions {
 /// size that the file's bytes cannot inflate to (deflate: at most ~1032:1;
 /// checked before allocating), or any libpng error (CRC, truncation, bad
 /// chunk), with the byte offset where decoding stopped; kResourceLimit.
-geom::Result<PngImage> decode_png(const std::string& bytes, const std::string& name,
-                                  const PngReadOptions& options = {});
+geom::Result<PngImage> decode_png(std::string_view bytes, const std::string& name, const PngReadOptions& options = {});
 geom::Result<PngImage> read_png(const std::string& path, const PngReadOptions& options = {});
 
 // ---------------------------------------------------------------------------
@@ -289,7 +288,7 @@ struct NpyReadOptions {
 /// Errors: kBadInput (magic, version, header syntax, unknown dtype,
 /// "fortran order not supported", size mismatch naming both sizes), with the
 /// byte offset.
-geom::Result<NpyArray> decode_npy(const std::string& bytes, const std::string& name);
+geom::Result<NpyArray> decode_npy(std::string_view bytes, const std::string& name);
 geom::Result<NpyArray> read_npy(const std::string& path, const NpyReadOptions& options = {});
 
 /// Encodes format 1.0 (2.0 only when the header would exceed 65535 bytes, as
@@ -355,7 +354,7 @@ struct BinvoxReadOptions {
 /// count of 0, a run overflowing the grid, truncated data, bytes after the
 /// last voxel; kUnsupported for non-cubic dims (binvox defines none);
 /// kResourceLimit.
-geom::Result<VoxelGrid> decode_binvox(const std::string& bytes, const std::string& name,
+geom::Result<VoxelGrid> decode_binvox(std::string_view bytes, const std::string& name,
                                       const BinvoxReadOptions& options = {});
 geom::Result<VoxelGrid> read_binvox(const std::string& path, const BinvoxReadOptions& options = {});
 

@@ -128,8 +128,9 @@ void Run::add_output(const std::string& path, const std::string& kind) {
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (!ec) {
     o["bytes"] = size;
-    // Hash what actually landed on disk, so a report identifies its outputs; SHA-256 runs at
-    // 130-260 MB/s on our machines, so a large output is left to the user to hash.
+    // Hash what actually landed on disk, so a report identifies its outputs. SHA-256 runs at
+    // 1.5 GB/s with the CPU's SHA extensions (openssl speed on the EPYC VMs) but at a few hundred
+    // MB/s without them, so a large output is left to the user to hash.
     if (size <= kMaxHashedOutputBytes) {
       const auto t0 = std::chrono::steady_clock::now();
       if (auto bytes = geom::map_file(path)) o["sha256"] = sha256_hex(bytes->view());

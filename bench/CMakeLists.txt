@@ -16,6 +16,11 @@ target_link_libraries(validity_accuracy PRIVATE geom viscell_flags)
 add_executable(repair_bench repair_bench.cpp)
 target_link_libraries(repair_bench PRIVATE geom viscell_flags)
 target_compile_definitions(repair_bench PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+# Why the arrangement fallback fails on a mesh: its stages replayed and diagnosed (issue 14).
+add_executable(repair_arrangement_causes repair_arrangement_causes.cpp)
+target_link_libraries(repair_arrangement_causes PRIVATE geom viscell_flags)
+target_include_directories(repair_arrangement_causes PRIVATE ${PROJECT_SOURCE_DIR}/libgeom/src)
+target_compile_definitions(repair_arrangement_causes PRIVATE VISCELL_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # Penumbra regions (issue 4): regions per second per bound with their
 # tightness, and the stiff-case accuracy study against MPFR (docs/ACCURACY.md).

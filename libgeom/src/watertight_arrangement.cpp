@@ -15,6 +15,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -88,6 +89,98 @@ void drop_open_debris(Soup& s, std::vector<uint32_t>& source, ArrangementStats& 
 
 }  // namespace
 
+// See watertight_steps.h. Edge uses are counted per directed edge.
+void mend_selection(const std::vector<Tri>& tri, const std::vector<double>& area, std::vector<int>& emit,
+                    size_t* taken_back, size_t* fins) {
+  using Edge = std::pair<uint32_t, uint32_t>;
+  std::map<Edge, int> uses;  // directed edge -> selected pieces using it
+  std::set<std::array<uint32_t, 3>> selected_corners;
+  auto directed = [&](size_t f, int o) {
+    Tri t = tri[f];
+    if (o < 0) std::swap(t[1], t[2]);
+    return t;
+  };
+  auto sorted = [](Tri t) {
+    std::sort(t.begin(), t.end());
+    return std::array<uint32_t, 3>{t[0], t[1], t[2]};
+  };
+  std::map<Edge, std::vector<uint32_t>> pieces_of;  // undirected edge -> every piece with area
+  for (size_t f = 0; f < tri.size(); ++f) {
+    if (!(area[f] > 0)) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = tri[f][size_t(k)], v = tri[f][size_t((k + 1) % 3)];
+      pieces_of[{std::min(u, v), std::max(u, v)}].push_back(uint32_t(f));
+    }
+    if (emit[f] == 0) continue;
+    selected_corners.insert(sorted(tri[f]));
+    const Tri t = directed(f, emit[f]);
+    for (int k = 0; k < 3; ++k) ++uses[{t[size_t(k)], t[size_t((k + 1) % 3)]}];
+  }
+  auto count = [&](uint32_t a, uint32_t b) {
+    auto it = uses.find({a, b});
+    return it == uses.end() ? 0 : it->second;
+  };
+  size_t added = 0, removed = 0;
+  for (bool progress = true; progress;) {
+    progress = false;
+    // Fins: a selected piece on an edge that three (or five...) pieces use, whose removal mends more
+    // edges (back to one use each way, or to none) than it breaks (a closed edge opened, an even
+    // count made odd). A piece without such an edge is never removed, so holes do not grow.
+    for (size_t f = 0; f < tri.size(); ++f) {
+      if (emit[f] == 0) continue;
+      const Tri t = directed(f, emit[f]);
+      int mends = 0, breaks = 0, odd = 0;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
+        const int n = count(a, b) + count(b, a);
+        if (n == 1) ++mends;
+        else if (n % 2 == 1) ++mends, ++odd;
+        else ++breaks;
+      }
+      if (odd == 0 || mends <= breaks) continue;
+      for (int k = 0; k < 3; ++k) --uses[{t[size_t(k)], t[size_t((k + 1) % 3)]}];
+      emit[f] = 0;
+      ++removed;
+      progress = true;
+    }
+    std::vector<Edge> open;  // boundary edges, as the selected piece uses them
+    for (const auto& [e, n] : uses)
+      if (n == 1 && count(e.second, e.first) == 0) open.push_back(e);
+    for (const Edge& e : open) {
+      if (count(e.first, e.second) != 1 || count(e.second, e.first) != 0) continue;  // closed meanwhile
+      int best_gain = 0;
+      size_t best = SIZE_MAX;
+      int best_o = 0;
+      for (uint32_t f : pieces_of[{std::min(e.first, e.second), std::max(e.first, e.second)}]) {
+        if (emit[f] != 0 || selected_corners.count(sorted(tri[f]))) continue;
+        for (int o : {1, -1}) {
+          const Tri t = directed(f, o);
+          int closes = 0, opens = 0;
+          bool valid = true, against = false;
+          for (int k = 0; k < 3 && valid; ++k) {
+            const uint32_t a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
+            against |= a == e.second && b == e.first;
+            const int same = count(a, b), rev = count(b, a);
+            if (same + rev == 0) ++opens;
+            else if (same == 0 && rev == 1) ++closes;
+            else valid = false;
+          }
+          if (valid && against && closes - opens > best_gain) best_gain = closes - opens, best = f, best_o = o;
+        }
+      }
+      if (best == SIZE_MAX) continue;
+      emit[best] = best_o;
+      selected_corners.insert(sorted(tri[best]));
+      const Tri t = directed(best, best_o);
+      for (int k = 0; k < 3; ++k) ++uses[{t[size_t(k)], t[size_t((k + 1) % 3)]}];
+      ++added;
+      progress = true;
+    }
+  }
+  *taken_back = added;
+  *fins = removed;
+}
+
 Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& source, ArrangementStats* stats,
                           Soup* out, std::vector<uint32_t>* out_source) {
   Soup refined = refined_in;
@@ -115,6 +208,8 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     }
     area[f] = 0.5 * twice_area;
   }
+  // A probed piece with winding <= -1/2 on a side: next to a part of inward orientation.
+  std::vector<char> negative(refined.tris.size(), 0);
   // The piece's own decision from the winding numbers just in front of and behind it.
   auto probe = [&](size_t f) {
     const Tri& t = refined.tris[f];
@@ -129,6 +224,7 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     const Vec3d u = scale(n, delta / twice_area);
     double front, back;
     tree.at_pair(add(c, u), sub(c, u), &front, &back);
+    negative[f] = std::min(front, back) <= -0.5;
     // A piece of a closed surface sees about 1 behind and 0 in front; a fin
     // or a stray sheet sees ±1/2 (its own jump alone) and is dropped, so a
     // clear margin around 1/2 is asked on both sides.
@@ -201,6 +297,13 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     for (const auto* fs : groups) {
       double share;
       const int decided = vote(*fs, &share);
+      // A dropped patch beside negative winding: its area, in the share its probed pieces see it.
+      double probed_area = 0, negative_area = 0, patch_area = 0;
+      for (uint32_t f : *fs) {
+        patch_area += area[f];
+        if (probed[f]) probed_area += area[f], negative_area += negative[f] ? area[f] : 0;
+      }
+      if (decided == 0 && probed_area > 0) a.negative_area += patch_area * negative_area / probed_area;
       for (uint32_t f : *fs) {
         a.probed += probed[f];
         if (probed[f] && decided != keep[f]) ++a.overruled;
@@ -216,7 +319,7 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     else if (keep[f] == 3) ++a.dropped_sheet, a.sheet_area += area[f], keep[f] = 0;
     else if (keep[f] == 0) ++a.dropped_outside;
   }
-  if (total_area > 0) a.sheet_area /= total_area;
+  if (total_area > 0) a.sheet_area /= total_area, a.negative_area /= total_area;
   // Coincident pieces (overlapping coplanar triangles, split to the same
   // triangle): one copy where they agree, none where they face each other.
   std::map<std::array<uint32_t, 3>, std::vector<size_t>> by_corners;
@@ -246,14 +349,17 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
     a.dropped_coincident += fs.size() - (net != 0 ? 1 : 0);
     emit[fs[0]] = net > 0 ? 1 : net < 0 ? -1 : 0;
   }
+  // From here on emit is relative to the piece as remeshed (not to its probe's orientation).
+  for (size_t f = 0; f < refined.tris.size(); ++f)
+    if (keep[f] < 0) emit[f] = -emit[f];
+  mend_selection(refined.tris, area, emit, &a.hole_pieces, &a.dropped_fins);
   out->points = refined.points;
   out->tris.clear();
   out_source->clear();
   for (size_t f = 0; f < refined.tris.size(); ++f) {
     if (emit[f] == 0) continue;
-    Tri t = oriented(f);
-    if (emit[f] < 0) std::swap(t[1], t[2]);
-    if (keep[f] * emit[f] < 0) ++a.flipped;
+    Tri t = refined.tris[f];
+    if (emit[f] < 0) std::swap(t[1], t[2]), ++a.flipped;
     out->tris.push_back(t);
     out_source->push_back(source[f]);
   }

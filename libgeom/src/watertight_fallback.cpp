@@ -96,15 +96,23 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
              std::to_string(a.dropped_inside) + " inside, " + std::to_string(a.dropped_outside) + " outside, " +
              std::to_string(a.dropped_sheet) + " open-sheet, " + std::to_string(a.dropped_coincident) +
              " coincident, " + std::to_string(a.dropped_degenerate) + " degenerate, " +
-             std::to_string(a.dropped_debris) + " in open debris (" + std::to_string(a.probed) +
-             " pieces probed, the others took their patch's vote; " + std::to_string(a.overruled) +
-             " decided by the vote against their own probes)" + oriented;
+             std::to_string(a.dropped_debris) + " in open debris; mended with " + std::to_string(a.hole_pieces) +
+             " dropped pieces taken back and " + std::to_string(a.dropped_fins) + " fins dropped (" +
+             std::to_string(a.probed) + " pieces probed, the others took their patch's vote; " +
+             std::to_string(a.overruled) + " decided by the vote against their own probes)" + oriented;
   // An open input (a range scan, a surface with large holes) is mostly
   // sheet: the selection would throw most of it away. Leave it to the next
   // fallback instead of returning a fragment of the input.
   if (a.sheet_area > 0.05)
     return Status(Error::kCheckFailed, "the arrangement would drop " + std::to_string(int(100 * a.sheet_area)) +
                                            " % of the surface as open sheets that bound nothing (limit 5 %)");
+  // Parts of inward orientation (winding -1 inside: an inverted or double-sided part) are outside
+  // by the winding rule and go whole; the output would close without them, far from the input
+  // (chair_model: 92 % of the area, Hausdorff 0.18 of the diagonal against the wrap's 0.044).
+  if (a.negative_area > 0.05)
+    return Status(Error::kCheckFailed,
+                  "the arrangement would drop " + std::to_string(int(100 * a.negative_area)) +
+                      " % of the surface beside negative winding (parts of inward orientation; limit 5 %)");
   Work w = st.w;
   adopt(w, std::move(sel), st.tri_of);
   compact(w);
@@ -122,6 +130,10 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   again.verify.tetgen = false;  // the caller verifies the result in full
   again.verify.voxel_resolution = 0;
   again.progress = nullptr;
+  // CGAL's self-intersection removal in this pass resolved nothing on the bench meshes (what is left
+  // crosses where hole filling closed a sliver hole) and cost up to 7 s on one pair (it checks its
+  // time limit only between connected regions); with the alpha wrap to follow, it is not tried.
+  if (st.o.fallback == RepairFallback::kAuto) again.remove_self_intersections = false;
   auto cleaned = repair_watertight(selected, again);
   if (!cleaned) return cleaned.status();
   std::string steps;

@@ -141,12 +141,31 @@ struct ArrangementStats {
   size_t dropped_debris = 0;  ///< pieces of open components under 1e-3 of the area
   size_t dropped_sheet = 0;   ///< pieces that bound nothing (both sides near 1/2: open sheets)
   double sheet_area = 0;      ///< their area over the pieces' total area
+  /// The area dropped as outside beside winding <= -1/2 (parts of inward orientation: an inverted or
+  /// double-sided part that the selection would lose), over the pieces' total area.
+  double negative_area = 0;
+  size_t hole_pieces = 0;     ///< dropped pieces taken back to close the selection's holes
+  size_t dropped_fins = 0;    ///< selected pieces dropped again: fins on edges that three pieces use
 };
 /// Of the remeshed pieces (`source`: their input triangles), those with a
 /// winding number >= 3/4 on one side and <= 1/4 on the other (one vote per
 /// patch between intersection curves: its 16 largest pieces, all of them where those disagree), oriented with the
-/// higher winding behind them; coincident pieces cancel in pairs of opposite orientation; small open debris goes.
+/// higher winding behind them; coincident pieces cancel in pairs of opposite orientation; then mended with the
+/// arrangement's own pieces (fins on odd edges dropped, dropped pieces that close boundary edges taken back);
+/// small open debris goes.
 /// Points welded by exact position.
+/// Mends a selection of arrangement pieces where probe errors near nearly coincident intersection curves left it
+/// open or non-manifold, with the pieces themselves (exact, so nothing new crosses, unlike a hole filling's new
+/// triangles around a sliver hole). `tri`: every piece; `area`: 0 for a degenerate one (never taken); `emit`: 1 / -1
+/// for a selected piece (as in `tri` / reversed), 0 for a dropped one, updated in place:
+/// - a selected fin (on an edge that three or five selected pieces use) is dropped when that mends more of its
+///   edges (to one use each way, or none) than it opens; a piece without such an edge stays, so a hole never grows;
+/// - a dropped piece across a boundary edge, oriented against it, is taken back when its edges close more boundary
+///   edges than they open (never an edge used three times or twice the same way); a piece with the corners of a
+///   selected one is never taken, and a piece changes at most twice (taken back, then dropped as a fin).
+/// Repeated until nothing changes. `taken_back`, `fins`: how many of each.
+void mend_selection(const std::vector<Tri>& tri, const std::vector<double>& area, std::vector<int>& emit,
+                    size_t* taken_back, size_t* fins);
 Status arrangement_select(const Soup& refined, const std::vector<uint32_t>& source, ArrangementStats* stats, Soup* out,
                           std::vector<uint32_t>* out_source);
 

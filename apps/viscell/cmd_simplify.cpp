@@ -79,6 +79,12 @@ class SimplifyCommand : public Command {
     app.add_flag("--closest-images", opts_.closest_images,
                  "vd with a bound: map pieces by orthogonal projection onto their triangle where that is proven "
                  "(no drift along the surface), else by the star's projection");
+    app.add_option("--function", function_name_,
+                   "vd: pieces (the simplification function piece by piece: closed-form bounds, the whole mapping "
+                   "evaluated) or bound (one displacement bound per triangle: much faster and smaller, a looser "
+                   "proof; evaluated at the vertices)")
+        ->check(CLI::IsMember(geom::enum_names(geom::kSimplifyFunctionNames)))
+        ->capture_default_str();
     app.add_option("--passes", opts_.passes, "vd with a bound: passes at theta/2^(passes-1), ..., theta/2, theta")
         ->check(CLI::Range(1, 8))
         ->capture_default_str();
@@ -147,6 +153,8 @@ class SimplifyCommand : public Command {
   int execute_batch(Run& run) {
     if (auto o = geom::parse_collapse_order(order_name_); !o) return fail(for_flag("--order", o.status()));
     else opts_.order = *o;
+    if (auto f = geom::parse_simplify_function(function_name_); !f) return fail(for_flag("--function", f.status()));
+    else opts_.function = *f;
     if (!method_name_.empty()) {
       auto m = geom::parse_simplify_method(method_name_);
       if (!m) return fail(for_flag("--method", m.status()));
@@ -240,6 +248,7 @@ class SimplifyCommand : public Command {
                     {"pieces_halfspace", st.pieces_halfspace},
                     {"pieces_subdivided", st.pieces_subdivided},
                     {"pieces_relaxed", st.pieces_relaxed},
+                    {"triangles_bounded", st.triangles_bounded},
                     {"pieces", st.pieces}};
     row["stopped_by_memory"] = st.stopped_by_memory;
     row["mapping_bytes"] = st.mapping_bytes;
@@ -271,12 +280,19 @@ class SimplifyCommand : public Command {
       if (!closest) return closest.status();
       const auto ev_closest = check::evaluate_images(*closest, cell_, viewpoints, nullptr);
       check::SimplifyEvaluation ev = ev_closest;
+      const char* with = "closest point";
       if (!res->pieces.empty()) {
         ev = check::evaluate_images(mapping_samples(*res), cell_, viewpoints, &res->mesh);
         row["max_image_offset"] = ev.max_image_offset;
+        with = "the simplification function";
+      } else if (!res->vertex_images.empty()) {
+        // Function bound keeps no pieces: the function at the input vertices.
+        ev = check::evaluate_images(vertex_samples(*mesh, *res), cell_, viewpoints, &res->mesh);
+        row["max_image_offset"] = ev.max_image_offset;
+        with = "the simplification function at the vertices";
       }
       row["measured_error_deg"] = geom::rad_to_deg(ev.max_error);
-      row["measured_with"] = res->pieces.empty() ? "closest point" : "the simplification function";
+      row["measured_with"] = with;
       row["worst_viewpoint"] = point_json(ev.worst_viewpoint);
       row["worst_point"] = point_json(ev.worst_point);
       row["worst_image"] = point_json(ev.worst_image);
@@ -334,6 +350,24 @@ class SimplifyCommand : public Command {
         cq = geom::axpy(cq, 1.0 / double(p.points.size()), p.images[i]);
       }
       take(cp, cq);
+    }
+    return kept;
+  }
+
+  // The input vertices used by a triangle and their images, evenly thinned to --samples.
+  check::PointImages vertex_samples(const geom::Mesh& input, const geom::SimplifyResult& r) const {
+    std::vector<char> used(input.positions.size(), 0);
+    for (const geom::Tri& t : input.triangles)
+      for (uint32_t v : t) used[v] = 1;
+    std::vector<uint32_t> ids;
+    for (uint32_t v = 0; v < used.size(); ++v)
+      if (used[v] && v < r.vertex_images.size()) ids.push_back(v);
+    const size_t n = std::min(ids.size(), samples_);
+    check::PointImages kept;
+    for (size_t k = 0; k < n; ++k) {
+      const uint32_t v = ids[k * ids.size() / n];
+      kept.points.push_back(input.positions[v]);
+      kept.images.push_back(r.vertex_images[v]);
     }
     return kept;
   }
@@ -424,7 +458,7 @@ class SimplifyCommand : public Command {
 
   std::vector<std::string> inputs_;
   std::string in_format_, out_, out_dir_, out_format_, method_name_, mapping_out_, mapping_in_;
-  std::string order_name_ = "batched";
+  std::string order_name_ = "batched", function_name_ = "pieces";
   ViewcellInput viewcell_;
   std::vector<int> res_;
   double theta_deg_ = 0, pixels_ = 0, fov_deg_ = 0, ratio_ = 0;

@@ -25,6 +25,8 @@ Result<SimplifyResult> simplify(const Mesh& input, const Viewcell3& viewcell, co
     return Status(Error::kInvalidArgument, "method vd needs a viewcell");
   if (options.max_subdivision < 0 || options.max_subdivision > 12)
     return Status(Error::kInvalidArgument, "max_subdivision must lie in [0, 12]");
+  if (options.method == SimplifyMethod::kVd && options.function == SimplifyFunction::kBound && options.closest_images)
+    return Status(Error::kInvalidArgument, "closest images remap pieces: they need function pieces");
   for (const Vec3d& p : input.positions)
     if (!is_finite(p)) return Status(Error::kInvalidArgument, "the mesh has a non-finite coordinate");
   for (const Tri& t : input.triangles)
@@ -49,6 +51,7 @@ Result<SimplifyResult> simplify(const Mesh& input, const Viewcell3& viewcell, co
       co.max_mapping_bytes = options.max_mapping_bytes;
       co.keep_pieces = options.keep_pieces;
       co.closest_images = options.closest_images;
+      co.bound_only = options.function == SimplifyFunction::kBound;
       co.progress = options.progress;
       return detail::collapse_simplify(input, co, st);  // seams are the engine's (it slides along them)
     }

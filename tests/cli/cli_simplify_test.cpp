@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -32,6 +33,49 @@ json run_json(const std::vector<std::string>& args, CommandResult& r) {
   argv.push_back("--json");
   r = run_command(argv);
   return json::parse(r.out, nullptr, /*allow_exceptions=*/false);
+}
+
+// --function bound: without Θ the same collapses as the pieces (same output bytes), a looser proven
+// bound; with Θ within it, measured at the vertices' images (the pieces are not kept).
+TEST(CliSimplify, BoundFunctionSameCollapsesLooserProof) {
+  testing_files::TempDir t;
+  ASSERT_TRUE(t.ok());
+  const std::string in = testing_paths::shared("cad/fandisk.obj");
+  const std::vector<std::string> cell = {"--halfspace", "0", "0", "-10", "0", "0", "-1"};
+  auto args = [&](std::vector<std::string> a) {
+    a.insert(a.begin(), in);
+    a.insert(a.end(), cell.begin(), cell.end());
+    return a;
+  };
+  CommandResult r;
+  json jp = run_json(args({"--out", t.file("p.ply"), "--ratio", "0.2", "--samples", "0"}), r);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  json jb = run_json(args({"--out", t.file("b.ply"), "--ratio", "0.2", "--samples", "0", "--function", "bound"}), r);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  std::ifstream fp(t.file("p.ply"), std::ios::binary), fb(t.file("b.ply"), std::ios::binary);
+  const std::string bp((std::istreambuf_iterator<char>(fp)), {}), bb((std::istreambuf_iterator<char>(fb)), {});
+  EXPECT_FALSE(bp.empty());
+  EXPECT_EQ(bp, bb) << "the same collapses make the same mesh";
+  const json &ap = jp["assets"][0], &ab = jb["assets"][0];
+  EXPECT_EQ(ab["stats"]["pieces"], 0);
+  EXPECT_GT(ap["stats"]["pieces"].get<size_t>(), 0u);
+  EXPECT_GE(ab["proven_error_deg"].get<double>(), ap["proven_error_deg"].get<double>());
+  EXPECT_LT(ab["mapping_bytes"].get<size_t>(), ap["mapping_bytes"].get<size_t>());
+  // With Θ: proven within it, and so measured at the vertices.
+  json jt =
+      run_json(args({"--out", t.file("t.ply"), "--theta-deg", "0.5", "--samples", "3000", "--function", "bound"}), r);
+  ASSERT_EQ(r.exit_code, 0) << r.describe();
+  const json& at = jt["assets"][0];
+  EXPECT_LT(at["triangles_out"].get<size_t>(), at["triangles_in"].get<size_t>());
+  EXPECT_LE(at["proven_error_deg"].get<double>(), 0.5);
+  EXPECT_EQ(at["measured_with"], "the simplification function at the vertices");
+  EXPECT_LE(at["measured_error_deg"].get<double>(), at["proven_error_deg"].get<double>() * (1 + 1e-9));
+  EXPECT_LT(at["max_image_offset"].get<double>(), 1e-9);
+  EXPECT_GT(at["stats"]["triangles_bounded"].get<size_t>(), 0u);
+  json bad =
+      run_json(args({"--out", t.file("x.ply"), "--theta-deg", "0.5", "--function", "bound", "--closest-images"}), r);
+  EXPECT_EQ(r.exit_code, 3) << r.describe();  // the asset fails, as any failing asset of a batch
+  EXPECT_NE(r.err.find("closest images"), std::string::npos) << r.err;
 }
 
 TEST(CliSimplify, BatchFolderKeepsStructureAndReportsFailures) {

@@ -54,6 +54,27 @@
 ///    undecided. The polygon corners' errors come from the numerical
 ///    maximisation of `simplification_error` (~1e-12 rad), taken with a
 ///    `kPolygonMargin` margin.
+///
+/// The bound function (method vd, `SimplifyFunction::kBound`). The same
+/// collapses and the same star projections define the same simplification
+/// function f, but its pieces are not stored: each current triangle T keeps
+/// one number R(T) ≥ |f(p) − p| over the original points p mapped onto T
+/// (0 at the start, f the identity). A collapse lifts every point x of the old
+/// star along the projection direction n onto the new star, which moves it by
+/// |s|, s its distance along n between the two stars; over the part of old
+/// triangle T whose projection meets new triangle T', s is affine, so |s| is
+/// at most its largest value at the corners of T (to the plane of T') or of T'
+/// (to the plane of T). R(T') is the largest R(T) + that step over the old
+/// triangles T whose projection may meet that of T' (a separating edge
+/// decides they do not). Every p mapped onto T' then lies within R(T') of a
+/// point of T', hence at least d − R(T') from every viewpoint, d a lower bound
+/// of T's distance to the viewcell (planes: the smallest corner height, all
+/// corners strictly on one side and, for a half-space, on the side away from
+/// its viewers), and the error is at most asin(R / (d − R)). A collapse is
+/// accepted when every new triangle's bound is ≤ Θ (else refused as
+/// undecided). The bound is looser than the pieces' closed forms (the steps
+/// add up where the pieces' drifts may cancel) and the mapping is only
+/// returned at the vertices; the cost per collapse is that of its star.
 
 #include <array>
 #include <cstddef>
@@ -102,6 +123,18 @@ inline Result<CollapseOrder> parse_collapse_order(std::string_view name) {
 }
 inline const char* to_string(CollapseOrder o) { return enum_name(kCollapseOrderNames, o); }
 
+/// What method vd keeps of the simplification function (the collapses and the function are the same).
+enum class SimplifyFunction {
+  kPieces,  ///< every piece with its affine map: closed-form bounds per piece, the mapping returned
+  kBound,   ///< a displacement bound per triangle: much faster and smaller, a looser proof
+};
+inline constexpr EnumName<SimplifyFunction> kSimplifyFunctionNames[] = {{SimplifyFunction::kPieces, "pieces"},
+                                                                        {SimplifyFunction::kBound, "bound"}};
+inline Result<SimplifyFunction> parse_simplify_function(std::string_view name) {
+  return parse_enum(kSimplifyFunctionNames, name, "simplification function");
+}
+inline const char* to_string(SimplifyFunction f) { return enum_name(kSimplifyFunctionNames, f); }
+
 /// Margin added to the numerically maximised corner errors of polygon viewcells.
 inline constexpr double kPolygonMargin = 1e-9;
 
@@ -136,6 +169,9 @@ struct SimplifyOptions {
   /// triangle's plane when they all land inside it and that is proven (else the star projection).
   /// The star projections drift along the surface collapse after collapse; this map does not.
   bool closest_images = false;
+  /// vd: the pieces of the simplification function, or only a bound per triangle (see "The bound
+  /// function" above; not with closest_images).
+  SimplifyFunction function = SimplifyFunction::kPieces;
   /// Progress ("simplify", in collapses) and cancellation; nullptr = none.
   const Progress* progress = nullptr;
 };
@@ -156,6 +192,7 @@ struct SimplifyStats {
   size_t pieces_halfspace = 0;   ///< proven by a separating half-space
   size_t pieces_subdivided = 0;  ///< proven by corner errors + asin(δ/d), after subdivision
   size_t pieces_relaxed = 0;     ///< closest_images: new pieces mapped by the orthogonal projection
+  size_t triangles_bounded = 0;  ///< function bound: new triangles proven by their displacement bound
   size_t pieces = 0;             ///< pieces of the final mapping
   bool reached_target = false;
   bool stopped_by_memory = false;  ///< vd: stopped at max_mapping_bytes
@@ -179,14 +216,17 @@ struct SimplifyResult {
   /// vd: the image of each input vertex (input order), on the output surface;
   /// empty for the other methods.
   std::vector<Vec3d> vertex_images;
-  /// vd: the whole simplification function; empty for the other methods.
+  /// vd: the whole simplification function; empty for the other methods and for function bound.
   std::vector<MappedPiece> pieces;
+  /// vd with function bound: per output triangle, R ≥ |f(p) − p| over the original points mapped onto it.
+  std::vector<double> triangle_drift;
 };
 
 /// Simplifies `mesh` with `options.method`. `viewcell` is used by vd only
 /// (and must then be non-empty). Errors: kInvalidArgument (no stopping rule,
 /// Θ out of range, vd without a viewcell, non-finite coordinates, index out of
-/// range), kCancelled, kBadInput (openmesh: an import that loses faces).
+/// range, function bound with closest_images), kCancelled, kBadInput (openmesh: an import that
+/// loses faces).
 Result<SimplifyResult> simplify(const Mesh& mesh, const Viewcell3& viewcell, const SimplifyOptions& options,
                                 SimplifyStats* stats = nullptr);
 

@@ -20,6 +20,7 @@
 #include "geom/vec.h"
 #include "internal/quad_heap.h"
 #include "internal/simplify_certify.h"
+#include "internal/simplify_drift.h"
 
 namespace geom::detail {
 namespace {
@@ -28,8 +29,10 @@ namespace {
 // bounding-box pruning of pieces (times its extent; pruning only, the cut itself is exact-consistent).
 constexpr double kFoldTolerance = 1e-12;
 constexpr double kPruneMargin = 1e-9;
-constexpr double kSideMargin = 1e-9;   // times the extent squared: see map_star
-constexpr double kRelaxedArea = 0.01;  // closest_images: the least image area, relative to the star map's
+constexpr double kSideMargin = 1e-9;  // times the extent squared: see map_star
+constexpr double kRelaxedArea = 0.01;
+constexpr double kDriftSlack = 1e-10;  // function bound: times the extent, per unit slope (the clip's rounding)  //
+                                       // closest_images: the least image area, relative to the star map's
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 
@@ -121,6 +124,18 @@ struct SrcPiece {
   Vec2d lo, hi;
 };
 
+// An old triangle of a star (function bound): its corners, their projection, its displacement bound.
+// The displacement f(p) − p of every original point mapped onto a triangle lies in ball(c, rho).
+struct Drift {
+  Vec3d c{0, 0, 0};
+  double rho = 0;
+  double bound() const { return (norm(c) + rho) * (1 + 1e-12); }  // ≥ |f(p) − p|
+};
+struct StarTri {
+  LiftTri t;
+  Drift drift;
+};
+
 // 2D frame of a star's projection.
 struct Frame {
   Vec3d o, u, w;
@@ -150,11 +165,17 @@ double min_barycentric(const Vec2d& a, const Vec2d& b, const Vec2d& c, const Vec
 
 class Collapser {
  public:
-  Collapser(const Mesh& mesh, const CollapseOptions& o, SimplifyStats& st) : in_(mesh), o_(o), st_(st) {}
+  Collapser(const Mesh& mesh, const CollapseOptions& o, SimplifyStats& st)
+      : in_(mesh),
+        o_(o),
+        st_(st),
+        bound_(o.cell && o.bound_only),
+        track_pieces_(o.cell && (!o.bound_only || o.audit_pieces)) {}
 
   Result<SimplifyResult> run() {
     setup();
     start_ = alive_tris_;
+    if (bound_) drift_cert_.emplace(*o_.cell);
     // vd with a bound: passes at Θ/2^(k-1), ..., Θ/2, Θ, so that the error spreads over the mesh
     // instead of the first collapses in quadric order spending all of it.
     const int passes = (o_.cell && o_.theta > 0) ? std::max(1, o_.passes) : 1;
@@ -373,7 +394,8 @@ class Collapser {
       if (vtris_[v].empty()) vertex_alive_[v] = 0;
     lock_irregular_vertices();
     if (o_.cell) {
-      pieces_.assign(nt, {});
+      if (track_pieces_) pieces_.assign(nt, {});
+      if (bound_) drift_.assign(nt, Drift{}), mapping_bytes_ = nt * sizeof(Drift);
       tri_images_.assign(nt, {});
       image_.resize(nv);
       for (uint32_t v = 0; v < nv; ++v) {
@@ -688,9 +710,21 @@ class Collapser {
     }
     std::vector<PieceList>& new_pieces = scratch_pieces_;
     if (new_pieces.size() < kept.size()) new_pieces.resize(kept.size());
-    if (o_.cell && !map_star(old, kept, new_tri, new_corner, new2, fr, extent, new_pieces)) return false;
+    std::vector<Drift>& new_drift = scratch_drift_;
+    if (bound_ && !bound_star(old, kept, new_tri, new_corner, new2, fr, extent, new_drift)) return false;
+    if (track_pieces_) {
+      if (!bound_) {
+        if (!map_star(old, kept, new_tri, new_corner, new2, fr, extent, new_pieces)) return false;
+      } else {
+        // Audit: the same pieces, mapped without proofs (their closed forms are computed at the output).
+        const double theta = theta_;
+        theta_ = 0;
+        map_star(old, kept, new_tri, new_corner, new2, fr, extent, new_pieces);
+        theta_ = theta;
+      }
+    }
 
-    if (o_.cell && o_.max_mapping_bytes) {
+    if (track_pieces_ && o_.max_mapping_bytes) {
       // The mapping grows with every collapse: stop (the result so far is proven) before it outgrows the limit.
       size_t freed = 0, added = 0;
       for (uint32_t t : old) freed += touched_[t] ? pieces_[t].bytes() : 0;
@@ -714,7 +748,7 @@ class Collapser {
         auto& l = vtris_[v];
         l.erase(std::remove(l.begin(), l.end(), t), l.end());
       }
-      if (o_.cell) {
+      if (track_pieces_) {
         mapping_bytes_ -= std::min(mapping_bytes_, pieces_[t].bytes());
         pieces_[t].release();
       }
@@ -728,13 +762,15 @@ class Collapser {
     vertex_alive_[b] = 0;
     quadric_[a] += quadric_[b];
     ++version_[a];
-    if (o_.cell)
+    if (track_pieces_)
       for (size_t i = 0; i < kept.size(); ++i) {
         if (touched_[kept[i]]) mapping_bytes_ -= std::min(mapping_bytes_, pieces_[kept[i]].bytes());
         pieces_[kept[i]].store(new_pieces[i]);
         mapping_bytes_ += pieces_[kept[i]].bytes();
         touched_[kept[i]] = 1;
       }
+    if (bound_)
+      for (size_t i = 0; i < kept.size(); ++i) drift_[kept[i]] = new_drift[i], touched_[kept[i]] = 1;
     ++st_.collapses;
     if (!greedy_) {
       // Batched: the stars of a and its ring changed (refusals at them are stale now).
@@ -781,6 +817,59 @@ class Collapser {
       if (has_a && has_b) return true;
     }
     return false;
+  }
+
+  // Function bound: each new triangle's displacement bound R (see simplify_drift.h) into out, proven
+  // within Θ when there is one; false when refused (as undecided: the bound is not tight).
+  template <class NewTri, class NewCorner>
+  bool bound_star(const std::vector<uint32_t>& old, const std::vector<uint32_t>& kept, NewTri new_tri,
+                  NewCorner new_corner, const std::vector<std::array<Vec2d, 3>>& new2, const Frame& fr, double extent,
+                  std::vector<Drift>& out) {
+    // The projection's direction: the kernel of (x ↦ (x·u, x·w)).
+    Vec3d n = cross(fr.u, fr.w);
+    n = scale(n, 1 / norm(n));
+    // Overlap in projection is decided with a margin far above the rounding of the 2D corners.
+    const double margin = kSideMargin * extent * extent;
+    const double box_margin = kPruneMargin * extent;
+    old_tris_.clear();
+    for (uint32_t t : old) {
+      std::array<Vec3d, 3> p;
+      std::array<Vec2d, 3> x;
+      for (size_t k = 0; k < 3; ++k) p[k] = pos_[tris_[t][k]], x[k] = fr.to2(p[k]);
+      old_tris_.push_back({make_lift_tri(p, x, n), drift_[t]});
+    }
+    out.assign(kept.size(), Drift{});
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const Tri f = new_tri(kept[i]);
+      const std::array<Vec3d, 3> w = {new_corner(f[0]), new_corner(f[1]), new_corner(f[2])};
+      const LiftTri lw = make_lift_tri(w, new2[i], n);
+      // Each old triangle that may meet it: f(p) − p ∈ ball(c, rho) there, and the lift adds s·n with
+      // s in [lo, hi]: ball(c + mid·n, rho + half). The new ball holds all of them.
+      cand_.clear();
+      for (const StarTri& o : old_tris_) {
+        if (!may_overlap(o.t, lw, margin, box_margin)) continue;
+        double lo, hi;
+        lift_step_range(o.t, lw, n, margin, kDriftSlack * extent, &lo, &hi);
+        cand_.push_back({axpy(o.drift.c, 0.5 * (lo + hi), n), o.drift.rho + 0.5 * (hi - lo)});
+      }
+      Drift d;
+      if (!cand_.empty()) {
+        for (const Drift& c : cand_) d.c = axpy(d.c, 1.0 / double(cand_.size()), c.c);
+        double rho = 0, cmax = 0;
+        for (const Drift& c : cand_) rho = std::max(rho, norm(sub(c.c, d.c)) + c.rho), cmax = std::max(cmax, norm(c.c));
+        // Rounded up: relative to the sizes involved, far above a few roundings.
+        d.rho = rho * (1 + 1e-12) + 1e-12 * cmax;
+      }
+      out[i] = d;
+      if (theta_ > 0) {
+        if (!(drift_cert_->error(w, d.bound()) <= theta_)) {
+          ++st_.refused_undecided;
+          return false;
+        }
+        ++st_.triangles_bounded;
+      }
+    }
+    return true;
   }
 
   // Cuts the old star's pieces along the new triangles and proves them; false when refused.
@@ -1131,7 +1220,20 @@ class Collapser {
       }
     }
     st_.output_triangles = m.triangles.size();
-    if (o_.cell) {
+    if (bound_) {
+      // Function bound: the proven error is the largest triangle bound.
+      double proven = 0;
+      r.triangle_drift.assign(m.triangles.size(), 0.0);
+      for (uint32_t t = 0; t < tris_.size(); ++t) {
+        if (!tri_alive_[t]) continue;
+        const std::array<Vec3d, 3> w = {pos_[tris_[t][0]], pos_[tris_[t][1]], pos_[tris_[t][2]]};
+        proven = std::max(proven, drift_cert_->error(w, drift_[t].bound()));
+        r.triangle_drift[tri_remap[t]] = drift_[t].bound();
+      }
+      st_.proven_error = proven;
+      r.vertex_images = image_;
+    }
+    if (track_pieces_) {
       // The bounds left to the output (no Θ, or the distance shortcut): the final pieces' closed forms,
       // on threads (each triangle's own; the maximum below does not depend on the order).
       tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(tris_.size()), 256),
@@ -1175,7 +1277,7 @@ class Collapser {
         }
       }
       st_.pieces = count;
-      st_.proven_error = proven;
+      if (!bound_) st_.proven_error = proven;
       r.vertex_images = image_;
       if (o_.closest_images) {
         // The pieces' maps are no longer the star projections the vertex images follow: each input
@@ -1229,6 +1331,11 @@ class Collapser {
   std::vector<uint32_t> free_slots_;
   std::vector<QueueEntry>* bulk_ = nullptr;  // where queue_all_edges collects the first entries
   size_t alive_tris_ = 0;
+  const bool bound_;         // function bound: drift_ instead of the pieces
+  const bool track_pieces_;  // pieces_ kept (function pieces, or bound with audit_pieces)
+  std::optional<DriftCertifier> drift_cert_;
+  std::vector<Drift> drift_, scratch_drift_, cand_;  // function bound: per triangle, the new star's, scratch
+  std::vector<StarTri> old_tris_;                    // scratch of bound_star
   std::vector<PieceList> pieces_;
   PieceList identity_;                     // scratch of pieces_of
   std::vector<PieceList> scratch_pieces_;  // the new star's pieces, before they are kept

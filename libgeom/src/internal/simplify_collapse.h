@@ -22,6 +22,10 @@ struct CollapseOptions {
   /// distance shortcut), as before the star's index.
   bool brute_force_star = false;
   bool closest_images = false;  ///< vd: SimplifyOptions::closest_images
+  bool bound_only = false;      ///< vd: SimplifyFunction::kBound (a displacement bound per triangle)
+  /// vd with bound_only, for the tests: also track the pieces (mapped, not proven during the run; the
+  /// output's closed-form bounds computed for them) and return them, to check the bound against them.
+  bool audit_pieces = false;
   const Progress* progress = nullptr;
 };
 

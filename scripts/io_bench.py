@@ -10,7 +10,9 @@ conv=fsync for the disk itself. Readers: the `read` stage of
 `viscell info` on the dragon as PLY (ascii, as distributed), binary PLY and
 OBJ, in MB/s, next to np.load of the 1 GiB array.
 
-Usage: /usr/bin/python3 scripts/io_bench.py [--repeat N] [--res R]
+Usage: [VISCELL=bin] [VISCELL_BASE=bin] /usr/bin/python3 scripts/io_bench.py [--repeat N] [--res R]
+With VISCELL_BASE (an earlier build), every viscell run is repeated with it,
+interleaved, and its medians are printed beside ours.
 Prints a Markdown table (docs/BENCHMARKS.md keeps the latest figures).
 """
 import gzip
@@ -27,6 +29,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 V = os.environ.get("VISCELL", os.path.join(ROOT, "build", "viscell"))
+BASE = os.environ.get("VISCELL_BASE")
 DATA = os.path.join(ROOT, "..", "shared", "data")
 
 
@@ -34,8 +37,8 @@ def arg(name, default):
     return type(default)(sys.argv[sys.argv.index(name) + 1]) if name in sys.argv else default
 
 
-def viscell(args):
-    r = subprocess.run([V] + args + ["--json", "--quiet"], capture_output=True, text=True)
+def viscell(args, binary=None):
+    r = subprocess.run([binary or V] + args + ["--json", "--quiet"], capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(" ".join(args) + ": " + r.stderr)
     return json.loads(r.stdout)
@@ -76,16 +79,21 @@ def main():
                    ("npy (uint8), over the previous run's file", "o.npy", [])]
         for label, name, extra in outputs:
             out = os.path.join(tmp, name)
-            ms, total = [], []
+            ms, total, base_ms = [], [], []
             for _ in range(repeat):
-                # A new file, as np.save's reference writes one, except on the row that overwrites: the
-                # old file's dirty pages cannot be dropped before the rename, and the kernel throttles
-                # the writer while they are written back.
-                if "previous" not in label and os.path.exists(out):
-                    os.remove(out)
-                rep = viscell(["voxelize", dragon, "--res", str(res), "--mode", "solid", "--out", out] + extra)
-                ms.append(rep["timings_ms"]["write"])
-                total.append(rep["timings_ms"]["total"])
+                for binary in [V] + ([BASE] if BASE else []):
+                    # A new file, as np.save's reference writes one, except on the row that overwrites:
+                    # the old file's dirty pages cannot be dropped before the rename, and the kernel
+                    # throttles the writer while they are written back.
+                    if "previous" not in label and os.path.exists(out):
+                        os.remove(out)
+                    rep = viscell(["voxelize", dragon, "--res", str(res), "--mode", "solid", "--out", out] + extra,
+                                  binary)
+                    if binary == V:
+                        ms.append(rep["timings_ms"]["write"])
+                        total.append(rep["timings_ms"]["total"])
+                    else:
+                        base_ms.append(rep["timings_ms"]["write"])
             size = os.path.getsize(out)
             blob = open(out, "rb").read()
             if name.endswith(".npy"):
@@ -99,7 +107,8 @@ def main():
                 ref = timed(lambda: raw_write(ref_path, blob), repeat, fresh=ref_path)
                 ref_name = "write()"
             del blob
-            rows.append((label, size, statistics.median(ms), ref_name, ref, statistics.median(total)))
+            rows.append((label, size, statistics.median(ms), ref_name, ref, statistics.median(total),
+                         statistics.median(base_ms) if base_ms else None))
             os.remove(out)
         for f in ("ref.npy", "ref.bin"):
             if os.path.exists(os.path.join(tmp, f)):
@@ -115,29 +124,42 @@ def main():
         readers = []
         binary_ply = os.path.join(tmp, "dragon_bin.ply")
         obj = os.path.join(tmp, "dragon.obj")
+        stl = os.path.join(tmp, "dragon.stl")
         viscell(["convert", dragon, binary_ply])
         viscell(["convert", dragon, obj, "--precision", "9"])
-        for label, path in (("PLY ascii (as distributed)", dragon), ("PLY binary", binary_ply), ("OBJ", obj)):
-            ms = statistics.median(viscell(["info", path])["timings_ms"]["read"] for _ in range(repeat))
-            readers.append((label, os.path.getsize(path), ms))
+        viscell(["convert", dragon, stl])
+        for label, path in (("PLY ascii (as distributed)", dragon), ("PLY binary", binary_ply), ("OBJ", obj),
+                            ("STL binary (welded)", stl)):
+            ms, base_ms = [], []
+            for _ in range(repeat):
+                ms.append(viscell(["info", path])["timings_ms"]["read"])
+                if BASE:
+                    base_ms.append(viscell(["info", path], BASE)["timings_ms"]["read"])
+            readers.append((label, os.path.getsize(path), statistics.median(ms),
+                            statistics.median(base_ms) if base_ms else None))
         big = np.zeros((res, res, res), np.uint8)
         np.save(os.path.join(tmp, "big.npy"), big)
         del big
         np_load = timed(lambda: np.load(os.path.join(tmp, "big.npy")), repeat)
 
+        base_col = " | VISCELL_BASE write ms" if BASE else ""
         print("| output of voxelize --res %d --mode solid | bytes | viscell write ms | raw write of the same bytes | "
-              "ms | ratio | whole command ms (read + voxelize + write) |" % res)
-        print("|---|---|---|---|---|---|---|")
-        for label, size, ms, ref_name, ref, tot in rows:
-            print("| %s | %d | %.0f | %s | %.0f | %.2f | %.0f |" % (label, size, ms, ref_name, ref, ms / ref, tot))
+              "ms | ratio | whole command ms (read + voxelize + write)%s |" % (res, base_col))
+        print("|---|---|---|---|---|---|---|" + ("---|" if BASE else ""))
+        for label, size, ms, ref_name, ref, tot, base in rows:
+            print("| %s | %d | %.0f | %s | %.0f | %.2f | %.0f%s |" % (label, size, ms, ref_name, ref, ms / ref, tot,
+                                                                    " | %.0f" % base if BASE else ""))
         for label, ms in dd.items():
-            print("| (disk) %s, 1 GiB | %d | - | - | %.0f | - | - |" % (label, 1 << 30, ms))
+            print("| (disk) %s, 1 GiB | %d | - | - | %.0f | - | -%s |" % (label, 1 << 30, ms, " | -" if BASE else ""))
         print()
-        print("| reader (viscell info, stage read) | bytes | ms | MB/s |")
-        print("|---|---|---|---|")
-        for label, size, ms in readers:
-            print("| %s | %d | %.0f | %.0f |" % (label, size, ms, size / 1e3 / ms))
-        print("| np.load of the 1 GiB uint8 array | %d | %.0f | %.0f |" % (1 << 30, np_load, (1 << 30) / 1e3 / np_load))
+        print("| reader (viscell info, stage read) | bytes | ms | MB/s%s |" %
+              (" | VISCELL_BASE ms | MB/s" if BASE else ""))
+        print("|---|---|---|---|" + ("---|---|" if BASE else ""))
+        for label, size, ms, base in readers:
+            print("| %s | %d | %.0f | %.0f%s |" % (label, size, ms, size / 1e3 / ms,
+                                                 " | %.0f | %.0f" % (base, size / 1e3 / base) if BASE else ""))
+        print("| np.load of the %d³ uint8 array | %d | %.0f | %.0f%s |" %
+              (res, res**3, np_load, res**3 / 1e3 / np_load, " | - | -" if BASE else ""))
     finally:
         shutil.rmtree(tmp)
 

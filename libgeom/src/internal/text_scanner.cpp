@@ -105,11 +105,21 @@ int64_t first_invalid_utf8(std::string_view s) {
   const auto* p = reinterpret_cast<const unsigned char*>(s.data());
   size_t n = s.size(), i = 0;
   while (i < n) {
-    // Eight ASCII bytes, none of them NUL, at a time (the common case of text meshes).
+    // ASCII bytes, none of them NUL, 32 and then 8 at a time (the common case of text meshes).
+    const uint64_t high = 0x8080808080808080ull, ones = 0x0101010101010101ull;
+    while (i + 32 <= n) {
+      uint64_t w[4];
+      std::memcpy(w, p + i, 32);
+      // A word without high bits has a NUL byte exactly when (w - ones) & ~w has a high bit there.
+      const uint64_t any_high = (w[0] | w[1] | w[2] | w[3]) & high;
+      const uint64_t any_nul =
+          ((w[0] - ones) & ~w[0]) | ((w[1] - ones) & ~w[1]) | ((w[2] - ones) & ~w[2]) | ((w[3] - ones) & ~w[3]);
+      if (any_high | (any_nul & high)) break;
+      i += 32;
+    }
     while (i + 8 <= n) {
       uint64_t w;
       std::memcpy(&w, p + i, 8);
-      const uint64_t high = 0x8080808080808080ull, ones = 0x0101010101010101ull;
       if ((w & high) || ((w - ones) & ~w & high)) break;
       i += 8;
     }

@@ -8,10 +8,13 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <string>
 #include <utility>
 #include <vector>
 
+#include "geom/watertight.h"
 #include "internal/watertight_steps.h"
+#include "repair_options.h"
 #include "test_meshes.h"
 
 namespace {
@@ -161,4 +164,23 @@ TEST(MendSelection, LeavesAHoleNoPieceClosesAsItIs) {
   EXPECT_EQ(taken, 0u);
   EXPECT_EQ(fins, 0u);
   EXPECT_EQ(p.emit, before);
+}
+
+// A cube of inward orientation crossing an outward one: winding -1 inside
+// it (brute force), so the winding rule drops it whole and the arrangement
+// would return the outward cube alone. It declines (more than 5 % of the area
+// beside negative winding) and the alpha wrap closes the mesh instead.
+TEST(MendSelection, ArrangementDeclinesPartsOfInwardOrientation) {
+  geom::Mesh m = test_meshes::box_between({0, 0, 0}, {2, 2, 2});
+  test_meshes::append(m, test_meshes::flipped(test_meshes::box_between({1, 1, 1}, {3, 3, 3})));
+  ASSERT_NEAR(brute_winding(m.positions, m.triangles, {2.5, 2.5, 2.5}), -1.0, 1e-12);
+  ASSERT_NEAR(brute_winding(m.positions, m.triangles, {0.5, 0.5, 0.5}), 1.0, 1e-12);
+  geom::RepairOptions o = test_repair::fast_options();
+  o.remove_self_intersections = false;  // the arrangement's case, not CGAL's local removal
+  auto r = geom::repair_watertight(m, o);
+  ASSERT_TRUE(r) << r.status().to_string();
+  ASSERT_FALSE(r->fallback_attempts.empty());
+  EXPECT_NE(r->fallback_attempts[0].find("negative winding"), std::string::npos) << r->fallback_attempts[0];
+  EXPECT_EQ(r->fallback_used, "alpha-wrap");
+  EXPECT_TRUE(r->verify.passed());
 }

@@ -27,6 +27,8 @@
 namespace geom::detail {
 namespace {
 
+constexpr double kTetgenTolerance = 1e-8;  // TetGen's default -T, relative to the bounding box
+
 // Points at exactly equal coordinates become one (the remeshing
 // duplicates each intersection point per sheet).
 void weld_exact(Soup& s) {
@@ -187,6 +189,19 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
   weld_exact(refined);
   ArrangementStats& a = *stats;
   a = {};
+  if (!refined.points.empty()) {
+    // Points closer than TetGen's tolerance (1e-8 of the box; rounded intersection points of nearly
+    // coincident curves) are one point to TetGen, and the slivers between them duplicated facets
+    // (cat_01): snapped to one (the smallest index, an input point where one is among them), so that
+    // those slivers degenerate here and drop out.
+    Vec3d lo = refined.points[0], hi = lo;
+    for (const Vec3d& p : refined.points)
+      for (int d = 0; d < 3; ++d) lo[d] = std::min(lo[d], p[d]), hi[d] = std::max(hi[d], p[d]);
+    const std::vector<int64_t> rep = merge_close(refined.points, kTetgenTolerance * norm(sub(hi, lo)));
+    for (size_t i = 0; i < rep.size(); ++i) a.snapped += rep[i] != int64_t(i);
+    for (Tri& t : refined.tris)
+      for (uint32_t& v : t) v = uint32_t(rep[v]);
+  }
   a.pieces = refined.tris.size();
   // beta 4: worst error 0.016 near the surface (winding_test), far from the 1/2 threshold.
   const WindingTree tree(refined.points, refined.tris, 4.0);

@@ -92,7 +92,8 @@ Status arrangement(const RepairState& st, RepairStep& s, Mesh* out) {
   VISCELL_RETURN_IF_ERROR(arrangement_select(*refined, source, &a, &sel, &sel_source));
   const double select_ms = clock.lap_ms();
   s.detail = std::to_string(total) + " intersecting pairs remeshed exactly into " + std::to_string(a.pieces) +
-             " pieces; kept " + std::to_string(a.kept) + " (" + std::to_string(a.flipped) + " flipped), dropped " +
+             " pieces (" + std::to_string(a.snapped) + " points snapped within TetGen's tolerance); kept " +
+             std::to_string(a.kept) + " (" + std::to_string(a.flipped) + " flipped), dropped " +
              std::to_string(a.dropped_inside) + " inside, " + std::to_string(a.dropped_outside) + " outside, " +
              std::to_string(a.dropped_sheet) + " open-sheet, " + std::to_string(a.dropped_coincident) +
              " coincident, " + std::to_string(a.dropped_degenerate) + " degenerate, " +

@@ -133,7 +133,8 @@ double input_area_kept(const Mesh& input, const Mesh& output);
 // --- watertight_arrangement.cpp ---
 
 struct ArrangementStats {
-  size_t pieces = 0;  ///< triangles after the exact remeshing
+  size_t pieces = 0;   ///< triangles after the exact remeshing
+  size_t snapped = 0;  ///< points snapped to another within TetGen's tolerance (1e-8 of the box)
   size_t kept = 0, flipped = 0;
   size_t dropped_inside = 0, dropped_outside = 0, dropped_coincident = 0, dropped_degenerate = 0;
   size_t probed = 0;          ///< pieces whose winding numbers were probed (the rest took their patch's vote)
@@ -144,16 +145,9 @@ struct ArrangementStats {
   /// The area dropped as outside beside winding <= -1/2 (parts of inward orientation: an inverted or
   /// double-sided part that the selection would lose), over the pieces' total area.
   double negative_area = 0;
-  size_t hole_pieces = 0;     ///< dropped pieces taken back to close the selection's holes
-  size_t dropped_fins = 0;    ///< selected pieces dropped again: fins on edges that three pieces use
+  size_t hole_pieces = 0;   ///< dropped pieces taken back to close the selection's holes
+  size_t dropped_fins = 0;  ///< selected pieces dropped again: fins on edges that three pieces use
 };
-/// Of the remeshed pieces (`source`: their input triangles), those with a
-/// winding number >= 3/4 on one side and <= 1/4 on the other (one vote per
-/// patch between intersection curves: its 16 largest pieces, all of them where those disagree), oriented with the
-/// higher winding behind them; coincident pieces cancel in pairs of opposite orientation; then mended with the
-/// arrangement's own pieces (fins on odd edges dropped, dropped pieces that close boundary edges taken back);
-/// small open debris goes.
-/// Points welded by exact position.
 /// Mends a selection of arrangement pieces where probe errors near nearly coincident intersection curves left it
 /// open or non-manifold, with the pieces themselves (exact, so nothing new crosses, unlike a hole filling's new
 /// triangles around a sliver hole). `tri`: every piece; `area`: 0 for a degenerate one (never taken); `emit`: 1 / -1
@@ -166,6 +160,13 @@ struct ArrangementStats {
 /// Repeated until nothing changes. `taken_back`, `fins`: how many of each.
 void mend_selection(const std::vector<Tri>& tri, const std::vector<double>& area, std::vector<int>& emit,
                     size_t* taken_back, size_t* fins);
+/// Of the remeshed pieces (`source`: their input triangles), those with a
+/// winding number >= 3/4 on one side and <= 1/4 on the other (one vote per
+/// patch between intersection curves: its 16 largest pieces, all of them where those disagree), oriented with the
+/// higher winding behind them; coincident pieces cancel in pairs of opposite orientation; then mended with the
+/// arrangement's own pieces (fins on odd edges dropped, dropped pieces that close boundary edges taken back);
+/// small open debris goes. Points welded by exact position, then those within 1e-8 of the bounding box's diagonal
+/// (TetGen's tolerance).
 Status arrangement_select(const Soup& refined, const std::vector<uint32_t>& source, ArrangementStats* stats, Soup* out,
                           std::vector<uint32_t>* out_source);
 

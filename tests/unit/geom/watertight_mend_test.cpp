@@ -184,3 +184,29 @@ TEST(MendSelection, ArrangementDeclinesPartsOfInwardOrientation) {
   EXPECT_EQ(r->fallback_used, "alpha-wrap");
   EXPECT_TRUE(r->verify.passed());
 }
+
+// A crack of 1e-10 of the diagonal: vertex 7 of the cube has a copy that
+// far away, used by one triangle. TetGen would take the two for one point;
+// the selection snaps them (within 1e-8 of the diagonal) and comes out
+// closed (edge uses counted here) and bounding the cube (brute force).
+TEST(MendSelection, ArrangementSnapsPointsWithinTetgensTolerance) {
+  Pieces p = cube();
+  const uint32_t copy = add_point(p, {1 + 1e-10, 1, 1});
+  size_t users = 0;
+  for (Tri& t : p.tris)
+    if (t == Tri{3, 7, 5}) t = {3, copy, 5}, ++users;
+  ASSERT_EQ(users, 1u);
+  ASSERT_FALSE(closed_and_consistent(p.tris));
+  const geom::detail::Soup refined{p.points, p.tris};
+  std::vector<uint32_t> source(p.tris.size());
+  for (uint32_t f = 0; f < source.size(); ++f) source[f] = f;
+  geom::detail::ArrangementStats stats;
+  geom::detail::Soup out;
+  std::vector<uint32_t> out_source;
+  ASSERT_TRUE(geom::detail::arrangement_select(refined, source, &stats, &out, &out_source));
+  EXPECT_EQ(stats.snapped, 1u);
+  EXPECT_EQ(out.tris.size(), 12u);
+  EXPECT_TRUE(closed_and_consistent(out.tris));
+  EXPECT_NEAR(brute_winding(out.points, out.tris, {0.5, 0.5, 0.5}), 1.0, 1e-9);
+  EXPECT_NEAR(brute_winding(out.points, out.tris, {1.5, 0.5, 0.5}), 0.0, 1e-9);
+}

@@ -119,6 +119,10 @@ def main():
         r = run([dragon, "--method", "vd", "--ratio", "0.1", "--samples", "0", "--theta-deg", "0.5",
                  "--halfspace", "0", "-1", "0", "0", "-1", "0"])
         thr.append(("vd (half-space y<-1, Θ 0.5°)", r))
+        # The same with the bound function (a displacement bound per triangle, no pieces): seconds, ~0.3 GB.
+        r = run([dragon, "--method", "vd", "--function", "bound", "--ratio", "0.1", "--samples", "0",
+                 "--theta-deg", "0.5", "--halfspace", "0", "-1", "0", "0", "-1", "0"])
+        thr.append(("vd --function bound (half-space y<-1, Θ 0.5°)", r))
 
     def fmt(x, d=4):
         return "-" if x is None else ("%.*g" % (d, x))

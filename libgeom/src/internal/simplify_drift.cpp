@@ -58,6 +58,14 @@ LiftTri make_lift_tri(const std::array<Vec3d, 3>& p, const std::array<Vec2d, 3>&
   const double nm_lo = std::fabs(t.nm) - kRound * scale;
   t.slope = nm_lo > 0 ? scale / nm_lo : kInf;
   t.area = orient2(x[0], x[1], x[2]);
+  t.j0 = t.j1 = {0, 0, 0};
+  if (t.area != 0) {
+    // J = E·A⁻¹, E the 3D edges from corner 0, A the 2D ones.
+    const Vec2d a1 = sub(x[1], x[0]), a2 = sub(x[2], x[0]);
+    const double inv = 1 / t.area;
+    t.j0 = geom::scale(axpy(geom::scale(e1, a2[1]), -a1[1], e2), inv);
+    t.j1 = geom::scale(axpy(geom::scale(e2, a1[0]), -a2[0], e1), inv);
+  }
   for (size_t k = 0; k < 2; ++k) {
     t.lo[k] = std::min({x[0][k], x[1][k], x[2][k]});
     t.hi[k] = std::max({x[0][k], x[1][k], x[2][k]});
@@ -95,15 +103,11 @@ void lift_step_range(const LiftTri& o, const LiftTri& w, const Vec3d& n, double 
     for (size_t j = 0; j < count; ++j) poly[j] = next[j];
   }
   if (count == 0) return corner_bound();  // only touching within the margin
-  // At each corner y: the point X of w's plane over y (barycentric in w), then s = (X − o0)·m / (n·m).
+  // At each corner y: the point X(y) of w's plane over y, then s = (X − o0)·m / (n·m), affine in y.
+  const double base = dot(sub(w.p[0], o.p[0]), o.m), g0 = dot(w.j0, o.m), g1 = dot(w.j1, o.m);
   double s_lo = kInf, s_hi = -kInf;
   for (size_t j = 0; j < count; ++j) {
-    const Vec2d& y = poly[j];
-    const double l0 = orient2(w.x[1], w.x[2], y) / w.area, l1 = orient2(w.x[2], w.x[0], y) / w.area;
-    const double l2 = 1 - l0 - l1;
-    const Vec3d X = {l0 * w.p[0][0] + l1 * w.p[1][0] + l2 * w.p[2][0], l0 * w.p[0][1] + l1 * w.p[1][1] + l2 * w.p[2][1],
-                     l0 * w.p[0][2] + l1 * w.p[1][2] + l2 * w.p[2][2]};
-    const double s = dot(sub(X, o.p[0]), o.m) / o.nm;
+    const double s = (base + g0 * (poly[j][0] - w.x[0][0]) + g1 * (poly[j][1] - w.x[0][1])) / o.nm;
     s_lo = std::min(s_lo, s), s_hi = std::max(s_hi, s);
   }
   // The corners' and the barycentrics' rounding move y and X by far less than slack per unit slope.

@@ -26,6 +26,7 @@ struct LiftTri {
   Vec3d m;
   double nm, slope, area;
   Vec2d lo, hi;
+  Vec3d j0, j1;  // the lift onto the plane: x(y) = p[0] + j0·(y − x[0])₀ + j1·(y − x[0])₁ (area > 0)
 };
 LiftTri make_lift_tri(const std::array<Vec3d, 3>& p, const std::array<Vec2d, 3>& x, const Vec3d& n);
 

@@ -4,7 +4,10 @@
 // the outside. Input triangles that no intersection splits survive as they
 // were, so the surface stays where it was fine; only the pieces inside the
 // union (inner walls, overlapping parts), outside it (flaps) and open
-// sheets go.
+// sheets go. Where probe errors near nearly coincident intersection curves
+// leave the selection open or with fins, it is mended with the
+// arrangement's own pieces (mend_selection) rather than by hole filling,
+// whose new triangles can cross the surface there.
 // Based on: Zhou, Grinspun, Zorin and Jacobson 2016 ("Mesh arrangements for
 // solid geometry"), with the fast winding numbers of Barill et al. 2018
 // (geom::WindingTree) in place of their exact cell labelling.

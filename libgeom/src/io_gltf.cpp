@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "internal/formats.h"
+#include "internal/record_encode.h"
 
 namespace geom::detail {
 namespace {
@@ -962,15 +963,22 @@ Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) 
       doc["extensionsUsed"] = {"KHR_draco_mesh_compression"};
       doc["extensionsRequired"] = {"KHR_draco_mesh_compression"};
     } else {
+      static_assert(std::endian::native == std::endian::little, "buffers are copied as little-endian bytes");
+      bin.reserve(nv * (12 + (m.normals.empty() ? 0 : 12) + (m.uvs.empty() ? 0 : 8) + (m.colors.empty() ? 0 : 16)) +
+                  12 * nt + 16);
+      auto put_floats = [](char* d, std::initializer_list<float> fs) { std::memcpy(d, fs.begin(), 4 * fs.size()); };
       {  // POSITION with the min/max glTF requires, of the stored float values
         const size_t off = bin.size();
+        fill_records(bin, nv, 12, [&](size_t i, char* d) {
+          const Vec3d& p = m.positions[i];
+          put_floats(d, {float(p[0]), float(p[1]), float(p[2])});
+        });
         std::array<double, 3> lo, hi;
         lo.fill(std::numeric_limits<double>::infinity());
         hi.fill(-std::numeric_limits<double>::infinity());
         for (const Vec3d& p : m.positions)
           for (int a = 0; a < 3; ++a) {
             const float f = float(p[a]);
-            put_f32(&bin, f);
             lo[a] = std::min(lo[a], double(f));
             hi[a] = std::max(hi[a], double(f));
           }
@@ -981,38 +989,44 @@ Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) 
       }
       if (!m.normals.empty()) {
         const size_t off = bin.size();
-        for (const Vec3d& n : m.normals) {
+        fill_records(bin, nv, 12, [&](size_t i, char* d) {
+          const Vec3d& n = m.normals[i];
           const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
           // glTF wants unit normals; a zero (unknown) normal stays zero.
-          for (double c : n) put_f32(&bin, float(len > 0 && std::isfinite(len) ? c / len : c));
-        }
+          const bool unit = len > 0 && std::isfinite(len);
+          put_floats(
+              d, {float(unit ? n[0] / len : n[0]), float(unit ? n[1] / len : n[1]), float(unit ? n[2] / len : n[2])});
+        });
         attributes["NORMAL"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC3");
       }
       if (!m.uvs.empty()) {
         const size_t off = bin.size();
-        for (const Vec2d& uv : m.uvs) {
-          put_f32(&bin, float(uv[0]));
-          put_f32(&bin, float(1.0 - uv[1]));  // top-left uv origin
-        }
+        fill_records(bin, nv, 8, [&](size_t i, char* d) {
+          put_floats(d, {float(m.uvs[i][0]), float(1.0 - m.uvs[i][1])});  // top-left uv origin
+        });
         attributes["TEXCOORD_0"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC2");
       }
       if (!m.colors.empty()) {
         const size_t off = bin.size();
-        for (const Vec4f& c : m.colors)
-          for (float f : c) put_f32(&bin, f);
+        fill_records(bin, nv, 16, [&](size_t i, char* d) { std::memcpy(d, m.colors[i].data(), 16); });
         attributes["COLOR_0"] = add_accessor(add_view(off, 34962), 5126, nv, "VEC4");
       }
 
       // One primitive per material used (no material first), sharing the vertices.
       std::map<int32_t, std::vector<uint32_t>> groups;
-      for (size_t t = 0; t < nt; ++t) {
-        const int32_t mat = m.triangle_materials.empty() ? -1 : m.triangle_materials[t];
-        std::vector<uint32_t>& g = groups[mat];
-        g.insert(g.end(), m.triangles[t].begin(), m.triangles[t].end());
+      if (m.triangle_materials.empty()) {
+        std::vector<uint32_t>& g = groups[-1];
+        g.resize(3 * nt);
+        std::memcpy(g.data(), m.triangles.data(), 12 * nt);
+      } else {
+        for (size_t t = 0; t < nt; ++t) {
+          std::vector<uint32_t>& g = groups[m.triangle_materials[t]];
+          g.insert(g.end(), m.triangles[t].begin(), m.triangles[t].end());
+        }
       }
       for (const auto& [mat, idx] : groups) {
         const size_t off = bin.size();
-        for (uint32_t i : idx) put_u32(&bin, i);
+        bin.append(reinterpret_cast<const char*>(idx.data()), 4 * idx.size());
         json p;
         p["attributes"] = attributes;
         p["indices"] = add_accessor(add_view(off, 34963), 5125, idx.size(), "SCALAR");

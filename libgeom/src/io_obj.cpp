@@ -10,6 +10,7 @@
 #include "internal/formats.h"
 #include "internal/number_format.h"
 #include "internal/obj_parts.h"
+#include "internal/record_encode.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -327,47 +328,56 @@ Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const Writ
     }
   }
   const bool col = !mesh.colors.empty();
-  for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    s += "v ";
-    append_numbers(s, mesh.positions[i], o.precision);
+  append_records(s, mesh.positions.size(), [&](size_t i, std::string& out) {
+    out += "v ";
+    append_numbers(out, mesh.positions[i], o.precision);
     if (col)
       for (int k = 0; k < 3; ++k) {
-        s += ' ';
-        append_number(s, mesh.colors[i][k], 9);
+        out += ' ';
+        append_number(out, mesh.colors[i][k], 9);
       }
-    s += '\n';
-  }
+    out += '\n';
+  });
   // Texture coordinates and normals: one per vertex or one per corner.
   const bool vt = !mesh.uvs.empty() || !mesh.corner_uvs.empty();
   const bool vn = !mesh.normals.empty() || !mesh.corner_normals.empty();
-  for (const Vec2d& t : mesh.uvs.empty() ? mesh.corner_uvs : mesh.uvs) {
-    s += "vt ";
-    append_numbers(s, t, o.precision);
-    s += '\n';
-  }
-  for (const Vec3d& n : mesh.normals.empty() ? mesh.corner_normals : mesh.normals) {
-    s += "vn ";
-    append_numbers(s, n, o.precision);
-    s += '\n';
-  }
-  int32_t cur = -1;
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    if (!mesh.triangle_materials.empty() && mesh.triangle_materials[t] != cur) {
-      cur = mesh.triangle_materials[t];
-      if (cur >= 0) s += "usemtl " + mesh.materials[size_t(cur)].name + "\n";
-    }
-    s += 'f';
-    for (int k = 0; k < 3; ++k) {
-      s += ' ';
-      s += std::to_string(mesh.triangles[t][k] + 1);
-      if (vt || vn) {
-        s += '/';
-        if (vt) s += std::to_string((mesh.uvs.empty() ? 3 * t + k : mesh.triangles[t][k]) + 1);
-        if (vn) s += '/' + std::to_string((mesh.normals.empty() ? 3 * t + k : mesh.triangles[t][k]) + 1);
+  const std::vector<Vec2d>& uvs = mesh.uvs.empty() ? mesh.corner_uvs : mesh.uvs;
+  append_records(s, uvs.size(), [&](size_t i, std::string& out) {
+    out += "vt ";
+    append_numbers(out, uvs[i], o.precision);
+    out += '\n';
+  });
+  const std::vector<Vec3d>& normals = mesh.normals.empty() ? mesh.corner_normals : mesh.normals;
+  append_records(s, normals.size(), [&](size_t i, std::string& out) {
+    out += "vn ";
+    append_numbers(out, normals[i], o.precision);
+    out += '\n';
+  });
+  // A face names its material when it differs from the previous face's (none before the first).
+  append_records(s, mesh.triangles.size(), [&](size_t t, std::string& out) {
+    if (!mesh.triangle_materials.empty()) {
+      const int32_t cur = mesh.triangle_materials[t], prev = t ? mesh.triangle_materials[t - 1] : -1;
+      if (cur != prev && cur >= 0) {
+        out += "usemtl ";
+        out += mesh.materials[size_t(cur)].name;
+        out += '\n';
       }
     }
-    s += '\n';
-  }
+    out += 'f';
+    for (int k = 0; k < 3; ++k) {
+      out += ' ';
+      append_uint(out, uint64_t(mesh.triangles[t][k]) + 1);
+      if (vt || vn) {
+        out += '/';
+        if (vt) append_uint(out, (mesh.uvs.empty() ? 3 * t + size_t(k) : mesh.triangles[t][k]) + 1);
+        if (vn) {
+          out += '/';
+          append_uint(out, (mesh.normals.empty() ? 3 * t + size_t(k) : mesh.triangles[t][k]) + 1);
+        }
+      }
+    }
+    out += '\n';
+  });
   return e;
 }
 

@@ -20,6 +20,7 @@
 
 #include "internal/formats.h"
 #include "internal/number_format.h"
+#include "internal/record_encode.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -218,25 +219,31 @@ Result<Encoded> encode_off(const Mesh& input, const WriteOptions& o) {
   if (col) out += "C";
   if (nrm) out += "N";
   out += "OFF\n" + std::to_string(m.positions.size()) + ' ' + std::to_string(m.triangles.size()) + " 0\n";
-  for (size_t i = 0; i < m.positions.size(); ++i) {
-    append_numbers(out, m.positions[i], o.precision);
+  append_records(out, m.positions.size(), [&](size_t i, std::string& s) {
+    append_numbers(s, m.positions[i], o.precision);
     if (nrm) {
-      out += ' ';
-      append_numbers(out, m.normals[i], o.precision);
+      s += ' ';
+      append_numbers(s, m.normals[i], o.precision);
     }
     if (col)
       for (float c : m.colors[i]) {
-        out += ' ';
-        out += std::to_string(std::lround(std::clamp(c, 0.f, 1.f) * 255.f));
+        s += ' ';
+        append_uint(s, uint64_t(std::lround(std::clamp(c, 0.f, 1.f) * 255.f)));
       }
     if (uv) {
-      out += ' ';
-      append_numbers(out, m.uvs[i], o.precision);
+      s += ' ';
+      append_numbers(s, m.uvs[i], o.precision);
     }
-    out += '\n';
-  }
-  for (const Tri& t : m.triangles)
-    out += "3 " + std::to_string(t[0]) + ' ' + std::to_string(t[1]) + ' ' + std::to_string(t[2]) + '\n';
+    s += '\n';
+  });
+  append_records(out, m.triangles.size(), [&](size_t t, std::string& s) {
+    s += '3';
+    for (uint32_t v : m.triangles[t]) {
+      s += ' ';
+      append_uint(s, v);
+    }
+    s += '\n';
+  });
   return Encoded{std::move(out), {}, {}};
 }
 

@@ -32,6 +32,7 @@
 #include "internal/formats.h"
 #include "internal/line_chunks.h"
 #include "internal/number_format.h"
+#include "internal/record_encode.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -1087,43 +1088,54 @@ Result<Encoded> encode_ply(const Mesh& input, const WriteOptions& o) {
   out += "property list uchar uint vertex_indices\nend_header\n";
 
   if (bin) {
-    out.reserve(out.size() + m.positions.size() * (24 + (nrm ? 12 : 0) + (uv ? 8 : 0) + (col ? 4 : 0)) +
-                m.triangles.size() * 13);
-    for (size_t i = 0; i < m.positions.size(); ++i) {
-      for (double c : m.positions[i]) put_le(out, c);
+    static_assert(std::endian::native == std::endian::little, "binary records are copied as little-endian bytes");
+    const size_t vertex_bytes = 24 + (nrm ? 12 : 0) + (uv ? 8 : 0) + (col ? 4 : 0);
+    out.reserve(out.size() + m.positions.size() * vertex_bytes + m.triangles.size() * 13);
+    fill_records(out, m.positions.size(), vertex_bytes, [&](size_t i, char* d) {
+      auto put = [&](auto v) {
+        std::memcpy(d, &v, sizeof v);
+        d += sizeof v;
+      };
+      for (double c : m.positions[i]) put(c);
       if (nrm)
-        for (double c : m.normals[i]) put_le(out, static_cast<float>(c));
+        for (double c : m.normals[i]) put(static_cast<float>(c));
       if (uv)
-        for (double c : m.uvs[i]) put_le(out, static_cast<float>(c));
+        for (double c : m.uvs[i]) put(static_cast<float>(c));
       if (col)
-        for (float c : m.colors[i]) put_le(out, to_u8(c));
-    }
-    for (const Tri& t : m.triangles) {
-      put_le(out, uint8_t{3});
-      for (uint32_t v : t) put_le(out, v);
-    }
+        for (float c : m.colors[i]) put(to_u8(c));
+    });
+    fill_records(out, m.triangles.size(), 13, [&](size_t t, char* d) {
+      d[0] = 3;
+      std::memcpy(d + 1, m.triangles[t].data(), 12);
+    });
   } else {
-    for (size_t i = 0; i < m.positions.size(); ++i) {
-      append_numbers(out, m.positions[i], o.precision);
+    append_records(out, m.positions.size(), [&](size_t i, std::string& s) {
+      append_numbers(s, m.positions[i], o.precision);
       if (nrm)
         for (double c : m.normals[i]) {
-          out += ' ';
-          put_float(out, static_cast<float>(c));
+          s += ' ';
+          put_float(s, static_cast<float>(c));
         }
       if (uv)
         for (double c : m.uvs[i]) {
-          out += ' ';
-          put_float(out, static_cast<float>(c));
+          s += ' ';
+          put_float(s, static_cast<float>(c));
         }
       if (col)
         for (float c : m.colors[i]) {
-          out += ' ';
-          out += std::to_string(to_u8(c));
+          s += ' ';
+          append_uint(s, to_u8(c));
         }
-      out += '\n';
-    }
-    for (const Tri& t : m.triangles)
-      out += "3 " + std::to_string(t[0]) + ' ' + std::to_string(t[1]) + ' ' + std::to_string(t[2]) + '\n';
+      s += '\n';
+    });
+    append_records(out, m.triangles.size(), [&](size_t t, std::string& s) {
+      s += '3';
+      for (uint32_t v : m.triangles[t]) {
+        s += ' ';
+        append_uint(s, v);
+      }
+      s += '\n';
+    });
   }
   return Encoded{std::move(out), {}, {}};
 }

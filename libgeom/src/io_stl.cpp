@@ -21,6 +21,7 @@
 
 #include "internal/formats.h"
 #include "internal/number_format.h"
+#include "internal/record_encode.h"
 #include "internal/text_scanner.h"
 #include "internal/triangulate.h"
 
@@ -298,35 +299,42 @@ Result<Encoded> encode_stl(const Mesh& m, const WriteOptions& o) {
     out.reserve(84 + 50 * m.triangles.size());
     out += header;
     put_u32_le(out, static_cast<uint32_t>(m.triangles.size()));
-    for (const Tri& t : m.triangles) {
+    static_assert(std::endian::native == std::endian::little, "binary records are copied as little-endian bytes");
+    fill_records(out, m.triangles.size(), 50, [&](size_t i, char* d) {
+      const Tri& t = m.triangles[i];
       const Vec3d& a = m.positions[t[0]];
       const Vec3d& b = m.positions[t[1]];
       const Vec3d& c = m.positions[t[2]];
       const Vec3d n = facet_normal(a, b, c);
-      for (double x : n) put_u32_le(out, std::bit_cast<uint32_t>(static_cast<float>(x)));
-      for (const Vec3d* p : {&a, &b, &c})
-        for (double x : *p) put_u32_le(out, std::bit_cast<uint32_t>(static_cast<float>(x)));
-      out += '\0';
-      out += '\0';
-    }
+      float f[12];
+      for (int k = 0; k < 3; ++k) {
+        f[k] = static_cast<float>(n[size_t(k)]);
+        f[3 + k] = static_cast<float>(a[size_t(k)]);
+        f[6 + k] = static_cast<float>(b[size_t(k)]);
+        f[9 + k] = static_cast<float>(c[size_t(k)]);
+      }
+      std::memcpy(d, f, 48);
+      d[48] = d[49] = 0;
+    });
     return Encoded{std::move(out), {}, {}};
   }
   out += "solid viscell\n";
-  for (const Tri& t : m.triangles) {
+  append_records(out, m.triangles.size(), [&](size_t i, std::string& s) {
+    const Tri& t = m.triangles[i];
     const Vec3d& a = m.positions[t[0]];
     const Vec3d& b = m.positions[t[1]];
     const Vec3d& c = m.positions[t[2]];
     const Vec3d n = facet_normal(a, b, c);
-    out += "  facet normal ";
-    append_numbers(out, n, 9);
-    out += "\n    outer loop\n";
+    s += "  facet normal ";
+    append_numbers(s, n, 9);
+    s += "\n    outer loop\n";
     for (const Vec3d* p : {&a, &b, &c}) {
-      out += "      vertex ";
-      append_numbers(out, *p, o.precision);
-      out += '\n';
+      s += "      vertex ";
+      append_numbers(s, *p, o.precision);
+      s += '\n';
     }
-    out += "    endloop\n  endfacet\n";
-  }
+    s += "    endloop\n  endfacet\n";
+  });
   out += "endsolid viscell\n";
   return Encoded{std::move(out), {}, {}};
 }

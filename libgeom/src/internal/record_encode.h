@@ -1,0 +1,61 @@
+#pragma once
+// The mesh writers' records (vertices, faces) encoded on threads, in chunks
+// joined in order: the same bytes for any thread count, and no per-record
+// string growth. Text records go through append_records, fixed-size binary
+// records through fill_records.
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace geom::detail {
+
+/// Appends encode(i, s) for i in [0, n) to `out`, chunks of `per_chunk` records on threads.
+template <class Encode>
+void append_records(std::string& out, size_t n, Encode&& encode, size_t per_chunk = size_t(1) << 15) {
+  const size_t chunks = (n + per_chunk - 1) / per_chunk;
+  if (chunks <= 1) {
+    for (size_t i = 0; i < n; ++i) encode(i, out);
+    return;
+  }
+  // Each chunk reserves what its records take if they are about as long as the first one (a
+  // string grown by doubling copies its bytes again).
+  std::string first;
+  encode(0, first);
+  const size_t guess = per_chunk * (first.size() + first.size() / 2 + 8);
+  std::vector<std::string> parts(chunks);
+  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+    std::string& s = parts[c];
+    s.reserve(guess);
+    const size_t end = std::min(n, (c + 1) * per_chunk);
+    for (size_t i = c * per_chunk; i < end; ++i) encode(i, s);
+  });
+  size_t total = out.size();
+  for (const std::string& p : parts) total += p.size();
+  out.reserve(total);
+  for (const std::string& p : parts) out += p;
+}
+
+/// Appends n records of `record_bytes` each, record i written by encode(i, dst) at its place.
+template <class Encode>
+void fill_records(std::string& out, size_t n, size_t record_bytes, Encode&& encode) {
+  const size_t at = out.size();
+  out.resize(at + n * record_bytes);
+  char* base = out.data() + at;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, size_t(1) << 14), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) encode(i, base + i * record_bytes);
+  });
+}
+
+/// Appends the decimal text of an unsigned integer (no allocation, unlike std::to_string).
+inline void append_uint(std::string& out, uint64_t v) {
+  char buf[24];
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
+}  // namespace geom::detail

@@ -137,6 +137,28 @@ def main():
                     base_ms.append(viscell(["info", path], BASE)["timings_ms"]["read"])
             readers.append((label, os.path.getsize(path), statistics.median(ms),
                             statistics.median(base_ms) if base_ms else None))
+        # Mesh writers: `viscell convert` of the binary PLY dragon, stage write, against a raw write of
+        # the same bytes into a new file.
+        mesh_writers = []
+        for label, name, extra in (("PLY binary", "w.ply", []), ("PLY ascii", "wa.ply", ["--ascii"]),
+                                   ("OBJ", "w.obj", []), ("OFF", "w.off", []), ("STL binary", "w.stl", []),
+                                   ("GLB", "w.glb", []), ("Draco .drc", "w.drc", [])):
+            out = os.path.join(tmp, name)
+            ms, base_ms = [], []
+            for _ in range(repeat):
+                for binary in [V] + ([BASE] if BASE else []):
+                    if os.path.exists(out):
+                        os.remove(out)
+                    rep = viscell(["convert", binary_ply, out] + extra, binary)
+                    (ms if binary == V else base_ms).append(rep["timings_ms"]["write"])
+            blob = open(out, "rb").read()
+            ref_path = os.path.join(tmp, "ref.bin")
+            ref = timed(lambda: raw_write(ref_path, blob), repeat, fresh=ref_path)
+            os.remove(ref_path)
+            mesh_writers.append((label, len(blob), statistics.median(ms), ref,
+                                 statistics.median(base_ms) if base_ms else None))
+            del blob
+            os.remove(out)
         big = np.zeros((res, res, res), np.uint8)
         np.save(os.path.join(tmp, "big.npy"), big)
         del big
@@ -160,6 +182,13 @@ def main():
                                                  " | %.0f | %.0f" % (base, size / 1e3 / base) if BASE else ""))
         print("| np.load of the %d³ uint8 array | %d | %.0f | %.0f%s |" %
               (res, res**3, np_load, res**3 / 1e3 / np_load, " | - | -" if BASE else ""))
+        print()
+        print("| mesh writer (viscell convert dragon, stage write) | bytes | ms | raw write() ms | ratio%s |" %
+              (" | VISCELL_BASE ms" if BASE else ""))
+        print("|---|---|---|---|---|" + ("---|" if BASE else ""))
+        for label, size, ms, ref, base in mesh_writers:
+            print("| %s | %d | %.0f | %.0f | %.2f%s |" % (label, size, ms, ref, ms / max(ref, 0.5),
+                                                         " | %.0f" % base if BASE else ""))
     finally:
         shutil.rmtree(tmp)
 

@@ -695,7 +695,6 @@ Result<Mesh> Reader::run() {
 void put_u32(std::string* s, uint32_t v) {
   for (int i = 0; i < 4; ++i) s->push_back(char((v >> (8 * i)) & 0xff));
 }
-void put_f32(std::string* s, float f) { put_u32(s, std::bit_cast<uint32_t>(f)); }
 
 std::string base64(const std::string& in) {
   static const char* const kChars = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

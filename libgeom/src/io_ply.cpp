@@ -24,6 +24,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string_view>
 #include <type_traits>
@@ -1072,8 +1073,9 @@ Result<Mesh> parse_ply(std::string_view bytes, const std::string& path, std::vec
 }
 
 Result<Encoded> encode_ply(const Mesh& input, const WriteOptions& o) {
-  Mesh split;
-  const Mesh& m = per_vertex_view(input, split);
+  // Corner attributes split into vertices; the split copy lives as long as the streamed body.
+  auto split = std::make_shared<Mesh>();
+  const Mesh& m = per_vertex_view(input, *split);
   const bool bin = o.binary;
   const bool nrm = !m.normals.empty(), uv = !m.uvs.empty(), col = !m.colors.empty();
   std::string out;
@@ -1090,54 +1092,56 @@ Result<Encoded> encode_ply(const Mesh& input, const WriteOptions& o) {
   if (bin) {
     static_assert(std::endian::native == std::endian::little, "binary records are copied as little-endian bytes");
     const size_t vertex_bytes = 24 + (nrm ? 12 : 0) + (uv ? 8 : 0) + (col ? 4 : 0);
-    out.reserve(out.size() + m.positions.size() * vertex_bytes + m.triangles.size() * 13);
-    fill_records(out, m.positions.size(), vertex_bytes, [&](size_t i, char* d) {
-      auto put = [&](auto v) {
-        std::memcpy(d, &v, sizeof v);
-        d += sizeof v;
-      };
-      for (double c : m.positions[i]) put(c);
-      if (nrm)
-        for (double c : m.normals[i]) put(static_cast<float>(c));
-      if (uv)
-        for (double c : m.uvs[i]) put(static_cast<float>(c));
-      if (col)
-        for (float c : m.colors[i]) put(to_u8(c));
-    });
-    fill_records(out, m.triangles.size(), 13, [&](size_t t, char* d) {
-      d[0] = 3;
-      std::memcpy(d + 1, m.triangles[t].data(), 12);
-    });
-  } else {
-    append_records(out, m.positions.size(), [&](size_t i, std::string& s) {
-      append_numbers(s, m.positions[i], o.precision);
-      if (nrm)
-        for (double c : m.normals[i]) {
-          s += ' ';
-          put_float(s, static_cast<float>(c));
-        }
-      if (uv)
-        for (double c : m.uvs[i]) {
-          s += ' ';
-          put_float(s, static_cast<float>(c));
-        }
-      if (col)
-        for (float c : m.colors[i]) {
-          s += ' ';
-          append_uint(s, to_u8(c));
-        }
-      s += '\n';
-    });
-    append_records(out, m.triangles.size(), [&](size_t t, std::string& s) {
-      s += '3';
-      for (uint32_t v : m.triangles[t]) {
-        s += ' ';
-        append_uint(s, v);
-      }
-      s += '\n';
-    });
+    Encoded e{std::move(out), {}, {}, {}};
+    e.stream_rest = [&m, split, nrm, uv, col, vertex_bytes](AtomicWriter& w) -> Status {
+      VISCELL_RETURN_IF_ERROR(stream_records(w, m.positions.size(), vertex_bytes, [&](size_t i, char* d) {
+        auto put = [&](auto v) {
+          std::memcpy(d, &v, sizeof v);
+          d += sizeof v;
+        };
+        for (double c : m.positions[i]) put(c);
+        if (nrm)
+          for (double c : m.normals[i]) put(static_cast<float>(c));
+        if (uv)
+          for (double c : m.uvs[i]) put(static_cast<float>(c));
+        if (col)
+          for (float c : m.colors[i]) put(to_u8(c));
+      }));
+      return stream_records(w, m.triangles.size(), 13, [&](size_t t, char* d) {
+        d[0] = 3;
+        std::memcpy(d + 1, m.triangles[t].data(), 12);
+      });
+    };
+    return e;
   }
-  return Encoded{std::move(out), {}, {}};
+  append_records(out, m.positions.size(), [&](size_t i, std::string& s) {
+    append_numbers(s, m.positions[i], o.precision);
+    if (nrm)
+      for (double c : m.normals[i]) {
+        s += ' ';
+        put_float(s, static_cast<float>(c));
+      }
+    if (uv)
+      for (double c : m.uvs[i]) {
+        s += ' ';
+        put_float(s, static_cast<float>(c));
+      }
+    if (col)
+      for (float c : m.colors[i]) {
+        s += ' ';
+        append_uint(s, to_u8(c));
+      }
+    s += '\n';
+  });
+  append_records(out, m.triangles.size(), [&](size_t t, std::string& s) {
+    s += '3';
+    for (uint32_t v : m.triangles[t]) {
+      s += ' ';
+      append_uint(s, v);
+    }
+    s += '\n';
+  });
+  return Encoded{std::move(out), {}, {}, {}};
 }
 
 }  // namespace geom::detail

@@ -296,27 +296,29 @@ Result<Encoded> encode_stl(const Mesh& m, const WriteOptions& o) {
     // The header must not start with "solid", or readers may take it for ascii.
     std::string header = "binary STL written by viscell";
     header.resize(80, ' ');
-    out.reserve(84 + 50 * m.triangles.size());
     out += header;
     put_u32_le(out, static_cast<uint32_t>(m.triangles.size()));
     static_assert(std::endian::native == std::endian::little, "binary records are copied as little-endian bytes");
-    fill_records(out, m.triangles.size(), 50, [&](size_t i, char* d) {
-      const Tri& t = m.triangles[i];
-      const Vec3d& a = m.positions[t[0]];
-      const Vec3d& b = m.positions[t[1]];
-      const Vec3d& c = m.positions[t[2]];
-      const Vec3d n = facet_normal(a, b, c);
-      float f[12];
-      for (int k = 0; k < 3; ++k) {
-        f[k] = static_cast<float>(n[size_t(k)]);
-        f[3 + k] = static_cast<float>(a[size_t(k)]);
-        f[6 + k] = static_cast<float>(b[size_t(k)]);
-        f[9 + k] = static_cast<float>(c[size_t(k)]);
-      }
-      std::memcpy(d, f, 48);
-      d[48] = d[49] = 0;
-    });
-    return Encoded{std::move(out), {}, {}};
+    Encoded e{std::move(out), {}, {}, {}};
+    e.stream_rest = [&m](AtomicWriter& w) {
+      return stream_records(w, m.triangles.size(), 50, [&](size_t i, char* d) {
+        const Tri& t = m.triangles[i];
+        const Vec3d& a = m.positions[t[0]];
+        const Vec3d& b = m.positions[t[1]];
+        const Vec3d& c = m.positions[t[2]];
+        const Vec3d n = facet_normal(a, b, c);
+        float f[12];
+        for (int k = 0; k < 3; ++k) {
+          f[k] = static_cast<float>(n[size_t(k)]);
+          f[3 + k] = static_cast<float>(a[size_t(k)]);
+          f[6 + k] = static_cast<float>(b[size_t(k)]);
+          f[9 + k] = static_cast<float>(c[size_t(k)]);
+        }
+        std::memcpy(d, f, 48);
+        d[48] = d[49] = 0;
+      });
+    };
+    return e;
   }
   out += "solid viscell\n";
   append_records(out, m.triangles.size(), [&](size_t i, std::string& s) {
@@ -336,7 +338,7 @@ Result<Encoded> encode_stl(const Mesh& m, const WriteOptions& o) {
     s += "    endloop\n  endfacet\n";
   });
   out += "endsolid viscell\n";
-  return Encoded{std::move(out), {}, {}};
+  return Encoded{std::move(out), {}, {}, {}};
 }
 
 }  // namespace geom::detail

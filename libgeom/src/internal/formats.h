@@ -4,10 +4,12 @@
 // offsets in messages are exact and header counts can be checked against the
 // bytes present before allocating.
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "geom/file_util.h"
 #include "geom/io.h"
 #include "geom/mesh.h"
 #include "geom/status.h"
@@ -63,6 +65,9 @@ struct Encoded {
   std::string bytes;
   std::string sidecar_name;  ///< file name next to the output (e.g. "x.mtl")
   std::string sidecar_bytes;
+  /// When set, the rest of the file after `bytes`, streamed in chunks (binary records: no whole-file
+  /// buffer). It refers to the mesh given to the encoder: write_mesh calls it at once.
+  std::function<Status(AtomicWriter&)> stream_rest;
 };
 
 /// `path` is the destination (OBJ derives its MTL name from it).

@@ -10,8 +10,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cstdint>
+#include <future>
 #include <string>
 #include <vector>
+
+#include "geom/file_util.h"
+#include "geom/status.h"
 
 namespace geom::detail {
 
@@ -50,6 +54,26 @@ void fill_records(std::string& out, size_t n, size_t record_bytes, Encode&& enco
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, size_t(1) << 14), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) encode(i, base + i * record_bytes);
   });
+}
+
+/// Writes n fixed-size records to `w`: chunks of about 4 MiB encoded on threads while the previous
+/// chunk is written (two buffers reused, instead of one buffer the size of the file).
+template <class Encode>
+Status stream_records(AtomicWriter& w, size_t n, size_t record_bytes, Encode&& encode) {
+  const size_t per_chunk = std::max<size_t>(1, (size_t(4) << 20) / std::max<size_t>(record_bytes, 1));
+  std::string buffers[2];
+  std::future<Status> pending;  // declared after the buffers: joined before they go
+  int current = 0;
+  for (size_t first = 0; first < n; first += per_chunk) {
+    const size_t count = std::min(n - first, per_chunk);
+    std::string& out = buffers[current];
+    out.clear();
+    fill_records(out, count, record_bytes, [&](size_t i, char* d) { encode(first + i, d); });
+    if (pending.valid()) VISCELL_RETURN_IF_ERROR(pending.get());
+    pending = std::async(std::launch::async, [&w, &out] { return w.write(out); });
+    current ^= 1;
+  }
+  return pending.valid() ? pending.get() : Status::ok();
 }
 
 /// Appends the decimal text of an unsigned integer (no allocation, unlike std::to_string).

@@ -14,6 +14,7 @@
 #include "geom/file_util.h"
 #include "geom/io.h"
 #include "internal/formats.h"
+#include "test_files.h"
 #include "test_paths.h"
 
 namespace {
@@ -122,21 +123,25 @@ TEST(PlyParallelAscii, BodiesItRefusesKeepTheRecordReadersMessages) {
 TEST(PlyParallelBinary, EqualsTheAsciiReaderAndReportsTheFirstBadRecord) {
   auto mesh = geom::read_mesh(testing_paths::shared("scans/bunny-closed.off"));
   ASSERT_TRUE(mesh.is_ok());
+  // Written through write_mesh (the binary body is streamed to the file, not held by encode_ply).
+  testing_files::TempDir dir;
   geom::WriteOptions bin, txt;
   txt.binary = false;
-  auto b = geom::detail::encode_ply(*mesh, bin), t = geom::detail::encode_ply(*mesh, txt);
+  ASSERT_TRUE(geom::write_mesh(dir.file("b.ply"), *mesh, bin).is_ok());
+  ASSERT_TRUE(geom::write_mesh(dir.file("t.ply"), *mesh, txt).is_ok());
+  auto b = geom::read_file(dir.file("b.ply")), t = geom::read_file(dir.file("t.ply"));
   ASSERT_TRUE(b.is_ok() && t.is_ok());
   std::vector<geom::Warning> w;
-  auto fb = geom::detail::parse_ply(b->bytes, "b.ply", w), ft = geom::detail::parse_ply(t->bytes, "t.ply", w, 0);
+  auto fb = geom::detail::parse_ply(*b, "b.ply", w), ft = geom::detail::parse_ply(*t, "t.ply", w, 0);
   ASSERT_TRUE(fb.is_ok() && ft.is_ok());
   EXPECT_EQ(fb->positions, ft->positions);
   EXPECT_EQ(fb->triangles, ft->triangles);
   EXPECT_EQ(fb->positions, mesh->positions);
   EXPECT_EQ(fb->triangles, mesh->triangles);
   // Our binary layout: 3 doubles per vertex, then per face a uchar 3 and 3 int32.
-  const size_t body = b->bytes.find("end_header\n") + 11, nv = mesh->positions.size();
+  const size_t body = b->find("end_header\n") + 11, nv = mesh->positions.size();
   auto with = [&](auto&& edit) {
-    std::string x = b->bytes;
+    std::string x = *b;
     edit(x);
     std::vector<geom::Warning> w2;
     return geom::detail::parse_ply(x, "x.ply", w2);

@@ -782,6 +782,9 @@ bool read_ascii_fast(std::string_view bytes, size_t body_start, size_t chunk_byt
     AsciiChunk& ch = chunks[c];
     int64_t r = rec0[c];
     size_t k = size_t(std::upper_bound(first.begin(), first.end(), r) - first.begin()) - 1;
+    // At most this chunk's records are faces, most of them triangles: no regrowth on the way.
+    ch.counts.reserve(size_t(ch.records));
+    ch.corners.reserve(3 * size_t(ch.records));
     for_lines(ch, [&](const char* p, const char* le) {
       while (r >= first[k + 1]) ++k;
       const Element& e = elements[k];
@@ -830,10 +833,22 @@ bool read_ascii_fast(std::string_view bytes, size_t body_start, size_t chunk_byt
   });
   for (const AsciiChunk& ch : chunks)
     if (!ch.ok) return false;
-  for (const AsciiChunk& ch : chunks) {
-    body.corners.insert(body.corners.end(), ch.corners.begin(), ch.corners.end());
-    for (uint32_t nc : ch.counts) body.start.push_back(body.start.back() + nc);
+  // Joined by prefix sums of the chunks' faces and corners, each chunk copied on its own thread.
+  std::vector<size_t> face0(count + 1, 0), corner0(count + 1, 0);
+  for (size_t c = 0; c < count; ++c) {
+    face0[c + 1] = face0[c] + chunks[c].counts.size();
+    corner0[c + 1] = corner0[c] + chunks[c].corners.size();
   }
+  const size_t faces_before = body.start.size() - 1, corners_before = body.corners.size();
+  body.corners.resize(corners_before + corner0[count]);
+  body.start.resize(faces_before + 1 + face0[count]);
+  tbb::parallel_for(size_t(0), count, [&](size_t c) {
+    const AsciiChunk& ch = chunks[c];
+    std::copy(ch.corners.begin(), ch.corners.end(), body.corners.begin() + std::ptrdiff_t(corners_before + corner0[c]));
+    size_t at = body.start[faces_before] + corner0[c];
+    size_t* out = body.start.data() + faces_before + 1 + face0[c];
+    for (uint32_t nc : ch.counts) *out++ = at += nc;
+  });
   return true;
 }
 

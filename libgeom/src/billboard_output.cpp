@@ -131,7 +131,7 @@ Result<std::vector<BillboardFile>> encode_billboard_files(const Mesh& textured, 
       patch_materials(doc);
       files.push_back({path, doc.dump(1), "gltf"});
     } else {
-      auto g = patch_glb(e->bytes, page_names, png_pages);
+      auto g = patch_glb(e->bytes + e->tail, page_names, png_pages);
       if (!g) return g.status();
       files.push_back({path, std::move(*g), "glb"});
       return files;  // the pages are inside

@@ -116,11 +116,12 @@ Status write_mesh(const std::string& path, const Mesh& mesh, const WriteOptions&
     std::filesystem::path side = std::filesystem::path(path).parent_path() / enc->sidecar_name;
     VISCELL_RETURN_IF_ERROR(write_file_atomic(side.string(), enc->sidecar_bytes));
   }
-  if (!enc->stream_rest) return write_file_atomic(path, enc->bytes);
+  if (!enc->stream_rest && enc->tail.empty()) return write_file_atomic(path, enc->bytes);
   Result<AtomicWriter> w = AtomicWriter::open(path);
   if (!w) return w.status();
   VISCELL_RETURN_IF_ERROR(w->write(enc->bytes));
-  VISCELL_RETURN_IF_ERROR(enc->stream_rest(*w));
+  VISCELL_RETURN_IF_ERROR(w->write(enc->tail));
+  if (enc->stream_rest) VISCELL_RETURN_IF_ERROR(enc->stream_rest(*w));
   return w->commit();
 }
 

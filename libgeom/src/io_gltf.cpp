@@ -1055,7 +1055,6 @@ Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) 
       if (total > std::numeric_limits<uint32_t>::max())
         return Status(Error::kResourceLimit, "GLB: the output would exceed 4 GiB");
       Encoded e;
-      e.bytes.reserve(size_t(total));
       e.bytes += "glTF";
       put_u32(&e.bytes, 2);
       put_u32(&e.bytes, uint32_t(total));
@@ -1064,7 +1063,7 @@ Result<Encoded> encode_gltf(const Mesh& in, bool binary, const WriteOptions& o) 
       e.bytes += js;
       put_u32(&e.bytes, uint32_t(bin.size()));
       put_u32(&e.bytes, 0x004E4942);  // "BIN\0"
-      e.bytes += bin;
+      e.tail = std::move(bin);        // written after the JSON as it is, not copied behind it first
       return e;
     }
   }

@@ -244,7 +244,7 @@ Result<Encoded> encode_off(const Mesh& input, const WriteOptions& o) {
     }
     s += '\n';
   });
-  return Encoded{std::move(out), {}, {}, {}};
+  return encoded_bytes(std::move(out));
 }
 
 }  // namespace geom::detail

@@ -1107,7 +1107,7 @@ Result<Encoded> encode_ply(const Mesh& input, const WriteOptions& o) {
   if (bin) {
     static_assert(std::endian::native == std::endian::little, "binary records are copied as little-endian bytes");
     const size_t vertex_bytes = 24 + (nrm ? 12 : 0) + (uv ? 8 : 0) + (col ? 4 : 0);
-    Encoded e{std::move(out), {}, {}, {}};
+    Encoded e = encoded_bytes(std::move(out));
     e.stream_rest = [&m, split, nrm, uv, col, vertex_bytes](AtomicWriter& w) -> Status {
       VISCELL_RETURN_IF_ERROR(stream_records(w, m.positions.size(), vertex_bytes, [&](size_t i, char* d) {
         auto put = [&](auto v) {
@@ -1156,7 +1156,7 @@ Result<Encoded> encode_ply(const Mesh& input, const WriteOptions& o) {
     }
     s += '\n';
   });
-  return Encoded{std::move(out), {}, {}, {}};
+  return encoded_bytes(std::move(out));
 }
 
 }  // namespace geom::detail

@@ -299,7 +299,7 @@ Result<Encoded> encode_stl(const Mesh& m, const WriteOptions& o) {
     out += header;
     put_u32_le(out, static_cast<uint32_t>(m.triangles.size()));
     static_assert(std::endian::native == std::endian::little, "binary records are copied as little-endian bytes");
-    Encoded e{std::move(out), {}, {}, {}};
+    Encoded e = encoded_bytes(std::move(out));
     e.stream_rest = [&m](AtomicWriter& w) {
       return stream_records(w, m.triangles.size(), 50, [&](size_t i, char* d) {
         const Tri& t = m.triangles[i];
@@ -338,7 +338,7 @@ Result<Encoded> encode_stl(const Mesh& m, const WriteOptions& o) {
     s += "    endloop\n  endfacet\n";
   });
   out += "endsolid viscell\n";
-  return Encoded{std::move(out), {}, {}, {}};
+  return encoded_bytes(std::move(out));
 }
 
 }  // namespace geom::detail

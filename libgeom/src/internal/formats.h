@@ -65,10 +65,19 @@ struct Encoded {
   std::string bytes;
   std::string sidecar_name;  ///< file name next to the output (e.g. "x.mtl")
   std::string sidecar_bytes;
-  /// When set, the rest of the file after `bytes`, streamed in chunks (binary records: no whole-file
+  /// Bytes of the file after `bytes` (a GLB's BIN chunk), kept apart so that they are not copied.
+  std::string tail;
+  /// When set, the rest of the file after `bytes` and `tail`, streamed in chunks (binary records: no whole-file
   /// buffer). It refers to the mesh given to the encoder: write_mesh calls it at once.
   std::function<Status(AtomicWriter&)> stream_rest;
 };
+
+/// An Encoded that is just `bytes`.
+inline Encoded encoded_bytes(std::string bytes) {
+  Encoded e;
+  e.bytes = std::move(bytes);
+  return e;
+}
 
 /// `path` is the destination (OBJ derives its MTL name from it).
 Result<Encoded> encode_obj(const Mesh& mesh, const std::string& path, const WriteOptions& o);

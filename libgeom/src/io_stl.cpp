@@ -11,6 +11,8 @@
 // ignored on read (they are often wrong or zero; the orientation is the
 // vertex order); the writer computes each facet's normal from its vertices.
 // An ascii facet with more than 3 vertices is triangulated.
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -115,6 +117,122 @@ std::optional<Vec4f> facet_color(uint16_t a, bool materialise) {
   return materialise ? Vec4f{lo, mid, hi, 1.f} : Vec4f{hi, mid, lo, 1.f};
 }
 
+// Welds the corners of a binary STL's facets: ids in first-seen order, exactly what Welder gives
+// fed corner by corner, but on threads and in cache: corners are bucketed by the top bits of their
+// hash (a stable scatter), each bucket welded in its own small table, and the ids handed out in one
+// pass in corner order (a corner's first equal corner comes before it). Returns the first corner
+// with a non-finite coordinate (3 · count when none); m.positions and m.triangles are then unset.
+size_t weld_binary_facets(std::string_view bytes, uint32_t count, Mesh& m) {
+  struct Key {
+    float x, y, z;
+  };
+  const size_t nc = 3 * size_t(count);
+  auto key_at = [&](size_t c) {
+    Key k;
+    std::memcpy(&k, bytes.data() + 84 + 50 * (c / 3) + 12 + 12 * (c % 3), 12);
+    if constexpr (std::endian::native != std::endian::little) {
+      k.x = load_f32_le(reinterpret_cast<const char*>(&k.x));
+      k.y = load_f32_le(reinterpret_cast<const char*>(&k.y));
+      k.z = load_f32_le(reinterpret_cast<const char*>(&k.z));
+    }
+    return k;
+  };
+  auto hash = [](const Key& k) {
+    uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (float f : {k.x, k.y, k.z}) {
+      h ^= std::bit_cast<uint32_t>(f == 0 ? 0.f : f);  // -0 == +0
+      h *= 0xBF58476D1CE4E5B9ull;
+      h ^= h >> 29;
+    }
+    return uint32_t(h >> 32);
+  };
+  // Buckets of about 8k corners: a bucket's table (16 bytes a slot, half full) stays in L2.
+  const int bits = nc > 8192 ? std::min(12, int(std::bit_width((nc - 1) / 8192))) : 0;
+  const size_t nb = size_t(1) << bits;
+  auto bucket_of = [&](uint32_t h) { return bits ? size_t(h >> (32 - bits)) : size_t(0); };
+  std::vector<uint32_t> hashes(nc);
+  const size_t blocks = std::min<size_t>(64, std::max<size_t>(1, nc / 65536));
+  const size_t per_block = (nc + blocks - 1) / blocks;
+  std::vector<size_t> bad(blocks, nc), counts(blocks * nb, 0);
+  tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
+    const size_t end = std::min(nc, (b + 1) * per_block);
+    for (size_t c = b * per_block; c < end; ++c) {
+      const Key k = key_at(c);
+      if (!std::isfinite(k.x) || !std::isfinite(k.y) || !std::isfinite(k.z)) {
+        bad[b] = c;
+        return;
+      }
+      hashes[c] = hash(k);
+      ++counts[b * nb + bucket_of(hashes[c])];
+    }
+  });
+  for (size_t b : bad)
+    if (b < nc) return b;
+  // Stable scatter: bucket by bucket, corners in increasing order.
+  std::vector<size_t> start(nb + 1, 0);
+  for (size_t q = 0; q < nb; ++q) {
+    size_t at = start[q];
+    for (size_t b = 0; b < blocks; ++b) std::swap(at, counts[b * nb + q]), at += counts[b * nb + q];
+    start[q + 1] = at;
+  }
+  std::vector<uint32_t> order(nc);
+  std::vector<Key> keys(nc);
+  tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
+    size_t* next = counts.data() + b * nb;
+    const size_t end = std::min(nc, (b + 1) * per_block);
+    for (size_t c = b * per_block; c < end; ++c) {
+      const size_t at = next[bucket_of(hashes[c])]++;
+      order[at] = uint32_t(c);
+      keys[at] = key_at(c);
+    }
+  });
+  // first[c]: the first corner equal to corner c.
+  std::vector<uint32_t> first(nc);
+  tbb::parallel_for(size_t(0), nb, [&](size_t q) {
+    const size_t b0 = start[q], b1 = start[q + 1];
+    if (b0 == b1) return;
+    struct Slot {
+      Key k;
+      uint32_t corner;
+    };
+    const size_t cap = std::bit_ceil(std::max<size_t>(2 * (b1 - b0), 16)), mask = cap - 1;
+    std::vector<Slot> table(cap, Slot{{0, 0, 0}, UINT32_MAX});
+    for (size_t i = b0; i < b1; ++i) {
+      const Key& k = keys[i];
+      for (size_t at = hashes[order[i]] & mask;; at = (at + 1) & mask) {
+        Slot& sl = table[at];
+        if (sl.corner == UINT32_MAX) {
+          sl = {k, order[i]};
+          first[order[i]] = order[i];
+          break;
+        }
+        if (sl.k.x == k.x && sl.k.y == k.y && sl.k.z == k.z) {
+          first[order[i]] = sl.corner;
+          break;
+        }
+      }
+    }
+  });
+  std::vector<uint32_t>().swap(order);
+  std::vector<Key>().swap(keys);
+  std::vector<uint32_t>().swap(hashes);
+  // Ids in corner order; `first` is overwritten with the ids as it goes (first[c] <= c).
+  m.triangles.resize(count);
+  uint32_t next_id = 0;
+  for (size_t c = 0; c < nc; ++c) {
+    const uint32_t f = first[c];
+    if (f == c) {
+      const Key k = key_at(c);
+      m.positions.push_back({double(k.x), double(k.y), double(k.z)});
+      first[c] = next_id++;
+    } else {
+      first[c] = first[f];
+    }
+    m.triangles[c / 3][c % 3] = first[c];
+  }
+  return nc;
+}
+
 Result<Mesh> parse_binary(std::string_view bytes, const std::string& path, uint32_t count,
                           std::vector<Warning>& warnings) {
   Mesh m;
@@ -122,22 +240,15 @@ Result<Mesh> parse_binary(std::string_view bytes, const std::string& path, uint3
   std::vector<Vec4f> color_sum;
   std::vector<uint32_t> color_count;
   size_t colored = 0;
-  m.triangles.resize(count);
-  Welder weld(static_cast<size_t>(count) * 3 / 5 + 16);  // closed meshes have about half as many vertices as triangles
+  if (const size_t bad = weld_binary_facets(bytes, count, m); bad < 3 * size_t(count)) {
+    const size_t t = bad / 3, k = bad % 3;
+    size_t off = 84 + 50 * t + 12 + 12 * k;
+    while (std::isfinite(load_f32_le(bytes.data() + off))) off += 4;  // the first bad coordinate
+    return bad_input("triangle " + std::to_string(t) + " vertex " + std::to_string(k) + " has a non-finite coordinate",
+                     FileLoc{path, 0, static_cast<int64_t>(off)});
+  }
   for (uint32_t t = 0; t < count; ++t) {
     const size_t rec = 84 + size_t(50) * t;
-    for (int k = 0; k < 3; ++k) {
-      Vec3d p;
-      for (int a = 0; a < 3; ++a) {
-        const size_t off = rec + 12 + 12 * size_t(k) + 4 * size_t(a);
-        p[a] = load_f32_le(bytes.data() + off);
-        if (!std::isfinite(p[a]))
-          return bad_input(
-              "triangle " + std::to_string(t) + " vertex " + std::to_string(k) + " has a non-finite coordinate",
-              FileLoc{path, 0, static_cast<int64_t>(off)});
-      }
-      m.triangles[t][k] = weld.add(p, m.positions);
-    }
     const uint16_t attr = uint16_t(uint8_t(bytes[rec + 48]) | (uint16_t(uint8_t(bytes[rec + 49])) << 8));
     if (const auto c = facet_color(attr, materialise)) {
       ++colored;

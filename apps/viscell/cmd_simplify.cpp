@@ -256,7 +256,9 @@ class SimplifyCommand : public Command {
       run.warn("stopped_by_memory", in + ": stopped at " + std::to_string(st.output_triangles) +
                                         " triangles: the simplification function reached half of --max-memory (" +
                                         std::to_string(st.mapping_bytes >> 20) +
-                                        " MiB); the output is proven, but not as far as theta allows");
+                                        " MiB); the output is proven, but not as far as theta allows (--function "
+                                        "bound keeps one displacement ball per triangle instead of the pieces: far "
+                                        "less memory, a looser proof)");
     if (o.target_triangles && !st.reached_target && !st.stopped_by_memory) {
       // Say what stopped it: the bound (vd), or the collapses the rules allow.
       const std::string why =

@@ -18,8 +18,9 @@
 #include <array>
 #include <cmath>
 #include <map>
-#include <set>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "geom/vec.h"
@@ -33,20 +34,58 @@ namespace {
 constexpr double kTetgenTolerance = 1e-8;  // TetGen's default -T, relative to the bounding box
 
 // Points at exactly equal coordinates become one (the remeshing
-// duplicates each intersection point per sheet).
+// duplicates each intersection point per sheet), numbered in the order of
+// their first occurrence. Sorted rather than mapped: the same numbering
+// (equal as std::map<Vec3d> takes them, -0 with 0) in a fraction of the time.
 void weld_exact(Soup& s) {
-  std::map<Vec3d, uint32_t> at;
-  std::vector<uint32_t> id(s.points.size());
+  const size_t n = s.points.size();
+  std::vector<uint32_t> order(n);
+  for (uint32_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    return s.points[a] < s.points[b] || (!(s.points[b] < s.points[a]) && a < b);
+  });
+  std::vector<uint32_t> first(n);  // point -> the first occurrence of its position
+  for (size_t i = 0; i < n; ++i)
+    first[order[i]] = i > 0 && !(s.points[order[i - 1]] < s.points[order[i]]) ? first[order[i - 1]] : order[i];
+  std::vector<uint32_t> id(n);
   std::vector<Vec3d> pts;
-  for (size_t i = 0; i < s.points.size(); ++i) {
-    auto [it, fresh] = at.emplace(s.points[i], uint32_t(pts.size()));
-    if (fresh) pts.push_back(s.points[i]);
-    id[i] = it->second;
+  for (uint32_t i = 0; i < n; ++i) {
+    if (first[i] == i) {
+      id[i] = uint32_t(pts.size());
+      pts.push_back(s.points[i]);
+    } else {
+      id[i] = id[first[i]];  // first[i] < i: numbered already
+    }
   }
   for (Tri& t : s.tris)
     for (uint32_t& v : t) v = id[v];
   s.points = std::move(pts);
 }
+
+// (edge or corner key, triangle) records sorted by key then triangle: the groups of an ordered map
+// of vectors (each listing its triangles in increasing order), without a node and a vector per key.
+template <class Key>
+struct Grouped {
+  std::vector<std::pair<Key, uint32_t>> rec;
+  void sort() { std::sort(rec.begin(), rec.end()); }
+  // Calls fn(key, first, last) per group, in key order.
+  template <class Fn>
+  void each(Fn&& fn) const {
+    for (size_t i = 0; i < rec.size();) {
+      size_t j = i + 1;
+      while (j < rec.size() && rec[j].first == rec[i].first) ++j;
+      fn(rec[i].first, i, j);
+      i = j;
+    }
+  }
+  // The group of `key`: [first, last), empty when absent.
+  std::pair<size_t, size_t> find(const Key& key) const {
+    auto lo = std::lower_bound(rec.begin(), rec.end(), std::make_pair(key, uint32_t(0)));
+    auto hi = lo;
+    while (hi != rec.end() && hi->first == key) ++hi;
+    return {size_t(lo - rec.begin()), size_t(hi - rec.begin())};
+  }
+};
 
 // Open components (with a boundary edge) of less than 1e-3 of the total
 // area: stray slivers of CAD exports that bound nothing and that no
@@ -56,17 +95,19 @@ void drop_open_debris(Soup& s, std::vector<uint32_t>& source, ArrangementStats& 
   // Components through shared edges: a stray triangle touching the surface
   // at a vertex is a component of its own.
   UnionFind comp(s.tris.size());
-  std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> faces_of;
+  Grouped<std::pair<uint32_t, uint32_t>> faces_of;
+  faces_of.rec.reserve(3 * s.tris.size());
   for (uint32_t f = 0; f < s.tris.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       const uint32_t u = s.tris[f][size_t(k)], v = s.tris[f][size_t((k + 1) % 3)];
-      faces_of[{std::min(u, v), std::max(u, v)}].push_back(f);
+      faces_of.rec.push_back({{std::min(u, v), std::max(u, v)}, f});
     }
+  faces_of.sort();
   std::vector<char> open(s.tris.size(), 0);
-  for (const auto& [e, fs] : faces_of) {
-    for (uint32_t f : fs) comp.unite(fs[0], f);
-    if (fs.size() == 1) open[fs[0]] = 1;
-  }
+  faces_of.each([&](const auto&, size_t first, size_t last) {
+    for (size_t i = first; i < last; ++i) comp.unite(faces_of.rec[first].second, faces_of.rec[i].second);
+    if (last - first == 1) open[faces_of.rec[first].second] = 1;
+  });
   std::vector<double> area(s.tris.size(), 0);
   std::vector<char> comp_open(s.tris.size(), 0);
   double total = 0;
@@ -98,8 +139,18 @@ void drop_open_debris(Soup& s, std::vector<uint32_t>& source, ArrangementStats& 
 void mend_selection(const std::vector<Tri>& tri, const std::vector<double>& area, std::vector<int>& emit,
                     size_t* taken_back, size_t* fins) {
   using Edge = std::pair<uint32_t, uint32_t>;
-  std::map<Edge, int> uses;  // directed edge -> selected pieces using it
-  std::set<std::array<uint32_t, 3>> selected_corners;
+  // Hashed: counted and looked up a few times per piece; the open edges are sorted before use, so
+  // they are visited in the order of an ordered map of the edges.
+  struct TripleHash {
+    size_t operator()(const std::array<uint32_t, 3>& t) const {
+      uint64_t h = (uint64_t(t[0]) << 32 | t[1]) * 0x9e3779b97f4a7c15ull;
+      h ^= (h >> 29) + t[2] * 0xbf58476d1ce4e5b9ull;
+      return size_t(h ^ (h >> 32));
+    }
+  };
+  auto key = [](uint32_t a, uint32_t b) { return uint64_t(a) << 32 | b; };
+  std::unordered_map<uint64_t, int> uses;  // directed edge -> selected pieces using it
+  std::unordered_set<std::array<uint32_t, 3>, TripleHash> selected_corners;
   auto directed = [&](size_t f, int o) {
     Tri t = tri[f];
     if (o < 0) std::swap(t[1], t[2]);
@@ -109,20 +160,22 @@ void mend_selection(const std::vector<Tri>& tri, const std::vector<double>& area
     std::sort(t.begin(), t.end());
     return std::array<uint32_t, 3>{t[0], t[1], t[2]};
   };
-  std::map<Edge, std::vector<uint32_t>> pieces_of;  // undirected edge -> every piece with area
+  Grouped<Edge> pieces_of;  // undirected edge -> every piece with area
+  uses.reserve(3 * tri.size());
   for (size_t f = 0; f < tri.size(); ++f) {
     if (!(area[f] > 0)) continue;
     for (int k = 0; k < 3; ++k) {
       const uint32_t u = tri[f][size_t(k)], v = tri[f][size_t((k + 1) % 3)];
-      pieces_of[{std::min(u, v), std::max(u, v)}].push_back(uint32_t(f));
+      pieces_of.rec.push_back({{std::min(u, v), std::max(u, v)}, uint32_t(f)});
     }
     if (emit[f] == 0) continue;
     selected_corners.insert(sorted(tri[f]));
     const Tri t = directed(f, emit[f]);
-    for (int k = 0; k < 3; ++k) ++uses[{t[size_t(k)], t[size_t((k + 1) % 3)]}];
+    for (int k = 0; k < 3; ++k) ++uses[key(t[size_t(k)], t[size_t((k + 1) % 3)])];
   }
+  pieces_of.sort();
   auto count = [&](uint32_t a, uint32_t b) {
-    auto it = uses.find({a, b});
+    auto it = uses.find(key(a, b));
     return it == uses.end() ? 0 : it->second;
   };
   size_t added = 0, removed = 0;
@@ -143,20 +196,24 @@ void mend_selection(const std::vector<Tri>& tri, const std::vector<double>& area
         else ++breaks;
       }
       if (odd == 0 || mends <= breaks) continue;
-      for (int k = 0; k < 3; ++k) --uses[{t[size_t(k)], t[size_t((k + 1) % 3)]}];
+      for (int k = 0; k < 3; ++k) --uses[key(t[size_t(k)], t[size_t((k + 1) % 3)])];
       emit[f] = 0;
       ++removed;
       progress = true;
     }
     std::vector<Edge> open;  // boundary edges, as the selected piece uses them
     for (const auto& [e, n] : uses)
-      if (n == 1 && count(e.second, e.first) == 0) open.push_back(e);
+      if (n == 1 && count(uint32_t(e & 0xffffffffu), uint32_t(e >> 32)) == 0)
+        open.emplace_back(uint32_t(e >> 32), uint32_t(e & 0xffffffffu));
+    std::sort(open.begin(), open.end());
     for (const Edge& e : open) {
       if (count(e.first, e.second) != 1 || count(e.second, e.first) != 0) continue;  // closed meanwhile
       int best_gain = 0;
       size_t best = SIZE_MAX;
       int best_o = 0;
-      for (uint32_t f : pieces_of[{std::min(e.first, e.second), std::max(e.first, e.second)}]) {
+      const auto [p0, p1] = pieces_of.find({std::min(e.first, e.second), std::max(e.first, e.second)});
+      for (size_t pi = p0; pi < p1; ++pi) {
+        const uint32_t f = pieces_of.rec[pi].second;
         if (emit[f] != 0 || selected_corners.count(sorted(tri[f]))) continue;
         for (int o : {1, -1}) {
           const Tri t = directed(f, o);
@@ -177,7 +234,7 @@ void mend_selection(const std::vector<Tri>& tri, const std::vector<double>& area
       emit[best] = best_o;
       selected_corners.insert(sorted(tri[best]));
       const Tri t = directed(best, best_o);
-      for (int k = 0; k < 3; ++k) ++uses[{t[size_t(k)], t[size_t((k + 1) % 3)]}];
+      for (int k = 0; k < 3; ++k) ++uses[key(t[size_t(k)], t[size_t((k + 1) % 3)])];
       ++added;
       progress = true;
     }
@@ -259,17 +316,18 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
   // probes of slivers near the curves, whose offsets are the least reliable.
   UnionFind patches(refined.tris.size());
   {
-    std::map<std::pair<uint32_t, uint32_t>, std::vector<size_t>> directed;
-    for (size_t f = 0; f < refined.tris.size(); ++f)
+    Grouped<std::pair<uint32_t, uint32_t>> directed;
+    directed.rec.reserve(3 * refined.tris.size());
+    for (uint32_t f = 0; f < refined.tris.size(); ++f)
       for (int k = 0; k < 3; ++k)
-        directed[{refined.tris[f][size_t(k)], refined.tris[f][size_t((k + 1) % 3)]}].push_back(f);
-    for (const auto& [e, fs] : directed) {
-      if (fs.size() != 1 || e.first > e.second) continue;
-      auto rev = directed.find({e.second, e.first});
-      auto same = directed.find({e.first, e.second});
-      if (rev == directed.end() || rev->second.size() != 1 || same->second.size() != 1) continue;
-      patches.unite(uint32_t(fs[0]), uint32_t(rev->second[0]));
-    }
+        directed.rec.push_back({{refined.tris[f][size_t(k)], refined.tris[f][size_t((k + 1) % 3)]}, f});
+    directed.sort();
+    directed.each([&](const std::pair<uint32_t, uint32_t>& e, size_t first, size_t last) {
+      if (last - first != 1 || e.first > e.second) return;
+      const auto [r0, r1] = directed.find({e.second, e.first});
+      if (r1 - r0 != 1) return;
+      patches.unite(directed.rec[first].second, directed.rec[r0].second);
+    });
   }
   {
     // A patch's largest pieces vote first (the probes of an untouched input triangle are the most
@@ -340,13 +398,14 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
   if (total_area > 0) a.sheet_area /= total_area, a.negative_area /= total_area;
   // Coincident pieces (overlapping coplanar triangles, split to the same
   // triangle): one copy where they agree, none where they face each other.
-  std::map<std::array<uint32_t, 3>, std::vector<size_t>> by_corners;
-  for (size_t f = 0; f < refined.tris.size(); ++f)
+  Grouped<std::array<uint32_t, 3>> by_corners;
+  for (uint32_t f = 0; f < refined.tris.size(); ++f)
     if (keep[f] != 0) {
       std::array<uint32_t, 3> k = refined.tris[f];
       std::sort(k.begin(), k.end());
-      by_corners[k].push_back(f);
+      by_corners.rec.push_back({k, f});
     }
+  by_corners.sort();
   auto oriented = [&](size_t f) {
     Tri t = refined.tris[f];
     if (keep[f] < 0) std::swap(t[1], t[2]);
@@ -360,13 +419,14 @@ Status arrangement_select(const Soup& refined_in, const std::vector<uint32_t>& s
   // Each group decided once, emitted at its first piece: the output keeps
   // the input's triangle order.
   std::vector<int> emit(refined.tris.size(), 0);  // 1 as oriented, -1 reversed
-  for (auto& [corners, fs] : by_corners) {
-    const Tri first = oriented(fs[0]);
+  by_corners.each([&](const auto&, size_t lo, size_t hi) {
+    const uint32_t f0 = by_corners.rec[lo].second;
+    const Tri first = oriented(f0);
     int net = 0;
-    for (size_t f : fs) net += same_cycle(oriented(f), first) ? 1 : -1;
-    a.dropped_coincident += fs.size() - (net != 0 ? 1 : 0);
-    emit[fs[0]] = net > 0 ? 1 : net < 0 ? -1 : 0;
-  }
+    for (size_t i = lo; i < hi; ++i) net += same_cycle(oriented(by_corners.rec[i].second), first) ? 1 : -1;
+    a.dropped_coincident += (hi - lo) - (net != 0 ? 1 : 0);
+    emit[f0] = net > 0 ? 1 : net < 0 ? -1 : 0;
+  });
   // From here on emit is relative to the piece as remeshed (not to its probe's orientation).
   for (size_t f = 0; f < refined.tris.size(); ++f)
     if (keep[f] < 0) emit[f] = -emit[f];

@@ -3,9 +3,13 @@
 // three-axis parity voxel agreement and the TetGen volume check.
 // Based on: thesis ch. 7 §3.4 ("Watertightness": one in/out classification
 // per region of space; cracks, inner walls and nested shells).
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <map>
 #include <unordered_map>
 
@@ -147,23 +151,33 @@ double outermost_volume(const Mesh& m) {
   std::map<uint32_t, std::vector<uint32_t>> comps;
   for (uint32_t f = 0; f < m.triangles.size(); ++f) comps[uf.find(m.triangles[f][0])].push_back(f);
   if (comps.size() == 1) return std::abs(diagnose(m).volume.value_or(0));
-  double sum = 0;
-  for (const auto& [root, faces] : comps) {
-    double vol = 0;
-    for (uint32_t f : faces) {
-      const Vec3d &a = m.positions[m.triangles[f][0]], &b = m.positions[m.triangles[f][1]],
-                  &c = m.positions[m.triangles[f][2]];
-      vol += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-              a[2] * (b[0] * c[1] - b[1] * c[0])) /
-             6;
+  // Each component's volume and whether the rest encloses it (an O(T) winding number each) on
+  // threads, summed in component order: the same bits for any thread count.
+  std::vector<std::pair<uint32_t, const std::vector<uint32_t>*>> list;
+  for (const auto& [root, faces] : comps) list.emplace_back(root, &faces);
+  std::vector<uint32_t> root_of(m.triangles.size());
+  for (uint32_t f = 0; f < m.triangles.size(); ++f) root_of[f] = uf.find(m.triangles[f][0]);
+  std::vector<double> outer_volume(list.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size(), 1), [&](const tbb::blocked_range<size_t>& rg) {
+    for (size_t i = rg.begin(); i != rg.end(); ++i) {
+      const auto& [root, faces] = list[i];
+      double vol = 0;
+      for (uint32_t f : *faces) {
+        const Vec3d &a = m.positions[m.triangles[f][0]], &b = m.positions[m.triangles[f][1]],
+                    &c = m.positions[m.triangles[f][2]];
+        vol += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+                a[2] * (b[0] * c[1] - b[1] * c[0])) /
+               6;
+      }
+      detail::Soup rest{m.positions, {}};
+      for (uint32_t f = 0; f < m.triangles.size(); ++f)
+        if (root_of[f] != root) rest.tris.push_back(m.triangles[f]);
+      const Vec3d p = centroid(m, m.triangles[(*faces)[0]]);
+      if (std::abs(detail::generalized_winding_number(rest, p)) < 0.5) outer_volume[i] = std::abs(vol);
     }
-    Mesh rest;
-    rest.positions = m.positions;
-    for (uint32_t f = 0; f < m.triangles.size(); ++f)
-      if (uf.find(m.triangles[f][0]) != root) rest.triangles.push_back(m.triangles[f]);
-    const Vec3d p = centroid(m, m.triangles[faces[0]]);
-    if (std::abs(generalized_winding_number(rest, p)) < 0.5) sum += std::abs(vol);
-  }
+  });
+  double sum = 0;
+  for (double v : outer_volume) sum += v;
   return sum;
 }
 
@@ -232,22 +246,32 @@ Result<WatertightReport> check_watertight(const Mesh& mesh, const CheckOptions& 
   const size_t cap = o.max_sites_per_kind;
   std::map<std::string, size_t> per_kind;
   {
-    std::map<Vec3d, uint32_t> seen;
-    for (uint32_t i = 0; i < mesh.positions.size(); ++i)
-      if (!seen.emplace(mesh.positions[i], i).second) ++r.duplicate_vertices;
+    // Positions equal to an earlier one (as operator< takes them): sorted, each group's tail counted.
+    std::vector<Vec3d> sorted = mesh.positions;
+    std::sort(sorted.begin(), sorted.end());
+    for (size_t i = 1; i < sorted.size(); ++i) r.duplicate_vertices += !(sorted[i - 1] < sorted[i]);
   }
   if (mesh.triangles.empty()) return r;
   r.inward = r.diag.volume.has_value() && *r.diag.volume < 0;
 
   // Degenerate kinds; duplicates.
   {
-    std::map<std::array<uint32_t, 3>, uint32_t> sets;
+    // Per triangle the first earlier one with the same vertex set (-1: none), by sorting the sets.
+    std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> sets(mesh.triangles.size());
+    for (uint32_t f = 0; f < mesh.triangles.size(); ++f) {
+      std::array<uint32_t, 3> s = mesh.triangles[f];
+      std::sort(s.begin(), s.end());
+      sets[f] = {s, f};
+    }
+    std::sort(sets.begin(), sets.end());
+    std::vector<int64_t> first_of(mesh.triangles.size(), -1);
+    for (size_t i = 1; i < sets.size(); ++i)
+      if (sets[i].first == sets[i - 1].first)
+        first_of[sets[i].second] =
+            first_of[sets[i - 1].second] >= 0 ? first_of[sets[i - 1].second] : sets[i - 1].second;
     for (uint32_t f = 0; f < mesh.triangles.size(); ++f) {
       const Tri& t = mesh.triangles[f];
-      std::array<uint32_t, 3> s = t;
-      std::sort(s.begin(), s.end());
-      auto [it, fresh] = sets.emplace(s, f);
-      if (!fresh) add_site(r, per_kind, cap, {"duplicate_triangle", centroid(mesh, t), f, it->second, 1});
+      if (first_of[f] >= 0) add_site(r, per_kind, cap, {"duplicate_triangle", centroid(mesh, t), f, first_of[f], 1});
       if (zero_area(mesh, t)) {
         ++r.zero_area_triangles;
         add_site(r, per_kind, cap, {"degenerate_zero_area", centroid(mesh, t), f, -1, 1});
@@ -368,6 +392,34 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o)
   return detail::verify_watertight(mesh, o, /*until_failure=*/false);
 }
 
+namespace {
+
+// TetGen's part of the verification: the tets' volume and the volume they should have.
+struct TetgenCheck {
+  std::string error;  ///< TetGen's failure, empty when it meshed the surface
+  size_t tets = 0;
+  double tet_volume = 0, expected_volume = 0, ms = 0;
+};
+
+TetgenCheck tetgen_check(const Mesh& mesh) {
+  const Stopwatch clock;
+  TetgenCheck t;
+  auto tm = tetrahedralize(mesh);
+  if (!tm) {
+    t.error = tm.status().message();
+  } else {
+    t.tets = tm->tets.size();
+    t.tet_volume = tet_volume_sum(*tm);
+    // TetGen (given no hole points) fills cavities: it meshes what the
+    // outermost shells enclose.
+    t.expected_volume = outermost_volume(mesh);
+  }
+  t.ms = clock.ms();
+  return t;
+}
+
+}  // namespace
+
 namespace detail {
 
 Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o, bool until_failure) {
@@ -400,6 +452,12 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o,
   if (!(v.closed && v.manifold && v.no_degenerate && v.oriented && v.outward) && until_failure)
     v.not_run.push_back("self_intersection_free");  // v.self_intersection_free stays false
   if (give_up(!(v.closed && v.manifold && v.no_degenerate && v.oriented && v.outward), false)) return v;
+  // Every check runs in the full verification: TetGen (one thread, the costliest on large
+  // surfaces) then starts on its own thread beside the self-intersection and voxel checks. Until
+  // a failure, it waits for them (it would be wasted on a surface that fails them).
+  std::future<TetgenCheck> beside;
+  if (!until_failure && o.tetgen && v.closed && v.no_degenerate)
+    beside = std::async(std::launch::async, [&mesh] { return tetgen_check(mesh); });
   size_t total = 0;
   Stopwatch clock;
   auto pairs = detail::soup_self_intersections(to_soup(mesh), 1, &total);
@@ -423,23 +481,21 @@ Result<VerifyReport> verify_watertight(const Mesh& mesh, const VerifyOptions& o,
       v.tetgen_message = "not run: the surface is not closed or has degenerate triangles";
     } else {
       v.tetgen_run = true;
-      auto tm = tetrahedralize(mesh);
-      if (!tm) {
+      const TetgenCheck t = beside.valid() ? beside.get() : tetgen_check(mesh);
+      v.ms_tetgen = t.ms;
+      if (!t.error.empty()) {
         v.tetgen_ok = false;
-        v.tetgen_message = tm.status().message();
+        v.tetgen_message = t.error;
       } else {
-        v.tets = tm->tets.size();
-        v.tet_volume = tet_volume_sum(*tm);
-        // TetGen (given no hole points) fills cavities: it meshes what the
-        // outermost shells enclose.
-        v.tetgen_expected_volume = outermost_volume(mesh);
+        v.tets = t.tets;
+        v.tet_volume = t.tet_volume;
+        v.tetgen_expected_volume = t.expected_volume;
         const double ev = v.tetgen_expected_volume;
         v.tetgen_ok = std::abs(v.tet_volume - ev) <= o.volume_tolerance * std::max(ev, 1e-300);
         if (!v.tetgen_ok) v.tetgen_message = "tet volume differs from the volume the outermost shells enclose";
       }
     }
   }
-  v.ms_tetgen = clock.lap_ms();
   return v;
 }
 

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <unordered_map>
 
 #include "geom/vec.h"
 #include "internal/union_find.h"
@@ -21,7 +22,20 @@ std::vector<int64_t> merge_close(const std::vector<Vec3d>& p, double tol) {
       return std::array<int64_t, 3>{int64_t(std::floor(q[0] / tol)), int64_t(std::floor(q[1] / tol)),
                                     int64_t(std::floor(q[2] / tol))};
     };
-    std::map<std::array<int64_t, 3>, std::vector<uint32_t>> grid;
+    // Hashed cells: 27 look-ups per point in constant time. The roots are the smallest index of
+    // each cluster whatever the order of the unions, so the order of the cells does not matter.
+    struct CellHash {
+      size_t operator()(const std::array<int64_t, 3>& c) const {
+        uint64_t h = 0x9e3779b97f4a7c15ull;
+        for (int64_t x : c) {
+          h ^= uint64_t(x) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+          h *= 0xbf58476d1ce4e5b9ull;
+        }
+        return size_t(h ^ (h >> 31));
+      }
+    };
+    std::unordered_map<std::array<int64_t, 3>, std::vector<uint32_t>, CellHash> grid;
+    grid.reserve(n);
     for (uint32_t i = 0; i < n; ++i) grid[cell(p[i])].push_back(i);
     for (uint32_t i = 0; i < n; ++i) {
       const auto c = cell(p[i]);

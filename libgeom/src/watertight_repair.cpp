@@ -196,6 +196,10 @@ Status run_fallbacks(const RepairState& st, RepairResult& res) {
 
 Result<RepairResult> repair_watertight(const Mesh& mesh, const RepairOptions& o) {
   using namespace detail;
+  // The diagnosis, the local steps, the fallbacks and the verifications test the same surface for
+  // self-intersections up to four times (the arrangement's second pass is a nested repair): each
+  // surface is tested once, the repeats answered from memory.
+  const SelfIntersectionMemo memo;
   VISCELL_RETURN_IF_ERROR(check_request(mesh, o));
   RepairResult res;
   VISCELL_RETURN_IF_ERROR(diagnose_input(mesh, o, res));

@@ -2,6 +2,8 @@
 // through the voxel centres, exact predicates for every crossing decision).
 // Based on: thesis ch. 7 §3.4 (solid voxelization by XOR of the fragments in
 // front of a voxel; watertightness as one classification per region).
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -73,7 +75,8 @@ Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double sh
   const size_t nv = g.size();
   const size_t stride[3] = {1, size_t(n[0]), size_t(n[0]) * n[1]};
 
-  for (int a = 0; a < 3; ++a) {
+  // The three axes are independent (each fills its own inside/winding arrays): one task each.
+  tbb::parallel_for(0, 3, [&](int a) {
     const int u = (a + 1) % 3, v = (a + 2) % 3;  // (u, v, a) is right-handed
     // add[col * (n_a + 1) + K] accumulates crossings that lie beyond voxels 0..K-1.
     std::vector<int32_t> add(static_cast<size_t>(n[u]) * n[v] * (n[a] + 1), 0);
@@ -150,7 +153,7 @@ Result<ParityVoxels> parity_voxelize(const Mesh& mesh, int resolution, double sh
           par ^= flip[col + k];
         }
       }
-  }
+  });
   return g;
 }
 

@@ -51,6 +51,20 @@ Status orient_soup_to_bound_volume(Soup& soup, bool* changed);
 Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
                                                                            size_t* total);
 
+/// While one is alive on this thread, soup_self_intersections remembers its last few soups (by the
+/// corner positions of their triangles in order, bit for bit: all its answer depends on) and answers
+/// a repeated test from memory with the same pairs and total. repair_watertight holds one: its
+/// diagnosis, local steps, fallbacks and verifications test the same surface up to four times.
+class SelfIntersectionMemo {
+ public:
+  SelfIntersectionMemo();
+  ~SelfIntersectionMemo();  ///< the outermost one forgets the soups
+  SelfIntersectionMemo(const SelfIntersectionMemo&) = delete;
+  SelfIntersectionMemo& operator=(const SelfIntersectionMemo&) = delete;
+  /// Tests answered from memory on this thread so far.
+  static size_t hits();
+};
+
 /// The intersecting pairs (f, g), f > g, of which f or g is in `tested`
 /// (tested against every triangle of the soup, as soup_self_intersections
 /// decides a pair). Each pair once, sorted.

@@ -16,7 +16,6 @@
 
 #include <exception>
 #include <iterator>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -54,6 +53,18 @@ Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges) {
     PMP::extract_boundary_cycles(m, std::back_inserter(cycles));
     st.holes = cycles.size();
     const size_t v0 = m.number_of_vertices(), f0 = m.number_of_faces();
+    // Per connected component (through edges) its vertex count, once: each vertex of a polygon
+    // mesh is in one component, and a filling adds its new vertices to the hole's component
+    // (counted below), so the count is what collecting the component's vertices anew per hole gave.
+    auto component = m.add_property_map<SM::Face_index, std::size_t>("f:viscell_cc", 0).first;
+    const std::size_t components = PMP::connected_components(m, component);
+    std::vector<std::size_t> vertices_in(components, 0);
+    for (auto v : m.vertices())
+      if (m.halfedge(v) != SM::null_halfedge()) {
+        auto f = m.face(m.halfedge(v));
+        if (f == SM::null_face()) f = m.face(m.opposite(m.halfedge(v)));
+        ++vertices_in[component[f]];
+      }
     for (auto h : cycles) {
       size_t n = 0;
       for (auto hh : CGAL::halfedges_around_face(h, m)) {
@@ -68,16 +79,10 @@ Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges) {
       // A sheet whose every vertex is on this border (a lone triangle, a
       // strip) has no interior to close: filling it would make a flat
       // double layer, degenerate and self-intersecting. Left to a fallback.
-      {
-        std::vector<SM::Face_index> cc;
-        PMP::connected_component(CGAL::face(CGAL::opposite(h, m), m), m, std::back_inserter(cc));
-        std::set<SM::Vertex_index> cv;
-        for (auto f : cc)
-          for (auto v : CGAL::vertices_around_face(CGAL::halfedge(f, m), m)) cv.insert(v);
-        if (cv.size() <= n) {
-          ++st.sheets;
-          continue;
-        }
+      const std::size_t cc = component[CGAL::face(CGAL::opposite(h, m), m)];
+      if (vertices_in[cc] <= n) {
+        ++st.sheets;
+        continue;
       }
       std::vector<SM::Face_index> faces;
       std::vector<SM::Vertex_index> verts;
@@ -89,6 +94,7 @@ Result<HoleFillStats> fill_soup_holes(Soup& soup, size_t max_edges) {
 #else
       PMP::triangulate_and_refine_hole(m, h, std::back_inserter(faces), std::back_inserter(verts), np);
 #endif
+      vertices_in[cc] += verts.size();
       if (faces.empty()) ok = false;
       if (ok) ++st.filled;
       else ++st.failed;

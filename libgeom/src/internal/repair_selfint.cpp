@@ -10,11 +10,15 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/box_intersection_d.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstring>
 #include <exception>
-#include <map>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -89,10 +93,15 @@ struct WeldedTriangles {
   std::vector<std::array<uint32_t, 3>> ti;
   std::vector<char> usable;
   explicit WeldedTriangles(const Soup& soup) : tp(soup.tris.size()), ti(soup.tris.size()), usable(soup.tris.size(), 0) {
-    std::map<Vec3d, uint32_t> weld;
-    std::vector<uint32_t> id(soup.points.size());
-    for (size_t i = 0; i < soup.points.size(); ++i)
-      id[i] = weld.emplace(soup.points[i], static_cast<uint32_t>(weld.size())).first->second;
+    // Equal positions (as operator< takes them: -0 with 0) get one id: sorted, then numbered by group.
+    const std::vector<Vec3d>& pt = soup.points;
+    std::vector<uint32_t> order(pt.size()), id(pt.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return pt[a] < pt[b]; });
+    for (size_t i = 0, group = 0; i < order.size(); ++i) {
+      if (i > 0 && pt[order[i - 1]] < pt[order[i]]) ++group;
+      id[order[i]] = uint32_t(group);
+    }
     for (uint32_t f = 0; f < soup.tris.size(); ++f) {
       const Tri& t = soup.tris[f];
       for (int k = 0; k < 3; ++k) {
@@ -109,8 +118,13 @@ struct WeldedTriangles {
 
 }  // namespace
 
-Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
-                                                                           size_t* total) {
+namespace {
+
+using Pairs = std::vector<std::pair<uint32_t, uint32_t>>;
+
+// Every intersecting pair of the soup, in the order box_self_intersection_d reports them (its
+// order decides which pairs a capped request returns).
+Result<Pairs> pairs_in_found_order(const Soup& soup, size_t max_pairs, size_t* total) {
   try {
     const WeldedTriangles w(soup);
     const auto& tp = w.tp;
@@ -118,22 +132,108 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const
     std::vector<Box> boxes;
     for (uint32_t f = 0; f < soup.tris.size(); ++f)
       if (w.usable[f]) boxes.push_back(w.box(f));
-    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    // The sweep collects the pairs whose boxes overlap, in its order; the exact tests of each batch
+    // run on threads, each writing its own flag, and the hits are taken in the sweep's order (the
+    // order the test reported them in when it ran inside the sweep) for any thread count. Batches
+    // bound the memory where most boxes overlap.
+    constexpr size_t kBatch = size_t(1) << 18;
+    Pairs candidates, pairs;
+    std::vector<char> hit;
     size_t count = 0;
-    auto cb = [&](const Box& a, const Box& b) {
-      const uint32_t f = a.info(), g = b.info();
-      if (faces_intersect(tp[f], ti[f], tp[g], ti[g])) {
+    auto flush = [&] {
+      hit.assign(candidates.size(), 0);
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, candidates.size(), 2048),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t i = r.begin(); i != r.end(); ++i) {
+                            const auto [f, g] = candidates[i];
+                            hit[i] = faces_intersect(tp[f], ti[f], tp[g], ti[g]);
+                          }
+                        });
+      for (size_t i = 0; i < candidates.size(); ++i) {
+        if (!hit[i]) continue;
         ++count;
+        const auto [f, g] = candidates[i];
         if (pairs.size() < max_pairs) pairs.emplace_back(std::min(f, g), std::max(f, g));
       }
+      candidates.clear();
     };
-    CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), cb);
-    std::sort(pairs.begin(), pairs.end());
+    CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
+      candidates.emplace_back(a.info(), b.info());
+      if (candidates.size() == kBatch) flush();
+    });
+    flush();
     *total = count;
     return pairs;
   } catch (const std::exception& e) {
     return Status(Error::kInternal, std::string("CGAL self-intersection test failed: ") + e.what());
   }
+}
+
+// The memo of SelfIntersectionMemo: the soups tested on this thread while one is alive, by the
+// corner positions of their triangles in order (all the test's answer depends on: the corners are
+// welded by position), with every pair in found order.
+struct MemoEntry {
+  std::vector<std::array<Vec3d, 3>> corners;
+  size_t total = 0;
+  Pairs found;
+};
+constexpr size_t kMemoEntries = 4;  // the input, the local output, the arrangement's selection and its output
+thread_local int memo_depth = 0;
+thread_local std::vector<MemoEntry> memo;  // least recently used first
+thread_local size_t memo_hits = 0;
+
+std::vector<std::array<Vec3d, 3>> corners_of(const Soup& soup) {
+  std::vector<std::array<Vec3d, 3>> c(soup.tris.size());
+  for (size_t f = 0; f < soup.tris.size(); ++f)
+    for (int k = 0; k < 3; ++k) c[f][size_t(k)] = soup.points[soup.tris[f][size_t(k)]];
+  return c;
+}
+
+// Bit for bit (stricter than ==, which takes -0 for 0).
+bool same_corners(const std::vector<std::array<Vec3d, 3>>& a, const std::vector<std::array<Vec3d, 3>>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0);
+}
+
+// What the unmemoized test returns for `max_pairs`: the first pairs found, sorted.
+Pairs answer(const MemoEntry& e, size_t max_pairs, size_t* total) {
+  Pairs p(e.found.begin(), e.found.begin() + std::min(max_pairs, e.found.size()));
+  std::sort(p.begin(), p.end());
+  *total = e.total;
+  return p;
+}
+
+}  // namespace
+
+SelfIntersectionMemo::SelfIntersectionMemo() { ++memo_depth; }
+
+SelfIntersectionMemo::~SelfIntersectionMemo() {
+  if (--memo_depth == 0) memo.clear();
+}
+
+size_t SelfIntersectionMemo::hits() { return memo_hits; }
+
+Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_self_intersections(const Soup& soup, size_t max_pairs,
+                                                                           size_t* total) {
+  if (memo_depth == 0) {
+    auto pairs = pairs_in_found_order(soup, max_pairs, total);
+    if (pairs) std::sort(pairs->begin(), pairs->end());
+    return pairs;
+  }
+  std::vector<std::array<Vec3d, 3>> corners = corners_of(soup);
+  for (size_t i = 0; i < memo.size(); ++i)
+    if (same_corners(memo[i].corners, corners)) {
+      std::rotate(memo.begin() + i, memo.begin() + i + 1, memo.end());  // most recently used last
+      ++memo_hits;
+      return answer(memo.back(), max_pairs, total);
+    }
+  MemoEntry e;
+  auto found = pairs_in_found_order(soup, SIZE_MAX, &e.total);
+  if (!found) return found.status();
+  e.found = std::move(*found);
+  e.corners = std::move(corners);
+  if (memo.size() == kMemoEntries) memo.erase(memo.begin());
+  memo.push_back(std::move(e));
+  return answer(memo.back(), max_pairs, total);
 }
 
 Result<std::vector<std::pair<uint32_t, uint32_t>>> soup_intersections_of(const Soup& soup,

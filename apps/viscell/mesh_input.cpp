@@ -53,7 +53,11 @@ geom::Result<geom::Mesh> read_input_mesh(Run& run, const std::string& path, cons
   geom::Stopwatch parse_clock;
   auto mesh = geom::parse_mesh(view, path == "-" ? "<stdin>" : path, ro);
   run.add_timing("parse", parse_clock.ms());  // within "read", which also waits for the hash
-  run.add_input(path, view, hasher.get());
+  const std::string sha256 = hasher.get();
+  if (bytes->changed_since_mapped())
+    return geom::Status(geom::Error::kIo, "the file changed while it was being read: run the command again",
+                        geom::FileLoc{path});
+  run.add_input(path, view, sha256);
   for (const geom::Warning& w : warnings) run.warn(w);
   return mesh;
 }

@@ -53,7 +53,7 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
   // Degenerate and duplicate triangles: the corner-sorted triangles bucketed by their smallest
   // vertex (a counting sort), then each small bucket sorted, so that equal ones are neighbours.
   {
-    std::vector<uint32_t> start(nv + 1, 0);
+    std::vector<size_t> start(nv + 1, 0);
     for (size_t t = 0; t < nt; ++t) {
       const Tri& tr = mesh.triangles[t];
       ++start[std::min({tr[0], tr[1], tr[2]}) + 1];
@@ -63,7 +63,7 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
     }
     for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
     std::vector<Tri> sorted(nt);
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    std::vector<size_t> fill(start.begin(), start.end() - 1);
     for (const Tri& tr : mesh.triangles) {
       Tri s = tr;
       std::sort(s.begin(), s.end());
@@ -85,7 +85,7 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
   // Edges from triangle sides, in (lo, hi, tri) order: bucketed by lo, each bucket sorted.
   std::vector<Side> sides;
   {
-    std::vector<uint32_t> start(nv + 1, 0);
+    std::vector<size_t> start(nv + 1, 0);
     for (const Tri& tr : mesh.triangles)
       for (int k = 0; k < 3; ++k) {
         const uint32_t a = tr[k], b = tr[(k + 1) % 3];
@@ -93,7 +93,7 @@ MeshDiagnostics diagnose(const Mesh& mesh) {
       }
     for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
     sides.resize(start[nv]);
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    std::vector<size_t> fill(start.begin(), start.end() - 1);
     for (size_t t = 0; t < nt; ++t)
       for (int k = 0; k < 3; ++k) {
         const uint32_t a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];

@@ -115,6 +115,9 @@ FileBytes& FileBytes::operator=(FileBytes&& o) noexcept {
   release();
   mapped_ = o.mapped_;
   size_ = o.size_;
+  path_ = std::move(o.path_);
+  mtime_ns_ = o.mtime_ns_;
+  inode_ = o.inode_;
   if (mapped_) {
     data_ = o.data_;
   } else {
@@ -129,6 +132,14 @@ FileBytes& FileBytes::operator=(FileBytes&& o) noexcept {
 }
 
 FileBytes::~FileBytes() { release(); }
+
+bool FileBytes::changed_since_mapped() const {
+  if (!mapped_) return false;
+  struct stat st {};
+  if (::stat(path_.c_str(), &st) != 0) return true;
+  return uint64_t(st.st_size) != size_ || uint64_t(st.st_ino) != inode_ ||
+         int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec != mtime_ns_;
+}
 
 void FileBytes::release() {
   if (mapped_) ::munmap(const_cast<char*>(data_), size_);
@@ -167,6 +178,9 @@ Result<FileBytes> map_file(const std::string& path, uint64_t max_bytes) {
   f.data_ = static_cast<const char*>(m);
   f.size_ = size_t(st.st_size);
   f.mapped_ = true;
+  f.path_ = path;
+  f.mtime_ns_ = int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
+  f.inode_ = uint64_t(st.st_ino);
   return f;
 }
 

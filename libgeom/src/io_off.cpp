@@ -228,7 +228,7 @@ Result<Encoded> encode_off(const Mesh& input, const WriteOptions& o) {
     if (col)
       for (float c : m.colors[i]) {
         s += ' ';
-        append_uint(s, uint64_t(std::lround(std::clamp(c, 0.f, 1.f) * 255.f)));
+        append_int(s, std::lround(std::clamp(c, 0.f, 1.f) * 255.f));  // signed: NaN gives LONG_MIN, as before
       }
     if (uv) {
       s += ' ';

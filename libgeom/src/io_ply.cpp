@@ -451,6 +451,7 @@ bool read_binary_fast(BinarySource& src, const Element& e, Body& body, bool has_
     const size_t n = size_t(e.count);
     // Column by column, property order (a repeated role keeps the last, as one record at a time would).
     for (const auto& [off, p] : used) {
+      if (n == 0) break;  // no column to point into
       const VertexColumn c = vertex_column(*p, off, body, has_normals, has_uvs, has_colors, has_alpha);
       if (!c.d && !c.f) continue;
       with_cpp_type(c.type, [&](auto tag) {
@@ -786,7 +787,12 @@ bool read_ascii_fast(std::string_view bytes, size_t body_start, size_t chunk_byt
     ch.counts.reserve(size_t(ch.records));
     ch.corners.reserve(3 * size_t(ch.records));
     for_lines(ch, [&](const char* p, const char* le) {
-      while (r >= first[k + 1]) ++k;
+      // More records than the first pass counted (the file changed under the mapping): give up.
+      while (k + 1 < first.size() && r >= first[k + 1]) ++k;
+      if (k + 1 >= first.size()) {
+        ch.ok = false;
+        return false;
+      }
       const Element& e = elements[k];
       const int64_t rec = r - first[k];
       ++r;

@@ -242,8 +242,10 @@ Result<Mesh> parse_binary(std::string_view bytes, const std::string& path, uint3
   size_t colored = 0;
   if (const size_t bad = weld_binary_facets(bytes, count, m); bad < 3 * size_t(count)) {
     const size_t t = bad / 3, k = bad % 3;
-    size_t off = 84 + 50 * t + 12 + 12 * k;
-    while (std::isfinite(load_f32_le(bytes.data() + off))) off += 4;  // the first bad coordinate
+    const size_t corner = 84 + 50 * t + 12 + 12 * k;
+    size_t off = corner;  // the first bad coordinate (the corner's start if none is bad any more)
+    while (off < corner + 12 && std::isfinite(load_f32_le(bytes.data() + off))) off += 4;
+    if (off == corner + 12) off = corner;
     return bad_input("triangle " + std::to_string(t) + " vertex " + std::to_string(k) + " has a non-finite coordinate",
                      FileLoc{path, 0, static_cast<int64_t>(off)});
   }

@@ -22,9 +22,11 @@ Result<std::string> read_file(const std::string& path, uint64_t max_bytes = kMax
 /// A whole file's bytes, read-only: a private memory map of a regular file
 /// (no copy: the page cache's pages are mapped; the input's parse reads
 /// them where the kernel holds them), or an owned string for standard
-/// input, a .gz (decompressed) and files that cannot be mapped. A file
-/// truncated by another process while mapped is undefined behaviour for
-/// every mmap reader (SIGBUS); inputs are not expected to change meanwhile.
+/// input, a .gz (decompressed) and files that cannot be mapped. A mapped file
+/// rewritten by another process while it is parsed changes under the parser
+/// (and truncating it raises SIGBUS, as for every mmap reader): parsers stay
+/// within the bytes they were given, and changed_since_mapped() lets the
+/// caller refuse a result read from a file that changed.
 class FileBytes {
  public:
   FileBytes() = default;
@@ -39,6 +41,9 @@ class FileBytes {
   const char* data() const { return data_; }
   size_t size() const { return size_; }
   bool mapped() const { return mapped_; }
+  /// A mapped file whose size, modification time or inode differ now from
+  /// when it was mapped (false for owned bytes).
+  bool changed_since_mapped() const;
 
  private:
   friend Result<FileBytes> map_file(const std::string& path, uint64_t max_bytes);
@@ -47,6 +52,9 @@ class FileBytes {
   const char* data_ = "";
   size_t size_ = 0;
   bool mapped_ = false;
+  std::string path_;  // of a mapped file, with what stat said when it was mapped
+  int64_t mtime_ns_ = 0;
+  uint64_t inode_ = 0;
 };
 
 /// read_file's bytes without copying them where the file can be mapped

@@ -76,8 +76,12 @@ Status stream_records(AtomicWriter& w, size_t n, size_t record_bytes, Encode&& e
   return pending.valid() ? pending.get() : Status::ok();
 }
 
-/// Appends the decimal text of an unsigned integer (no allocation, unlike std::to_string).
+/// Appends the decimal text of an integer (no allocation, unlike std::to_string).
 inline void append_uint(std::string& out, uint64_t v) {
+  char buf[24];
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+inline void append_int(std::string& out, int64_t v) {
   char buf[24];
   out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
 }

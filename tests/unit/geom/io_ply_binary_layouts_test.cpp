@@ -279,3 +279,21 @@ TEST(PlyBinaryLayouts, ANonFiniteVertexAndATruncatedFileAreNamed) {
 }
 
 }  // namespace
+
+namespace {
+
+// No vertex and no face: read as an empty mesh (nothing to point a column into).
+TEST(PlyBinaryLayouts, EmptyElementsReadAsAnEmptyMesh) {
+  const std::string bin =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\n"
+      "property float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+      "property uchar blue\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n";
+  geom::ReadOptions o;
+  o.allow_empty = true;
+  auto r = geom::parse_mesh(bin, "empty.ply", o);
+  ASSERT_TRUE(r.is_ok()) << r.status().to_string();
+  EXPECT_TRUE(r->positions.empty());
+  EXPECT_TRUE(r->triangles.empty());
+}
+
+}  // namespace

@@ -15,13 +15,14 @@
 
 namespace {
 
-// Float-valued positions and colours (STL and glTF store floats), about 200k triangles, materials
-// that change at random triangles and at every multiple of 2^15 (the text chunk size).
+// Float-valued positions (STL and glTF store floats), 400k triangles over 200k vertices (more than
+// one 4 MiB streamed chunk of binary PLY vertices and faces), materials that change at random
+// triangles and at every multiple of 2^15 (the text chunk size), and faces without one first.
 geom::Mesh big_mesh() {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-100.f, 100.f);
   geom::Mesh m;
-  const size_t nv = 100003, nt = 200011;
+  const size_t nv = 200003, nt = 400011;
   for (size_t i = 0; i < nv; ++i) m.positions.push_back({double(u(rng)), double(u(rng)), double(u(rng))});
   for (size_t t = 0; t < nt; ++t) {
     uint32_t a = uint32_t(rng() % nv), b = uint32_t(rng() % nv), c = uint32_t(rng() % nv);
@@ -30,9 +31,11 @@ geom::Mesh big_mesh() {
     m.triangles.push_back({a, b, c});
   }
   m.materials = {{"red", {1, 0, 0, 1}, ""}, {"green", {0, 1, 0, 1}, ""}, {"blue", {0, 0, 1, 1}, ""}};
-  int32_t cur = 0;
+  // No material on the first 40,000 faces (across the first chunk's end; OBJ can say "none" only
+  // before its first usemtl), then changes.
+  int32_t cur = -1;
   for (size_t t = 0; t < nt; ++t) {
-    if (t % 32768 == 0 || rng() % 5000 == 0) cur = int32_t((cur + 1) % 3);
+    if (t >= 40000 && (t == 40000 || t % 32768 == 0 || rng() % 5000 == 0)) cur = (cur + 1) % 3;
     m.triangle_materials.push_back(cur);
   }
   return m;

@@ -236,14 +236,7 @@ Result<Encoded> encode_off(const Mesh& input, const WriteOptions& o) {
     }
     s += '\n';
   });
-  append_records(out, m.triangles.size(), [&](size_t t, std::string& s) {
-    s += '3';
-    for (uint32_t v : m.triangles[t]) {
-      s += ' ';
-      append_uint(s, v);
-    }
-    s += '\n';
-  });
+  append_triangle_lines(out, m.triangles);
   return encoded_bytes(std::move(out));
 }
 

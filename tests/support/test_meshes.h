@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -106,6 +107,16 @@ inline geom::Mesh icosphere(int levels) {
                  {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (Vec3d& p : m.positions) p = geom::scale(p, 1 / geom::norm(p));
   return subdivided_on_sphere(std::move(m), levels);
+}
+
+// An icosphere whose vertices move radially at random by a factor in [1 - amplitude, 1 + amplitude]:
+// stars of every shape and valence.
+inline geom::Mesh bumpy_sphere(int levels, double amplitude, uint64_t seed) {
+  geom::Mesh m = icosphere(levels);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uni(1 - amplitude, 1 + amplitude);
+  for (Vec3d& p : m.positions) p = geom::scale(p, uni(rng));
+  return m;
 }
 
 }  // namespace test_meshes

@@ -19,6 +19,16 @@
 
 namespace geom::detail {
 
+/// Appends the decimal text of an integer (no allocation, unlike std::to_string).
+inline void append_uint(std::string& out, uint64_t v) {
+  char buf[24];
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+inline void append_int(std::string& out, int64_t v) {
+  char buf[24];
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
 /// Appends encode(i, s) for i in [0, n) to `out`, chunks of `per_chunk` records on threads.
 template <class Encode>
 void append_records(std::string& out, size_t n, Encode&& encode, size_t per_chunk = size_t(1) << 15) {
@@ -56,6 +66,19 @@ void fill_records(std::string& out, size_t n, size_t record_bytes, Encode&& enco
   });
 }
 
+/// Appends the triangles as OFF and ascii PLY write their faces: "3 a b c" lines.
+template <class Triangles>
+void append_triangle_lines(std::string& out, const Triangles& tris) {
+  append_records(out, tris.size(), [&](size_t t, std::string& s) {
+    s += '3';
+    for (uint32_t v : tris[t]) {
+      s += ' ';
+      append_uint(s, v);
+    }
+    s += '\n';
+  });
+}
+
 /// Writes n fixed-size records to `w`: chunks of about 4 MiB encoded on threads while the previous
 /// chunk is written (two buffers reused, instead of one buffer the size of the file).
 template <class Encode>
@@ -74,16 +97,6 @@ Status stream_records(AtomicWriter& w, size_t n, size_t record_bytes, Encode&& e
     current ^= 1;
   }
   return pending.valid() ? pending.get() : Status::ok();
-}
-
-/// Appends the decimal text of an integer (no allocation, unlike std::to_string).
-inline void append_uint(std::string& out, uint64_t v) {
-  char buf[24];
-  out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
-}
-inline void append_int(std::string& out, int64_t v) {
-  char buf[24];
-  out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
 }
 
 }  // namespace geom::detail

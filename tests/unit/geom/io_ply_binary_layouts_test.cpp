@@ -186,7 +186,9 @@ TEST(PlyBinaryLayouts, EveryRandomLayoutReadsWhatWasWrittenAndEqualsItsAsciiTwin
     EXPECT_EQ(b->normals, c.expected.normals);
     EXPECT_EQ(b->colors, c.expected.colors);
     EXPECT_EQ(b->uvs, c.expected.uvs);
-    if (c.all_triangles) EXPECT_EQ(b->triangles, c.expected.triangles);
+    if (c.all_triangles) {
+      EXPECT_EQ(b->triangles, c.expected.triangles);
+    }
     polygon_cases += !c.all_triangles;
     EXPECT_EQ(b->positions, a->positions);
     EXPECT_EQ(b->triangles, a->triangles);
@@ -234,11 +236,12 @@ TEST(PlyBinaryLayouts, ABrokenFaceIsNamedWhereverItIs) {
     ASSERT_FALSE(r.is_ok());
     EXPECT_EQ(r.status().error(), geom::Error::kBadInput);
     const std::string msg = r.status().message();
-    if (what == 2)
+    if (what == 2) {
       EXPECT_NE(msg.find("face with 2 vertices (face " + std::to_string(k) + ")"), std::string::npos) << msg;
-    else
+    } else {
       EXPECT_NE(msg.find("face " + std::to_string(k) + " uses vertex " + (what == 0 ? "10" : "-5")), std::string::npos)
           << msg;
+    }
     ASSERT_TRUE(r.status().loc().has_value());
     EXPECT_EQ(r.status().loc()->byte, int64_t(rec));
   }

@@ -21,14 +21,6 @@ namespace {
 
 using geom::Vec3d;
 
-geom::Mesh bumpy_sphere(int levels, double amplitude, uint64_t seed) {
-  geom::Mesh m = test_meshes::icosphere(levels);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uni(1 - amplitude, 1 + amplitude);
-  for (Vec3d& p : m.positions) p = geom::scale(p, uni(rng));
-  return m;
-}
-
 struct Outcome {
   geom::SimplifyResult r;
   geom::SimplifyStats st;
@@ -104,7 +96,7 @@ std::vector<Case> cases() {
 // the pieces (the function itself, as method vd with pieces computes it) must stay within the bound.
 TEST(SimplifyBound, EveryPieceStaysWithinItsTrianglesBound) {
   for (uint64_t seed = 1; seed <= 1; ++seed) {
-    const geom::Mesh mesh = bumpy_sphere(3, 0.04, seed);
+    const geom::Mesh mesh = test_meshes::bumpy_sphere(3, 0.04, seed);
     for (const Case& k : cases()) {
       if (!k.cell.polygons.empty()) continue;  // the pieces' polygon bounds take minutes without Θ
       SCOPED_TRACE(std::string(k.name) + " seed " + std::to_string(seed));
@@ -138,7 +130,7 @@ TEST(SimplifyBound, EveryPieceStaysWithinItsTrianglesBound) {
 
 // With Θ: every accepted collapse is proven by the bound; the pieces beside it are rechecked at Θ.
 TEST(SimplifyBound, ProvenWithinThetaByTheExactPredicate) {
-  const geom::Mesh mesh = bumpy_sphere(3, 0.03, 5);
+  const geom::Mesh mesh = test_meshes::bumpy_sphere(3, 0.03, 5);
   for (const Case& k : cases()) {
     SCOPED_TRACE(k.name);
     const double theta = geom::deg_to_rad(k.cell.polygons.empty() ? 0.5 : 2.0);

@@ -15,15 +15,6 @@ namespace {
 
 using geom::Vec3d;
 
-// An icosphere whose vertices move radially at random: stars of every shape and valence.
-geom::Mesh bumpy_sphere(int levels, double amplitude, uint64_t seed) {
-  geom::Mesh m = test_meshes::icosphere(levels);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uni(1 - amplitude, 1 + amplitude);
-  for (Vec3d& p : m.positions) p = geom::scale(p, uni(rng));
-  return m;
-}
-
 struct Outcome {
   geom::SimplifyResult r;
   geom::SimplifyStats st;
@@ -81,7 +72,7 @@ TEST(Simplify, StarIndexClipsWhatBruteForceClips) {
                         {"eye", &eye, 0.5, 0},
                         {"box", &box, 2.0, 400}};
   for (uint64_t seed = 1; seed <= 3; ++seed) {
-    const geom::Mesh mesh = bumpy_sphere(3, 0.02 * double(seed), seed);
+    const geom::Mesh mesh = test_meshes::bumpy_sphere(3, 0.02 * double(seed), seed);
     for (const Case& k : cases) {
       SCOPED_TRACE(std::string(k.name) + " seed " + std::to_string(seed));
       const Outcome fast = run(mesh, *k.cell, geom::deg_to_rad(k.theta_deg), k.target, false);

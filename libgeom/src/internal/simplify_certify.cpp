@@ -38,23 +38,12 @@ Vec3d centroid(const std::vector<Vec3d>& p) {
 }  // namespace
 
 PieceCertifier::PieceCertifier(const Viewcell3& cell, double theta, int max_subdivision)
-    : points_(cell.points), closed_(cell.closed), theta_(theta), max_subdivision_(max_subdivision) {
-  for (const auto& pl : cell.planes)
-    planes_.push_back({pl.point, axpy({0, 0, 0}, 1 / norm(pl.normal), pl.normal), pl.halfspace});
-  for (const auto& poly : cell.polygons) polygons_.push_back({poly, newell_normal(poly)});
-  if (closed_) closed_polys_ = cell.polygons;
+    : cell_(cell), theta_(theta), max_subdivision_(max_subdivision) {
   size_t n = 0;
   cell_centroid_ = {0, 0, 0};
   for (const auto& poly : cell.polygons)
     for (const Vec3d& v : poly) cell_centroid_ = add(cell_centroid_, v), ++n;
   if (n) cell_centroid_ = axpy({0, 0, 0}, 1.0 / double(n), cell_centroid_);
-  cell_lo_ = {kInf, kInf, kInf};
-  cell_hi_ = {-kInf, -kInf, -kInf};
-  for (const auto& poly : cell.polygons)
-    for (const Vec3d& v : poly)
-      for (int k = 0; k < 3; ++k)
-        cell_lo_[size_t(k)] = std::min(cell_lo_[size_t(k)], v[size_t(k)]),
-        cell_hi_[size_t(k)] = std::max(cell_hi_[size_t(k)], v[size_t(k)]);
 }
 
 double PieceCertifier::plane_bound(const Plane& pl, const std::vector<Vec3d>& p, const std::vector<Vec3d>& q,
@@ -161,8 +150,8 @@ double PieceCertifier::corner_bound(const std::vector<Vec3d>& p, const std::vect
     for (const Vec3d& x : p)
       for (int k = 0; k < 3; ++k)
         lo[size_t(k)] = std::min(lo[size_t(k)], x[size_t(k)]), hi[size_t(k)] = std::max(hi[size_t(k)], x[size_t(k)]);
-    const Vec3d& clo = point ? *point : cell_lo_;
-    const Vec3d& chi = point ? *point : cell_hi_;
+    const Vec3d& clo = point ? *point : cell_.lo;
+    const Vec3d& chi = point ? *point : cell_.hi;
     double g2 = 0;
     for (int k = 0; k < 3; ++k) {
       const double g = std::max({0.0, clo[size_t(k)] - hi[size_t(k)], lo[size_t(k)] - chi[size_t(k)]});
@@ -176,20 +165,20 @@ double PieceCertifier::corner_bound(const std::vector<Vec3d>& p, const std::vect
   if (point) {
     d = point_polygon_distance(*point, p, np);
   } else {
-    for (const Polygon& poly : polygons_) d = std::min(d, polygon_distance(p, np, poly.corners, poly.normal));
+    for (const Polygon& poly : cell_.polygons) d = std::min(d, polygon_distance(p, np, poly.corners, poly.normal));
   }
   d *= kDistanceShrink;
   double best = kPi;
   if (r < d) best = std::asin(r / d);
   if (theta_ > 0 && best <= theta_) return ++st.pieces_distance, best;
   // 2. Polygons: a half-space that holds all of them and not the piece: e ≤ e_halfspace, exact from the corners.
-  if (!point && !polygons_.empty()) {
+  if (!point && !cell_.polygons.empty()) {
     const Vec3d n0 = sub(centroid(p), cell_centroid_);
     const double l = norm(n0);
     if (l > 0) {
       const Vec3d n = axpy({0, 0, 0}, 1 / l, n0);
-      Vec3d support = polygons_[0].corners[0];
-      for (const Polygon& poly : polygons_)
+      Vec3d support = cell_.polygons[0].corners[0];
+      for (const Polygon& poly : cell_.polygons)
         for (const Vec3d& v : poly.corners)
           if (dot(v, n) > dot(support, n)) support = v;
       const double s = dot(support, n);
@@ -209,11 +198,11 @@ double PieceCertifier::corner_bound(const std::vector<Vec3d>& p, const std::vect
   }
   // 3. Corner errors plus asin(δ/d) for the points between them, subdivided (per polygon).
   double worst = 0;
-  const size_t parts = point ? 1 : polygons_.size();
+  const size_t parts = point ? 1 : cell_.polygons.size();
   for (size_t part = 0; part < parts; ++part) {
     for (size_t k = 1; k + 1 < p.size(); ++k) {
       const Vec3d tp[3] = {p[0], p[k], p[k + 1]}, tq[3] = {q[0], q[k], q[k + 1]};
-      worst = std::max(worst, subdivided(tp, tq, point, point ? nullptr : &polygons_[part],
+      worst = std::max(worst, subdivided(tp, tq, point, point ? nullptr : &cell_.polygons[part],
                                          theta_ > 0 ? 0 : max_subdivision_, invalid));
       if (theta_ > 0 && worst > theta_) break;
     }
@@ -244,22 +233,22 @@ PieceCertifier::Verdict PieceCertifier::decide(const std::vector<Vec3d>& p, cons
     return !(theta_ > 0 && v.bound > theta_);
   };
   bool ok = true;
-  if (closed_) {
+  if (cell_.closed) {
     // A piece that meets no face lies wholly inside or outside the volume: one corner decides.
     auto inside = [&](const Vec3d& x) {
       for (int k = 0; k < 3; ++k)
-        if (x[size_t(k)] < cell_lo_[size_t(k)] || x[size_t(k)] > cell_hi_[size_t(k)]) return false;
-      return exact_inside_polyhedron(x, closed_polys_);
+        if (x[size_t(k)] < cell_.lo[size_t(k)] || x[size_t(k)] > cell_.hi[size_t(k)]) return false;
+      return exact_inside_polyhedron(x, cell_.closed_polys);
     };
     if (inside(p[0]) || inside(q[0])) {
       ok = take(kPi);
       invalid = true;
     }
   }
-  for (size_t i = 0; ok && i < planes_.size(); ++i)
-    ok = take(plane_bound(planes_[i], p, q, st, &invalid, shortcut ? &v.loose : nullptr));
-  for (size_t i = 0; ok && i < points_.size(); ++i) ok = take(corner_bound(p, q, &points_[i], st, &invalid));
-  if (ok && !polygons_.empty()) take(corner_bound(p, q, nullptr, st, &invalid));
+  for (size_t i = 0; ok && i < cell_.planes.size(); ++i)
+    ok = take(plane_bound(cell_.planes[i], p, q, st, &invalid, shortcut ? &v.loose : nullptr));
+  for (size_t i = 0; ok && i < cell_.points.size(); ++i) ok = take(corner_bound(p, q, &cell_.points[i], st, &invalid));
+  if (ok && !cell_.polygons.empty()) take(corner_bound(p, q, nullptr, st, &invalid));
   v.proven = theta_ > 0 ? v.bound <= theta_ : v.bound < kPi;
   v.invalid = invalid && !v.proven;
   return v;

@@ -8,6 +8,7 @@
 #include "geom/mesh.h"
 #include "geom/simplify.h"
 #include "geom/validity.h"
+#include "internal/viewcell_parts.h"
 
 namespace geom::detail {
 
@@ -32,14 +33,8 @@ class PieceCertifier {
   double tight_bound(const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& stats) const;
 
  private:
-  struct Plane {
-    Vec3d point, normal;  // unit normal
-    bool halfspace;
-  };
-  struct Polygon {
-    std::vector<Vec3d> corners;
-    Vec3d normal;  // unit
-  };
+  using Plane = ViewcellParts::Plane;
+  using Polygon = ViewcellParts::Polygon;
   // Each part's bound; returns π when nothing proves it (and sets *invalid when a corner is known to exceed Θ).
   // `loose` non-null: the distance bound may decide first (and then sets *loose).
   double plane_bound(const Plane& pl, const std::vector<Vec3d>& p, const std::vector<Vec3d>& q, SimplifyStats& st,
@@ -51,12 +46,8 @@ class PieceCertifier {
   double subdivided(const Vec3d p[3], const Vec3d q[3], const Vec3d* point, const Polygon* poly, int depth,
                     bool* invalid) const;
 
-  std::vector<Plane> planes_;
-  std::vector<Vec3d> points_;
-  std::vector<Polygon> polygons_;
-  Vec3d cell_centroid_{0, 0, 0}, cell_lo_{0, 0, 0}, cell_hi_{0, 0, 0};
-  bool closed_ = false;
-  std::vector<std::vector<Vec3d>> closed_polys_;
+  ViewcellParts cell_;
+  Vec3d cell_centroid_{0, 0, 0};
   double theta_ = 0;
   int max_subdivision_ = 0;
 };

@@ -133,17 +133,7 @@ bool may_overlap(const LiftTri& a, const LiftTri& b, double margin, double box_m
   return !separates(a, b) && !separates(b, a);
 }
 
-DriftCertifier::DriftCertifier(const Viewcell3& cell) : points_(cell.points), closed_(cell.closed) {
-  for (const auto& pl : cell.planes) planes_.push_back({pl.point, scale(pl.normal, 1 / norm(pl.normal)), pl.halfspace});
-  for (const auto& poly : cell.polygons) polygons_.push_back({poly, newell_normal(poly)});
-  if (closed_) closed_polys_ = cell.polygons;
-  cell_lo_ = {kInf, kInf, kInf};
-  cell_hi_ = {-kInf, -kInf, -kInf};
-  for (const auto& poly : cell.polygons)
-    for (const Vec3d& v : poly)
-      for (size_t k = 0; k < 3; ++k)
-        cell_lo_[k] = std::min(cell_lo_[k], v[k]), cell_hi_[k] = std::max(cell_hi_[k], v[k]);
-}
+DriftCertifier::DriftCertifier(const Viewcell3& cell) : cell_(cell) {}
 
 double DriftCertifier::error(const std::array<Vec3d, 3>& t, double r) const {
   // d: a lower bound of the distance from t to every part of the viewcell. Every p within r of a
@@ -151,7 +141,7 @@ double DriftCertifier::error(const std::array<Vec3d, 3>& t, double r) const {
   // spans at most asin(r / (d − r)).
   if (r == 0) return 0;  // untouched: f is the identity there (every touched triangle's bound is > 0)
   double d = kInf;
-  for (const Plane& pl : planes_) {
+  for (const Plane& pl : cell_.planes) {
     int side = 0;
     double h_min = kInf;
     for (const Vec3d& x : t) {
@@ -168,17 +158,17 @@ double DriftCertifier::error(const std::array<Vec3d, 3>& t, double r) const {
   }
   const std::vector<Vec3d> tv(t.begin(), t.end());
   const Vec3d tn = newell_normal(tv);
-  for (const Vec3d& v : points_) d = std::min(d, point_polygon_distance(v, tv, tn));
-  for (const Polygon& poly : polygons_) d = std::min(d, polygon_distance(tv, tn, poly.corners, poly.normal));
+  for (const Vec3d& v : cell_.points) d = std::min(d, point_polygon_distance(v, tv, tn));
+  for (const Polygon& poly : cell_.polygons) d = std::min(d, polygon_distance(tv, tn, poly.corners, poly.normal));
   d *= kDistanceShrink;
   const double rr = r * (1 + kRound);
   if (!(d > 2 * rr)) return kPi;
-  if (closed_) {
+  if (cell_.closed) {
     // Nothing within r of t meets a face (d > 2r): that neighbourhood, connected, lies wholly inside
     // or wholly outside the volume, as its corner t[0] does.
     bool in_box = true;
-    for (size_t k = 0; k < 3; ++k) in_box = in_box && t[0][k] >= cell_lo_[k] && t[0][k] <= cell_hi_[k];
-    if (in_box && exact_inside_polyhedron(t[0], closed_polys_)) return kPi;
+    for (size_t k = 0; k < 3; ++k) in_box = in_box && t[0][k] >= cell_.lo[k] && t[0][k] <= cell_.hi[k];
+    if (in_box && exact_inside_polyhedron(t[0], cell_.closed_polys)) return kPi;
   }
   return std::asin(rr / (d - rr)) * (1 + kRound);
 }

@@ -10,6 +10,7 @@
 
 #include "geom/validity.h"
 #include "geom/vec.h"
+#include "internal/viewcell_parts.h"
 
 namespace geom::detail {
 
@@ -53,20 +54,9 @@ class DriftCertifier {
   double error(const std::array<Vec3d, 3>& t, double r) const;
 
  private:
-  struct Plane {
-    Vec3d point, normal;  // unit normal
-    bool halfspace;
-  };
-  struct Polygon {
-    std::vector<Vec3d> corners;
-    Vec3d normal;
-  };
-  std::vector<Plane> planes_;
-  std::vector<Vec3d> points_;
-  std::vector<Polygon> polygons_;
-  bool closed_ = false;
-  std::vector<std::vector<Vec3d>> closed_polys_;
-  Vec3d cell_lo_{0, 0, 0}, cell_hi_{0, 0, 0};
+  using Plane = ViewcellParts::Plane;
+  using Polygon = ViewcellParts::Polygon;
+  ViewcellParts cell_;
 };
 
 }  // namespace geom::detail

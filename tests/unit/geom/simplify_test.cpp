@@ -54,6 +54,13 @@ struct Checked {
   double max_offset = 0, worst_coverage = 0;
 };
 
+// What every proven output must give: no invalid point, images on their triangles, the input covered.
+void expect_proven_mapping(const Checked& c) {
+  EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
+  EXPECT_LT(c.max_offset, 1e-12);
+  EXPECT_LT(c.worst_coverage, 1e-6);
+}
+
 // Every piece: corners, centroid and seeded random points inside, decided exactly.
 Checked recheck(const geom::Mesh& in, const geom::SimplifyResult& r, const geom::Viewcell3& cell, double theta,
                 size_t max_points) {
@@ -132,9 +139,7 @@ TEST(Simplify, VdIsValidEverywhereOnASphere) {
       EXPECT_GT(st.refused_error + st.refused_undecided, 0u) << "the bound never bit: the test proves little";
       EXPECT_LE(st.proven_error, o.theta);
       const Checked c = recheck(sphere, *r, k.cell, o.theta, k.recheck_points);
-      EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
-      EXPECT_LT(c.max_offset, 1e-12);
-      EXPECT_LT(c.worst_coverage, 1e-6);
+      expect_proven_mapping(c);
       ASSERT_EQ(r->vertex_images.size(), sphere.positions.size());
     }
 }
@@ -185,9 +190,7 @@ TEST(Simplify, ClosestImagesStayValidEverywhere) {
     EXPECT_GT(st.pieces_relaxed, 0u) << "no piece took the orthogonal projection: the test proves little";
     EXPECT_LE(st.proven_error, o.theta);
     const Checked c = recheck(sphere, *r, k.cell, o.theta, k.recheck_points);
-    EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
-    EXPECT_LT(c.max_offset, 1e-12);
-    EXPECT_LT(c.worst_coverage, 1e-6);
+    expect_proven_mapping(c);
     ASSERT_EQ(r->vertex_images.size(), sphere.positions.size());
     size_t invalid = 0;
     double offset = 0;
@@ -233,9 +236,7 @@ TEST(Simplify, VdOnARealClosedMeshStaysClosedAndValid) {
   ASSERT_TRUE(r) << r.status().to_string();
   EXPECT_LT(st.output_triangles, mesh->num_triangles());
   const Checked c = recheck(*mesh, *r, half, o.theta, 1500);
-  EXPECT_EQ(c.invalid, 0u) << "of " << c.points;
-  EXPECT_LT(c.max_offset, 1e-12);
-  EXPECT_LT(c.worst_coverage, 1e-6);
+  expect_proven_mapping(c);
   // Closed stays closed: every edge has exactly two triangles.
   std::map<std::pair<uint32_t, uint32_t>, int> edges;
   for (const auto& f : r->mesh.triangles)
